@@ -1,0 +1,126 @@
+"""The two damper models of the paper as frozen, self-checking parameter sets.
+
+Both share one friction joint (a Jenkins element: spring ``kd`` in series with a Coulomb contact
+whose limit ``L(u) = max(0, mu_n0 + mu_gamma * kd * u)`` follows the joint displacement u).
+Units are any consistent set; the paper uses dimensionless values (m = 1, k = 0.9, f0 = 1).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+# Positions in the packed parameter vector the kernels read (see _kernels/joint.py).
+PARAM_NAMES = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1")
+
+
+def _check(obj, positive=(), non_negative=()):
+    for f in fields(obj):
+        value = getattr(obj, f.name)
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+            raise TypeError(f"{f.name} must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ValueError(f"{f.name} must be finite, got {value!r}")
+        object.__setattr__(obj, f.name, float(value))
+    for name in positive:
+        if getattr(obj, name) <= 0:
+            raise ValueError(f"{name} must be > 0, got {getattr(obj, name)!r}")
+    for name in non_negative:
+        if getattr(obj, name) < 0:
+            raise ValueError(f"{name} must be >= 0, got {getattr(obj, name)!r}")
+    if abs(obj.mu_gamma) >= 1:
+        raise ValueError(f"|mu_gamma| must be < 1 (the slip law degenerates), got {obj.mu_gamma!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class OneDof:
+    """Blade with the conventional friction damper (paper Fig. 1, Eq. 1).
+
+    m, c, k : blade modal mass, viscous damping, stiffness.
+    f0      : forcing amplitude of f0 cos(omega t).
+    kd      : joint (blade-damper interface) stiffness.
+    mu_n0   : friction limit at zero joint displacement (mu N0); negative means open at rest.
+    mu_gamma: coupling of the friction limit to the joint displacement (mu gamma), |mu_gamma| < 1.
+    """
+
+    m: float
+    c: float
+    k: float
+    f0: float
+    kd: float
+    mu_n0: float
+    mu_gamma: float
+
+    model = "one_dof"
+
+    def __post_init__(self):
+        _check(self, positive=("m", "k", "kd"), non_negative=("c",))
+
+    @property
+    def omega_b(self) -> float:
+        """Natural frequency of the bare blade, sqrt(k/m) (rad per time unit)."""
+        return math.sqrt(self.k / self.m)
+
+    def to_array(self) -> np.ndarray:
+        """Parameters packed in PARAM_NAMES order for the kernels (md = 1, kd1 = 0 unused)."""
+        return np.array([self.m, self.c, self.k, self.f0, self.kd, self.mu_n0, self.mu_gamma,
+                         1.0, 0.0])
+
+    @property
+    def ndof(self) -> int:
+        return 1
+
+
+@dataclass(frozen=True, kw_only=True)
+class Tunable:
+    """Blade with the tunable friction damper (paper Fig. 9, Eqs. 5 and 6).
+
+    As OneDof, plus the tuner: mass ``md`` on a spring ``kd1`` to ground (paper Md, Kd1);
+    ``kd`` is the joint spring between blade and tuner (paper Kd2).
+    """
+
+    m: float
+    c: float
+    k: float
+    f0: float
+    kd: float
+    mu_n0: float
+    mu_gamma: float
+    md: float
+    kd1: float
+
+    model = "tunable"
+
+    def __post_init__(self):
+        _check(self, positive=("m", "k", "kd", "md"), non_negative=("c", "kd1"))
+
+    @property
+    def omega_b(self) -> float:
+        """Natural frequency of the bare blade, sqrt(k/m)."""
+        return math.sqrt(self.k / self.m)
+
+    @property
+    def omega_d(self) -> float:
+        """Tuning frequency of the stuck tuner, sqrt((kd1 + kd)/md) (paper Eq. 4)."""
+        return math.sqrt((self.kd1 + self.kd) / self.md)
+
+    def to_array(self) -> np.ndarray:
+        return np.array([self.m, self.c, self.k, self.f0, self.kd, self.mu_n0, self.mu_gamma,
+                         self.md, self.kd1])
+
+    @property
+    def ndof(self) -> int:
+        return 2
+
+
+def tuned_md(omega_d: float, kd_total: float) -> float:
+    """Tuner mass that puts the stuck-tuner frequency on ``omega_d`` (paper Eq. 4).
+
+    ``kd_total`` is kd1 + kd (the paper's Kd1 + Kd2); md = kd_total / omega_d**2.
+    """
+    if not (math.isfinite(omega_d) and omega_d > 0):
+        raise ValueError(f"omega_d must be finite and > 0, got {omega_d!r}")
+    if not (math.isfinite(kd_total) and kd_total > 0):
+        raise ValueError(f"kd1 + kd must be finite and > 0, got {kd_total!r}")
+    return kd_total / omega_d**2
