@@ -16,12 +16,17 @@ from ._kernels.joint import OPEN, STICK
 from .model import OneDof, Tunable
 
 STATUS = {_shooting.OK: "ok", _shooting.NOT_CONVERGED: "not_converged",
-          _shooting.DIVERGED: "diverged", _shooting.DRIFT: "drift"}
+          _shooting.DIVERGED: "diverged", _shooting.DRIFT: "drift",
+          _shooting.UNSTABLE: "unstable", _shooting.ENERGY_MISMATCH: "energy_mismatch"}
 MESSAGES = {
     "ok": "converged: period-map residual below tol",
     "not_converged": "period-map residual still above tol after max_periods periods",
     "diverged": "the response became non-finite",
     "drift": "the tuner has no spring (kd1 = 0) and runs away: no periodic steady state",
+    "unstable": "a periodic solution, but it repels (largest |Floquet multiplier| > 1): "
+                "a run from rest would not settle on it",
+    "energy_mismatch": "the period map closes, but the work of the forcing does not match the "
+                       "dissipation: no genuine steady state (resonance without damping?)",
 }
 JOINT_STATES = ("stick", "slip_pos", "slip_neg", "open")
 
@@ -39,7 +44,9 @@ class SteadyState:
     e_friction at steady state). stick_fraction: share of the period in STICK; always_stuck: the
     joint never left STICK, so the offset depends on history. periods: periods integrated,
     including the Jacobian's. state, joint_state: the state (x, v, s[, y, w]) and joint state at
-    phase 0 of the final period, to seed a neighbouring point (``init=``).
+    phase 0 of the final period, to seed a neighbouring point (``init=``). residual: the final
+    period-map residual; floquet: the largest |Floquet multiplier| of the period map (< 1 for an
+    attracting steady state; NaN where the solver converged without a Jacobian).
     """
 
     omega: float
@@ -59,6 +66,7 @@ class SteadyState:
     status: str
     message: str
     residual: float
+    floquet: float
     steps_per_period: int
     joint_state: str
     state: np.ndarray = field(repr=False)
@@ -140,11 +148,14 @@ def _result(omega, out, z_out, d, sweep="none"):
     always_stuck = bool(out[R.R_ALWAYS_STUCK])
     if status == "ok" and always_stuck:
         message = "converged; the joint never slips, so the offset depends on history"
+    if status == "ok" and out[R.R_FLOQUET] >= 1.0 - 1e-6:
+        message += ("; neutrally stable (|Floquet multiplier| = 1): transients of an "
+                    "undamped motion never die out")
     return SteadyState(
         omega=omega, **{name: float(out[i]) for name, i in _FLOAT_FIELDS},
         always_stuck=always_stuck,
         periods=int(out[R.R_PERIODS]), converged=status == "ok", status=status, message=message,
-        residual=float(out[R.R_RESIDUAL]), steps_per_period=int(out[R.R_STEPS]),
+        residual=float(out[R.R_RESIDUAL]), floquet=float(out[R.R_FLOQUET]), steps_per_period=int(out[R.R_STEPS]),
         joint_state=JOINT_STATES[int(out[R.R_MODE])], state=z_out[_shooting.unknowns(d)].copy(),
         sweep=sweep)
 

@@ -5,10 +5,10 @@ an augmented state ``Z`` in which the forcing is itself a state (``cos``, ``sin`
 constant 1), so each joint state is a homogeneous linear ODE ``Z' = M Z`` that is integrated
 exactly. Layout of ``Z`` (d = 6 for the one-DOF model, 8 for the tunable one):
 
-    X V S ONE COS SIN [Y W]
+    X V S [Y W] ONE COS SIN
 
 x, v: blade displacement and velocity; s: accumulated slip; y, w: tuner displacement and
-velocity. The joint force, the friction limit and every transition condition are linear
+velocity; the first d - 3 entries are the dynamic state, the last three the forcing. The joint force, the friction limit and every transition condition are linear
 functionals of ``Z``, stored as vectors, so events are roots of scalar functions of time.
 """
 import numpy as np
@@ -25,11 +25,8 @@ N_MODES = 4
 X = 0
 V = 1
 S = 2
-ONE = 3
-COS = 4
-SIN = 5
-Y = 6
-W = 7
+Y = 3
+W = 4
 
 # positions in the parameter vector (model.PARAM_NAMES)
 P_M, P_C, P_K, P_F0, P_KD, P_MU_N0, P_MU_GAMMA, P_MD, P_KD1 = range(9)
@@ -59,6 +56,7 @@ def mode_data(p, d, omega):
     m, c, k, f0 = p[P_M], p[P_C], p[P_K], p[P_F0]
     kd, mu_n0, mu_gamma, md, kd1 = p[P_KD], p[P_MU_N0], p[P_MU_GAMMA], p[P_MD], p[P_KD1]
     tunable = d == 8
+    ONE, COS, SIN = d - 3, d - 2, d - 1
     M = np.zeros((N_MODES, d, d))
     F = np.zeros((N_MODES, d))
     G = np.zeros((N_MODES, 2, d))

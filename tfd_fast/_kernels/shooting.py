@@ -5,23 +5,71 @@ import math
 import numpy as np
 from numba import njit
 
-from .joint import COS, ONE, P_KD1, S, SIN, STICK, V, W, X, Y, consistent_mode, mode_data
+from .joint import P_KD1, STICK, V, W, consistent_mode
 from .stepper import (A_EFRIC, A_EIN, A_EVISC, A_HC, A_HS, A_NTRANS, A_TSTICK, A_XMAX, A_XMIN,
-                      A_YMAX, A_YMIN, N_ACC, TAYLOR_MAX, period, step_matrices,
-                      steps_per_period)
+                      A_YMAX, A_YMIN, N_ACC, period, setup, steps_per_period, workspace)
 
 # result vector layout (steady.py turns it into a SteadyState)
 (R_AMP, R_OFFSET, R_AMP_H1, R_PHASE, R_AMP_TUNER, R_OFFSET_TUNER, R_E_INPUT, R_E_VISCOUS,
  R_E_FRICTION, R_STICK_FRACTION, R_ALWAYS_STUCK, R_PERIODS, R_STATUS, R_RESIDUAL, R_MODE,
- R_STEPS) = range(16)
-N_RESULT = 16
+ R_STEPS, R_FLOQUET) = range(17)
+N_RESULT = 17
 
 # status codes; steady.MESSAGES explains each
-OK, NOT_CONVERGED, DIVERGED, DRIFT = 0, 1, 2, 3
+OK, NOT_CONVERGED, DIVERGED, DRIFT, UNSTABLE, ENERGY_MISMATCH = 0, 1, 2, 3, 4, 5
 
 # plain periods taken whenever a Newton step fails to reduce the residual
 PLAIN_BURST = 8
 FD_STEP = 1e-7
+POLISH = 1e-4
+# a periodic solution whose largest |Floquet multiplier| exceeds 1 by more than this repels;
+# within it of 1 it is neutral (undamped or decoupled motion that never dies out)
+UNSTABLE_MARGIN = 1e-6
+# pivots below this share of the largest entry make the Newton matrix singular: the finite-
+# difference Jacobian is good to about 1e-9, so smaller pivots are noise (resonance at c = 0)
+SINGULAR = 1e-8
+# largest Newton step, relative to the current response amplitude
+MAX_STEP = 1e6
+# a closed period map whose energy balance misses by more than this share is no steady state
+ENERGY_TOL = 1e-3
+
+
+@njit(cache=True)
+def spectral_radius(G, stuck, i_s):
+    """Largest |multiplier| of the period map, D P = G + I, by repeated squaring.
+
+    With ``stuck``, the neutral slip direction (multiplier exactly 1) is left out.
+    """
+    n = G.shape[0]
+    B = G.copy()
+    for i in range(n):
+        B[i, i] += 1.0
+    if stuck:
+        B[i_s, :] = 0.0
+        B[:, i_s] = 0.0
+    nb = np.max(np.abs(B))
+    if nb == 0.0:
+        return 0.0
+    log_norm = math.log(nb)
+    B /= nb
+    power = 1.0
+    C = np.zeros((n, n))
+    for _ in range(40):
+        # B = B @ B, by hand: numba's matmul would need scipy's BLAS
+        for i in range(n):
+            for j in range(n):
+                acc = 0.0
+                for l in range(n):
+                    acc += B[i, l] * B[l, j]
+                C[i, j] = acc
+        B[:, :] = C
+        nb = np.max(np.abs(B))
+        if nb == 0.0:
+            return 0.0
+        B /= nb
+        log_norm = 2.0 * log_norm + math.log(nb)
+        power *= 2.0
+    return math.exp(log_norm / power)
 
 
 @njit(cache=True)
@@ -34,7 +82,7 @@ def solve_small(A, b):
         for r in range(col + 1, n):
             if abs(A[r, col]) > abs(A[piv, col]):
                 piv = r
-        if abs(A[piv, col]) <= 1e-13 * big:
+        if abs(A[piv, col]) <= SINGULAR * big:
             return False
         if piv != col:
             for c in range(n):
@@ -56,16 +104,15 @@ def solve_small(A, b):
 @njit(cache=True)
 def unknowns(d):
     """Positions in Z of the period map's unknowns: x, v, s (and y, w)."""
-    if d == 8:
-        return np.array([X, V, S, Y, W])
-    return np.array([X, V, S])
+    return np.arange(d - 3)
 
 
 @njit(cache=True)
 def phase_zero(Z):
-    Z[ONE] = 1.0
-    Z[COS] = 1.0
-    Z[SIN] = 0.0
+    d = Z.shape[0]
+    Z[d - 3] = 1.0
+    Z[d - 2] = 1.0
+    Z[d - 1] = 0.0
 
 
 @njit(cache=True)
@@ -94,22 +141,16 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
     those of the finite-difference Jacobian.
     """
     n = steps_per_period(p, d, omega, n_min)
-    h = 2.0 * math.pi / omega / n
-    M, F, G, Lf = mode_data(p, d, omega)
-    Phi = step_matrices(M, h)
-    cos_tab = np.cos(2.0 * math.pi * np.arange(n + 1) / n)
-    sin_tab = np.sin(2.0 * math.pi * np.arange(n + 1) / n)
-    cos_tab[n] = 1.0
-    sin_tab[n] = 0.0
-    ws_coef = np.zeros((TAYLOR_MAX, d))
-    ws_vec = np.zeros((8, max(d, TAYLOR_MAX)))
+    system = setup(p, d, omega, n)
+    ws_coef, ws_vec = workspace(d)
     acc = np.zeros(N_ACC)
     acc_fd = np.zeros(N_ACC)
     no_rec = np.zeros((0, 4))
     idx = unknowns(d)
     nq = idx.shape[0]
     i_s = 2  # s is the third unknown
-    J = np.zeros((nq, nq))
+    Jac = np.zeros((nq, nq))
+    A = np.zeros((nq, nq))
     rhs = np.zeros(nq)
 
     zb = z0.copy()
@@ -117,24 +158,34 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
     mode_b = consistent_mode(zb, mode0, p, d)
     periods = 0
     for _ in range(warmup):
-        mode_b = period(zb, mode_b, p, d, omega, n, M, F, G, Phi, cos_tab, sin_tab, acc,
+        mode_b = period(zb, mode_b, p, d, omega, n, system, acc,
                         ws_coef, ws_vec, no_rec)
         periods += 1
         phase_zero(zb)
     z1 = zb.copy()
     zj = zb.copy()
+    F_prev = np.zeros(nq)
+    step = np.zeros(nq)
+    # a tuner without spring has a neutral drift direction: Newton would wander along it, so
+    # only plain integration (what a physical run does) decides where it settles, if anywhere
+    newton = not (d == 8 and p[P_KD1] == 0.0)
     status = NOT_CONVERGED
     res = math.inf
     res_prev = math.inf
     plain_left = 0
+    have_jac = False     # Jac approximates D(P - I) near zb
+    stepped = False      # the last update of zb was a (quasi-)Newton step
+    jac_fresh = False    # ... with a finite-difference Jacobian rather than a Broyden update
+    floquet = math.nan
+    polished = False
     mode1 = mode_b
     while True:
         z1[:] = zb
-        mode1 = period(z1, mode_b, p, d, omega, n, M, F, G, Phi, cos_tab, sin_tab, acc,
+        mode1 = period(z1, mode_b, p, d, omega, n, system, acc,
                        ws_coef, ws_vec, no_rec)
         periods += 1
         phase_zero(z1)
-        if not finite(z1):
+        if not (finite(z1) and finite(acc)):
             status = DIVERGED
             break
         scale = response_scale(acc, d)
@@ -144,53 +195,100 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
             if idx[j] == V or idx[j] == W:
                 r /= omega
             res = max(res, r)
-        if res <= tol:
+        stuck = mode_b == STICK and acc[A_NTRANS] == 0.0
+        # Below tol after a quasi-Newton step, one more step (one period) takes the error from
+        # about tol / (1 - floquet) to rounding: the residual alone understates it.
+        polish = stepped and not polished and res > POLISH * tol
+        if res <= tol and not polish:
             status = OK
+            if have_jac:
+                floquet = spectral_radius(Jac, stuck, i_s)
+                if floquet > 1.0 + UNSTABLE_MARGIN:
+                    status = UNSTABLE
             break
         if periods >= max_periods:
             break
-        if plain_left > 0 or res > 0.5 * res_prev:
-            # Newton is not contracting (or is resting): integrate on from the period's end
-            if plain_left == 0:
+        if res <= tol:
+            polished = True
+        contracting = res <= 0.5 * res_prev
+        if stepped and contracting:
+            # Broyden: correct Jac with what the last step taught (one period, no FD)
+            dq2 = 0.0
+            for i in range(nq):
+                dq2 += step[i] * step[i]
+            for i in range(nq):
+                y = (z1[idx[i]] - zb[idx[i]]) - F_prev[i]
+                for j in range(nq):
+                    y -= Jac[i, j] * step[j]
+                for j in range(nq):
+                    Jac[i, j] += y * step[j] / dq2
+            jac_fresh = False
+        elif stepped:
+            # the step did not pay: a fresh Jacobian, or, if it was fresh, plain periods
+            if jac_fresh:
                 plain_left = PLAIN_BURST
-            plain_left -= 1
-            res_prev = math.inf if plain_left == 0 else res
+            have_jac = False
+        stepped = False
+        if not newton or plain_left > 0:
+            plain_left = max(plain_left - 1, 0)
+            res_prev = math.inf
             zb[:] = z1
             mode_b = consistent_mode(zb, mode1, p, d)
             continue
-        res_prev = res
-        # finite-difference Jacobian of the period map in the unknowns
-        for j in range(nq):
-            eps = FD_STEP * scale * (omega if (idx[j] == V or idx[j] == W) else 1.0)
-            zj[:] = zb
-            zj[idx[j]] += eps
-            mj = consistent_mode(zj, mode_b, p, d)
-            period(zj, mj, p, d, omega, n, M, F, G, Phi, cos_tab, sin_tab, acc_fd, ws_coef,
-                   ws_vec, no_rec)
-            periods += 1
-            for i in range(nq):
-                J[i, j] = (zj[idx[i]] - z1[idx[i]]) / eps
+        if not have_jac:
+            # finite-difference Jacobian of the period map in the unknowns
+            for j in range(nq):
+                eps = FD_STEP * scale * (omega if (idx[j] == V or idx[j] == W) else 1.0)
+                zj[:] = zb
+                zj[idx[j]] += eps
+                mj = consistent_mode(zj, mode_b, p, d)
+                period(zj, mj, p, d, omega, n, system, acc_fd, ws_coef,
+                       ws_vec, no_rec)
+                periods += 1
+                for i in range(nq):
+                    Jac[i, j] = (zj[idx[i]] - z1[idx[i]]) / eps
+                Jac[j, j] -= 1.0
+            have_jac = True
+            jac_fresh = True
+        A[:, :] = Jac
         for i in range(nq):
-            J[i, i] -= 1.0
-            rhs[i] = -(z1[idx[i]] - zb[idx[i]])
-        if mode_b == STICK and acc[A_NTRANS] == 0.0:
+            F_prev[i] = z1[idx[i]] - zb[idx[i]]
+            rhs[i] = -F_prev[i]
+        if stuck:
             # never left STICK: any constant slip is steady, so hold s where it is
-            J[i_s, :] = 0.0
-            J[:, i_s] = 0.0
-            J[i_s, i_s] = 1.0
+            A[i_s, :] = 0.0
+            A[:, i_s] = 0.0
+            A[i_s, i_s] = 1.0
             rhs[i_s] = 0.0
-        if not solve_small(J, rhs):
+        step_size = math.inf
+        if solve_small(A, rhs):
+            step_size = 0.0
+            for i in range(nq):
+                r = abs(rhs[i]) / scale
+                if idx[i] == V or idx[i] == W:
+                    r /= omega
+                step_size = max(step_size, r)
+        if not step_size <= MAX_STEP:
+            # singular, or a leap no physical response makes (resonance without damping)
             plain_left = PLAIN_BURST
+            have_jac = False
             continue
         for i in range(nq):
+            step[i] = rhs[i]
             zb[idx[i]] += rhs[i]
         if not finite(zb):
             status = DIVERGED
             break
+        res_prev = res
+        stepped = True
         mode_b = consistent_mode(zb, mode1, p, d)
 
     if status == NOT_CONVERGED and d == 8 and p[P_KD1] == 0.0:
         status = DRIFT
+    if status == OK:
+        gap = abs(acc[A_EIN] - acc[A_EVISC] - acc[A_EFRIC])
+        if gap > ENERGY_TOL * (abs(acc[A_EIN]) + acc[A_EVISC] + abs(acc[A_EFRIC]) + 1e-300):
+            status = ENERGY_MISMATCH
     T = 2.0 * math.pi / omega
     out[R_AMP] = 0.5 * (acc[A_XMAX] - acc[A_XMIN])
     out[R_OFFSET] = 0.5 * (acc[A_XMAX] + acc[A_XMIN])
@@ -214,4 +312,5 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
     out[R_RESIDUAL] = res
     out[R_MODE] = mode1
     out[R_STEPS] = n
+    out[R_FLOQUET] = floquet
     z_out[:] = z1

@@ -16,9 +16,9 @@ import math
 import numpy as np
 from numba import njit
 
-from .joint import (COS, N_MODES, ONE, OPEN, P_C, P_F0, P_K, P_KD, P_KD1, P_M, P_MD,
-                    P_MU_GAMMA, P_MU_N0, S, SIN, SLIP_POS, STICK, V, W, X, Y, dot, enter_mode, next_mode,
-                    slip_rate_factor)
+from .joint import (N_MODES, OPEN, P_C, P_F0, P_K, P_KD, P_KD1, P_M, P_MD, P_MU_GAMMA,
+                    P_MU_N0, S, SLIP_POS, STICK, V, W, X, Y, dot, enter_mode, mode_data,
+                    next_mode, slip_rate_factor)
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
 RHO_MAX = 0.5
@@ -28,8 +28,6 @@ MAX_EVENTS_PER_STEP = 16
 # period accumulators
 A_EIN, A_EVISC, A_EFRIC, A_HC, A_HS, A_TSTICK, A_XMAX, A_XMIN, A_YMAX, A_YMIN, A_NTRANS = range(11)
 N_ACC = 11
-# integrands of the period integrals
-N_INT = 5
 
 
 @njit(cache=True)
@@ -150,66 +148,107 @@ def poly_root(a, n_terms, dt):
 
 
 @njit(cache=True)
-def integrands(Z, mode, p, d, omega, f, df, with_derivatives):
-    """Integrands of the period integrals at Z (and their time derivatives if asked).
-
-    f = [f0 cos(wt) x', c x'^2, fn s', x cos(wt), x sin(wt)].
-    """
-    m, c, k, f0, kd = p[P_M], p[P_C], p[P_K], p[P_F0], p[P_KD]
-    mu_gamma = p[P_MU_GAMMA]
-    x, v, cs, sn = Z[X], Z[V], Z[COS], Z[SIN]
-    w = Z[W] if d == 8 else 0.0
-    udot = v - w
-    r = slip_rate_factor(mode, mu_gamma)
-    u = x - Z[Y] if d == 8 else x
+def joint_force(Z, mode, p, d):
+    """fn and its time derivative in ``mode``."""
+    kd, mu_gamma = p[P_KD], p[P_MU_GAMMA]
+    u = Z[X] - Z[Y] if d == 8 else Z[X]
+    udot = Z[V] - Z[W] if d == 8 else Z[V]
     if mode == STICK:
-        fn = kd * (u - Z[S])
-        dfn = kd * udot
-    elif mode == OPEN:
-        fn = 0.0
-        dfn = 0.0
-    else:
-        sign = 1.0 if mode == SLIP_POS else -1.0
-        fn = sign * (Z[ONE] * p[P_MU_N0] + mu_gamma * kd * u)
-        dfn = sign * mu_gamma * kd * udot
-    sdot = r * udot
-    f[0] = f0 * cs * v
-    f[1] = c * v * v
-    f[2] = fn * sdot
-    f[3] = x * cs
-    f[4] = x * sn
-    if with_derivatives:
-        ax = (f0 * cs - c * v - k * x - fn) / m
-        ay = (fn - p[P_KD1] * Z[Y]) / p[P_MD] if d == 8 else 0.0
-        df[0] = f0 * (-omega * sn * v + cs * ax)
-        df[1] = 2.0 * c * v * ax
-        df[2] = dfn * sdot + fn * r * (ax - ay)
-        df[3] = v * cs - omega * x * sn
-        df[4] = v * sn + omega * x * cs
+        return kd * (u - Z[S]), kd * udot
+    if mode == OPEN:
+        return 0.0, 0.0
+    sign = 1.0 if mode == SLIP_POS else -1.0
+    return sign * (p[P_MU_N0] + mu_gamma * kd * u), sign * mu_gamma * kd * udot
 
 
 @njit(cache=True)
-def extremum_scan(coef, n_terms, a_buf, za, zb, dt, d, acc, work):
-    """If x' (or y') changes sign on [0, dt], locate the extremum and update max/min."""
-    for vel, pos, i_max, i_min in ((V, X, A_XMAX, A_XMIN), (W, Y, A_YMAX, A_YMIN)):
-        if vel >= d:
+def integrand_values(Z, mode, p, d):
+    """Integrands of the period integrals at Z:
+    f0 cos(wt) x' (input), c x'^2 (viscous), fn s' (friction), x cos(wt), x sin(wt)."""
+    x, v, cs, sn = Z[X], Z[V], Z[d - 2], Z[d - 1]
+    udot = v - Z[W] if d == 8 else v
+    fn, _ = joint_force(Z, mode, p, d)
+    sdot = slip_rate_factor(mode, p[P_MU_GAMMA]) * udot
+    return p[P_F0] * cs * v, p[P_C] * v * v, fn * sdot, x * cs, x * sn
+
+
+@njit(cache=True)
+def integrand_rates(Z, mode, p, d, omega):
+    """Time derivatives of integrand_values at Z, for the end corrections."""
+    m, c, k, f0 = p[P_M], p[P_C], p[P_K], p[P_F0]
+    x, v, cs, sn = Z[X], Z[V], Z[d - 2], Z[d - 1]
+    udot = v - Z[W] if d == 8 else v
+    fn, dfn = joint_force(Z, mode, p, d)
+    r = slip_rate_factor(mode, p[P_MU_GAMMA])
+    ax = (f0 * cs - c * v - k * x - fn) / m
+    ay = (fn - p[P_KD1] * Z[Y]) / p[P_MD] if d == 8 else 0.0
+    return (f0 * (-omega * sn * v + cs * ax), 2.0 * c * v * ax,
+            dfn * r * udot + fn * r * (ax - ay), v * cs - omega * x * sn,
+            v * sn + omega * x * cs)
+
+
+@njit(cache=True)
+def piece_integrals(za, zb, mode, p, d, omega, dt):
+    """Corrected trapezoid (O(dt^5)) of the five integrands over a piece in one joint state."""
+    a0, a1, a2, a3, a4 = integrand_values(za, mode, p, d)
+    b0, b1, b2, b3, b4 = integrand_values(zb, mode, p, d)
+    da0, da1, da2, da3, da4 = integrand_rates(za, mode, p, d, omega)
+    db0, db1, db2, db3, db4 = integrand_rates(zb, mode, p, d, omega)
+    t, c = 0.5 * dt, dt * dt / 12.0
+    return (t * (a0 + b0) + c * (da0 - db0), t * (a1 + b1) + c * (da1 - db1),
+            t * (a2 + b2) + c * (da2 - db2), t * (a3 + b3) + c * (da3 - db3),
+            t * (a4 + b4) + c * (da4 - db4))
+
+
+@njit(cache=True)
+def extrema_inside(coef, n_terms, a_buf, za, zb, dt, d, work):
+    """x and y at a turning point inside [0, dt] (where x' or y' changes sign); NaN if none."""
+    x_ext = math.nan
+    y_ext = math.nan
+    for vel, pos in ((V, X), (W, Y)):
+        if vel == W and d != 8:
             break
         if za[vel] * zb[vel] < 0.0:
             for n in range(n_terms):
                 a_buf[n] = coef[n, vel] if za[vel] < 0.0 else -coef[n, vel]
             tau = poly_root(a_buf, n_terms, dt)
             taylor_eval(coef, n_terms, tau, work)
-            acc[i_max] = max(acc[i_max], work[pos])
-            acc[i_min] = min(acc[i_min], work[pos])
+            if pos == X:
+                x_ext = work[X]
+            else:
+                y_ext = work[Y]
+    return x_ext, y_ext
 
 
 @njit(cache=True)
-def track_extrema(Z, d, acc):
-    acc[A_XMAX] = max(acc[A_XMAX], Z[X])
-    acc[A_XMIN] = min(acc[A_XMIN], Z[X])
-    if d == 8:
-        acc[A_YMAX] = max(acc[A_YMAX], Z[Y])
-        acc[A_YMIN] = min(acc[A_YMIN], Z[Y])
+def setup(p, d, omega, n_steps):
+    """Everything a period needs that depends only on the parameters, omega and the step:
+
+    (M, F, G, Phi, Bf, cos_tab, sin_tab): the joint-state data of joint.mode_data, the step
+    matrices Phi[mode] = exp(M h), the forcing part of each step Bf[mode, i] (Phi applied to the
+    forcing components at grid point i) and the forcing phase at the grid points.
+    """
+    h = 2.0 * math.pi / omega / n_steps
+    M, F, G, Lf = mode_data(p, d, omega)
+    Phi = step_matrices(M, h)
+    cos_tab = np.cos(2.0 * math.pi * np.arange(n_steps + 1) / n_steps)
+    sin_tab = np.sin(2.0 * math.pi * np.arange(n_steps + 1) / n_steps)
+    cos_tab[n_steps] = 1.0
+    sin_tab[n_steps] = 0.0
+    nq = d - 3
+    Bf = np.zeros((N_MODES, n_steps, nq))
+    for mode in range(N_MODES):
+        for i in range(n_steps):
+            for r in range(nq):
+                Bf[mode, i, r] = (Phi[mode, r, d - 3] + Phi[mode, r, d - 2] * cos_tab[i]
+                                  + Phi[mode, r, d - 1] * sin_tab[i])
+    return M, F, G, Phi, Bf, cos_tab, sin_tab
+
+
+@njit(cache=True)
+def workspace(d):
+    """Scratch arrays for period(): Taylor coefficients and four work vectors."""
+    return np.zeros((TAYLOR_MAX, d)), np.zeros((4, max(d, TAYLOR_MAX)))
 
 
 @njit(cache=True)
@@ -221,65 +260,93 @@ def _record(rec, row, Z, mode, F, d):
 
 
 @njit(cache=True)
-def period(Z, mode, p, d, omega, n_steps, M, F, G, Phi, cos_tab, sin_tab, acc, ws_coef, ws_vec,
-           rec):
+def _set_phase(Z, d, i, cos_tab, sin_tab):
+    Z[d - 3] = 1.0
+    Z[d - 2] = cos_tab[i]
+    Z[d - 1] = sin_tab[i]
+
+
+@njit(cache=True)
+def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
     """Integrate one forcing period from phase 0, in place on Z; returns the final joint state.
 
-    Z must be consistent with ``mode`` (joint.consistent_mode) and have Z[COS] = 1, Z[SIN] = 0.
-    acc (N_ACC) receives the period integrals, time stuck, extrema and the transition count.
-    ws_coef (TAYLOR_MAX, d) and ws_vec (8, max(d, TAYLOR_MAX)) are caller-provided workspace.
-    rec, if it has n_steps + 1 rows, receives x, y, fn and the joint state at every grid point.
+    Z must be consistent with ``mode`` (joint.consistent_mode) and at phase 0. ``system`` is
+    setup(p, d, omega, n_steps); ws_coef, ws_vec come from workspace(d). acc (N_ACC) receives
+    the period integrals, time stuck, extrema and the transition count. rec, if it has
+    n_steps + 1 rows, receives x, y, fn and the joint state at every grid point.
     """
+    M, F, G, Phi, Bf, cos_tab, sin_tab = system
     h = 2.0 * math.pi / omega / n_steps
-    acc[:] = 0.0
-    acc[A_XMAX] = acc[A_XMIN] = Z[X]
-    if d == 8:
-        acc[A_YMAX] = acc[A_YMIN] = Z[Y]
+    nq = d - 3
+    one = d - 3
+    tunable = d == 8
     znew = ws_vec[0, :d]
     zs = ws_vec[1, :d]
-    fa = ws_vec[2, :N_INT]
-    fb = ws_vec[3, :N_INT]
-    df_start = ws_vec[4, :N_INT]
-    df_end = ws_vec[5, :N_INT]
-    a_buf = ws_vec[6]
-    df_tmp = ws_vec[7, :N_INT]
+    work = ws_vec[2, :d]
+    a_buf = ws_vec[3]
+    # accumulators live in locals (registers) in the hot loop; acc is written once at the end
+    xmax = xmin = Z[X]
+    ymax = ymin = Z[Y] if tunable else 0.0
+    t_stick = 0.0
+    n_trans = 0
+    e_in = e_visc = e_fric = h_c = h_s = 0.0
     record = rec.shape[0] > n_steps
     if record:
         _record(rec, 0, Z, mode, F, d)
-    integrands(Z, mode, p, d, omega, fa, df_start, True)
+    fa0, fa1, fa2, fa3, fa4 = integrand_values(Z, mode, p, d)
+    # end correction of the current smooth stretch: + h^2/12 (f'(start) - f'(end))
+    c0, c1, c2, c3, c4 = integrand_rates(Z, mode, p, d, omega)
     for i in range(n_steps):
-        # full exact step in the current state
+        # full exact step in the current joint state; the forcing part is tabulated
         P = Phi[mode]
-        for r in range(d):
-            if r == ONE or r == COS or r == SIN:
-                continue
-            s_ = 0.0
-            for j in range(d):
-                s_ += P[r, j] * Z[j]
-            znew[r] = s_
-        znew[ONE] = 1.0
-        znew[COS] = cos_tab[i + 1]
-        znew[SIN] = sin_tab[i + 1]
-        leaves = dot(G[mode, 0], znew) > 0.0 or dot(G[mode, 1], znew) > 0.0
-        if not leaves:
-            integrands(znew, mode, p, d, omega, fb, df_tmp, False)
-            for q in range(N_INT):
-                acc[q] += 0.5 * h * (fa[q] + fb[q])
-                fa[q] = fb[q]
+        for r in range(nq):
+            acc_r = Bf[mode, i, r]
+            for j in range(nq):
+                acc_r += P[r, j] * Z[j]
+            znew[r] = acc_r
+        _set_phase(znew, d, i + 1, cos_tab, sin_tab)
+        g0 = G[mode, 0, one]
+        g1 = G[mode, 1, one]
+        for j in range(nq):
+            g0 += G[mode, 0, j] * znew[j]
+            g1 += G[mode, 1, j] * znew[j]
+        if g0 <= 0.0 and g1 <= 0.0:
+            fb0, fb1, fb2, fb3, fb4 = integrand_values(znew, mode, p, d)
+            e_in += 0.5 * h * (fa0 + fb0)
+            e_visc += 0.5 * h * (fa1 + fb1)
+            e_fric += 0.5 * h * (fa2 + fb2)
+            h_c += 0.5 * h * (fa3 + fb3)
+            h_s += 0.5 * h * (fa4 + fb4)
+            fa0, fa1, fa2, fa3, fa4 = fb0, fb1, fb2, fb3, fb4
             if mode == STICK:
-                acc[A_TSTICK] += h
-            if Z[V] * znew[V] < 0.0 or (d == 8 and Z[W] * znew[W] < 0.0):
+                t_stick += h
+            if Z[V] * znew[V] < 0.0 or (tunable and Z[W] * znew[W] < 0.0):
                 nt = taylor(M[mode], Z, h, ws_coef)
-                extremum_scan(ws_coef, nt, a_buf, Z, znew, h, d, acc, zs)
-            Z[:] = znew
-            track_extrema(Z, d, acc)
+                x_ext, y_ext = extrema_inside(ws_coef, nt, a_buf, Z, znew, h, d, work)
+                if not math.isnan(x_ext):
+                    xmax = max(xmax, x_ext)
+                    xmin = min(xmin, x_ext)
+                if not math.isnan(y_ext):
+                    ymax = max(ymax, y_ext)
+                    ymin = min(ymin, y_ext)
+            for j in range(d):
+                Z[j] = znew[j]
+            xmax = max(xmax, Z[X])
+            xmin = min(xmin, Z[X])
+            if tunable:
+                ymax = max(ymax, Z[Y])
+                ymin = min(ymin, Z[Y])
             if record:
                 _record(rec, i + 1, Z, mode, F, d)
             continue
         # a transition inside this step: close the smooth stretch, then split the step
-        integrands(Z, mode, p, d, omega, fa, df_end, True)
-        for q in range(N_INT):
-            acc[q] += h * h / 12.0 * (df_start[q] - df_end[q])
+        d0, d1, d2, d3, d4 = integrand_rates(Z, mode, p, d, omega)
+        corr = h * h / 12.0
+        e_in += corr * (c0 - d0)
+        e_visc += corr * (c1 - d1)
+        e_fric += corr * (c2 - d2)
+        h_c += corr * (c3 - d3)
+        h_s += corr * (c4 - d4)
         left = h
         for n_ev in range(MAX_EVENTS_PER_STEP + 1):
             nt = taylor(M[mode], Z, left, ws_coef)
@@ -298,32 +365,53 @@ def period(Z, mode, p, d, omega, n_steps, M, F, G, Phi, cos_tab, sin_tab, acc, w
                 taylor_eval(ws_coef, nt, tau, zs)
             else:
                 zs[:] = znew
-            # the piece [0, tau] in the current state
-            extremum_scan(ws_coef, nt, a_buf, Z, zs, tau, d, acc, znew)
-            integrands(Z, mode, p, d, omega, fa, df_start, True)
-            integrands(zs, mode, p, d, omega, fb, df_end, True)
-            for q in range(N_INT):
-                acc[q] += 0.5 * tau * (fa[q] + fb[q]) + tau * tau / 12.0 * (df_start[q] - df_end[q])
+            # the piece [0, tau] in the current joint state
+            x_ext, y_ext = extrema_inside(ws_coef, nt, a_buf, Z, zs, tau, d, work)
+            if not math.isnan(x_ext):
+                xmax = max(xmax, x_ext)
+                xmin = min(xmin, x_ext)
+            if not math.isnan(y_ext):
+                ymax = max(ymax, y_ext)
+                ymin = min(ymin, y_ext)
+            q0, q1, q2, q3, q4 = piece_integrals(Z, zs, mode, p, d, omega, tau)
+            e_in += q0
+            e_visc += q1
+            e_fric += q2
+            h_c += q3
+            h_s += q4
             if mode == STICK:
-                acc[A_TSTICK] += tau
+                t_stick += tau
             Z[:] = zs
-            track_extrema(Z, d, acc)
+            xmax = max(xmax, Z[X])
+            xmin = min(xmin, Z[X])
+            if tunable:
+                ymax = max(ymax, Z[Y])
+                ymin = min(ymin, Z[Y])
             left -= tau
             if event < 0:
                 break
             mode = next_mode(mode, event, Z, d)
             enter_mode(Z, mode, p, d)
-            acc[A_NTRANS] += 1.0
+            n_trans += 1
             if left <= 0.0:
                 break
-        # back on the grid: the forcing phase is known exactly there
-        Z[ONE] = 1.0
-        Z[COS] = cos_tab[i + 1]
-        Z[SIN] = sin_tab[i + 1]
-        integrands(Z, mode, p, d, omega, fa, df_start, True)
+        # back on the grid, where the forcing phase is known exactly
+        _set_phase(Z, d, i + 1, cos_tab, sin_tab)
+        fa0, fa1, fa2, fa3, fa4 = integrand_values(Z, mode, p, d)
+        c0, c1, c2, c3, c4 = integrand_rates(Z, mode, p, d, omega)
         if record:
             _record(rec, i + 1, Z, mode, F, d)
-    integrands(Z, mode, p, d, omega, fb, df_end, True)
-    for q in range(N_INT):
-        acc[q] += h * h / 12.0 * (df_start[q] - df_end[q])
+    d0, d1, d2, d3, d4 = integrand_rates(Z, mode, p, d, omega)
+    corr = h * h / 12.0
+    acc[A_EIN] = e_in + corr * (c0 - d0)
+    acc[A_EVISC] = e_visc + corr * (c1 - d1)
+    acc[A_EFRIC] = e_fric + corr * (c2 - d2)
+    acc[A_HC] = h_c + corr * (c3 - d3)
+    acc[A_HS] = h_s + corr * (c4 - d4)
+    acc[A_TSTICK] = t_stick
+    acc[A_XMAX] = xmax
+    acc[A_XMIN] = xmin
+    acc[A_YMAX] = ymax
+    acc[A_YMIN] = ymin
+    acc[A_NTRANS] = n_trans
     return mode
