@@ -32,7 +32,7 @@ W = 4
 P_M, P_C, P_K, P_F0, P_KD, P_MU_N0, P_MU_GAMMA, P_MD, P_KD1 = range(9)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def slip_rate_factor(mode, mu_gamma):
     """ds/du' in each joint state: s' = factor * u' (DESIGN section 2)."""
     if mode == SLIP_POS:

@@ -147,7 +147,7 @@ def poly_root(a, n_terms, dt):
     return tau
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def joint_force(Z, mode, p, d):
     """fn and its time derivative in ``mode``."""
     kd, mu_gamma = p[P_KD], p[P_MU_GAMMA]
@@ -161,7 +161,7 @@ def joint_force(Z, mode, p, d):
     return sign * (p[P_MU_N0] + mu_gamma * kd * u), sign * mu_gamma * kd * udot
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def integrand_values(Z, mode, p, d):
     """Integrands of the period integrals at Z:
     f0 cos(wt) x' (input), c x'^2 (viscous), fn s' (friction), x cos(wt), x sin(wt)."""
@@ -259,11 +259,47 @@ def _record(rec, row, Z, mode, F, d):
     rec[row, 3] = mode
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _set_phase(Z, d, i, cos_tab, sin_tab):
     Z[d - 3] = 1.0
     Z[d - 2] = cos_tab[i]
     Z[d - 1] = sin_tab[i]
+
+
+@njit(cache=True, inline="always")
+def advance(P, b, src, dst, d):
+    """dst[:d-3] = P[:d-3, :d-3] @ src[:d-3] + b: one exact step of the dynamic state.
+
+    Written out for the two state sizes: loops of run-time length cost four times as much.
+    """
+    if d == 6:
+        z0, z1, z2 = src[0], src[1], src[2]
+        dst[0] = b[0] + P[0, 0] * z0 + P[0, 1] * z1 + P[0, 2] * z2
+        dst[1] = b[1] + P[1, 0] * z0 + P[1, 1] * z1 + P[1, 2] * z2
+        dst[2] = b[2] + P[2, 0] * z0 + P[2, 1] * z1 + P[2, 2] * z2
+    else:
+        z0, z1, z2, z3, z4 = src[0], src[1], src[2], src[3], src[4]
+        dst[0] = b[0] + P[0, 0] * z0 + P[0, 1] * z1 + P[0, 2] * z2 + P[0, 3] * z3 + P[0, 4] * z4
+        dst[1] = b[1] + P[1, 0] * z0 + P[1, 1] * z1 + P[1, 2] * z2 + P[1, 3] * z3 + P[1, 4] * z4
+        dst[2] = b[2] + P[2, 0] * z0 + P[2, 1] * z1 + P[2, 2] * z2 + P[2, 3] * z3 + P[2, 4] * z4
+        dst[3] = b[3] + P[3, 0] * z0 + P[3, 1] * z1 + P[3, 2] * z2 + P[3, 3] * z3 + P[3, 4] * z4
+        dst[4] = b[4] + P[4, 0] * z0 + P[4, 1] * z1 + P[4, 2] * z2 + P[4, 3] * z3 + P[4, 4] * z4
+
+
+@njit(cache=True, inline="always")
+def affine(g, z, d):
+    """g . z for a functional g whose forcing part is only its constant (ONE) entry."""
+    if d == 6:
+        return g[3] + g[0] * z[0] + g[1] * z[1] + g[2] * z[2]
+    return g[5] + g[0] * z[0] + g[1] * z[1] + g[2] * z[2] + g[3] * z[3] + g[4] * z[4]
+
+
+@njit(cache=True, inline="always")
+def copy_state(src, dst, d):
+    if d == 6:
+        dst[0], dst[1], dst[2] = src[0], src[1], src[2]
+    else:
+        dst[0], dst[1], dst[2], dst[3], dst[4] = src[0], src[1], src[2], src[3], src[4]
 
 
 @njit(cache=True)
@@ -277,8 +313,6 @@ def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
     """
     M, F, G, Phi, Bf, cos_tab, sin_tab = system
     h = 2.0 * math.pi / omega / n_steps
-    nq = d - 3
-    one = d - 3
     tunable = d == 8
     znew = ws_vec[0, :d]
     zs = ws_vec[1, :d]
@@ -298,19 +332,9 @@ def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
     c0, c1, c2, c3, c4 = integrand_rates(Z, mode, p, d, omega)
     for i in range(n_steps):
         # full exact step in the current joint state; the forcing part is tabulated
-        P = Phi[mode]
-        for r in range(nq):
-            acc_r = Bf[mode, i, r]
-            for j in range(nq):
-                acc_r += P[r, j] * Z[j]
-            znew[r] = acc_r
-        _set_phase(znew, d, i + 1, cos_tab, sin_tab)
-        g0 = G[mode, 0, one]
-        g1 = G[mode, 1, one]
-        for j in range(nq):
-            g0 += G[mode, 0, j] * znew[j]
-            g1 += G[mode, 1, j] * znew[j]
-        if g0 <= 0.0 and g1 <= 0.0:
+        advance(Phi[mode], Bf[mode, i], Z, znew, d)
+        if affine(G[mode, 0], znew, d) <= 0.0 and affine(G[mode, 1], znew, d) <= 0.0:
+            _set_phase(znew, d, i + 1, cos_tab, sin_tab)
             fb0, fb1, fb2, fb3, fb4 = integrand_values(znew, mode, p, d)
             e_in += 0.5 * h * (fa0 + fb0)
             e_visc += 0.5 * h * (fa1 + fb1)
@@ -329,8 +353,8 @@ def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
                 if not math.isnan(y_ext):
                     ymax = max(ymax, y_ext)
                     ymin = min(ymin, y_ext)
-            for j in range(d):
-                Z[j] = znew[j]
+            copy_state(znew, Z, d)
+            _set_phase(Z, d, i + 1, cos_tab, sin_tab)
             xmax = max(xmax, Z[X])
             xmin = min(xmin, Z[X])
             if tunable:

@@ -1,0 +1,1 @@
+"""tfd-fast benchmark suite: ``python -m benchmarks`` (or ``make bench``)."""

@@ -1,0 +1,110 @@
+"""Core engine: kernel steps per second per core, and time and periods per converged point on the
+paper's Fig. 4 and Fig. 11 grids, from rest and with continuation (issue 2, DESIGN section 5)."""
+import numpy as np
+
+import tfd_fast as tfd
+from tfd_fast._kernels import history
+
+from .common import stats, timings, write
+
+FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_gamma=0.1)
+FIG4_MU_N0 = (-0.2, 0.1, 0.5, 1.0, 2.0, 5.0)
+FIG4_OMEGA = np.round(np.arange(0.92, 1.0401, 0.01), 2)
+FIG11 = dict(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_gamma=0.01)
+FIG11_MU_N0 = (-0.2, 1.0, 2.0, 5.0, 10.0)
+FIG11_OMEGA = np.round(np.arange(0.6, 1.4001, 0.02), 2)
+
+# configurations that visit every joint state (stick, both slips and open) each period
+THROUGHPUT = {
+    "one_dof": (tfd.OneDof(**{**FIG4, "mu_n0": 0.1, "mu_gamma": 0.6}), 0.97),
+    "tunable": (tfd.Tunable(**{**FIG11, "mu_n0": 0.1, "mu_gamma": 0.6}), 0.9),
+}
+
+
+def throughput(periods, repeats):
+    out = {}
+    for name, (model, omega) in THROUGHPUT.items():
+        p, d = model.to_array(), (8 if name == "tunable" else 6)
+        n = 256
+        z = np.zeros(d)
+        z_out = np.zeros(d)
+        mode0 = 0 if model.mu_n0 > 0 else 3
+        history.free_run(p, d, omega, n, 2, z, mode0, z_out)   # compile / load the cache
+        t = timings(lambda: history.free_run(p, d, omega, n, periods, z, mode0, z_out), repeats)
+        transitions = history.free_run(p, d, omega, n, periods, z, mode0, z_out)
+        out[name] = {"steps": periods * n, "seconds": t,
+                     "steps_per_s": periods * n / t["median"],
+                     "transitions_per_period": transitions / periods}
+    return out
+
+
+def per_point(model_of, mu_n0s, omegas, repeats):
+    """Median time and periods per point from rest, and per point along up-sweeps."""
+    medians, periods, statuses = [], [], {}
+    for mu_n0 in mu_n0s:
+        model = model_of(mu_n0)
+        for w in omegas:
+            t = timings(lambda: tfd.steady_state(model, float(w)), repeats)
+            r = tfd.steady_state(model, float(w))
+            medians.append(t["median"])
+            periods.append(r.periods)
+            statuses[r.status] = statuses.get(r.status, 0) + 1
+    sweep_t, sweep_periods = [], []
+    for mu_n0 in mu_n0s:
+        model = model_of(mu_n0)
+        t = timings(lambda: tfd.sweep(model, omegas, "up"), repeats)
+        sweep_t.append(t["median"] / len(omegas))
+        sweep_periods += [r.periods for r in tfd.sweep(model, omegas, "up")]
+    return {"points": len(medians), "status_counts": statuses,
+            "from_rest": {"seconds_per_point": stats(medians),
+                          "periods_per_point": {"median": float(np.median(periods)),
+                                                "mean": float(np.mean(periods)),
+                                                "max": int(np.max(periods))}},
+            "continuation": {"seconds_per_point": stats(sweep_t),
+                             "periods_per_point": {"median": float(np.median(sweep_periods)),
+                                                   "mean": float(np.mean(sweep_periods)),
+                                                   "max": int(np.max(sweep_periods))}}}
+
+
+def run(quick=False):
+    repeats = 3 if quick else 7
+    result = {
+        "targets": {"one_dof_steps_per_s": 5e7, "tunable_steps_per_s": 3e7,
+                    "one_dof_seconds_per_point": 2e-4, "tunable_seconds_per_point": 5e-4},
+        "throughput": throughput(200 if quick else 4000, repeats),
+        "fig4_grid": per_point(lambda mu: tfd.OneDof(**FIG4, mu_n0=mu), FIG4_MU_N0,
+                               FIG4_OMEGA, repeats),
+        "fig11_grid": per_point(lambda mu: tfd.Tunable(**FIG11, mu_n0=mu), FIG11_MU_N0,
+                                FIG11_OMEGA[::4] if quick else FIG11_OMEGA, repeats),
+    }
+    return write("engine", result), result
+
+
+def summary(result):
+    t = result["throughput"]
+    f4, f11 = result["fig4_grid"], result["fig11_grid"]
+    tg = result["targets"]
+
+    def met(value, target, smaller_better=False):
+        ok = value <= target if smaller_better else value >= target
+        return "met" if ok else "not met"
+
+    lines = [
+        "| engine | measured | target (DESIGN 5) | |",
+        "|---|---|---|---|",
+        f"| one-DOF kernel, steps/s per core (all joint states) | {t['one_dof']['steps_per_s']:.3g} "
+        f"| {tg['one_dof_steps_per_s']:.0e} | {met(t['one_dof']['steps_per_s'], tg['one_dof_steps_per_s'])} |",
+        f"| tunable kernel, steps/s per core | {t['tunable']['steps_per_s']:.3g} "
+        f"| {tg['tunable_steps_per_s']:.0e} | {met(t['tunable']['steps_per_s'], tg['tunable_steps_per_s'])} |",
+    ]
+    for label, g, target in (("Fig. 4 grid (one-DOF)", f4, tg["one_dof_seconds_per_point"]),
+                             ("Fig. 11 grid (tunable)", f11, tg["tunable_seconds_per_point"])):
+        rest = g["from_rest"]["seconds_per_point"]["median"]
+        cont = g["continuation"]["seconds_per_point"]["median"]
+        lines.append(f"| {label}, median ms per converged point from rest "
+                     f"({g['points']} points, {g['from_rest']['periods_per_point']['median']:.0f} "
+                     f"periods) | {rest * 1e3:.3f} | {target * 1e3:.1f} | {met(rest, target, True)} |")
+        lines.append(f"| {label}, ms per point along an up-sweep "
+                     f"({g['continuation']['periods_per_point']['median']:.0f} periods) "
+                     f"| {cont * 1e3:.3f} | {target * 1e3:.1f} | {met(cont, target, True)} |")
+    return "\n".join(lines)

@@ -1,0 +1,32 @@
+"""The kernels are plain Python too: same numbers with NUMBA_DISABLE_JIT=1."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+import tfd_fast as tfd
+from conftest import one_dof
+
+SCRIPT = """
+import json, sys
+sys.path.insert(0, "tests")
+import tfd_fast as tfd
+from conftest import one_dof
+r = tfd.steady_state(one_dof(mu_n0=0.5, mu_gamma=0.1), 0.98, steps_per_period=16)
+print(json.dumps([r.status, r.amp, r.e_friction]))
+"""
+
+
+def test_kernels_run_without_jit():
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run([sys.executable, "-c", SCRIPT], env=env, cwd=root, capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    status, amp, e_friction = json.loads(out.stdout.strip().splitlines()[-1])
+    r = tfd.steady_state(one_dof(mu_n0=0.5, mu_gamma=0.1), 0.98, steps_per_period=16)
+    assert status == r.status == "ok"
+    assert amp == pytest.approx(r.amp, rel=1e-9)
+    assert e_friction == pytest.approx(r.e_friction, rel=1e-9)
