@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: test test-slow bench clean
+.PHONY: test test-slow bench clean clean-cache
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -22,5 +22,9 @@ test-slow: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m benchmarks
 
-clean:
+# numba's cache does not see edits to a kernel's callees in other files
+clean-cache:
+	find tfd_fast -name '*.nbi' -o -name '*.nbc' | xargs rm -f
+
+clean: clean-cache
 	rm -rf $(VENV) results .pytest_cache

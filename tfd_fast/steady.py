@@ -123,7 +123,8 @@ def steady_state(model, omega, *, init=None, **solver) -> SteadyState:
 
     From rest (init=None) or from the final state of a previous result (continuation). Solver
     settings: steps_per_period (minimum; raised where the model is stiff), tol (period-map
-    residual, scaled by the amplitude), max_periods, warmup (plain periods before Newton).
+    residual, scaled by the amplitude), max_periods, warmup (plain periods before Newton when
+    starting from rest).
     """
     p, d = _check_model(model)
     omega = _check_omega(omega)
@@ -131,8 +132,10 @@ def steady_state(model, omega, *, init=None, **solver) -> SteadyState:
     z0, mode0 = _seed(model, d, init)
     out = np.zeros(_shooting.N_RESULT)
     z_out = np.zeros(d)
+    # a seed from a neighbouring steady state is already on the branch: no plain warm-up
+    warmup = s["warmup"] if init is None else 0
     _shooting.steady_state(p, d, omega, s["steps_per_period"], s["tol"], s["max_periods"],
-                           s["warmup"], z0, mode0, out, z_out)
+                           warmup, z0, mode0, out, z_out)
     return _result(omega, out, z_out, d)
 
 

@@ -330,10 +330,12 @@ def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
     fa0, fa1, fa2, fa3, fa4 = integrand_values(Z, mode, p, d)
     # end correction of the current smooth stretch: + h^2/12 (f'(start) - f'(end))
     c0, c1, c2, c3, c4 = integrand_rates(Z, mode, p, d, omega)
+    # the current joint state's step, forcing table and leave conditions
+    P, Bm, g_out0, g_out1 = Phi[mode], Bf[mode], G[mode, 0], G[mode, 1]
     for i in range(n_steps):
         # full exact step in the current joint state; the forcing part is tabulated
-        advance(Phi[mode], Bf[mode, i], Z, znew, d)
-        if affine(G[mode, 0], znew, d) <= 0.0 and affine(G[mode, 1], znew, d) <= 0.0:
+        advance(P, Bm[i], Z, znew, d)
+        if affine(g_out0, znew, d) <= 0.0 and affine(g_out1, znew, d) <= 0.0:
             _set_phase(znew, d, i + 1, cos_tab, sin_tab)
             fb0, fb1, fb2, fb3, fb4 = integrand_values(znew, mode, p, d)
             e_in += 0.5 * h * (fa0 + fb0)
@@ -421,6 +423,7 @@ def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
                 break
         # back on the grid, where the forcing phase is known exactly
         _set_phase(Z, d, i + 1, cos_tab, sin_tab)
+        P, Bm, g_out0, g_out1 = Phi[mode], Bf[mode], G[mode, 0], G[mode, 1]
         fa0, fa1, fa2, fa3, fa4 = integrand_values(Z, mode, p, d)
         c0, c1, c2, c3, c4 = integrand_rates(Z, mode, p, d, omega)
         if record:
