@@ -25,19 +25,38 @@ Joint states and transitions:
 * OPEN     : fn = 0, s = u.  -> SLIP_POS (u' > 0) / SLIP_NEG (u' <= 0) when L
   becomes positive again.
 
-Within every joint state the equations are linear with harmonic forcing, so
-each state is integrated with ``scipy.integrate.solve_ivp`` (DOP853, tight
-tolerances) and every transition is located exactly by a terminal event,
-after which the integration restarts in the new state.  Event directions are
-chosen so that the event that just fired (which sits at zero at the start of
-the new segment) cannot re-trigger.
+Within every joint state the equations are linear with harmonic forcing and
+smooth, so each state is integrated with scipy's DOP853 (rtol 1e-12, atol
+0.1 rtol times the response scale of each component), stepped one accepted
+step at a time.  Every transition function (linear in the state) is checked
+on each step's dense interpolant, including a grazing check (the function
+rises through zero and falls back within one step, detected from a sign change
+of its derivative), and the first crossing is located with brentq; the
+integration then restarts in the new state.  At the start of a new segment the
+function of the event that just fired sits at zero; it may only fire again
+after it has gone negative (see ``_first_upcrossing``).  All transitions keep
+fn continuous.
 
-The steady state is obtained by a short warm-up from rest followed by a Newton
-solve of the fixed point of the period map on the continuous state, on a
-Poincare section placed in the middle of the longest joint-state segment of
-the last warm-up period (so that the section is far from any transition).
-One more period is then integrated from the phase-0 point of the converged
-orbit, and all outputs are taken from that period.
+Why not ``solve_ivp(events=...)``: it only compares signs at step ends, so a
+short slip phase inside one step (e.g. the 0.3 % of a period SLIP_NEG phase of
+the tunable self-check case, steps ~2.5 % of a period) is silently missed and
+the steady state comes out wrong (the period iteration does not even settle).
+
+The steady state is obtained by a warm-up from rest followed by a damped
+Newton solve (forward-difference Jacobian, scipy.optimize.root as a second
+try, plain period-by-period integration as the last fallback) of the fixed
+point of the period map on the continuous state, on a Poincare section placed
+in the middle of the longest joint-state segment of the last warm-up period
+(so that the section is far from any transition).  If the joint sticks at the
+section, the slip s is one of the unknowns; if it slips or is open there, s
+follows from u.  If the joint never leaves STICK during the period, s is a
+neutral direction: it is kept at its warm-up value, and the warm-up is
+continued until the decaying transient can no longer reach the friction
+limit, so that the offset equals the limit of the time integration from rest.
+The Floquet multipliers of the orbit found are checked (< 1).  One more period
+is then integrated from the phase-0 point of the converged orbit, with the
+energies and harmonic integrals as extra ODE components and the extrema of x
+and y located as roots of x' and y'; all outputs come from that period.
 
 Model is "tunable" iff ``'md' in params``.  The continuous state vector is
 ``z = (x, x', s)`` for one_dof and ``z = (x, x', y, y', s)`` for tunable.
@@ -50,8 +69,8 @@ import math
 import time
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import root
+from scipy.integrate import DOP853
+from scipy.optimize import brentq, root
 
 __all__ = [
     "STICK",
@@ -75,8 +94,9 @@ class _Model:
     """Piecewise-linear ODE model: dz/dt = A[state] z + b0[state] + b1 cos(omega t)."""
 
     def __init__(self, params: dict, omega: float, rtol: float):
-        p = {k: float(v) for k, v in params.items()}
         self.tunable = "md" in params
+        keys = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma") + (("md", "kd1") if self.tunable else ())
+        p = {k: float(params[k]) for k in keys}
         self.m, self.c, self.k, self.f0 = p["m"], p["c"], p["k"], p["f0"]
         self.kd, self.mu_n0, self.mu_g = p["kd"], p["mu_n0"], p["mu_gamma"]
         if self.tunable:
@@ -184,14 +204,20 @@ class _Model:
     def set_scale(self, scale: np.ndarray) -> None:
         """Set the per-component response scale used for atol and Newton scaling."""
         self.scale = np.asarray(scale, dtype=float).copy()
-        X = max(self.scale[0], self.scale[self.i_s], self.scale[self.iy] if self.tunable else 0.0)
-        E = max(abs(self.f0) * X * math.pi, 1e-300)
+        sc, T = self.scale, self.T
+        umax = sc[self.i_s]
+        vu = self.omega * umax
+        lmax = abs(self.mu_n0) + abs(self.mu_g) * self.kd * umax
         qs = np.empty(_NQ)
-        qs[_Q_EIN] = qs[_Q_EVIS] = qs[_Q_EFRIC] = E
-        qs[_Q_XCOS] = qs[_Q_XSIN] = X * self.T
+        # scale of each quadrature: max |integrand| times the period
+        qs[_Q_EIN] = abs(self.f0) * sc[1] * T
+        qs[_Q_EVIS] = self.c * sc[1] ** 2 * T
+        qs[_Q_EFRIC] = lmax * vu * T
+        qs[_Q_XCOS] = qs[_Q_XSIN] = sc[0] * T
+        qs = np.maximum(qs, 1e-300)
         self.qscale = qs
         self.atol = 0.1 * self.rtol * self.scale
-        self.atol_q = np.concatenate([self.atol, 0.1 * self.rtol * qs])
+        self.atol_q = np.concatenate([self.atol, 0.01 * self.rtol * qs])
 
     # ------------------------------------------------------------ joint helpers
     def limit(self, z) -> float:
@@ -269,26 +295,14 @@ class _Model:
 
         return fq
 
-    @staticmethod
-    def _lin_event(gvec, g0, direction, terminal, n):
-        def ev(t, z):
-            return float(gvec @ z[:n]) + g0
-
-        ev.terminal = terminal
-        ev.direction = direction
-        return ev
-
-    @staticmethod
-    def _comp_event(i):
-        def ev(t, z):
-            return z[i]
-
-        ev.terminal = False
-        ev.direction = 0.0
-        return ev
-
     def run(self, z, st, t0, t1, *, quad=False, extrema=False, dense=False, max_switches=100000):
         """Integrate from (t0, z, st) to t1 across joint transitions.
+
+        Each joint state is integrated step by step with scipy's DOP853; after
+        every accepted step the transition functions are checked on the step's
+        dense interpolant, including a check for a grazing crossing (the
+        function rises through zero and falls back within one step), and the
+        first crossing is located with brentq.
 
         Returns a dict with z (end state, with quadratures appended when quad),
         state (end joint state), segments [(ta, tb, state, sol_or_None)], and
@@ -299,51 +313,64 @@ class _Model:
         if quad and z.size == n:
             z = np.concatenate([z, np.zeros(_NQ)])
         atol = self.atol_q if quad else self.atol
-        max_step = self.T / 32.0
+        max_step = self.T / 16.0
         segs = []
-        xs, ys = [z[0]], [z[self.iy]] if self.tunable else [0.0]
+        xs = [z[0]]
+        ys = [z[self.iy]] if self.tunable else [0.0]
+        ext_idx = ([self.iv, self.iw] if self.tunable else [self.iv]) if extrema else []
         t = float(t0)
         stall = 0
         nsw = 0
         tiny = 1e-13 * self.T
         while t1 - t > tiny:
-            trans = self.transitions[st]
-            events = [self._lin_event(g, g0, d, True, n) for (g, g0, d, _) in trans]
-            k_ext = len(events)
-            if extrema:
-                events.append(self._comp_event(self.iv))
-                if self.tunable:
-                    events.append(self._comp_event(self.iw))
-            sol = solve_ivp(
-                self._rhs(st, quad),
-                (t, t1),
-                z,
-                method="DOP853",
-                rtol=self.rtol,
-                atol=atol,
-                events=events if events else None,
-                dense_output=dense,
-                max_step=max_step,
-            )
-            if not sol.success:
-                raise RuntimeError(f"solve_ivp failed: {sol.message}")
-            tb = float(sol.t[-1])
-            zb = np.array(sol.y[:, -1])
-            if extrema:
-                for ye in sol.y_events[k_ext]:
-                    xs.append(ye[0])
-                if self.tunable:
-                    for ye in sol.y_events[k_ext + 1]:
-                        ys.append(ye[self.iy])
-                xs.append(zb[0])
-                if self.tunable:
-                    ys.append(zb[self.iy])
-            segs.append((t, tb, st, sol.sol if dense else None))
-            if sol.status == 1:
-                fired = [j for j in range(k_ext) if len(sol.t_events[j]) > 0]
-                if len(fired) != 1:
-                    raise RuntimeError("ambiguous terminal event")
-                new = trans[fired[0]][3]
+            fun = self._rhs(st, quad)
+            # h = hv.z + h0 < 0 inside the state; the transition fires when h reaches 0
+            H = [(d * g, d * g0, new) for (g, g0, d, new) in self.transitions[st]]
+            htol = [1e-9 * (float(np.abs(hv) @ self.scale) + abs(h0)) for hv, h0, _ in H]
+            solver = DOP853(fun, t, z, t1, rtol=self.rtol, atol=atol, max_step=max_step)
+            pieces = []
+            ta, za, fa = t, z, fun(t, z)
+            first = True
+            fired = None
+            while solver.status == "running":
+                solver.step()
+                if solver.status == "failed":
+                    raise RuntimeError(f"DOP853 failed at t={solver.t!r}")
+                tb, zb, fb = solver.t, solver.y, solver.f
+                sol = _LazyDense(solver)
+                best = None
+                for j, (hv, h0, _) in enumerate(H):
+                    te = _first_upcrossing(sol, fun, hv, h0, n, ta, tb, za, zb, fa, fb,
+                                           first, htol[j])
+                    if te is not None and (best is None or te < best[0]):
+                        best = (te, j)
+                if best is None:
+                    tc, zc, fc = tb, zb, fb
+                else:
+                    tc = best[0]
+                    zc = np.array(sol(tc)) if tc > ta else za
+                    fc = fun(tc, zc)
+                for i in ext_idx:
+                    for tr in _component_roots(sol, fun, i, ta, tc, za, zc, fa, fc):
+                        zr = sol(tr)
+                        xs.append(zr[0])
+                        if self.tunable:
+                            ys.append(zr[2])
+                if dense:
+                    pieces.append((ta, tc, sol.get()))
+                if best is not None:
+                    fired = best[1]
+                    zb, tb = np.array(zc), tc
+                    break
+                ta, za, fa = tb, np.array(zb), np.array(fb)
+                first = False
+            zb = np.array(zb)
+            xs.append(zb[0])
+            if self.tunable:
+                ys.append(zb[2])
+            segs.append((t, tb, st, _Piecewise(pieces) if dense else None))
+            if fired is not None:
+                new = H[fired][2]
                 if new is None:
                     new = SLIP_POS if float(self.eup @ zb[:n]) > 0.0 else SLIP_NEG
                 # s: keep the value implied by the state being left when sticking,
@@ -364,6 +391,124 @@ class _Model:
         return out
 
 
+_BRENT_RTOL = 4.0 * np.finfo(float).eps
+
+
+class _LazyDense:
+    """Dense output of the solver's last step, built on first use."""
+
+    def __init__(self, solver):
+        self.solver = solver
+        self.sol = None
+
+    def get(self):
+        if self.sol is None:
+            self.sol = self.solver.dense_output()
+        return self.sol
+
+    def __call__(self, t):
+        return self.get()(t)
+
+
+class _Piecewise:
+    """Concatenation of step interpolants [(ta, tb, interp)] of one segment."""
+
+    def __init__(self, pieces):
+        self.pieces = pieces
+        self.tb = np.array([p[1] for p in pieces])
+
+    def __call__(self, t):
+        k = int(np.searchsorted(self.tb, t))
+        k = min(k, len(self.pieces) - 1)
+        return self.pieces[k][2](t)
+
+
+def _brentq(f, a, b):
+    """Root of f in [a, b]; without a sign change (rounding) the endpoint nearer zero."""
+    fa, fb = f(a), f(b)
+    if fa == 0.0:
+        return a
+    if fb == 0.0:
+        return b
+    if (fa > 0.0) == (fb > 0.0):
+        return a if abs(fa) <= abs(fb) else b
+    return brentq(f, a, b, xtol=1e-16 * max(1.0, abs(a), abs(b)), rtol=_BRENT_RTOL, maxiter=200)
+
+
+def _first_upcrossing(sol, fun, hv, h0, n, ta, tb, za, zb, fa, fb, first, htol):
+    """First t in (ta, tb] where h = hv.z + h0 rises through 0, or None.
+
+    At most one extremum of h per step is assumed (steps are << period).  On the
+    first step of a segment h may start on the surface (h(ta) ~ 0, the event that
+    just fired on the other side); it may then only fire after h has gone
+    negative, which is decided by sampling the step.
+    """
+    ha = float(hv @ za[:n]) + h0
+    hb = float(hv @ zb[:n]) + h0
+
+    def h(t):
+        return float(hv @ sol(t)[:n]) + h0
+
+    if first and ha >= -htol:
+        if hb < 0.0:
+            return None
+        ts = np.linspace(ta, tb, 33)[1:-1]
+        hs = np.array([h(t) for t in ts])
+        if not np.any(hs < 0.0):
+            # crossing just after ta, or (ha >= 0) the state is violated right away
+            return _brentq(h, ta, ts[0]) if ha < 0.0 else ta
+        k = int(np.argmin(hs))
+        tl = ts[k]
+        for kk in range(k + 1, ts.size):
+            if hs[kk] >= 0.0:
+                return _brentq(h, tl, ts[kk])
+            tl = ts[kk]
+        return _brentq(h, tl, tb)
+    if hb >= 0.0 and ha < 0.0:
+        da = float(hv @ fa[:n])
+        db = float(hv @ fb[:n])
+        if da < 0.0 < db:  # a minimum first, then up through zero
+            tm = _brentq(lambda t: float(hv @ fun(t, sol(t))[:n]), ta, tb)
+            return _brentq(h, tm, tb) if h(tm) < 0.0 else _brentq(h, ta, tb)
+        if da > 0.0 > db:  # rises through zero before the maximum
+            tm = _brentq(lambda t: float(hv @ fun(t, sol(t))[:n]), ta, tb)
+            if h(tm) >= 0.0:
+                return _brentq(h, ta, tm)
+        return _brentq(h, ta, tb)
+    if hb < 0.0 and ha < 0.0:
+        da = float(hv @ fa[:n])
+        db = float(hv @ fb[:n])
+        if da > 0.0 > db:  # grazing check: a maximum inside the step
+            tm = _brentq(lambda t: float(hv @ fun(t, sol(t))[:n]), ta, tb)
+            if h(tm) >= 0.0:
+                return _brentq(h, ta, tm)
+        return None
+    if ha >= 0.0:
+        return ta
+    return None
+
+
+def _component_roots(sol, fun, i, ta, tc, za, zc, fa, fc):
+    """Roots of z_i in [ta, tc] (extrema of x and y); up to two per step."""
+    if tc <= ta:
+        return []
+    pa, pc = za[i], zc[i]
+
+    def p(t):
+        return sol(t)[i]
+
+    roots = [ta] if pa == 0.0 else []
+    if pa * pc < 0.0:
+        roots.append(_brentq(p, ta, tc))
+    elif pa * pc > 0.0 and fa[i] * fc[i] < 0.0:
+        # an extremum of z_i inside the step: z_i may dip through zero and back
+        tm = _brentq(lambda t: fun(t, sol(t))[i], ta, tc)
+        if p(tm) * pa <= 0.0:
+            roots.append(_brentq(p, ta, tm))
+            roots.append(_brentq(p, tm, tc))
+    return roots
+
+
 def _rest(model: _Model):
     z = np.zeros(model.n)
     st = STICK if model.mu_n0 > 0.0 else OPEN
@@ -373,21 +518,21 @@ def _rest(model: _Model):
 def _scale_from_period(model: _Model, z, st) -> np.ndarray:
     """Response scales (max |component|) from one densely sampled period."""
     r = model.run(z, st, 0.0, model.T, dense=True)
-    zs = []
+    cols = []
     for ta, tb, _, sol in r["segments"]:
         if tb > ta:
-            zs.append(sol(np.linspace(ta, tb, 17)))
-    Z = np.abs(np.concatenate(zs, axis=1)).max(axis=1)
-    n = model.n
+            cols.extend(sol(t) for t in np.linspace(ta, tb, 17))
+    Zs = np.array(cols).T
+    Z = np.abs(Zs).max(axis=1)
     if model.tunable:
         D = max(Z[0], Z[2])
         Vel = max(Z[1], Z[3])
-        umax = float(np.abs(np.concatenate(zs, axis=1)[0] - np.concatenate(zs, axis=1)[2]).max())
+        umax = float(np.abs(Zs[0] - Zs[2]).max())
     else:
         D, Vel, umax = Z[0], Z[1], Z[0]
     if not D > 0.0:
         return model.scale
-    sc = np.empty(n)
+    sc = np.empty(model.n)
     sc[0] = max(Z[0], 1e-6 * D)
     sc[1] = max(Z[1], 1e-6 * Vel, 1e-6 * model.omega * D)
     if model.tunable:
@@ -474,13 +619,19 @@ def _scipy_root(sec: _Section, xi0):
     return res.x, nF, nF < 1e-9
 
 
-def _plain(model: _Model, z, st, max_periods=20000, tol=1e-12):
-    """Plain integration, period by period from phase 0, until z(T) == z(0)."""
+def _plain(model: _Model, z, st, max_periods=20000, tol=5e-11, n_quiet=5):
+    """Plain integration, period by period from phase 0, until z(T) == z(0).
+
+    Converged when the scaled change over one period stays below tol for
+    n_quiet consecutive periods (the per-period integration noise is ~1e-12).
+    """
+    quiet = 0
     for p in range(max_periods):
         r = model.run(z, st, 0.0, model.T)
         d = float(np.max(np.abs((r["z"] - z) / model.scale)))
         z, st = r["z"], r["state"]
-        if d < tol:
+        quiet = quiet + 1 if d < tol else 0
+        if quiet >= n_quiet:
             return z, st, p + 1, True
     return z, st, max_periods, False
 
@@ -497,7 +648,7 @@ def _period_outputs(model: _Model, z0, st0) -> dict:
     t_stick = sum(tb - ta for ta, tb, st, _ in r["segments"] if st == STICK)
     zT = zq[:n].copy()
     out = {
-        "amp": 0.5 * (xs.max() - xs.min()),
+        "amp": 0.5 * (xs.max() - xs.min()),  # (cast to float below)
         "offset": 0.5 * (xs.max() + xs.min()),
         "amp_h1": math.hypot(a, b),
         "phase": math.atan2(b, a),
@@ -510,7 +661,94 @@ def _period_outputs(model: _Model, z0, st0) -> dict:
         "residual": float(np.max(np.abs((zT - np.asarray(z0)) / model.scale))),
         "n_switches": len(r["segments"]) - 1,
     }
-    return out
+    return {k: (v if isinstance(v, int) else float(v)) for k, v in out.items()}
+
+
+def _choose_section(model: _Model, z, st, segs):
+    """Poincare section in the middle of the longest joint-state segment of a period.
+
+    z, st: state at the end of that period (phase 0).  Returns (t_s, state, mode, z_s):
+    mode 'full' (STICK at the section, the joint slips elsewhere: (x, x', [y, y'], s)),
+    'fixed_s' (the joint never leaves STICK: s is neutral and kept fixed) or
+    'derived' (slip/open at the section: s follows from u).
+    """
+    lengths = [tb - ta for ta, tb, _, _ in segs]
+    j = int(np.argmax(lengths))
+    ta, tb, st_sec, _ = segs[j]
+    pure = all(s_ == st_sec for _, _, s_, _ in segs)
+    if pure:
+        t_s, z_s, st_s = 0.0, z, st
+    else:
+        t_s = 0.5 * (ta + tb)
+        rr = model.run(z, st, 0.0, t_s)
+        z_s, st_s = rr["z"], rr["state"]
+    if st_s == STICK:
+        mode = "fixed_s" if pure else "full"
+    else:
+        mode = "derived"
+    return t_s, st_s, mode, z_s
+
+
+def _solve_section(model: _Model, t_s, st_s, mode, z_s):
+    """Fixed point of the period map on a section: Newton, then scipy.optimize.root."""
+    sec = _Section(model, t_s, st_s, mode, z_s)
+    xi, ok, method = sec.xi_of(z_s), False, "newton"
+    try:
+        xi, nF, ok = _newton(sec, xi)
+        if not ok:
+            method = "scipy-root"
+            xi, nF, ok = _scipy_root(sec, xi)
+    except (RuntimeError, ValueError, np.linalg.LinAlgError):
+        ok = False
+    return sec, xi, ok, method
+
+
+def _stick_margin(model: _Model, z0) -> float:
+    """min over one period of L(u) - |fn| along the all-stick orbit from z0 (phase 0);
+    -inf if the orbit leaves STICK."""
+    r = model.run(z0, STICK, 0.0, model.T, dense=True)
+    if len(r["segments"]) != 1 or r["state"] != STICK:
+        return -math.inf
+    sol = r["segments"][0][3]
+    Z = np.array([sol(t) for t in np.linspace(0.0, model.T, 257)]).T
+    u = model.eu @ Z
+    fn = model.fa[STICK] @ Z
+    return float(np.min(model.mu_n0 + model.mu_g * model.kd * u - np.abs(fn)))
+
+
+def _march_stuck(model: _Model, z, st, zstar, margin, max_periods=5000):
+    """Plain periods from (z, st) at phase 0 towards the all-stick orbit zstar.
+
+    Returns (settled, z, st, segs): settled once the distance to zstar is too
+    small for the joint force to reach the friction limit again (then s can no
+    longer change); otherwise (a slip occurred) the state after the slipping
+    stretch and the segments of its last period, for a new section choice.
+    """
+    n, w = model.n, model.omega
+    # lowest free frequency of the stuck system (displacement amplitude ~ velocity / w_lo)
+    K = np.diag([model.k + model.kd]) if not model.tunable else np.array(
+        [[model.k + model.kd, -model.kd], [-model.kd, model.kd + model.kd1]])
+    Mm = np.diag([model.m] if not model.tunable else [model.m, model.md])
+    w_lo = min(w, float(np.sqrt(np.min(np.linalg.eigvals(np.linalg.solve(Mm, K)).real))))
+    dis = [0, 2] if model.tunable else [0]
+    vel = [1, 3] if model.tunable else [1]
+    slipping = 0
+    segs = None
+    for _ in range(max_periods):
+        if slipping == 0 and margin > 0.0:
+            dz = np.asarray(z[:n]) - np.asarray(zstar[:n])
+            d = float(np.sum(np.abs(dz[dis])) + np.sum(np.abs(dz[vel])) / w_lo)
+            if 4.0 * model.kd * d < margin:
+                return True, z, st, segs
+        r = model.run(z, st, 0.0, model.T)
+        z, st, segs = r["z"], r["state"], r["segments"]
+        if len(segs) > 1 or st != STICK:
+            slipping += 1
+            if slipping > 20:
+                return False, z, st, segs
+        elif slipping:
+            return False, z, st, segs
+    return False, z, st, segs
 
 
 def reference_steady_state(params: dict, omega: float, *, warmup_periods: int = 30,
@@ -536,7 +774,9 @@ def reference_steady_state(params: dict, omega: float, *, warmup_periods: int = 
       residual               max_i |z_i(T) - z_i(0)| / scale_i of the final period
       z0                     steady state at phase 0: [x, x', s] or [x, x', y, y', s]
       joint_state0           joint state at phase 0 ('stick', 'slip_pos', 'slip_neg', 'open')
-      method                 'newton', 'scipy-root' or 'plain'
+      method                 'newton', 'scipy-root' or 'plain' (fallback: plain integration)
+      max_multiplier         largest |Floquet multiplier| of the Newton orbit (nan for 'plain';
+                             the neutral s direction of an all-stick orbit is excluded)
       n_switches             number of joint transitions in the period
       seconds                wall time of this call
     """
@@ -553,43 +793,31 @@ def reference_steady_state(params: dict, omega: float, *, warmup_periods: int = 
     segs = r["segments"]
     z, st = r["z"], r["state"]
 
-    # Poincare section in the middle of the longest segment of the last period
-    lengths = [tb - ta for ta, tb, _, _ in segs]
-    j = int(np.argmax(lengths))
-    ta, tb, st_sec, _ = segs[j]
-    pure = all(s_ == st_sec for _, _, s_, _ in segs)
-    if pure:
-        t_s = 0.0
-        z_s, st_s = z, st
-    else:
-        t_s = 0.5 * (ta + tb)
-        rr = model.run(z, st, 0.0, t_s)
-        z_s, st_s = rr["z"], rr["state"]
-    if st_s == STICK:
-        mode = "fixed_s" if pure else "full"
-    else:
-        mode = "derived"
-
-    method = None
-    xi = None
-    for attempt in range(2):
-        sec = _Section(model, t_s, st_s, mode, z_s)
-        try:
-            xi, nF, ok = _newton(sec, sec.xi_of(z_s))
-            method = "newton"
-            if not ok:
-                xi, nF, ok = _scipy_root(sec, xi)
-                method = "scipy-root"
-        except (RuntimeError, np.linalg.LinAlgError):
-            ok = False
+    method, sec, xi, ok, mult = None, None, None, False, math.nan
+    for _outer in range(10):
+        t_s, st_s, mode, z_s = _choose_section(model, z, st, segs)
+        sec, xi, ok, method = _solve_section(model, t_s, st_s, mode, z_s)
         if ok and mode == "fixed_s":
-            # check the neutral direction: with s fixed the orbit must really stay stuck
-            zc, stc = sec.to_z(xi)
-            rr = model.run(zc, stc, t_s, t_s + T)
-            if abs(rr["z"][model.i_s] - zc[model.i_s]) > 1e-10 * model.scale[model.i_s]:
-                mode, z_s, st_s = "full", zc, stc
+            # all-stick orbit: s is neutral and stays at its warm-up value, unless the
+            # decaying transient still makes the joint slip; march on from the warm-up
+            # state until the transient can no longer reach the friction limit
+            zstar = sec.to_z(xi)[0]
+            margin = _stick_margin(model, zstar)
+            settled, z, st, segs = _march_stuck(model, z, st, zstar, margin)
+            if not settled:
+                ok = False
                 continue
         break
+
+    if ok:
+        # Floquet multipliers of the orbit found: it must be the attracting one
+        try:
+            J = sec.jac(xi)
+            mult = float(np.max(np.abs(np.linalg.eigvals(J + np.eye(J.shape[0])))))
+        except (RuntimeError, ValueError, np.linalg.LinAlgError):
+            mult = math.nan
+        if not mult < 1.0 + 1e-4:  # (undamped open tuner: multiplier 1)
+            ok = False
 
     if ok:
         z_s, st_s = sec.to_z(xi)
@@ -605,6 +833,7 @@ def reference_steady_state(params: dict, omega: float, *, warmup_periods: int = 
     out["z0"] = [float(v) for v in z0]
     out["joint_state0"] = STATE_NAMES[st0]
     out["method"] = method
+    out["max_multiplier"] = mult
     out["seconds"] = time.perf_counter() - t_start
     return out
 
@@ -642,5 +871,5 @@ def reference_time_history(params: dict, omega: float, periods: float, *,
         x[i] = zi[0]
         if model.tunable:
             y[i] = zi[2]
-        fn[i] = model.fn(zi, s_) if s_ != OPEN else 0.0
+        fn[i] = model.fn(zi, s_)
     return t, x, y, fn

@@ -1,15 +1,136 @@
-"""The ``tfd`` command."""
+"""The ``tfd`` command: run a study, summarise a table.
+
+    tfd run STUDY.yaml [--out DIR] [--jobs N] [--backend loky|dask] [--scheduler ADDRESS] [--fresh]
+    tfd show TABLE.parquet
+    tfd --version
+
+Bad input stops before any work with one line on stderr and exit status 2.
+"""
 import argparse
+import os
 import sys
 
 from . import __version__
 
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        print(f"tfd: error: {message}", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
+
+
+def _parser():
+    p = _Parser(prog="tfd", description="Steady-state friction-damper studies (tfd-fast).")
+    p.add_argument("--version", action="version", version=f"tfd-fast {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    r = sub.add_parser("run", help="run a YAML study into <out>/<study>.parquet")
+    r.add_argument("study", help="the study file (YAML)")
+    r.add_argument("--out", default="results", help="output folder (default: results/)")
+    r.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
+    r.add_argument("--backend", choices=["loky", "dask"], default="loky")
+    r.add_argument("--scheduler", default=None,
+                   help="Dask scheduler address, tcp://HOST:PORT (with --backend dask)")
+    r.add_argument("--fresh", action="store_true",
+                   help="discard an existing table of this study instead of resuming it")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    s = sub.add_parser("show", help="print a short summary of a result table")
+    s.add_argument("table")
+    return p
+
+
+def _fail(message):
+    print(f"tfd: error: {message}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def _run(args):
+    from .runner import RunError, run
+    from .study import StudyError, load
+    try:
+        study = load(args.study)
+    except StudyError as e:
+        return _fail(str(e))
+    if args.jobs is not None and args.jobs < 1:
+        return _fail(f"--jobs must be >= 1, got {args.jobs}")
+    if args.scheduler and args.backend != "dask":
+        return _fail("--scheduler needs --backend dask")
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+        bar = tqdm(total=study.n_points, unit="pt", file=sys.stderr, desc=study.name,
+                   mininterval=0.5, dynamic_ncols=True)
+
+    def progress(done, total):
+        if bar is not None:
+            bar.n = done
+            bar.refresh()
+
+    try:
+        summary = run(study, args.out, jobs=args.jobs, backend=args.backend,
+                      scheduler=args.scheduler, fresh=args.fresh, progress=progress)
+    except RunError as e:
+        if bar is not None:
+            bar.close()
+        return _fail(str(e))
+    except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()
+        print("tfd: interrupted; finished chunks are kept: run the same command to resume",
+              file=sys.stderr)
+        return 130
+    if bar is not None:
+        bar.close()
+    reused = f", {summary.chunks_reused} chunks reused" if summary.chunks_reused else ""
+    print(f"tfd: {study.name}: {summary.points} points, {summary.not_converged} not converged, "
+          f"{summary.seconds:.1f} s{reused} -> {summary.table}", file=sys.stderr)
+    return 0
+
+
+def _show(args):
+    import json
+
+    import pandas as pd
+    import pyarrow.parquet as pq
+    path = args.table
+    if not os.path.exists(path):
+        return _fail(f"{path}: no such table")
+    try:
+        df = pd.read_parquet(path)
+        first = path if os.path.isfile(path) else next(
+            os.path.join(d, f) for d, _, fs in sorted(os.walk(path)) for f in sorted(fs)
+            if f.endswith(".parquet"))
+        meta = pq.read_schema(first).metadata or {}
+    except (OSError, ValueError, StopIteration) as e:
+        return _fail(f"{path}: not a readable Parquet table ({e})")
+    info = json.loads(meta.get(b"tfd_fast", b"{}"))
+    print(f"table  {path}: {len(df)} rows")
+    if info:
+        v = info.get("versions", {})
+        print(f"study  {info.get('study')} ({info.get('model')}), methods "
+              f"{', '.join(info.get('methods', []))}, sweeps {', '.join(info.get('sweeps', []))}; "
+              f"tfd-fast {v.get('tfd_fast')}, numba {v.get('numba')}, numpy {v.get('numpy')}")
+    if "status" in df:
+        counts = ", ".join(f"{k} {n}" for k, n in df["status"].value_counts().items())
+        print(f"status {counts}")
+    for col in ("omega", "mu_n0", "mu_gamma", "md", "kd1", "amp", "amp_tuner"):
+        if col in df and df[col].notna().any():
+            vals = df[col].dropna()
+            print(f"{col:<9} {vals.min():.6g} .. {vals.max():.6g} ({vals.nunique()} values)")
+    if "amp" in df and len(df):
+        row = df.loc[df["amp"].idxmax()]
+        print(f"peak   amp {row['amp']:.6g} at omega {row['omega']:.6g}"
+              + (f", mu_n0 {row['mu_n0']:.6g}" if "mu_n0" in row else ""))
+    return 0
+
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="tfd", description=__doc__)
-    parser.add_argument("--version", action="version", version=f"tfd-fast {__version__}")
-    parser.parse_args(argv)
-    return 0
+    args = _parser().parse_args(argv)
+    if args.command == "run":
+        return _run(args)
+    return _show(args)
 
 
 if __name__ == "__main__":

@@ -161,6 +161,44 @@ def joint_force(Z, mode, p, d):
     return sign * (p[P_MU_N0] + mu_gamma * kd * u), sign * mu_gamma * kd * udot
 
 
+@njit(cache=True)
+def first_crossing(a, n_terms, dt, g_end, d_buf):
+    """Earliest tau in (0, dt] where the polynomial g(tau) = sum a[n] tau^n, inside (<= 0) at
+    0, crosses to > 0; inf if it does not. Catches a crossing and return within the interval
+    (a graze: g' > 0 at 0 and < 0 at dt, and g > 0 at its maximum)."""
+    if g_end > 0.0:
+        return poly_root(a, n_terms, dt)
+    if n_terms < 2 or a[1] <= 0.0:
+        return math.inf
+    slope_end = 0.0
+    size = 0.0
+    for n in range(n_terms - 1, 0, -1):
+        slope_end = slope_end * dt + n * a[n]
+    for n in range(n_terms):
+        size += abs(a[n]) * dt**n
+    if slope_end >= 0.0:
+        return math.inf
+    for n in range(n_terms - 1):
+        d_buf[n] = -(n + 1) * a[n + 1]
+    t_max = poly_root(d_buf, n_terms - 1, dt)
+    g_max = 0.0
+    for n in range(n_terms - 1, -1, -1):
+        g_max = g_max * t_max + a[n]
+    if g_max <= 1e-12 * size:
+        return math.inf
+    return poly_root(a, n_terms, t_max)
+
+
+@njit(cache=True, inline="always")
+def may_graze(ga, gb, ma, mb):
+    """Could g, inside at both ends of a step (ga, gb <= 0) with slopes*h ma, mb, have poked
+    outside in between? A cheap screen (quadratic estimate of the maximum, generous margin)."""
+    if ma <= 0.0 or mb >= 0.0:
+        return False
+    t_star = ma / (ma - mb)
+    return ga + 0.5 * ma * t_star > -0.5 * max(-ga, -gb)
+
+
 @njit(cache=True, inline="always")
 def integrand_values(Z, mode, p, d):
     """Integrands of the period integrals at Z:
@@ -224,7 +262,8 @@ def extrema_inside(coef, n_terms, a_buf, za, zb, dt, d, work):
 def setup(p, d, omega, n_steps):
     """Everything a period needs that depends only on the parameters, omega and the step:
 
-    (M, F, G, Phi, Bf, cos_tab, sin_tab): the joint-state data of joint.mode_data, the step
+    (M, F, G, GM, Phi, Bf, cos_tab, sin_tab): the joint-state data of joint.mode_data, the
+    rates of the leave conditions GM[mode, e] = G[mode, e] M[mode], the step
     matrices Phi[mode] = exp(M h), the forcing part of each step Bf[mode, i] (Phi applied to the
     forcing components at grid point i) and the forcing phase at the grid points.
     """
@@ -242,13 +281,22 @@ def setup(p, d, omega, n_steps):
             for r in range(nq):
                 Bf[mode, i, r] = (Phi[mode, r, d - 3] + Phi[mode, r, d - 2] * cos_tab[i]
                                   + Phi[mode, r, d - 1] * sin_tab[i])
-    return M, F, G, Phi, Bf, cos_tab, sin_tab
+    # time derivatives of the leave conditions: g' = (G M) . Z
+    GM = np.zeros((N_MODES, 2, d))
+    for mode in range(N_MODES):
+        for e in range(2):
+            for j in range(d):
+                acc = 0.0
+                for l in range(d):
+                    acc += G[mode, e, l] * M[mode, l, j]
+                GM[mode, e, j] = acc
+    return M, F, G, GM, Phi, Bf, cos_tab, sin_tab
 
 
 @njit(cache=True)
 def workspace(d):
-    """Scratch arrays for period(): Taylor coefficients and four work vectors."""
-    return np.zeros((TAYLOR_MAX, d)), np.zeros((4, max(d, TAYLOR_MAX)))
+    """Scratch arrays for period(): Taylor coefficients and five work vectors."""
+    return np.zeros((TAYLOR_MAX, d)), np.zeros((5, max(d, TAYLOR_MAX)))
 
 
 @njit(cache=True)
@@ -295,6 +343,15 @@ def affine(g, z, d):
 
 
 @njit(cache=True, inline="always")
+def dot_full(g, z, d):
+    """g . z over the whole augmented state (forcing included)."""
+    if d == 6:
+        return g[0] * z[0] + g[1] * z[1] + g[2] * z[2] + g[3] * z[3] + g[4] * z[4] + g[5] * z[5]
+    return (g[0] * z[0] + g[1] * z[1] + g[2] * z[2] + g[3] * z[3] + g[4] * z[4] + g[5] * z[5]
+            + g[6] * z[6] + g[7] * z[7])
+
+
+@njit(cache=True, inline="always")
 def copy_state(src, dst, d):
     if d == 6:
         dst[0], dst[1], dst[2] = src[0], src[1], src[2]
@@ -311,13 +368,14 @@ def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
     the period integrals, time stuck, extrema and the transition count. rec, if it has
     n_steps + 1 rows, receives x, y, fn and the joint state at every grid point.
     """
-    M, F, G, Phi, Bf, cos_tab, sin_tab = system
+    M, F, G, GM, Phi, Bf, cos_tab, sin_tab = system
     h = 2.0 * math.pi / omega / n_steps
     tunable = d == 8
     znew = ws_vec[0, :d]
     zs = ws_vec[1, :d]
     work = ws_vec[2, :d]
     a_buf = ws_vec[3]
+    d_buf = ws_vec[4]
     # accumulators live in locals (registers) in the hot loop; acc is written once at the end
     xmax = xmin = Z[X]
     ymax = ymin = Z[Y] if tunable else 0.0
@@ -330,13 +388,20 @@ def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
     fa0, fa1, fa2, fa3, fa4 = integrand_values(Z, mode, p, d)
     # end correction of the current smooth stretch: + h^2/12 (f'(start) - f'(end))
     c0, c1, c2, c3, c4 = integrand_rates(Z, mode, p, d, omega)
-    # the current joint state's step, forcing table and leave conditions
+    # the current joint state's step, forcing table, leave conditions and their rates
     P, Bm, g_out0, g_out1 = Phi[mode], Bf[mode], G[mode, 0], G[mode, 1]
+    gm0, gm1 = GM[mode, 0], GM[mode, 1]
+    ga0, ga1 = affine(g_out0, Z, d), affine(g_out1, Z, d)
+    ma0, ma1 = h * dot_full(gm0, Z, d), h * dot_full(gm1, Z, d)
     for i in range(n_steps):
         # full exact step in the current joint state; the forcing part is tabulated
         advance(P, Bm[i], Z, znew, d)
-        if affine(g_out0, znew, d) <= 0.0 and affine(g_out1, znew, d) <= 0.0:
-            _set_phase(znew, d, i + 1, cos_tab, sin_tab)
+        _set_phase(znew, d, i + 1, cos_tab, sin_tab)
+        gb0, gb1 = affine(g_out0, znew, d), affine(g_out1, znew, d)
+        mb0, mb1 = h * dot_full(gm0, znew, d), h * dot_full(gm1, znew, d)
+        if (gb0 <= 0.0 and gb1 <= 0.0 and not may_graze(ga0, gb0, ma0, mb0)
+                and not may_graze(ga1, gb1, ma1, mb1)):
+            ga0, ga1, ma0, ma1 = gb0, gb1, mb0, mb1
             fb0, fb1, fb2, fb3, fb4 = integrand_values(znew, mode, p, d)
             e_in += 0.5 * h * (fa0 + fb0)
             e_visc += 0.5 * h * (fa1 + fb1)
@@ -381,12 +446,11 @@ def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
             event = -1
             if n_ev < MAX_EVENTS_PER_STEP:
                 for e in range(2):
-                    if dot(G[mode, e], znew) > 0.0:
-                        project(ws_coef, nt, G[mode, e], a_buf)
-                        t_e = poly_root(a_buf, nt, left)
-                        if t_e < tau:
-                            tau = t_e
-                            event = e
+                    project(ws_coef, nt, G[mode, e], a_buf)
+                    t_e = first_crossing(a_buf, nt, left, dot(G[mode, e], znew), d_buf)
+                    if t_e < tau:
+                        tau = t_e
+                        event = e
             if event >= 0:
                 taylor_eval(ws_coef, nt, tau, zs)
             else:
@@ -424,6 +488,9 @@ def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
         # back on the grid, where the forcing phase is known exactly
         _set_phase(Z, d, i + 1, cos_tab, sin_tab)
         P, Bm, g_out0, g_out1 = Phi[mode], Bf[mode], G[mode, 0], G[mode, 1]
+        gm0, gm1 = GM[mode, 0], GM[mode, 1]
+        ga0, ga1 = affine(g_out0, Z, d), affine(g_out1, Z, d)
+        ma0, ma1 = h * dot_full(gm0, Z, d), h * dot_full(gm1, Z, d)
         fa0, fa1, fa2, fa3, fa4 = integrand_values(Z, mode, p, d)
         c0, c1, c2, c3, c4 = integrand_rates(Z, mode, p, d, omega)
         if record:

@@ -1,0 +1,358 @@
+"""Study files: YAML -> a validated, frozen Study -> the grid of points, one omega line at a time.
+
+A study (DESIGN section 4)::
+
+    study: fig11                  # names the table <out>/<study>.parquet
+    model: tunable                # one_dof | tunable
+    method: ti                    # ti | hbm | [ti, hbm]
+    description: free text        # optional
+    params:                       # each a number, a list (a grid axis) or a range
+      m: 1.0
+      mu_n0: [-0.2, 1, 2, 5, 10]
+      md: {tune: omega_b}         # paper Eq. 4: md = (kd1 + kd) / omega_d^2, omega_d = omega_b
+      omega: {start: 0.6, stop: 1.4, step: 0.005}    # or {start, stop, num}
+    cases:                        # optional: named parameter sets that move together
+      - {name: "kd1 = 1 %", kd1: 0.009, md: {tune: omega_b}}
+    solver: {steps_per_period: 256, tol: 1.0e-8, max_periods: 2000, warmup: 4, sweep: both}
+    plot: {...}                   # optional, read by the plotting layer only
+
+The grid is the product of the list axes, the cases and the omega axis. Every problem is
+reported as a StudyError naming the file, the key and the reason, before any work is done.
+"""
+from __future__ import annotations
+
+import difflib
+import itertools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .model import OneDof, Tunable
+from .steady import DEFAULT_SOLVER
+
+MODELS = {"one_dof": OneDof, "tunable": Tunable}
+METHODS = ("ti", "hbm")
+AVAILABLE_METHODS = ("ti",)
+TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "plot")
+SWEEPS = ("up", "down", "both")
+PARAMS = {"one_dof": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "omega"),
+          "tunable": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega")}
+ALL_PARAMS = PARAMS["tunable"]
+SOLVER_KEYS = tuple(DEFAULT_SOLVER) + ("sweep",)
+
+
+class StudyError(ValueError):
+    """A study that cannot run: names the file, the key and the reason in one line."""
+
+    def __init__(self, file, key, reason):
+        self.file, self.key, self.reason = str(file), key, reason
+        where = f"{self.file}: {key}: " if key else f"{self.file}: "
+        super().__init__(where + reason)
+
+
+def _suggest(word, choices):
+    near = difflib.get_close_matches(str(word), choices, n=1)
+    return f" (did you mean '{near[0]}'?)" if near else ""
+
+
+def _number(file, key, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise StudyError(file, key, f"expected a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise StudyError(file, key, f"must be finite, got {value!r}")
+    return value
+
+
+def _range(file, key, spec):
+    unknown = set(spec) - {"start", "stop", "step", "num"}
+    if unknown:
+        bad = sorted(unknown)[0]
+        raise StudyError(file, f"{key}.{bad}", "unknown range key" + _suggest(bad, ["start", "stop", "step", "num"]))
+    for need in ("start", "stop"):
+        if need not in spec:
+            raise StudyError(file, key, f"a range needs '{need}'")
+    if ("step" in spec) == ("num" in spec):
+        raise StudyError(file, key, "a range needs exactly one of 'step' or 'num'")
+    start = _number(file, f"{key}.start", spec["start"])
+    stop = _number(file, f"{key}.stop", spec["stop"])
+    if "step" in spec:
+        step = _number(file, f"{key}.step", spec["step"])
+        if step <= 0:
+            raise StudyError(file, f"{key}.step", f"must be > 0, got {step!r}")
+        if stop < start:
+            raise StudyError(file, key, f"empty range: stop {stop!r} < start {start!r}")
+        n = int(math.floor((stop - start) / step * (1 + 1e-12) + 1e-9)) + 1
+        # rounding keeps grid values exact-looking (0.92 + 3 * 0.01 is 0.9500000000000001)
+        values = np.round(start + step * np.arange(n), 12)
+    else:
+        num = spec["num"]
+        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+            raise StudyError(file, f"{key}.num", f"must be an integer >= 1, got {num!r}")
+        if num > 1 and stop < start:
+            raise StudyError(file, key, f"empty range: stop {stop!r} < start {start!r}")
+        values = np.linspace(start, stop, num) if num > 1 else np.array([start])
+    return tuple(float(v) for v in values)
+
+
+def _tune(file, key, spec):
+    if set(spec) != {"tune"}:
+        raise StudyError(file, key, "a tuned mass is written {tune: omega_b} or {tune: <omega_d>}")
+    target = spec["tune"]
+    if target == "omega_b":
+        return ("tune", "omega_b")
+    return ("tune", _number(file, f"{key}.tune", target))
+
+
+def _axis(file, key, value):
+    """A parameter value: a tuple of candidates (one or more), or a tuning rule for md."""
+    if isinstance(value, dict):
+        if "tune" in value:
+            if key.split(".")[-1] != "md":
+                raise StudyError(file, key, "only md can be tuned ({tune: ...})")
+            return (_tune(file, key, value),)
+        return _range(file, key, value)
+    if isinstance(value, list):
+        if not value:
+            raise StudyError(file, key, "an empty list gives no grid")
+        return tuple(_number(file, f"{key}[{i}]", v) for i, v in enumerate(value))
+    return (_number(file, key, value),)
+
+
+@dataclass(frozen=True)
+class Line:
+    """One omega line of the grid: fixed parameters (md resolved), a case, method, sweep."""
+
+    index: int
+    params: dict
+    case: str | None
+    method: str
+    sweep: str
+
+
+@dataclass(frozen=True)
+class Study:
+    """A validated study. ``axes`` maps each parameter (except omega) to its candidate values;
+    ``cases`` is a tuple of (name, {param: values}); ``omega`` the frequency axis."""
+
+    path: str
+    text: str
+    name: str
+    model: str
+    methods: tuple
+    axes: dict
+    cases: tuple
+    omega: tuple
+    solver: dict
+    sweeps: tuple
+    plot: dict | None
+    description: str | None
+
+    @property
+    def lines_per_method(self):
+        n = max(len(self.cases), 1)
+        for values in self.axes.values():
+            n *= len(values)
+        return n
+
+    @property
+    def n_lines(self):
+        return self.lines_per_method * len(self.methods) * len(self.sweeps)
+
+    @property
+    def n_points(self):
+        return self.n_lines * len(self.omega)
+
+    def line(self, index):
+        """The index-th omega line, decoded by mixed radix (no list of lines is ever built)."""
+        per_method = self.lines_per_method
+        j, rest = divmod(index, per_method)
+        method = self.methods[j // len(self.sweeps)]
+        sweep = self.sweeps[j % len(self.sweeps)]
+        params = {}
+        for key in reversed(list(self.axes)):
+            values = self.axes[key]
+            rest, k = divmod(rest, len(values))
+            params[key] = values[k]
+        case = None
+        if self.cases:
+            name, overrides = self.cases[rest]
+            case = name
+            params.update(overrides)
+        params = {k: params[k] for k in ALL_PARAMS if k in params}
+        return Line(index, _resolve(params), case, method, sweep)
+
+    def model_for(self, params):
+        cls = MODELS[self.model]
+        return cls(**{k: params[k] for k in PARAMS[self.model] if k != "omega"})
+
+
+def _resolve(params):
+    """md from a tuning rule (paper Eq. 4): md = (kd1 + kd) / omega_d^2."""
+    md = params.get("md")
+    if isinstance(md, tuple):
+        target = md[1]
+        omega_d = math.sqrt(params["k"] / params["m"]) if target == "omega_b" else target
+        params = {**params, "md": (params["kd1"] + params["kd"]) / omega_d**2}
+    return params
+
+
+def load(path) -> Study:
+    """Read and validate a study file; raises StudyError (file, key, reason) on any problem."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise StudyError(path, None, "no such file") from None
+    except OSError as e:
+        raise StudyError(path, None, f"cannot read: {e.strerror}") from None
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(e, "problem", None) or "invalid YAML"
+        raise StudyError(path, None, f"YAML syntax error{where}: {problem}") from None
+    return parse(doc, text=text, path=path)
+
+
+def parse(doc, *, text="", path="<study>") -> Study:
+    """Validate an already-parsed study mapping (see load)."""
+    f = path
+    if not isinstance(doc, dict):
+        raise StudyError(f, None, "a study is a mapping with keys " + ", ".join(TOP_KEYS))
+    for key in doc:
+        if key not in TOP_KEYS:
+            raise StudyError(f, key, "unknown key" + _suggest(key, TOP_KEYS))
+    for key in ("study", "model", "params"):
+        if key not in doc:
+            raise StudyError(f, key, "missing")
+    name = doc["study"]
+    if not isinstance(name, str) or not name or any(c in name for c in "/\\:") or name.startswith("."):
+        raise StudyError(f, "study", f"must be a plain name for the table file, got {name!r}")
+    model = doc["model"]
+    if model not in MODELS:
+        raise StudyError(f, "model", f"unknown model {model!r}, expected one_dof or tunable"
+                         + _suggest(model, list(MODELS)))
+    methods = doc.get("method", "ti")
+    methods = [methods] if isinstance(methods, str) else methods
+    if not isinstance(methods, list) or not methods:
+        raise StudyError(f, "method", "expected ti, hbm or a list of them")
+    for m in methods:
+        if m not in METHODS:
+            raise StudyError(f, "method", f"unknown method {m!r}" + _suggest(m, METHODS))
+        if m not in AVAILABLE_METHODS:
+            raise StudyError(f, "method", f"method {m!r} is not available in this version")
+    if len(set(methods)) != len(methods):
+        raise StudyError(f, "method", "a method is listed twice")
+
+    allowed = PARAMS[model]
+    params = doc["params"]
+    if not isinstance(params, dict):
+        raise StudyError(f, "params", "expected a mapping of parameter names to values")
+    axes = {}
+    for key, value in params.items():
+        if key not in allowed:
+            extra = " (one_dof has no tuner)" if key in ALL_PARAMS else ""
+            raise StudyError(f, f"params.{key}", "unknown parameter" + extra + _suggest(key, allowed))
+        axes[key] = _axis(f, f"params.{key}", value)
+
+    cases = []
+    raw_cases = doc.get("cases")
+    if raw_cases is not None:
+        if not isinstance(raw_cases, list) or not raw_cases:
+            raise StudyError(f, "cases", "expected a non-empty list of parameter sets")
+        names = set()
+        for i, case in enumerate(raw_cases):
+            key = f"cases[{i}]"
+            if not isinstance(case, dict) or "name" not in case:
+                raise StudyError(f, key, "each case is a mapping with a 'name'")
+            cname = str(case["name"])
+            if cname in names:
+                raise StudyError(f, f"{key}.name", f"case name {cname!r} is used twice")
+            names.add(cname)
+            overrides = {}
+            for p, value in case.items():
+                if p == "name":
+                    continue
+                if p not in allowed or p == "omega":
+                    raise StudyError(f, f"{key}.{p}", "unknown case parameter"
+                                     + _suggest(p, [a for a in allowed if a != "omega"]))
+                if p in axes:
+                    raise StudyError(f, f"{key}.{p}", "set in params too: give it in one place")
+                vals = _axis(f, f"{key}.{p}", value)
+                if len(vals) != 1:
+                    raise StudyError(f, f"{key}.{p}", "a case holds single values, not axes")
+                overrides[p] = vals[0]
+            cases.append((cname, overrides))
+        case_keys = set(cases[0][1])
+        for i, (cname, overrides) in enumerate(cases):
+            if set(overrides) != case_keys:
+                raise StudyError(f, f"cases[{i}]", "every case must set the same parameters")
+
+    provided = set(axes) | (set(cases[0][1]) if cases else set())
+    for key in allowed:
+        if key not in provided:
+            raise StudyError(f, f"params.{key}", "missing")
+    omega = axes.pop("omega")
+    for w in omega:
+        if w <= 0:
+            raise StudyError(f, "params.omega", f"must be > 0, got {w!r}")
+
+    solver = dict(DEFAULT_SOLVER)
+    sweep = "up"
+    raw_solver = doc.get("solver") or {}
+    if not isinstance(raw_solver, dict):
+        raise StudyError(f, "solver", "expected a mapping")
+    for key, value in raw_solver.items():
+        if key not in SOLVER_KEYS:
+            raise StudyError(f, f"solver.{key}", "unknown solver setting" + _suggest(key, SOLVER_KEYS))
+        if key == "sweep":
+            if value not in SWEEPS:
+                raise StudyError(f, "solver.sweep", f"expected up, down or both, got {value!r}")
+            sweep = value
+        elif key == "tol":
+            v = _number(f, "solver.tol", value)
+            if not 0 < v < 1:
+                raise StudyError(f, "solver.tol", f"must be in (0, 1), got {v!r}")
+            solver[key] = v
+        else:
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise StudyError(f, f"solver.{key}", f"expected an integer, got {value!r}")
+            low = 8 if key == "steps_per_period" else (1 if key == "max_periods" else 0)
+            if value < low:
+                raise StudyError(f, f"solver.{key}", f"must be >= {low}, got {value!r}")
+            solver[key] = value
+    sweeps = ("up", "down") if sweep == "both" else (sweep,)
+
+    plot = doc.get("plot")
+    if plot is not None and not isinstance(plot, dict):
+        raise StudyError(f, "plot", "expected a mapping")
+    description = doc.get("description")
+    if description is not None and not isinstance(description, str):
+        raise StudyError(f, "description", "expected text")
+
+    study = Study(path=str(path), text=text, name=name, model=model, methods=tuple(methods),
+                  axes=axes, cases=tuple(cases), omega=tuple(sorted(set(omega))),
+                  solver=solver, sweeps=sweeps, plot=plot, description=description)
+    _check_physics(study, f)
+    return study
+
+
+def _check_physics(study, f):
+    """Build the model of every parameter combination once: non-physical values stop here."""
+    combos = itertools.product(*study.axes.values())
+    keys = list(study.axes)
+    for values in combos:
+        for cname, overrides in (study.cases or [(None, {})]):
+            params = _resolve({**dict(zip(keys, values)), **overrides})
+            try:
+                study.model_for(params)
+            except (TypeError, ValueError) as e:
+                bad = str(e).split(" ")[0]
+                where = f"cases[{[c[0] for c in study.cases].index(cname)}].{bad}" \
+                    if cname is not None and bad in overrides else f"params.{bad}"
+                raise StudyError(f, where, str(e)) from None
