@@ -66,16 +66,41 @@ def per_point(model_of, mu_n0s, omegas, repeats):
                                                    "max": int(np.max(sweep_periods))}}}
 
 
+def against_scipy(n_points, repeats):
+    """tfd-fast against the event-driven scipy reference (tests/reference.py, DOP853 with
+    located events, rtol 1e-12) on Fig. 4 points, both converged to about 1e-10 in amp."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from reference import reference_steady_state
+    rows = []
+    picks = [(mu, w) for mu in (0.5, 1.0, 2.0) for w in (0.94, 0.98, 1.02)][:n_points]
+    for mu_n0, w in picks:
+        params = {**FIG4, "mu_n0": mu_n0}
+        model = tfd.OneDof(**params)
+        t_tfd = timings(lambda: tfd.steady_state(model, w), repeats)["median"]
+        t_ref = timings(lambda: reference_steady_state(params, w), 1)["median"]
+        r, ref = tfd.steady_state(model, w), reference_steady_state(params, w)
+        rows.append({"mu_n0": mu_n0, "omega": w, "tfd_seconds": t_tfd, "scipy_seconds": t_ref,
+                     "ratio": t_ref / t_tfd, "amp_rel_diff": abs(r.amp - ref["amp"]) / ref["amp"]})
+    ratios = [row["ratio"] for row in rows]
+    return {"points": rows, "median_ratio": float(np.median(ratios)),
+            "median_tfd_seconds": float(np.median([r["tfd_seconds"] for r in rows])),
+            "median_scipy_seconds": float(np.median([r["scipy_seconds"] for r in rows])),
+            "max_amp_rel_diff": float(max(r["amp_rel_diff"] for r in rows))}
+
+
 def run(quick=False):
     repeats = 3 if quick else 7
     result = {
-        "targets": {"one_dof_steps_per_s": 5e7, "tunable_steps_per_s": 3e7,
+        "targets": {"one_dof_steps_per_s": 5e7, "tunable_steps_per_s": 3e7, "scipy_ratio": 1000,
                     "one_dof_seconds_per_point": 2e-4, "tunable_seconds_per_point": 5e-4},
         "throughput": throughput(200 if quick else 4000, repeats),
         "fig4_grid": per_point(lambda mu: tfd.OneDof(**FIG4, mu_n0=mu), FIG4_MU_N0,
                                FIG4_OMEGA, repeats),
         "fig11_grid": per_point(lambda mu: tfd.Tunable(**FIG11, mu_n0=mu), FIG11_MU_N0,
                                 FIG11_OMEGA[::4] if quick else FIG11_OMEGA, repeats),
+        "scipy": against_scipy(2 if quick else 9, repeats),
     }
     return write("engine", result), result
 
@@ -107,4 +132,9 @@ def summary(result):
         lines.append(f"| {label}, ms per point along an up-sweep "
                      f"({g['continuation']['periods_per_point']['median']:.0f} periods) "
                      f"| {cont * 1e3:.3f} | {target * 1e3:.1f} | {met(cont, target, True)} |")
+    sc = result["scipy"]
+    lines.append(f"| Fig. 4 points, scipy event-driven reference / tfd-fast, median time ratio "
+                 f"({len(sc['points'])} points; {sc['median_scipy_seconds']:.2f} s vs "
+                 f"{sc['median_tfd_seconds'] * 1e3:.3f} ms; amp agrees to {sc['max_amp_rel_diff']:.1e}) "
+                 f"| {sc['median_ratio']:.0f}x | {tg['scipy_ratio']}x | {met(sc['median_ratio'], tg['scipy_ratio'])} |")
     return "\n".join(lines)

@@ -203,7 +203,9 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
             status = OK
             if have_jac:
                 floquet = spectral_radius(Jac, stuck, i_s)
-                if floquet > 1.0 + UNSTABLE_MARGIN:
+                # a stuck orbit is linear and damped, never repelling; on the edge of the stuck
+                # family the finite differences see one-sided slips that say otherwise
+                if floquet > 1.0 + UNSTABLE_MARGIN and not stuck:
                     status = UNSTABLE
             break
         if periods >= max_periods:
@@ -306,7 +308,12 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
     out[R_E_VISCOUS] = acc[A_EVISC]
     out[R_E_FRICTION] = acc[A_EFRIC]
     out[R_STICK_FRACTION] = acc[A_TSTICK] / T
-    out[R_ALWAYS_STUCK] = 1.0 if (mode_b == STICK and acc[A_NTRANS] == 0.0) else 0.0
+    # A period whose friction work is below tol of the input is stuck to within the solver's
+    # tolerance: Newton can land on the edge of the stuck family (any constant slip is steady),
+    # where a vanishing slip per period remains. Its offset depends on history like any other.
+    never_slips = mode_b == STICK and acc[A_NTRANS] == 0.0
+    barely_slips = (acc[A_TSTICK] >= 0.99 * T and acc[A_EFRIC] <= tol * abs(acc[A_EIN]))
+    out[R_ALWAYS_STUCK] = 1.0 if (never_slips or barely_slips) else 0.0
     out[R_PERIODS] = periods
     out[R_STATUS] = status
     out[R_RESIDUAL] = res
