@@ -192,11 +192,13 @@ def first_crossing(a, n_terms, dt, g_end, d_buf):
 @njit(cache=True, inline="always")
 def may_graze(ga, gb, ma, mb):
     """Could g, inside at both ends of a step (ga, gb <= 0) with slopes*h ma, mb, have poked
-    outside in between? A cheap screen (quadratic estimate of the maximum, generous margin)."""
+    outside in between? A cheap screen: the maximum of the quadratic through the end slopes,
+    with a margin of a quarter of the slopes (the cubic term it misses is of relative size
+    omega h, a few per cent)."""
     if ma <= 0.0 or mb >= 0.0:
         return False
     t_star = ma / (ma - mb)
-    return ga + 0.5 * ma * t_star > -0.5 * max(-ga, -gb)
+    return ga + 0.5 * ma * t_star > -0.25 * (ma - mb)
 
 
 @njit(cache=True, inline="always")
