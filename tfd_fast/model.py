@@ -15,22 +15,39 @@ import numpy as np
 PARAM_NAMES = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1")
 
 
+class ParameterError(ValueError):
+    """A parameter value the model cannot take; ``name`` is the parameter."""
+
+    def __init__(self, name, message):
+        self.name = name
+        super().__init__(message)
+
+
+class ParameterTypeError(TypeError):
+    """A parameter that is not a number; ``name`` is the parameter."""
+
+    def __init__(self, name, message):
+        self.name = name
+        super().__init__(message)
+
+
 def _check(obj, positive=(), non_negative=()):
     for f in fields(obj):
         value = getattr(obj, f.name)
         if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-            raise TypeError(f"{f.name} must be a number, got {value!r}")
+            raise ParameterTypeError(f.name, f"{f.name} must be a number, got {value!r}")
         if not math.isfinite(value):
-            raise ValueError(f"{f.name} must be finite, got {value!r}")
+            raise ParameterError(f.name, f"{f.name} must be finite, got {value!r}")
         object.__setattr__(obj, f.name, float(value))
     for name in positive:
         if getattr(obj, name) <= 0:
-            raise ValueError(f"{name} must be > 0, got {getattr(obj, name)!r}")
+            raise ParameterError(name, f"{name} must be > 0, got {getattr(obj, name)!r}")
     for name in non_negative:
         if getattr(obj, name) < 0:
-            raise ValueError(f"{name} must be >= 0, got {getattr(obj, name)!r}")
+            raise ParameterError(name, f"{name} must be >= 0, got {getattr(obj, name)!r}")
     if abs(obj.mu_gamma) >= 1:
-        raise ValueError(f"|mu_gamma| must be < 1 (the slip law degenerates), got {obj.mu_gamma!r}")
+        raise ParameterError("mu_gamma", "|mu_gamma| must be < 1 (the slip law degenerates), "
+                             f"got {obj.mu_gamma!r}")
 
 
 @dataclass(frozen=True, kw_only=True)

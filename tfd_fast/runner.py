@@ -28,8 +28,6 @@ import pyarrow.parquet as pq
 from . import __version__
 from .steady import sweep
 
-# every chunk holds whole omega lines and at least this many points (fewer files, less overhead)
-MIN_POINTS_PER_CHUNK = 256
 MANIFEST = "_tfd_manifest.json"
 PARAM_COLUMNS = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega")
 OUTPUT_FLOATS = ("amp", "offset", "amp_h1", "phase", "amp_tuner", "offset_tuner", "e_input",
@@ -63,7 +61,8 @@ class RunSummary:
 
 
 def chunks(study):
-    lines_per_chunk = max(1, math.ceil(MIN_POINTS_PER_CHUNK / len(study.omega)))
+    """The fixed cut of the grid: whole omega lines, at least study.chunk_points points each."""
+    lines_per_chunk = max(1, math.ceil(study.chunk_points / len(study.omega)))
     n = study.n_lines
     return [Chunk(i, a, min(a + lines_per_chunk, n))
             for i, a in enumerate(range(0, n, lines_per_chunk))]
@@ -73,7 +72,8 @@ def fingerprint(study):
     """What makes two runs the same: the study text and the code version."""
     h = hashlib.sha256()
     h.update(study.text.encode())
-    h.update(json.dumps({"solver": study.solver, "tfd_fast": __version__}).encode())
+    h.update(json.dumps({"solver": study.solver, "chunk_points": study.chunk_points,
+                         "tfd_fast": __version__}).encode())
     return h.hexdigest()
 
 
@@ -150,10 +150,10 @@ def _warm_up(study):
     sweep(study.model_for(line.params), study.omega[:1], max_periods=2)
 
 
-def _parallel(jobs, backend, scheduler):
-    import joblib
+def _dask_client(jobs, backend, scheduler):
+    """A Dask client for the dask backend (None for loky): the given scheduler, or a local one."""
     if backend == "loky":
-        return joblib.Parallel(n_jobs=jobs, backend="loky", return_as="generator_unordered"), None
+        return None
     if backend != "dask":
         raise RunError(f"unknown backend {backend!r}, expected loky or dask")
     try:
@@ -165,7 +165,7 @@ def _parallel(jobs, backend, scheduler):
     else:
         client = Client(LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
                                      dashboard_address=None))
-    return joblib.Parallel(n_jobs=jobs, backend="dask", return_as="generator_unordered"), client
+    return client
 
 
 def run(study, out="results", *, jobs=None, backend="loky", scheduler=None, fresh=False,
@@ -192,10 +192,13 @@ def run(study, out="results", *, jobs=None, backend="loky", scheduler=None, fres
     not_converged = 0
     if todo:
         _warm_up(study)
-        parallel, client = _parallel(jobs, backend, scheduler)
+        client = _dask_client(jobs, backend, scheduler)
         try:
-            tasks = (joblib.delayed(_compute_indexed)(study, c) for c in todo)
-            for index, rows in parallel(tasks):
+            # joblib registers its dask backend only through parallel_config
+            with joblib.parallel_config(backend=backend):
+                parallel = joblib.Parallel(n_jobs=jobs, return_as="generator_unordered")
+                results = parallel(joblib.delayed(_compute_indexed)(study, c) for c in todo)
+            for index, rows in results:
                 rows = rows.replace_schema_metadata(meta)
                 _write_atomic(table / _part_name(index),
                               lambda p, rows=rows: pq.write_table(rows, p))

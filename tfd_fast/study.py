@@ -13,7 +13,8 @@ A study (DESIGN section 4)::
       omega: {start: 0.6, stop: 1.4, step: 0.005}    # or {start, stop, num}
     cases:                        # optional: named parameter sets that move together
       - {name: "kd1 = 1 %", kd1: 0.009, md: {tune: omega_b}}
-    solver: {steps_per_period: 256, tol: 1.0e-8, max_periods: 2000, warmup: 4, sweep: both}
+    solver: {steps_per_period: 256, tol: 1.0e-8, max_periods: 2000, warmup: 4, sweep: both,
+             chunk_points: 256}   # chunk_points: least points per chunk (one task, one file)
     plot: {...}                   # optional, read by the plotting layer only
 
 The grid is the product of the list axes, the cases and the omega axis. Every problem is
@@ -30,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .model import OneDof, Tunable
+from .model import OneDof, ParameterError, ParameterTypeError, Tunable
 from .steady import DEFAULT_SOLVER
 
 MODELS = {"one_dof": OneDof, "tunable": Tunable}
@@ -41,7 +42,9 @@ SWEEPS = ("up", "down", "both")
 PARAMS = {"one_dof": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "omega"),
           "tunable": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega")}
 ALL_PARAMS = PARAMS["tunable"]
-SOLVER_KEYS = tuple(DEFAULT_SOLVER) + ("sweep",)
+SOLVER_KEYS = tuple(DEFAULT_SOLVER) + ("sweep", "chunk_points")
+# whole omega lines go into one chunk (one Parquet part, one task) until it holds this many points
+DEFAULT_CHUNK_POINTS = 256
 
 
 class StudyError(ValueError):
@@ -54,7 +57,10 @@ class StudyError(ValueError):
 
 
 def _suggest(word, choices):
-    near = difflib.get_close_matches(str(word), choices, n=1)
+    word = str(word)
+    near = difflib.get_close_matches(word, choices, n=1)
+    if not near:  # an abbreviation or a longer spelling: tol for tolerance
+        near = [c for c in choices if len(c) >= 3 and (word.startswith(c) or c.startswith(word))]
     return f" (did you mean '{near[0]}'?)" if near else ""
 
 
@@ -148,6 +154,7 @@ class Study:
     omega: tuple
     solver: dict
     sweeps: tuple
+    chunk_points: int
     plot: dict | None
     description: str | None
 
@@ -304,6 +311,7 @@ def parse(doc, *, text="", path="<study>") -> Study:
 
     solver = dict(DEFAULT_SOLVER)
     sweep = "up"
+    chunk_points = DEFAULT_CHUNK_POINTS
     raw_solver = doc.get("solver") or {}
     if not isinstance(raw_solver, dict):
         raise StudyError(f, "solver", "expected a mapping")
@@ -322,10 +330,13 @@ def parse(doc, *, text="", path="<study>") -> Study:
         else:
             if isinstance(value, bool) or not isinstance(value, int):
                 raise StudyError(f, f"solver.{key}", f"expected an integer, got {value!r}")
-            low = 8 if key == "steps_per_period" else (1 if key == "max_periods" else 0)
+            low = {"steps_per_period": 8, "max_periods": 1, "chunk_points": 1}.get(key, 0)
             if value < low:
                 raise StudyError(f, f"solver.{key}", f"must be >= {low}, got {value!r}")
-            solver[key] = value
+            if key == "chunk_points":
+                chunk_points = value
+            else:
+                solver[key] = value
     sweeps = ("up", "down") if sweep == "both" else (sweep,)
 
     plot = doc.get("plot")
@@ -337,7 +348,8 @@ def parse(doc, *, text="", path="<study>") -> Study:
 
     study = Study(path=str(path), text=text, name=name, model=model, methods=tuple(methods),
                   axes=axes, cases=tuple(cases), omega=tuple(sorted(set(omega))),
-                  solver=solver, sweeps=sweeps, plot=plot, description=description)
+                  solver=solver, sweeps=sweeps, chunk_points=chunk_points, plot=plot,
+                  description=description)
     _check_physics(study, f)
     return study
 
@@ -351,8 +363,9 @@ def _check_physics(study, f):
             params = _resolve({**dict(zip(keys, values)), **overrides})
             try:
                 study.model_for(params)
-            except (TypeError, ValueError) as e:
-                bad = str(e).split(" ")[0]
-                where = f"cases[{[c[0] for c in study.cases].index(cname)}].{bad}" \
-                    if cname is not None and bad in overrides else f"params.{bad}"
+            except (ParameterError, ParameterTypeError) as e:
+                if cname is not None and e.name in overrides:
+                    where = f"cases[{[c[0] for c in study.cases].index(cname)}].{e.name}"
+                else:
+                    where = f"params.{e.name}"
                 raise StudyError(f, where, str(e)) from None
