@@ -3,38 +3,61 @@
 Writes benchmarks/results/<name>.json and benchmarks/results/SUMMARY.md.
 """
 import argparse
+import json
+import tempfile
+from pathlib import Path
 import sys
 import time
 
-from . import engine
-from .common import RESULTS, machine
+from . import common, engine, runner
+from .common import machine
 
-SUITE = {"engine": engine}
+SUITE = {"engine": engine, "runner": runner}
+ON_REQUEST = {"runner_big": runner.big}
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m benchmarks")
     parser.add_argument("--quick", action="store_true", help="few repeats: checks the suite runs")
-    parser.add_argument("names", nargs="*", choices=[[]] + list(SUITE), default=[],
-                        help="benchmarks to run (default: all)")
+    parser.add_argument("--results", default=None,
+                        help="folder for the JSON and SUMMARY.md (default: benchmarks/results; "
+                             "with --quick a temporary folder, so recorded figures stay)")
+    parser.add_argument("names", nargs="*", default=[],
+                        help=f"benchmarks to run (default: {', '.join(SUITE)}; on request: "
+                             f"{', '.join(ON_REQUEST)})")
     args = parser.parse_args(argv)
+    if args.results:
+        common.RESULTS = Path(args.results)
+    elif args.quick:
+        common.RESULTS = Path(tempfile.mkdtemp(prefix="tfd-bench-quick-"))
+    RESULTS = common.RESULTS
+    known = {**SUITE, **ON_REQUEST}
     names = args.names or list(SUITE)
-    sections = []
+    for name in names:
+        if name not in known:
+            parser.error(f"unknown benchmark {name!r}; known: {', '.join(known)}")
     for name in names:
         t0 = time.perf_counter()
         print(f"[bench] {name} ...", file=sys.stderr, flush=True)
-        path, result = SUITE[name].run(quick=args.quick)
+        path, result = known[name].run(quick=args.quick)
         print(f"[bench] {name}: {time.perf_counter() - t0:.1f} s -> {path}", file=sys.stderr)
-        sections.append(f"## {name}\n\n{SUITE[name].summary(result)}\n")
+    sections = []
+    for name in known:
+        path = RESULTS / f"{name}.json"
+        if path.exists():
+            result = json.loads(path.read_text())
+            sections.append(f"## {name}\n\n{known[name].summary(result)}\n\n"
+                            f"Recorded {result['machine']['date']} at {result['machine']['commit']} "
+                            f"by `{result.get('command', 'python -m benchmarks')}`.\n")
     m = machine()
     head = (f"# Benchmark summary\n\nMachine: {m['cpu']}, {m['cores']} cores; Python {m['python']}, "
             f"numpy {m['numpy']}, numba {m['numba']}; tfd-fast {m['tfd_fast']} at {m['commit']}; "
             f"{m['date']}.\nCommand: `python -m benchmarks{' --quick' if args.quick else ''}"
             f"{' ' + ' '.join(args.names) if args.names else ''}`"
             f"{' (quick mode: timings are indicative only)' if args.quick else ''}.\n\n")
-    if not args.quick:
-        RESULTS.mkdir(exist_ok=True)
-        (RESULTS / "SUMMARY.md").write_text(head + "\n".join(sections))
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "SUMMARY.md").write_text(head + "\n".join(sections))
+    print(f"[bench] summary -> {RESULTS / 'SUMMARY.md'}", file=sys.stderr)
     print(head + "\n".join(sections))
     return 0
 

@@ -4,6 +4,7 @@ import json
 import os
 import platform
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -50,9 +51,13 @@ def stats(ts):
 
 
 def write(name, payload):
-    RESULTS.mkdir(exist_ok=True)
-    payload = {"benchmark": name, "machine": machine(), **payload}
-    path = RESULTS / f"{name}.json"
+    """Write benchmarks' JSON into RESULTS (set by __main__: --results, or a temporary folder
+    for --quick)."""
+    results = globals()["RESULTS"]
+    results.mkdir(parents=True, exist_ok=True)
+    payload = {"benchmark": name, "command": "python -m benchmarks " + " ".join(sys.argv[1:]),
+               "machine": machine(), **payload}
+    path = results / f"{name}.json"
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(payload, indent=2))
     tmp.replace(path)

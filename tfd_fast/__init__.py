@@ -1,7 +1,9 @@
 """tfd-fast: steady-state responses of blades with friction dampers (Lee, Berger & Kim)."""
-from .model import OneDof, Tunable, tuned_md
-from .steady import SteadyState, TimeHistory, steady_state, sweep, time_history
-
 __version__ = "0.1.0"
+
+from .model import OneDof, Tunable, tuned_md  # noqa: E402
+from .runner import table_metadata  # noqa: E402
+from .steady import SteadyState, TimeHistory, steady_state, sweep, time_history  # noqa: E402
+
 __all__ = ["OneDof", "Tunable", "tuned_md", "SteadyState", "TimeHistory", "steady_state",
-           "sweep", "time_history", "__version__"]
+           "sweep", "time_history", "table_metadata", "__version__"]

@@ -90,22 +90,17 @@ def _run(args):
 
 
 def _show(args):
-    import json
-
     import pandas as pd
-    import pyarrow.parquet as pq
+
+    from .runner import table_metadata
     path = args.table
     if not os.path.exists(path):
         return _fail(f"{path}: no such table")
     try:
         df = pd.read_parquet(path)
-        first = path if os.path.isfile(path) else next(
-            os.path.join(d, f) for d, _, fs in sorted(os.walk(path)) for f in sorted(fs)
-            if f.endswith(".parquet"))
-        meta = pq.read_schema(first).metadata or {}
-    except (OSError, ValueError, StopIteration) as e:
+        info = table_metadata(path)
+    except (OSError, ValueError) as e:
         return _fail(f"{path}: not a readable Parquet table ({e})")
-    info = json.loads(meta.get(b"tfd_fast", b"{}"))
     print(f"table  {path}: {len(df)} rows")
     if info:
         v = info.get("versions", {})

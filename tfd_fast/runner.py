@@ -88,6 +88,19 @@ def metadata(study):
                      "python": sys.version.split()[0]}})}
 
 
+def table_metadata(path):
+    """How a table was made: the ``tfd_fast`` schema metadata of a table file or folder, as a
+    dict (study, model, methods, sweeps, solver, study_text, versions, ...); {} if absent."""
+    path = Path(path)
+    first = path if path.is_file() else min(path.glob("part-*.parquet"), default=None)
+    if first is None:
+        first = min(path.rglob("*.parquet"), default=None)
+    if first is None:
+        raise FileNotFoundError(f"{path}: no Parquet file in it")
+    meta = pq.read_schema(first).metadata or {}
+    return json.loads(meta[b"tfd_fast"]) if b"tfd_fast" in meta else {}
+
+
 def compute_chunk(study, chunk):
     """Rows of one chunk as a pyarrow Table (runs in a worker)."""
     cols = {name: [] for name in SCHEMA.names}

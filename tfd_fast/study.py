@@ -14,7 +14,7 @@ A study (DESIGN section 4)::
     cases:                        # optional: named parameter sets that move together
       - {name: "kd1 = 1 %", kd1: 0.009, md: {tune: omega_b}}
     solver: {steps_per_period: 256, tol: 1.0e-8, max_periods: 2000, warmup: 4, sweep: both,
-             chunk_points: 256}   # chunk_points: least points per chunk (one task, one file)
+             chunk_points: 1024}   # chunk_points: least points per chunk (one task, one file)
     plot: {...}                   # optional, read by the plotting layer only
 
 The grid is the product of the list axes, the cases and the omega axis. Every problem is
@@ -44,7 +44,7 @@ PARAMS = {"one_dof": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "omega"),
 ALL_PARAMS = PARAMS["tunable"]
 SOLVER_KEYS = tuple(DEFAULT_SOLVER) + ("sweep", "chunk_points")
 # whole omega lines go into one chunk (one Parquet part, one task) until it holds this many points
-DEFAULT_CHUNK_POINTS = 256
+DEFAULT_CHUNK_POINTS = 1024
 
 
 class StudyError(ValueError):
