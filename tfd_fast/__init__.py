@@ -1,9 +1,11 @@
 """tfd-fast: steady-state responses of blades with friction dampers (Lee, Berger & Kim)."""
 __version__ = "0.1.0"
 
+from .hbm import Branch, hbm, hbm_branch, hbm_sweep  # noqa: E402
 from .model import OneDof, Tunable, tuned_md  # noqa: E402
 from .runner import table_metadata  # noqa: E402
 from .steady import SteadyState, TimeHistory, steady_state, sweep, time_history  # noqa: E402
 
 __all__ = ["OneDof", "Tunable", "tuned_md", "SteadyState", "TimeHistory", "steady_state",
-           "sweep", "time_history", "table_metadata", "__version__"]
+           "sweep", "time_history", "hbm", "hbm_sweep", "hbm_branch", "Branch",
+           "table_metadata", "__version__"]

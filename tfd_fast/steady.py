@@ -46,7 +46,8 @@ class SteadyState:
     including the Jacobian's. state, joint_state: the state (x, v, s[, y, w]) and joint state at
     phase 0 of the final period, to seed a neighbouring point (``init=``). residual: the final
     period-map residual; floquet: the largest |Floquet multiplier| of the period map (< 1 for an
-    attracting steady state; NaN where the solver converged without a Jacobian).
+    attracting steady state; NaN where the solver converged without a Jacobian, and for hbm).
+    method: "ti" (time integration) or "hbm"; harmonics: the harmonic count of hbm (0 for ti).
     """
 
     omega: float
@@ -72,6 +73,7 @@ class SteadyState:
     state: np.ndarray = field(repr=False)
     method: str = "ti"
     sweep: str = "none"
+    harmonics: int = 0
 
 
 def _check_model(model):

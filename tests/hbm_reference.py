@@ -1,0 +1,58 @@
+"""An independent one-term harmonic balance check (slow is fine): the joint force of
+x = B + A cos(phi) by brute force (the elastic-predictor-and-clip rule on a fine sample grid,
+two periods, the second kept), and the amplitude as a scalar root of the balance equation with
+B from the static equation. Shares no code with tfd_fast."""
+import math
+
+import numpy as np
+from numba import njit
+from scipy.optimize import brentq
+
+SAMPLES = 200_000
+
+
+@njit(cache=True)
+def sampled_force(A, B, kd, mu_n0, mu_gamma, n):
+    """(mean, cos, sin) Fourier coefficients of fn along u = B + A cos(phi), phi from 0."""
+    s = 0.0
+    fn = 0.0
+    c0 = c1 = s1 = 0.0
+    for i in range(2 * n):
+        phi = 2.0 * math.pi * i / n
+        u = B + A * math.cos(phi)
+        limit = max(0.0, mu_n0 + mu_gamma * kd * u)
+        trial = kd * (u - s)
+        if trial > limit:
+            fn = limit
+            s = u - fn / kd
+        elif trial < -limit:
+            fn = -limit
+            s = u - fn / kd
+        else:
+            fn = trial
+        if i >= n:
+            c0 += fn
+            c1 += fn * math.cos(phi)
+            s1 += fn * math.sin(phi)
+    return c0 / n, 2.0 * c1 / n, 2.0 * s1 / n
+
+
+def one_term(m, c, k, f0, kd, mu_n0, mu_gamma, omega, A_guess):
+    """The one-term amplitude A near A_guess (and B): A is a root of
+    ((k - m w^2) A + a_f)^2 + (c w A - b_f)^2 = f0^2, B of k B + F0(A, B) = 0."""
+    def offset(A):
+        g = lambda B: k * B + sampled_force(A, B, kd, mu_n0, mu_gamma, SAMPLES)[0]
+        lo, hi = -A - 10.0, A + 10.0
+        return brentq(g, lo, hi, xtol=1e-13) if g(lo) * g(hi) < 0 else 0.0
+
+    def balance(A):
+        B = offset(A)
+        _, a_f, b_f = sampled_force(A, B, kd, mu_n0, mu_gamma, SAMPLES)
+        return ((k - m * omega**2) * A + a_f) ** 2 + (c * omega * A - b_f) ** 2 - f0**2
+
+    for width in (1e-4, 1e-3, 1e-2, 5e-2):
+        lo, hi = A_guess * (1 - width), A_guess * (1 + width)
+        if balance(lo) * balance(hi) < 0:
+            A = brentq(balance, lo, hi, xtol=1e-12 * A_guess)
+            return A, offset(A)
+    return math.nan, math.nan

@@ -1,0 +1,149 @@
+"""Harmonic balance: the exact AFT against closed forms, the one-term method against an
+independent check, convergence to time integration with harmonics, and folds."""
+import math
+
+import numpy as np
+import pytest
+
+import tfd_fast as tfd
+from conftest import one_dof, tunable
+from hbm_reference import one_term
+from tfd_fast._kernels import aft
+
+KD, MU = 0.1, 0.5
+
+
+def joint_force(A, B=0.0, H=1, mu_n0=MU, mu_gamma=0.0, kd=KD):
+    p = one_dof(kd=kd, mu_n0=mu_n0, mu_gamma=mu_gamma).to_array()
+    U = np.zeros(2 * H + 1)
+    U[0], U[1] = B, A
+    coef, jac = np.zeros_like(U), np.zeros((U.size, U.size))
+    pieces, table = aft.workspace(H)
+    work, stick, slipped, _ = aft.joint_force(p, U, H, 0.0, coef, jac, pieces, table)
+    return coef, jac, work, stick, slipped
+
+
+# stuck (A <= mu/kd = 5), partial slip, gross slip (and nearly all-slip at 1000)
+@pytest.mark.parametrize("A", [2.0, 4.999, 5.001, 5.5, 8.0, 10.0, 30.0, 1000.0])
+def test_jenkins_describing_function(A):
+    coef, _, work, _, slipped = joint_force(A)
+    if KD * A <= MU:
+        a1, b1, W = KD * A, 0.0, 0.0
+        assert not slipped
+    else:
+        beta = math.acos(1 - 2 * MU / (KD * A))
+        a1 = KD * A / math.pi * (beta - math.sin(2 * beta) / 2)
+        b1 = -4 * MU / math.pi * (1 - MU / (KD * A))
+        W = 4 * (KD * A - MU) * MU / KD
+    assert coef[1] == pytest.approx(a1, rel=1e-8, abs=1e-12)
+    assert coef[2] == pytest.approx(b1, rel=1e-8, abs=1e-12)
+    assert abs(coef[0]) < 1e-12
+    assert work == pytest.approx(W, rel=1e-8, abs=1e-12)
+    # the energy lost per cycle is -pi A b1 (the work of the force along the motion)
+    assert work == pytest.approx(-math.pi * A * coef[2], rel=1e-8, abs=1e-12)
+
+
+@pytest.mark.parametrize("mu_n0,mu_gamma,A", [(1.0, 0.3, 20.0), (1.0, 0.6, 15.0), (2.0, -0.4, 40.0)])
+def test_energy_per_cycle_with_coupling(mu_n0, mu_gamma, A):
+    assert mu_n0 - abs(mu_gamma) * KD * A > 0   # no separation
+    _, _, work, _, slipped = joint_force(A, mu_n0=mu_n0, mu_gamma=mu_gamma)
+    W = 4 * (KD * A - mu_n0) * (mu_n0 - mu_gamma**2 * KD * A) / (KD * (1 - mu_gamma**2))
+    assert slipped and work == pytest.approx(W, rel=1e-9)
+
+
+def test_aft_jacobian_matches_finite_differences():
+    p = one_dof(mu_n0=0.5, mu_gamma=0.3).to_array()
+    H = 3
+    U = np.array([0.4, 12.0, -3.0, 1.5, 0.7, -0.4, 0.2])
+    pieces, table = aft.workspace(H)
+    coef, jac = np.zeros(7), np.zeros((7, 7))
+    aft.joint_force(p, U, H, 0.0, coef, jac, pieces, table)
+    for j in range(7):
+        e = np.zeros(7)
+        e[j] = 1e-6
+        cp, cm, dummy = np.zeros(7), np.zeros(7), np.zeros((7, 7))
+        aft.joint_force(p, U + e, H, 0.0, cp, dummy, pieces, table)
+        aft.joint_force(p, U - e, H, 0.0, cm, dummy, pieces, table)
+        assert np.allclose(jac[:, j], (cp - cm) / 2e-6, rtol=1e-5, atol=1e-8)
+
+
+FIG45 = [(mu_n0, g, w) for g in (0.1, 0.6) for mu_n0 in (-0.2, 0.1, 0.5, 1.0, 2.0, 5.0)
+         for w in (0.92, 0.97, 1.04)]
+
+
+@pytest.mark.parametrize("mu_n0,mu_gamma,omega", FIG45)
+def test_one_term_matches_an_independent_root_solve(mu_n0, mu_gamma, omega):
+    model = one_dof(mu_n0=mu_n0, mu_gamma=mu_gamma)
+    r = tfd.hbm(model, omega, 1)
+    assert r.status == "ok", r.message
+    A, B = one_term(1.0, 0.01, 0.9, 1.0, 0.1, mu_n0, mu_gamma, omega, r.amp_h1)
+    assert r.amp_h1 == pytest.approx(A, rel=1e-6)
+    assert abs(r.offset - B) <= 1e-6 * A
+    assert r.e_input == pytest.approx(r.e_viscous + r.e_friction, rel=1e-8)
+
+
+def harmonics_errors(model, omega, harmonics):
+    ti = tfd.steady_state(model, omega)
+    return [abs(tfd.hbm(model, omega, H).amp - ti.amp) / ti.amp for H in harmonics]
+
+
+@pytest.mark.parametrize("model,omega", [(one_dof(mu_n0=1.0, mu_gamma=0.1), 0.98),
+                                         (one_dof(mu_n0=0.5, mu_gamma=0.6), 0.97),
+                                         (tunable(mu_n0=1.0), 0.9)])
+def test_more_harmonics_converge_to_time_integration(model, omega):
+    errs = harmonics_errors(model, omega, [1, 3, 7, 15])
+    assert errs[-1] < 1e-4 and errs[-1] < errs[0] / 10, errs
+
+
+def test_one_term_error_grows_with_coupling():
+    """The paper's remark on Figs. 6 and 7: HBM and time integration part as mu_gamma grows."""
+    def worst(mu_gamma):
+        model = one_dof(mu_n0=1.0, mu_gamma=mu_gamma)
+        return max(harmonics_errors(model, w, [1])[0] for w in (0.94, 0.97, 1.0, 1.03))
+    weak, strong = worst(0.01), worst(0.6)
+    assert strong > 3 * weak, (weak, strong)
+
+
+def test_linear_limit():
+    r = tfd.hbm(one_dof(mu_n0=-1.0, mu_gamma=0.0), 0.97, 3)
+    X = 1.0 / (0.9 - 0.97**2 + 0.01j * 0.97)
+    assert r.amp == pytest.approx(abs(X), rel=1e-10) and r.e_friction == 0.0
+
+
+def test_always_stuck_is_flagged():
+    r = tfd.hbm(one_dof(mu_n0=50.0), 0.97, 3)
+    assert r.status == "ok" and r.always_stuck and "history" in r.message
+
+
+FOLD = dict(kd=0.05, mu_n0=0.3, mu_gamma=0.6, c=0.01)
+
+
+def test_continuation_passes_a_fold_and_finds_coexisting_solutions():
+    """The tunable model with light damping and strong coupling folds below omega_d: the
+    curve is traced through both turning points, and the coexisting solutions at one omega are
+    the ones time integration reaches by sweeping up and down."""
+    model = tunable(**FOLD)
+    branch = tfd.hbm_branch(model, 0.7, 0.9, 7)
+    assert branch.points[-1].omega >= 0.9
+    assert len(branch.turning_points) >= 2
+    sols = sorted(r.amp for r in branch.solutions_at(0.8))
+    assert len(sols) == 3
+    up = [r for r in tfd.sweep(model, np.arange(0.74, 0.8001, 0.005), "up")][-1]
+    down = [r for r in tfd.sweep(model, np.arange(0.8, 0.8601, 0.005)[::-1], "down")][-1]
+    assert up.omega == pytest.approx(0.8) and down.omega == pytest.approx(0.8)
+    # each sweep of the time integration lands on one of the coexisting solutions (the third
+    # is the unstable one between them), and they are not the same one
+    match_up = [i for i, a in enumerate(sols) if abs(up.amp - a) <= 1e-3 * a]
+    match_down = [i for i, a in enumerate(sols) if abs(down.amp - a) <= 1e-3 * a]
+    assert len(match_up) == 1 and len(match_down) == 1 and match_up != match_down
+    # natural continuation (hbm_sweep) lands on one of the branch's solutions at each omega
+    for r in tfd.hbm_sweep(model, [0.78, 0.79, 0.8], 7, "up"):
+        assert r.converged and any(abs(r.amp - b.amp) <= 1e-6 * b.amp
+                                   for b in branch.solutions_at(r.omega))
+
+
+def test_hbm_refuses_bad_input():
+    with pytest.raises(ValueError, match="harmonics"):
+        tfd.hbm(one_dof(), 1.0, 0)
+    with pytest.raises(TypeError, match="unknown hbm setting"):
+        tfd.hbm(one_dof(), 1.0, 1, steps_per_period=64)

@@ -1,0 +1,270 @@
+"""Harmonic balance: the joint force of an assumed periodic motion, exactly.
+
+The joint displacement of the assumed motion is a trigonometric polynomial in theta = omega t,
+u(theta) = U[0] + sum_h U[2h-1] cos(h theta) + U[2h] sin(h theta). Along it the joint law of
+DESIGN section 2 is walked from a converged hysteresis loop: every transition is a level
+crossing of u (the friction limit reached, the contact opening or closing) or a turning point of
+u (the slip ends), located by root-finding on the polynomial. Between transitions the joint force
+is alpha + beta u(theta) (stick: kd (u - s); slip: +-(mu_n0 + mu_gamma kd u); open: 0), so its
+Fourier coefficients are sums of closed-form integrals over the pieces: no sampling error, no
+first-order kinks. The same pieces give the exact Jacobian d(coefficients)/dU (the moving
+transition points contribute nothing because the force is continuous there) and the friction
+work per cycle, integral of fn ds, in closed form.
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from .joint import OPEN, P_KD, P_MU_GAMMA, P_MU_N0, SLIP_NEG, SLIP_POS, STICK
+
+SAMPLES_PER_HARMONIC = 32
+MAX_PIECES = 512
+
+
+@njit(cache=True)
+def trig(U, H, theta, deriv):
+    """u(theta) (deriv = 0) or du/dtheta (deriv = 1) of the coefficient vector U."""
+    acc = U[0] if deriv == 0 else 0.0
+    for h in range(1, H + 1):
+        c, s = math.cos(h * theta), math.sin(h * theta)
+        if deriv == 0:
+            acc += U[2 * h - 1] * c + U[2 * h] * s
+        else:
+            acc += h * (-U[2 * h - 1] * s + U[2 * h] * c)
+    return acc
+
+
+@njit(cache=True)
+def _root(U, H, kind, level, ta, tb, ga):
+    """Root in (ta, tb] of g = u - level (kind 0) or u' (kind 1), g(ta) = ga, g(tb) of the
+    other sign: bisection safeguarded Newton."""
+    lo, hi = ta, tb
+    sign_lo = 1.0 if ga > 0.0 else -1.0
+    t = 0.5 * (lo + hi)
+    for _ in range(100):
+        g = trig(U, H, t, kind) - (level if kind == 0 else 0.0)
+        dg = trig(U, H, t, 1) if kind == 0 else _second(U, H, t)
+        if g * sign_lo > 0.0:
+            lo = t
+        else:
+            hi = t
+        new = t - g / dg if dg != 0.0 else 0.5 * (lo + hi)
+        if not (lo < new < hi):
+            new = 0.5 * (lo + hi)
+        if abs(new - t) <= 1e-15 * (1.0 + abs(t)) or hi - lo <= 1e-15 * (1.0 + abs(t)):
+            return new
+        t = new
+    return t
+
+
+@njit(cache=True)
+def _second(U, H, theta):
+    acc = 0.0
+    for h in range(1, H + 1):
+        acc -= h * h * (U[2 * h - 1] * math.cos(h * theta) + U[2 * h] * math.sin(h * theta))
+    return acc
+
+
+@njit(cache=True)
+def _limit(p, u):
+    return p[P_MU_N0] + p[P_MU_GAMMA] * p[P_KD] * u
+
+
+@njit(cache=True)
+def _open_level(p):
+    """u where the friction limit crosses zero (only meaningful for mu_gamma != 0)."""
+    mg = p[P_MU_GAMMA]
+    return -p[P_MU_N0] / (mg * p[P_KD]) if mg != 0.0 else 0.0
+
+
+@njit(cache=True)
+def _leaves(p, mode, s, u, du):
+    """The leave condition of ``mode`` that holds at (u, u'), as (kind, level, next state):
+    kind 0 a level crossing of u, 1 a turning point; kind -1 when the joint stays."""
+    kd, mu_n0, mg = p[P_KD], p[P_MU_N0], p[P_MU_GAMMA]
+    if mode == STICK:
+        if (1.0 - mg) * kd * u - kd * s - mu_n0 > 0.0:
+            return 0, (mu_n0 + kd * s) / ((1.0 - mg) * kd), SLIP_POS
+        if (1.0 + mg) * kd * u - kd * s + mu_n0 < 0.0:
+            return 0, (kd * s - mu_n0) / ((1.0 + mg) * kd), SLIP_NEG
+        return -1, 0.0, -1
+    if mode == SLIP_POS or mode == SLIP_NEG:
+        if _limit(p, u) <= 0.0:
+            return 0, _open_level(p), OPEN
+        if (mode == SLIP_POS and du < 0.0) or (mode == SLIP_NEG and du > 0.0):
+            return 1, 0.0, STICK
+        return -1, 0.0, -1
+    if _limit(p, u) > 0.0:
+        return 0, _open_level(p), SLIP_POS if du > 0.0 else SLIP_NEG
+    return -1, 0.0, -1
+
+
+@njit(cache=True)
+def walk(p, U, H, s0, pieces):
+    """The joint law along u(theta) over two periods from the largest sample of u.
+
+    The second period's pieces go to ``pieces`` rows (theta_a, theta_b, state, s, theta_set,
+    sigma_set): theta_set is the turning point where the slip s of a STICK piece was set by a
+    slip in direction sigma_set (NaN when s is still the seed s0: the loop never slipped).
+    Returns the number of pieces. The walk starts in STICK with slip s0 (OPEN if the limit is
+    not positive there); one period is enough for any loop that slips to forget the start.
+    """
+    N = SAMPLES_PER_HARMONIC * max(H, 2)
+    two_pi = 2.0 * math.pi
+    t0 = 0.0
+    umax = -math.inf
+    for i in range(N):
+        t = two_pi * i / N
+        u = trig(U, H, t, 0)
+        if u > umax:
+            umax, t0 = u, t
+    s = s0
+    mode = STICK if _limit(p, umax) > 0.0 else OPEN
+    if mode == OPEN:
+        s = umax
+    t_set, sigma_set = math.nan, 0.0
+    second = t0 + two_pi
+    n = 0
+    t_start = t0
+    ta = t0
+    for i in range(1, 2 * N + 1):
+        tb = t0 + two_pi * i / N
+        for _ in range(16):
+            kind, level, nxt = _leaves(p, mode, s, trig(U, H, tb, 0), trig(U, H, tb, 1))
+            if kind < 0:
+                break
+            off = level if kind == 0 else 0.0
+            ga = trig(U, H, ta, kind) - off
+            gb = trig(U, H, tb, kind) - off
+            te = _root(U, H, kind, level, ta, tb, ga) if ga * gb < 0.0 else ta
+            if te > second and n < pieces.shape[0]:
+                pieces[n, 0], pieces[n, 1], pieces[n, 2] = max(t_start, second), te, mode
+                pieces[n, 3], pieces[n, 4], pieces[n, 5] = s, t_set, sigma_set
+                n += 1
+            # switch at te with the joint force continuous
+            ue = trig(U, H, te, 0)
+            if nxt == STICK:
+                sigma_set = 1.0 if mode == SLIP_POS else -1.0
+                s = ue - sigma_set * _limit(p, ue) / p[P_KD]
+                t_set = te
+            elif nxt == OPEN:
+                s = ue
+            mode = nxt
+            t_start = te
+            ta = te
+        ta = tb
+    if n < pieces.shape[0]:
+        pieces[n, 0], pieces[n, 1], pieces[n, 2] = max(t_start, second), t0 + 2.0 * two_pi, mode
+        pieces[n, 3], pieces[n, 4], pieces[n, 5] = s, t_set, sigma_set
+        n += 1
+    return n
+
+
+@njit(cache=True)
+def _basis_integrals(H, ta, tb, out):
+    """out[j, h'] = integral over [ta, tb] of phi_j * psi_h' for the basis phi (1, cos 1, sin 1,
+    ..., cos H, sin H) of u and the same basis psi for the coefficients: a (2H+1)^2 table."""
+    n = 2 * H + 1
+    for j in range(n):
+        for k in range(n):
+            out[j, k] = _pair(j, k, ta, tb)
+
+
+@njit(cache=True)
+def _prim(kind, w, t):
+    """Primitive of cos(w t) (kind 0) or sin(w t) (kind 1); w may be 0."""
+    if w == 0:
+        return t if kind == 0 else 0.0
+    if kind == 0:
+        return math.sin(w * t) / w
+    return -math.cos(w * t) / w
+
+
+@njit(cache=True)
+def _pair(j, k, ta, tb):
+    """integral of phi_j phi_k over [ta, tb] (phi_0 = 1, phi_{2h-1} = cos h, phi_{2h} = sin h)."""
+    hj = (j + 1) // 2
+    hk = (k + 1) // 2
+    cj = j == 0 or j % 2 == 1      # cosine (or constant)
+    ck = k == 0 or k % 2 == 1
+    if cj and ck:      # cos a cos b = (cos(a-b) + cos(a+b))/2
+        return 0.5 * (_prim(0, hj - hk, tb) - _prim(0, hj - hk, ta)
+                      + _prim(0, hj + hk, tb) - _prim(0, hj + hk, ta)) if (j or k) else tb - ta
+    if (not cj) and (not ck):   # sin a sin b = (cos(a-b) - cos(a+b))/2
+        return 0.5 * (_prim(0, hj - hk, tb) - _prim(0, hj - hk, ta)
+                      - _prim(0, hj + hk, tb) + _prim(0, hj + hk, ta))
+    if not cj:   # sin a cos b = (sin(a+b) + sin(a-b))/2, a = hj
+        return 0.5 * (_prim(1, hj + hk, tb) - _prim(1, hj + hk, ta)
+                      + _prim(1, hj - hk, tb) - _prim(1, hj - hk, ta))
+    # cos a sin b = (sin(a+b) - sin(a-b))/2, b = hk
+    return 0.5 * (_prim(1, hj + hk, tb) - _prim(1, hj + hk, ta)
+                  - _prim(1, hj - hk, tb) + _prim(1, hj - hk, ta))
+
+
+@njit(cache=True)
+def joint_force(p, U, H, s0, coef, jac, pieces, table):
+    """Fourier coefficients of fn along u (coef, the same layout as U, normalised so that
+    fn ~ coef[0] + sum coef[2h-1] cos + coef[2h] sin) and their Jacobian jac = d coef / d U.
+
+    Returns (friction work per cycle, integral of fn ds; stick share of the period; whether the
+    joint ever left STICK; the slip s at the start, to seed the next call).
+    """
+    kd, mu_n0, mg = p[P_KD], p[P_MU_N0], p[P_MU_GAMMA]
+    n = 2 * H + 1
+    n_pieces = walk(p, U, H, s0, pieces)
+    coef[:] = 0.0
+    jac[:, :] = 0.0
+    work = 0.0
+    t_stick = 0.0
+    slipped = False
+    for q in range(n_pieces):
+        ta, tb, mode = pieces[q, 0], pieces[q, 1], int(pieces[q, 2])
+        s, t_set, sigma = pieces[q, 3], pieces[q, 4], pieces[q, 5]
+        if tb <= ta:
+            continue
+        if mode == OPEN:
+            slipped = True
+            continue
+        if mode == STICK:
+            alpha, beta = -kd * s, kd
+            t_stick += tb - ta
+        else:
+            sg = 1.0 if mode == SLIP_POS else -1.0
+            alpha, beta = sg * mu_n0, sg * mg * kd
+            slipped = True
+            ua, ub = trig(U, H, ta, 0), trig(U, H, tb, 0)
+            # integral of fn ds = (1 -+ mg) integral of +-(mu_n0 + mg kd u) du
+            work += (1.0 - sg * mg) * sg * (mu_n0 * (ub - ua) + 0.5 * mg * kd * (ub * ub - ua * ua))
+        _basis_integrals(H, ta, tb, table)
+        for k in range(n):
+            # fn = alpha + beta u: project on phi_k
+            acc = alpha * table[0, k]
+            for j in range(n):
+                acc += beta * U[j] * table[j, k]
+                jac[k, j] += beta * table[j, k]
+            coef[k] += acc
+        if mode == STICK and not math.isnan(t_set):
+            # s was set at the turning point t_set: s = u(t) -+ L(u(t))/kd, so ds/dU_j =
+            # (1 -+ mg) phi_j(t_set) (u' = 0 there, so the point's own motion drops out)
+            te = t_set
+            for j in range(n):
+                hj = (j + 1) // 2
+                phi = 1.0 if j == 0 else (math.cos(hj * te) if j % 2 == 1 else math.sin(hj * te))
+                dsdu = (1.0 - sigma * mg) * phi
+                for k in range(n):
+                    jac[k, j] -= kd * dsdu * table[0, k]
+    # normalise: constant by 1/(2 pi), harmonics by 1/pi
+    for k in range(n):
+        f = 1.0 / (2.0 * math.pi) if k == 0 else 1.0 / math.pi
+        coef[k] *= f
+        for j in range(n):
+            jac[k, j] *= f
+    s_start = pieces[0, 3] if n_pieces > 0 else s0
+    return work, t_stick / (2.0 * math.pi), slipped, s_start
+
+
+@njit(cache=True)
+def workspace(H):
+    """Scratch for joint_force: the pieces table and the basis integral table."""
+    return np.zeros((MAX_PIECES, 6)), np.zeros((2 * H + 1, 2 * H + 1))
