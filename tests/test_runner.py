@@ -153,3 +153,15 @@ def test_show_summarises_a_table(reference_table, tmp_path):
 def test_version():
     p = tfd("--version", cwd=".")
     assert p.returncode == 0 and p.stdout.startswith("tfd-fast ")
+
+
+def test_hbm_and_ti_in_one_table(tmp_path):
+    text = STUDY.replace("params:", "method: [ti, hbm]\nparams:").replace(
+        "solver: {sweep: both, chunk_points: 40}", "solver: {harmonics: 5}")
+    s = st.load(write(tmp_path / "g.yaml", text))
+    df = pd.read_parquet(runner.run(s, tmp_path / "out", jobs=1).table)
+    assert set(df["method"]) == {"ti", "hbm"} and set(df["status"]) == {"ok"}
+    assert set(df[df.method == "hbm"]["harmonics"]) == {5}
+    assert set(df[df.method == "ti"]["harmonics"]) == {0}
+    both = df.pivot_table(index=["mu_n0", "mu_gamma", "omega"], columns="method", values="amp")
+    assert ((both["hbm"] - both["ti"]).abs() / both["ti"]).max() < 0.05

@@ -159,13 +159,16 @@ class Branch:
     """A response curve traced by pseudo-arc-length continuation.
 
     points: the solutions in arc-length order; turning_points: indices into points where the
-    curve turns back in omega (folds); solutions_at(omega): every point of the curve at omega.
+    curve turns back in omega (folds); complete: the curve reached omega_stop (else message
+    says where and why it stopped); solutions_at(omega): every point of the curve at omega.
     """
 
     points: list
     turning_points: list
     model: object
     harmonics: int
+    complete: bool = True
+    message: str = "reached omega_stop"
 
     def solutions_at(self, omega, **solver):
         """All solutions of the branch at ``omega`` (more than one where the curve folds)."""
@@ -224,6 +227,7 @@ def hbm_branch(model, omega_start, omega_stop, harmonics=1, *, ds=None, max_poin
     z = np.append(q, w0) / scale
     t = tangent(q, w0, np.append(np.zeros(N), direction))
     points, turning = [first], []
+    message = f"stopped after max_points = {max_points} points"
     while len(points) < max_points:
         z_pred = z + ds * t
         zc = z_pred.copy()
@@ -247,6 +251,8 @@ def hbm_branch(model, omega_start, omega_stop, harmonics=1, *, ds=None, max_poin
         if not ok or not np.all(np.isfinite(zc)):
             ds *= 0.5
             if ds < 1.0 / 20000:
+                message = (f"the corrector failed at omega = {z[N] * W:.6g} even with the "
+                           "smallest step (a non-smooth point of the curve?)")
                 break
             continue
         qc, wc = zc[:N] * Q, zc[N] * W
@@ -260,5 +266,8 @@ def hbm_branch(model, omega_start, omega_stop, harmonics=1, *, ds=None, max_poin
         z, t = zc, t_new
         ds = min(ds * (1.5 if it <= 4 else 1.0), 1.0 / 20)
         if (wc - w1) * direction >= 0:
+            message = "reached omega_stop"
             break
-    return Branch(points=points, turning_points=turning, model=model, harmonics=H)
+    complete = (points[-1].omega - w1) * direction >= 0
+    return Branch(points=points, turning_points=turning, model=model, harmonics=H,
+                  complete=complete, message=message)

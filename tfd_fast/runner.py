@@ -26,6 +26,7 @@ import pyarrow.compute  # noqa: F401  (pa.compute)
 import pyarrow.parquet as pq
 
 from . import __version__
+from .hbm import hbm_sweep
 from .steady import sweep
 
 MANIFEST = "_tfd_manifest.json"
@@ -36,7 +37,8 @@ SCHEMA = pa.schema(
     [(name, pa.string()) for name in ("study", "model", "method", "sweep", "case")]
     + [(name, pa.float64()) for name in PARAM_COLUMNS + OUTPUT_FLOATS]
     + [("always_stuck", pa.bool_()), ("converged", pa.bool_()), ("periods", pa.int64()),
-       ("steps_per_period", pa.int64()), ("status", pa.string()), ("message", pa.string())])
+       ("steps_per_period", pa.int64()), ("harmonics", pa.int64()), ("status", pa.string()),
+       ("message", pa.string())])
 
 
 class RunError(RuntimeError):
@@ -73,7 +75,7 @@ def fingerprint(study):
     h = hashlib.sha256()
     h.update(study.text.encode())
     h.update(json.dumps({"solver": study.solver, "chunk_points": study.chunk_points,
-                         "tfd_fast": __version__}).encode())
+                         "hbm": study.hbm, "tfd_fast": __version__}).encode())
     return h.hexdigest()
 
 
@@ -81,7 +83,8 @@ def metadata(study):
     """Schema metadata: how the table was made."""
     return {"tfd_fast": json.dumps({
         "study": study.name, "model": study.model, "methods": list(study.methods),
-        "sweeps": list(study.sweeps), "solver": study.solver, "study_text": study.text,
+        "sweeps": list(study.sweeps), "solver": study.solver, "hbm": study.hbm,
+        "study_text": study.text,
         "study_file": study.path, "fingerprint": fingerprint(study),
         "versions": {"tfd_fast": __version__, "numba": numba.__version__,
                      "numpy": np.__version__, "pyarrow": pa.__version__,
@@ -108,7 +111,11 @@ def compute_chunk(study, chunk):
     for index in range(chunk.first_line, chunk.stop_line):
         line = study.line(index)
         model = study.model_for(line.params)
-        results = sweep(model, omegas, direction=line.sweep, **study.solver)
+        if line.method == "hbm":
+            results = hbm_sweep(model, omegas, study.hbm["harmonics"], direction=line.sweep,
+                                tol=study.hbm["tol"])
+        else:
+            results = sweep(model, omegas, direction=line.sweep, **study.solver)
         for r in results:
             cols["study"].append(study.name)
             cols["model"].append(study.model)
@@ -119,7 +126,7 @@ def compute_chunk(study, chunk):
                 cols[name].append(line.params.get(name))
             cols["omega"].append(r.omega)
             for name in OUTPUT_FLOATS + ("always_stuck", "converged", "periods",
-                                         "steps_per_period", "status", "message"):
+                                         "steps_per_period", "harmonics", "status", "message"):
                 cols[name].append(getattr(r, name))
     return pa.Table.from_pydict(cols, schema=SCHEMA)
 
@@ -160,7 +167,10 @@ def _open_table_dir(study, out, fresh):
 def _warm_up(study):
     """Compile (or load) the kernels once in the parent, before workers read the cache."""
     line = study.line(0)
-    sweep(study.model_for(line.params), study.omega[:1], max_periods=2)
+    model = study.model_for(line.params)
+    sweep(model, study.omega[:1], max_periods=2)
+    if "hbm" in study.methods:
+        hbm_sweep(model, study.omega[:1], study.hbm["harmonics"], max_iter=1)
 
 
 def _dask_client(jobs, backend, scheduler):

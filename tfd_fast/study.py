@@ -14,7 +14,8 @@ A study (DESIGN section 4)::
     cases:                        # optional: named parameter sets that move together
       - {name: "kd1 = 1 %", kd1: 0.009, md: {tune: omega_b}}
     solver: {steps_per_period: 256, tol: 1.0e-8, max_periods: 2000, warmup: 4, sweep: both,
-             chunk_points: 1024}   # chunk_points: least points per chunk (one task, one file)
+             chunk_points: 1024,   # least points per chunk (one task, one file)
+             harmonics: 1, hbm_tol: 1.0e-10}   # method hbm
     plot: {...}                   # optional, read by the plotting layer only
 
 The grid is the product of the list axes, the cases and the omega axis. Every problem is
@@ -36,13 +37,12 @@ from .steady import DEFAULT_SOLVER
 
 MODELS = {"one_dof": OneDof, "tunable": Tunable}
 METHODS = ("ti", "hbm")
-AVAILABLE_METHODS = ("ti",)
 TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "plot")
 SWEEPS = ("up", "down", "both")
 PARAMS = {"one_dof": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "omega"),
           "tunable": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega")}
 ALL_PARAMS = PARAMS["tunable"]
-SOLVER_KEYS = tuple(DEFAULT_SOLVER) + ("sweep", "chunk_points")
+SOLVER_KEYS = tuple(DEFAULT_SOLVER) + ("sweep", "chunk_points", "harmonics", "hbm_tol")
 # whole omega lines go into one chunk (one Parquet part, one task) until it holds this many points
 DEFAULT_CHUNK_POINTS = 1024
 
@@ -155,6 +155,7 @@ class Study:
     solver: dict
     sweeps: tuple
     chunk_points: int
+    hbm: dict
     plot: dict | None
     description: str | None
 
@@ -251,8 +252,6 @@ def parse(doc, *, text="", path="<study>") -> Study:
     for m in methods:
         if m not in METHODS:
             raise StudyError(f, "method", f"unknown method {m!r}" + _suggest(m, METHODS))
-        if m not in AVAILABLE_METHODS:
-            raise StudyError(f, "method", f"method {m!r} is not available in this version")
     if len(set(methods)) != len(methods):
         raise StudyError(f, "method", "a method is listed twice")
 
@@ -312,6 +311,7 @@ def parse(doc, *, text="", path="<study>") -> Study:
     solver = dict(DEFAULT_SOLVER)
     sweep = "up"
     chunk_points = DEFAULT_CHUNK_POINTS
+    hbm_settings = {"harmonics": 1, "tol": 1e-10}
     raw_solver = doc.get("solver") or {}
     if not isinstance(raw_solver, dict):
         raise StudyError(f, "solver", "expected a mapping")
@@ -322,19 +322,25 @@ def parse(doc, *, text="", path="<study>") -> Study:
             if value not in SWEEPS:
                 raise StudyError(f, "solver.sweep", f"expected up, down or both, got {value!r}")
             sweep = value
-        elif key == "tol":
-            v = _number(f, "solver.tol", value)
+        elif key in ("tol", "hbm_tol"):
+            v = _number(f, f"solver.{key}", value)
             if not 0 < v < 1:
-                raise StudyError(f, "solver.tol", f"must be in (0, 1), got {v!r}")
-            solver[key] = v
+                raise StudyError(f, f"solver.{key}", f"must be in (0, 1), got {v!r}")
+            if key == "tol":
+                solver[key] = v
+            else:
+                hbm_settings["tol"] = v
         else:
             if isinstance(value, bool) or not isinstance(value, int):
                 raise StudyError(f, f"solver.{key}", f"expected an integer, got {value!r}")
-            low = {"steps_per_period": 8, "max_periods": 1, "chunk_points": 1}.get(key, 0)
+            low = {"steps_per_period": 8, "max_periods": 1, "chunk_points": 1,
+                   "harmonics": 1}.get(key, 0)
             if value < low:
                 raise StudyError(f, f"solver.{key}", f"must be >= {low}, got {value!r}")
             if key == "chunk_points":
                 chunk_points = value
+            elif key == "harmonics":
+                hbm_settings["harmonics"] = value
             else:
                 solver[key] = value
     sweeps = ("up", "down") if sweep == "both" else (sweep,)
@@ -348,7 +354,8 @@ def parse(doc, *, text="", path="<study>") -> Study:
 
     study = Study(path=str(path), text=text, name=name, model=model, methods=tuple(methods),
                   axes=axes, cases=tuple(cases), omega=tuple(sorted(set(omega))),
-                  solver=solver, sweeps=sweeps, chunk_points=chunk_points, plot=plot,
+                  solver=solver, sweeps=sweeps, chunk_points=chunk_points, hbm=hbm_settings,
+                  plot=plot,
                   description=description)
     _check_physics(study, f)
     return study
