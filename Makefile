@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: test test-slow bench clean clean-cache
+.PHONY: test test-slow bench paper clean clean-cache
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -18,6 +18,10 @@ test: $(STAMP)
 # the full event-driven reference comparison (minutes)
 test-slow: $(STAMP)
 	$(PY) -m pytest -q -m slow
+
+# every study of the paper -> results/<study>.parquet, results/figures/, results/REPORT.md
+paper: $(STAMP)
+	$(PY) -m tfd_fast.paper --studies studies --out results
 
 bench: $(STAMP)
 	$(PY) -m benchmarks

@@ -9,10 +9,10 @@ from pathlib import Path
 import sys
 import time
 
-from . import common, engine, hbm, runner
+from . import common, engine, hbm, paper, runner
 from .common import machine
 
-SUITE = {"engine": engine, "hbm": hbm, "runner": runner}
+SUITE = {"engine": engine, "hbm": hbm, "runner": runner, "paper": paper}
 ON_REQUEST = {"runner_big": runner.big}
 
 

@@ -2,6 +2,8 @@
 
     tfd run STUDY.yaml [--out DIR] [--jobs N] [--backend loky|dask] [--scheduler ADDRESS] [--fresh]
     tfd show TABLE.parquet
+    tfd plot TABLE.parquet [--out FILE]
+    tfd report [RESULTS]
     tfd --version
 
 Bad input stops before any work with one line on stderr and exit status 2.
@@ -38,6 +40,12 @@ def _parser():
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     s = sub.add_parser("show", help="print a short summary of a result table")
     s.add_argument("table")
+    pl = sub.add_parser("plot", help="draw a table's figure from its study's plot section")
+    pl.add_argument("table")
+    pl.add_argument("--out", default=None,
+                    help="figure file (.png or .svg; default <table folder>/figures/<study>.png/.svg)")
+    rp = sub.add_parser("report", help="write REPORT.md: the paper's claims against the tables")
+    rp.add_argument("results", nargs="?", default="results", help="folder of the paper's tables")
     return p
 
 
@@ -121,11 +129,31 @@ def _show(args):
     return 0
 
 
+def _plot(args):
+    from .plots import PlotError, plot_table
+    if not os.path.exists(args.table):
+        return _fail(f"{args.table}: no such table")
+    try:
+        paths = plot_table(args.table, args.out)
+    except (PlotError, OSError, ValueError) as e:
+        return _fail(f"{args.table}: {e}")
+    print("tfd: wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)
+    return 0
+
+
+def _report(args):
+    from .report import write_report
+    try:
+        path, rows = write_report(args.results)
+    except FileNotFoundError as e:
+        return _fail(str(e))
+    print(f"tfd: {len(rows)} claims -> {path}", file=sys.stderr)
+    return 0
+
+
 def main(argv=None):
     args = _parser().parse_args(argv)
-    if args.command == "run":
-        return _run(args)
-    return _show(args)
+    return {"run": _run, "show": _show, "plot": _plot, "report": _report}[args.command](args)
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ import pyarrow.parquet as pq
 
 from . import __version__
 from .hbm import hbm_sweep
-from .steady import sweep
+from .steady import sweep, time_history
 
 MANIFEST = "_tfd_manifest.json"
 PARAM_COLUMNS = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega")
@@ -39,6 +39,13 @@ SCHEMA = pa.schema(
     + [("always_stuck", pa.bool_()), ("converged", pa.bool_()), ("periods", pa.int64()),
        ("steps_per_period", pa.int64()), ("harmonics", pa.int64()), ("status", pa.string()),
        ("message", pa.string())])
+
+
+# time-history tables (a study with history:): one row per kept grid point
+HISTORY_SCHEMA = pa.schema(
+    [(name, pa.string()) for name in ("study", "model", "case")]
+    + [(name, pa.float64()) for name in PARAM_COLUMNS + ("t", "x", "y", "fn")]
+    + [("joint_state", pa.int64()), ("period", pa.int64())])
 
 
 class RunError(RuntimeError):
@@ -84,6 +91,7 @@ def metadata(study):
     return {"tfd_fast": json.dumps({
         "study": study.name, "model": study.model, "methods": list(study.methods),
         "sweeps": list(study.sweeps), "solver": study.solver, "hbm": study.hbm,
+        "history": study.history,
         "study_text": study.text,
         "study_file": study.path, "fingerprint": fingerprint(study),
         "versions": {"tfd_fast": __version__, "numba": numba.__version__,
@@ -104,8 +112,37 @@ def table_metadata(path):
     return json.loads(meta[b"tfd_fast"]) if b"tfd_fast" in meta else {}
 
 
+
+def compute_history_chunk(study, chunk):
+    """Time histories from rest for the lines of one chunk, every ``every``-th grid point."""
+    cols = {name: [] for name in HISTORY_SCHEMA.names}
+    periods, every = study.history["periods"], study.history["every"]
+    for index in range(chunk.first_line, chunk.stop_line):
+        line = study.line(index)
+        model = study.model_for(line.params)
+        for w in study.omega:
+            th = time_history(model, w, periods, steps_per_period=study.solver["steps_per_period"])
+            keep = slice(None, None, every)
+            n = len(th.t[keep])
+            steps = (len(th.t) - 1) // periods
+            cols["study"] += [study.name] * n
+            cols["model"] += [study.model] * n
+            cols["case"] += [line.case] * n
+            for name in PARAM_COLUMNS[:-1]:
+                cols[name] += [line.params.get(name)] * n
+            cols["omega"] += [w] * n
+            for name in ("t", "x", "y", "fn"):
+                cols[name] += getattr(th, name)[keep].tolist()
+            cols["joint_state"] += th.joint_state[keep].astype(int).tolist()
+            # the closing sample t = periods T belongs to the last period
+            cols["period"] += np.minimum(np.arange(len(th.t))[keep] // steps, periods - 1).tolist()
+    return pa.Table.from_pydict(cols, schema=HISTORY_SCHEMA)
+
+
 def compute_chunk(study, chunk):
     """Rows of one chunk as a pyarrow Table (runs in a worker)."""
+    if study.history:
+        return compute_history_chunk(study, chunk)
     cols = {name: [] for name in SCHEMA.names}
     omegas = study.omega
     for index in range(chunk.first_line, chunk.stop_line):
@@ -225,8 +262,9 @@ def run(study, out="results", *, jobs=None, backend="loky", scheduler=None, fres
                 rows = rows.replace_schema_metadata(meta)
                 _write_atomic(table / _part_name(index),
                               lambda p, rows=rows: pq.write_table(rows, p))
-                points_done += rows.num_rows
-                not_converged += _count_not_converged(rows.column("converged"))
+                points_done += _chunk_points(study, index, all_chunks)
+                if "converged" in rows.column_names:
+                    not_converged += _count_not_converged(rows.column("converged"))
                 if progress:
                     progress(points_done, points_total)
         finally:
@@ -236,12 +274,18 @@ def run(study, out="results", *, jobs=None, backend="loky", scheduler=None, fres
                 if cluster is not None:
                     cluster.close()
     for c in all_chunks:
-        if c.index in done:
+        if c.index in done and not study.history:
             conv = pq.read_table(table / _part_name(c.index), columns=["converged"]).column(0)
             not_converged += _count_not_converged(conv)
     return RunSummary(table=table, points=points_total, not_converged=not_converged,
                       chunks_computed=len(todo), chunks_reused=len(done),
                       seconds=time.perf_counter() - t0)
+
+
+def _chunk_points(study, index, all_chunks):
+    """Grid points (not rows: a time history has many) of chunk ``index``."""
+    c = all_chunks[index]
+    return (c.stop_line - c.first_line) * len(study.omega)
 
 
 def _compute_indexed(study, chunk):

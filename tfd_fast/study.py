@@ -17,6 +17,8 @@ A study (DESIGN section 4)::
              chunk_points: 1024,   # least points per chunk (one task, one file)
              harmonics: 1, hbm_tol: 1.0e-10}   # method hbm
     plot: {...}                   # optional, read by the plotting layer only
+    history: {periods: 200, every: 4}   # optional: time histories from rest instead of steady
+                                        # states (t, x, y, fn, joint state; every 4th step)
 
 The grid is the product of the list axes, the cases and the omega axis. Every problem is
 reported as a StudyError naming the file, the key and the reason, before any work is done.
@@ -37,7 +39,8 @@ from .steady import DEFAULT_SOLVER
 
 MODELS = {"one_dof": OneDof, "tunable": Tunable}
 METHODS = ("ti", "hbm")
-TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "plot")
+TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "plot",
+            "history")
 SWEEPS = ("up", "down", "both")
 PARAMS = {"one_dof": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "omega"),
           "tunable": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega")}
@@ -156,6 +159,7 @@ class Study:
     sweeps: tuple
     chunk_points: int
     hbm: dict
+    history: dict | None
     plot: dict | None
     description: str | None
 
@@ -348,6 +352,17 @@ def parse(doc, *, text="", path="<study>") -> Study:
     plot = doc.get("plot")
     if plot is not None and not isinstance(plot, dict):
         raise StudyError(f, "plot", "expected a mapping")
+    history = doc.get("history")
+    if history is not None:
+        if not isinstance(history, dict) or set(history) - {"periods", "every"}:
+            raise StudyError(f, "history", "expected {periods: <int>, every: <int>}")
+        for key, default in (("periods", 100), ("every", 1)):
+            v = history.get(key, default)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise StudyError(f, f"history.{key}", f"must be an integer >= 1, got {v!r}")
+            history = {**history, key: v}
+        if methods != ["ti"]:
+            raise StudyError(f, "method", "time histories come from time integration (ti)")
     description = doc.get("description")
     if description is not None and not isinstance(description, str):
         raise StudyError(f, "description", "expected text")
@@ -355,7 +370,7 @@ def parse(doc, *, text="", path="<study>") -> Study:
     study = Study(path=str(path), text=text, name=name, model=model, methods=tuple(methods),
                   axes=axes, cases=tuple(cases), omega=tuple(sorted(set(omega))),
                   solver=solver, sweeps=sweeps, chunk_points=chunk_points, hbm=hbm_settings,
-                  plot=plot,
+                  history=history, plot=plot,
                   description=description)
     _check_physics(study, f)
     return study

@@ -1,0 +1,22 @@
+# Paper Fig. 6: one-term HBM (lines) against time integration (lines with symbols), weak coupling.
+# The text calls this case mu gamma = 0.1, the caption 0.01: the caption is followed here.
+# The omega grid is four times the paper's 0.01, so that the time-integration peaks are resolved.
+study: fig06
+model: one_dof
+method: [ti, hbm]
+params:
+  m: 1.0
+  c: 0.01
+  k: 0.9
+  f0: 1.0
+  kd: 0.1
+  mu_n0: [-0.2, 0.1, 0.5, 1.0, 2.0, 5.0]
+  mu_gamma: 0.01
+  omega: {start: 0.92, stop: 1.04, step: 0.0025}
+solver: {harmonics: 1}
+plot:
+  title: "Fig. 6: HBM (dashed) against time integration, $\\mu\\gamma$ = 0.01"
+  x: omega
+  panels: [amp]
+  curves: mu_n0
+  split: method

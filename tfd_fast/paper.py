@@ -1,0 +1,68 @@
+"""``make paper``: every study of the paper, its tables and figures, and the claims report.
+
+    python -m tfd_fast.paper [--studies studies] [--out results] [--jobs N] [--fresh]
+
+One process runs all studies (so the JIT cache is loaded once and loky's workers are reused),
+then draws every figure from the tables into <out>/figures/ and writes <out>/REPORT.md.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+# in drawing order; the overlays of Figs. 12-16 need conventional and bare_blade first
+PAPER_STUDIES = ("bare_blade", "conventional", "fig04", "fig05", "fig06", "fig07", "fig10",
+                 "fig11", "fig11_split", "fig12", "fig13", "fig14", "fig15", "fig16")
+
+
+def run_paper(studies="studies", out="results", jobs=None, fresh=False, names=PAPER_STUDIES,
+              log=print):
+    """Run, plot and report; returns {study: seconds} and the report's claim rows."""
+    from .plots import plot_table
+    from .report import write_report
+    from .runner import run
+    from .study import load
+    timings = {}
+    for name in names:
+        t0 = time.perf_counter()
+        study = load(Path(studies) / f"{name}.yaml")
+        summary = run(study, out, jobs=jobs, fresh=fresh)
+        timings[name] = time.perf_counter() - t0
+        log(f"{name:<13} {summary.points:>6} points, {summary.not_converged:>3} not converged, "
+            f"{timings[name]:6.1f} s")
+    t0 = time.perf_counter()
+    for name in names:
+        plot_table(Path(out) / f"{name}.parquet")
+    timings["(figures)"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    path, rows = write_report(out, names=names)
+    timings["(report)"] = time.perf_counter() - t0
+    log(f"figures {timings['(figures)']:.1f} s -> {Path(out) / 'figures'}; report "
+        f"{timings['(report)']:.1f} s -> {path}")
+    return timings, rows
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m tfd_fast.paper", description=__doc__)
+    p.add_argument("--studies", default="studies")
+    p.add_argument("--out", default="results")
+    p.add_argument("--jobs", type=int, default=None)
+    p.add_argument("--fresh", action="store_true", help="recompute every table")
+    args = p.parse_args(argv)
+    t0 = time.perf_counter()
+    try:
+        timings, rows = run_paper(args.studies, args.out, args.jobs, args.fresh)
+    except Exception as e:  # one line for the user; the tables written so far are kept
+        print(f"paper: error: {e}", file=sys.stderr)
+        return 2
+    total = time.perf_counter() - t0
+    held = sum(1 for r in rows if r["verdict"] == "confirmed")
+    print(f"paper: {len(timings) - 2} studies, {held} of {len(rows)} claims confirmed, "
+          f"{total:.1f} s in all -> {args.out}/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
