@@ -39,3 +39,27 @@ def test_paper_end_to_end_on_coarse_studies(tmp_path):
         return next(r["verdict"] for r in rows if r["claim"].startswith(start))
     assert verdict("mu N0 = 5 and 10 are almost identical") == CONFIRMED
     assert verdict("The tuner moves with much higher amplitude") == CONFIRMED
+
+
+def test_tfd_plot_command(tmp_path):
+    import subprocess
+    import sys
+    study = tmp_path / "s.yaml"
+    study.write_text(
+        "study: s\nmodel: one_dof\nmethod: [ti, hbm]\n"
+        "params: {m: 1, c: 0.01, k: 0.9, f0: 1, kd: 0.1, mu_n0: [0.5, 2], mu_gamma: 0.1,\n"
+        "         omega: {start: 0.9, stop: 1.1, num: 9}}\n"
+        "plot: {x: omega, panels: [amp, e_friction], curves: mu_n0, split: method}\n")
+    def tfd(*args):
+        return subprocess.run([sys.executable, "-m", "tfd_fast.cli", *map(str, args)],
+                              capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert tfd("run", study, "--out", tmp_path / "out", "--quiet").returncode == 0
+    p = tfd("plot", tmp_path / "out" / "s.parquet", "--out", tmp_path / "fig.svg")
+    assert p.returncode == 0, p.stderr
+    svg = (tmp_path / "fig.svg").read_text()
+    assert "mu N_0" in svg or "0.5" in svg
+    # a plot section naming a column no table has stops the run before any work, one line
+    study.write_text(study.read_text().replace("e_friction", "energy"))
+    p = tfd("run", study, "--out", tmp_path / "out2", "--quiet")
+    assert p.returncode == 2 and "plot.panels" in p.stderr and "energy" in p.stderr
+    assert "Traceback" not in p.stderr and not (tmp_path / "out2").exists()

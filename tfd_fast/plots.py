@@ -104,8 +104,8 @@ def plot_table(table, out=None, formats=("png", "svg")):
                 label = _label(curves) + " = " + _value(value) if curves else None
                 if split:
                     label = f"{label}, {sval}" if label else str(sval)
-                style = dict(color=colour, lw=1.2)
-                if j == 0:
+                style = dict(color=colour, lw=1.2 if curves else 0.6)
+                if j == 0 and curves:
                     style.update(marker=marker, ms=4, markevery=max(1, len(sg) // 25))
                 else:
                     style.update(ls="--")

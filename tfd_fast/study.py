@@ -350,8 +350,17 @@ def parse(doc, *, text="", path="<study>") -> Study:
     sweeps = ("up", "down") if sweep == "both" else (sweep,)
 
     plot = doc.get("plot")
-    if plot is not None and not isinstance(plot, dict):
-        raise StudyError(f, "plot", "expected a mapping")
+    if plot is not None:
+        if not isinstance(plot, dict):
+            raise StudyError(f, "plot", "expected a mapping")
+        from .plots import PlotError, check_spec
+        from .runner import HISTORY_SCHEMA, SCHEMA
+        columns = (HISTORY_SCHEMA if doc.get("history") is not None else SCHEMA).names
+        try:
+            check_spec(plot, columns)
+        except PlotError as e:
+            key, _, reason = str(e).partition(": ")
+            raise StudyError(f, key, reason) from None
     history = doc.get("history")
     if history is not None:
         if not isinstance(history, dict) or set(history) - {"periods", "every"}:
