@@ -4,12 +4,12 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: test test-slow bench paper clean clean-cache
+.PHONY: test test-slow bench paper notebooks clean clean-cache
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,dask]'
+	$(PY) -m pip install --quiet -e '.[test,dask,notebooks]'
 	touch $(STAMP)
 
 test: $(STAMP)
@@ -22,6 +22,12 @@ test-slow: $(STAMP)
 # every study of the paper -> results/<study>.parquet, results/figures/, results/REPORT.md
 paper: $(STAMP)
 	$(PY) -m tfd_fast.paper --studies studies --out results
+
+# the notebooks executed against results/ (make paper first) -> results/notebooks/*.html
+notebooks: $(STAMP)
+	test -f results/design_space.parquet || $(VENV)/bin/tfd run studies/design_space.yaml --out results --quiet
+	TFD_RESULTS=$(CURDIR)/results $(VENV)/bin/jupyter nbconvert --to html --execute \
+		--output-dir results/notebooks notebooks/*.ipynb
 
 bench: $(STAMP)
 	$(PY) -m benchmarks

@@ -113,6 +113,17 @@ def table_metadata(path):
 
 
 
+def load_table(results, study):
+    """The table ``<results>/<study>.parquet`` as a DataFrame, or an error that says which
+    study to run to make it."""
+    import pandas as pd
+    path = Path(results) / f"{study}.parquet"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} is missing: run `tfd run studies/{study}.yaml --out "
+                                f"{results}` (or `make paper` for the paper's tables)")
+    return pd.read_parquet(path)
+
+
 def compute_history_chunk(study, chunk):
     """Time histories from rest for the lines of one chunk, every ``every``-th grid point."""
     cols = {name: [] for name in HISTORY_SCHEMA.names}

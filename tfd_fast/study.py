@@ -108,12 +108,24 @@ def _range(file, key, spec):
 
 
 def _tune(file, key, spec):
+    """Tuning rules for md: {tune: omega_b}, {tune: <omega_d>} or {tune: [<omega_d>, ...]}."""
     if set(spec) != {"tune"}:
-        raise StudyError(file, key, "a tuned mass is written {tune: omega_b} or {tune: <omega_d>}")
-    target = spec["tune"]
-    if target == "omega_b":
-        return ("tune", "omega_b")
-    return ("tune", _number(file, f"{key}.tune", target))
+        raise StudyError(file, key, "a tuned mass is written {tune: omega_b}, {tune: <omega_d>} "
+                         "or {tune: [<omega_d>, ...]}")
+    targets = spec["tune"] if isinstance(spec["tune"], list) else [spec["tune"]]
+    if not targets:
+        raise StudyError(file, f"{key}.tune", "an empty list gives no grid")
+    rules = []
+    for i, target in enumerate(targets):
+        where = f"{key}.tune" + (f"[{i}]" if isinstance(spec["tune"], list) else "")
+        if target == "omega_b":
+            rules.append(("tune", "omega_b"))
+            continue
+        value = _number(file, where, target)
+        if value <= 0:
+            raise StudyError(file, where, f"a tuning frequency must be > 0, got {value!r}")
+        rules.append(("tune", value))
+    return tuple(rules)
 
 
 def _axis(file, key, value):
@@ -122,7 +134,7 @@ def _axis(file, key, value):
         if "tune" in value:
             if key.split(".")[-1] != "md":
                 raise StudyError(file, key, "only md can be tuned ({tune: ...})")
-            return (_tune(file, key, value),)
+            return _tune(file, key, value)
         return _range(file, key, value)
     if isinstance(value, list):
         if not value:
