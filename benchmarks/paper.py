@@ -5,7 +5,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 from .common import ROOT, write
 
@@ -14,7 +13,8 @@ def run(quick=False):
     with tempfile.TemporaryDirectory() as d:
         cmd = [sys.executable, "-m", "tfd_fast.paper", "--studies", str(ROOT / "studies"),
                "--out", d, "--fresh"]
-        subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT)   # warm the JIT cache
+        if not quick:   # quick: one pass only, whatever state the JIT cache is in
+            subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT)   # warm the cache
         t0 = time.perf_counter()
         p = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT)
         seconds = time.perf_counter() - t0

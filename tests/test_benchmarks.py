@@ -1,0 +1,29 @@
+"""The benchmark suite runs in --quick mode and writes valid JSON and a summary. Timings are not
+checked here (speed is shown by the suite, not by tests)."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_quick_suite_writes_valid_results(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path)],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    names = {f.stem for f in tmp_path.glob("*.json")}
+    assert names == {"engine", "hbm", "runner", "paper", "accuracy", "compile"}
+    for f in tmp_path.glob("*.json"):
+        data = json.loads(f.read_text())
+        assert data["benchmark"] == f.stem and data["command"].startswith("python -m benchmarks")
+        assert {"cpu", "cores", "numba", "numpy", "commit"} <= set(data["machine"])
+    engine = json.loads((tmp_path / "engine.json").read_text())
+    assert engine["throughput"]["one_dof"]["seconds"]["median"] > 0
+    summary = (tmp_path / "SUMMARY.md").read_text()
+    for name in names:
+        assert f"## {name}" in summary
+    assert (tmp_path / "accuracy_cost.png").stat().st_size > 10_000
+    # the recorded results are never overwritten by a quick run
+    assert not any("--quick" in json.loads(f.read_text()).get("command", "")
+                   for f in (ROOT / "benchmarks" / "results").glob("*.json"))
