@@ -148,6 +148,27 @@ def ratios(rows, reference_method, rivals):
     return out
 
 
+def targets_measured(rows, peer_info):
+    """The two targets of the benchmark issue, as medians over the peer's points."""
+    if not peer_info.get("ok"):
+        return {}
+    ti = front(rows, "tfd-fast TI (constant load)")
+    h7 = [r["seconds"] / t for r in rows if r["method"].startswith("pyHarm")
+          and r["setting"].startswith("H = 7,") and (t := time_at(ti, r["error"]))]
+    by_config = {}
+    for c in peer_info["compare"]:
+        if c["ratio"] is not None:
+            by_config.setdefault(f"H = {c['harmonics']}, {c['samples']} samples", []).append(c["ratio"])
+    return {"ti_over_peer_7h_at_equal_error": float(np.median(h7)) if h7 else None,
+            "peer_7h_errors": [r["error"] for r in rows if r["method"].startswith("pyHarm")
+                               and r["setting"].startswith("H = 7,")],
+            "hbm_over_peer_by_config": {k: float(np.median(v)) for k, v in by_config.items()},
+            "max_amp_rel_diff_by_config": {
+                k: float(max(c["amp_rel_diff"] for c in peer_info["compare"]
+                             if f"H = {c['harmonics']}, {c['samples']} samples" == k
+                             and c["amp_rel_diff"] is not None)) for k in by_config}}
+
+
 def plot(rows, path):
     import matplotlib
     matplotlib.use("Agg")
@@ -183,7 +204,8 @@ def run(quick=False):
               "rows": rows, "peer": peer_info,
               "ratios_vs_tfd_ti_256": ratios(rows, "tfd-fast TI (256 steps/period)", rivals),
               "ratios_vs_tfd_ti_const_load": ratios(rows, "tfd-fast TI (constant load)",
-                                                    [m for m in rivals if m.startswith("pyHarm")])}
+                                                    [m for m in rivals if m.startswith("pyHarm")]),
+              "targets_measured": targets_measured(rows, peer_info)}
     common.RESULTS.mkdir(parents=True, exist_ok=True)
     plot(rows, common.RESULTS / "accuracy_cost.png")
     return write("accuracy", result), result
@@ -214,8 +236,21 @@ def summary(result):
         r = result["ratios_vs_tfd_ti_const_load"]
         lines += ["", "tfd-fast time integration against pyHarm at equal error (constant load): "
                   + ", ".join(f"{k}: {'n/a' if v is None else f'{v:.0f}x'}" for k, v in r.items())]
-    t = result["targets"]
-    lines += ["", f"Targets: time integration >= {t['ti_over_peer_7h_at_1e-5']}x faster than the "
-              f"peer's 7-harmonic HBM at equal error; tfd-fast HBM >= {t['tfd_hbm_over_peer_equal_h']}x "
-              "faster than the peer at equal harmonics and samples."]
+    t, m = result["targets"], result.get("targets_measured") or {}
+    lines += ["", "| target | measured (median over the peer's points) | |", "|---|---|---|"]
+    v = m.get("ti_over_peer_7h_at_equal_error")
+    errs = m.get("peer_7h_errors") or [float("nan")]
+    lines.append(f"| tfd-fast time integration >= {t['ti_over_peer_7h_at_1e-5']}x faster than the "
+                 f"peer's 7-harmonic HBM at equal error (the peer's errors: {min(errs):.0e} to "
+                 f"{max(errs):.0e}) | {'n/a' if v is None else f'{v:.0f}x'} | "
+                 f"{'met' if v and v >= t['ti_over_peer_7h_at_1e-5'] else 'not met'} |")
+    for config, ratio in (m.get("hbm_over_peer_by_config") or {}).items():
+        diff = m["max_amp_rel_diff_by_config"][config]
+        lines.append(f"| tfd-fast HBM >= {t['tfd_hbm_over_peer_equal_h']}x faster than the peer, "
+                     f"{config} (amplitudes agree to {diff:.0e}) | {ratio:.0f}x | "
+                     f"{'met' if ratio >= t['tfd_hbm_over_peer_equal_h'] else 'not met'} |")
+    lines += ["", "tfd-fast's HBM has no time samples (its alternating frequency-time step is "
+              "exact, piece by piece), so 'equal samples' compares it with the peer at each of "
+              "the peer's sample counts; the peer's amplitudes approach tfd-fast's as its samples "
+              "grow."]
     return "\n".join(lines)

@@ -87,26 +87,29 @@ def _release(maestro):
 
 
 def _attempt(pyHarm, np, omega, mu_n0, harmonics, samples, start):
+    """Build the Maestro (system + analysis) and solve; (maestro, seconds of the build)."""
+    t0 = time.perf_counter()
     maestro = pyHarm.Maestro(_input(np, omega, mu_n0, harmonics, samples))
+    build = time.perf_counter() - t0
     x0 = None if start == "linear_stuck" else _open_joint_start(np, maestro.system.expl_dofs,
                                                                 omega)
     maestro.operate(x0=x0)
-    return maestro
+    return maestro, build
 
 
 def solve_point(pyHarm, np, omega, mu_n0, harmonics, samples):
     """One independent point: pyHarm's default start, then the open-joint start if needed.
     Returns (seconds, the last Maestro, [(start, accepted, solver status, iterations,
-    seconds of that attempt)])."""
+    seconds of that attempt, seconds of its Maestro build)])."""
     t0 = time.perf_counter()
     tries = []
     maestro = None
     for start in ("linear_stuck", "linear_open"):
         t1 = time.perf_counter()
-        maestro = _attempt(pyHarm, np, omega, mu_n0, harmonics, samples, start)
+        maestro, build = _attempt(pyHarm, np, omega, mu_n0, harmonics, samples, start)
         sol = maestro.nls["point"].SolList[-1]
         tries.append((start, bool(sol.flag_accepted), int(sol.status_solver),
-                      int(sol.iter_numb), time.perf_counter() - t1))
+                      int(sol.iter_numb), time.perf_counter() - t1, build))
         if sol.flag_accepted:
             break
     seconds = time.perf_counter() - t0
@@ -139,7 +142,7 @@ def _amplitudes(np, edf, x, harmonics):
 
 def _message(tries, caught):
     parts = []
-    for start, ok, status, iters, _ in tries:
+    for start, ok, status, iters, _, _ in tries:
         parts.append(f"{start} start: {'converged' if ok else 'not converged'} "
                      f"(solver status {status}, {iters} Newton iterations)")
     msg = "; ".join(parts)
@@ -152,18 +155,19 @@ def run_point(pyHarm, np, omega, mu_n0, harmonics, samples, repeats):
     point = {"omega": omega, "mu_n0": mu_n0, "harmonics": harmonics, "samples": samples,
              "amp": None, "amp_h1": None, "seconds_median": None, "seconds_all": [],
              "converged": False, "message": "", "start": None, "newton_iterations": None,
-             "seconds_last_attempt_median": None}
+             "seconds_last_attempt_median": None, "build_seconds_median": None}
     caught = set()
     try:
         with warnings.catch_warnings(record=True) as w:
             warnings.simplefilter("always")
             _, maestro, tries = solve_point(pyHarm, np, omega, mu_n0, harmonics, samples)  # warm-up
             _release(maestro)
-            times, last_attempt = [], []
+            times, last_attempt, builds = [], [], []
             for i in range(repeats):
                 seconds, last, tries = solve_point(pyHarm, np, omega, mu_n0, harmonics, samples)
                 times.append(seconds)
                 last_attempt.append(tries[-1][4])
+                builds.append(sum(t[5] for t in tries))
                 if i != repeats - 1:
                     _release(last)
         caught = {f"{x.category.__name__}: {x.message}" for x in w}
@@ -180,9 +184,10 @@ def run_point(pyHarm, np, omega, mu_n0, harmonics, samples, repeats):
                      seconds_median=float(np.median(times)), converged=converged,
                      message=_message(tries, caught), start=tries[-1][0] if converged else None,
                      newton_iterations=[t[3] for t in tries],
-                     seconds_last_attempt_median=float(np.median(last_attempt)))
+                     seconds_last_attempt_median=float(np.median(last_attempt)),
+                     build_seconds_median=float(np.median(builds)))
         _release(last)
-    except Exception as exc:   # recorded in the point, never dropped
+    except Exception as exc:  # noqa: BLE001 -- recorded in the point, never dropped
         tb = traceback.format_exc().strip().splitlines()
         point["message"] = f"{type(exc).__name__}: {exc} [{' / '.join(tb[-3:])}]"
     return point
@@ -197,11 +202,11 @@ def main(argv):
     try:
         t0 = time.perf_counter()
         try:
-            import numpy as np
             import jax
             import numba
+            import numpy as np
             import pyHarm
-        except Exception:
+        except Exception:  # noqa: BLE001 -- reported as exit status 3 (stage "import")
             traceback.print_exc()
             return 3
         import_seconds = time.perf_counter() - t0
@@ -236,7 +241,8 @@ def main(argv):
                 "pyHarm's default (linear solution, joint stuck); if Newton fails, a second "
                 "solve from the linear solution with the joint open (k only). seconds = "
                 "Maestro(input dict) + operate() for one point, both attempts when there are "
-                "two (seconds_last_attempt_median: the last attempt alone); one warm-up then the "
+                "two (seconds_last_attempt_median: the last attempt alone; build_seconds_median: the "
+                "Maestro construction part); one warm-up then the "
                 "median of the repeats; INFO logging disabled. "
                 "amp = half peak-to-peak of x(theta) from the harmonics (sampled at 4096 points, "
                 "extrema refined by Newton); amp_h1 = hypot of the first-harmonic cos/sin "
