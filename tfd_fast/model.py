@@ -51,7 +51,31 @@ def _check(obj, positive=(), non_negative=()):
 
 
 @dataclass(frozen=True, kw_only=True)
-class OneDof:
+class _Blade:
+    """What both models share: the blade, the forcing and the friction joint."""
+
+    m: float
+    c: float
+    k: float
+    f0: float
+    kd: float
+    mu_n0: float
+    mu_gamma: float
+
+    @property
+    def omega_b(self) -> float:
+        """Natural frequency of the bare blade, sqrt(k/m) (rad per time unit)."""
+        return math.sqrt(self.k / self.m)
+
+    def to_array(self) -> np.ndarray:
+        """Parameters packed in PARAM_NAMES order for the kernels (md = 1, kd1 = 0 unused for
+        the one-DOF model)."""
+        return np.array([getattr(self, name, default) for name, default in
+                         zip(PARAM_NAMES, (0.0,) * 7 + (1.0, 0.0))])
+
+
+@dataclass(frozen=True, kw_only=True)
+class OneDof(_Blade):
     """Blade with the conventional friction damper (paper Fig. 1, Eq. 1).
 
     m, c, k : blade modal mass, viscous damping, stiffness.
@@ -61,74 +85,34 @@ class OneDof:
     mu_gamma: coupling of the friction limit to the joint displacement (mu gamma), |mu_gamma| < 1.
     """
 
-    m: float
-    c: float
-    k: float
-    f0: float
-    kd: float
-    mu_n0: float
-    mu_gamma: float
-
     model = "one_dof"
+    ndof = 1
 
     def __post_init__(self):
         _check(self, positive=("m", "k", "kd"), non_negative=("c",))
 
-    @property
-    def omega_b(self) -> float:
-        """Natural frequency of the bare blade, sqrt(k/m) (rad per time unit)."""
-        return math.sqrt(self.k / self.m)
-
-    def to_array(self) -> np.ndarray:
-        """Parameters packed in PARAM_NAMES order for the kernels (md = 1, kd1 = 0 unused)."""
-        return np.array([self.m, self.c, self.k, self.f0, self.kd, self.mu_n0, self.mu_gamma,
-                         1.0, 0.0])
-
-    @property
-    def ndof(self) -> int:
-        return 1
-
 
 @dataclass(frozen=True, kw_only=True)
-class Tunable:
+class Tunable(_Blade):
     """Blade with the tunable friction damper (paper Fig. 9, Eqs. 5 and 6).
 
     As OneDof, plus the tuner: mass ``md`` on a spring ``kd1`` to ground (paper Md, Kd1);
     ``kd`` is the joint spring between blade and tuner (paper Kd2).
     """
 
-    m: float
-    c: float
-    k: float
-    f0: float
-    kd: float
-    mu_n0: float
-    mu_gamma: float
     md: float
     kd1: float
 
     model = "tunable"
+    ndof = 2
 
     def __post_init__(self):
         _check(self, positive=("m", "k", "kd", "md"), non_negative=("c", "kd1"))
 
     @property
-    def omega_b(self) -> float:
-        """Natural frequency of the bare blade, sqrt(k/m)."""
-        return math.sqrt(self.k / self.m)
-
-    @property
     def omega_d(self) -> float:
         """Tuning frequency of the stuck tuner, sqrt((kd1 + kd)/md) (paper Eq. 4)."""
         return math.sqrt((self.kd1 + self.kd) / self.md)
-
-    def to_array(self) -> np.ndarray:
-        return np.array([self.m, self.c, self.k, self.f0, self.kd, self.mu_n0, self.mu_gamma,
-                         self.md, self.kd1])
-
-    @property
-    def ndof(self) -> int:
-        return 2
 
 
 def tuned_md(omega_d: float, kd_total: float) -> float:

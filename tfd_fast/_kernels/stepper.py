@@ -260,6 +260,16 @@ def extrema_inside(coef, n_terms, a_buf, za, zb, dt, d, work):
     return x_ext, y_ext
 
 
+@njit(cache=True, inline="always")
+def widen(lo, hi, v):
+    """The range [lo, hi] grown to hold v (a NaN v, no turning point, changes nothing)."""
+    if v < lo:
+        lo = v
+    if v > hi:
+        hi = v
+    return lo, hi
+
+
 @njit(cache=True)
 def setup(p, d, omega, n_steps):
     """Everything a period needs that depends only on the parameters, omega and the step:
@@ -416,19 +426,13 @@ def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
             if Z[V] * znew[V] < 0.0 or (tunable and Z[W] * znew[W] < 0.0):
                 nt = taylor(M[mode], Z, h, ws_coef)
                 x_ext, y_ext = extrema_inside(ws_coef, nt, a_buf, Z, znew, h, d, work)
-                if not math.isnan(x_ext):
-                    xmax = max(xmax, x_ext)
-                    xmin = min(xmin, x_ext)
-                if not math.isnan(y_ext):
-                    ymax = max(ymax, y_ext)
-                    ymin = min(ymin, y_ext)
+                xmin, xmax = widen(xmin, xmax, x_ext)
+                ymin, ymax = widen(ymin, ymax, y_ext)
             copy_state(znew, Z, d)
             _set_phase(Z, d, i + 1, cos_tab, sin_tab)
-            xmax = max(xmax, Z[X])
-            xmin = min(xmin, Z[X])
+            xmin, xmax = widen(xmin, xmax, Z[X])
             if tunable:
-                ymax = max(ymax, Z[Y])
-                ymin = min(ymin, Z[Y])
+                ymin, ymax = widen(ymin, ymax, Z[Y])
             if record:
                 _record(rec, i + 1, Z, mode, F, d)
             continue
@@ -459,12 +463,8 @@ def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
                 zs[:] = znew
             # the piece [0, tau] in the current joint state
             x_ext, y_ext = extrema_inside(ws_coef, nt, a_buf, Z, zs, tau, d, work)
-            if not math.isnan(x_ext):
-                xmax = max(xmax, x_ext)
-                xmin = min(xmin, x_ext)
-            if not math.isnan(y_ext):
-                ymax = max(ymax, y_ext)
-                ymin = min(ymin, y_ext)
+            xmin, xmax = widen(xmin, xmax, x_ext)
+            ymin, ymax = widen(ymin, ymax, y_ext)
             q0, q1, q2, q3, q4 = piece_integrals(Z, zs, mode, p, d, omega, tau)
             e_in += q0
             e_visc += q1
@@ -474,11 +474,9 @@ def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
             if mode == STICK:
                 t_stick += tau
             Z[:] = zs
-            xmax = max(xmax, Z[X])
-            xmin = min(xmin, Z[X])
+            xmin, xmax = widen(xmin, xmax, Z[X])
             if tunable:
-                ymax = max(ymax, Z[Y])
-                ymin = min(ymin, Z[Y])
+                ymin, ymax = widen(ymin, ymax, Z[Y])
             left -= tau
             if event < 0:
                 break
