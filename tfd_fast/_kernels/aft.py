@@ -26,12 +26,15 @@ MAX_PIECES = 512
 def trig(U, H, theta, deriv):
     """u(theta) (deriv = 0) or du/dtheta (deriv = 1) of the coefficient vector U."""
     acc = U[0] if deriv == 0 else 0.0
+    c1, s1 = math.cos(theta), math.sin(theta)
+    c, s = c1, s1
     for h in range(1, H + 1):
-        c, s = math.cos(h * theta), math.sin(h * theta)
         if deriv == 0:
             acc += U[2 * h - 1] * c + U[2 * h] * s
         else:
             acc += h * (-U[2 * h - 1] * s + U[2 * h] * c)
+        # cos and sin of (h + 1) theta by the angle-addition recurrence: two libm calls a point
+        c, s = c * c1 - s * s1, s * c1 + c * s1
     return acc
 
 
@@ -163,43 +166,53 @@ def walk(p, U, H, s0, pieces):
 
 @njit(cache=True)
 def _basis_integrals(H, ta, tb, out):
-    """out[j, h'] = integral over [ta, tb] of phi_j * psi_h' for the basis phi (1, cos 1, sin 1,
-    ..., cos H, sin H) of u and the same basis psi for the coefficients: a (2H+1)^2 table."""
+    """out[j, k] = integral over [ta, tb] of phi_j * phi_k for the basis (1, cos 1, sin 1, ...,
+    cos H, sin H): a (2H+1)^2 table, from cos and sin of n ta, n tb (n <= 2H) by recurrence."""
     n = 2 * H + 1
+    C = np.empty((2, n))
+    S = np.empty((2, n))
+    for e, t in enumerate((ta, tb)):
+        c1, s1 = math.cos(t), math.sin(t)
+        C[e, 0], S[e, 0] = 1.0, 0.0
+        for w in range(1, n):
+            C[e, w] = C[e, w - 1] * c1 - S[e, w - 1] * s1
+            S[e, w] = S[e, w - 1] * c1 + C[e, w - 1] * s1
     for j in range(n):
-        for k in range(n):
-            out[j, k] = _pair(j, k, ta, tb)
+        for k in range(j, n):
+            out[j, k] = out[k, j] = _pair(j, k, ta, tb, C, S)
 
 
 @njit(cache=True)
-def _prim(kind, w, t):
-    """Primitive of cos(w t) (kind 0) or sin(w t) (kind 1); w may be 0."""
+def _prim(kind, w, e, t, C, S):
+    """Primitive of cos(w t) (kind 0) or sin(w t) (kind 1) at the end e (0: ta, 1: tb) of the
+    piece, t its value; w may be 0 or negative (C, S hold cos and sin of |w| t)."""
     if w == 0:
         return t if kind == 0 else 0.0
+    a = abs(w)
     if kind == 0:
-        return math.sin(w * t) / w
-    return -math.cos(w * t) / w
+        return S[e, a] / a          # sin(w t)/w is even in w
+    return -C[e, a] / w             # -cos(w t)/w is odd in w
 
 
 @njit(cache=True)
-def _pair(j, k, ta, tb):
+def _pair(j, k, ta, tb, C, S):
     """integral of phi_j phi_k over [ta, tb] (phi_0 = 1, phi_{2h-1} = cos h, phi_{2h} = sin h)."""
     hj = (j + 1) // 2
     hk = (k + 1) // 2
     cj = j == 0 or j % 2 == 1      # cosine (or constant)
     ck = k == 0 or k % 2 == 1
+
+    def span(kind, w):
+        return _prim(kind, w, 1, tb, C, S) - _prim(kind, w, 0, ta, C, S)
+
     if cj and ck:      # cos a cos b = (cos(a-b) + cos(a+b))/2
-        return 0.5 * (_prim(0, hj - hk, tb) - _prim(0, hj - hk, ta)
-                      + _prim(0, hj + hk, tb) - _prim(0, hj + hk, ta)) if (j or k) else tb - ta
+        return 0.5 * (span(0, hj - hk) + span(0, hj + hk)) if (j or k) else tb - ta
     if (not cj) and (not ck):   # sin a sin b = (cos(a-b) - cos(a+b))/2
-        return 0.5 * (_prim(0, hj - hk, tb) - _prim(0, hj - hk, ta)
-                      - _prim(0, hj + hk, tb) + _prim(0, hj + hk, ta))
+        return 0.5 * (span(0, hj - hk) - span(0, hj + hk))
     if not cj:   # sin a cos b = (sin(a+b) + sin(a-b))/2, a = hj
-        return 0.5 * (_prim(1, hj + hk, tb) - _prim(1, hj + hk, ta)
-                      + _prim(1, hj - hk, tb) - _prim(1, hj - hk, ta))
+        return 0.5 * (span(1, hj + hk) + span(1, hj - hk))
     # cos a sin b = (sin(a+b) - sin(a-b))/2, b = hk
-    return 0.5 * (_prim(1, hj + hk, tb) - _prim(1, hj + hk, ta)
-                  - _prim(1, hj - hk, tb) + _prim(1, hj - hk, ta))
+    return 0.5 * (span(1, hj + hk) - span(1, hj - hk))
 
 
 @njit(cache=True)
