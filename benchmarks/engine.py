@@ -133,8 +133,10 @@ def summary(result):
                      f"({g['continuation']['periods_per_point']['median']:.0f} periods) "
                      f"| {cont * 1e3:.3f} | {target * 1e3:.1f} | {met(cont, target, True)} |")
     sc = result["scipy"]
-    lines.append(f"| Fig. 4 points, scipy event-driven reference / tfd-fast, median time ratio "
-                 f"({len(sc['points'])} points; {sc['median_scipy_seconds']:.2f} s vs "
+    lines.append(f"| Fig. 4 points, tests/reference.py (scipy DOP853, located events and Newton "
+                 f"shooting: a stronger baseline than plain solve_ivp) / tfd-fast, median time "
+                 f"ratio ({len(sc['points'])} points; {sc['median_scipy_seconds']:.2f} s vs "
                  f"{sc['median_tfd_seconds'] * 1e3:.3f} ms; amp agrees to {sc['max_amp_rel_diff']:.1e}) "
-                 f"| {sc['median_ratio']:.0f}x | {tg['scipy_ratio']}x | {met(sc['median_ratio'], tg['scipy_ratio'])} |")
+                 f"| {sc['median_ratio']:.0f}x | {tg['scipy_ratio']}x against solve_ivp with events: "
+                 "see the accuracy benchmark | |")
     return "\n".join(lines)

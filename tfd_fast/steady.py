@@ -13,6 +13,7 @@ import numpy as np
 from ._kernels import history as _history
 from ._kernels import shooting as _shooting
 from ._kernels.joint import OPEN, STICK
+from ._kernels.stepper import steps_per_period as steps_per_period_for
 from .model import OneDof, Tunable
 
 STATUS = {_shooting.OK: "ok", _shooting.NOT_CONVERGED: "not_converged",
@@ -205,7 +206,7 @@ def time_history(model, omega, periods, *, init=None, steps_per_period=256) -> T
     if not (isinstance(periods, (int, np.integer)) and periods >= 1):
         raise ValueError(f"periods must be an integer >= 1, got {periods!r}")
     _solver_settings({"steps_per_period": steps_per_period})
-    n = _history.n_steps(p, d, omega, steps_per_period)
+    n = steps_per_period_for(p, d, omega, steps_per_period)
     z0, mode0 = _seed(model, d, init)
     rec = np.zeros((periods * n + 1, 4))
     _history.time_history(p, d, omega, n, z0, mode0, rec, np.zeros(d))

@@ -5,12 +5,7 @@ from numba import njit
 
 from .joint import consistent_mode
 from .shooting import phase_zero
-from .stepper import A_NTRANS, N_ACC, period, setup, steps_per_period, workspace
-
-
-@njit(cache=True)
-def n_steps(p, d, omega, n_min):
-    return steps_per_period(p, d, omega, n_min)
+from .stepper import A_NTRANS, N_ACC, period, setup, workspace
 
 
 @njit(cache=True)
