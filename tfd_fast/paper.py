@@ -22,13 +22,19 @@ def run_paper(studies="studies", out="results", jobs=None, fresh=False, names=PA
     """Run, plot and report; returns {study: seconds} and the report's claim rows."""
     from .plots import plot_table
     from .report import write_report
-    from .runner import run
+    from .runner import RunError, run
     from .study import load
     timings = {}
     for name in names:
         t0 = time.perf_counter()
         study = load(Path(studies) / f"{name}.yaml")
-        summary = run(study, out, jobs=jobs, fresh=fresh)
+        try:
+            summary = run(study, out, jobs=jobs, fresh=fresh)
+        except RunError:
+            # a table from another version of a paper study (or of the code): the paper's
+            # own tables are remade rather than refused
+            log(f"{name:<13} table made by other code or another version of the study: remade")
+            summary = run(study, out, jobs=jobs, fresh=True)
         timings[name] = time.perf_counter() - t0
         log(f"{name:<13} {summary.points:>6} points, {summary.not_converged:>3} not converged, "
             f"{timings[name]:6.1f} s")

@@ -77,12 +77,23 @@ def chunks(study):
             for i, a in enumerate(range(0, n, lines_per_chunk))]
 
 
+def code_hash():
+    """sha256 of tfd-fast's own source files: results of other code are never mixed in."""
+    h = hashlib.sha256()
+    root = Path(__file__).parent
+    for path in sorted(root.rglob("*.py")):
+        h.update(str(path.relative_to(root)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def fingerprint(study):
-    """What makes two runs the same: the study text and the code version."""
+    """What makes two runs the same: the study text, the settings and the code."""
     h = hashlib.sha256()
     h.update(study.text.encode())
     h.update(json.dumps({"solver": study.solver, "chunk_points": study.chunk_points,
-                         "hbm": study.hbm, "tfd_fast": __version__}).encode())
+                         "hbm": study.hbm, "tfd_fast": __version__,
+                         "code": code_hash()}).encode())
     return h.hexdigest()
 
 
@@ -94,7 +105,7 @@ def metadata(study):
         "history": study.history,
         "study_text": study.text,
         "study_file": study.path, "fingerprint": fingerprint(study),
-        "versions": {"tfd_fast": __version__, "numba": numba.__version__,
+        "versions": {"tfd_fast": __version__, "code": code_hash(), "numba": numba.__version__,
                      "numpy": np.__version__, "pyarrow": pa.__version__,
                      "python": sys.version.split()[0]}})}
 
@@ -201,7 +212,7 @@ def _open_table_dir(study, out, fresh):
         except (OSError, ValueError, KeyError):
             old = None
         if old != fp:
-            raise RunError(f"{table} holds results of a different study or tfd-fast version; "
+            raise RunError(f"{table} holds results of a different study or tfd-fast code; "
                            "refusing to mix them (use --fresh to start afresh)")
     else:
         table.mkdir(parents=True)
