@@ -18,8 +18,10 @@ N_RESULT = 17
 # status codes; steady.MESSAGES explains each
 OK, NOT_CONVERGED, DIVERGED, DRIFT, UNSTABLE, ENERGY_MISMATCH = 0, 1, 2, 3, 4, 5
 
-# plain periods taken whenever a Newton step fails to reduce the residual
+# plain periods taken when a Newton step with a fresh Jacobian fails to reduce the residual,
+# doubled at each such failure up to MAX_BURST
 PLAIN_BURST = 8
+MAX_BURST = 512
 FD_STEP = 1e-7
 POLISH = 1e-4
 # a periodic solution whose largest |Floquet multiplier| exceeds 1 by more than this repels;
@@ -164,6 +166,9 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
         phase_zero(zb)
     z1 = zb.copy()
     zj = zb.copy()
+    z_good = zb.copy()   # the image of the last iterate before a Newton step
+    mode_good = mode_b
+    burst = PLAIN_BURST
     F_prev = np.zeros(nq)
     step = np.zeros(nq)
     # a tuner without spring has a neutral drift direction: Newton would wander along it, so
@@ -226,10 +231,18 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
                     Jac[i, j] += y * step[j] / dq2
             jac_fresh = False
         elif stepped:
-            # the step did not pay: a fresh Jacobian, or, if it was fresh, plain periods
-            if jac_fresh:
-                plain_left = PLAIN_BURST
+            # The step did not pay: back to where plain integration had got to, then a fresh
+            # Jacobian, or, if it was fresh, a burst of plain periods, longer each time, so that
+            # a stubborn point ends as plain integration (which settles on any attractor)
             have_jac = False
+            if jac_fresh:
+                plain_left = burst
+                burst = min(2 * burst, MAX_BURST)
+            zb[:] = z_good
+            mode_b = consistent_mode(zb, mode_good, p, d)
+            stepped = False
+            res_prev = math.inf
+            continue
         stepped = False
         if not newton or plain_left > 0:
             plain_left = max(plain_left - 1, 0)
@@ -272,9 +285,12 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
                 step_size = max(step_size, r)
         if not step_size <= MAX_STEP:
             # singular, or a leap no physical response makes (resonance without damping)
-            plain_left = PLAIN_BURST
+            plain_left = burst
+            burst = min(2 * burst, MAX_BURST)
             have_jac = False
             continue
+        z_good[:] = z1
+        mode_good = mode1
         for i in range(nq):
             step[i] = rhs[i]
             zb[idx[i]] += rhs[i]
