@@ -147,3 +147,29 @@ def test_hbm_refuses_bad_input():
         tfd.hbm(one_dof(), 1.0, 0)
     with pytest.raises(TypeError, match="unknown hbm setting"):
         tfd.hbm(one_dof(), 1.0, 1, steps_per_period=64)
+
+
+def test_time_integration_finds_the_middle_branch_unstable():
+    """Seeded with the HBM's middle solution of the fold, the shooting solver converges onto it
+    and calls it unstable (a disturbance grows), while the outer two are attracting."""
+    import dataclasses
+    model = tunable(**FOLD)
+    branch = tfd.hbm_branch(model, 0.7, 0.9, 7)
+    sols = sorted(branch.solutions_at(0.8), key=lambda r: r.amp)
+    template = tfd.steady_state(model, 0.8)
+    found = {}
+    for hb in sols:
+        H, n = 7, 15
+        X, Y = hb.state[:n], hb.state[n:2 * n]
+        x0, y0 = X[0] + X[1::2].sum(), Y[0] + Y[1::2].sum()
+        v0 = 0.8 * sum(h * X[2 * h] for h in range(1, H + 1))
+        w0 = 0.8 * sum(h * Y[2 * h] for h in range(1, H + 1))
+        init = dataclasses.replace(template, state=np.array([x0, v0, x0 - y0, y0, w0]),
+                                   joint_state="stick")
+        r = tfd.steady_state(model, 0.8, init=init)
+        found[round(hb.amp, 2)] = (r.status, r.amp, r.floquet)
+    middle = sorted(sols, key=lambda r: r.amp)[-1].amp   # the unstable one is the largest here
+    status, amp, floquet = found[round(middle, 2)]
+    assert status == "unstable" and floquet > 1.05
+    assert amp == pytest.approx(middle, rel=1e-3)
+    assert sum(s == "ok" for s, _, _ in found.values()) >= 1

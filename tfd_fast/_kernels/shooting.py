@@ -5,7 +5,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .joint import P_KD1, STICK, V, W, consistent_mode
+from .joint import P_F0, P_KD1, STICK, V, W, X, consistent_mode
 from .stepper import (A_EFRIC, A_EIN, A_EVISC, A_HC, A_HS, A_NTRANS, A_TSTICK, A_XMAX, A_XMIN,
                       A_YMAX, A_YMIN, N_ACC, period, setup, steps_per_period, workspace)
 
@@ -27,6 +27,10 @@ POLISH = 1e-4
 # a periodic solution whose largest |Floquet multiplier| exceeds 1 by more than this repels;
 # within it of 1 it is neutral (undamped or decoupled motion that never dies out)
 UNSTABLE_MARGIN = 1e-6
+# an orbit flagged repelling is disturbed by this share of its amplitude and integrated this
+# many periods: only if the disturbance grows is it reported unstable
+CONFIRM_KICK = 1e-6
+CONFIRM_PERIODS = 40
 # pivots below this share of the largest entry make the Newton matrix singular: the finite-
 # difference Jacobian is good to about 1e-9, so smaller pivots are noise (resonance at c = 0)
 SINGULAR = 1e-8
@@ -211,7 +215,27 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
                 # a stuck orbit is linear and damped, never repelling; on the edge of the stuck
                 # family the finite differences see one-sided slips that say otherwise
                 if floquet > 1.0 + UNSTABLE_MARGIN and not stuck:
-                    status = UNSTABLE
+                    # near grazing the Jacobian of the non-smooth map can mislead too: believe
+                    # it only if a small disturbance of the orbit really grows
+                    zj[:] = z1
+                    zj[X] += CONFIRM_KICK * scale
+                    mj = consistent_mode(zj, mode1, p, d)
+                    for _ in range(CONFIRM_PERIODS):
+                        mj = period(zj, mj, p, d, omega, n, system, acc_fd, ws_coef, ws_vec,
+                                    no_rec)
+                        phase_zero(zj)
+                    periods += CONFIRM_PERIODS
+                    gap = 0.0
+                    for j in range(nq):
+                        r = abs(zj[idx[j]] - z1[idx[j]]) / scale
+                        if idx[j] == V or idx[j] == W:
+                            r /= omega
+                        gap = max(gap, r)
+                    if gap > CONFIRM_KICK:
+                        status = UNSTABLE
+                    else:
+                        # it decayed: the multiplier it shows is the better estimate
+                        floquet = (max(gap, 1e-300) / CONFIRM_KICK) ** (1.0 / CONFIRM_PERIODS)
             break
         if periods >= max_periods:
             break
@@ -305,7 +329,11 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
         status = DRIFT
     if status == OK:
         gap = abs(acc[A_EIN] - acc[A_EVISC] - acc[A_EFRIC])
-        if gap > ENERGY_TOL * (abs(acc[A_EIN]) + acc[A_EVISC] + abs(acc[A_EFRIC]) + 1e-300):
+        # measured against the energies, or against the work f0 could do over the response
+        # where they all vanish (a blade held still by a tuned absorber)
+        size = max(abs(acc[A_EIN]) + acc[A_EVISC] + abs(acc[A_EFRIC]),
+                   math.pi * abs(p[P_F0]) * response_scale(acc, d))
+        if gap > ENERGY_TOL * (size + 1e-300):
             status = ENERGY_MISMATCH
     T = 2.0 * math.pi / omega
     out[R_AMP] = 0.5 * (acc[A_XMAX] - acc[A_XMIN])
