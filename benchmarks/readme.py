@@ -27,9 +27,9 @@ def main():
                                            "](benchmarks/results/accuracy_cost.png)")
         return f"<!-- bench:{m.group(1)} -->\n{body}\n<!-- /bench:{m.group(1)} -->"
 
-    new = re.sub(r"<!-- bench:(\w+) -->.*?<!-- /bench:\1 -->", fill, readme, flags=re.S)
+    new, count = re.subn(r"<!-- bench:(\w+) -->.*?<!-- /bench:\1 -->", fill, readme, flags=re.S)
     (ROOT / "README.md").write_text(new)
-    print(f"README: {len(re.findall(r'<!-- bench:', new))} benchmark blocks refreshed")
+    print(f"README: {count} benchmark blocks refreshed")
     return 0
 
 

@@ -6,7 +6,7 @@ A thin driver: it validates, packs the model into arrays, calls one nopython ker
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -130,8 +130,11 @@ def steady_state(model, omega, *, init=None, **solver) -> SteadyState:
     starting from rest).
     """
     p, d = _check_model(model)
-    omega = _check_omega(omega)
-    s = _solver_settings(solver)
+    return _solve(model, p, d, _check_omega(omega), init, _solver_settings(solver), "none")
+
+
+def _solve(model, p, d, omega, init, s, sweep_label):
+    """One point, inputs already checked (steady_state and sweep share it)."""
     z0, mode0 = _seed(model, d, init)
     out = np.zeros(_shooting.N_RESULT)
     z_out = np.zeros(d)
@@ -139,7 +142,7 @@ def steady_state(model, omega, *, init=None, **solver) -> SteadyState:
     warmup = s["warmup"] if init is None else 0
     _shooting.steady_state(p, d, omega, s["steps_per_period"], s["tol"], s["max_periods"],
                            warmup, z0, mode0, out, z_out)
-    return _result(omega, out, z_out, d)
+    return _result(omega, out, z_out, d, sweep_label)
 
 
 _FLOAT_FIELDS = [(name, getattr(_shooting, "R_" + name.upper())) for name in (
@@ -175,13 +178,15 @@ def sweep(model, omegas, direction="up", *, init=None, **solver) -> list[SteadyS
     """
     if direction not in ("up", "down"):
         raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
+    p, d = _check_model(model)
+    s = _solver_settings(solver)
     omegas = sorted(_check_omega(w) for w in omegas)
     if direction == "down":
         omegas = omegas[::-1]
     results = []
     seed = init
     for w in omegas:
-        r = replace(steady_state(model, w, init=seed, **solver), sweep=direction)
+        r = _solve(model, p, d, w, seed, s, direction)
         results.append(r)
         seed = None if r.status == "diverged" else r
     return results
