@@ -129,6 +129,13 @@ def response_scale(acc, d):
     return max(scale, 1e-300)
 
 
+@njit(cache=True, inline="always")
+def unit(i, scale, omega):
+    """The size that state entry i is measured against: the response amplitude for
+    displacements and slip, omega times it for velocities."""
+    return scale * omega if (i == V or i == W) else scale
+
+
 @njit(cache=True)
 def finite(Z):
     for i in range(Z.shape[0]):
@@ -200,10 +207,7 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
         scale = response_scale(acc, d)
         res = 0.0
         for j in range(nq):
-            r = abs(z1[idx[j]] - zb[idx[j]]) / scale
-            if idx[j] == V or idx[j] == W:
-                r /= omega
-            res = max(res, r)
+            res = max(res, abs(z1[idx[j]] - zb[idx[j]]) / unit(idx[j], scale, omega))
         stuck = mode_b == STICK and acc[A_NTRANS] == 0.0
         # Below tol after a quasi-Newton step, one more step (one period) takes the error from
         # about tol / (1 - floquet) to rounding: the residual alone understates it.
@@ -227,10 +231,7 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
                     periods += CONFIRM_PERIODS
                     gap = 0.0
                     for j in range(nq):
-                        r = abs(zj[idx[j]] - z1[idx[j]]) / scale
-                        if idx[j] == V or idx[j] == W:
-                            r /= omega
-                        gap = max(gap, r)
+                        gap = max(gap, abs(zj[idx[j]] - z1[idx[j]]) / unit(idx[j], scale, omega))
                     if gap > CONFIRM_KICK:
                         status = UNSTABLE
                     else:
@@ -277,7 +278,7 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
         if not have_jac:
             # finite-difference Jacobian of the period map in the unknowns
             for j in range(nq):
-                eps = FD_STEP * scale * (omega if (idx[j] == V or idx[j] == W) else 1.0)
+                eps = FD_STEP * unit(idx[j], scale, omega)
                 zj[:] = zb
                 zj[idx[j]] += eps
                 mj = consistent_mode(zj, mode_b, p, d)
@@ -303,10 +304,7 @@ def steady_state(p, d, omega, n_min, tol, max_periods, warmup, z0, mode0, out, z
         if solve_small(A, rhs):
             step_size = 0.0
             for i in range(nq):
-                r = abs(rhs[i]) / scale
-                if idx[i] == V or idx[i] == W:
-                    r /= omega
-                step_size = max(step_size, r)
+                step_size = max(step_size, abs(rhs[i]) / unit(idx[i], scale, omega))
         if not step_size <= MAX_STEP:
             # singular, or a leap no physical response makes (resonance without damping)
             plain_left = burst
