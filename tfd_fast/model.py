@@ -91,6 +91,14 @@ class OneDof(_Blade):
     def __post_init__(self):
         _check(self, positive=("m", "k", "kd"), non_negative=("c",))
 
+    def to_structure(self):
+        """This model as a ``Structure``: DOF 0 the blade, the joint to ground (w = e_0)."""
+        from .structure import Contact, Structure
+        return Structure([[self.m]], [[self.k]], [[self.c]], [self.f0],
+                         contacts=(Contact(self.kd, self.mu_n0, self.mu_gamma, dof=0,
+                                           name="joint"),),
+                         dof_names=("blade",), response=0)
+
 
 @dataclass(frozen=True, kw_only=True)
 class Tunable(_Blade):
@@ -108,6 +116,16 @@ class Tunable(_Blade):
 
     def __post_init__(self):
         _check(self, positive=("m", "k", "kd", "md"), non_negative=("c", "kd1"))
+
+    def to_structure(self):
+        """This model as a ``Structure``: DOF 0 the blade, DOF 1 the tuner (md, kd1 to ground),
+        the joint between them (w = e_0 - e_1, u = x - y)."""
+        from .structure import Contact, Structure
+        return Structure(np.diag([self.m, self.md]), np.diag([self.k, self.kd1]),
+                         np.diag([self.c, 0.0]), [self.f0, 0.0],
+                         contacts=(Contact(self.kd, self.mu_n0, self.mu_gamma, dofs=(0, 1),
+                                           name="joint"),),
+                         dof_names=("blade", "tuner"), response=0)
 
     @property
     def omega_d(self) -> float:

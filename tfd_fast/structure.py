@@ -1,0 +1,296 @@
+"""The user's own structure: any linear structure with any number of Jenkins contacts (DESIGN 7).
+
+    M q'' + C q' + K q + sum_j w_j fn_j = Re(force * exp(i omega t))
+    u_j = w_j . q,  fn_j the Jenkins joint force of contact j (DESIGN section 2, per contact)
+
+``Structure`` holds the matrices and the contacts and checks them once, here; every kernel reads
+the packed arrays of ``Structure.arrays()`` and nothing else. The paper's models are Structures
+too: ``OneDof(...).to_structure()`` and ``Tunable(...).to_structure()`` (model.py).
+Units are any consistent set, as for the paper's models.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from .model import ParameterError, ParameterTypeError
+
+# relative tolerance of the symmetry and semi-definiteness checks: a reduced FE model written to
+# a file in single precision is symmetric to about 1e-7 of its largest entry
+SYMMETRY_RTOL = 1e-6
+MATRIX_NAMES = ("M", "K", "C", "force")
+
+
+def _number(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ParameterTypeError(name, f"{name} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise ParameterError(name, f"{name} must be finite, got {value!r}")
+    return float(value)
+
+
+def _frozen(a):
+    a = np.array(a, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Contact:
+    """One Jenkins friction contact: spring ``kd`` in series with a Coulomb slider (DESIGN 2).
+
+    kd       : joint (contact) stiffness, > 0.
+    mu_n0    : friction limit at zero joint displacement (mu N0); negative means open at rest.
+    mu_gamma : coupling of the friction limit to the joint displacement, |mu_gamma| < 1.
+    Where it acts, exactly one of:
+    w        : weight vector, u = w . q (length n);
+    dof      : i, meaning w = e_i (a contact to ground);
+    dofs     : (i, j), meaning w = e_i - e_j (a contact between two DOFs).
+    name     : the contact's name in results and columns (default ``c<index>``).
+    """
+
+    kd: float
+    mu_n0: float
+    mu_gamma: float = 0.0
+    w: np.ndarray | None = None
+    dof: int | None = None
+    dofs: tuple[int, int] | None = None
+    name: str | None = None
+
+    def __post_init__(self):
+        for pname in ("kd", "mu_n0", "mu_gamma"):
+            object.__setattr__(self, pname, _number(pname, getattr(self, pname)))
+        if self.kd <= 0:
+            raise ParameterError("kd", f"kd must be > 0, got {self.kd!r}")
+        if abs(self.mu_gamma) >= 1:
+            raise ParameterError("mu_gamma", "|mu_gamma| must be < 1 (the slip law degenerates), "
+                                 f"got {self.mu_gamma!r}")
+        given = [x is not None for x in (self.w, self.dof, self.dofs)]
+        if sum(given) != 1:
+            raise ParameterError("w", "a contact needs exactly one of w, dof, dofs")
+        if self.w is not None:
+            object.__setattr__(self, "w", _frozen(np.asarray(self.w, dtype=float)))
+        if self.dofs is not None:
+            i, j = self.dofs
+            if i == j:
+                raise ParameterError("dofs", f"dofs must name two different DOFs, got {self.dofs}")
+            object.__setattr__(self, "dofs", (int(i), int(j)))
+        if self.name is not None and not isinstance(self.name, str):
+            raise ParameterTypeError("name", f"a contact name must be a string, got {self.name!r}")
+
+    def weights(self, n: int) -> np.ndarray:
+        """The weight vector w (length n) with u = w . q."""
+        if self.w is not None:
+            if self.w.shape != (n,):
+                raise ParameterError("w", f"contact weight w must have length {n}, "
+                                     f"got shape {self.w.shape}")
+            if not np.all(np.isfinite(self.w)) or not np.any(self.w):
+                raise ParameterError("w", "contact weight w must be finite and not all zero")
+            return np.array(self.w)
+        w = np.zeros(n)
+        for key, i, sign in ([("dof", self.dof, 1.0)] if self.dof is not None else
+                             [("dofs", self.dofs[0], 1.0), ("dofs", self.dofs[1], -1.0)]):
+            if not (isinstance(i, (int, np.integer)) and 0 <= i < n):
+                raise ParameterError(key, f"contact {key} {i!r} is not a DOF index in 0..{n - 1}")
+            w[i] = sign
+        return w
+
+
+class StructureArrays(NamedTuple):
+    """What the kernels read (float64, C-contiguous): n DOFs, k contacts.
+
+    M, C, K: n x n; force_re, force_im: the real and imaginary parts of ``force``
+    (Re(force e^{i omega t}) = force_re cos(omega t) - force_im sin(omega t));
+    W: k x n contact weights (u = W q); contact_params: k x 3, columns kd, mu_n0, mu_gamma.
+    """
+
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    force_re: np.ndarray
+    force_im: np.ndarray
+    W: np.ndarray
+    contact_params: np.ndarray
+
+
+def _square(name, a, n=None):
+    try:
+        a = np.asarray(a, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterTypeError(name, f"{name} must be a real matrix") from None
+    if a.ndim == 0 and n in (None, 1):
+        a = a.reshape(1, 1)
+    if a.ndim != 2 or a.shape[0] != a.shape[1]:
+        raise ParameterError(name, f"{name} must be a square matrix, got shape {a.shape}")
+    if n is not None and a.shape[0] != n:
+        raise ParameterError(name, f"{name} must be {n} x {n} like M, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ParameterError(name, f"{name} has non-finite entries")
+    scale = np.max(np.abs(a)) if a.size else 0.0
+    if np.max(np.abs(a - a.T), initial=0.0) > SYMMETRY_RTOL * scale:
+        raise ParameterError(name, f"{name} is not symmetric")
+    return a
+
+
+def _check_definite(name, a, strict):
+    scale = np.max(np.abs(a))
+    eig = np.linalg.eigvalsh(a)
+    if strict and not (eig[0] > SYMMETRY_RTOL * scale > 0):
+        raise ParameterError(name, f"{name} is not positive definite "
+                             f"(smallest eigenvalue {eig[0]:.3g})")
+    if not strict and eig[0] < -SYMMETRY_RTOL * scale:
+        raise ParameterError(name, f"{name} is not positive semi-definite "
+                             f"(smallest eigenvalue {eig[0]:.3g})")
+
+
+@dataclass(frozen=True, eq=False)
+class Structure:
+    """A linear structure with friction contacts (DESIGN section 7).
+
+    M, K, C : n x n mass, stiffness and viscous damping matrices (M symmetric positive definite;
+              K, C symmetric positive semi-definite; C = 0 when omitted).
+    force   : length-n forcing amplitude, real or complex: the load is Re(force e^{i omega t}),
+              so a complex entry carries a phase (engine-order travelling waves). Zero if omitted
+              (nonlinear modes need no force).
+    contacts: the Jenkins contacts (``Contact``); names default to c0, c1, ...
+    dof_names: a name per DOF for results and columns (default q0, q1, ...).
+    response: the DOF (index or name) whose response is ``amp``.
+    """
+
+    M: np.ndarray
+    K: np.ndarray
+    C: np.ndarray | None = None
+    force: np.ndarray | None = None
+    contacts: tuple = ()
+    dof_names: tuple | None = None
+    response: int | str = 0
+    model: str = field(default="structure", init=False)
+
+    def __post_init__(self):
+        M = _square("M", self.M)
+        n = M.shape[0]
+        K = _square("K", self.K, n)
+        C = np.zeros((n, n)) if self.C is None else _square("C", self.C, n)
+        _check_definite("M", M, strict=True)
+        _check_definite("K", K, strict=False)
+        _check_definite("C", C, strict=False)
+        force = np.zeros(n, complex) if self.force is None else np.asarray(self.force)
+        if force.dtype.kind not in "iufc":
+            raise ParameterTypeError("force", "force must be a real or complex vector")
+        force = force.astype(complex).reshape(-1) if force.ndim <= 1 else force
+        if force.shape != (n,) or not np.all(np.isfinite(force)):
+            raise ParameterError("force", f"force must be a finite vector of length {n}, "
+                                 f"got shape {np.shape(self.force)}")
+        names = tuple(f"q{i}" for i in range(n)) if self.dof_names is None else \
+            tuple(self.dof_names)
+        if len(names) != n or len(set(names)) != n or not all(isinstance(s, str) for s in names):
+            raise ParameterError("dof_names", f"dof_names must be {n} distinct strings")
+        contacts = self._named_contacts(n)
+        response = self.response
+        if isinstance(response, str):
+            if response not in names:
+                raise ParameterError("response", f"response {response!r} is not a DOF name")
+            response = names.index(response)
+        if isinstance(response, bool) or not isinstance(response, (int, np.integer)) \
+                or not 0 <= response < n:
+            raise ParameterError("response", f"response must be a DOF index in 0..{n - 1} "
+                                 f"or a DOF name, got {self.response!r}")
+        for name, value in (("M", M), ("K", K), ("C", C), ("force", force)):
+            object.__setattr__(self, name, _frozen(value))
+        object.__setattr__(self, "contacts", contacts)
+        object.__setattr__(self, "dof_names", names)
+        object.__setattr__(self, "response", int(response))
+
+    def _named_contacts(self, n):
+        contacts = tuple(self.contacts)
+        if not all(isinstance(c, Contact) for c in contacts):
+            raise ParameterTypeError("contacts", "contacts must be a list of tfd.Contact")
+        named = tuple(c if c.name is not None else replace(c, name=f"c{j}")
+                      for j, c in enumerate(contacts))
+        names = [c.name for c in named]
+        if len(set(names)) != len(names):
+            raise ParameterError("contacts", f"contact names must be distinct, got {names}")
+        for c in named:
+            c.weights(n)  # checks length, indices and all-zero weights
+        return named
+
+    @property
+    def ndof(self) -> int:
+        """The number of DOFs n."""
+        return self.M.shape[0]
+
+    @property
+    def contact_names(self) -> tuple:
+        return tuple(c.name for c in self.contacts)
+
+    def arrays(self) -> StructureArrays:
+        """The packed arrays every kernel reads (see StructureArrays)."""
+        n = self.ndof
+        W = np.array([c.weights(n) for c in self.contacts]).reshape(len(self.contacts), n)
+        params = np.array([[c.kd, c.mu_n0, c.mu_gamma] for c in self.contacts]).reshape(-1, 3)
+        return StructureArrays(np.array(self.M), np.array(self.C), np.array(self.K),
+                               np.ascontiguousarray(self.force.real),
+                               np.ascontiguousarray(self.force.imag), W, params)
+
+    def with_contact(self, contact: int | str, **changes) -> "Structure":
+        """A copy with the named (or numbered) contact's parameters changed, e.g.
+        ``s.with_contact("tip", mu_n0=2.0)``."""
+        j = self.contact_names.index(contact) if isinstance(contact, str) else int(contact)
+        contacts = list(self.contacts)
+        contacts[j] = replace(contacts[j], **changes)
+        return replace(self, contacts=tuple(contacts))
+
+    def with_force(self, scale: float) -> "Structure":
+        """A copy with the force multiplied by ``scale``."""
+        return replace(self, force=self.force * _number("force_scale", scale))
+
+    @classmethod
+    def from_file(cls, path, contacts=(), *, names=None, **kwargs) -> "Structure":
+        """Read M, K and optionally C and force from a file, and place ``contacts`` on them.
+
+        path: a .npz or MATLAB .mat file holding arrays named M, K, C, force (other names via
+        ``names={"M": "Mr", ...}``), or a folder of Matrix Market files M.mtx, K.mtx, C.mtx,
+        force.mtx. Further keywords (dof_names, response) go to Structure.
+        """
+        arrays = read_matrices(path, names)
+        return cls(arrays["M"], arrays["K"], arrays.get("C"), arrays.get("force"),
+                   contacts=tuple(contacts), **kwargs)
+
+
+def read_matrices(path, names=None) -> dict:
+    """The arrays M, K and, where present, C and force of a .npz, .mat or Matrix Market folder.
+
+    Raises FileNotFoundError for a missing file, ParameterError (name = the array) for a file
+    without M or K.
+    """
+    path = Path(path)
+    names = {key: key for key in MATRIX_NAMES} | dict(names or {})
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such file or folder")
+    if path.is_dir():
+        from scipy.io import mmread
+        found = {key: path / f"{stored}.mtx" for key, stored in names.items()}
+        raw = {key: mmread(p) for key, p in found.items() if p.exists()}
+        raw = {key: (v.toarray() if hasattr(v, "toarray") else np.asarray(v))
+               for key, v in raw.items()}
+    elif path.suffix == ".npz":
+        with np.load(path) as f:
+            raw = {key: f[stored] for key, stored in names.items() if stored in f.files}
+    elif path.suffix == ".mat":
+        from scipy.io import loadmat
+        f = loadmat(path)
+        raw = {key: f[stored] for key, stored in names.items() if stored in f}
+        raw = {key: (v.toarray() if hasattr(v, "toarray") else v) for key, v in raw.items()}
+    else:
+        raise ParameterError("file", f"{path}: unknown file type {path.suffix!r} "
+                             "(use .npz, .mat or a folder of .mtx files)")
+    for key in ("M", "K"):
+        if key not in raw:
+            raise ParameterError(key, f"{path}: no array named {names[key]!r}")
+    if "force" in raw:
+        raw["force"] = np.asarray(raw["force"]).reshape(-1)
+    return raw
