@@ -49,6 +49,10 @@ class SteadyState:
     period-map residual; floquet: the largest |Floquet multiplier| of the period map (< 1 for an
     attracting steady state; NaN where the solver converged without a Jacobian, and for hbm).
     method: "ti" (time integration) or "hbm"; harmonics: the harmonic count of hbm (0 for ti).
+    Per DOF and per contact (DESIGN section 7; every model, the paper's included): amps, offsets
+    (per DOF, half peak-to-peak and mid-point, in the model's DOF order), e_frictions and
+    stick_fractions (per contact, in contact order); amp is amps[response], e_friction the sum
+    of e_frictions.
     """
 
     omega: float
@@ -75,6 +79,10 @@ class SteadyState:
     method: str = "ti"
     sweep: str = "none"
     harmonics: int = 0
+    amps: np.ndarray | None = field(default=None, repr=False)
+    offsets: np.ndarray | None = field(default=None, repr=False)
+    e_frictions: np.ndarray | None = field(default=None, repr=False)
+    stick_fractions: np.ndarray | None = field(default=None, repr=False)
 
 
 def _check_model(model):
