@@ -1,20 +1,25 @@
 """Steady-state responses by time integration: single points, omega sweeps, time histories.
 
-A thin driver: it validates, packs the model into arrays, calls one nopython kernel per point
+A thin driver: it validates, packs the model (a Structure, or one of the paper's models through
+``to_structure()``) into arrays, calls one nopython kernel per point
 (_kernels.shooting.steady_state) and names what comes back.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
+import scipy.linalg
 
 from ._kernels import history as _history
 from ._kernels import shooting as _shooting
-from ._kernels.joint import OPEN, STICK
+from ._kernels.joint import rest_modes
+from ._kernels.stepper import acc_layout, cache_slots
 from ._kernels.stepper import steps_per_period as steps_per_period_for
-from .model import OneDof, Tunable
+from .model import OneDof, ParameterError, Tunable
+from .structure import Structure
 
 STATUS = {_shooting.OK: "ok", _shooting.NOT_CONVERGED: "not_converged",
           _shooting.DIVERGED: "diverged", _shooting.DRIFT: "drift",
@@ -23,7 +28,8 @@ MESSAGES = {
     "ok": "converged: period-map residual below tol",
     "not_converged": "period-map residual still above tol after max_periods periods",
     "diverged": "the response became non-finite",
-    "drift": "the tuner has no spring (kd1 = 0) and runs away: no periodic steady state",
+    "drift": "a DOF without spring to ground (a tuner with kd1 = 0) runs away: no periodic "
+             "steady state",
     "unstable": "a periodic solution, but it repels (largest |Floquet multiplier| > 1): "
                 "a run from rest would not settle on it",
     "energy_mismatch": "the period map closes, but the work of the forcing does not match the "
@@ -52,7 +58,9 @@ class SteadyState:
     Per DOF and per contact (DESIGN section 7; every model, the paper's included): amps, offsets
     (per DOF, half peak-to-peak and mid-point, in the model's DOF order), e_frictions and
     stick_fractions (per contact, in contact order); amp is amps[response], e_friction the sum
-    of e_frictions.
+    of e_frictions. joint_states: each contact's joint state at phase 0 of the final period
+    (joint_state is the first contact's); stick_fraction is the mean over the contacts and
+    always_stuck means that no contact slips. For a Structure, state is (q, v, s) at phase 0.
     """
 
     omega: float
@@ -83,6 +91,7 @@ class SteadyState:
     offsets: np.ndarray | None = field(default=None, repr=False)
     e_frictions: np.ndarray | None = field(default=None, repr=False)
     stick_fractions: np.ndarray | None = field(default=None, repr=False)
+    joint_states: tuple | None = None
 
 
 def _check_model(model):
@@ -114,52 +123,143 @@ def _solver_settings(solver):
     return s
 
 
-def _seed(model, d, init):
-    """Full augmented state and joint state to start from: rest, or a previous result."""
-    z = np.zeros(d)
+# a rigid-body mode is an eigenvector of K with an eigenvalue below this share of the largest
+RIGID_RTOL = 1e-12
+# contact-state combinations are coded in an int64 as sum_j mode_j 4^j
+MAX_CONTACTS = 31
+
+
+@dataclass(frozen=True)
+class _Packed:
+    """A model as the kernels read it: ks (the structure's arrays, see _kernel_arrays), the
+    response DOF, the rigid-body directions, the fastest rate (1/time) of any contact-state
+    combination and the size of the step-matrix table."""
+
+    structure: Structure
+    ks: tuple
+    resp: int
+    rigid: np.ndarray
+    rate: float
+    slots: int
+    tuner: bool
+
+    @property
+    def n(self):
+        return self.structure.ndof
+
+    @property
+    def k(self):
+        return len(self.structure.contacts)
+
+
+def _kernel_arrays(a):
+    """(M^-1 K, M^-1 C, M^-1 W^T, M^-1 force_re, M^-1 force_im, W, contact_params, C,
+    force_re, force_im): what stepper.py reads, all float64 and C-contiguous."""
+    Minv = np.linalg.inv(a.M)
+    arrays = (Minv @ a.K, Minv @ a.C, Minv @ a.W.T, Minv @ a.force_re, Minv @ a.force_im, a.W,
+              a.contact_params, a.C, a.force_re, a.force_im)
+    return tuple(np.ascontiguousarray(x, dtype=np.float64) for x in arrays)
+
+
+def _rigid_directions(a):
+    """Orthonormal rigid-body directions of K in the unknowns (q, v, s): (phi, 0, W phi)."""
+    n, k = a.M.shape[0], a.W.shape[0]
+    lam, vec = np.linalg.eigh(a.K)
+    null = vec[:, lam <= RIGID_RTOL * max(abs(lam).max(), 1e-300)]
+    dirs = np.zeros((null.shape[1], 2 * n + k))
+    dirs[:, :n] = null.T
+    dirs[:, 2 * n:] = (a.W @ null).T
+    if len(dirs):
+        dirs = np.linalg.qr(dirs.T)[0].T
+    return np.ascontiguousarray(dirs)
+
+
+def _fastest_rate(a):
+    """An upper bound of the fastest rate in any contact-state combination: the highest
+    frequency with every contact stuck (the stiffest case) or the fastest viscous decay."""
+    kd = a.contact_params[:, 0]
+    K_stuck = a.K + (a.W.T * kd) @ a.W
+    lam_k = scipy.linalg.eigh(K_stuck, a.M, eigvals_only=True)[-1]
+    lam_c = scipy.linalg.eigh(a.C, a.M, eigvals_only=True)[-1]
+    return float(max(math.sqrt(max(lam_k, 0.0)), lam_c))
+
+
+@lru_cache(maxsize=64)
+def _pack(model) -> _Packed:
+    structure = model if isinstance(model, Structure) else model.to_structure()
+    k = len(structure.contacts)
+    if k > MAX_CONTACTS:
+        raise ParameterError("contacts", f"time integration handles up to {MAX_CONTACTS} "
+                             f"contacts, got {k}")
+    a = structure.arrays()
+    return _Packed(structure, _kernel_arrays(a), structure.response, _rigid_directions(a),
+                   _fastest_rate(a), cache_slots(structure.ndof, k), isinstance(model, Tunable))
+
+
+def _packed(model) -> _Packed:
+    if not isinstance(model, (OneDof, Tunable, Structure)):
+        raise TypeError(f"model must be a Structure, OneDof or Tunable, "
+                        f"got {type(model).__name__}")
+    return _pack(model)
+
+
+def _seed(pk, init):
+    """Augmented state and contact states to start from: rest, or a previous TI result."""
+    n, k = pk.n, pk.k
+    z = np.zeros(2 * n + k + 3)
+    rest = rest_modes(pk.ks[6])
     if init is None:
-        return z, (STICK if model.mu_n0 > 0 else OPEN)
+        return z, rest
     if not isinstance(init, SteadyState):
         raise TypeError("init must be a SteadyState from a previous call (or None for rest)")
     q = init.state
-    idx = _shooting.unknowns(d)
-    if q.shape != idx.shape or not np.all(np.isfinite(q)):
-        return z, (STICK if model.mu_n0 > 0 else OPEN)
-    z[idx] = q
-    return z, JOINT_STATES.index(init.joint_state)
+    states = init.joint_states if init.joint_states is not None else (init.joint_state,)
+    if (init.method != "ti" or q.shape != (2 * n + k,) or len(states) != k
+            or not np.all(np.isfinite(q))):
+        return z, rest
+    z[:2 * n + k] = q
+    return z, np.array([JOINT_STATES.index(s) for s in states], np.int64)
 
 
 def steady_state(model, omega, *, init=None, **solver) -> SteadyState:
-    """Steady periodic response of ``model`` to f0 cos(omega t).
+    """Steady periodic response of ``model`` (a Structure, OneDof or Tunable) to its harmonic
+    force at ``omega``.
 
     From rest (init=None) or from the final state of a previous result (continuation). Solver
     settings: steps_per_period (minimum; raised where the model is stiff), tol (period-map
     residual, scaled by the amplitude), max_periods, warmup (plain periods before Newton when
     starting from rest).
     """
-    p, d = _check_model(model)
-    return _solve(model, p, d, _check_omega(omega), init, _solver_settings(solver), "none")
+    pk = _packed(model)
+    return _solve(pk, _check_omega(omega), init, _solver_settings(solver), "none")
 
 
-def _solve(model, p, d, omega, init, s, sweep_label):
+def _solve(pk, omega, init, s, sweep_label):
     """One point, inputs already checked (steady_state and sweep share it)."""
-    z0, mode0 = _seed(model, d, init)
+    z0, modes0 = _seed(pk, init)
+    n, k = pk.n, pk.k
     out = np.zeros(_shooting.N_RESULT)
-    z_out = np.zeros(d)
+    z_out = np.zeros_like(z0)
+    modes_out = np.zeros(k, np.int64)
+    acc_out = np.zeros(acc_layout(n, k)[5])
+    n_steps = steps_per_period_for(pk.rate, omega, s["steps_per_period"])
     # a seed from a neighbouring steady state is already on the branch: no plain warm-up
     warmup = s["warmup"] if init is None else 0
-    _shooting.steady_state(p, d, omega, s["steps_per_period"], s["tol"], s["max_periods"],
-                           warmup, z0, mode0, out, z_out)
-    return _result(omega, out, z_out, d, sweep_label)
+    _shooting.steady_state(pk.ks, pk.resp, omega, n_steps, s["tol"], s["max_periods"], warmup,
+                           z0, modes0, pk.rigid, pk.slots, out, z_out, modes_out, acc_out)
+    return _result(pk, omega, out, z_out, modes_out, acc_out, sweep_label)
 
 
 _FLOAT_FIELDS = [(name, getattr(_shooting, "R_" + name.upper())) for name in (
-    "amp", "offset", "amp_h1", "phase", "amp_tuner", "offset_tuner", "e_input", "e_viscous",
-    "e_friction", "stick_fraction")]
+    "amp", "offset", "amp_h1", "phase", "e_input", "e_viscous", "e_friction", "stick_fraction")]
 
 
-def _result(omega, out, z_out, d, sweep="none"):
+def _result(pk, omega, out, z_out, modes_out, acc_out, sweep="none"):
     R = _shooting
+    n, k = pk.n, pk.k
+    qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
+    amps = 0.5 * (acc_out[qmax:qmax + n] - acc_out[qmin:qmin + n])
+    offsets = 0.5 * (acc_out[qmax:qmax + n] + acc_out[qmin:qmin + n])
     status = STATUS[int(out[R.R_STATUS])]
     message = MESSAGES[status]
     always_stuck = bool(out[R.R_ALWAYS_STUCK])
@@ -168,13 +268,19 @@ def _result(omega, out, z_out, d, sweep="none"):
     if status == "ok" and out[R.R_FLOQUET] >= 1.0 - 1e-6:
         message += ("; neutrally stable (|Floquet multiplier| = 1): transients of an "
                     "undamped motion never die out")
+    states = tuple(JOINT_STATES[int(m)] for m in modes_out)
     return SteadyState(
         omega=omega, **{name: float(out[i]) for name, i in _FLOAT_FIELDS},
+        amp_tuner=float(amps[1]) if pk.tuner else 0.0,
+        offset_tuner=float(offsets[1]) if pk.tuner else 0.0,
         always_stuck=always_stuck,
         periods=int(out[R.R_PERIODS]), converged=status == "ok", status=status, message=message,
-        residual=float(out[R.R_RESIDUAL]), floquet=float(out[R.R_FLOQUET]), steps_per_period=int(out[R.R_STEPS]),
-        joint_state=JOINT_STATES[int(out[R.R_MODE])], state=z_out[_shooting.unknowns(d)].copy(),
-        sweep=sweep)
+        residual=float(out[R.R_RESIDUAL]), floquet=float(out[R.R_FLOQUET]),
+        steps_per_period=int(out[R.R_STEPS]),
+        joint_state=states[0] if k else "open", state=z_out[:2 * n + k].copy(), sweep=sweep,
+        amps=amps, offsets=offsets, e_frictions=acc_out[efric:efric + k].copy(),
+        stick_fractions=acc_out[tstick:tstick + k] / (2.0 * math.pi / omega),
+        joint_states=states)
 
 
 def sweep(model, omegas, direction="up", *, init=None, **solver) -> list[SteadyState]:
@@ -186,7 +292,7 @@ def sweep(model, omegas, direction="up", *, init=None, **solver) -> list[SteadyS
     """
     if direction not in ("up", "down"):
         raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
-    p, d = _check_model(model)
+    pk = _packed(model)
     s = _solver_settings(solver)
     omegas = sorted(_check_omega(w) for w in omegas)
     if direction == "down":
@@ -194,7 +300,7 @@ def sweep(model, omegas, direction="up", *, init=None, **solver) -> list[SteadyS
     results = []
     seed = init
     for w in omegas:
-        r = _solve(model, p, d, w, seed, s, direction)
+        r = _solve(pk, w, seed, s, direction)
         results.append(r)
         seed = None if r.status == "diverged" else r
     return results
@@ -202,27 +308,38 @@ def sweep(model, omegas, direction="up", *, init=None, **solver) -> list[SteadyS
 
 @dataclass(frozen=True)
 class TimeHistory:
-    """Response sampled on the step grid: t, x, y (0 for one-DOF), joint force fn, joint state
-    (codes into JOINT_STATES: 0 stick, 1 slip_pos, 2 slip_neg, 3 open)."""
+    """Response sampled on the step grid: t; x, the response DOF; y, the tuner (Tunable; 0
+    otherwise); fn, the first contact's joint force; joint_state, its state (codes into
+    JOINT_STATES: 0 stick, 1 slip_pos, 2 slip_neg, 3 open). q (every DOF, columns in DOF
+    order), fns and joint_states (every contact) hold the whole structure."""
 
     t: np.ndarray
     x: np.ndarray
     y: np.ndarray
     fn: np.ndarray
     joint_state: np.ndarray
+    q: np.ndarray | None = field(default=None, repr=False)
+    fns: np.ndarray | None = field(default=None, repr=False)
+    joint_states: np.ndarray | None = field(default=None, repr=False)
 
 
 def time_history(model, omega, periods, *, init=None, steps_per_period=256) -> TimeHistory:
-    """Integrate ``periods`` forcing periods from rest (or from ``init``) and sample the grid."""
-    p, d = _check_model(model)
+    """Integrate ``periods`` periods from rest (or from ``init``) and sample the step grid."""
+    pk = _packed(model)
     omega = _check_omega(omega)
     if not (isinstance(periods, (int, np.integer)) and periods >= 1):
         raise ValueError(f"periods must be an integer >= 1, got {periods!r}")
     _solver_settings({"steps_per_period": steps_per_period})
-    n = steps_per_period_for(p, d, omega, steps_per_period)
-    z0, mode0 = _seed(model, d, init)
-    rec = np.zeros((periods * n + 1, 4))
-    _history.time_history(p, d, omega, n, z0, mode0, rec, np.zeros(d))
-    t = np.arange(periods * n + 1) * (2.0 * math.pi / omega / n)
-    return TimeHistory(t=t, x=rec[:, 0].copy(), y=rec[:, 1].copy(), fn=rec[:, 2].copy(),
-                       joint_state=rec[:, 3].astype(np.int8))
+    n_steps = steps_per_period_for(pk.rate, omega, steps_per_period)
+    z0, modes0 = _seed(pk, init)
+    n, k = pk.n, pk.k
+    rec = np.zeros((periods * n_steps + 1, n + 2 * k))
+    _history.time_history(pk.ks, pk.resp, omega, n_steps, z0, modes0, pk.slots, rec,
+                          np.zeros_like(z0), np.zeros(k, np.int64))
+    t = np.arange(periods * n_steps + 1) * (2.0 * math.pi / omega / n_steps)
+    q, fns, states = rec[:, :n].copy(), rec[:, n:n + k].copy(), rec[:, n + k:].astype(np.int8)
+    zeros = np.zeros(len(t))
+    return TimeHistory(t=t, x=q[:, pk.resp].copy(), y=q[:, 1].copy() if pk.tuner else zeros,
+                       fn=fns[:, 0].copy() if k else zeros.copy(),
+                       joint_state=states[:, 0].copy() if k else np.full(len(t), 3, np.int8),
+                       q=q, fns=fns, joint_states=states)

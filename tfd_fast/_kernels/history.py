@@ -3,48 +3,49 @@
 import numpy as np
 from numba import njit
 
-from .joint import consistent_mode
-from .shooting import phase_zero
-from .stepper import A_NTRANS, N_ACC, period, setup, workspace
+from .shooting import consistent, phase_zero
+from .stepper import A_NTRANS, acc_layout, new_cache, period, phase_tables, sizes, workspace
 
 
 @njit(cache=True)
-def time_history(p, d, omega, n, z0, mode0, rec, z_out):
-    """Integrate rec.shape[0] // n periods of n steps from z0; rec rows: x, y, fn, joint state.
-
-    rec must have periods * n + 1 rows; z_out receives the final state.
-    """
-    system = setup(p, d, omega, n)
-    ws_coef, ws_vec = workspace(d)
-    acc = np.zeros(N_ACC)
+def time_history(ks, resp, omega, n, z0, modes0, slots, rec, z_out, modes_out):
+    """Integrate (rec.shape[0] - 1) // n periods of n steps from z0 in contact states modes0;
+    rec rows: q (n DOFs), fn (k), joint states (k). z_out, modes_out receive the final state."""
+    nq, k, nd, D = sizes(ks)
+    cache = new_cache(ks, slots)
+    tabs = phase_tables(n)
+    ws = workspace(ks)
+    acc = np.zeros(acc_layout(nq, k)[5])
     z = z0.copy()
-    phase_zero(z)
-    mode = consistent_mode(z, mode0, p, d)
+    modes = modes0.copy()
+    phase_zero(z, nd)
+    consistent(z, modes, ks)
     periods = (rec.shape[0] - 1) // n
-    for k in range(periods):
-        mode = period(z, mode, p, d, omega, n, system, acc, ws_coef,
-                      ws_vec, rec[k * n:(k + 1) * n + 1])
-        phase_zero(z)
+    for p in range(periods):
+        period(z, modes, ks, resp, omega, n, cache, tabs, ws, acc, rec[p * n:(p + 1) * n + 1])
+        phase_zero(z, nd)
     z_out[:] = z
-    return mode
+    modes_out[:] = modes
 
 
 @njit(cache=True)
-def free_run(p, d, omega, n, periods, z0, mode0, z_out):
+def free_run(ks, resp, omega, n, periods, z0, modes0, slots, z_out):
     """Integrate ``periods`` periods of n steps from z0 without recording; returns the number
     of joint-state transitions (the benchmark of raw stepping speed)."""
-    system = setup(p, d, omega, n)
-    ws_coef, ws_vec = workspace(d)
-    acc = np.zeros(N_ACC)
-    no_rec = np.zeros((0, 4))
+    nq, k, nd, D = sizes(ks)
+    cache = new_cache(ks, slots)
+    tabs = phase_tables(n)
+    ws = workspace(ks)
+    acc = np.zeros(acc_layout(nq, k)[5])
+    no_rec = np.zeros((0, 1))
     z = z0.copy()
-    phase_zero(z)
-    mode = consistent_mode(z, mode0, p, d)
+    modes = modes0.copy()
+    phase_zero(z, nd)
+    consistent(z, modes, ks)
     transitions = 0
     for _ in range(periods):
-        mode = period(z, mode, p, d, omega, n, system, acc, ws_coef,
-                      ws_vec, no_rec)
+        period(z, modes, ks, resp, omega, n, cache, tabs, ws, acc, no_rec)
         transitions += int(acc[A_NTRANS])
-        phase_zero(z)
+        phase_zero(z, nd)
     z_out[:] = z
     return transitions

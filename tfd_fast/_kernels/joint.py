@@ -1,15 +1,17 @@
-"""The friction joint (Jenkins element with a displacement-dependent limit) as linear algebra.
+"""The Jenkins friction joint (DESIGN section 2), per contact, as linear algebra: the one place
+the joint law is written down.
 
-In every joint state the equations of motion are linear with harmonic forcing. The kernels carry
-an augmented state ``Z`` in which the forcing is itself a state (``cos``, ``sin`` of omega t and a
-constant 1), so each joint state is a homogeneous linear ODE ``Z' = M Z`` that is integrated
-exactly. Layout of ``Z`` (d = 6 for the one-DOF model, 8 for the tunable one):
+In every joint state the joint force, the slip rate and both leave conditions are linear in the
+contact's own scalars: its displacement u = w . q, its rate u' = w . q', its slip s and the
+constant 1. This module gives those coefficients; the kernels assemble from them, for any
+combination of contact states, the linear ODE of the augmented state (structure.py, stepper.py)
+and the scalar functions of time whose roots are the transitions.
 
-    X V S [Y W] ONE COS SIN
+    fn    = F_U u + F_S s + F_1                 (force_coeffs)
+    s'    = r u'                                 (slip_rate_factor)
+    g_e   = A_U u + A_UD u' + A_S s + A_1 <= 0   while the joint stays in its state (leave_coeffs)
 
-x, v: blade displacement and velocity; s: accumulated slip; y, w: tuner displacement and
-velocity; the first d - 3 entries are the dynamic state, the last three the forcing. The joint force, the friction limit and every transition condition are linear
-functionals of ``Z``, stored as vectors, so events are roots of scalar functions of time.
+Contact parameters are rows (kd, mu_n0, mu_gamma) of StructureArrays.contact_params.
 """
 import numpy as np
 from numba import njit
@@ -21,14 +23,10 @@ SLIP_NEG = 2
 OPEN = 3
 N_MODES = 4
 
-# positions in the augmented state
-X = 0
-V = 1
-S = 2
-Y = 3
-W = 4
+# columns of the contact parameter rows
+C_KD, C_MU_N0, C_MU_GAMMA = 0, 1, 2
 
-# positions in the parameter vector (model.PARAM_NAMES)
+# positions in the paper models' parameter vector (model.PARAM_NAMES), read by the HBM kernels
 P_M, P_C, P_K, P_F0, P_KD, P_MU_N0, P_MU_GAMMA, P_MD, P_KD1 = range(9)
 
 
@@ -44,123 +42,110 @@ def slip_rate_factor(mode, mu_gamma):
     return 0.0
 
 
-@njit(cache=True)
-def mode_data(p, d, omega):
-    """Matrices and functionals of the four joint states for parameters ``p`` at ``omega``.
+@njit(cache=True, inline="always")
+def force_coeffs(mode, kd, mu_n0, mu_gamma):
+    """(F_U, F_S, F_1): the joint force fn = F_U u + F_S s + F_1 in ``mode``."""
+    if mode == STICK:
+        return kd, -kd, 0.0
+    if mode == SLIP_POS:
+        return mu_gamma * kd, 0.0, mu_n0
+    if mode == SLIP_NEG:
+        return -mu_gamma * kd, 0.0, -mu_n0
+    return 0.0, 0.0, 0.0
 
-    Returns (M, F, G, Lf): M[mode] the system matrix (Z' = M Z); F[mode] the joint force
-    functional (fn = F[mode] . Z); G[mode, e] the two leave-conditions, written so that the joint
-    stays in ``mode`` while G[mode, e] . Z <= 0; Lf the unclipped friction limit
-    mu_n0 + mu_gamma kd u.
+
+@njit(cache=True, inline="always")
+def leave_coeffs(mode, event, kd, mu_n0, mu_gamma):
+    """(A_U, A_UD, A_S, A_1) of leave condition ``event`` (0 or 1) of ``mode``:
+    g = A_U u + A_UD u' + A_S s + A_1, and the joint stays in ``mode`` while g <= 0.
+
+    STICK: fn reaches +L (event 0) or -L (event 1). SLIP_POS / SLIP_NEG: the slip rate turns
+    (event 0) or the limit reaches 0, the contact opens (event 1). OPEN: the limit turns
+    positive (event 0); event 1 never fires.
     """
-    m, c, k, f0 = p[P_M], p[P_C], p[P_K], p[P_F0]
-    kd, mu_n0, mu_gamma, md, kd1 = p[P_KD], p[P_MU_N0], p[P_MU_GAMMA], p[P_MD], p[P_KD1]
-    tunable = d == 8
-    ONE, COS, SIN = d - 3, d - 2, d - 1
-    M = np.zeros((N_MODES, d, d))
-    F = np.zeros((N_MODES, d))
-    G = np.zeros((N_MODES, 2, d))
-    Lf = np.zeros(d)
-    Lf[ONE] = mu_n0
-    Lf[X] = mu_gamma * kd
-    if tunable:
-        Lf[Y] = -mu_gamma * kd
-    # joint force per state
-    F[STICK, X] = kd
-    F[STICK, S] = -kd
-    if tunable:
-        F[STICK, Y] = -kd
-    F[SLIP_POS, :] = Lf
-    F[SLIP_NEG, :] = -Lf
-    for mode in range(N_MODES):
-        A = M[mode]
-        A[X, V] = 1.0
-        A[V, X] = -k / m
-        A[V, V] = -c / m
-        A[V, COS] = f0 / m
-        A[V, :] -= F[mode] / m
-        A[COS, SIN] = -omega
-        A[SIN, COS] = omega
-        r = slip_rate_factor(mode, mu_gamma)
-        A[S, V] = r
-        if tunable:
-            A[S, W] = -r
-            A[Y, W] = 1.0
-            A[W, Y] = -kd1 / md
-            A[W, :] += F[mode] / md
-    # leave conditions, each <= 0 inside the state
-    G[STICK, 0, :] = F[STICK] - Lf          # fn reaches +L
-    G[STICK, 1, :] = -F[STICK] - Lf         # fn reaches -L
-    G[SLIP_POS, 0, V] = -1.0                # u' turns negative
-    G[SLIP_NEG, 0, V] = 1.0                 # u' turns positive
-    if tunable:
-        G[SLIP_POS, 0, W] = 1.0
-        G[SLIP_NEG, 0, W] = -1.0
-    G[SLIP_POS, 1, :] = -Lf                 # limit reaches 0: contact opens
-    G[SLIP_NEG, 1, :] = -Lf
-    G[OPEN, 0, :] = Lf                      # limit turns positive: contact closes
-    G[OPEN, 1, ONE] = -1.0                  # (no second way out)
-    return M, F, G, Lf
+    lu = mu_gamma * kd        # L = mu_n0 + lu u (unclipped friction limit)
+    if mode == STICK:
+        if event == 0:
+            return kd - lu, 0.0, -kd, -mu_n0
+        return -kd - lu, 0.0, kd, -mu_n0
+    if mode == SLIP_POS or mode == SLIP_NEG:
+        if event == 0:
+            return 0.0, (-1.0 if mode == SLIP_POS else 1.0), 0.0, 0.0
+        return -lu, 0.0, 0.0, -mu_n0
+    if event == 0:
+        return lu, 0.0, 0.0, mu_n0
+    return 0.0, 0.0, 0.0, -1.0
 
 
-@njit(cache=True)
-def dot(a, b):
-    acc = 0.0
-    for i in range(a.shape[0]):
-        acc += a[i] * b[i]
-    return acc
+@njit(cache=True, inline="always")
+def leave_value(mode, event, cp, u, ud, s):
+    """g of leave condition ``event`` at (u, u', s); cp = (kd, mu_n0, mu_gamma)."""
+    a_u, a_ud, a_s, a_1 = leave_coeffs(mode, event, cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA])
+    return a_u * u + a_ud * ud + a_s * s + a_1
 
 
-@njit(cache=True)
-def joint_rate(Z, d):
-    """u' = x' - y'."""
-    if d == 8:
-        return Z[V] - Z[W]
-    return Z[V]
+@njit(cache=True, inline="always")
+def leave_rate(mode, event, cp, ud, udd):
+    """g' of leave condition ``event`` along the motion (s' = r u' in ``mode``)."""
+    a_u, a_ud, a_s, _ = leave_coeffs(mode, event, cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA])
+    return (a_u + a_s * slip_rate_factor(mode, cp[C_MU_GAMMA])) * ud + a_ud * udd
 
 
-@njit(cache=True)
-def next_mode(mode, event, Z, d):
-    """The state entered when ``event`` (0 or 1) of ``mode`` fires."""
+@njit(cache=True, inline="always")
+def joint_force(mode, cp, u, ud, s):
+    """fn and its time derivative fn' in ``mode``."""
+    f_u, f_s, f_1 = force_coeffs(mode, cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA])
+    return f_u * u + f_s * s + f_1, (f_u + f_s * slip_rate_factor(mode, cp[C_MU_GAMMA])) * ud
+
+
+@njit(cache=True, inline="always")
+def next_mode(mode, event, ud):
+    """The state entered when ``event`` of ``mode`` fires (u' = ud at that instant)."""
     if mode == STICK:
         return SLIP_POS if event == 0 else SLIP_NEG
     if mode == OPEN:
-        return SLIP_POS if joint_rate(Z, d) > 0.0 else SLIP_NEG
+        # a re-closing contact slides in the direction of motion
+        return SLIP_POS if ud > 0.0 else SLIP_NEG
     return STICK if event == 0 else OPEN
 
 
-@njit(cache=True)
-def enter_mode(Z, mode, p, d):
-    """Make the slip ``s`` of Z exactly consistent with ``mode`` (fn continuous at a switch)."""
-    u = Z[X] - Z[Y] if d == 8 else Z[X]
-    limit = p[P_MU_N0] + p[P_MU_GAMMA] * p[P_KD] * u
+@njit(cache=True, inline="always")
+def entered_slip(mode, cp, u, s):
+    """The slip s that makes fn continuous on entering ``mode`` at u (STICK keeps s)."""
+    limit = cp[C_MU_N0] + cp[C_MU_GAMMA] * cp[C_KD] * u
     if mode == SLIP_POS:
-        Z[S] = u - limit / p[P_KD]
-    elif mode == SLIP_NEG:
-        Z[S] = u + limit / p[P_KD]
-    elif mode == OPEN:
-        Z[S] = u
+        return u - limit / cp[C_KD]
+    if mode == SLIP_NEG:
+        return u + limit / cp[C_KD]
+    if mode == OPEN:
+        return u
+    return s
 
 
 @njit(cache=True)
-def consistent_mode(Z, mode, p, d):
-    """The joint state that ``Z`` admits, given the hinted ``mode``; fixes ``s`` to match.
-
-    Used at the start of a period (from rest, from a seed, or after a Newton update), where the
-    state need not have come from a located transition.
-    """
-    u = Z[X] - Z[Y] if d == 8 else Z[X]
-    limit = p[P_MU_N0] + p[P_MU_GAMMA] * p[P_KD] * u
+def consistent_mode(mode, cp, u, ud, s):
+    """(state, s): the joint state that (u, u', s) admits, given the hinted ``mode``, and the
+    slip made consistent with it. Used where a state did not come from a located transition:
+    from rest, from a seed, after a Newton update."""
+    limit = cp[C_MU_N0] + cp[C_MU_GAMMA] * cp[C_KD] * u
     if limit <= 0.0:
         mode = OPEN
-    elif mode == STICK or mode == OPEN:
-        fn = p[P_KD] * (u - Z[S])
-        if mode == OPEN:
-            # re-closing contact slides in the direction of motion
-            mode = SLIP_POS if joint_rate(Z, d) > 0.0 else SLIP_NEG
-        elif fn > limit:
+    elif mode == OPEN:
+        mode = SLIP_POS if ud > 0.0 else SLIP_NEG
+    elif mode == STICK:
+        fn = cp[C_KD] * (u - s)
+        if fn > limit:
             mode = SLIP_POS
         elif fn < -limit:
             mode = SLIP_NEG
-    enter_mode(Z, mode, p, d)
-    return mode
+    return mode, entered_slip(mode, cp, u, s)
+
+
+@njit(cache=True)
+def rest_modes(contact_params):
+    """Joint states at rest (u = 0, s = 0): STICK where mu_n0 > 0, else OPEN."""
+    k = contact_params.shape[0]
+    modes = np.zeros(k, np.int64)
+    for j in range(k):
+        modes[j] = STICK if contact_params[j, C_MU_N0] > 0.0 else OPEN
+    return modes

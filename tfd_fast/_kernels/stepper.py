@@ -1,139 +1,235 @@
-"""Exact fixed-step integration of one forcing period through the joint state machine.
+"""Exact fixed-step integration of one forcing period of a structure with k Jenkins contacts.
 
-Each joint state is a linear ODE Z' = M Z (see joint.py), so a full step of size h is the matrix
-exponential Phi = exp(M h), precomputed per state: the step itself has no truncation error.
-When a leave-condition changes sign inside a step, the trajectory inside that step is the Taylor
-series of exp(M tau) Z, a polynomial in tau whose scalar projections are root-found to machine
-precision; the step is split there and continued in the new state. Extrema of x and y are located
-the same way (roots of x' and y'), so ``amp`` is exact to rounding.
+Augmented state Z (length D = 2n + k + 3), the forcing itself a state:
 
-The period integrals (energies, first harmonic) use the trapezoidal rule with end corrections
-(Euler-Maclaurin), exact to O(h^4) per smooth stretch between transitions; on a stretch without
-transitions that wraps the whole period the rule is spectrally accurate.
+    q (n)  v = q' (n)  s (k slips)  ONE  COS  SIN
+
+For a combination of contact states (one joint state per contact) the motion is the linear ODE
+Z' = A Z with
+
+    q' = v
+    v' = M^-1 (-K q - C v - sum_j w_j fn_j + force_re COS - force_im SIN),  fn_j linear (joint.py)
+    s_j' = r_j (w_j . v),   COS' = -omega SIN,   SIN' = omega COS
+
+so a full step of size h is Phi = exp(A h), computed when the combination (code sum_j mode_j
+4^j) is first met and kept in a bounded least-recently-used table (4^k combinations cannot all
+be stored for large k). When a leave condition of any contact changes sign inside a step, the
+trajectory inside that step is the Taylor series of exp(A tau) Z, a polynomial in tau whose
+projections on each contact's leave conditions are root-found to machine precision; the step is
+split at the earliest root, that contact changes state, and the step continues in the new
+combination (several contacts may change in one step). Extrema of every DOF are located the
+same way (roots of q_i'), so the amplitudes are exact to rounding.
+
+The period integrals (energies, first harmonic of the response DOF) use the trapezoidal rule with
+end corrections (Euler-Maclaurin), exact to O(h^4) per smooth stretch between transitions; on a
+stretch without transitions that wraps the whole period the rule is spectrally accurate.
 """
 import math
 
 import numpy as np
 from numba import njit
 
-from .joint import (N_MODES, OPEN, P_C, P_F0, P_K, P_KD, P_KD1, P_M, P_MD, P_MU_GAMMA,
-                    P_MU_N0, S, SLIP_POS, STICK, V, W, X, Y, dot, enter_mode, mode_data,
-                    next_mode, slip_rate_factor)
+from .joint import (C_MU_GAMMA, OPEN, SLIP_NEG, SLIP_POS, STICK, force_coeffs, joint_force,
+                    leave_coeffs, leave_rate, leave_value, next_mode, entered_slip,
+                    slip_rate_factor)
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
 RHO_MAX = 0.5
 TAYLOR_MAX = 40
+# transitions located inside one step before the rest of the step is taken as it comes
 MAX_EVENTS_PER_STEP = 16
+EVENTS_PER_CONTACT = 4
+# memory allowed to the table of step matrices (bytes): bounds the cached combinations
+CACHE_BYTES = 32 * 2**20
 
-# period accumulators
-A_EIN, A_EVISC, A_EFRIC, A_HC, A_HS, A_TSTICK, A_XMAX, A_XMIN, A_YMAX, A_YMIN, A_NTRANS = range(11)
-N_ACC = 11
-
-
-@njit(cache=True)
-def fastest_rate(p, d, omega):
-    """An upper bound of the fastest rate (1/time) in any joint state: sets the step limit."""
-    m, c, k, kd = p[P_M], p[P_C], p[P_K], p[P_KD]
-    rate = max(omega, math.sqrt((k + kd) / m), c / m)
-    if d == 8:
-        md, kd1 = p[P_MD], p[P_KD1]
-        rate = max(rate, math.sqrt((kd + kd1) / md) + math.sqrt(kd / m))
-    return rate
+# period accumulators: fixed part, then per DOF (max, min) and per contact (friction work,
+# time stuck, transitions); see acc_layout
+A_EIN, A_EVISC, A_HC, A_HS, A_NTRANS = range(5)
+N_FIXED_ACC = 5
+# integrands: input, viscous, x cos, x sin of the response DOF, then friction per contact
+I_EIN, I_EVISC, I_HC, I_HS = range(4)
+N_FIXED_INT = 4
 
 
 @njit(cache=True)
-def steps_per_period(p, d, omega, n_min):
+def acc_layout(n, k):
+    """Offsets in the accumulator vector: (qmax, qmin, e_fric, t_stick, n_trans, size)."""
+    qmax = N_FIXED_ACC
+    qmin = qmax + n
+    efric = qmin + n
+    tstick = efric + k
+    ntrans = tstick + k
+    return qmax, qmin, efric, tstick, ntrans, ntrans + k
+
+
+@njit(cache=True)
+def steps_per_period(rate, omega, n_min):
     """The step count: at least ``n_min`` and small enough that h * rate <= RHO_MAX."""
-    period = 2.0 * math.pi / omega
-    n = int(math.ceil(period * fastest_rate(p, d, omega) / RHO_MAX))
+    period_ = 2.0 * math.pi / omega
+    n = int(math.ceil(period_ * max(rate, omega) / RHO_MAX))
     return max(n, n_min)
 
 
 @njit(cache=True)
-def expm_small(A, h):
-    """exp(A h) by its Taylor series; valid for ||A h|| of order RHO_MAX or less."""
-    d = A.shape[0]
-    out = np.eye(d)
-    term = np.eye(d)
-    tmp = np.zeros((d, d))
-    for n in range(1, TAYLOR_MAX):
-        # term = term @ A * h / n
-        for i in range(d):
-            for j in range(d):
-                acc = 0.0
-                for l in range(d):
-                    acc += term[i, l] * A[l, j]
-                tmp[i, j] = acc * h / n
-        term[:, :] = tmp
-        out += term
-        if np.max(np.abs(term)) <= 1e-18 * np.max(np.abs(out)):
-            break
-    return out
+def sizes(ks):
+    """(n, k, nd, D): DOFs, contacts, dynamic and augmented state sizes."""
+    n = ks[0].shape[0]
+    k = ks[5].shape[0]
+    return n, k, 2 * n + k, 2 * n + k + 3
 
 
 @njit(cache=True)
-def step_matrices(M, h):
-    """Phi[mode] = exp(M[mode] h) for all joint states."""
-    d = M.shape[1]
-    Phi = np.zeros((N_MODES, d, d))
-    for mode in range(N_MODES):
-        Phi[mode] = expm_small(M[mode], h)
-    return Phi
+def combination_code(modes):
+    code = 0
+    for j in range(modes.shape[0] - 1, -1, -1):
+        code = 4 * code + modes[j]
+    return code
 
 
 @njit(cache=True)
-def taylor(A, Z, dt, coef):
-    """Fill coef[n] = A^n Z / n!; returns how many terms matter over an interval dt."""
-    d = Z.shape[0]
+def build_rates(modes, ks, Av, WAv):
+    """Av: the v' rows of A (n x D) for the contact states ``modes``; WAv = W Av (u'' rows)."""
+    MinvK, MinvC, MinvWT, mfre, mfim, W, cp = ks[0], ks[1], ks[2], ks[3], ks[4], ks[5], ks[6]
+    n, k, nd, D = sizes(ks)
+    Av[:, :] = 0.0
+    for r in range(n):
+        for c in range(n):
+            Av[r, c] = -MinvK[r, c]
+            Av[r, n + c] = -MinvC[r, c]
+        Av[r, nd + 1] = mfre[r]
+        Av[r, nd + 2] = -mfim[r]
+    for j in range(k):
+        f_u, f_s, f_1 = force_coeffs(modes[j], cp[j, 0], cp[j, 1], cp[j, 2])
+        for r in range(n):
+            b = MinvWT[r, j]
+            if b == 0.0:
+                continue
+            if f_u != 0.0:
+                for c in range(n):
+                    Av[r, c] -= b * f_u * W[j, c]
+            Av[r, 2 * n + j] -= b * f_s
+            Av[r, nd] -= b * f_1
+    for j in range(k):
+        for c in range(D):
+            acc = 0.0
+            for r in range(n):
+                acc += W[j, r] * Av[r, c]
+            WAv[j, c] = acc
+
+
+@njit(cache=True)
+def apply_rates(Av, modes, ks, omega, z, out):
+    """out = A z for the combination whose v' rows are Av."""
+    W, cp = ks[5], ks[6]
+    n, k, nd, D = sizes(ks)
+    for i in range(n):
+        out[i] = z[n + i]
+        acc = 0.0
+        for c in range(D):
+            acc += Av[i, c] * z[c]
+        out[n + i] = acc
+    for j in range(k):
+        r = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
+        acc = 0.0
+        if r != 0.0:
+            for c in range(n):
+                acc += W[j, c] * z[n + c]
+        out[2 * n + j] = r * acc
+    out[nd] = 0.0
+    out[nd + 1] = -omega * z[nd + 2]
+    out[nd + 2] = omega * z[nd + 1]
+
+
+@njit(cache=True)
+def taylor(Av, modes, ks, omega, Z, dt, coef):
+    """Fill coef[m] = A^m Z / m!; returns how many terms matter over an interval dt."""
+    D = Z.shape[0]
     coef[0, :] = Z
     scale = np.max(np.abs(Z)) + 1e-300
     n_terms = 1
-    for n in range(1, coef.shape[0]):
+    for m in range(1, coef.shape[0]):
+        apply_rates(Av, modes, ks, omega, coef[m - 1], coef[m])
         big = 0.0
-        for i in range(d):
-            acc = 0.0
-            for j in range(d):
-                acc += A[i, j] * coef[n - 1, j]
-            acc /= n
-            coef[n, i] = acc
-            big = max(big, abs(acc))
-        n_terms = n + 1
-        if big * dt**n <= 1e-18 * scale:
+        for i in range(D):
+            coef[m, i] /= m
+            big = max(big, abs(coef[m, i]))
+        n_terms = m + 1
+        if big * dt**m <= 1e-18 * scale:
             break
     return n_terms
 
 
 @njit(cache=True)
 def taylor_eval(coef, n_terms, tau, out):
-    """out = sum_n coef[n] tau^n (Horner)."""
+    """out = sum_m coef[m] tau^m (Horner)."""
     out[:] = coef[n_terms - 1]
-    for n in range(n_terms - 2, -1, -1):
+    for m in range(n_terms - 2, -1, -1):
         for i in range(out.shape[0]):
-            out[i] = out[i] * tau + coef[n, i]
+            out[i] = out[i] * tau + coef[m, i]
 
 
 @njit(cache=True)
-def project(coef, n_terms, g, a):
-    """a[n] = g . coef[n]: the scalar polynomial of a linear functional along the trajectory."""
-    for n in range(n_terms):
-        a[n] = dot(g, coef[n])
+def new_cache(ks, slots):
+    """The table of step matrices: (codes, stamps, Phi, Av, WAv, meta); meta = clock, misses."""
+    n, k, nd, D = sizes(ks)
+    codes = np.full(slots, -1, np.int64)
+    stamps = np.zeros(slots, np.int64)
+    return (codes, stamps, np.zeros((slots, nd, D)), np.zeros((slots, n, D)),
+            np.zeros((slots, k, D)), np.zeros(2, np.int64))
+
+
+def cache_slots(n, k):
+    """How many combinations the table holds: all 4^k where they fit in CACHE_BYTES."""
+    nd, D = 2 * n + k, 2 * n + k + 3
+    per_slot = 8 * D * (nd + n + k)
+    return int(max(2, min(4 ** min(k, 30), CACHE_BYTES // per_slot)))
+
+
+@njit(cache=True)
+def lookup(modes, cache, ks, omega, h, coef, work):
+    """Slot of the combination ``modes`` in the table; computes Phi = exp(A h) on a miss,
+    evicting the least recently used combination when the table is full."""
+    codes, stamps, Phi, Av, WAv, meta = cache
+    code = combination_code(modes)
+    meta[0] += 1
+    victim = 0
+    for i in range(codes.shape[0]):
+        if codes[i] == code:
+            stamps[i] = meta[0]
+            return i
+        if stamps[i] < stamps[victim]:
+            victim = i
+    meta[1] += 1
+    codes[victim] = code
+    stamps[victim] = meta[0]
+    build_rates(modes, ks, Av[victim], WAv[victim])
+    n, k, nd, D = sizes(ks)
+    unit = np.zeros(D)
+    for c in range(D):
+        unit[:] = 0.0
+        unit[c] = 1.0
+        nt = taylor(Av[victim], modes, ks, omega, unit, h, coef)
+        taylor_eval(coef, nt, h, work)
+        for r in range(nd):
+            Phi[victim, r, c] = work[r]
+    return victim
 
 
 @njit(cache=True)
 def poly_root(a, n_terms, dt):
-    """Root in (0, dt] of sum a[n] tau^n, given p(0) <= 0 < p(dt): safeguarded Newton."""
+    """Root in (0, dt] of sum a[m] tau^m, given p(0) <= 0 < p(dt): safeguarded Newton."""
     lo, hi = 0.0, dt
     p0 = a[0]
     p1 = 0.0
-    for n in range(n_terms - 1, -1, -1):
-        p1 = p1 * dt + a[n]
+    for m in range(n_terms - 1, -1, -1):
+        p1 = p1 * dt + a[m]
     tau = dt * (-p0) / (p1 - p0) if p0 < 0.0 else 0.5 * dt
     for _ in range(100):
         p = 0.0
         dp = 0.0
-        for n in range(n_terms - 1, -1, -1):
+        for m in range(n_terms - 1, -1, -1):
             dp = dp * tau + p
-            p = p * tau + a[n]
+            p = p * tau + a[m]
         if p > 0.0:
             hi = tau
         else:
@@ -147,23 +243,9 @@ def poly_root(a, n_terms, dt):
     return tau
 
 
-@njit(cache=True, inline="always")
-def joint_force(Z, mode, p, d):
-    """fn and its time derivative in ``mode``."""
-    kd, mu_gamma = p[P_KD], p[P_MU_GAMMA]
-    u = Z[X] - Z[Y] if d == 8 else Z[X]
-    udot = Z[V] - Z[W] if d == 8 else Z[V]
-    if mode == STICK:
-        return kd * (u - Z[S]), kd * udot
-    if mode == OPEN:
-        return 0.0, 0.0
-    sign = 1.0 if mode == SLIP_POS else -1.0
-    return sign * (p[P_MU_N0] + mu_gamma * kd * u), sign * mu_gamma * kd * udot
-
-
 @njit(cache=True)
 def first_crossing(a, n_terms, dt, g_end, d_buf):
-    """Earliest tau in (0, dt] where the polynomial g(tau) = sum a[n] tau^n, inside (<= 0) at
+    """Earliest tau in (0, dt] where the polynomial g(tau) = sum a[m] tau^m, inside (<= 0) at
     0, crosses to > 0; inf if it does not. Catches a crossing and return within the interval
     (a graze: g' > 0 at 0 and < 0 at dt, and g > 0 at its maximum)."""
     if g_end > 0.0:
@@ -172,18 +254,18 @@ def first_crossing(a, n_terms, dt, g_end, d_buf):
         return math.inf
     slope_end = 0.0
     size = 0.0
-    for n in range(n_terms - 1, 0, -1):
-        slope_end = slope_end * dt + n * a[n]
-    for n in range(n_terms):
-        size += abs(a[n]) * dt**n
+    for m in range(n_terms - 1, 0, -1):
+        slope_end = slope_end * dt + m * a[m]
+    for m in range(n_terms):
+        size += abs(a[m]) * dt**m
     if slope_end >= 0.0:
         return math.inf
-    for n in range(n_terms - 1):
-        d_buf[n] = -(n + 1) * a[n + 1]
+    for m in range(n_terms - 1):
+        d_buf[m] = -(m + 1) * a[m + 1]
     t_max = poly_root(d_buf, n_terms - 1, dt)
     g_max = 0.0
-    for n in range(n_terms - 1, -1, -1):
-        g_max = g_max * t_max + a[n]
+    for m in range(n_terms - 1, -1, -1):
+        g_max = g_max * t_max + a[m]
     if g_max <= 1e-12 * size:
         return math.inf
     return poly_root(a, n_terms, t_max)
@@ -202,310 +284,376 @@ def may_graze(ga, gb, ma, mb):
 
 
 @njit(cache=True, inline="always")
-def integrand_values(Z, mode, p, d):
-    """Integrands of the period integrals at Z:
-    f0 cos(wt) x' (input), c x'^2 (viscous), fn s' (friction), x cos(wt), x sin(wt)."""
-    x, v, cs, sn = Z[X], Z[V], Z[d - 2], Z[d - 1]
-    udot = v - Z[W] if d == 8 else v
-    fn, _ = joint_force(Z, mode, p, d)
-    sdot = slip_rate_factor(mode, p[P_MU_GAMMA]) * udot
-    return p[P_F0] * cs * v, p[P_C] * v * v, fn * sdot, x * cs, x * sn
+def contact_motion(W, z, n, j):
+    """u_j = w_j . q and u_j' = w_j . v at z."""
+    u = 0.0
+    ud = 0.0
+    for c in range(n):
+        u += W[j, c] * z[c]
+        ud += W[j, c] * z[n + c]
+    return u, ud
 
 
 @njit(cache=True)
-def integrand_rates(Z, mode, p, d, omega):
-    """Time derivatives of integrand_values at Z, for the end corrections."""
-    m, c, k, f0 = p[P_M], p[P_C], p[P_K], p[P_F0]
-    x, v, cs, sn = Z[X], Z[V], Z[d - 2], Z[d - 1]
-    udot = v - Z[W] if d == 8 else v
-    fn, dfn = joint_force(Z, mode, p, d)
-    r = slip_rate_factor(mode, p[P_MU_GAMMA])
-    ax = (f0 * cs - c * v - k * x - fn) / m
-    ay = (fn - p[P_KD1] * Z[Y]) / p[P_MD] if d == 8 else 0.0
-    return (f0 * (-omega * sn * v + cs * ax), 2.0 * c * v * ax,
-            dfn * r * udot + fn * r * (ax - ay), v * cs - omega * x * sn,
-            v * sn + omega * x * cs)
+def leave_state(z, modes, ks, WAv, h, g, m):
+    """Leave conditions g[2j + e] and their rates times h, m[2j + e], at z for every contact."""
+    W, cp = ks[5], ks[6]
+    n, k, nd, D = sizes(ks)
+    for j in range(k):
+        u, ud = contact_motion(W, z, n, j)
+        mode = modes[j]
+        udd = 0.0
+        if mode == SLIP_POS or mode == SLIP_NEG:
+            for c in range(D):
+                udd += WAv[j, c] * z[c]
+        s = z[2 * n + j]
+        for e in range(2):
+            g[2 * j + e] = leave_value(mode, e, cp[j], u, ud, s)
+            m[2 * j + e] = h * leave_rate(mode, e, cp[j], ud, udd)
 
 
 @njit(cache=True)
-def piece_integrals(za, zb, mode, p, d, omega, dt):
-    """Corrected trapezoid (O(dt^5)) of the five integrands over a piece in one joint state."""
-    a0, a1, a2, a3, a4 = integrand_values(za, mode, p, d)
-    b0, b1, b2, b3, b4 = integrand_values(zb, mode, p, d)
-    da0, da1, da2, da3, da4 = integrand_rates(za, mode, p, d, omega)
-    db0, db1, db2, db3, db4 = integrand_rates(zb, mode, p, d, omega)
-    t, c = 0.5 * dt, dt * dt / 12.0
-    return (t * (a0 + b0) + c * (da0 - db0), t * (a1 + b1) + c * (da1 - db1),
-            t * (a2 + b2) + c * (da2 - db2), t * (a3 + b3) + c * (da3 - db3),
-            t * (a4 + b4) + c * (da4 - db4))
+def integrands(z, modes, ks, resp, out):
+    """Integrands of the period integrals at z: input (force . v), viscous (v C v), x cos and
+    x sin of the response DOF, friction fn_j s_j' per contact."""
+    W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
+    n, k, nd, D = sizes(ks)
+    cs, sn = z[nd + 1], z[nd + 2]
+    fv_re = 0.0
+    fv_im = 0.0
+    vcv = 0.0
+    for i in range(n):
+        vi = z[n + i]
+        fv_re += f_re[i] * vi
+        fv_im += f_im[i] * vi
+        acc = 0.0
+        for c in range(n):
+            acc += C[i, c] * z[n + c]
+        vcv += vi * acc
+    out[I_EIN] = fv_re * cs - fv_im * sn
+    out[I_EVISC] = vcv
+    out[I_HC] = z[resp] * cs
+    out[I_HS] = z[resp] * sn
+    for j in range(k):
+        u, ud = contact_motion(W, z, n, j)
+        fn, _ = joint_force(modes[j], cp[j], u, ud, z[2 * n + j])
+        out[N_FIXED_INT + j] = fn * slip_rate_factor(modes[j], cp[j, C_MU_GAMMA]) * ud
 
 
 @njit(cache=True)
-def extrema_inside(coef, n_terms, a_buf, za, zb, dt, d, work):
-    """x and y at a turning point inside [0, dt] (where x' or y' changes sign); NaN if none."""
-    x_ext = math.nan
-    y_ext = math.nan
-    for vel, pos in ((V, X), (W, Y)):
-        if vel == W and d != 8:
-            break
-        if za[vel] * zb[vel] < 0.0:
-            for n in range(n_terms):
-                a_buf[n] = coef[n, vel] if za[vel] < 0.0 else -coef[n, vel]
+def integrand_rates(z, modes, ks, resp, Av, omega, a, out):
+    """Time derivatives of the integrands at z (end corrections); a: scratch (n)."""
+    W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
+    n, k, nd, D = sizes(ks)
+    cs, sn = z[nd + 1], z[nd + 2]
+    for i in range(n):
+        acc = 0.0
+        for c in range(D):
+            acc += Av[i, c] * z[c]
+        a[i] = acc
+    fv_re = fv_im = fa_re = fa_im = vca = 0.0
+    for i in range(n):
+        fv_re += f_re[i] * z[n + i]
+        fv_im += f_im[i] * z[n + i]
+        fa_re += f_re[i] * a[i]
+        fa_im += f_im[i] * a[i]
+        acc = 0.0
+        for c in range(n):
+            acc += C[i, c] * a[c]
+        vca += z[n + i] * acc
+    out[I_EIN] = fa_re * cs - fv_re * omega * sn - fa_im * sn - fv_im * omega * cs
+    out[I_EVISC] = 2.0 * vca
+    x, v = z[resp], z[n + resp]
+    out[I_HC] = v * cs - omega * x * sn
+    out[I_HS] = v * sn + omega * x * cs
+    for j in range(k):
+        u, ud = contact_motion(W, z, n, j)
+        udd = 0.0
+        for c in range(n):
+            udd += W[j, c] * a[c]
+        fn, dfn = joint_force(modes[j], cp[j], u, ud, z[2 * n + j])
+        r = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
+        out[N_FIXED_INT + j] = dfn * r * ud + fn * r * udd
+
+
+@njit(cache=True)
+def extrema_inside(coef, n_terms, a_buf, za, zb, dt, n, work, acc, qmax, qmin):
+    """Widen the DOF ranges by each turning point inside [0, dt] (where q_i' changes sign)."""
+    found = False
+    for i in range(n):
+        if za[n + i] * zb[n + i] < 0.0:
+            for m in range(n_terms):
+                a_buf[m] = coef[m, n + i] if za[n + i] < 0.0 else -coef[m, n + i]
             tau = poly_root(a_buf, n_terms, dt)
-            taylor_eval(coef, n_terms, tau, work)
-            if pos == X:
-                x_ext = work[X]
-            else:
-                y_ext = work[Y]
-    return x_ext, y_ext
+            # q_i at tau, by Horner on its own coefficients
+            val = coef[n_terms - 1, i]
+            for m in range(n_terms - 2, -1, -1):
+                val = val * tau + coef[m, i]
+            widen(acc, qmax + i, qmin + i, val)
+            found = True
+    return found
 
 
 @njit(cache=True, inline="always")
-def widen(lo, hi, v):
-    """The range [lo, hi] grown to hold v (a NaN v, no turning point, changes nothing)."""
-    if v < lo:
-        lo = v
-    if v > hi:
-        hi = v
-    return lo, hi
+def widen(acc, i_max, i_min, v):
+    if v > acc[i_max]:
+        acc[i_max] = v
+    if v < acc[i_min]:
+        acc[i_min] = v
 
 
 @njit(cache=True)
-def setup(p, d, omega, n_steps):
-    """Everything a period needs that depends only on the parameters, omega and the step:
+def workspace(ks):
+    """Scratch arrays for period(): Taylor coefficients, state vectors, per-contact values."""
+    n, k, nd, D = sizes(ks)
+    ni = N_FIXED_INT + k
+    return (np.zeros((TAYLOR_MAX, D)), np.zeros((4, D)), np.zeros((6, TAYLOR_MAX)),
+            np.zeros((4, 2 * k)), np.zeros((4, ni)), np.zeros(max(n, 1)))
 
-    (M, F, G, GM, Phi, Bf, cos_tab, sin_tab): the joint-state data of joint.mode_data, the
-    rates of the leave conditions GM[mode, e] = G[mode, e] M[mode], the step
-    matrices Phi[mode] = exp(M h), the forcing part of each step Bf[mode, i] (Phi applied to the
-    forcing components at grid point i) and the forcing phase at the grid points.
-    """
-    h = 2.0 * math.pi / omega / n_steps
-    M, F, G, Lf = mode_data(p, d, omega)
-    Phi = step_matrices(M, h)
+
+@njit(cache=True)
+def record_row(rec, row, z, modes, ks):
+    """rec row: q (n), fn (k), joint state (k)."""
+    W, cp = ks[5], ks[6]
+    n, k, nd, D = sizes(ks)
+    for i in range(n):
+        rec[row, i] = z[i]
+    for j in range(k):
+        u, ud = contact_motion(W, z, n, j)
+        rec[row, n + j], _ = joint_force(modes[j], cp[j], u, ud, z[2 * n + j])
+        rec[row, n + k + j] = modes[j]
+
+
+@njit(cache=True, inline="always")
+def set_phase(z, nd, i, cos_tab, sin_tab):
+    z[nd] = 1.0
+    z[nd + 1] = cos_tab[i]
+    z[nd + 2] = sin_tab[i]
+
+
+@njit(cache=True)
+def phase_tables(n_steps):
     cos_tab = np.cos(2.0 * math.pi * np.arange(n_steps + 1) / n_steps)
     sin_tab = np.sin(2.0 * math.pi * np.arange(n_steps + 1) / n_steps)
     cos_tab[n_steps] = 1.0
     sin_tab[n_steps] = 0.0
-    nq = d - 3
-    Bf = np.zeros((N_MODES, n_steps, nq))
-    for mode in range(N_MODES):
-        for i in range(n_steps):
-            for r in range(nq):
-                Bf[mode, i, r] = (Phi[mode, r, d - 3] + Phi[mode, r, d - 2] * cos_tab[i]
-                                  + Phi[mode, r, d - 1] * sin_tab[i])
-    # time derivatives of the leave conditions: g' = (G M) . Z
-    GM = np.zeros((N_MODES, 2, d))
-    for mode in range(N_MODES):
+    return cos_tab, sin_tab
+
+
+@njit(cache=True)
+def advance(P, src, dst, nd, cs, sn):
+    """dst[:nd] = exp(A h) src, the forcing entries of src replaced by the grid phase (cs, sn)."""
+    D = nd + 3
+    for r in range(nd):
+        acc = P[r, nd] + P[r, nd + 1] * cs + P[r, nd + 2] * sn
+        for c in range(nd):
+            acc += P[r, c] * src[c]
+        dst[r] = acc
+    return D
+
+
+@njit(cache=True)
+def start_stretch(z, modes, ks, resp, Av, WAv, omega, h, ws):
+    """At the start of a smooth stretch: leave conditions, integrands and their rates."""
+    gm, ints, a = ws[3], ws[4], ws[5]
+    leave_state(z, modes, ks, WAv, h, gm[0], gm[1])
+    integrands(z, modes, ks, resp, ints[0])
+    integrand_rates(z, modes, ks, resp, Av, omega, a, ints[2])
+
+
+@njit(cache=True)
+def close_stretch(z, modes, ks, resp, Av, omega, h, ws, acc, efric):
+    """End correction h^2/12 (f'(start) - f'(end)) of the stretch that ends at z."""
+    ints, a = ws[4], ws[5]
+    integrand_rates(z, modes, ks, resp, Av, omega, a, ints[3])
+    corr = h * h / 12.0
+    add_integrals(acc, efric, ints[2], ints[3], corr)
+
+
+@njit(cache=True, inline="always")
+def add_integrals(acc, efric, fa, fb, w):
+    """acc += w * (fa - fb) for the fixed integrals; friction per contact to acc[efric + j]."""
+    acc[A_EIN] += w * (fa[I_EIN] - fb[I_EIN])
+    acc[A_EVISC] += w * (fa[I_EVISC] - fb[I_EVISC])
+    acc[A_HC] += w * (fa[I_HC] - fb[I_HC])
+    acc[A_HS] += w * (fa[I_HS] - fb[I_HS])
+    for j in range(fa.shape[0] - N_FIXED_INT):
+        acc[efric + j] += w * (fa[N_FIXED_INT + j] - fb[N_FIXED_INT + j])
+
+
+@njit(cache=True, inline="always")
+def trapezoid(acc, efric, fa, fb, w):
+    """acc += w * (fa + fb)."""
+    acc[A_EIN] += w * (fa[I_EIN] + fb[I_EIN])
+    acc[A_EVISC] += w * (fa[I_EVISC] + fb[I_EVISC])
+    acc[A_HC] += w * (fa[I_HC] + fb[I_HC])
+    acc[A_HS] += w * (fa[I_HS] + fb[I_HS])
+    for j in range(fa.shape[0] - N_FIXED_INT):
+        acc[efric + j] += w * (fa[N_FIXED_INT + j] + fb[N_FIXED_INT + j])
+
+
+@njit(cache=True)
+def quiet_step(g, m, gb, mb):
+    """No leave condition crossed at the step end, none grazed inside."""
+    for i in range(g.shape[0]):
+        if gb[i] > 0.0 or may_graze(g[i], gb[i], m[i], mb[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def earliest_event(coef, nt, left, z_end, modes, ks, bufs):
+    """(tau, contact, event) of the earliest leave condition crossed in (0, left] along the
+    Taylor polynomial coef; (left, -1, -1) if none."""
+    W, cp = ks[5], ks[6]
+    n, k, nd, D = sizes(ks)
+    a_buf, d_buf, pu, pud = bufs[0], bufs[1], bufs[2], bufs[3]
+    tau, ev_j, ev_e = left, -1, -1
+    for j in range(k):
+        projected = False
         for e in range(2):
-            for j in range(d):
-                acc = 0.0
-                for l in range(d):
-                    acc += G[mode, e, l] * M[mode, l, j]
-                GM[mode, e, j] = acc
-    return M, F, G, GM, Phi, Bf, cos_tab, sin_tab
+            a_u, a_ud, a_s, a_1 = leave_coeffs(modes[j], e, cp[j, 0], cp[j, 1], cp[j, 2])
+            if a_u == 0.0 and a_ud == 0.0 and a_s == 0.0:
+                continue  # a constant: never crosses (it is < 0 where the state is valid)
+            if not projected:
+                for mm in range(nt):
+                    acc_u = 0.0
+                    acc_ud = 0.0
+                    for c in range(n):
+                        acc_u += W[j, c] * coef[mm, c]
+                        acc_ud += W[j, c] * coef[mm, n + c]
+                    pu[mm] = acc_u
+                    pud[mm] = acc_ud
+                projected = True
+            for mm in range(nt):
+                a_buf[mm] = a_u * pu[mm] + a_ud * pud[mm] + a_s * coef[mm, 2 * n + j]
+            a_buf[0] += a_1
+            u_e, ud_e = contact_motion(W, z_end, n, j)
+            g_end = a_u * u_e + a_ud * ud_e + a_s * z_end[2 * n + j] + a_1
+            t_e = first_crossing(a_buf, nt, left, g_end, d_buf)
+            if t_e < tau:
+                tau, ev_j, ev_e = t_e, j, e
+    return tau, ev_j, ev_e
 
 
 @njit(cache=True)
-def workspace(d):
-    """Scratch arrays for period(): Taylor coefficients and five work vectors."""
-    return np.zeros((TAYLOR_MAX, d)), np.zeros((5, max(d, TAYLOR_MAX)))
+def switch_contact(z, modes, j, e, ks):
+    """Contact j leaves its state by event e at z: new state, fn kept continuous."""
+    W, cp = ks[5], ks[6]
+    n = ks[0].shape[0]
+    u, ud = contact_motion(W, z, n, j)
+    modes[j] = next_mode(modes[j], e, ud)
+    z[2 * n + j] = entered_slip(modes[j], cp[j], u, z[2 * n + j])
 
 
 @njit(cache=True)
-def _record(rec, row, Z, mode, F, d):
-    rec[row, 0] = Z[X]
-    rec[row, 1] = Z[Y] if d == 8 else 0.0
-    rec[row, 2] = dot(F[mode], Z)
-    rec[row, 3] = mode
+def stick_time(acc, tstick, modes, dt):
+    for j in range(modes.shape[0]):
+        if modes[j] == STICK:
+            acc[tstick + j] += dt
 
 
-@njit(cache=True, inline="always")
-def _set_phase(Z, d, i, cos_tab, sin_tab):
-    Z[d - 3] = 1.0
-    Z[d - 2] = cos_tab[i]
-    Z[d - 1] = sin_tab[i]
+@njit(cache=True)
+def widen_all(acc, qmax, qmin, z, n):
+    for i in range(n):
+        widen(acc, qmax + i, qmin + i, z[i])
 
 
-@njit(cache=True, inline="always")
-def advance(P, b, src, dst, d):
-    """dst[:d-3] = P[:d-3, :d-3] @ src[:d-3] + b: one exact step of the dynamic state.
+@njit(cache=True)
+def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc):
+    """Integrate one step of length h from Z through every transition inside it, in place;
+    returns the slot of the final combination."""
+    n, k, nd, D = sizes(ks)
+    codes, stamps, Phi, Av, WAv, meta = cache
+    coef, vecs, bufs, ints = ws[0], ws[1], ws[2], ws[4]
+    znew, zs, work = vecs[0], vecs[1], vecs[2]
+    qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
+    close_stretch(Z, modes, ks, resp, Av[slot], omega, h, ws, acc, efric)
+    left = h
+    max_events = MAX_EVENTS_PER_STEP + EVENTS_PER_CONTACT * k
+    for n_ev in range(max_events + 1):
+        nt = taylor(Av[slot], modes, ks, omega, Z, left, coef)
+        taylor_eval(coef, nt, left, znew)
+        tau, ev_j, ev_e = left, -1, -1
+        if n_ev < max_events:
+            tau, ev_j, ev_e = earliest_event(coef, nt, left, znew, modes, ks, bufs)
+        if ev_j >= 0:
+            taylor_eval(coef, nt, tau, zs)
+        else:
+            zs[:] = znew
+        # the piece [0, tau] in the current combination
+        extrema_inside(coef, nt, bufs[0], Z, zs, tau, n, work, acc, qmax, qmin)
+        integrands(Z, modes, ks, resp, ints[0])
+        integrands(zs, modes, ks, resp, ints[1])
+        trapezoid(acc, efric, ints[0], ints[1], 0.5 * tau)
+        integrand_rates(Z, modes, ks, resp, Av[slot], omega, ws[5], ints[2])
+        integrand_rates(zs, modes, ks, resp, Av[slot], omega, ws[5], ints[3])
+        add_integrals(acc, efric, ints[2], ints[3], tau * tau / 12.0)
+        stick_time(acc, tstick, modes, tau)
+        Z[:] = zs
+        widen_all(acc, qmax, qmin, Z, n)
+        left -= tau
+        if ev_j < 0:
+            break
+        switch_contact(Z, modes, ev_j, ev_e, ks)
+        acc[A_NTRANS] += 1.0
+        acc[ntrans + ev_j] += 1.0
+        slot = lookup(modes, cache, ks, omega, h, coef, work)
+        if left <= 0.0:
+            break
+    return slot
 
-    Written out for the two state sizes: loops of run-time length cost four times as much.
+
+@njit(cache=True)
+def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
+    """Integrate one forcing period from phase 0, in place on Z and the contact states modes.
+
+    Z must be consistent with ``modes`` (shooting.consistent) and at phase 0. ``cache`` comes
+    from new_cache (step matrices for this omega and n_steps), ``tabs`` from phase_tables,
+    ``ws`` from workspace. acc (acc_layout) receives the period integrals, the extrema of every
+    DOF, per contact the friction work, time stuck and transitions. rec, if it has n_steps + 1
+    rows, receives q, fn and the joint states at every grid point.
     """
-    if d == 6:
-        z0, z1, z2 = src[0], src[1], src[2]
-        dst[0] = b[0] + P[0, 0] * z0 + P[0, 1] * z1 + P[0, 2] * z2
-        dst[1] = b[1] + P[1, 0] * z0 + P[1, 1] * z1 + P[1, 2] * z2
-        dst[2] = b[2] + P[2, 0] * z0 + P[2, 1] * z1 + P[2, 2] * z2
-    else:
-        z0, z1, z2, z3, z4 = src[0], src[1], src[2], src[3], src[4]
-        dst[0] = b[0] + P[0, 0] * z0 + P[0, 1] * z1 + P[0, 2] * z2 + P[0, 3] * z3 + P[0, 4] * z4
-        dst[1] = b[1] + P[1, 0] * z0 + P[1, 1] * z1 + P[1, 2] * z2 + P[1, 3] * z3 + P[1, 4] * z4
-        dst[2] = b[2] + P[2, 0] * z0 + P[2, 1] * z1 + P[2, 2] * z2 + P[2, 3] * z3 + P[2, 4] * z4
-        dst[3] = b[3] + P[3, 0] * z0 + P[3, 1] * z1 + P[3, 2] * z2 + P[3, 3] * z3 + P[3, 4] * z4
-        dst[4] = b[4] + P[4, 0] * z0 + P[4, 1] * z1 + P[4, 2] * z2 + P[4, 3] * z3 + P[4, 4] * z4
-
-
-@njit(cache=True, inline="always")
-def affine(g, z, d):
-    """g . z for a functional g whose forcing part is only its constant (ONE) entry."""
-    if d == 6:
-        return g[3] + g[0] * z[0] + g[1] * z[1] + g[2] * z[2]
-    return g[5] + g[0] * z[0] + g[1] * z[1] + g[2] * z[2] + g[3] * z[3] + g[4] * z[4]
-
-
-@njit(cache=True, inline="always")
-def dot_full(g, z, d):
-    """g . z over the whole augmented state (forcing included)."""
-    if d == 6:
-        return g[0] * z[0] + g[1] * z[1] + g[2] * z[2] + g[3] * z[3] + g[4] * z[4] + g[5] * z[5]
-    return (g[0] * z[0] + g[1] * z[1] + g[2] * z[2] + g[3] * z[3] + g[4] * z[4] + g[5] * z[5]
-            + g[6] * z[6] + g[7] * z[7])
-
-
-@njit(cache=True, inline="always")
-def copy_state(src, dst, d):
-    if d == 6:
-        dst[0], dst[1], dst[2] = src[0], src[1], src[2]
-    else:
-        dst[0], dst[1], dst[2], dst[3], dst[4] = src[0], src[1], src[2], src[3], src[4]
-
-
-@njit(cache=True)
-def period(Z, mode, p, d, omega, n_steps, system, acc, ws_coef, ws_vec, rec):
-    """Integrate one forcing period from phase 0, in place on Z; returns the final joint state.
-
-    Z must be consistent with ``mode`` (joint.consistent_mode) and at phase 0. ``system`` is
-    setup(p, d, omega, n_steps); ws_coef, ws_vec come from workspace(d). acc (N_ACC) receives
-    the period integrals, time stuck, extrema and the transition count. rec, if it has
-    n_steps + 1 rows, receives x, y, fn and the joint state at every grid point.
-    """
-    M, F, G, GM, Phi, Bf, cos_tab, sin_tab = system
+    n, k, nd, D = sizes(ks)
     h = 2.0 * math.pi / omega / n_steps
-    tunable = d == 8
-    znew = ws_vec[0, :d]
-    zs = ws_vec[1, :d]
-    work = ws_vec[2, :d]
-    a_buf = ws_vec[3]
-    d_buf = ws_vec[4]
-    # accumulators live in locals (registers) in the hot loop; acc is written once at the end
-    xmax = xmin = Z[X]
-    ymax = ymin = Z[Y] if tunable else 0.0
-    t_stick = 0.0
-    n_trans = 0
-    e_in = e_visc = e_fric = h_c = h_s = 0.0
+    codes, stamps, Phi, Av, WAv, meta = cache
+    cos_tab, sin_tab = tabs
+    coef, vecs, gm, ints = ws[0], ws[1], ws[3], ws[4]
+    znew, work = vecs[0], vecs[2]
+    qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
+    acc[:] = 0.0
+    for i in range(n):
+        acc[qmax + i] = Z[i]
+        acc[qmin + i] = Z[i]
     record = rec.shape[0] > n_steps
     if record:
-        _record(rec, 0, Z, mode, F, d)
-    fa0, fa1, fa2, fa3, fa4 = integrand_values(Z, mode, p, d)
-    # end correction of the current smooth stretch: + h^2/12 (f'(start) - f'(end))
-    c0, c1, c2, c3, c4 = integrand_rates(Z, mode, p, d, omega)
-    # the current joint state's step, forcing table, leave conditions and their rates
-    P, Bm, g_out0, g_out1 = Phi[mode], Bf[mode], G[mode, 0], G[mode, 1]
-    gm0, gm1 = GM[mode, 0], GM[mode, 1]
-    ga0, ga1 = affine(g_out0, Z, d), affine(g_out1, Z, d)
-    ma0, ma1 = h * dot_full(gm0, Z, d), h * dot_full(gm1, Z, d)
+        record_row(rec, 0, Z, modes, ks)
+    slot = lookup(modes, cache, ks, omega, h, coef, work)
+    start_stretch(Z, modes, ks, resp, Av[slot], WAv[slot], omega, h, ws)
     for i in range(n_steps):
-        # full exact step in the current joint state; the forcing part is tabulated
-        advance(P, Bm[i], Z, znew, d)
-        _set_phase(znew, d, i + 1, cos_tab, sin_tab)
-        gb0, gb1 = affine(g_out0, znew, d), affine(g_out1, znew, d)
-        mb0, mb1 = h * dot_full(gm0, znew, d), h * dot_full(gm1, znew, d)
-        if (gb0 <= 0.0 and gb1 <= 0.0 and not may_graze(ga0, gb0, ma0, mb0)
-                and not may_graze(ga1, gb1, ma1, mb1)):
-            ga0, ga1, ma0, ma1 = gb0, gb1, mb0, mb1
-            fb0, fb1, fb2, fb3, fb4 = integrand_values(znew, mode, p, d)
-            e_in += 0.5 * h * (fa0 + fb0)
-            e_visc += 0.5 * h * (fa1 + fb1)
-            e_fric += 0.5 * h * (fa2 + fb2)
-            h_c += 0.5 * h * (fa3 + fb3)
-            h_s += 0.5 * h * (fa4 + fb4)
-            fa0, fa1, fa2, fa3, fa4 = fb0, fb1, fb2, fb3, fb4
-            if mode == STICK:
-                t_stick += h
-            if Z[V] * znew[V] < 0.0 or (tunable and Z[W] * znew[W] < 0.0):
-                nt = taylor(M[mode], Z, h, ws_coef)
-                x_ext, y_ext = extrema_inside(ws_coef, nt, a_buf, Z, znew, h, d, work)
-                xmin, xmax = widen(xmin, xmax, x_ext)
-                ymin, ymax = widen(ymin, ymax, y_ext)
-            copy_state(znew, Z, d)
-            _set_phase(Z, d, i + 1, cos_tab, sin_tab)
-            xmin, xmax = widen(xmin, xmax, Z[X])
-            if tunable:
-                ymin, ymax = widen(ymin, ymax, Z[Y])
-            if record:
-                _record(rec, i + 1, Z, mode, F, d)
-            continue
-        # a transition inside this step: close the smooth stretch, then split the step
-        d0, d1, d2, d3, d4 = integrand_rates(Z, mode, p, d, omega)
-        corr = h * h / 12.0
-        e_in += corr * (c0 - d0)
-        e_visc += corr * (c1 - d1)
-        e_fric += corr * (c2 - d2)
-        h_c += corr * (c3 - d3)
-        h_s += corr * (c4 - d4)
-        left = h
-        for n_ev in range(MAX_EVENTS_PER_STEP + 1):
-            nt = taylor(M[mode], Z, left, ws_coef)
-            taylor_eval(ws_coef, nt, left, znew)
-            tau = left
-            event = -1
-            if n_ev < MAX_EVENTS_PER_STEP:
-                for e in range(2):
-                    project(ws_coef, nt, G[mode, e], a_buf)
-                    t_e = first_crossing(a_buf, nt, left, dot(G[mode, e], znew), d_buf)
-                    if t_e < tau:
-                        tau = t_e
-                        event = e
-            if event >= 0:
-                taylor_eval(ws_coef, nt, tau, zs)
-            else:
-                zs[:] = znew
-            # the piece [0, tau] in the current joint state
-            x_ext, y_ext = extrema_inside(ws_coef, nt, a_buf, Z, zs, tau, d, work)
-            xmin, xmax = widen(xmin, xmax, x_ext)
-            ymin, ymax = widen(ymin, ymax, y_ext)
-            q0, q1, q2, q3, q4 = piece_integrals(Z, zs, mode, p, d, omega, tau)
-            e_in += q0
-            e_visc += q1
-            e_fric += q2
-            h_c += q3
-            h_s += q4
-            if mode == STICK:
-                t_stick += tau
-            Z[:] = zs
-            xmin, xmax = widen(xmin, xmax, Z[X])
-            if tunable:
-                ymin, ymax = widen(ymin, ymax, Z[Y])
-            left -= tau
-            if event < 0:
-                break
-            mode = next_mode(mode, event, Z, d)
-            enter_mode(Z, mode, p, d)
-            n_trans += 1
-            if left <= 0.0:
-                break
-        # back on the grid, where the forcing phase is known exactly
-        _set_phase(Z, d, i + 1, cos_tab, sin_tab)
-        P, Bm, g_out0, g_out1 = Phi[mode], Bf[mode], G[mode, 0], G[mode, 1]
-        gm0, gm1 = GM[mode, 0], GM[mode, 1]
-        ga0, ga1 = affine(g_out0, Z, d), affine(g_out1, Z, d)
-        ma0, ma1 = h * dot_full(gm0, Z, d), h * dot_full(gm1, Z, d)
-        fa0, fa1, fa2, fa3, fa4 = integrand_values(Z, mode, p, d)
-        c0, c1, c2, c3, c4 = integrand_rates(Z, mode, p, d, omega)
+        advance(Phi[slot], Z, znew, nd, cos_tab[i], sin_tab[i])
+        set_phase(znew, nd, i + 1, cos_tab, sin_tab)
+        leave_state(znew, modes, ks, WAv[slot], h, gm[2], gm[3])
+        if quiet_step(gm[0], gm[1], gm[2], gm[3]):
+            gm[0, :] = gm[2]
+            gm[1, :] = gm[3]
+            integrands(znew, modes, ks, resp, ints[1])
+            trapezoid(acc, efric, ints[0], ints[1], 0.5 * h)
+            ints[0, :] = ints[1]
+            stick_time(acc, tstick, modes, h)
+            for q in range(n):
+                if Z[n + q] * znew[n + q] < 0.0:
+                    nt = taylor(Av[slot], modes, ks, omega, Z, h, coef)
+                    extrema_inside(coef, nt, ws[2][0], Z, znew, h, n, work, acc, qmax, qmin)
+                    break
+            Z[:nd] = znew[:nd]
+            set_phase(Z, nd, i + 1, cos_tab, sin_tab)
+            widen_all(acc, qmax, qmin, Z, n)
+        else:
+            slot = split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc)
+            # back on the grid, where the forcing phase is known exactly
+            set_phase(Z, nd, i + 1, cos_tab, sin_tab)
+            start_stretch(Z, modes, ks, resp, Av[slot], WAv[slot], omega, h, ws)
         if record:
-            _record(rec, i + 1, Z, mode, F, d)
-    d0, d1, d2, d3, d4 = integrand_rates(Z, mode, p, d, omega)
-    corr = h * h / 12.0
-    acc[A_EIN] = e_in + corr * (c0 - d0)
-    acc[A_EVISC] = e_visc + corr * (c1 - d1)
-    acc[A_EFRIC] = e_fric + corr * (c2 - d2)
-    acc[A_HC] = h_c + corr * (c3 - d3)
-    acc[A_HS] = h_s + corr * (c4 - d4)
-    acc[A_TSTICK] = t_stick
-    acc[A_XMAX] = xmax
-    acc[A_XMIN] = xmin
-    acc[A_YMAX] = ymax
-    acc[A_YMIN] = ymin
-    acc[A_NTRANS] = n_trans
-    return mode
+            record_row(rec, i + 1, Z, modes, ks)
+    close_stretch(Z, modes, ks, resp, Av[slot], omega, h, ws, acc, efric)
