@@ -4,6 +4,8 @@ import numpy as np
 
 import tfd_fast as tfd
 from tfd_fast._kernels import history
+from tfd_fast._kernels.joint import rest_modes
+from tfd_fast.steady import _pack
 
 from .common import stats, timings, write
 
@@ -21,17 +23,24 @@ THROUGHPUT = {
 }
 
 
+def free_run_args(model):
+    """The general kernel's inputs for a model (a Structure, or a paper model through
+    to_structure()): kernel arrays, response DOF, rest state and contact states, table size."""
+    pk = _pack(model)
+    z = np.zeros(2 * pk.n + pk.k + 3)
+    return pk.ks, pk.resp, z, rest_modes(pk.ks[6]), pk.slots
+
+
 def throughput(periods, repeats):
     out = {}
     for name, (model, omega) in THROUGHPUT.items():
-        p, d = model.to_array(), (8 if name == "tunable" else 6)
+        ks, resp, z, modes0, slots = free_run_args(model)
         n = 256
-        z = np.zeros(d)
-        z_out = np.zeros(d)
-        mode0 = 0 if model.mu_n0 > 0 else 3
-        history.free_run(p, d, omega, n, 2, z, mode0, z_out)   # compile / load the cache
-        t = timings(lambda: history.free_run(p, d, omega, n, periods, z, mode0, z_out), repeats)
-        transitions = history.free_run(p, d, omega, n, periods, z, mode0, z_out)
+        z_out = np.zeros_like(z)
+        history.free_run(ks, resp, omega, n, 2, z, modes0, slots, z_out)  # compile / load
+        t = timings(lambda: history.free_run(ks, resp, omega, n, periods, z, modes0, slots,
+                                             z_out), repeats)
+        transitions = history.free_run(ks, resp, omega, n, periods, z, modes0, slots, z_out)
         out[name] = {"steps": periods * n, "seconds": t,
                      "steps_per_s": periods * n / t["median"],
                      "transitions_per_period": transitions / periods}

@@ -873,3 +873,353 @@ def reference_time_history(params: dict, omega: float, periods: float, *,
             y[i] = zi[2]
         fn[i] = model.fn(zi, s_)
     return t, x, y, fn
+
+
+# ============================================================================
+# n DOFs, k contacts
+# ============================================================================
+#
+# The structure of DESIGN section 7, written out here again from the physics (no tfd_fast):
+#
+#     M q'' + C q' + K q + sum_j w_j fn_j = Re(force e^{i omega t}),  u_j = w_j . q
+#
+# each contact j a Jenkins element of section 2 with its own (kd, mu_n0, mu_gamma). State
+# z = (q, q', s) (2n + k). Integrated with scipy's DOP853 (rtol 1e-11, max_step T/200),
+# stepped one accepted step at a time: every leave condition of every contact is checked on
+# each step's dense interpolant, with the crossing-and-return (graze) check of
+# _first_upcrossing, and the earliest crossing of any contact is located with brentq; that
+# contact changes state and the integration restarts. The steady state: plain periods from
+# rest, then Newton on the period map at phase 0 (forward differences, least squares so that
+# the neutral slips of stuck contacts do not matter), then plain periods until the change over
+# the last cycles is below settle_tol ("settled by the change over the last cycles").
+
+_N_STRUCT_STEP = 200
+
+
+class _Structure:
+    """Piecewise-linear ODE of a structure with k Jenkins contacts, per combination of states."""
+
+    def __init__(self, M, K, C, force, W, contact_params, omega, rtol):
+        self.M, self.K, self.C = (np.asarray(a, float) for a in (M, K, C))
+        self.n = self.M.shape[0]
+        self.W = np.asarray(W, float).reshape(-1, self.n)
+        self.k = self.W.shape[0]
+        self.cp = np.asarray(contact_params, float).reshape(self.k, 3)
+        force = np.asarray(force, complex)
+        self.f_re, self.f_im = force.real.copy(), force.imag.copy()
+        self.omega = float(omega)
+        self.T = 2.0 * math.pi / self.omega
+        self.rtol = rtol
+        self.Minv = np.linalg.inv(self.M)
+        self.N = 2 * self.n + self.k
+        self._cache = {}
+        self.atol = np.full(self.N, 1e-14)
+
+    # --------------------------------------------------------------- joint law
+    def limit(self, j, z):
+        kd, mu_n0, mu_g = self.cp[j]
+        return mu_n0 + mu_g * kd * float(self.W[j] @ z[:self.n])
+
+    def fn_vec(self, j, st):
+        """(a, a0): fn_j = a . z + a0 in state st."""
+        n, N = self.n, self.N
+        kd, mu_n0, mu_g = self.cp[j]
+        a = np.zeros(N)
+        if st == STICK:
+            a[:n] = kd * self.W[j]
+            a[2 * n + j] = -kd
+            return a, 0.0
+        if st == OPEN:
+            return a, 0.0
+        sign = 1.0 if st == SLIP_POS else -1.0
+        a[:n] = sign * mu_g * kd * self.W[j]
+        return a, sign * mu_n0
+
+    def slip_rate(self, j, st):
+        kd, mu_n0, mu_g = self.cp[j]
+        return {STICK: 0.0, SLIP_POS: 1.0 - mu_g, SLIP_NEG: 1.0 + mu_g, OPEN: 1.0}[st]
+
+    def system(self, modes):
+        """(A, b0, bc, bs): z' = A z + b0 + bc cos(wt) + bs sin(wt)."""
+        key = tuple(modes)
+        if key in self._cache:
+            return self._cache[key]
+        n, k, N = self.n, self.k, self.N
+        A = np.zeros((N, N))
+        b0 = np.zeros(N)
+        A[:n, n:2 * n] = np.eye(n)
+        rows = np.zeros((n, N))
+        rows[:, :n] = -self.K
+        rows[:, n:2 * n] = -self.C
+        for j, st in enumerate(modes):
+            a, a0 = self.fn_vec(j, st)
+            rows -= np.outer(self.W[j], a)
+            b0[n:2 * n] -= self.Minv @ (self.W[j] * a0)
+            A[2 * n + j, n:2 * n] = self.slip_rate(j, st) * self.W[j]
+        A[n:2 * n] = self.Minv @ rows
+        bc = np.zeros(N)
+        bs = np.zeros(N)
+        bc[n:2 * n] = self.Minv @ self.f_re
+        bs[n:2 * n] = -self.Minv @ self.f_im
+        self._cache[key] = (A, b0, bc, bs)
+        return self._cache[key]
+
+    def leave(self, j, st):
+        """[(hv, h0, new)]: contact j leaves st when hv . z + h0 rises through 0."""
+        n, N = self.n, self.N
+        kd, mu_n0, mu_g = self.cp[j]
+        lv = np.zeros(N)
+        lv[:n] = mu_g * kd * self.W[j]           # L = lv . z + mu_n0
+        vel = np.zeros(N)
+        vel[n:2 * n] = self.W[j]                 # u' = vel . z
+        out = []
+        if st == STICK:
+            f, _ = self.fn_vec(j, STICK)
+            out = [(f - lv, -mu_n0, SLIP_POS), (-f - lv, -mu_n0, SLIP_NEG)]
+        elif st in (SLIP_POS, SLIP_NEG):
+            out = [(-vel if st == SLIP_POS else vel, 0.0, STICK)]
+            if mu_g != 0.0:
+                out.append((-lv, -mu_n0, OPEN))
+        elif mu_g != 0.0:
+            out = [(lv, mu_n0, None)]
+        return out
+
+    def enter(self, z, j, st):
+        """In place: s_j consistent with entering st (fn continuous)."""
+        n = self.n
+        kd = self.cp[j, 0]
+        u = float(self.W[j] @ z[:n])
+        L = self.limit(j, z)
+        if st == SLIP_POS:
+            z[2 * n + j] = u - L / kd
+        elif st == SLIP_NEG:
+            z[2 * n + j] = u + L / kd
+        elif st == OPEN:
+            z[2 * n + j] = u
+
+    def consistent(self, z, modes):
+        z = np.array(z, float)
+        modes = list(modes)
+        n = self.n
+        for j in range(self.k):
+            L = self.limit(j, z)
+            up = float(self.W[j] @ z[n:2 * n])
+            st = modes[j]
+            if L <= 0.0:
+                st = OPEN
+            elif st == STICK:
+                f = float(self.fn_vec(j, STICK)[0] @ z)
+                st = SLIP_POS if f > L else SLIP_NEG if f < -L else STICK
+            elif st == OPEN:
+                st = SLIP_POS if up > 0.0 else SLIP_NEG
+            modes[j] = st
+            self.enter(z, j, st)
+        return z, modes
+
+    # -------------------------------------------------------------- integrator
+    def rhs(self, modes, quad):
+        A, b0, bc, bs = self.system(modes)
+        w, N, n = self.omega, self.N, self.n
+        if not quad:
+            return lambda t, z: A @ z + b0 + bc * math.cos(w * t) + bs * math.sin(w * t)
+        fns = [self.fn_vec(j, st) for j, st in enumerate(modes)]
+        f_re, f_im, C = self.f_re, self.f_im, self.C
+
+        def fq(t, zz):
+            z = zz[:N]
+            cw, sw = math.cos(w * t), math.sin(w * t)
+            dz = A @ z + b0 + bc * cw + bs * sw
+            v = z[n:2 * n]
+            out = np.empty(N + 2 + self.k)
+            out[:N] = dz
+            out[N] = float((f_re * cw - f_im * sw) @ v)
+            out[N + 1] = float(v @ C @ v)
+            for j, (a, a0) in enumerate(fns):
+                out[N + 2 + j] = (float(a @ z) + a0) * dz[2 * n + j]
+            return out
+        return fq
+
+    def run(self, z, modes, t0, t1, *, quad=False, extrema=False):
+        """Integrate from (t0, z, modes) to t1 across every contact's transitions. Returns
+        (z, modes, t_stick per contact, candidate extrema per DOF (lists) or None)."""
+        N, n = self.N, self.n
+        z = np.array(z, float)
+        modes = list(modes)
+        if quad and z.size == N:
+            z = np.concatenate([z, np.zeros(2 + self.k)])
+        atol = np.concatenate([self.atol, np.full(2 + self.k, 1e-14)]) if quad else self.atol
+        max_step = self.T / _N_STRUCT_STEP
+        ext = [[z[i]] for i in range(n)] if extrema else None
+        t_stick = np.zeros(self.k)
+        t = float(t0)
+        tiny = 1e-13 * self.T
+        switches = 0
+        while t1 - t > tiny:
+            fun = self.rhs(modes, quad)
+            H = [(hv, h0, j, new) for j, st in enumerate(modes) for hv, h0, new in
+                 self.leave(j, st)]
+            htol = [1e-9 * (float(np.abs(hv[:N]) @ np.abs(z[:N])) + abs(h0) + 1e-300)
+                    for hv, h0, _, _ in H]
+            solver = DOP853(fun, t, z, t1, rtol=self.rtol, atol=atol, max_step=max_step)
+            ta, za, fa = t, z, fun(t, z)
+            first = True
+            fired = None
+            while solver.status == "running":
+                solver.step()
+                if solver.status == "failed":
+                    raise RuntimeError(f"DOP853 failed at t={solver.t!r}")
+                tb, zb, fb = solver.t, solver.y, solver.f
+                sol = _LazyDense(solver)
+                best = None
+                for i, (hv, h0, _, _) in enumerate(H):
+                    hvp = np.concatenate([hv, np.zeros(zb.size - N)])
+                    te = _first_upcrossing(sol, fun, hvp, h0, zb.size, ta, tb, za, zb, fa, fb,
+                                           first, htol[i])
+                    if te is not None and (best is None or te < best[0]):
+                        best = (te, i)
+                if best is None:
+                    tc, zc, fc = tb, zb, fb
+                else:
+                    tc = best[0]
+                    zc = np.array(sol(tc)) if tc > ta else za
+                    fc = fun(tc, zc)
+                if extrema:
+                    for i in range(n):
+                        for tr in _component_roots(sol, fun, n + i, ta, tc, za, zc, fa, fc):
+                            ext[i].append(sol(tr)[i])
+                        ext[i].append(zc[i])
+                t_stick += np.array([tc - ta if st == STICK else 0.0 for st in modes])
+                ta, za, fa = tc, np.array(zc), np.array(fc)
+                first = False
+                if best is not None:
+                    fired = best[1]
+                    break
+            z, t = np.array(za), ta
+            if fired is not None:
+                _, _, j, new = H[fired]
+                if new is None:
+                    new = SLIP_POS if float(self.W[j] @ z[n:2 * n]) > 0.0 else SLIP_NEG
+                if new != STICK:
+                    self.enter(z, j, new)
+                modes[j] = new
+                switches += 1
+                if switches > 100000:
+                    raise RuntimeError("too many contact switches (chattering?)")
+        return z, modes, t_stick, ext
+
+
+def _struct_outputs(model, z0, modes0):
+    """Outputs of one period from phase 0: amps, offsets per DOF; energies; stick fractions."""
+    T, N, n = model.T, model.N, model.n
+    z, modes, t_stick, ext = model.run(z0, modes0, 0.0, T, quad=True, extrema=True)
+    hi = np.array([max(e) for e in ext])
+    lo = np.array([min(e) for e in ext])
+    q = z[N:]
+    return {"amps": 0.5 * (hi - lo), "offsets": 0.5 * (hi + lo), "e_input": float(q[0]),
+            "e_viscous": float(q[1]), "e_frictions": q[2:].copy(),
+            "stick_fractions": t_stick / T, "z0": np.array(z0[:N]), "modes0": list(modes0)}
+
+
+def reference_structure_steady_state(M, K, C, force, W, contact_params, omega, *,
+                                     warmup_periods=20, rtol=1e-11, settle_tol=1e-10,
+                                     settle_periods=3, max_periods=4000) -> dict:
+    """Event-driven periodic steady state of a structure with k Jenkins contacts.
+
+    M, K, C: n x n; force: length-n complex amplitude (load Re(force e^{i omega t}));
+    W: k x n contact weights (u = W q); contact_params: k x 3 rows (kd, mu_n0, mu_gamma).
+    Returns a dict: amps, offsets (per DOF), e_input, e_viscous, e_frictions,
+    stick_fractions (per contact), z0 and modes0 (the state at phase 0), change (the largest
+    scaled change of the state over each of the last settle_periods periods), method
+    ('newton' or 'plain'), periods and seconds.
+    """
+    t_start = time.perf_counter()
+    model = _Structure(M, K, C, force, W, contact_params, omega, rtol)
+    N, T = model.N, model.T
+    z = np.zeros(N)
+    modes = [STICK if p[1] > 0.0 else OPEN for p in model.cp]
+    periods = 0
+    for _ in range(warmup_periods):
+        z, modes, _, _ = model.run(z, modes, 0.0, T)
+        periods += 1
+    scale = _struct_scale(model, z, modes)
+    model.atol = 0.01 * rtol * scale
+    method = "newton"
+    try:
+        z, modes, used = _struct_newton(model, z, modes, scale)
+        periods += used
+    except (RuntimeError, np.linalg.LinAlgError):
+        method = "plain"
+    quiet = 0
+    changes = []
+    while quiet < settle_periods:
+        z1, modes1, _, _ = model.run(z, modes, 0.0, T)
+        periods += 1
+        change = float(np.max(np.abs(z1 - z) / scale))
+        changes.append(change)
+        quiet = quiet + 1 if change < settle_tol else 0
+        if quiet == 0 and method == "newton" and len(changes) > 20:
+            method = "plain"
+        z, modes = z1, modes1
+        if periods > max_periods:
+            raise RuntimeError(f"reference did not settle (last change {change:.2e})")
+    out = _struct_outputs(model, z, modes)
+    out.update(change=max(changes[-settle_periods:]), method=method, periods=periods,
+               seconds=time.perf_counter() - t_start)
+    return out
+
+
+def _struct_scale(model, z, modes):
+    """Per-component scale of the state: the range over one sampled period, floored."""
+    n, T = model.n, model.T
+    zs = [z]
+    zc, mc = z, modes
+    for i in range(16):
+        zc, mc, _, _ = model.run(zc, mc, i * T / 16, (i + 1) * T / 16)
+        zs.append(zc)
+    Z = np.abs(np.array(zs)).max(axis=0)
+    D = max(Z[:n].max(), 1e-300)
+    sc = np.maximum(Z, 1e-6 * D)
+    sc[n:2 * n] = np.maximum(sc[n:2 * n], 1e-6 * model.omega * D)
+    sc[:n] = np.maximum(sc[:n], 1e-3 * D)
+    sc[n:2 * n] = np.maximum(sc[n:2 * n], 1e-3 * model.omega * D)
+    sc[2 * n:] = np.maximum(sc[2 * n:], 1e-3 * D)
+    return sc
+
+
+def _struct_newton(model, z, modes, scale, max_iter=12, h=1e-7):
+    """Damped Newton on the scaled period map at phase 0; least squares (neutral slips)."""
+    T, N = model.T, model.N
+    used = 0
+
+    def G(x, hint):
+        zz, mm = model.consistent(x * scale, hint)
+        z1, m1, _, _ = model.run(zz, mm, 0.0, T)
+        return z1 / scale - zz / scale, zz, mm, m1
+
+    x = z / scale
+    F, zz, mm, m1 = G(x, modes)
+    used += 1
+    for _ in range(max_iter):
+        nF = float(np.max(np.abs(F)))
+        if nF < 1e-12:
+            return zz, mm, used
+        J = np.empty((N, N))
+        for c in range(N):
+            xp = x.copy()
+            xp[c] += h
+            J[:, c] = (G(xp, mm)[0] - F) / h
+            used += 1
+        dx = np.linalg.lstsq(J, -F, rcond=1e-10)[0]
+        lam = 1.0
+        for _ in range(6):
+            Ft, zt, mt, m1t = G(x + lam * dx, mm)
+            used += 1
+            if np.max(np.abs(Ft)) < nF:
+                break
+            lam *= 0.5
+        else:
+            raise RuntimeError("reference Newton stalled")
+        x, F, zz, mm = zt / scale, Ft, zt, mt
+    if float(np.max(np.abs(F))) < 1e-9:
+        return zz, mm, used
+    raise RuntimeError("reference Newton did not converge")

@@ -164,8 +164,9 @@ def test_time_integration_finds_the_middle_branch_unstable():
         x0, y0 = X[0] + X[1::2].sum(), Y[0] + Y[1::2].sum()
         v0 = 0.8 * sum(h * X[2 * h] for h in range(1, H + 1))
         w0 = 0.8 * sum(h * Y[2 * h] for h in range(1, H + 1))
-        init = dataclasses.replace(template, state=np.array([x0, v0, x0 - y0, y0, w0]),
-                                   joint_state="stick")
+        # the TI state of a Structure is (q, v, s) at phase 0: (x, y, x', y', s)
+        init = dataclasses.replace(template, state=np.array([x0, y0, v0, w0, x0 - y0]),
+                                   joint_state="stick", joint_states=("stick",))
         r = tfd.steady_state(model, 0.8, init=init)
         found[round(hb.amp, 2)] = (r.status, r.amp, r.floquet)
     middle = sorted(sols, key=lambda r: r.amp)[-1].amp   # the unstable one is the largest here

@@ -70,7 +70,7 @@ def steps_per_period(rate, omega, n_min):
     return max(n, n_min)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sizes(ks):
     """(n, k, nd, D): DOFs, contacts, dynamic and augmented state sizes."""
     n = ks[0].shape[0]
@@ -294,7 +294,7 @@ def contact_motion(W, z, n, j):
     return u, ud
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def leave_state(z, modes, ks, WAv, h, g, m):
     """Leave conditions g[2j + e] and their rates times h, m[2j + e], at z for every contact."""
     W, cp = ks[5], ks[6]
@@ -312,7 +312,7 @@ def leave_state(z, modes, ks, WAv, h, g, m):
             m[2 * j + e] = h * leave_rate(mode, e, cp[j], ud, udd)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def integrands(z, modes, ks, resp, out):
     """Integrands of the period integrals at z: input (force . v), viscous (v C v), x cos and
     x sin of the response DOF, friction fn_j s_j' per contact."""
@@ -440,7 +440,7 @@ def phase_tables(n_steps):
     return cos_tab, sin_tab
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def advance(P, src, dst, nd, cs, sn):
     """dst[:nd] = exp(A h) src, the forcing entries of src replaced by the grid phase (cs, sn)."""
     D = nd + 3
@@ -492,7 +492,7 @@ def trapezoid(acc, efric, fa, fb, w):
         acc[efric + j] += w * (fa[N_FIXED_INT + j] + fb[N_FIXED_INT + j])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quiet_step(g, m, gb, mb):
     """No leave condition crossed at the step end, none grazed inside."""
     for i in range(g.shape[0]):
@@ -546,14 +546,14 @@ def switch_contact(z, modes, j, e, ks):
     z[2 * n + j] = entered_slip(modes[j], cp[j], u, z[2 * n + j])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def stick_time(acc, tstick, modes, dt):
     for j in range(modes.shape[0]):
         if modes[j] == STICK:
             acc[tstick + j] += dt
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def widen_all(acc, qmax, qmin, z, n):
     for i in range(n):
         widen(acc, qmax + i, qmin + i, z[i])
