@@ -42,7 +42,7 @@ def test_step_matrices_are_exact_and_cached_least_recently_used():
     omega, n_steps = 1.3, 64
     h = 2 * math.pi / omega / n_steps
     cache = stepper.new_cache(pk.ks, 2)
-    codes, stamps, Phi, Av, WAv, meta = cache
+    codes, stamps, Phi, Av, WAv, LC, meta = cache
     D = 2 * 3 + 3 + 3
     coef, work = np.zeros((stepper.TAYLOR_MAX, D)), np.zeros(D)
 

@@ -532,5 +532,5 @@ def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n
     out[R_RESIDUAL] = res
     out[R_STEPS] = n_steps
     out[R_FLOQUET] = floquet
-    out[R_CACHE_MISSES] = cache[5][1]
-    out[R_CACHE_LOOKUPS] = cache[5][0]
+    out[R_CACHE_MISSES] = cache[6][1]
+    out[R_CACHE_LOOKUPS] = cache[6][0]

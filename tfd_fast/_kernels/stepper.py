@@ -42,6 +42,10 @@ EVENTS_PER_CONTACT = 4
 # memory allowed to the table of step matrices (bytes): bounds the cached combinations
 CACHE_BYTES = 32 * 2**20
 
+# the law row of a contact (law_row): leave conditions 0..3 and 4..7, then these
+L_R, L_FU, L_FS, L_F1 = 8, 9, 10, 11
+N_LAW = 12
+
 # period accumulators: fixed part, then per DOF (max, min) and per contact (friction work,
 # time stuck, transitions); see acc_layout
 A_EIN, A_EVISC, A_HC, A_HS, A_NTRANS = range(5)
@@ -70,7 +74,7 @@ def steps_per_period(rate, omega, n_min):
     return max(n, n_min)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def sizes(ks):
     """(n, k, nd, D): DOFs, contacts, dynamic and augmented state sizes."""
     n = ks[0].shape[0]
@@ -118,40 +122,39 @@ def build_rates(modes, ks, Av, WAv):
 
 
 @njit(cache=True)
-def apply_rates(Av, modes, ks, omega, z, out):
-    """out = A z for the combination whose v' rows are Av."""
-    W, cp = ks[5], ks[6]
-    n, k, nd, D = sizes(ks)
-    for i in range(n):
-        out[i] = z[n + i]
-        acc = 0.0
-        for c in range(D):
-            acc += Av[i, c] * z[c]
-        out[n + i] = acc
-    for j in range(k):
-        r = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
-        acc = 0.0
-        if r != 0.0:
-            for c in range(n):
-                acc += W[j, c] * z[n + c]
-        out[2 * n + j] = r * acc
-    out[nd] = 0.0
-    out[nd + 1] = -omega * z[nd + 2]
-    out[nd + 2] = omega * z[nd + 1]
-
-
-@njit(cache=True)
 def taylor(Av, modes, ks, omega, Z, dt, coef):
-    """Fill coef[m] = A^m Z / m!; returns how many terms matter over an interval dt."""
+    """Fill coef[m] = A^m Z / m! (A the combination whose v' rows are Av); returns how many
+    terms matter over an interval dt. Rows by index: no array views, no reference counts."""
+    W, cp = ks[5], ks[6]
+    n = Av.shape[0]
+    k = W.shape[0]
+    nd = 2 * n + k
     D = Z.shape[0]
-    coef[0, :] = Z
-    scale = np.max(np.abs(Z)) + 1e-300
+    scale = 1e-300
+    for i in range(D):
+        coef[0, i] = Z[i]
+        scale = max(scale, abs(Z[i]))
     n_terms = 1
     for m in range(1, coef.shape[0]):
-        apply_rates(Av, modes, ks, omega, coef[m - 1], coef[m])
+        # coef[m] = A coef[m - 1] / m
+        for i in range(n):
+            coef[m, i] = coef[m - 1, n + i] / m
+            val = 0.0
+            for c in range(D):
+                val += Av[i, c] * coef[m - 1, c]
+            coef[m, n + i] = val / m
+        for j in range(k):
+            r = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
+            val = 0.0
+            if r != 0.0:
+                for c in range(n):
+                    val += W[j, c] * coef[m - 1, n + c]
+            coef[m, 2 * n + j] = r * val / m
+        coef[m, nd] = 0.0
+        coef[m, nd + 1] = -omega * coef[m - 1, nd + 2] / m
+        coef[m, nd + 2] = omega * coef[m - 1, nd + 1] / m
         big = 0.0
         for i in range(D):
-            coef[m, i] /= m
             big = max(big, abs(coef[m, i]))
         n_terms = m + 1
         if big * dt**m <= 1e-18 * scale:
@@ -170,12 +173,13 @@ def taylor_eval(coef, n_terms, tau, out):
 
 @njit(cache=True)
 def new_cache(ks, slots):
-    """The table of step matrices: (codes, stamps, Phi, Av, WAv, meta); meta = clock, misses."""
+    """The table of step matrices: (codes, stamps, Phi, Av, WAv, LC, meta); LC the joint law's
+    coefficients per contact (law_row), meta = clock, misses."""
     n, k, nd, D = sizes(ks)
     codes = np.full(slots, -1, np.int64)
     stamps = np.zeros(slots, np.int64)
     return (codes, stamps, np.zeros((slots, nd, D)), np.zeros((slots, n, D)),
-            np.zeros((slots, k, D)), np.zeros(2, np.int64))
+            np.zeros((slots, k, D)), np.zeros((slots, k, N_LAW)), np.zeros(2, np.int64))
 
 
 def cache_slots(n, k):
@@ -189,7 +193,7 @@ def cache_slots(n, k):
 def lookup(modes, cache, ks, omega, h, coef, work):
     """Slot of the combination ``modes`` in the table; computes Phi = exp(A h) on a miss,
     evicting the least recently used combination when the table is full."""
-    codes, stamps, Phi, Av, WAv, meta = cache
+    codes, stamps, Phi, Av, WAv, LC, meta = cache
     code = combination_code(modes)
     meta[0] += 1
     victim = 0
@@ -203,6 +207,9 @@ def lookup(modes, cache, ks, omega, h, coef, work):
     codes[victim] = code
     stamps[victim] = meta[0]
     build_rates(modes, ks, Av[victim], WAv[victim])
+    cp = ks[6]
+    for j in range(modes.shape[0]):
+        law_row(modes[j], cp[j], LC[victim, j])
     n, k, nd, D = sizes(ks)
     unit = np.zeros(D)
     for c in range(D):
@@ -283,7 +290,7 @@ def may_graze(ga, gb, ma, mb):
     return ga + 0.5 * ma * t_star > -0.25 * (ma - mb)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def contact_motion(W, z, n, j):
     """u_j = w_j . q and u_j' = w_j . v at z."""
     u = 0.0
@@ -294,30 +301,43 @@ def contact_motion(W, z, n, j):
     return u, ud
 
 
-@njit(cache=True, inline="always")
-def leave_state(z, modes, ks, WAv, h, g, m):
-    """Leave conditions g[2j + e] and their rates times h, m[2j + e], at z for every contact."""
-    W, cp = ks[5], ks[6]
-    n, k, nd, D = sizes(ks)
+@njit(cache=True)
+def law_row(mode, cp, row):
+    """The joint law of one contact in ``mode`` as numbers (joint.py), so that the step loop
+    needs no branches: leave conditions 0 and 1 (A_U, A_UD, A_S, A_1 each), slip rate factor,
+    force coefficients (F_U, F_S, F_1)."""
+    for e in range(2):
+        a_u, a_ud, a_s, a_1 = leave_coeffs(mode, e, cp[0], cp[1], cp[2])
+        row[4 * e], row[4 * e + 1], row[4 * e + 2], row[4 * e + 3] = a_u, a_ud, a_s, a_1
+    row[L_R] = slip_rate_factor(mode, cp[C_MU_GAMMA])
+    row[L_FU], row[L_FS], row[L_F1] = force_coeffs(mode, cp[0], cp[1], cp[2])
+
+
+@njit(cache=True)
+def leave_state(z, LC, W, WAv, n, k, h, gm, ig, im):
+    """Leave conditions gm[ig, 2j + e] and their rates times h, gm[im, 2j + e], at z for every
+    contact (LC: the law rows of the current combination). Rows by index, not views: a view
+    costs two atomic reference counts, which dominate a step."""
+    D = z.shape[0]
     for j in range(k):
         u, ud = contact_motion(W, z, n, j)
-        mode = modes[j]
         udd = 0.0
-        if mode == SLIP_POS or mode == SLIP_NEG:
+        if LC[j, 1] != 0.0 or LC[j, 5] != 0.0:
             for c in range(D):
                 udd += WAv[j, c] * z[c]
         s = z[2 * n + j]
-        for e in range(2):
-            g[2 * j + e] = leave_value(mode, e, cp[j], u, ud, s)
-            m[2 * j + e] = h * leave_rate(mode, e, cp[j], ud, udd)
+        r = LC[j, L_R]
+        gm[ig, 2 * j] = LC[j, 0] * u + LC[j, 1] * ud + LC[j, 2] * s + LC[j, 3]
+        gm[im, 2 * j] = h * ((LC[j, 0] + LC[j, 2] * r) * ud + LC[j, 1] * udd)
+        gm[ig, 2 * j + 1] = LC[j, 4] * u + LC[j, 5] * ud + LC[j, 6] * s + LC[j, 7]
+        gm[im, 2 * j + 1] = h * ((LC[j, 4] + LC[j, 6] * r) * ud + LC[j, 5] * udd)
 
 
-@njit(cache=True, inline="always")
-def integrands(z, modes, ks, resp, out):
+@njit(cache=True)
+def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
     """Integrands of the period integrals at z: input (force . v), viscous (v C v), x cos and
     x sin of the response DOF, friction fn_j s_j' per contact."""
-    W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
-    n, k, nd, D = sizes(ks)
+    nd = 2 * n + k
     cs, sn = z[nd + 1], z[nd + 2]
     fv_re = 0.0
     fv_im = 0.0
@@ -330,18 +350,22 @@ def integrands(z, modes, ks, resp, out):
         for c in range(n):
             acc += C[i, c] * z[n + c]
         vcv += vi * acc
-    out[I_EIN] = fv_re * cs - fv_im * sn
-    out[I_EVISC] = vcv
-    out[I_HC] = z[resp] * cs
-    out[I_HS] = z[resp] * sn
+    out[io, I_EIN] = fv_re * cs - fv_im * sn
+    out[io, I_EVISC] = vcv
+    out[io, I_HC] = z[resp] * cs
+    out[io, I_HS] = z[resp] * sn
     for j in range(k):
+        r = LC[j, L_R]
+        if r == 0.0:
+            out[io, N_FIXED_INT + j] = 0.0
+            continue
         u, ud = contact_motion(W, z, n, j)
-        fn, _ = joint_force(modes[j], cp[j], u, ud, z[2 * n + j])
-        out[N_FIXED_INT + j] = fn * slip_rate_factor(modes[j], cp[j, C_MU_GAMMA]) * ud
+        fn = LC[j, L_FU] * u + LC[j, L_FS] * z[2 * n + j] + LC[j, L_F1]
+        out[io, N_FIXED_INT + j] = fn * r * ud
 
 
 @njit(cache=True)
-def integrand_rates(z, modes, ks, resp, Av, omega, a, out):
+def integrand_rates(z, LC, ks, resp, Av, omega, a, out):
     """Time derivatives of the integrands at z (end corrections); a: scratch (n)."""
     W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
     n, k, nd, D = sizes(ks)
@@ -371,8 +395,10 @@ def integrand_rates(z, modes, ks, resp, Av, omega, a, out):
         udd = 0.0
         for c in range(n):
             udd += W[j, c] * a[c]
-        fn, dfn = joint_force(modes[j], cp[j], u, ud, z[2 * n + j])
-        r = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
+        row = LC[j]
+        r = row[L_R]
+        fn = row[L_FU] * u + row[L_FS] * z[2 * n + j] + row[L_F1]
+        dfn = (row[L_FU] + row[L_FS] * r) * ud
         out[N_FIXED_INT + j] = dfn * r * ud + fn * r * udd
 
 
@@ -394,7 +420,7 @@ def extrema_inside(coef, n_terms, a_buf, za, zb, dt, n, work, acc, qmax, qmin):
     return found
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def widen(acc, i_max, i_min, v):
     if v > acc[i_max]:
         acc[i_max] = v
@@ -424,7 +450,7 @@ def record_row(rec, row, z, modes, ks):
         rec[row, n + k + j] = modes[j]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def set_phase(z, nd, i, cos_tab, sin_tab):
     z[nd] = 1.0
     z[nd + 1] = cos_tab[i]
@@ -440,7 +466,7 @@ def phase_tables(n_steps):
     return cos_tab, sin_tab
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def advance(P, src, dst, nd, cs, sn):
     """dst[:nd] = exp(A h) src, the forcing entries of src replaced by the grid phase (cs, sn)."""
     D = nd + 3
@@ -453,24 +479,27 @@ def advance(P, src, dst, nd, cs, sn):
 
 
 @njit(cache=True)
-def start_stretch(z, modes, ks, resp, Av, WAv, omega, h, ws):
-    """At the start of a smooth stretch: leave conditions, integrands and their rates."""
+def start_stretch(z, ks, resp, Av, WAv, LC, omega, h, ws, ia):
+    """At the start of a smooth stretch: leave conditions (rows ia, 2 + ia of ws[3]),
+    integrands (row ia of ws[4]) and their rates (row 2, for close_stretch)."""
     gm, ints, a = ws[3], ws[4], ws[5]
-    leave_state(z, modes, ks, WAv, h, gm[0], gm[1])
-    integrands(z, modes, ks, resp, ints[0])
-    integrand_rates(z, modes, ks, resp, Av, omega, a, ints[2])
+    n, k, nd, D = sizes(ks)
+    W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
+    leave_state(z, LC, W, WAv, n, k, h, gm, ia, 2 + ia)
+    integrands(z, LC, W, C, f_re, f_im, n, k, resp, ints, ia)
+    integrand_rates(z, LC, ks, resp, Av, omega, a, ints[2])
 
 
 @njit(cache=True)
-def close_stretch(z, modes, ks, resp, Av, omega, h, ws, acc, efric):
+def close_stretch(z, LC, ks, resp, Av, omega, h, ws, acc, efric):
     """End correction h^2/12 (f'(start) - f'(end)) of the stretch that ends at z."""
     ints, a = ws[4], ws[5]
-    integrand_rates(z, modes, ks, resp, Av, omega, a, ints[3])
+    integrand_rates(z, LC, ks, resp, Av, omega, a, ints[3])
     corr = h * h / 12.0
     add_integrals(acc, efric, ints[2], ints[3], corr)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def add_integrals(acc, efric, fa, fb, w):
     """acc += w * (fa - fb) for the fixed integrals; friction per contact to acc[efric + j]."""
     acc[A_EIN] += w * (fa[I_EIN] - fb[I_EIN])
@@ -481,22 +510,23 @@ def add_integrals(acc, efric, fa, fb, w):
         acc[efric + j] += w * (fa[N_FIXED_INT + j] - fb[N_FIXED_INT + j])
 
 
-@njit(cache=True, inline="always")
-def trapezoid(acc, efric, fa, fb, w):
-    """acc += w * (fa + fb)."""
-    acc[A_EIN] += w * (fa[I_EIN] + fb[I_EIN])
-    acc[A_EVISC] += w * (fa[I_EVISC] + fb[I_EVISC])
-    acc[A_HC] += w * (fa[I_HC] + fb[I_HC])
-    acc[A_HS] += w * (fa[I_HS] + fb[I_HS])
-    for j in range(fa.shape[0] - N_FIXED_INT):
-        acc[efric + j] += w * (fa[N_FIXED_INT + j] + fb[N_FIXED_INT + j])
+@njit(cache=True)
+def trapezoid(acc, efric, f, ia, ib, w):
+    """acc += w * (f[ia] + f[ib])."""
+    acc[A_EIN] += w * (f[ia, I_EIN] + f[ib, I_EIN])
+    acc[A_EVISC] += w * (f[ia, I_EVISC] + f[ib, I_EVISC])
+    acc[A_HC] += w * (f[ia, I_HC] + f[ib, I_HC])
+    acc[A_HS] += w * (f[ia, I_HS] + f[ib, I_HS])
+    for j in range(f.shape[1] - N_FIXED_INT):
+        acc[efric + j] += w * (f[ia, N_FIXED_INT + j] + f[ib, N_FIXED_INT + j])
 
 
-@njit(cache=True, inline="always")
-def quiet_step(g, m, gb, mb):
-    """No leave condition crossed at the step end, none grazed inside."""
-    for i in range(g.shape[0]):
-        if gb[i] > 0.0 or may_graze(g[i], gb[i], m[i], mb[i]):
+@njit(cache=True)
+def quiet_step(gm, ia, ib):
+    """No leave condition crossed at the step end (rows ib, 2 + ib of gm), none grazed
+    inside (from the start, rows ia, 2 + ia)."""
+    for i in range(gm.shape[1]):
+        if gm[ib, i] > 0.0 or may_graze(gm[ia, i], gm[ib, i], gm[2 + ia, i], gm[2 + ib, i]):
             return False
     return True
 
@@ -546,14 +576,14 @@ def switch_contact(z, modes, j, e, ks):
     z[2 * n + j] = entered_slip(modes[j], cp[j], u, z[2 * n + j])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def stick_time(acc, tstick, modes, dt):
     for j in range(modes.shape[0]):
         if modes[j] == STICK:
             acc[tstick + j] += dt
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def widen_all(acc, qmax, qmin, z, n):
     for i in range(n):
         widen(acc, qmax + i, qmin + i, z[i])
@@ -564,11 +594,11 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc):
     """Integrate one step of length h from Z through every transition inside it, in place;
     returns the slot of the final combination."""
     n, k, nd, D = sizes(ks)
-    codes, stamps, Phi, Av, WAv, meta = cache
+    codes, stamps, Phi, Av, WAv, LC, meta = cache
     coef, vecs, bufs, ints = ws[0], ws[1], ws[2], ws[4]
     znew, zs, work = vecs[0], vecs[1], vecs[2]
     qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
-    close_stretch(Z, modes, ks, resp, Av[slot], omega, h, ws, acc, efric)
+    close_stretch(Z, LC[slot], ks, resp, Av[slot], omega, h, ws, acc, efric)
     left = h
     max_events = MAX_EVENTS_PER_STEP + EVENTS_PER_CONTACT * k
     for n_ev in range(max_events + 1):
@@ -583,11 +613,12 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc):
             zs[:] = znew
         # the piece [0, tau] in the current combination
         extrema_inside(coef, nt, bufs[0], Z, zs, tau, n, work, acc, qmax, qmin)
-        integrands(Z, modes, ks, resp, ints[0])
-        integrands(zs, modes, ks, resp, ints[1])
-        trapezoid(acc, efric, ints[0], ints[1], 0.5 * tau)
-        integrand_rates(Z, modes, ks, resp, Av[slot], omega, ws[5], ints[2])
-        integrand_rates(zs, modes, ks, resp, Av[slot], omega, ws[5], ints[3])
+        W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
+        integrands(Z, LC[slot], W, C, f_re, f_im, n, k, resp, ints, 0)
+        integrands(zs, LC[slot], W, C, f_re, f_im, n, k, resp, ints, 1)
+        trapezoid(acc, efric, ints, 0, 1, 0.5 * tau)
+        integrand_rates(Z, LC[slot], ks, resp, Av[slot], omega, ws[5], ints[2])
+        integrand_rates(zs, LC[slot], ks, resp, Av[slot], omega, ws[5], ints[3])
         add_integrals(acc, efric, ints[2], ints[3], tau * tau / 12.0)
         stick_time(acc, tstick, modes, tau)
         Z[:] = zs
@@ -616,8 +647,9 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
     """
     n, k, nd, D = sizes(ks)
     h = 2.0 * math.pi / omega / n_steps
-    codes, stamps, Phi, Av, WAv, meta = cache
+    codes, stamps, Phi, Av, WAv, LC, meta = cache
     cos_tab, sin_tab = tabs
+    W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
     coef, vecs, gm, ints = ws[0], ws[1], ws[3], ws[4]
     znew, work = vecs[0], vecs[2]
     qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
@@ -628,32 +660,106 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
     record = rec.shape[0] > n_steps
     if record:
         record_row(rec, 0, Z, modes, ks)
+    a_buf = ws[2][0]
+    # views of the current combination and the two ends of a step, made once: views cost a
+    # reference count each, and the ends are swapped rather than copied
     slot = lookup(modes, cache, ks, omega, h, coef, work)
-    start_stretch(Z, modes, ks, resp, Av[slot], WAv[slot], omega, h, ws)
+    P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
+    ia = 0          # row of the step's start in gm and ints; 1 - ia its end
+    start_stretch(Z, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
     for i in range(n_steps):
-        advance(Phi[slot], Z, znew, nd, cos_tab[i], sin_tab[i])
-        set_phase(znew, nd, i + 1, cos_tab, sin_tab)
-        leave_state(znew, modes, ks, WAv[slot], h, gm[2], gm[3])
-        if quiet_step(gm[0], gm[1], gm[2], gm[3]):
-            gm[0, :] = gm[2]
-            gm[1, :] = gm[3]
-            integrands(znew, modes, ks, resp, ints[1])
-            trapezoid(acc, efric, ints[0], ints[1], 0.5 * h)
-            ints[0, :] = ints[1]
-            stick_time(acc, tstick, modes, h)
+        # The step in the current combination, written out: a call that takes arrays costs
+        # two atomic reference counts per array, more than the arithmetic of a small model.
+        ib = 1 - ia
+        cs, sn = cos_tab[i + 1], sin_tab[i + 1]
+        for r in range(nd):
+            val = P[r, nd] + P[r, nd + 1] * cos_tab[i] + P[r, nd + 2] * sin_tab[i]
+            for c in range(nd):
+                val += P[r, c] * Z[c]
+            znew[r] = val
+        znew[nd] = 1.0
+        znew[nd + 1] = cs
+        znew[nd + 2] = sn
+        quiet = True
+        for j in range(k):
+            u = 0.0
+            ud = 0.0
+            for c in range(n):
+                u += W[j, c] * znew[c]
+                ud += W[j, c] * znew[n + c]
+            udd = 0.0
+            if LCs[j, 1] != 0.0 or LCs[j, 5] != 0.0:
+                for c in range(D):
+                    udd += WA[j, c] * znew[c]
+            s_j = znew[2 * n + j]
+            r_j = LCs[j, L_R]
+            for e in range(2):
+                o = 4 * e
+                g = LCs[j, o] * u + LCs[j, o + 1] * ud + LCs[j, o + 2] * s_j + LCs[j, o + 3]
+                m = h * ((LCs[j, o] + LCs[j, o + 2] * r_j) * ud + LCs[j, o + 1] * udd)
+                gm[ib, 2 * j + e] = g
+                gm[2 + ib, 2 * j + e] = m
+                if g > 0.0 or may_graze(gm[ia, 2 * j + e], g, gm[2 + ia, 2 * j + e], m):
+                    quiet = False
+        if quiet:
+            # trapezoid of the period integrals over the step
+            fv_re = 0.0
+            fv_im = 0.0
+            vcv = 0.0
+            for q in range(n):
+                vq = znew[n + q]
+                fv_re += f_re[q] * vq
+                fv_im += f_im[q] * vq
+                cv = 0.0
+                for c in range(n):
+                    cv += C[q, c] * znew[n + c]
+                vcv += vq * cv
+            ints[ib, I_EIN] = fv_re * cs - fv_im * sn
+            ints[ib, I_EVISC] = vcv
+            ints[ib, I_HC] = znew[resp] * cs
+            ints[ib, I_HS] = znew[resp] * sn
+            for j in range(k):
+                f_j = 0.0
+                r_j = LCs[j, L_R]
+                if r_j != 0.0:
+                    u = 0.0
+                    ud = 0.0
+                    for c in range(n):
+                        u += W[j, c] * znew[c]
+                        ud += W[j, c] * znew[n + c]
+                    fn = LCs[j, L_FU] * u + LCs[j, L_FS] * znew[2 * n + j] + LCs[j, L_F1]
+                    f_j = fn * r_j * ud
+                else:
+                    acc[tstick + j] += h
+                ints[ib, N_FIXED_INT + j] = f_j
+            for c in range(N_FIXED_INT):   # A_EIN..A_HS line up with I_EIN..I_HS
+                acc[c] += 0.5 * h * (ints[ia, c] + ints[ib, c])
+            for j in range(k):
+                acc[efric + j] += 0.5 * h * (ints[ia, N_FIXED_INT + j] + ints[ib, N_FIXED_INT + j])
+            turning = False
             for q in range(n):
                 if Z[n + q] * znew[n + q] < 0.0:
-                    nt = taylor(Av[slot], modes, ks, omega, Z, h, coef)
-                    extrema_inside(coef, nt, ws[2][0], Z, znew, h, n, work, acc, qmax, qmin)
-                    break
-            Z[:nd] = znew[:nd]
-            set_phase(Z, nd, i + 1, cos_tab, sin_tab)
-            widen_all(acc, qmax, qmin, Z, n)
+                    turning = True
+            if turning:
+                nt = taylor(Ac, modes, ks, omega, Z, h, coef)
+                extrema_inside(coef, nt, a_buf, Z, znew, h, n, work, acc, qmax, qmin)
+            for c in range(nd):
+                Z[c] = znew[c]
+            Z[nd + 1] = cs
+            Z[nd + 2] = sn
+            for q in range(n):
+                if Z[q] > acc[qmax + q]:
+                    acc[qmax + q] = Z[q]
+                if Z[q] < acc[qmin + q]:
+                    acc[qmin + q] = Z[q]
+            ia = ib
         else:
             slot = split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc)
+            P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
             # back on the grid, where the forcing phase is known exactly
             set_phase(Z, nd, i + 1, cos_tab, sin_tab)
-            start_stretch(Z, modes, ks, resp, Av[slot], WAv[slot], omega, h, ws)
+            ia = 0
+            start_stretch(Z, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
         if record:
             record_row(rec, i + 1, Z, modes, ks)
-    close_stretch(Z, modes, ks, resp, Av[slot], omega, h, ws, acc, efric)
+    close_stretch(Z, LC[slot], ks, resp, Av[slot], omega, h, ws, acc, efric)
