@@ -365,10 +365,10 @@ def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
 
 
 @njit(cache=True)
-def integrand_rates(z, LC, ks, resp, Av, omega, a, out):
-    """Time derivatives of the integrands at z (end corrections); a: scratch (n)."""
-    W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
-    n, k, nd, D = sizes(ks)
+def integrand_rates(z, LC, W, C, f_re, f_im, n, k, resp, Av, omega, a, out, io):
+    """Time derivatives of the integrands at z into out[io] (end corrections); a: scratch."""
+    nd = 2 * n + k
+    D = nd + 3
     cs, sn = z[nd + 1], z[nd + 2]
     for i in range(n):
         acc = 0.0
@@ -385,21 +385,20 @@ def integrand_rates(z, LC, ks, resp, Av, omega, a, out):
         for c in range(n):
             acc += C[i, c] * a[c]
         vca += z[n + i] * acc
-    out[I_EIN] = fa_re * cs - fv_re * omega * sn - fa_im * sn - fv_im * omega * cs
-    out[I_EVISC] = 2.0 * vca
+    out[io, I_EIN] = fa_re * cs - fv_re * omega * sn - fa_im * sn - fv_im * omega * cs
+    out[io, I_EVISC] = 2.0 * vca
     x, v = z[resp], z[n + resp]
-    out[I_HC] = v * cs - omega * x * sn
-    out[I_HS] = v * sn + omega * x * cs
+    out[io, I_HC] = v * cs - omega * x * sn
+    out[io, I_HS] = v * sn + omega * x * cs
     for j in range(k):
         u, ud = contact_motion(W, z, n, j)
         udd = 0.0
         for c in range(n):
             udd += W[j, c] * a[c]
-        row = LC[j]
-        r = row[L_R]
-        fn = row[L_FU] * u + row[L_FS] * z[2 * n + j] + row[L_F1]
-        dfn = (row[L_FU] + row[L_FS] * r) * ud
-        out[N_FIXED_INT + j] = dfn * r * ud + fn * r * udd
+        r = LC[j, L_R]
+        fn = LC[j, L_FU] * u + LC[j, L_FS] * z[2 * n + j] + LC[j, L_F1]
+        dfn = (LC[j, L_FU] + LC[j, L_FS] * r) * ud
+        out[io, N_FIXED_INT + j] = dfn * r * ud + fn * r * udd
 
 
 @njit(cache=True)
@@ -487,27 +486,29 @@ def start_stretch(z, ks, resp, Av, WAv, LC, omega, h, ws, ia):
     W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
     leave_state(z, LC, W, WAv, n, k, h, gm, ia, 2 + ia)
     integrands(z, LC, W, C, f_re, f_im, n, k, resp, ints, ia)
-    integrand_rates(z, LC, ks, resp, Av, omega, a, ints[2])
+    integrand_rates(z, LC, W, C, f_re, f_im, n, k, resp, Av, omega, a, ints, 2)
 
 
 @njit(cache=True)
 def close_stretch(z, LC, ks, resp, Av, omega, h, ws, acc, efric):
     """End correction h^2/12 (f'(start) - f'(end)) of the stretch that ends at z."""
     ints, a = ws[4], ws[5]
-    integrand_rates(z, LC, ks, resp, Av, omega, a, ints[3])
-    corr = h * h / 12.0
-    add_integrals(acc, efric, ints[2], ints[3], corr)
+    n = Av.shape[0]
+    k = LC.shape[0]
+    integrand_rates(z, LC, ks[5], ks[7], ks[8], ks[9], n, k, resp, Av, omega, a, ints, 3)
+    add_integrals(acc, efric, ints, 2, 3, h * h / 12.0)
 
 
 @njit(cache=True)
-def add_integrals(acc, efric, fa, fb, w):
-    """acc += w * (fa - fb) for the fixed integrals; friction per contact to acc[efric + j]."""
-    acc[A_EIN] += w * (fa[I_EIN] - fb[I_EIN])
-    acc[A_EVISC] += w * (fa[I_EVISC] - fb[I_EVISC])
-    acc[A_HC] += w * (fa[I_HC] - fb[I_HC])
-    acc[A_HS] += w * (fa[I_HS] - fb[I_HS])
-    for j in range(fa.shape[0] - N_FIXED_INT):
-        acc[efric + j] += w * (fa[N_FIXED_INT + j] - fb[N_FIXED_INT + j])
+def add_integrals(acc, efric, f, ia, ib, w):
+    """acc += w * (f[ia] - f[ib]) for the fixed integrals; friction per contact to
+    acc[efric + j]."""
+    acc[A_EIN] += w * (f[ia, I_EIN] - f[ib, I_EIN])
+    acc[A_EVISC] += w * (f[ia, I_EVISC] - f[ib, I_EVISC])
+    acc[A_HC] += w * (f[ia, I_HC] - f[ib, I_HC])
+    acc[A_HS] += w * (f[ia, I_HS] - f[ib, I_HS])
+    for j in range(f.shape[1] - N_FIXED_INT):
+        acc[efric + j] += w * (f[ia, N_FIXED_INT + j] - f[ib, N_FIXED_INT + j])
 
 
 @njit(cache=True)
@@ -532,11 +533,9 @@ def quiet_step(gm, ia, ib):
 
 
 @njit(cache=True)
-def earliest_event(coef, nt, left, z_end, modes, ks, bufs):
+def earliest_event(coef, nt, left, z_end, modes, W, cp, n, k, bufs):
     """(tau, contact, event) of the earliest leave condition crossed in (0, left] along the
     Taylor polynomial coef; (left, -1, -1) if none."""
-    W, cp = ks[5], ks[6]
-    n, k, nd, D = sizes(ks)
     a_buf, d_buf, pu, pud = bufs[0], bufs[1], bufs[2], bufs[3]
     tau, ev_j, ev_e = left, -1, -1
     for j in range(k):
@@ -595,8 +594,9 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc):
     returns the slot of the final combination."""
     n, k, nd, D = sizes(ks)
     codes, stamps, Phi, Av, WAv, LC, meta = cache
-    coef, vecs, bufs, ints = ws[0], ws[1], ws[2], ws[4]
+    coef, vecs, bufs, ints, a = ws[0], ws[1], ws[2], ws[4], ws[5]
     znew, zs, work = vecs[0], vecs[1], vecs[2]
+    W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
     qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
     close_stretch(Z, LC[slot], ks, resp, Av[slot], omega, h, ws, acc, efric)
     left = h
@@ -606,22 +606,24 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc):
         taylor_eval(coef, nt, left, znew)
         tau, ev_j, ev_e = left, -1, -1
         if n_ev < max_events:
-            tau, ev_j, ev_e = earliest_event(coef, nt, left, znew, modes, ks, bufs)
+            tau, ev_j, ev_e = earliest_event(coef, nt, left, znew, modes, W, cp, n, k, bufs)
         if ev_j >= 0:
             taylor_eval(coef, nt, tau, zs)
         else:
-            zs[:] = znew
+            for c in range(D):
+                zs[c] = znew[c]
         # the piece [0, tau] in the current combination
+        LCs, Ac = LC[slot], Av[slot]
         extrema_inside(coef, nt, bufs[0], Z, zs, tau, n, work, acc, qmax, qmin)
-        W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
-        integrands(Z, LC[slot], W, C, f_re, f_im, n, k, resp, ints, 0)
-        integrands(zs, LC[slot], W, C, f_re, f_im, n, k, resp, ints, 1)
+        integrands(Z, LCs, W, C, f_re, f_im, n, k, resp, ints, 0)
+        integrands(zs, LCs, W, C, f_re, f_im, n, k, resp, ints, 1)
         trapezoid(acc, efric, ints, 0, 1, 0.5 * tau)
-        integrand_rates(Z, LC[slot], ks, resp, Av[slot], omega, ws[5], ints[2])
-        integrand_rates(zs, LC[slot], ks, resp, Av[slot], omega, ws[5], ints[3])
-        add_integrals(acc, efric, ints[2], ints[3], tau * tau / 12.0)
+        integrand_rates(Z, LCs, W, C, f_re, f_im, n, k, resp, Ac, omega, a, ints, 2)
+        integrand_rates(zs, LCs, W, C, f_re, f_im, n, k, resp, Ac, omega, a, ints, 3)
+        add_integrals(acc, efric, ints, 2, 3, tau * tau / 12.0)
         stick_time(acc, tstick, modes, tau)
-        Z[:] = zs
+        for c in range(D):
+            Z[c] = zs[c]
         widen_all(acc, qmax, qmin, Z, n)
         left -= tau
         if ev_j < 0:
