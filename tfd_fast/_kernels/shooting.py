@@ -40,6 +40,9 @@ UNSTABLE_MARGIN = 1e-6
 # many periods: only if the disturbance grows is it reported unstable
 CONFIRM_KICK = 1e-6
 CONFIRM_PERIODS = 40
+# ... and grows means past this many kicks: along a neutral direction (a family of orbits: the
+# slip of a stuck contact, a free tuner) a kick moves to a neighbour and stays of its own size
+CONFIRM_GROWTH = 4.0
 # pivots below this share of the largest entry make the Newton matrix singular: the finite-
 # difference Jacobian is good to about 1e-9, so smaller pivots are noise (resonance at c = 0)
 SINGULAR = 1e-8
@@ -294,7 +297,7 @@ def confirm_unstable(z1, modes1, ks, resp, omega, n_steps, cache, tabs, ws, acc_
         period(zj, mj, ks, resp, omega, n_steps, cache, tabs, ws, acc_fd, no_rec)
         phase_zero(zj, nd)
     gap = residual(zj, z1, nd, n, scale, omega)
-    if gap > CONFIRM_KICK:
+    if gap > CONFIRM_GROWTH * CONFIRM_KICK:
         return True, math.nan
     return False, (max(gap, 1e-300) / CONFIRM_KICK) ** (1.0 / CONFIRM_PERIODS)
 
