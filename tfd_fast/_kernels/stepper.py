@@ -29,9 +29,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .joint import (C_MU_GAMMA, OPEN, SLIP_NEG, SLIP_POS, STICK, force_coeffs, joint_force,
-                    leave_coeffs, leave_rate, leave_value, next_mode, entered_slip,
-                    slip_rate_factor)
+from .joint import (C_MU_GAMMA, STICK, entered_slip, force_coeffs, joint_force, leave_coeffs,
+                    next_mode, slip_rate_factor)
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
 RHO_MAX = 0.5
@@ -466,18 +465,6 @@ def phase_tables(n_steps):
 
 
 @njit(cache=True)
-def advance(P, src, dst, nd, cs, sn):
-    """dst[:nd] = exp(A h) src, the forcing entries of src replaced by the grid phase (cs, sn)."""
-    D = nd + 3
-    for r in range(nd):
-        acc = P[r, nd] + P[r, nd + 1] * cs + P[r, nd + 2] * sn
-        for c in range(nd):
-            acc += P[r, c] * src[c]
-        dst[r] = acc
-    return D
-
-
-@njit(cache=True)
 def start_stretch(z, ks, resp, Av, WAv, LC, omega, h, ws, ia):
     """At the start of a smooth stretch: leave conditions (rows ia, 2 + ia of ws[3]),
     integrands (row ia of ws[4]) and their rates (row 2, for close_stretch)."""
@@ -520,16 +507,6 @@ def trapezoid(acc, efric, f, ia, ib, w):
     acc[A_HS] += w * (f[ia, I_HS] + f[ib, I_HS])
     for j in range(f.shape[1] - N_FIXED_INT):
         acc[efric + j] += w * (f[ia, N_FIXED_INT + j] + f[ib, N_FIXED_INT + j])
-
-
-@njit(cache=True)
-def quiet_step(gm, ia, ib):
-    """No leave condition crossed at the step end (rows ib, 2 + ib of gm), none grazed
-    inside (from the start, rows ia, 2 + ia)."""
-    for i in range(gm.shape[1]):
-        if gm[ib, i] > 0.0 or may_graze(gm[ia, i], gm[ib, i], gm[2 + ia, i], gm[2 + ib, i]):
-            return False
-    return True
 
 
 @njit(cache=True)
