@@ -158,7 +158,8 @@ def _kernel_arrays(a):
     Minv = np.linalg.inv(a.M)
     arrays = (Minv @ a.K, Minv @ a.C, Minv @ a.W.T, Minv @ a.force_re, Minv @ a.force_im, a.W,
               a.contact_params, a.C, a.force_re, a.force_im)
-    return tuple(np.ascontiguousarray(x, dtype=np.float64) for x in arrays)
+    # fresh writable copies: a read-only array would be another numba type (another compile)
+    return tuple(np.array(x, dtype=np.float64, order="C") for x in arrays)
 
 
 def _rigid_directions(a):
