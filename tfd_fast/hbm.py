@@ -5,20 +5,31 @@ harmonics=1 is the paper's one-term method, x = A cos(omega t - psi) + B with th
 first harmonic and mean; more harmonics converge to the time-integration steady state. The joint
 force comes from an exact alternating frequency-time step (see _kernels/aft.py): the hysteresis
 loop along the assumed motion, with every transition located, integrated piece by piece.
+
+Every model goes through one general path (DESIGN 7): the paper's models as their
+``to_structure()``, a ``Structure`` with n DOFs and k contacts as it is. The unknowns are the
+Fourier coefficients of every DOF; each contact's AFT runs on its own joint displacement
+u_j = w_j . q. For a structure with many DOFs per contact, each Newton step is solved through
+the contact coordinates (the linear receptance per harmonic, a system of size k (2H+1)), which
+gives the same steps as the dense solve (``condense`` setting: None chooses by size).
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ._kernels import hbm as _k
-from .steady import SteadyState, _check_model, _check_omega
+from .model import OneDof, Tunable
+from .steady import SteadyState, _check_omega
+from .structure import Structure
 
-DEFAULT_HBM = {"tol": 1e-10, "max_iter": 50}
+DEFAULT_HBM = {"tol": 1e-10, "max_iter": 50, "condense": None}
 HBM_MESSAGES = {
-    "ok": "converged: harmonic balance residual below tol (relative to f0)",
+    "ok": "converged: harmonic balance residual below tol (relative to the largest load "
+          "amplitude)",
     "not_converged": "Newton on the harmonic balance did not converge from any start",
 }
 
@@ -32,6 +43,8 @@ def _settings(solver):
         raise ValueError(f"tol must be in (0, 1), got {s['tol']!r}")
     if not (isinstance(s["max_iter"], (int, np.integer)) and s["max_iter"] >= 1):
         raise ValueError(f"max_iter must be an integer >= 1, got {s['max_iter']!r}")
+    if s["condense"] not in (None, True, False):
+        raise ValueError(f"condense must be None, True or False, got {s['condense']!r}")
     return s
 
 
@@ -41,100 +54,135 @@ def _check_harmonics(harmonics):
     return int(harmonics)
 
 
-def _linear_guess(model, p, d, omega, H, stiffness):
-    """The steady state with the joint replaced by a spring ``stiffness`` (kd: stuck, 0: open)."""
-    n = 2 * H + 1
-    N = n * (2 if d == 8 else 1)
-    A = np.zeros((N, N))
-    _k.linear_part(p, d, omega, H, A)
-    for i in range(n):
-        A[i, i] += stiffness
-        if d == 8:
-            A[i, n + i] -= stiffness
-            A[n + i, i] -= stiffness
-            A[n + i, n + i] += stiffness
-    rhs = np.zeros(N)
-    rhs[1] = model.f0
-    try:
-        return np.linalg.solve(A, rhs)
-    except np.linalg.LinAlgError:
-        return np.zeros(N)
+# the Newton steps go through the contact coordinates (condensed_solve) when the structure has
+# more than this many DOFs per contact: below it the dense system is as small or smaller
+CONDENSE_DOFS_PER_CONTACT = 2
 
 
-def _solve(model, omega, H, init, s):
-    p, d = _check_model(model)
-    n = 2 * H + 1
-    N = n * (2 if d == 8 else 1)
-    ws = _k.workspace(d, H)
-    info = np.zeros(6)
-    starts = []
-    if init is not None:
-        starts.append((init[0], init[1]))
-    for stiffness in (model.kd, 0.0, model.kd * abs(model.mu_gamma)):
-        starts.append((_linear_guess(model, p, d, omega, H, stiffness), 0.0))
+@functools.lru_cache(maxsize=256)
+def _packed(model):
+    """(Structure, the kernels' array tuple, load scale) of a model (the paper's models through
+    to_structure()); cached, since a sweep asks for the same model at every point."""
+    structure = model if isinstance(model, Structure) else model.to_structure()
+    sa = tuple(np.ascontiguousarray(a, dtype=float) for a in structure.arrays())
+    scale = float(np.max(np.abs(structure.force), initial=0.0)) + 1e-300
+    return structure, sa, scale
+
+
+def _check_structure(model):
+    if not isinstance(model, (OneDof, Tunable, Structure)):
+        raise TypeError(f"model must be OneDof, Tunable or Structure, got {type(model).__name__}")
+    return _packed(model)
+
+
+def _condensed(sa, condense):
+    n, k = sa[5].shape[1], sa[5].shape[0]
+    if condense is None:
+        return k > 0 and n > CONDENSE_DOFS_PER_CONTACT * k
+    return bool(condense) and k > 0
+
+
+def _solve(sa, scale, omega, H, init, s):
+    """Newton from the seed (if any), then from the linear solutions with every contact stuck,
+    open and sliding (spring kd |mu_gamma|); the first that converges, else the best."""
+    n, k = sa[5].shape[1], sa[5].shape[0]
+    N = n * (2 * H + 1)
+    cp = sa[6]
+    starts = [] if init is None else [init]
+    for stiffness in (cp[:, 0], np.zeros(k), cp[:, 0] * np.abs(cp[:, 2])):
+        q = np.zeros(N)
+        _k.linear_guess(sa, omega, H, np.ascontiguousarray(stiffness), q)
+        starts.append((q, np.zeros(k)))
+    condensed = _condensed(sa, s["condense"])
     best = None
+    out_c = np.zeros((k, 4))
+    info = np.zeros(2)
     for q0, s0 in starts:
         q = np.array(q0, dtype=float)
-        if q.shape != (N,):
+        if q.shape != (N,) or np.shape(s0) != (k,):
             continue
-        ok = _k.newton(p, d, omega, H, q, s0, s["tol"], s["max_iter"], ws, info)
+        ok = _k.newton(sa, omega, H, q, np.array(s0, dtype=float), s["tol"], s["max_iter"],
+                       scale, condensed, out_c, info)
         if ok:
-            return q, info.copy(), True
+            return q, info.copy(), out_c.copy(), True
         if best is None or info[1] < best[1][1]:
-            best = (q, info.copy())
-    return best[0], best[1], False
+            best = (q, info.copy(), out_c.copy())
+    return best[0], best[1], best[2], False
 
 
-def _result(model, omega, H, q, info, converged, sweep="none"):
-    n = 2 * H + 1
-    d = 8 if model.ndof == 2 else 6
-    x = q[:n]
-    lo, hi = _k.extrema(x, H)
-    if d == 8:
-        y = q[n:2 * n]
-        ylo, yhi = _k.extrema(y, H)
-    else:
-        ylo = yhi = 0.0
+def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="none"):
+    n, k = structure.ndof, len(structure.contacts)
+    nb = 2 * H + 1
+    lo, hi = np.zeros(n), np.zeros(n)
+    _k.dof_extrema(q, n, H, lo, hi)
+    amps, offsets = 0.5 * (hi - lo), 0.5 * (hi + lo)
+    blocks = q.reshape(n, nb)
+    a, b = blocks[:, 1::2], blocks[:, 2::2]          # n x H cos and sin coefficients
     h = np.arange(1, H + 1)
-    a, b = x[1::2], x[2::2]
-    e_input = math.pi * model.f0 * x[2]
-    e_viscous = model.c * omega * math.pi * float(np.sum(h**2 * (a**2 + b**2)))
+    # work of the load Re(force e^{i theta}) along q: pi (force_re . b_1 + force_im . a_1)
+    e_input = math.pi * float(sa[3] @ b[:, 0] + sa[4] @ a[:, 0])
+    C = sa[1]
+    e_viscous = omega * math.pi * float(np.sum(h**2 * (np.einsum("ih,ij,jh->h", a, C, a)
+                                                       + np.einsum("ih,ij,jh->h", b, C, b))))
+    r = structure.response
     finite = bool(np.all(np.isfinite(q)))
     status = "ok" if converged and finite else ("diverged" if not finite else "not_converged")
-    always_stuck = not bool(info[4])
+    always_stuck = k > 0 and not bool(np.any(out_c[:, 2]))
     message = HBM_MESSAGES.get(status, "the harmonic balance became non-finite")
     if status == "ok" and always_stuck:
         message = "converged; the joint never slips, so the offset depends on history"
+    if isinstance(model, Tunable):
+        amp_tuner, offset_tuner = float(amps[1]), float(offsets[1])
+    elif isinstance(model, OneDof):
+        amp_tuner = offset_tuner = 0.0
+    else:
+        amp_tuner = offset_tuner = None
+    e_frictions, stick_fractions = out_c[:, 0].copy(), out_c[:, 1].copy()
     return SteadyState(
-        omega=omega, amp=0.5 * (hi - lo), offset=0.5 * (hi + lo),
-        amp_h1=math.hypot(x[1], x[2]), phase=math.atan2(x[2], x[1]),
-        amp_tuner=0.5 * (yhi - ylo), offset_tuner=0.5 * (yhi + ylo), e_input=e_input,
-        e_viscous=e_viscous, e_friction=float(info[2]), stick_fraction=float(info[3]),
+        omega=omega, amp=float(amps[r]), offset=float(offsets[r]),
+        amp_h1=math.hypot(a[r, 0], b[r, 0]), phase=math.atan2(b[r, 0], a[r, 0]),
+        amp_tuner=amp_tuner, offset_tuner=offset_tuner, e_input=e_input,
+        e_viscous=e_viscous, e_friction=float(np.sum(e_frictions)),
+        stick_fraction=float(np.mean(stick_fractions)) if k else None,
         always_stuck=always_stuck, periods=int(info[0]), converged=status == "ok",
         status=status, message=message, residual=float(info[1]), floquet=math.nan,
-        steps_per_period=0, joint_state="stick", state=np.append(q, info[5]), method="hbm",
-        sweep=sweep, harmonics=H)
+        steps_per_period=0, joint_state="stick", state=np.append(q, out_c[:, 3]),
+        method="hbm", sweep=sweep, harmonics=H, amps=amps, offsets=offsets,
+        e_frictions=e_frictions, stick_fractions=stick_fractions)
+
+
+def _point(model, omega, H, seed, s, sweep="none"):
+    structure, sa, scale = _packed(model)
+    q, info, out_c, ok = _solve(sa, scale, omega, H, seed, s)
+    return _result(model, structure, sa, omega, H, q, info, out_c, ok, sweep)
+
+
+def _seed(init, H, k):
+    if init is None:
+        return None
+    if not isinstance(init, SteadyState) or init.method != "hbm":
+        raise TypeError("init must be a result of hbm() (or None)")
+    if init.harmonics == H and np.all(np.isfinite(init.state)):
+        return init.state[:init.state.size - k], init.state[init.state.size - k:]
+    return None
 
 
 def hbm(model, omega, harmonics=1, *, init=None, **solver) -> SteadyState:
-    """Harmonic-balance steady state of ``model`` at ``omega`` with ``harmonics`` harmonics.
+    """Harmonic-balance steady state of ``model`` (OneDof, Tunable or Structure) at ``omega``
+    with ``harmonics`` harmonics.
 
-    init: a previous hbm result with the same harmonics (continuation); otherwise Newton
-    starts from the linear solutions with the joint stuck, open and sliding. Settings: tol (the
-    residual relative to f0), max_iter. ``periods`` reports the Newton iterations.
+    init: a previous hbm result of the same model and harmonics (continuation); otherwise
+    Newton starts from the linear solutions with the contacts stuck, open and sliding.
+    Settings: tol (the residual relative to the largest load amplitude), max_iter, condense
+    (None: through the contact coordinates when there are more than 2 DOFs per contact;
+    True, False to choose). ``periods`` reports the Newton iterations. Per DOF: amps,
+    offsets; per contact: e_frictions, stick_fractions (stick_fraction is their mean).
     """
-    _check_model(model)
+    structure, _, _ = _check_structure(model)
     omega = _check_omega(omega)
     H = _check_harmonics(harmonics)
     s = _settings(solver)
-    seed = None
-    if init is not None:
-        if not isinstance(init, SteadyState) or init.method != "hbm":
-            raise TypeError("init must be a result of hbm() (or None)")
-        if init.harmonics == H and np.all(np.isfinite(init.state)):
-            seed = (init.state[:-1], float(init.state[-1]))
-    q, info, ok = _solve(model, omega, H, seed, s)
-    return _result(model, omega, H, q, info, ok)
+    return _point(model, omega, H, _seed(init, H, len(structure.contacts)), s)
 
 
 def hbm_sweep(model, omegas, harmonics=1, direction="up", *, init=None, **solver):
@@ -143,14 +191,18 @@ def hbm_sweep(model, omegas, harmonics=1, direction="up", *, init=None, **solver
     For curves with folds, hbm_branch traces through the turning points."""
     if direction not in ("up", "down"):
         raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
+    structure, _, _ = _check_structure(model)
+    H = _check_harmonics(harmonics)
+    s = _settings(solver)
+    k = len(structure.contacts)
     omegas = sorted(_check_omega(w) for w in omegas)
     if direction == "down":
         omegas = omegas[::-1]
-    out, seed = [], init
+    out, seed = [], _seed(init, H, k)
     for w in omegas:
-        r = replace(hbm(model, w, harmonics, init=seed, **solver), sweep=direction)
+        r = _point(model, w, H, seed, s, direction)
         out.append(r)
-        seed = r if r.converged else None
+        seed = _seed(r, H, k) if r.converged else None
     return out
 
 
@@ -189,42 +241,52 @@ def hbm_branch(model, omega_start, omega_stop, harmonics=1, *, ds=None, max_poin
 
     Arc length is measured in (q / Q, omega / W) with Q the start's response size and W the
     omega range; the step adapts to the corrector's effort, from ``ds`` (default 1/200 of
-    the range) between 1/20 and 1/20000 of it.
+    the range) between 1/20 and 1/20000 of it. The corrector solves the bordered system
+    densely (it stays regular at a fold, where the Jacobian alone is singular).
     """
     H = _check_harmonics(harmonics)
     s = _settings(solver)
-    p, d = _check_model(model)
+    structure, sa, scale = _check_structure(model)
     w0, w1 = _check_omega(omega_start), _check_omega(omega_stop)
     first = hbm(model, w0, H, **solver)
     if not first.converged:
         raise RuntimeError(f"no harmonic balance solution at omega_start = {w0}: {first.message}")
-    q = first.state[:-1].copy()
-    s0 = float(first.state[-1])
-    N = q.size
+    n, k = structure.ndof, len(structure.contacts)
+    N = n * (2 * H + 1)
+    q = first.state[:N].copy()
+    s0 = first.state[N:].copy()
     Q = max(float(np.max(np.abs(q))), 1e-12)
     W = abs(w1 - w0)
     direction = math.copysign(1.0, w1 - w0)
     ds = ds or 1.0 / 200
-    ws = _k.workspace(d, H)
+    ws = _k.workspace(n, k, H)
     R = np.zeros(N)
     J = np.zeros((N, N))
     Rw = np.zeros(N)
-    info = np.zeros(6)
-    scale = np.append(np.full(N, Q), W)
+    jacs = np.zeros((k, 2 * H + 1, 2 * H + 1))
+    out_c = np.zeros((k, 4))
+    scale_z = np.append(np.full(N, Q), W)
 
-    def tangent(q, w, prev):
-        _k.residual(p, d, w, H, q, s0, R, J, ws)
-        _k.omega_derivative(p, d, w, H, q, Rw)
+    def evaluate(q, w):
+        _k.residual(sa, w, H, q, s0, R, jacs, out_c, ws)
+        _k.jacobian(sa, w, H, jacs, J)
+        _k.omega_derivative(sa, w, H, q, Rw)
+
+    def bordered(t):
         A = np.zeros((N + 1, N + 1))
         A[:N, :N] = J * Q
         A[:N, N] = Rw * W
-        A[N, :] = prev
+        A[N, :] = t
+        return A
+
+    def tangent(q, w, prev):
+        evaluate(q, w)
         rhs = np.zeros(N + 1)
         rhs[N] = 1.0
-        t = np.linalg.solve(A, rhs)
+        t = np.linalg.solve(bordered(prev), rhs)
         return t / np.linalg.norm(t)
 
-    z = np.append(q, w0) / scale
+    z = np.append(q, w0) / scale_z
     t = tangent(q, w0, np.append(np.zeros(N), direction))
     points, turning = [first], []
     message = f"stopped after max_points = {max_points} points"
@@ -234,18 +296,13 @@ def hbm_branch(model, omega_start, omega_stop, harmonics=1, *, ds=None, max_poin
         ok = False
         for it in range(12):
             qc, wc = zc[:N] * Q, zc[N] * W
-            out = _k.residual(p, d, wc, H, qc, s0, R, J, ws)
-            _k.omega_derivative(p, d, wc, H, qc, Rw)
+            evaluate(qc, wc)
             F = np.append(R, t @ (zc - z_pred))
-            if np.max(np.abs(R)) / abs(model.f0) <= s["tol"] and abs(F[-1]) <= 1e-12:
+            if np.max(np.abs(R)) / scale <= s["tol"] and abs(F[-1]) <= 1e-12:
                 ok = True
                 break
-            A = np.zeros((N + 1, N + 1))
-            A[:N, :N] = J * Q
-            A[:N, N] = Rw * W
-            A[N, :] = t
             try:
-                zc = zc - np.linalg.solve(A, F)
+                zc = zc - np.linalg.solve(bordered(t), F)
             except np.linalg.LinAlgError:
                 break
         if not ok or not np.all(np.isfinite(zc)):
@@ -256,9 +313,9 @@ def hbm_branch(model, omega_start, omega_stop, harmonics=1, *, ds=None, max_poin
                 break
             continue
         qc, wc = zc[:N] * Q, zc[N] * W
-        s0 = float(out[3])
-        info[:] = (it, np.max(np.abs(R)) / abs(model.f0), out[0], out[1], 1.0 if out[2] else 0.0, out[3])
-        r = _result(model, wc, H, qc, info, True, sweep="branch")
+        s0 = out_c[:, 3].copy()
+        info = np.array([it, np.max(np.abs(R)) / scale])
+        r = _result(model, structure, sa, wc, H, qc, info, out_c.copy(), True, sweep="branch")
         t_new = tangent(qc, wc, t)
         if t_new[N] * t[N] < 0:
             turning.append(len(points))

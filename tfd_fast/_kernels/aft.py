@@ -20,6 +20,8 @@ from .joint import OPEN, P_KD, P_MU_GAMMA, P_MU_N0, SLIP_NEG, SLIP_POS, STICK
 
 SAMPLES_PER_HARMONIC = 32
 MAX_PIECES = 512
+# columns of a contact's parameter row cp (a row of StructureArrays.contact_params)
+C_KD, C_MU_N0, C_MU_GAMMA = 0, 1, 2
 
 
 @njit(cache=True)
@@ -70,22 +72,22 @@ def _second(U, H, theta):
 
 
 @njit(cache=True)
-def _limit(p, u):
-    return p[P_MU_N0] + p[P_MU_GAMMA] * p[P_KD] * u
+def _limit(cp, u):
+    return cp[C_MU_N0] + cp[C_MU_GAMMA] * cp[C_KD] * u
 
 
 @njit(cache=True)
-def _open_level(p):
+def _open_level(cp):
     """u where the friction limit crosses zero (only meaningful for mu_gamma != 0)."""
-    mg = p[P_MU_GAMMA]
-    return -p[P_MU_N0] / (mg * p[P_KD]) if mg != 0.0 else 0.0
+    mg = cp[C_MU_GAMMA]
+    return -cp[C_MU_N0] / (mg * cp[C_KD]) if mg != 0.0 else 0.0
 
 
 @njit(cache=True)
-def _leaves(p, mode, s, u, du):
+def _leaves(cp, mode, s, u, du):
     """The leave condition of ``mode`` that holds at (u, u'), as (kind, level, next state):
     kind 0 a level crossing of u, 1 a turning point; kind -1 when the joint stays."""
-    kd, mu_n0, mg = p[P_KD], p[P_MU_N0], p[P_MU_GAMMA]
+    kd, mu_n0, mg = cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA]
     if mode == STICK:
         if (1.0 - mg) * kd * u - kd * s - mu_n0 > 0.0:
             return 0, (mu_n0 + kd * s) / ((1.0 - mg) * kd), SLIP_POS
@@ -93,19 +95,20 @@ def _leaves(p, mode, s, u, du):
             return 0, (kd * s - mu_n0) / ((1.0 + mg) * kd), SLIP_NEG
         return -1, 0.0, -1
     if mode == SLIP_POS or mode == SLIP_NEG:
-        if _limit(p, u) <= 0.0:
-            return 0, _open_level(p), OPEN
+        if _limit(cp, u) <= 0.0:
+            return 0, _open_level(cp), OPEN
         if (mode == SLIP_POS and du < 0.0) or (mode == SLIP_NEG and du > 0.0):
             return 1, 0.0, STICK
         return -1, 0.0, -1
-    if _limit(p, u) > 0.0:
-        return 0, _open_level(p), SLIP_POS if du > 0.0 else SLIP_NEG
+    if _limit(cp, u) > 0.0:
+        return 0, _open_level(cp), SLIP_POS if du > 0.0 else SLIP_NEG
     return -1, 0.0, -1
 
 
 @njit(cache=True)
-def walk(p, U, H, s0, pieces):
-    """The joint law along u(theta) over two periods from the largest sample of u.
+def walk(cp, U, H, s0, pieces):
+    """The joint law of the contact ``cp`` (kd, mu_n0, mu_gamma) along u(theta) over two
+    periods from the largest sample of u.
 
     The second period's pieces go to ``pieces`` rows (theta_a, theta_b, state, s, theta_set,
     sigma_set): theta_set is the turning point where the slip s of a STICK piece was set by a
@@ -123,7 +126,7 @@ def walk(p, U, H, s0, pieces):
         if u > umax:
             umax, t0 = u, t
     s = s0
-    mode = STICK if _limit(p, umax) > 0.0 else OPEN
+    mode = STICK if _limit(cp, umax) > 0.0 else OPEN
     if mode == OPEN:
         s = umax
     t_set, sigma_set = math.nan, 0.0
@@ -134,7 +137,7 @@ def walk(p, U, H, s0, pieces):
     for i in range(1, 2 * N + 1):
         tb = t0 + two_pi * i / N
         for _ in range(16):
-            kind, level, nxt = _leaves(p, mode, s, trig(U, H, tb, 0), trig(U, H, tb, 1))
+            kind, level, nxt = _leaves(cp, mode, s, trig(U, H, tb, 0), trig(U, H, tb, 1))
             if kind < 0:
                 break
             off = level if kind == 0 else 0.0
@@ -149,7 +152,7 @@ def walk(p, U, H, s0, pieces):
             ue = trig(U, H, te, 0)
             if nxt == STICK:
                 sigma_set = 1.0 if mode == SLIP_POS else -1.0
-                s = ue - sigma_set * _limit(p, ue) / p[P_KD]
+                s = ue - sigma_set * _limit(cp, ue) / cp[C_KD]
                 t_set = te
             elif nxt == OPEN:
                 s = ue
@@ -217,15 +220,25 @@ def _pair(j, k, ta, tb, C, S):
 
 @njit(cache=True)
 def joint_force(p, U, H, s0, coef, jac, pieces, table):
-    """Fourier coefficients of fn along u (coef, the same layout as U, normalised so that
+    """contact_force for the joint of a paper model's parameter vector p (model.PARAM_NAMES)."""
+    cp = np.empty(3)
+    cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA] = p[P_KD], p[P_MU_N0], p[P_MU_GAMMA]
+    return contact_force(cp, U, H, s0, coef, jac, pieces, table)
+
+
+@njit(cache=True)
+def contact_force(cp, U, H, s0, coef, jac, pieces, table):
+    """Fourier coefficients of the joint force fn of one contact cp = (kd, mu_n0, mu_gamma)
+    along its joint displacement u = U (coef, the same layout as U, normalised so that
     fn ~ coef[0] + sum coef[2h-1] cos + coef[2h] sin) and their Jacobian jac = d coef / d U.
 
+    s0: the slip to start the walk from (it matters only for a loop that never slips).
     Returns (friction work per cycle, integral of fn ds; stick share of the period; whether the
     joint ever left STICK; the slip s at the start, to seed the next call).
     """
-    kd, mu_n0, mg = p[P_KD], p[P_MU_N0], p[P_MU_GAMMA]
+    kd, mu_n0, mg = cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA]
     n = 2 * H + 1
-    n_pieces = walk(p, U, H, s0, pieces)
+    n_pieces = walk(cp, U, H, s0, pieces)
     coef[:] = 0.0
     jac[:, :] = 0.0
     work = 0.0

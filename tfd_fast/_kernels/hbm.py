@@ -1,129 +1,417 @@
-"""Harmonic balance residual, its exact Jacobian, and Newton, in nopython code.
+"""Harmonic balance of a structure with friction contacts (DESIGN 7), in nopython code.
 
-Unknowns q: the Fourier coefficients of x (and y for the tunable model), each block
-[offset, a_1, b_1, ..., a_H, b_H] with x = offset + sum a_h cos(h theta) + b_h sin(h theta),
-theta = omega t. Residual: the harmonic balance of m x'' + c x' + k x + fn = f0 cos(theta) and
-md y'' + kd1 y - fn = 0, with fn's coefficients from aft.joint_force.
+The structure is the tuple ``sa = (M, C, K, force_re, force_im, W, cp)`` of
+``Structure.arrays()``: n DOFs, k contacts, float64, C-contiguous (M, C, K n x n; force_re,
+force_im length n; W k x n with u = W q; cp k x 3 rows (kd, mu_n0, mu_gamma)). The balance is
+
+    M q'' + C q' + K q + W^T fn(W q) = force_re cos(theta) - force_im sin(theta),  theta = omega t
+
+Unknowns Q (length n (2H+1)), DOF-major: Q[i (2H+1) + r] is coefficient r of DOF i in the
+basis (1, cos theta, sin theta, ..., cos H theta, sin H theta). A contact's joint displacement
+U_j = sum_i W[j, i] Q_i has the same layout, and its force's coefficients come from the exact
+AFT of aft.contact_force, one contact at a time. The residual R (same layout as Q) is the
+balance's coefficient of every basis function. Per contact, ``out_c[j]`` receives (friction work
+per cycle, stick share, 1.0 if it ever left STICK, slip at the start of its loop: the next s0).
+
+The reusable pieces (stable signatures; the nonlinear-modes solver calls them with its own C
+and a zero force):
+    residual(sa, omega, H, Q, s0, R, jacs, out_c, ws)   R(Q); jacs[j] = d coef_j / d U_j
+    jacobian(sa, omega, H, jacs, J)                      dense dR/dQ from jacs
+    omega_derivative(sa, omega, H, Q, out)               dR/domega at fixed Q
+    damping_action(D, omega, H, Q, out)                  the term of a damping matrix D in R
+    workspace(n, k, H)                                   ws for residual
+    factor(sa, omega, H, cws) / condensed_solve(...)     J^-1 b through the contact coordinates
+    newton(sa, omega, H, Q, s0, tol, max_iter, scale, condensed, out_c, info)
 """
 import math
 
 import numpy as np
 from numba import njit
 
-from .aft import MAX_PIECES, joint_force, trig
-from .joint import P_C, P_F0, P_K, P_KD1, P_M, P_MD
+from .aft import C_KD, MAX_PIECES, contact_force, trig
 from .shooting import solve_small
 
-
-@njit(cache=True)
-def linear_part(p, d, omega, H, A):
-    """The linear dynamic stiffness acting on q (A q = linear forces), tunable when d == 8."""
-    n = 2 * H + 1
-    m, c, k = p[P_M], p[P_C], p[P_K]
-    A[:, :] = 0.0
-    A[0, 0] = k
-    for h in range(1, H + 1):
-        kk = k - m * (h * omega) ** 2
-        ch = c * h * omega
-        A[2 * h - 1, 2 * h - 1] = kk
-        A[2 * h - 1, 2 * h] = ch
-        A[2 * h, 2 * h - 1] = -ch
-        A[2 * h, 2 * h] = kk
-    if d == 8:
-        md, kd1 = p[P_MD], p[P_KD1]
-        A[n, n] = kd1
-        for h in range(1, H + 1):
-            kk = kd1 - md * (h * omega) ** 2
-            A[n + 2 * h - 1, n + 2 * h - 1] = kk
-            A[n + 2 * h, n + 2 * h] = kk
+# the Gauss-Jordan pivot below this fraction of the largest entry: the matrix is singular
+SINGULAR_PIVOT = 1e-14
 
 
 @njit(cache=True)
-def omega_derivative(p, d, omega, H, q, out):
-    """dR/domega at fixed q (only the linear part depends on omega)."""
-    n = 2 * H + 1
-    m, c = p[P_M], p[P_C]
-    out[:] = 0.0
-    for h in range(1, H + 1):
-        a, b = q[2 * h - 1], q[2 * h]
-        out[2 * h - 1] = -2.0 * m * h * h * omega * a + c * h * b
-        out[2 * h] = -2.0 * m * h * h * omega * b - c * h * a
-    if d == 8:
-        md = p[P_MD]
-        for h in range(1, H + 1):
-            out[n + 2 * h - 1] = -2.0 * md * h * h * omega * q[n + 2 * h - 1]
-            out[n + 2 * h] = -2.0 * md * h * h * omega * q[n + 2 * h]
-
-
-@njit(cache=True)
-def residual(p, d, omega, H, q, s0, R, J, ws):
-    """R(q) and dR/dq; returns aft.joint_force's (work, stick share, slipped, s at start)."""
-    n = 2 * H + 1
-    A, U, coef, jac, pieces, table = ws
-    linear_part(p, d, omega, H, A)
-    U[:] = q[:n]
-    if d == 8:
-        U[:] -= q[n:2 * n]
-    out = joint_force(p, U, H, s0, coef, jac, pieces, table)
-    N = q.shape[0]
-    for i in range(N):
-        acc = 0.0
-        for j in range(N):
-            acc += A[i, j] * q[j]
-        R[i] = acc
-    J[:, :] = A
+def linear_forces(sa, omega, H, Q, R):
+    """R = the linear dynamic stiffness applied to Q: K at h = 0; per harmonic h the cos and sin
+    rows (K - (h omega)^2 M) a + h omega C b and -h omega C a + (K - (h omega)^2 M) b."""
+    M, C, K = sa[0], sa[1], sa[2]
+    n = M.shape[0]
+    nb = 2 * H + 1
     for i in range(n):
-        R[i] += coef[i]
-        for j in range(n):
-            J[i, j] += jac[i, j]
-            if d == 8:
-                J[i, n + j] -= jac[i, j]
-    R[1] -= p[P_F0]
-    if d == 8:
+        acc = 0.0
+        for m in range(n):
+            acc += K[i, m] * Q[m * nb]
+        R[i * nb] = acc
+        for h in range(1, H + 1):
+            rc = 0.0
+            rs = 0.0
+            for m in range(n):
+                kk = K[i, m] - M[i, m] * (h * omega) ** 2
+                ch = C[i, m] * h * omega
+                a, b = Q[m * nb + 2 * h - 1], Q[m * nb + 2 * h]
+                rc += kk * a + ch * b
+                rs += -ch * a + kk * b
+            R[i * nb + 2 * h - 1] = rc
+            R[i * nb + 2 * h] = rs
+
+
+@njit(cache=True)
+def damping_action(D, omega, H, Q, out):
+    """out = the term of a damping matrix D (n x n) in the residual: per harmonic the cos and
+    sin rows h omega D b and -h omega D a (d R / d xi = -damping_action(M, ...) for the
+    self-excitation -xi M q' of the extended periodic motion concept)."""
+    n = D.shape[0]
+    nb = 2 * H + 1
+    for i in range(n):
+        out[i * nb] = 0.0
+        for h in range(1, H + 1):
+            rc = 0.0
+            rs = 0.0
+            for m in range(n):
+                dh = D[i, m] * h * omega
+                rc += dh * Q[m * nb + 2 * h]
+                rs -= dh * Q[m * nb + 2 * h - 1]
+            out[i * nb + 2 * h - 1] = rc
+            out[i * nb + 2 * h] = rs
+
+
+@njit(cache=True)
+def residual(sa, omega, H, Q, s0, R, jacs, out_c, ws):
+    """The harmonic balance residual R(Q) (module docstring), jacs[j] = d coef_j / d U_j of
+    every contact j (k x (2H+1) x (2H+1)), out_c[j] its (work, stick share, slipped, s start).
+    s0: each contact's slip to start its loop from (length k). ws: workspace(n, k, H)."""
+    W, cp = sa[5], sa[6]
+    force_re, force_im = sa[3], sa[4]
+    n, k = W.shape[1], W.shape[0]
+    nb = 2 * H + 1
+    U, coef, pieces, table = ws
+    linear_forces(sa, omega, H, Q, R)
+    for j in range(k):
+        for r in range(nb):
+            acc = 0.0
+            for i in range(n):
+                if W[j, i] != 0.0:
+                    acc += W[j, i] * Q[i * nb + r]
+            U[r] = acc
+        work, stick, slipped, s_start = contact_force(cp[j], U, H, s0[j], coef, jacs[j],
+                                                      pieces, table)
+        out_c[j, 0], out_c[j, 1] = work, stick
+        out_c[j, 2], out_c[j, 3] = (1.0 if slipped else 0.0), s_start
         for i in range(n):
-            R[n + i] -= coef[i]
-            for j in range(n):
-                J[n + i, j] -= jac[i, j]
-                J[n + i, n + j] += jac[i, j]
-    return out
+            if W[j, i] != 0.0:
+                for r in range(nb):
+                    R[i * nb + r] += W[j, i] * coef[r]
+    for i in range(n):
+        R[i * nb + 1] -= force_re[i]
+        R[i * nb + 2] += force_im[i]   # the sin coefficient of the load is -force_im
 
 
 @njit(cache=True)
-def workspace(d, H):
-    n = 2 * H + 1
-    N = n * (2 if d == 8 else 1)
-    return (np.zeros((N, N)), np.zeros(n), np.zeros(n), np.zeros((n, n)),
-            np.zeros((MAX_PIECES, 6)), np.zeros((n, n)))
+def jacobian(sa, omega, H, jacs, J):
+    """Dense dR/dQ: the linear dynamic stiffness plus, per contact j, (w_j w_j^T) (x) jacs[j]."""
+    M, C, K, W = sa[0], sa[1], sa[2], sa[5]
+    n, k = W.shape[1], W.shape[0]
+    nb = 2 * H + 1
+    J[:, :] = 0.0
+    for i in range(n):
+        for m in range(n):
+            J[i * nb, m * nb] = K[i, m]
+            for h in range(1, H + 1):
+                kk = K[i, m] - M[i, m] * (h * omega) ** 2
+                ch = C[i, m] * h * omega
+                r, c = i * nb + 2 * h - 1, m * nb + 2 * h - 1
+                J[r, c] = kk
+                J[r, c + 1] = ch
+                J[r + 1, c] = -ch
+                J[r + 1, c + 1] = kk
+    for j in range(k):
+        for i in range(n):
+            if W[j, i] == 0.0:
+                continue
+            for m in range(n):
+                if W[j, m] == 0.0:
+                    continue
+                w = W[j, i] * W[j, m]
+                for r in range(nb):
+                    for c in range(nb):
+                        J[i * nb + r, m * nb + c] += w * jacs[j, r, c]
 
 
 @njit(cache=True)
-def newton(p, d, omega, H, q, s0, tol, max_iter, ws, info):
-    """Newton with backtracking on R(q) = 0, in place on q. info receives (iterations,
-    residual, work, stick share, slipped, s at start); returns True when converged: the
-    residual, relative to f0 and the joint force, below tol."""
-    N = q.shape[0]
-    R = np.zeros(N)
-    J = np.zeros((N, N))
-    R_try = np.zeros(N)
-    J_try = np.zeros((N, N))
-    q_try = np.zeros(N)
-    step = np.zeros(N)
-    out = residual(p, d, omega, H, q, s0, R, J, ws)
-    scale = abs(p[P_F0]) + 1e-300
+def omega_derivative(sa, omega, H, Q, out):
+    """dR/domega at fixed Q (only the linear dynamic stiffness depends on omega)."""
+    M, C = sa[0], sa[1]
+    n = M.shape[0]
+    nb = 2 * H + 1
+    for i in range(n):
+        out[i * nb] = 0.0
+        for h in range(1, H + 1):
+            rc = 0.0
+            rs = 0.0
+            for m in range(n):
+                a, b = Q[m * nb + 2 * h - 1], Q[m * nb + 2 * h]
+                rc += -2.0 * M[i, m] * h * h * omega * a + C[i, m] * h * b
+                rs += -2.0 * M[i, m] * h * h * omega * b - C[i, m] * h * a
+            out[i * nb + 2 * h - 1] = rc
+            out[i * nb + 2 * h] = rs
+
+
+@njit(cache=True)
+def workspace(n, k, H):
+    """Scratch for residual: a contact's U and coefficients, the AFT pieces and integrals."""
+    nb = 2 * H + 1
+    return np.zeros(nb), np.zeros(nb), np.zeros((MAX_PIECES, 6)), np.zeros((nb, nb))
+
+
+@njit(cache=True)
+def _invert(A, out):
+    """out = A^-1 by Gauss-Jordan elimination with partial pivoting (A is destroyed);
+    False when a pivot falls below SINGULAR_PIVOT of the largest entry."""
+    n = A.shape[0]
+    out[:, :] = 0.0
+    big = 0.0
+    for i in range(n):
+        out[i, i] = 1.0
+        for j in range(n):
+            big = max(big, abs(A[i, j]))
+    for col in range(n):
+        piv = col
+        for r in range(col + 1, n):
+            if abs(A[r, col]) > abs(A[piv, col]):
+                piv = r
+        if not abs(A[piv, col]) > SINGULAR_PIVOT * big:
+            return False
+        for c in range(n):
+            A[col, c], A[piv, c] = A[piv, c], A[col, c]
+            out[col, c], out[piv, c] = out[piv, c], out[col, c]
+        d = 1.0 / A[col, col]
+        for c in range(n):
+            A[col, c] *= d
+            out[col, c] *= d
+        for r in range(n):
+            f = A[r, col]
+            if r == col or f == 0.0:
+                continue
+            for c in range(n):
+                A[r, c] -= f * A[col, c]
+                out[r, c] -= f * out[col, c]
+    return True
+
+
+@njit(cache=True)
+def _dynamic_stiffness(sa, omega, h, shift, Z):
+    """Z = K - (h omega)^2 M + i h omega C (n x n complex), plus, where shift, the stuck joint
+    springs sum_j kd_j w_j w_j^T (used at h = 0, where K alone may be singular)."""
+    M, C, K, W, cp = sa[0], sa[1], sa[2], sa[5], sa[6]
+    n = M.shape[0]
+    for i in range(n):
+        for m in range(n):
+            Z[i, m] = complex(K[i, m] - M[i, m] * (h * omega) ** 2, C[i, m] * h * omega)
+    if shift:
+        for j in range(W.shape[0]):
+            for i in range(n):
+                for m in range(n):
+                    Z[i, m] += cp[j, C_KD] * W[j, i] * W[j, m]
+
+
+@njit(cache=True)
+def condensed_workspace(n, k, H):
+    """Scratch of factor / condensed_solve: Zinv (H+1, n, n), P = Zinv W^T (H+1, n, k) complex,
+    the real contact receptance Gr (k(2H+1) square) and the condensed matrix T."""
+    nb = 2 * H + 1
+    return (np.zeros((H + 1, n, n), np.complex128), np.zeros((H + 1, n, k), np.complex128),
+            np.zeros((k * nb, k * nb)), np.zeros((k * nb, k * nb)), np.zeros((n, n), np.complex128))
+
+
+@njit(cache=True)
+def factor(sa, omega, H, cws):
+    """The linear receptances of the condensation at omega, for condensed_solve: per harmonic
+    h, Zinv_h = (K - (h omega)^2 M + i h omega C)^-1, at h = 0 with the stuck joint springs
+    added to K (a DOF without a spring to ground makes K singular; the springs are taken back
+    out of the contact part in condensed_solve, so the solve is exact); P_h = Zinv_h W^T and
+    the contact receptance G_h = W P_h, written as the real map Gr of contact coefficients.
+    False when some Z_h is singular (an undamped resonance hit exactly)."""
+    W = sa[5]
+    k, n = W.shape[0], W.shape[1]
+    nb = 2 * H + 1
+    Zinv, P, Gr, _, Z = cws
+    Gr[:, :] = 0.0
+    for h in range(H + 1):
+        _dynamic_stiffness(sa, omega, h, h == 0, Z)
+        if not _invert(Z, Zinv[h]):
+            return False
+        for i in range(n):
+            for j in range(k):
+                acc = 0j
+                for m in range(n):
+                    acc += Zinv[h, i, m] * W[j, m]
+                P[h, i, j] = acc
+        for j in range(k):
+            for m in range(k):
+                g = 0j
+                for i in range(n):
+                    g += W[j, i] * P[h, i, m]
+                if h == 0:
+                    Gr[j * nb, m * nb] = g.real
+                else:
+                    r, c = j * nb + 2 * h - 1, m * nb + 2 * h - 1
+                    # (a, b) out of (cos, sin) in: z_out = g (fc - i fs), a = Re, b = -Im
+                    Gr[r, c], Gr[r, c + 1] = g.real, g.imag
+                    Gr[r + 1, c], Gr[r + 1, c + 1] = -g.imag, g.real
+    return True
+
+
+@njit(cache=True)
+def _apply_receptance(Zinv, H, b, y, n):
+    """y = A'^-1 b for full-coordinate vectors b, y (harmonic by harmonic, complex form)."""
+    nb = 2 * H + 1
+    for i in range(n):
+        acc = 0.0
+        for m in range(n):
+            acc += Zinv[0, i, m].real * b[m * nb]
+        y[i * nb] = acc
+    for h in range(1, H + 1):
+        for i in range(n):
+            acc = 0j
+            for m in range(n):
+                acc += Zinv[h, i, m] * complex(b[m * nb + 2 * h - 1], -b[m * nb + 2 * h])
+            y[i * nb + 2 * h - 1], y[i * nb + 2 * h] = acc.real, -acc.imag
+
+
+@njit(cache=True)
+def condensed_solve(sa, H, jacs, cws, b, x):
+    """x = J^-1 b with J = dR/dQ, through a system of size k (2H+1) in the contact coordinates:
+    J = A' + W^T D' W (A' the linear part with the h = 0 joint springs, D' = jacs less those
+    springs), so by the Woodbury identity x = y - A'^-1 W^T D' z, y = A'^-1 b,
+    (I + G D') z = W y. Needs factor(sa, omega, H, cws) at this omega. False if singular."""
+    W, cp = sa[5], sa[6]
+    k, n = W.shape[0], W.shape[1]
+    nb = 2 * H + 1
+    Zinv, P, Gr, T, _ = cws
+    _apply_receptance(Zinv, H, b, x, n)        # x = y for now
+    if k == 0:
+        return True
+    z = np.zeros(k * nb)
+    for j in range(k):
+        for r in range(nb):
+            acc = 0.0
+            for i in range(n):
+                if W[j, i] != 0.0:
+                    acc += W[j, i] * x[i * nb + r]
+            z[j * nb + r] = acc
+    for j in range(k):
+        for r in range(nb):
+            h = (r + 1) // 2
+            lo, hi = (0, 1) if h == 0 else (2 * h - 1, 2 * h + 1)
+            for m in range(k):
+                for c in range(nb):
+                    acc = 1.0 if (j == m and r == c) else 0.0
+                    for q in range(lo, hi):
+                        d = jacs[m, q, c] - (cp[m, C_KD] if q == 0 and c == 0 else 0.0)
+                        acc += Gr[j * nb + r, m * nb + q] * d
+                    T[j * nb + r, m * nb + c] = acc
+    if not solve_small(T, z):
+        return False
+    v = np.zeros((k, nb))
+    for m in range(k):
+        for q in range(nb):
+            acc = 0.0
+            for c in range(nb):
+                d = jacs[m, q, c] - (cp[m, C_KD] if q == 0 and c == 0 else 0.0)
+                acc += d * z[m * nb + c]
+            v[m, q] = acc
+    for i in range(n):
+        acc = 0.0
+        for m in range(k):
+            acc += P[0, i, m].real * v[m, 0]
+        x[i * nb] -= acc
+        for h in range(1, H + 1):
+            accc = 0j
+            for m in range(k):
+                accc += P[h, i, m] * complex(v[m, 2 * h - 1], -v[m, 2 * h])
+            x[i * nb + 2 * h - 1] -= accc.real
+            x[i * nb + 2 * h] += accc.imag
+    return True
+
+
+@njit(cache=True)
+def linear_guess(sa, omega, H, stiffness, Q):
+    """Q of the linear steady state with contact j replaced by a spring stiffness[j] (kd_j:
+    stuck, 0: open): only the first harmonic is loaded. False when that system is singular."""
+    W, force_re, force_im = sa[5], sa[3], sa[4]
+    k, n = W.shape[0], W.shape[1]
+    nb = 2 * H + 1
+    Z = np.zeros((n, n), np.complex128)
+    Zinv = np.zeros((n, n), np.complex128)
+    _dynamic_stiffness(sa, omega, 1, False, Z)
+    for j in range(k):
+        for i in range(n):
+            for m in range(n):
+                Z[i, m] += stiffness[j] * W[j, i] * W[j, m]
+    Q[:] = 0.0
+    if not _invert(Z, Zinv):
+        return False
+    for i in range(n):
+        acc = 0j
+        for m in range(n):
+            acc += Zinv[i, m] * complex(force_re[m], force_im[m])
+        Q[i * nb + 1], Q[i * nb + 2] = acc.real, -acc.imag
+    return True
+
+
+@njit(cache=True)
+def _step(sa, omega, H, jacs, R, step, J, cws, condensed):
+    """The Newton step, step = -J^-1 R, dense or through the contact coordinates."""
+    if condensed:
+        for i in range(R.shape[0]):
+            R[i] = -R[i]
+        ok = condensed_solve(sa, H, jacs, cws, R, step)
+        for i in range(R.shape[0]):
+            R[i] = -R[i]
+        return ok
+    jacobian(sa, omega, H, jacs, J)
+    step[:] = -R
+    return solve_small(J, step)
+
+
+@njit(cache=True)
+def newton(sa, omega, H, Q, s0, tol, max_iter, scale, condensed, out_c, info):
+    """Newton with backtracking on R(Q) = 0, in place on Q; each contact's loop starts from
+    s0[j]. condensed: solve each step through the contact coordinates (condensed_solve)
+    instead of the dense Jacobian. info receives (iterations, max |R| / scale); out_c the
+    contacts' (work, stick share, slipped, s start) at the final Q. Returns True when
+    converged: max |R| / scale <= tol (scale: the largest load amplitude)."""
+    W = sa[5]
+    k, n = W.shape[0], W.shape[1]
+    nb = 2 * H + 1
+    N = n * nb
+    ws = workspace(n, k, H)
+    R, R_try, Q_try, step = np.zeros(N), np.zeros(N), np.zeros(N), np.zeros(N)
+    jacs, jacs_try = np.zeros((k, nb, nb)), np.zeros((k, nb, nb))
+    out_try = np.zeros((k, 4))
+    J = np.zeros((N, N)) if not condensed else np.zeros((1, 1))
+    # the condensation's receptances, empty for the dense solve
+    cws = condensed_workspace(n if condensed else 0, k if condensed else 0, H)
+    residual(sa, omega, H, Q, s0, R, jacs, out_c, ws)
     norm = np.max(np.abs(R)) / scale
     it = 0
     converged = norm <= tol
+    if condensed and not converged and not factor(sa, omega, H, cws):
+        max_iter = 0
     while not converged and it < max_iter:
         it += 1
-        step[:] = -R
-        Jc = J.copy()
-        if not solve_small(Jc, step):
+        if not _step(sa, omega, H, jacs, R, step, J, cws, condensed):
             break
         lam = 1.0
         accepted = False
         for _ in range(30):
-            q_try[:] = q + lam * step
-            out_try = residual(p, d, omega, H, q_try, s0, R_try, J_try, ws)
+            Q_try[:] = Q + lam * step
+            residual(sa, omega, H, Q_try, s0, R_try, jacs_try, out_try, ws)
             norm_try = np.max(np.abs(R_try)) / scale
             if math.isfinite(norm_try) and norm_try < (1.0 - 1e-4 * lam) * norm:
                 accepted = True
@@ -131,19 +419,23 @@ def newton(p, d, omega, H, q, s0, tol, max_iter, ws, info):
             lam *= 0.5
         if not accepted:
             break
-        q[:] = q_try
+        Q[:] = Q_try
         R[:] = R_try
-        J[:, :] = J_try
-        out = out_try
+        jacs[:, :, :] = jacs_try
+        out_c[:, :] = out_try
         norm = norm_try
         converged = norm <= tol
     info[0] = it
     info[1] = norm
-    info[2] = out[0]
-    info[3] = out[1]
-    info[4] = 1.0 if out[2] else 0.0
-    info[5] = out[3]
     return converged
+
+
+@njit(cache=True)
+def dof_extrema(Q, n, H, lo, hi):
+    """(min, max) of every DOF's trigonometric polynomial, into lo and hi (length n)."""
+    nb = 2 * H + 1
+    for i in range(n):
+        lo[i], hi[i] = extrema(Q[i * nb:(i + 1) * nb], H)
 
 
 @njit(cache=True)
