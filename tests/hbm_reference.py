@@ -56,3 +56,52 @@ def one_term(m, c, k, f0, kd, mu_n0, mu_gamma, omega, A_guess):
             A = brentq(balance, lo, hi, xtol=1e-12 * A_guess)
             return A, offset(A)
     return math.nan, math.nan
+
+
+@njit(cache=True)
+def _sampled_contact(U, H, kd, mu_n0, mu_gamma, n, out):
+    """Fourier coefficients (tfd layout: mean, cos 1, sin 1, ...) of the joint force along the
+    trigonometric polynomial U, by the elastic-predictor-and-clip rule on n samples a period,
+    two periods from rest, the second kept (rectangle rule)."""
+    s = 0.0
+    out[:] = 0.0
+    for i in range(2 * n):
+        phi = 2.0 * math.pi * i / n
+        u = U[0]
+        for h in range(1, H + 1):
+            u += U[2 * h - 1] * math.cos(h * phi) + U[2 * h] * math.sin(h * phi)
+        limit = max(0.0, mu_n0 + mu_gamma * kd * u)
+        fn = kd * (u - s)
+        if fn > limit:
+            fn = limit
+            s = u - fn / kd
+        elif fn < -limit:
+            fn = -limit
+            s = u - fn / kd
+        if i >= n:
+            out[0] += fn / n
+            for h in range(1, H + 1):
+                out[2 * h - 1] += 2.0 * fn * math.cos(h * phi) / n
+                out[2 * h] += 2.0 * fn * math.sin(h * phi) / n
+
+
+def sampled_balance(M, C, K, force, W, params, omega, H, Q, samples=SAMPLES):
+    """The harmonic balance residual of M q'' + C q' + K q + W^T fn(W q) = Re(force e^{i wt})
+    for Q (n x (2H+1), rows [mean, a_1, b_1, ...], q = mean + sum a_h cos + b_h sin), with every
+    contact's force sampled (no code shared with tfd_fast): the linear part in complex form."""
+    n = M.shape[0]
+    Q = np.asarray(Q).reshape(n, 2 * H + 1)
+    R = np.zeros_like(Q)
+    R[:, 0] = K @ Q[:, 0]
+    for h in range(1, H + 1):
+        z = Q[:, 2 * h - 1] - 1j * Q[:, 2 * h]          # q_h = Re(z e^{i h theta})
+        f = (K - (h * omega) ** 2 * M + 1j * h * omega * C) @ z
+        R[:, 2 * h - 1], R[:, 2 * h] = f.real, -f.imag
+    R[:, 1] -= np.real(force)
+    R[:, 2] += np.imag(force)
+    U = W @ Q
+    coef = np.zeros(2 * H + 1)
+    for j, (kd, mu_n0, mu_gamma) in enumerate(params):
+        _sampled_contact(np.ascontiguousarray(U[j]), H, kd, mu_n0, mu_gamma, samples, coef)
+        R += np.outer(W[j], coef)
+    return R.reshape(-1)

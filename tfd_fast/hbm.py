@@ -57,16 +57,20 @@ def _check_harmonics(harmonics):
 # the Newton steps go through the contact coordinates (condensed_solve) when the structure has
 # more than this many DOFs per contact: below it the dense system is as small or smaller
 CONDENSE_DOFS_PER_CONTACT = 2
+# a static stiffness eigenvalue below this fraction of the largest is a neutral direction
+NEUTRAL_RTOL = 1e-9
 
 
 @functools.lru_cache(maxsize=256)
 def _packed(model):
-    """(Structure, the kernels' array tuple, load scale) of a model (the paper's models through
+    """(Structure, the kernels' array tuple, load scale, K singular) of a model (the paper's models through
     to_structure()); cached, since a sweep asks for the same model at every point."""
     structure = model if isinstance(model, Structure) else model.to_structure()
     sa = tuple(np.ascontiguousarray(a, dtype=float) for a in structure.arrays())
     scale = float(np.max(np.abs(structure.force), initial=0.0)) + 1e-300
-    return structure, sa, scale
+    eig = np.linalg.eigvalsh(sa[2])
+    free = bool(eig[0] <= NEUTRAL_RTOL * max(eig[-1], 1e-300))   # a DOF without spring
+    return structure, sa, scale, free
 
 
 def _check_structure(model):
@@ -110,6 +114,19 @@ def _solve(sa, scale, omega, H, init, s):
     return best[0], best[1], best[2], False
 
 
+def _neutral(sa, omega, H, q, out_c):
+    """Whether the static stiffness at the solution, K + sum_j (d f0_j / d u0_j) w_j w_j^T, is
+    singular: a DOF without a spring to ground feels no restoring mean force (its contacts
+    slip with mu_gamma = 0, or are open), so its offset is neutral."""
+    n, k = sa[5].shape[1], sa[5].shape[0]
+    jacs = np.zeros((k, 2 * H + 1, 2 * H + 1))
+    _k.residual(sa, omega, H, q.copy(), out_c[:, 3].copy(), np.zeros(q.size), jacs,
+                np.zeros((k, 4)), _k.workspace(n, k, H))
+    Ks = sa[2] + (sa[5].T * jacs[:, 0, 0]) @ sa[5]
+    eig = np.abs(np.linalg.eigvals(Ks))
+    return bool(eig.min() <= NEUTRAL_RTOL * eig.max())
+
+
 def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="none"):
     n, k = structure.ndof, len(structure.contacts)
     nb = 2 * H + 1
@@ -125,12 +142,17 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
     e_viscous = omega * math.pi * float(np.sum(h**2 * (np.einsum("ih,ij,jh->h", a, C, a)
                                                        + np.einsum("ih,ij,jh->h", b, C, b))))
     r = structure.response
+    free = _packed(model)[3]
     finite = bool(np.all(np.isfinite(q)))
     status = "ok" if converged and finite else ("diverged" if not finite else "not_converged")
     always_stuck = k > 0 and not bool(np.any(out_c[:, 2]))
     message = HBM_MESSAGES.get(status, "the harmonic balance became non-finite")
     if status == "ok" and always_stuck:
         message = "converged; the joint never slips, so the offset depends on history"
+    elif status == "ok" and free and _neutral(sa, omega, H, q, out_c):
+        message = ("converged; the balance has a neutral direction (a DOF without a spring to "
+                   "ground whose contacts slip with mu_gamma = 0 or are open), so its offset "
+                   "depends on history")
     if isinstance(model, Tunable):
         amp_tuner, offset_tuner = float(amps[1]), float(offsets[1])
     elif isinstance(model, OneDof):
@@ -152,7 +174,7 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
 
 
 def _point(model, omega, H, seed, s, sweep="none"):
-    structure, sa, scale = _packed(model)
+    structure, sa, scale, _ = _packed(model)
     q, info, out_c, ok = _solve(sa, scale, omega, H, seed, s)
     return _result(model, structure, sa, omega, H, q, info, out_c, ok, sweep)
 
@@ -178,7 +200,7 @@ def hbm(model, omega, harmonics=1, *, init=None, **solver) -> SteadyState:
     True, False to choose). ``periods`` reports the Newton iterations. Per DOF: amps,
     offsets; per contact: e_frictions, stick_fractions (stick_fraction is their mean).
     """
-    structure, _, _ = _check_structure(model)
+    structure = _check_structure(model)[0]
     omega = _check_omega(omega)
     H = _check_harmonics(harmonics)
     s = _settings(solver)
@@ -191,7 +213,7 @@ def hbm_sweep(model, omegas, harmonics=1, direction="up", *, init=None, **solver
     For curves with folds, hbm_branch traces through the turning points."""
     if direction not in ("up", "down"):
         raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
-    structure, _, _ = _check_structure(model)
+    structure = _check_structure(model)[0]
     H = _check_harmonics(harmonics)
     s = _settings(solver)
     k = len(structure.contacts)
@@ -246,7 +268,7 @@ def hbm_branch(model, omega_start, omega_stop, harmonics=1, *, ds=None, max_poin
     """
     H = _check_harmonics(harmonics)
     s = _settings(solver)
-    structure, sa, scale = _check_structure(model)
+    structure, sa, scale, _ = _check_structure(model)
     w0, w1 = _check_omega(omega_start), _check_omega(omega_stop)
     first = hbm(model, w0, H, **solver)
     if not first.converged:

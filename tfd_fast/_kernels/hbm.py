@@ -33,6 +33,8 @@ from .shooting import solve_small
 
 # the Gauss-Jordan pivot below this fraction of the largest entry: the matrix is singular
 SINGULAR_PIVOT = 1e-14
+# singular values below this fraction of the largest are a neutral direction of the balance
+LSTSQ_RCOND = 1e-10
 
 
 @njit(cache=True)
@@ -366,17 +368,29 @@ def linear_guess(sa, omega, H, stiffness, Q):
 
 @njit(cache=True)
 def _step(sa, omega, H, jacs, R, step, J, cws, condensed):
-    """The Newton step, step = -J^-1 R, dense or through the contact coordinates."""
+    """The Newton step, step = -J^-1 R, dense or through the contact coordinates. Where that
+    system is singular (a neutral direction: a DOF without a spring to ground whose contacts
+    slip with mu_gamma = 0, or have opened, feels no restoring mean force, so its offset is
+    free), the minimum-norm least-squares step, which leaves the neutral offset where it is.
+    False: no step."""
     if condensed:
         for i in range(R.shape[0]):
             R[i] = -R[i]
         ok = condensed_solve(sa, H, jacs, cws, R, step)
         for i in range(R.shape[0]):
             R[i] = -R[i]
-        return ok
-    jacobian(sa, omega, H, jacs, J)
-    step[:] = -R
-    return solve_small(J, step)
+        if ok:
+            return True
+        J = np.zeros((R.shape[0], R.shape[0]))
+    else:
+        jacobian(sa, omega, H, jacs, J)
+        step[:] = -R
+        if solve_small(J, step):
+            return True
+    jacobian(sa, omega, H, jacs, J)    # solve_small overwrote it
+    x, _, rank, _ = np.linalg.lstsq(J, -R, LSTSQ_RCOND)
+    step[:] = x
+    return rank > 0 and np.all(np.isfinite(x))
 
 
 @njit(cache=True)
