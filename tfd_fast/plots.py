@@ -85,7 +85,8 @@ def plot_table(table, out=None, formats=("png", "svg")):
     df = pd.read_parquet(table)
     spec = {"x": "omega", "panels": ["amp"] + (["amp_tuner"] if meta.get("model") == "tunable"
                                                and "amp_tuner" in df else []),
-            "curves": "mu_n0" if "mu_n0" in df else None, **spec}
+            "curves": "mu_n0" if "mu_n0" in df and df["mu_n0"].notna().any() else None,
+            **spec}
     check_spec(spec, df.columns)
     df = _filter(df, spec.get("where"))
     panels = spec["panels"]

@@ -48,6 +48,14 @@ HISTORY_SCHEMA = pa.schema(
     + [("joint_state", pa.int64()), ("period", pa.int64())])
 
 
+def schema_for(study):
+    """The table schema of a study: SCHEMA, plus for model structure its per-DOF and per-contact
+    columns (structure_study.Layout)."""
+    if study.source is None:
+        return SCHEMA
+    return pa.schema(list(SCHEMA) + [pa.field(n, t) for n, t in study.source.layout.fields()])
+
+
 class RunError(RuntimeError):
     """A run that cannot start or go on (one line for the user)."""
 
@@ -94,6 +102,8 @@ def fingerprint(study):
     h.update(json.dumps({"solver": study.solver, "chunk_points": study.chunk_points,
                          "hbm": study.hbm, "tfd_fast": __version__,
                          "code": code_hash()}).encode())
+    if study.source is not None:  # a structure read from a file: its content decides too
+        h.update(json.dumps(study.source.fingerprint()).encode())
     return h.hexdigest()
 
 
@@ -105,6 +115,7 @@ def metadata(study):
         "history": study.history,
         "study_text": study.text,
         "study_file": study.path, "fingerprint": fingerprint(study),
+        **({"structure": study.source.fingerprint()} if study.source is not None else {}),
         "versions": {"tfd_fast": __version__, "code": code_hash(), "numba": numba.__version__,
                      "numpy": np.__version__, "pyarrow": pa.__version__,
                      "python": sys.version.split()[0]}})}
@@ -165,29 +176,35 @@ def compute_chunk(study, chunk):
     """Rows of one chunk as a pyarrow Table (runs in a worker)."""
     if study.history:
         return compute_history_chunk(study, chunk)
-    cols = {name: [] for name in SCHEMA.names}
+    schema = schema_for(study)
+    cols = {name: [] for name in schema.names}
     omegas = study.omega
     for index in range(chunk.first_line, chunk.stop_line):
         line = study.line(index)
         model = study.model_for(line.params)
+        params = line.params if study.source is None else \
+            study.source.paper_columns(model, line.params)
         if line.method == "hbm":
             results = hbm_sweep(model, omegas, study.hbm["harmonics"], direction=line.sweep,
                                 tol=study.hbm["tol"])
         else:
             results = sweep(model, omegas, direction=line.sweep, **study.solver)
         for r in results:
+            extra = {} if study.source is None else study.source.extra_columns(model, line.params, r)
             cols["study"].append(study.name)
             cols["model"].append(study.model)
             cols["method"].append(line.method)
             cols["sweep"].append(line.sweep)
             cols["case"].append(line.case)
             for name in PARAM_COLUMNS[:-1]:
-                cols[name].append(line.params.get(name))
+                cols[name].append(params.get(name))
             cols["omega"].append(r.omega)
             for name in OUTPUT_FLOATS + ("always_stuck", "converged", "periods",
                                          "steps_per_period", "harmonics", "status", "message"):
-                cols[name].append(getattr(r, name))
-    return pa.Table.from_pydict(cols, schema=SCHEMA)
+                cols[name].append(extra.pop(name) if name in extra else getattr(r, name))
+            for name, value in extra.items():
+                cols[name].append(value)
+    return pa.Table.from_pydict(cols, schema=schema)
 
 
 def _part_name(index):

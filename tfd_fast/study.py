@@ -40,7 +40,8 @@ from .steady import DEFAULT_SOLVER
 MODELS = {"one_dof": OneDof, "tunable": Tunable}
 METHODS = ("ti", "hbm")
 TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "plot",
-            "history")
+            "history", "structure", "contacts")
+STRUCTURE = "structure"   # model: structure, the user's own structure (structure_study.py)
 SWEEPS = ("up", "down", "both")
 PARAMS = {"one_dof": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "omega"),
           "tunable": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega")}
@@ -174,6 +175,7 @@ class Study:
     history: dict | None
     plot: dict | None
     description: str | None
+    source: object = None        # model structure: a structure_study.Source
 
     @property
     def lines_per_method(self):
@@ -206,10 +208,14 @@ class Study:
             name, overrides = self.cases[rest]
             case = name
             params.update(overrides)
+        if self.source is not None:
+            return Line(index, params, case, method, sweep)
         params = {k: params[k] for k in ALL_PARAMS if k in params}
         return Line(index, _resolve(params), case, method, sweep)
 
     def model_for(self, params):
+        if self.source is not None:
+            return self.source.build(params)
         cls = MODELS[self.model]
         return cls(**{k: params[k] for k in PARAMS[self.model] if k != "omega"})
 
@@ -258,9 +264,16 @@ def parse(doc, *, text="", path="<study>") -> Study:
     if not isinstance(name, str) or not name or any(c in name for c in "/\\:") or name.startswith("."):
         raise StudyError(f, "study", f"must be a plain name for the table file, got {name!r}")
     model = doc["model"]
-    if model not in MODELS:
-        raise StudyError(f, "model", f"unknown model {model!r}, expected one_dof or tunable"
-                         + _suggest(model, list(MODELS)))
+    if model not in MODELS and model != STRUCTURE:
+        raise StudyError(f, "model", f"unknown model {model!r}, expected one_dof, tunable or "
+                         "structure" + _suggest(model, list(MODELS) + [STRUCTURE]))
+    source = None
+    if model == STRUCTURE:
+        from .structure_study import parse_source
+        source = parse_source(doc, f)
+    for key in ("structure", "contacts"):
+        if key in doc and source is None:
+            raise StudyError(f, key, "only for model: structure")
     methods = doc.get("method", "ti")
     methods = [methods] if isinstance(methods, str) else methods
     if not isinstance(methods, list) or not methods:
@@ -271,7 +284,7 @@ def parse(doc, *, text="", path="<study>") -> Study:
     if len(set(methods)) != len(methods):
         raise StudyError(f, "method", "a method is listed twice")
 
-    allowed = PARAMS[model]
+    allowed = PARAMS[model] if source is None else source.params
     params = doc["params"]
     if not isinstance(params, dict):
         raise StudyError(f, "params", "expected a mapping of parameter names to values")
@@ -305,7 +318,8 @@ def parse(doc, *, text="", path="<study>") -> Study:
                                      + _suggest(p, [a for a in allowed if a != "omega"]))
                 if p in axes:
                     raise StudyError(f, f"{key}.{p}", "set in params too: give it in one place")
-                vals = _axis(f, f"{key}.{p}", value)
+                vals = _axis(f, f"{key}.{p}", value) if source is None else \
+                    source.case_value(f, f"{key}.{p}", p, value)
                 if len(vals) != 1:
                     raise StudyError(f, f"{key}.{p}", "a case holds single values, not axes")
                 overrides[p] = vals[0]
@@ -316,13 +330,16 @@ def parse(doc, *, text="", path="<study>") -> Study:
                 raise StudyError(f, f"cases[{i}]", "every case must set the same parameters")
 
     provided = set(axes) | (set(cases[0][1]) if cases else set())
-    for key in allowed:
+    for key in (allowed if source is None else ("omega",)):
         if key not in provided:
             raise StudyError(f, f"params.{key}", "missing")
     omega = axes.pop("omega")
     for w in omega:
         if w <= 0:
             raise StudyError(f, "params.omega", f"must be > 0, got {w!r}")
+    if source is not None:
+        source.check_axes(f, axes)
+        source = source.checked(f, axes, cases)
 
     solver = dict(DEFAULT_SOLVER)
     sweep = "up"
@@ -368,6 +385,8 @@ def parse(doc, *, text="", path="<study>") -> Study:
         from .plots import PlotError, check_spec
         from .runner import HISTORY_SCHEMA, SCHEMA
         columns = (HISTORY_SCHEMA if doc.get("history") is not None else SCHEMA).names
+        if source is not None:
+            columns = columns + [name for name, _ in source.layout.fields()]
         try:
             check_spec(plot, columns)
         except PlotError as e:
@@ -384,6 +403,9 @@ def parse(doc, *, text="", path="<study>") -> Study:
             history = {**history, key: v}
         if methods != ["ti"]:
             raise StudyError(f, "method", "time histories come from time integration (ti)")
+        if source is not None:
+            raise StudyError(f, "history", "time histories of a structure are not written to "
+                             "tables yet: use tfd.time_history")
     description = doc.get("description")
     if description is not None and not isinstance(description, str):
         raise StudyError(f, "description", "expected text")
@@ -392,13 +414,15 @@ def parse(doc, *, text="", path="<study>") -> Study:
                   axes=axes, cases=tuple(cases), omega=tuple(sorted(set(omega))),
                   solver=solver, sweeps=sweeps, chunk_points=chunk_points, hbm=hbm_settings,
                   history=history, plot=plot,
-                  description=description)
+                  description=description, source=source)
     _check_physics(study, f)
     return study
 
 
 def _check_physics(study, f):
     """Build the model of every parameter combination once: non-physical values stop here."""
+    if study.source is not None:
+        return  # built by Source.checked, which knows where each value came from
     combos = itertools.product(*study.axes.values())
     keys = list(study.axes)
     for values in combos:

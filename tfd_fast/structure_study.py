@@ -1,0 +1,500 @@
+"""Studies of the user's own structure: ``model: structure`` (DESIGN sections 4 and 7).
+
+    study: blade
+    model: structure
+    method: [ti, hbm]
+    structure:                  # where M, K, C, force come from: exactly one of
+      file: blade.npz           #   a .npz / .mat file or a folder of Matrix Market files
+                                #   (relative to the study file), optional names: {M: Mr, ...}
+      # M: [[...]], K: ..., C: ..., force: [...], force_im: [...]   inline matrices, or
+      # example: bladed_disk    a generator of tfd_fast.examples, with its arguments beside it
+      dof_names: [inner, mid, tip]   # file and inline: names for columns and contacts
+      response: tip                  # the DOF whose response is amp (default the first)
+    contacts:                   # file and inline: the Jenkins contacts, each with a name and
+      - {name: tip, dof: tip, kd: 0.03, mu_n0: 0.5, mu_gamma: 0.0}   # one of dof, dofs, w
+    params:                     # grid axes (a number, a list or a range) and fixed values:
+      omega: {start: 0.8, stop: 1.2, num: 41}    # required
+      force_scale: [0.5, 1.0]                    # multiplies the force vector (default 1)
+      tip.mu_n0: [0.2, 0.5, 1.0]                 # <contact>.<kd | mu_n0 | mu_gamma>
+      all.kd: 0.05                               # every contact (a named one wins over all)
+      mistuning: [0.0, 0.02]                     # example: any numeric generator argument
+
+``cases:`` may set any of these, and (examples) non-numeric generator arguments too
+(``{name: tuned, tuner: true}``). Columns beyond DESIGN section 4: ``force_scale``; every given
+scalar generator argument; per contact ``kd_<c>, mu_n0_<c>, mu_gamma_<c>, e_friction_<c>,
+stick_fraction_<c>``; per DOF ``amp_<dof>, offset_<dof>``. The paper's columns hold what they
+mean where a structure has it: ``kd, mu_n0, mu_gamma`` where every contact shares the value,
+``f0, md, kd1`` where the generator takes them, ``amp_tuner, offset_tuner`` of a DOF named
+``tuner``; null otherwise. DOF and contact names are identifiers (letters, digits, _).
+"""
+from __future__ import annotations
+
+import hashlib
+import inspect
+import itertools
+import re
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from . import examples
+from .model import ParameterError, ParameterTypeError
+from .structure import Contact, Structure, read_matrices
+from .study import StudyError, _axis, _suggest
+
+STRUCTURE = "structure"
+CONTACT_FIELDS = ("kd", "mu_n0", "mu_gamma")
+ALL_CONTACTS = "all"          # params key all.<field>: every contact
+FORCE_SCALE = "force_scale"
+EXAMPLES = {"cantilever_blade": examples.cantilever_blade, "bladed_disk": examples.bladed_disk}
+MATRIX_KEYS = ("M", "K", "C", "force", "force_im")
+COMMON_KEYS = ("dof_names", "response")
+CONTACT_KEYS = ("name", "kd", "mu_n0", "mu_gamma", "dof", "dofs", "w")
+NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+# the paper's parameter columns a generator argument of the same name fills (runner.PARAM_COLUMNS)
+PAPER_ARGS = ("m", "c", "k", "f0", "md", "kd1")
+TUNER = "tuner"               # the DOF whose amplitude is the paper's amp_tuner column
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The columns a structure study adds: DOF and contact names (the union over the grid, in
+    order of appearance) and the scalar generator arguments with their arrow types."""
+
+    dofs: tuple
+    contacts: tuple
+    args: tuple      # (name, pyarrow type)
+
+    def fields(self):
+        out = [(FORCE_SCALE, pa.float64())] + list(self.args)
+        out += [(f"{p}_{c}", pa.float64()) for c in self.contacts for p in CONTACT_FIELDS]
+        # a DOF named tuner fills the paper's amp_tuner, offset_tuner (runner.SCHEMA)
+        out += [(f"{p}_{d}", pa.float64()) for d in self.dofs for p in ("amp", "offset")
+                if d != TUNER]
+        out += [(f"{p}_{c}", pa.float64()) for c in self.contacts
+                for p in ("e_friction", "stick_fraction")]
+        return out
+
+
+class _ParamNames(tuple):
+    """The params keys a structure study takes; ``in`` also accepts <contact>.<field> patterns
+    (whether the contact exists is checked when the structures are built)."""
+
+    def __contains__(self, key):
+        if tuple.__contains__(self, key):
+            return True
+        name, dot, field = str(key).partition(".")
+        return bool(dot) and field in CONTACT_FIELDS and bool(NAME.match(name))
+
+
+@dataclass(frozen=True)
+class Source:
+    """Where a study's structure comes from, validated, plus its column layout (``checked``)."""
+
+    path: str                    # the study file, for messages
+    kind: str                    # file | matrices | example
+    arrays: dict | None = None   # M, K, C, force (file and matrices)
+    data_file: str | None = None
+    data_hash: str | None = None
+    contacts: tuple = ()         # (name, {field: value}, where) per contact (file and matrices)
+    dof_names: tuple | None = None
+    response: object = 0
+    example: str | None = None
+    fixed_args: dict | None = None   # generator arguments written in the structure section
+    layout: Layout | None = None
+
+    # -- parsing -------------------------------------------------------------------------------
+
+    @property
+    def params(self):
+        """The params keys this source takes (see _ParamNames)."""
+        names = ["omega", FORCE_SCALE] + [f"{ALL_CONTACTS}.{p}" for p in CONTACT_FIELDS]
+        names += [f"{c[0]}.{p}" for c in self.contacts for p in CONTACT_FIELDS]
+        if self.kind == "example":
+            names += [p for p in _generator_params(self.example) if p not in self.fixed_args]
+        return _ParamNames(names)
+
+    def case_value(self, f, where, key, value):
+        """A case's value: a generator argument may be any YAML scalar or list, the rest are
+        numbers as in params."""
+        if self.kind == "example" and key in _generator_params(self.example) \
+                and (isinstance(value, (bool, str, list)) or value is None):
+            return (tuple(value) if isinstance(value, list) else value,)
+        return _axis(f, where, value)
+
+    def check_axes(self, f, axes):
+        for key, values in axes.items():
+            if any(isinstance(v, tuple) for v in values):   # a tuning rule {tune: ...}
+                raise StudyError(f, f"params.{key}", "{tune: ...} is for model tunable; a "
+                                 "structure's tuner is tuned by its generator (md omitted)")
+
+    def checked(self, f, axes, cases):
+        """Build the structure of every grid combination once (bad values stop here, with the
+        key they came from) and return this source with its column layout."""
+        keys = list(axes)
+        dofs, contacts, args = {}, {}, {}
+        for values in itertools.product(*axes.values()):
+            for i, (cname, overrides) in enumerate(cases or [(None, {})]):
+                params = {**dict(zip(keys, values)), **overrides}
+                structure = self._build(params, _origin(overrides, i))
+                dofs.update(dict.fromkeys(structure.dof_names))
+                contacts.update(dict.fromkeys(structure.contact_names))
+                for name, v in self._args(params).items():
+                    kind = _arrow_type(v)
+                    if kind is not None and name not in PAPER_ARGS:
+                        args.setdefault(name, kind)
+        layout = Layout(tuple(dofs), tuple(contacts), tuple(args.items()))
+        self._check_names(f, layout)
+        return replace(self, layout=layout)
+
+    def _check_names(self, f, layout):
+        from .runner import SCHEMA
+        base = set(SCHEMA.names)
+        for what, names in (("DOF", layout.dofs), ("contact", layout.contacts)):
+            for name in names:
+                if not NAME.match(name):
+                    raise StudyError(f, "structure.dof_names" if what == "DOF" else "contacts",
+                                     f"{what} name {name!r} is not an identifier (letters, "
+                                     "digits and _): it names columns")
+        if ALL_CONTACTS in layout.contacts:
+            raise StudyError(f, "contacts", f"{ALL_CONTACTS!r} is reserved (params "
+                             f"{ALL_CONTACTS}.<field> sets every contact)")
+        seen = set()
+        for name, _ in layout.fields():
+            if name in seen or name in base:
+                raise StudyError(f, "structure", f"column {name!r} would be written twice: "
+                                 "rename the DOF, contact or argument behind it")
+            seen.add(name)
+
+    # -- building ------------------------------------------------------------------------------
+
+    def build(self, params) -> Structure:
+        """The Structure of one grid line's params (validated already by ``checked``)."""
+        return self._build(params, lambda key: f"params.{key}")
+
+    def _args(self, params):
+        if self.kind != "example":
+            return {}
+        gen = _generator_params(self.example)
+        args = dict(self.fixed_args)
+        args.update({k: _int_if_whole(self.example, k, v) for k, v in params.items() if k in gen})
+        return args
+
+    def _build(self, params, origin):
+        f = self.path
+        if self.kind == "example":
+            args = self._args(params)
+            try:
+                structure = EXAMPLES[self.example](**args)
+            except (ParameterError, ParameterTypeError) as e:
+                key = origin(e.name) if e.name in params else (
+                    f"structure.{e.name}" if e.name in self.fixed_args else "structure.example")
+                raise StudyError(f, key, str(e)) from None
+        else:
+            structure = self._from_arrays(params, origin)
+        structure = self._set_contacts(structure, params, origin)
+        scale = params.get(FORCE_SCALE, 1.0)
+        return structure if scale == 1.0 else structure.with_force(scale)
+
+    def _from_arrays(self, params, origin):
+        f, a = self.path, self.arrays
+        n = a["M"].shape[0] if np.ndim(a["M"]) == 2 else 1
+        contacts = []
+        for i, (name, spec, _) in enumerate(self.contacts):
+            values = {p: spec.get(p) for p in ("dof", "dofs", "w", "kd", "mu_n0", "mu_gamma")}
+            given = {}
+            for p in CONTACT_FIELDS:
+                for key in (f"{name}.{p}", f"{ALL_CONTACTS}.{p}"):
+                    if key in params:
+                        values[p], given[p] = params[key], origin(key)
+                        break
+            for p in ("kd", "mu_n0"):
+                if values[p] is None:
+                    raise StudyError(f, f"contacts[{i}].{p}", "missing (give it here or as "
+                                     f"params {name}.{p})")
+            try:
+                c = Contact(values["kd"], values["mu_n0"], values["mu_gamma"] or 0.0,
+                            w=values["w"], dof=values["dof"], dofs=values["dofs"], name=name)
+                c.weights(n)
+            except (ParameterError, ParameterTypeError) as e:
+                raise StudyError(f, given.get(e.name, f"contacts[{i}].{e.name}"), str(e)) from None
+            contacts.append(c)
+        try:
+            return Structure(a["M"], a["K"], a.get("C"), a.get("force"), contacts=contacts,
+                             dof_names=self.dof_names, response=self.response)
+        except (ParameterError, ParameterTypeError) as e:
+            if e.name in COMMON_KEYS:
+                raise StudyError(f, f"structure.{e.name}", str(e)) from None
+            if self.kind == "file":
+                raise StudyError(f, "structure.file", f"{self.data_file}: {e}") from None
+            raise StudyError(f, f"structure.{e.name}", str(e)) from None
+
+    def _set_contacts(self, structure, params, origin):
+        """Apply params <contact>.<field> and all.<field> to a generated structure (file and
+        inline contacts took theirs when built)."""
+        if self.kind != "example":
+            return structure
+        names = structure.contact_names
+        for key in params:
+            cname, dot, field = key.partition(".")
+            if dot and cname != ALL_CONTACTS and cname not in names:
+                raise StudyError(self.path, origin(key), f"no contact named {cname!r}; the "
+                                 "contacts are " + ", ".join(names) + _suggest(cname, names))
+        for j, cname in enumerate(names):
+            changes, where = {}, {}
+            for p in CONTACT_FIELDS:
+                for key in (f"{cname}.{p}", f"{ALL_CONTACTS}.{p}"):
+                    if key in params:
+                        changes[p], where[p] = params[key], origin(key)
+                        break
+            if changes:
+                try:
+                    structure = structure.with_contact(j, **changes)
+                except (ParameterError, ParameterTypeError) as e:
+                    raise StudyError(self.path, where.get(e.name, "contacts"), str(e)) from None
+        return structure
+
+    # -- rows ----------------------------------------------------------------------------------
+
+    def paper_columns(self, structure, params):
+        """Values of the paper's parameter columns (m ... kd1, runner.PARAM_COLUMNS) for a line:
+        see the module docstring for what each holds for a structure."""
+        out = {}
+        args = self._args(params)
+        for name in PAPER_ARGS:
+            v = args.get(name)
+            out[name] = float(v) if _arrow_type(v) == pa.float64() else None
+        table = np.array([[getattr(c, p) for p in CONTACT_FIELDS] for c in structure.contacts])
+        for j, p in enumerate(CONTACT_FIELDS):
+            shared = len(table) and np.all(table[:, j] == table[0, j])
+            out[p] = float(table[0, j]) if shared else None
+        return out
+
+    def extra_columns(self, structure, params, result):
+        """The layout's columns for one result row (None where this structure lacks a DOF or
+        contact of the layout, or the solver gave no per-DOF values)."""
+        row = {FORCE_SCALE: float(params.get(FORCE_SCALE, 1.0))}
+        args = self._args(params)
+        for name, kind in self.layout.args:
+            v = args.get(name)
+            row[name] = None if v is None else (float(v) if kind == pa.float64() else v)
+        contacts = {c.name: c for c in structure.contacts}
+        per_contact = {c: j for j, c in enumerate(structure.contact_names)}
+        per_dof = {d: i for i, d in enumerate(structure.dof_names)}
+        for c in self.layout.contacts:
+            j = per_contact.get(c)
+            for p in CONTACT_FIELDS:
+                row[f"{p}_{c}"] = getattr(contacts[c], p) if c in contacts else None
+            row[f"e_friction_{c}"] = _item(result.e_frictions, j)
+            row[f"stick_fraction_{c}"] = _item(result.stick_fractions, j)
+        for d in self.layout.dofs:
+            i = per_dof.get(d)
+            row[f"amp_{d}"] = _item(result.amps, i)        # amp_tuner for the DOF tuner
+            row[f"offset_{d}"] = _item(result.offsets, i)
+        # the paper's amp_tuner, offset_tuner: the DOF named tuner, null where there is none
+        row.setdefault("amp_tuner", None)
+        row.setdefault("offset_tuner", None)
+        return row
+
+    def fingerprint(self):
+        """What besides the study text decides the results: the data file's content."""
+        return {"data_file": self.data_file, "sha256": self.data_hash}
+
+
+def _item(values, i):
+    return None if values is None or i is None else float(values[i])
+
+
+def _origin(overrides, i):
+    return lambda key: f"cases[{i}].{key}" if key in overrides else f"params.{key}"
+
+
+def _arrow_type(v):
+    if isinstance(v, bool):
+        return pa.bool_()
+    if isinstance(v, (int, float, np.integer, np.floating)):
+        return pa.float64()
+    if isinstance(v, str):
+        return pa.string()
+    return None   # lists, None: in the study text only
+
+
+def _generator_params(example):
+    return tuple(inspect.signature(EXAMPLES[example]).parameters)
+
+
+def _int_if_whole(example, key, value):
+    """Grid values are floats; a generator argument that takes an integer (its default is one,
+    or it has none, as n_sectors) gets a whole value as int."""
+    default = inspect.signature(EXAMPLES[example]).parameters[key].default
+    wants_int = default is inspect.Parameter.empty or (isinstance(default, int)
+                                                       and not isinstance(default, bool))
+    if wants_int and isinstance(value, float) and value.is_integer():
+        return int(value)
+    return value
+
+
+# -- the structure and contacts sections --------------------------------------------------------
+
+def parse_source(doc, f) -> Source:
+    """Validate the ``structure:`` and ``contacts:`` sections (file read here, once)."""
+    spec = doc.get(STRUCTURE)
+    if not isinstance(spec, dict):
+        raise StudyError(f, STRUCTURE, "model structure needs a structure section: file, inline "
+                         "matrices (M, K, ...) or example")
+    kinds = [k for k in ("file", "M", "example") if k in spec]
+    if len(kinds) != 1:
+        raise StudyError(f, STRUCTURE, "give exactly one of file, inline matrices (M, K) or "
+                         "example" + ("" if kinds else " (K without M?)" if "K" in spec else ""))
+    if kinds == ["example"]:
+        return _example_source(doc, spec, f)
+    allowed = (("file", "names") if kinds == ["file"] else MATRIX_KEYS) + COMMON_KEYS
+    for key in spec:
+        if key not in allowed:
+            raise StudyError(f, f"{STRUCTURE}.{key}", "unknown key" + _suggest(key, allowed))
+    if kinds == ["file"]:
+        arrays, data_file, data_hash = _read_file(spec, f)
+        kind = "file"
+    else:
+        arrays, data_file, data_hash, kind = _inline(spec, f), None, None, "matrices"
+    dof_names = spec.get("dof_names")
+    if dof_names is not None:
+        if not isinstance(dof_names, list) or not all(isinstance(s, str) for s in dof_names):
+            raise StudyError(f, f"{STRUCTURE}.dof_names", "expected a list of names")
+        dof_names = tuple(dof_names)
+    response = spec.get("response", 0)
+    if isinstance(response, bool) or not isinstance(response, (int, str)):
+        raise StudyError(f, f"{STRUCTURE}.response", f"expected a DOF name or index, got "
+                         f"{response!r}")
+    n = np.shape(arrays["M"])[0] if np.ndim(arrays["M"]) == 2 else 1
+    names = dof_names if dof_names is not None else tuple(f"q{i}" for i in range(n))
+    contacts = _contacts(doc.get("contacts"), names, f)
+    return Source(str(f), kind, arrays=arrays, data_file=data_file, data_hash=data_hash,
+                  contacts=contacts, dof_names=dof_names, response=response)
+
+
+def _example_source(doc, spec, f):
+    name = spec["example"]
+    if name not in EXAMPLES:
+        raise StudyError(f, f"{STRUCTURE}.example", f"unknown example {name!r}, expected one of "
+                         + ", ".join(EXAMPLES) + _suggest(name, list(EXAMPLES)))
+    gen = _generator_params(name)
+    fixed = {}
+    for key, value in spec.items():
+        if key == "example":
+            continue
+        if key not in gen:
+            raise StudyError(f, f"{STRUCTURE}.{key}", f"{name} takes no argument {key!r}"
+                             + _suggest(key, gen))
+        fixed[key] = tuple(value) if isinstance(value, list) else value
+    if doc.get("contacts") is not None:
+        raise StudyError(f, "contacts", f"{name} places its own contacts; set their parameters "
+                         "in params (<contact>.kd, .mu_n0, .mu_gamma, or all.<field>)")
+    return Source(str(f), "example", example=name, fixed_args=fixed)
+
+
+def _read_file(spec, f):
+    where = f"{STRUCTURE}.file"
+    if not isinstance(spec["file"], str):
+        raise StudyError(f, where, f"expected a file name, got {spec['file']!r}")
+    path = Path(spec["file"])
+    path = path if path.is_absolute() else Path(f).parent / path
+    names = spec.get("names")
+    if names is not None and (not isinstance(names, dict) or set(names) - {"M", "K", "C", "force"}
+                              or not all(isinstance(v, str) for v in names.values())):
+        raise StudyError(f, f"{STRUCTURE}.names", "expected a mapping of M, K, C, force to the "
+                         "names of the arrays in the file")
+    try:
+        arrays = read_matrices(path, names)
+    except FileNotFoundError:
+        raise StudyError(f, where, f"{path}: no such file or folder") from None
+    except ParameterError as e:
+        key = f"{STRUCTURE}.names.{e.name}" if names and e.name in names else where
+        raise StudyError(f, key, str(e)) from None
+    except (OSError, ValueError) as e:
+        raise StudyError(f, where, f"{path}: cannot read it ({e})") from None
+    h = hashlib.sha256()
+    for p in sorted(path.glob("*.mtx")) if path.is_dir() else [path]:
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    return arrays, str(path), h.hexdigest()
+
+
+def _inline(spec, f):
+    if "K" not in spec:
+        raise StudyError(f, f"{STRUCTURE}.K", "missing (inline matrices need M and K)")
+    arrays = {}
+    for key in ("M", "K", "C", "force", "force_im"):
+        if key in spec:
+            try:
+                arrays[key] = np.array(spec[key], dtype=float)
+            except (TypeError, ValueError):
+                raise StudyError(f, f"{STRUCTURE}.{key}", "expected numbers (a matrix, or a "
+                                 "vector for force)") from None
+    if "force_im" in arrays:
+        if "force" not in arrays or arrays["force"].shape != arrays["force_im"].shape:
+            raise StudyError(f, f"{STRUCTURE}.force_im", "needs force, of the same length")
+        arrays["force"] = arrays["force"] + 1j * arrays.pop("force_im")
+    return arrays
+
+
+def _contacts(raw, dof_names, f):
+    """(name, spec, where) per contact; DOF names in dof/dofs resolved to indices."""
+    if raw is None:
+        return ()
+    if not isinstance(raw, list):
+        raise StudyError(f, "contacts", "expected a list of contacts")
+    out, seen = [], set()
+    for i, c in enumerate(raw):
+        where = f"contacts[{i}]"
+        if not isinstance(c, dict) or "name" not in c:
+            raise StudyError(f, where, "each contact is a mapping with a 'name'")
+        for key in c:
+            if key not in CONTACT_KEYS:
+                raise StudyError(f, f"{where}.{key}", "unknown contact key"
+                                 + _suggest(key, CONTACT_KEYS))
+        name = c["name"]
+        if not isinstance(name, str) or not NAME.match(name) or name == ALL_CONTACTS:
+            raise StudyError(f, f"{where}.name", f"a contact name is an identifier (letters, "
+                             f"digits, _) other than {ALL_CONTACTS!r}, got {name!r}")
+        if name in seen:
+            raise StudyError(f, f"{where}.name", f"contact name {name!r} is used twice")
+        seen.add(name)
+        spec = {k: v for k, v in c.items() if k != "name"}
+        if "dof" in spec:
+            spec["dof"] = _dof_index(spec["dof"], dof_names, f, f"{where}.dof")
+        if "dofs" in spec:
+            d = spec["dofs"]
+            if not isinstance(d, list) or len(d) != 2:
+                raise StudyError(f, f"{where}.dofs", "expected two DOFs, [i, j] (u = q_i - q_j)")
+            spec["dofs"] = tuple(_dof_index(x, dof_names, f, f"{where}.dofs") for x in d)
+        if "w" in spec:
+            try:
+                spec["w"] = np.array(spec["w"], dtype=float)
+            except (TypeError, ValueError):
+                raise StudyError(f, f"{where}.w", "expected a list of numbers") from None
+        for p in CONTACT_FIELDS:
+            if p in spec:
+                spec[p] = _axis(f, f"{where}.{p}", spec[p])[0] if not isinstance(
+                    spec[p], (list, dict)) else _no_axis(f, f"{where}.{p}", name, p)
+        out.append((name, spec, where))
+    return tuple(out)
+
+
+def _no_axis(f, where, name, p):
+    raise StudyError(f, where, f"a contact holds single values; make it an axis as params "
+                     f"{name}.{p}")
+
+
+def _dof_index(ref, dof_names, f, where):
+    if isinstance(ref, str):
+        if ref not in dof_names:
+            raise StudyError(f, where, f"no DOF named {ref!r}; the DOFs are "
+                             + ", ".join(dof_names) + _suggest(ref, dof_names))
+        return dof_names.index(ref)
+    if isinstance(ref, bool) or not isinstance(ref, int) or not 0 <= ref < len(dof_names):
+        raise StudyError(f, where, f"expected a DOF name or an index in 0..{len(dof_names) - 1}, "
+                         f"got {ref!r}")
+    return ref
