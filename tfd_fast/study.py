@@ -326,7 +326,8 @@ def parse(doc, *, text="", path="<study>") -> Study:
             cases.append((cname, overrides))
         case_keys = set(cases[0][1])
         for i, (cname, overrides) in enumerate(cases):
-            if set(overrides) != case_keys:
+            # a structure's generator has defaults: its cases may set different arguments
+            if set(overrides) != case_keys and source is None:
                 raise StudyError(f, f"cases[{i}]", "every case must set the same parameters")
 
     provided = set(axes) | (set(cases[0][1]) if cases else set())

@@ -1,0 +1,299 @@
+"""Studies of the user's own structure (model: structure): the grid, the built Structures, the
+columns, and every kind of bad input refused with one line naming file, key and reason, exit 2."""
+import textwrap
+
+import numpy as np
+import pytest
+import scipy.io
+import scipy.sparse
+
+from tfd_fast import cli, runner, study as st
+from tfd_fast.examples import bladed_disk, cantilever_blade
+from tfd_fast.steady import SteadyState
+
+INLINE = """\
+study: inline
+model: structure
+structure:
+  M: [[1.0, 0.0], [0.0, 0.111]]
+  K: [[0.9, 0.0], [0.0, 0.01]]
+  C: [[0.1, 0.0], [0.0, 0.0]]
+  force: [1.0, 0.0]
+  dof_names: [blade, tuner]
+contacts:
+  - {name: joint, dofs: [blade, tuner], kd: 0.09, mu_gamma: 0.01}
+params:
+  joint.mu_n0: [1.0, 2.0]
+  force_scale: [1.0, 2.0]
+  omega: {start: 0.8, stop: 1.0, num: 3}
+"""
+
+BLADE = """\
+study: blade
+model: structure
+method: [ti, hbm]
+structure: {example: cantilever_blade, damping_ratio: 0.05}
+params:
+  tip.mu_n0: [0.2, 0.5]
+  omega: {start: 0.9, stop: 1.1, num: 3}
+cases:
+  - {name: tip damper, tuner: false}
+  - {name: tunable, tuner: true, kd1: 0.003}
+"""
+
+DISK = """\
+study: disk
+model: structure
+structure: {example: bladed_disk, n_sectors: 4, engine_order: 1, seed: 3}
+params:
+  mistuning: [0.0, 0.05]
+  all.mu_n0: 0.5
+  upd0.kd: 0.2
+  omega: {start: 0.9, stop: 1.0, num: 2}
+"""
+
+TUNABLE = """\
+study: t
+model: one_dof
+params: {m: 1.0, c: 0.1, k: 0.9, f0: 1.0, kd: 0.1, mu_n0: 1.0, mu_gamma: 0.0, omega: 1.0}
+"""
+
+FILE = """\
+study: from_file
+model: structure
+structure: {file: blade.npz, dof_names: [inner, mid, tip], response: tip}
+contacts:
+  - {name: tip, dof: tip, kd: 0.03, mu_n0: 0.5}
+params:
+  omega: 1.0
+"""
+
+
+def write(tmp_path, text, name="s.yaml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def blade_file(tmp_path, name="blade.npz", **changes):
+    s = cantilever_blade(dampers=())
+    arrays = {"M": s.M, "K": s.K, "C": s.C, "force": s.force} | changes
+    path = tmp_path / name
+    if name.endswith(".npz"):
+        np.savez(path, **arrays)
+    elif name.endswith(".mat"):
+        scipy.io.savemat(path, arrays)
+    else:
+        path.mkdir()
+        for key, a in arrays.items():
+            a = np.asarray(a)
+            scipy.io.mmwrite(path / f"{key}.mtx", scipy.sparse.coo_matrix(a) if a.ndim == 2
+                             else a.reshape(-1, 1))
+    return s
+
+
+def test_inline_matrices_are_the_paper_tunable_model(tmp_path):
+    s = st.load(write(tmp_path, INLINE))
+    assert s.n_lines == 4 and s.n_points == 12
+    assert s.source.layout.dofs == ("blade", "tuner") and s.source.layout.contacts == ("joint",)
+    seen = set()
+    for i in range(s.n_lines):
+        line = s.line(i)
+        m = s.model_for(line.params)
+        a = m.arrays()
+        np.testing.assert_array_equal(a.W, [[1.0, -1.0]])
+        assert a.contact_params[0].tolist() == [0.09, line.params["joint.mu_n0"], 0.01]
+        assert a.force_re.tolist() == [line.params["force_scale"], 0.0]
+        seen.add((line.params["joint.mu_n0"], line.params["force_scale"]))
+    assert seen == {(1.0, 1.0), (1.0, 2.0), (2.0, 1.0), (2.0, 2.0)}
+
+
+def test_example_with_cases_and_contact_axes(tmp_path):
+    s = st.load(write(tmp_path, BLADE))
+    assert s.n_lines == 2 * 2 * 2 and s.methods == ("ti", "hbm")
+    assert s.source.layout.dofs == ("inner", "mid", "tip", "tuner")
+    structures = {s.line(i).case: s.model_for(s.line(i).params) for i in range(4)}
+    assert structures["tip damper"].ndof == 3 and structures["tunable"].ndof == 4
+    t = structures["tunable"].arrays()
+    assert t.K[3, 3] == 0.003 and t.M[3, 3] == pytest.approx((0.003 + 0.03) / 1.0)
+    assert {s.line(i).params["tip.mu_n0"] for i in range(4)} == {0.2, 0.5}
+
+
+def test_disk_mistuning_axis_and_all_contacts(tmp_path):
+    s = st.load(write(tmp_path, DISK))
+    assert s.n_lines == 2
+    by_spread = {s.line(i).params["mistuning"]: s.model_for(s.line(i).params) for i in range(2)}
+    np.testing.assert_array_equal(by_spread[0.05].K, bladed_disk(4, mistuning=0.05, seed=3).K)
+    np.testing.assert_array_equal(by_spread[0.0].K, bladed_disk(4).K)
+    p = by_spread[0.0].arrays().contact_params
+    assert p[:, 1].tolist() == [0.5] * 4 and p[:, 0].tolist() == [0.2, 0.1, 0.1, 0.1]
+
+
+@pytest.mark.parametrize("name", ["blade.npz", "blade.mat", "blade_mtx"])
+def test_structure_from_a_file(tmp_path, name):
+    ref = blade_file(tmp_path, name)
+    s = st.load(write(tmp_path, FILE.replace("blade.npz", name)))
+    m = s.model_for(s.line(0).params)
+    np.testing.assert_allclose(m.K, ref.K, rtol=1e-15)
+    np.testing.assert_array_equal(m.arrays().W, [[0, 0, 1]])
+    assert m.response == 2 and m.dof_names == ("inner", "mid", "tip")
+
+
+def test_a_changed_data_file_changes_the_fingerprint(tmp_path):
+    blade_file(tmp_path)
+    path = write(tmp_path, FILE)
+    before = runner.fingerprint(st.load(path))
+    s = cantilever_blade(dampers=())
+    np.savez(tmp_path / "blade.npz", M=s.M, K=2 * s.K)
+    assert runner.fingerprint(st.load(path)) != before
+
+
+def fake_sweep(model, omegas, direction="up", **kw):
+    """Stands in for the solver: per-DOF and per-contact values that say where they came from."""
+    n, k = model.ndof, len(model.contacts)
+    out = []
+    for w in omegas:
+        amps = w + np.arange(n)
+        out.append(SteadyState(
+            omega=w, amp=amps[model.response], offset=0.0, amp_h1=0.0, phase=0.0,
+            amp_tuner=-1.0, offset_tuner=-1.0, e_input=0.0, e_viscous=0.0, e_friction=0.0,
+            stick_fraction=0.0, always_stuck=False, periods=1, converged=True, status="ok",
+            message="", residual=0.0, floquet=0.0, steps_per_period=8, joint_state="stick",
+            state=np.zeros(1), amps=amps, offsets=-amps, e_frictions=10 + np.arange(k),
+            stick_fractions=np.full(k, 0.25)))
+    return out
+
+
+def test_columns_per_dof_and_contact(tmp_path, monkeypatch):
+    monkeypatch.setattr(runner, "sweep", fake_sweep)
+    monkeypatch.setattr(runner, "hbm_sweep", lambda m, w, h, direction, tol: fake_sweep(m, w))
+    s = st.load(write(tmp_path, BLADE))
+    df = runner.compute_chunk(s, runner.chunks(s)[0]).to_pandas()
+    assert len(df) == s.n_points
+    for col in ("force_scale", "damping_ratio", "tuner", "kd_tip", "mu_n0_tip", "mu_gamma_tip",
+                "amp_inner", "amp_mid", "amp_tip", "offset_tip", "e_friction_tip",
+                "stick_fraction_tip"):
+        assert col in df, col
+    assert "amp_tuner" in df and df.columns.tolist().count("amp_tuner") == 1
+    np.testing.assert_array_equal(df.amp_inner, df.omega)
+    np.testing.assert_array_equal(df.amp_tip, df.omega + 2)
+    np.testing.assert_array_equal(df.amp, df.amp_tip)
+    np.testing.assert_array_equal(df.offset_mid, -(df.omega + 1))
+    assert (df.e_friction_tip == 10).all() and (df.stick_fraction_tip == 0.25).all()
+    tip, tuned = df[df.case == "tip damper"], df[df.case == "tunable"]
+    assert tip.amp_tuner.isna().all() and tip.kd1.isna().all() and tip.md.isna().all()
+    np.testing.assert_array_equal(tuned.amp_tuner, tuned.omega + 3)
+    assert (tuned.kd1 == 0.003).all() and (tuned.damping_ratio == 0.05).all()
+    assert set(df.tuner) == {False, True} and set(df.method) == {"ti", "hbm"}
+    np.testing.assert_array_equal(df.mu_n0, df.mu_n0_tip)     # one contact: shared
+    assert df.m.isna().all() and (df.kd == 0.03).all()
+    assert df.dtypes["mu_n0_tip"] == "float64" and df.dtypes["amp_tip"] == "float64"
+
+
+def test_paper_columns_are_null_where_contacts_differ(tmp_path, monkeypatch):
+    monkeypatch.setattr(runner, "sweep", fake_sweep)
+    s = st.load(write(tmp_path, DISK))
+    df = runner.compute_chunk(s, runner.chunks(s)[0]).to_pandas()
+    assert df.kd.isna().all() and (df.mu_n0 == 0.5).all()
+    assert (df.kd_upd0 == 0.2).all() and (df.kd_upd3 == 0.1).all()
+    assert set(df.mistuning) == {0.0, 0.05} and (df.n_sectors == 4).all()
+    assert (df.e_friction_upd3 == 13).all() and (df.amp_blade3 == df.omega + 7).all()
+
+
+def no_reason(text, old, new):
+    assert old in text, old
+    return text.replace(old, new)
+
+
+BAD = [
+    ("wrong_shape", no_reason(INLINE, "K: [[0.9, 0.0], [0.0, 0.01]]",
+                              "K: [[0.9, 0, 0], [0, 0.01, 0], [0, 0, 1]]"),
+     "structure.K", "must be 2 x 2 like M"),
+    ("not_symmetric", no_reason(INLINE, "M: [[1.0, 0.0], [0.0, 0.111]]",
+                                "M: [[1.0, 0.1], [0.0, 0.111]]"), "structure.M", "not symmetric"),
+    ("M_not_definite", no_reason(INLINE, "M: [[1.0, 0.0], [0.0, 0.111]]",
+                                 "M: [[1.0, 0.0], [0.0, 0.0]]"),
+     "structure.M", "M is not positive definite"),
+    ("K_indefinite", no_reason(INLINE, "[0.0, 0.01]]\n", "[0.0, -0.01]]\n"),
+     "structure.K", "K is not positive semi-definite"),
+    ("C_not_symmetric", no_reason(INLINE, "C: [[0.1, 0.0], [0.0, 0.0]]",
+                                  "C: [[0.1, 0.05], [0.0, 0.0]]"), "structure.C", "not symmetric"),
+    ("force_length", no_reason(INLINE, "force: [1.0, 0.0]", "force: [1.0, 0.0, 2.0]"),
+     "structure.force", "length 2"),
+    ("matrix_text", no_reason(INLINE, "M: [[1.0, 0.0], [0.0, 0.111]]", "M: heavy"),
+     "structure.M", "expected numbers"),
+    ("w_length", no_reason(INLINE, "dofs: [blade, tuner]", "w: [1.0, -1.0, 0.0]"),
+     "contacts[0].w", "length 2"),
+    ("w_all_zero", no_reason(INLINE, "dofs: [blade, tuner]", "w: [0.0, 0.0]"),
+     "contacts[0].w", "not all zero"),
+    ("unknown_dof", no_reason(INLINE, "dofs: [blade, tuner]", "dofs: [blade, tunr]"),
+     "contacts[0].dofs", "did you mean 'tuner'"),
+    ("contact_kd_missing", no_reason(INLINE, "kd: 0.09, ", ""), "contacts[0].kd", "missing"),
+    ("contact_unknown_key", no_reason(INLINE, "kd: 0.09", "kd: 0.09, friction: 0.3"),
+     "contacts[0].friction", "unknown contact key"),
+    ("contact_axis_value", no_reason(INLINE, "  force_scale:", "  joint.kd: [0.1, -0.1]\n  force_scale:"),
+     "params.joint.kd", "kd must be > 0"),
+    ("no_such_contact", no_reason(DISK, "upd0.kd: 0.2", "upd9.kd: 0.2"),
+     "params.upd9.kd", "no contact named 'upd9'"),
+    ("unknown_param", no_reason(INLINE, "force_scale:", "forcescale:"),
+     "params.forcescale", "did you mean 'force_scale'"),
+    ("contacts_for_example", DISK + "contacts: [{name: x, dof: 0, kd: 1, mu_n0: 1}]\n",
+     "contacts", "places its own contacts"),
+    ("unknown_example", no_reason(DISK, "example: bladed_disk", "example: bladed_disc"),
+     "structure.example", "did you mean 'bladed_disk'"),
+    ("unknown_argument", no_reason(DISK, "n_sectors: 4", "n_sector: 4"),
+     "structure.n_sector", "did you mean 'n_sectors'"),
+    ("bad_argument", no_reason(DISK, "n_sectors: 4", "n_sectors: 2"),
+     "structure.n_sectors", "n_sectors must be an integer >= 3"),
+    ("bad_argument_axis", no_reason(DISK, "[0.0, 0.05]", "[0.0, 1.5]"),
+     "params.mistuning", "blade stiffness <= 0"),
+    ("bad_argument_case", BLADE.replace("kd1: 0.003", "kd1: -1.0"), "cases[1].kd1", "kd1 must be >= 0"),
+    ("tune_rule", no_reason(BLADE, "tip.mu_n0: [0.2, 0.5]", "md: {tune: omega_b}"),
+     "params.md", "model tunable"),
+    ("no_structure", no_reason(DISK, "structure: {example: bladed_disk, n_sectors: 4, "
+                               "engine_order: 1, seed: 3}\n", ""), "structure", "needs a structure"),
+    ("two_sources", no_reason(FILE, "{file: blade.npz,", "{file: blade.npz, example: bladed_disk,"),
+     "structure", "exactly one of"),
+    ("structure_for_tunable", TUNABLE + "contacts: []\n", "contacts", "only for model: structure"),
+    ("missing_file", no_reason(FILE, "blade.npz", "nothere.npz"), "structure.file", "no such file"),
+    ("history", BLADE + "history: {periods: 10}\n", "history", "not written to tables"),
+]
+
+
+@pytest.mark.parametrize("name,text,key,reason", BAD, ids=[b[0] for b in BAD])
+def test_bad_structure_study_is_refused(tmp_path, capsys, name, text, key, reason):
+    path = write(tmp_path, text, f"{name}.yaml")
+    if name == "history":
+        path.write_text(path.read_text().replace("method: [ti, hbm]", "method: ti"))
+    refused(tmp_path, capsys, path, key, reason)
+
+
+def refused(tmp_path, capsys, path, key, reason):
+    with pytest.raises(st.StudyError) as err:
+        st.load(path)
+    assert err.value.key == key, str(err.value)
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(lines) == 1, lines
+    assert str(path) in lines[0] and f": {key}: " in lines[0] and reason in lines[0], lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("file,arrays,key,reason", [
+    ("blade.npz", {"K": np.triu(np.ones((3, 3)))}, "structure.file", "blade.npz: K is not symmetric"),
+    ("blade.mat", {"M": -np.eye(3)}, "structure.file", "blade.mat: M is not positive definite"),
+    ("blade_mtx", {"force": np.ones(4)}, "structure.file", "force must be a finite vector of length 3"),
+])
+def test_bad_matrices_in_a_file(tmp_path, capsys, file, arrays, key, reason):
+    blade_file(tmp_path, file, **arrays)
+    refused(tmp_path, capsys, write(tmp_path, FILE.replace("blade.npz", file)), key, reason)
+
+
+def test_a_mat_file_without_the_named_arrays(tmp_path, capsys):
+    blade_file(tmp_path, "blade.mat")
+    text = FILE.replace("{file: blade.npz,", "{file: blade.mat, names: {M: Mr, K: Kr},")
+    refused(tmp_path, capsys, write(tmp_path, text), "structure.names.M", "no array named 'Mr'")
+    s = cantilever_blade()
+    scipy.io.savemat(tmp_path / "other.mat", {"Mass": s.M, "K": s.K})
+    refused(tmp_path, capsys, write(tmp_path, FILE.replace("blade.npz", "other.mat"), "o.yaml"),
+            "structure.file", "no array named 'M'")
