@@ -198,6 +198,7 @@ def test_paper_columns_are_null_where_contacts_differ(tmp_path, monkeypatch):
     assert (df.kd_upd0 == 0.2).all() and (df.kd_upd3 == 0.1).all()
     assert set(df.mistuning) == {0.0, 0.05} and (df.n_sectors == 4).all()
     assert (df.e_friction_upd3 == 13).all() and (df.amp_blade3 == df.omega + 7).all()
+    assert (df.amp_max == df.omega + 7).all() and set(df.amp_max_dof) == {"blade3"}
 
 
 def no_reason(text, old, new):

@@ -22,10 +22,12 @@
 ``cases:`` may set any of these, and (examples) non-numeric generator arguments too
 (``{name: tuned, tuner: true}``). Columns beyond DESIGN section 4: ``force_scale``; every given
 scalar generator argument; per contact ``kd_<c>, mu_n0_<c>, mu_gamma_<c>, e_friction_<c>,
-stick_fraction_<c>``; per DOF ``amp_<dof>, offset_<dof>``. The paper's columns hold what they
-mean where a structure has it: ``kd, mu_n0, mu_gamma`` where every contact shares the value,
-``f0, md, kd1`` where the generator takes them, ``amp_tuner, offset_tuner`` of a DOF named
-``tuner``; null otherwise. DOF and contact names are identifiers (letters, digits, _).
+stick_fraction_<c>``; per DOF ``amp_<dof>, offset_<dof>``; ``amp_max, amp_max_dof``: the
+largest amplitude of any DOF and its name (a mistuned disk's worst blade). The paper's columns
+hold what they mean where a structure has it: ``kd, mu_n0, mu_gamma`` where every contact shares
+the value, ``f0, md, kd1`` where the study gives a generator argument of that name,
+``amp_tuner, offset_tuner`` of a DOF named ``tuner``; null otherwise. DOF and contact names are
+identifiers (letters, digits, _).
 """
 from __future__ import annotations
 
@@ -55,6 +57,7 @@ CONTACT_KEYS = ("name", "kd", "mu_n0", "mu_gamma", "dof", "dofs", "w")
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 # the paper's parameter columns a generator argument of the same name fills (runner.PARAM_COLUMNS)
 PAPER_ARGS = ("m", "c", "k", "f0", "md", "kd1")
+AMP_MAX = "amp_max"
 TUNER = "tuner"               # the DOF whose amplitude is the paper's amp_tuner column
 
 
@@ -75,7 +78,8 @@ class Layout:
                 if d != TUNER]
         out += [(f"{p}_{c}", pa.float64()) for c in self.contacts
                 for p in ("e_friction", "stick_fraction")]
-        return out
+        # the largest amplitude of any DOF and its name: a mistuned disk's worst blade
+        return out + [(AMP_MAX, pa.float64()), (AMP_MAX + "_dof", pa.string())]
 
 
 class _ParamNames(tuple):
@@ -293,6 +297,9 @@ class Source:
             i = per_dof.get(d)
             row[f"amp_{d}"] = _item(result.amps, i)        # amp_tuner for the DOF tuner
             row[f"offset_{d}"] = _item(result.offsets, i)
+        worst = None if result.amps is None else int(np.argmax(result.amps))
+        row[AMP_MAX] = _item(result.amps, worst)
+        row[AMP_MAX + "_dof"] = None if worst is None else structure.dof_names[worst]
         # the paper's amp_tuner, offset_tuner: the DOF named tuner, null where there is none
         row.setdefault("amp_tuner", None)
         row.setdefault("offset_tuner", None)
