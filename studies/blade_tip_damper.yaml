@@ -17,7 +17,7 @@ method: ti
 structure: {example: cantilever_blade, damping_ratio: 0.02}
 params:
   tip.mu_n0: [0.2, 1.0, 5.0]          # the tip contact's friction limit at rest
-  omega: {start: 0.8, stop: 1.2, step: 0.01}
+  omega: {start: 0.75, stop: 1.25, step: 0.01}
 cases:
   - {name: tip damper, tuner: false}
   - {name: tunable damper, tuner: true, kd1: 0.003}
