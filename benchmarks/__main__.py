@@ -9,12 +9,14 @@ from pathlib import Path
 import sys
 import time
 
-from . import accuracy, common, compile_time, engine, hbm, paper, runner, structures
+from . import (accuracy, common, compile_time, engine, hbm, hbm_structures, paper, runner,
+               structures)
 from .common import machine
 
 SUITE = {"engine": engine, "hbm": hbm, "runner": runner, "paper": paper,
          "accuracy": accuracy, "compile": compile_time}
-ON_REQUEST = {"runner_big": runner.big, "structures": structures}
+ON_REQUEST = {"runner_big": runner.big, "structures": structures,
+              "hbm_structures": hbm_structures}
 
 
 def main(argv=None):

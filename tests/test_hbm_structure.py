@@ -214,3 +214,19 @@ def test_hbm_refuses_other_models():
         tfd.hbm(object(), 1.0, 1)
     with pytest.raises(ValueError, match="condense"):
         tfd.hbm(chain(), 1.0, 1, condense="yes")
+
+
+@pytest.mark.parametrize("case,omega", [("blade_tip", 1.0), ("blade_tip_mid", 1.05),
+                                        ("blade_tuner", 1.0), ("disk_4", 1.0)])
+def test_more_harmonics_converge_to_time_integration_on_structures(case, omega):
+    """HBM with 15 harmonics against the time integration (struct-ti's exact stepper and
+    shooting) on the example structures: every DOF's amplitude."""
+    from tfd_fast.examples import bladed_disk, cantilever_blade
+    s = {"blade_tip": lambda: cantilever_blade(),
+         "blade_tip_mid": lambda: cantilever_blade(dampers=("tip", "mid")),
+         "blade_tuner": lambda: cantilever_blade(tuner=True),
+         "disk_4": lambda: bladed_disk(4, engine_order=1)}[case]()
+    ti = tfd.steady_state(s, omega)
+    assert ti.status == "ok" and not ti.always_stuck
+    errs = [np.max(np.abs(tfd.hbm(s, omega, H).amps - ti.amps) / ti.amps) for H in (1, 15)]
+    assert errs[1] < 2e-5 and errs[1] < errs[0] / 10, errs
