@@ -10,7 +10,8 @@ from tfd_fast import runner, study as st
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
-NEEDED = ("fig04", "fig05", "fig06", "fig07", "fig12", "conventional", "bare_blade", "design_space")
+NEEDED = ("fig04", "fig05", "fig06", "fig07", "fig12", "conventional", "bare_blade", "design_space",
+          "blade_tip_damper", "bladed_disk")
 
 
 def coarse(text):
@@ -30,7 +31,8 @@ def small_results(tmp_path_factory):
 
 def test_there_are_notebooks():
     assert [p.name for p in NOTEBOOKS] == ["01-paper-results.ipynb", "02-design-space.ipynb",
-                                           "03-joint-behaviour.ipynb"]
+                                           "03-joint-behaviour.ipynb",
+                                           "04-your-own-structure.ipynb"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])

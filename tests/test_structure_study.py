@@ -298,3 +298,86 @@ def test_a_mat_file_without_the_named_arrays(tmp_path, capsys):
     scipy.io.savemat(tmp_path / "other.mat", {"Mass": s.M, "K": s.K})
     refused(tmp_path, capsys, write(tmp_path, FILE.replace("blade.npz", "other.mat"), "o.yaml"),
             "structure.file", "no array named 'M'")
+
+
+# -- end to end: the example studies through the solvers ------------------------------------------
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+
+
+def example_table(tmp_path, name, replace=()):
+    text = (ROOT / "studies" / f"{name}.yaml").read_text()
+    for old, new in replace:
+        text = no_reason(text, old, new)
+    path = write(tmp_path, text, f"{name}.yaml")
+    return runner.load_table(runner.run(st.load(path), tmp_path, jobs=1).table.parent, name)
+
+
+def linear_amps(structure, omega, stuck):
+    """|q| of the linear response: every contact stuck (K + sum kd w w^T) or open (K alone)."""
+    a = structure.arrays()
+    K = a.K + (sum(p[0] * np.outer(w, w) for p, w in zip(a.contact_params, a.W)) if stuck else 0)
+    return np.abs(np.linalg.solve(K - omega**2 * a.M + 1j * omega * a.C, structure.force))
+
+
+def test_blade_study_end_to_end(tmp_path):
+    df = example_table(tmp_path, "blade_tip_damper", [("step: 0.01}", "step: 0.05}")])
+    assert set(df.status) == {"ok"} and len(df) == 2 * 3 * 11
+    np.testing.assert_array_equal(df.amp, df.amp_tip)                  # the response DOF
+    np.testing.assert_allclose(df.e_friction, df.e_friction_tip, rtol=1e-12)
+    # mu_n0 = 5 never slips on the plain tip damper: the linear response of K + kd e_tip e_tip^T
+    stuck = df[(df.case == "tip damper") & (df.mu_n0_tip == 5.0)]
+    assert stuck.always_stuck.all()
+    blade = cantilever_blade(damping_ratio=0.02)
+    for _, row in stuck.iterrows():
+        ref = linear_amps(blade, row.omega, stuck=True)
+        np.testing.assert_allclose(row[["amp_inner", "amp_mid", "amp_tip"]].to_numpy(float), ref,
+                                   rtol=1e-6)
+    # the stuck tuner is an absorber at the first bending mode: the tip stands still there
+    tuned = df[(df.case == "tunable damper") & (df.mu_n0_tip == 5.0) & (df.omega == 1.0)]
+    assert len(tuned) == 1 and tuned.amp_tip.iloc[0] < 1e-6 * stuck.amp_tip.max()
+    assert tuned.amp_tuner.iloc[0] > 1.0 and df[df.case == "tip damper"].amp_tuner.isna().all()
+
+
+def test_disk_study_end_to_end_ti_and_hbm(tmp_path):
+    df = example_table(tmp_path, "bladed_disk", [
+        ("n_sectors: 24, engine_order: 3", "n_sectors: 4, engine_order: 1"),
+        ("method: hbm", "method: [ti, hbm]"), ("harmonics: 3", "harmonics: 9"),
+        ("step: 0.005}", "step: 0.02}")])
+    assert set(df.status) == {"ok"} and set(df.method) == {"ti", "hbm"}
+    blades = [f"amp_blade{i}" for i in range(4)]
+    # a travelling wave on the tuned disk: every blade moves alike (cyclic symmetry)
+    tuned = df[df.mistuning == 0.0][blades].to_numpy()
+    np.testing.assert_allclose(tuned, tuned[:, :1].repeat(4, axis=1), rtol=1e-6)
+    spread = df[df.mistuning == 0.05][blades].to_numpy()
+    assert (spread.max(axis=1) / spread.min(axis=1)).max() > 1.01       # mistuning localises
+    np.testing.assert_allclose(df.amp_max, df[blades + [f"amp_disk{i}" for i in range(4)]]
+                               .max(axis=1), rtol=1e-12)
+    e_sum = df[[f"e_friction_upd{i}" for i in range(4)]].sum(axis=1)
+    np.testing.assert_allclose(df.e_friction, e_sum, rtol=1e-9, atol=1e-12)
+    both = df.pivot_table(index=["mistuning", "omega"], columns="method", values="amp_max")
+    assert ((both.hbm - both.ti).abs() / both.ti).max() < 1e-2          # HBM (H = 9) ~ TI
+
+
+def test_the_paper_model_as_inline_matrices_gives_the_tunable_table(tmp_path):
+    # the paper's Fig. 11 model written out as M, K, C and a contact, against model: tunable
+    paper = write(tmp_path, """\
+        study: paper
+        model: tunable
+        method: [ti, hbm]
+        params: {m: 1.0, c: 0.1, k: 0.9, f0: 1.0, kd: 0.09, kd1: 0.01, md: 0.111,
+                 mu_n0: [0.5, 2.0], mu_gamma: 0.01, omega: {start: 0.8, stop: 1.0, num: 7}}
+        """, "paper.yaml")
+    inline = write(tmp_path, INLINE.replace("inline", "mine").replace(
+        "  force_scale: [1.0, 2.0]\n", "").replace("[1.0, 2.0]", "[0.5, 2.0]").replace(
+        "num: 3", "num: 7").replace("model: structure", "model: structure\nmethod: [ti, hbm]"),
+        "mine.yaml")
+    a = runner.load_table(runner.run(st.load(paper), tmp_path, jobs=1).table.parent, "paper")
+    b = runner.load_table(runner.run(st.load(inline), tmp_path, jobs=1).table.parent, "mine")
+    keys = ["method", "mu_n0", "omega"]
+    a, b = a.sort_values(keys).reset_index(drop=True), b.sort_values(keys).reset_index(drop=True)
+    assert (a.status == b.status).all() and len(a) == 2 * 2 * 7
+    for col in ("amp", "offset", "amp_tuner", "e_friction", "stick_fraction"):
+        np.testing.assert_allclose(b[col], a[col], rtol=1e-9, atol=1e-12, err_msg=col)
+    np.testing.assert_array_equal(b.amp_blade, b.amp)
+    np.testing.assert_array_equal(b.mu_n0_joint, b.mu_n0)
