@@ -130,7 +130,7 @@ class Source:
 
     def check_axes(self, f, axes):
         for key, values in axes.items():
-            if any(isinstance(v, tuple) for v in values):   # a tuning rule {tune: ...}
+            if isinstance(values[0], tuple):   # an axis of tuning rules {tune: ...}
                 raise StudyError(f, f"params.{key}", "{tune: ...} is for model tunable; a "
                                  "structure's tuner is tuned by its generator (md omitted)")
 
@@ -139,7 +139,7 @@ class Source:
         key they came from) and return this source with its column layout."""
         keys = list(axes)
         dofs, contacts, args = {}, {}, {}
-        for values in itertools.product(*axes.values()):
+        for values in itertools.product(*(_to_check(k, v) for k, v in axes.items())):
             for i, (cname, overrides) in enumerate(cases or [(None, {})]):
                 params = {**dict(zip(keys, values)), **overrides}
                 structure = self._build(params, _origin(overrides, i))
@@ -306,8 +306,29 @@ class Source:
         return row
 
     def fingerprint(self):
-        """What besides the study text decides the results: the data file's content."""
-        return {"data_file": self.data_file, "sha256": self.data_hash}
+        """What decides the structure, JSON-ready: the data file's name and sha256 (its content),
+        or the inline matrices, or the generator and its fixed arguments; the contacts, the DOF
+        names and the response. (The study text holds these too, but not the file's content.)"""
+        inline = None
+        if self.kind == "matrices":
+            inline = {k: (np.real(v).tolist(), np.imag(v).tolist()) for k, v in self.arrays.items()}
+        return {"kind": self.kind, "data_file": self.data_file, "sha256": self.data_hash,
+                "matrices": inline, "example": self.example,
+                "args": {k: list(v) if isinstance(v, tuple) else v
+                         for k, v in sorted((self.fixed_args or {}).items())},
+                "contacts": [[name, {k: np.asarray(v).tolist() for k, v in sorted(spec.items())}]
+                             for name, spec, _ in self.contacts],
+                "dof_names": list(self.dof_names) if self.dof_names else None,
+                "response": self.response}
+
+
+def _to_check(key, values):
+    """The values of an axis to build structures with: a contact parameter or the force scale
+    is checked value by value, so its extremes decide; a generator argument may change the DOFs
+    and contacts (n_sectors), so all of its values are built."""
+    if (key == FORCE_SCALE or "." in key) and len(values) > 2:
+        return (min(values), max(values))
+    return values
 
 
 def _item(values, i):
