@@ -327,7 +327,8 @@ def _to_check(key, values):
     is checked value by value, so its extremes decide; a generator argument may change the DOFs
     and contacts (n_sectors), so all of its values are built."""
     if (key == FORCE_SCALE or "." in key) and len(values) > 2:
-        return (min(values), max(values))
+        # a list axis is a tuple; a range axis is increasing (and may be too long to scan)
+        return (min(values), max(values)) if isinstance(values, tuple) else (values[0], values[-1])
     return values
 
 
