@@ -1,0 +1,380 @@
+"""Design studies (DESIGN section 8): resonance peaks located, not read off a grid.
+
+``peak(model, (omega_lo, omega_hi))`` finds every local maximum over omega of the response DOF's
+amplitude ``amp`` inside the band and refines each to about 1e-9 in omega, so that amp and omega
+hold to 1e-6:
+
+- method "hbm": the response curve is traced by pseudo-arc-length continuation (hbm_branch, so
+  folds are followed, not jumped), started at the largest point of a coarse natural sweep so
+  that the arc length is scaled by the peak's size; each local maximum of amp along the curve is
+  refined on the curve by Brent's method: in omega where the curve is single-valued around the
+  maximum, in the arc length of a bordered system (R(q, omega) = 0, t . (z - z_i) = s) where a
+  turning point lies next to it.
+- method "ti": an up (or down) sweep of steady states on a coarse grid, each seeded by its
+  neighbour (continuation); each interior local maximum is bracketed by its grid neighbours and
+  refined by Brent's method on steady states seeded from the nearest grid point.
+"""
+from __future__ import annotations
+
+import importlib
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .steady import SteadyState, steady_state, sweep
+
+# the module (the package's name ``hbm`` is the function)
+_hbm = importlib.import_module("tfd_fast.hbm")
+
+METHODS = ("hbm", "ti")
+# coarse points of the first look at the band (the natural sweep of hbm, the sweep of ti): a
+# resonance of the paper's systems spans several of them, so no interior peak is missed
+COARSE_POINTS = {"hbm": 41, "ti": 81}
+# Brent stops when the bracket is this small relative to omega: the amplitude is flat at a peak,
+# so 1e-10 in omega puts omega within about 1e-8 and amp within rounding of the maximum
+OMEGA_XTOL = 1e-10
+# tighter steady states while refining (TI period-map residual, HBM residual relative to f0)
+REFINE_TOL = {"ti": 1e-11, "hbm": 1e-12}
+# a local maximum must stand out of the curve by this share of its largest amplitude (rounding
+# wiggles do not; a resonance stands out by far more)
+PEAK_PROMINENCE = 1e-7
+
+
+class PeakError(ValueError):
+    """No resonance peak can be located in the band (the reason says why)."""
+
+
+@dataclass(frozen=True)
+class Peak:
+    """One local maximum over omega of the response amplitude.
+
+    omega: where (rad per time unit); amp: the response DOF's amplitude there (half peak-to-peak,
+    as SteadyState.amp); result: the SteadyState at the peak (all outputs of DESIGN 2);
+    converged: every steady state of the refinement converged (else status/message say which).
+    """
+
+    omega: float
+    amp: float
+    result: SteadyState = field(repr=False)
+    status: str = "ok"
+    message: str = "located: Brent's method on the response curve"
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "ok"
+
+
+@dataclass(frozen=True)
+class PeakResult:
+    """The resonance peaks of a model in a band (tfd.peak).
+
+    peaks: every interior local maximum, in increasing omega; amp, omega: the highest of them
+    (what a designer minimises); band: (omega_lo, omega_hi); method, harmonics: how they were
+    computed; steady_states: steady states solved in all (continuation points, sweep points,
+    refinement points), the cost measure of the benchmarks.
+    """
+
+    peaks: tuple
+    band: tuple
+    method: str
+    harmonics: int
+    steady_states: int
+
+    @property
+    def highest(self) -> Peak:
+        return max(self.peaks, key=lambda p: p.amp)
+
+    @property
+    def amp(self) -> float:
+        return self.highest.amp
+
+    @property
+    def omega(self) -> float:
+        return self.highest.omega
+
+    @property
+    def status(self) -> str:
+        return "ok" if all(p.converged for p in self.peaks) else "not_converged"
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "ok"
+
+
+def _check_band(band):
+    try:
+        lo, hi = (float(x) for x in band)
+    except (TypeError, ValueError):
+        raise PeakError(f"the band must be a pair (omega_lo, omega_hi), got {band!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+        raise PeakError(f"the band must satisfy 0 < omega_lo < omega_hi, got ({lo!r}, {hi!r})")
+    return lo, hi
+
+
+def _local_maxima(amps):
+    """Indices of the interior local maxima of amps (a plateau counts once, at its middle) that
+    stand out of the curve by PEAK_PROMINENCE of its largest value (rounding wiggles do not)."""
+    from scipy.signal import find_peaks  # imported on use: scipy.signal is slow to import
+    a = np.asarray(amps, dtype=float)
+    idx, _ = find_peaks(a, prominence=PEAK_PROMINENCE * float(np.max(np.abs(a))))
+    return [int(i) for i in idx]
+
+
+def _brent(f, lo, hi):
+    """Where f is largest on [lo, hi], by Brent's bounded method."""
+    from scipy.optimize import minimize_scalar
+    res = minimize_scalar(lambda x: -f(x), bounds=(lo, hi), method="bounded",
+                          options={"xatol": OMEGA_XTOL * max(abs(lo), abs(hi), 1.0),
+                                   "maxiter": 200})
+    return float(res.x)
+
+
+def _no_peak(model, band, curve):
+    w = np.array([r.omega for r in curve])
+    a = np.array([r.amp for r in curve])
+    i = int(np.argmax(a))
+    edge = "upper" if abs(w[i] - band[1]) < abs(w[i] - band[0]) else "lower"
+    return PeakError(f"no resonance peak of amp in the band ({band[0]:g}, {band[1]:g}): the "
+                     f"amplitude grows towards the band's {edge} edge (largest {a[i]:.6g} at "
+                     f"omega = {w[i]:.6g}); widen or move the band")
+
+
+def peak(model, band, method="hbm", harmonics=1, *, direction="up", coarse=None,
+         **solver) -> PeakResult:
+    """The resonance peaks of ``model``'s response DOF in ``band`` = (omega_lo, omega_hi).
+
+    method: "hbm" (harmonic balance with ``harmonics`` harmonics, along the continuation branch)
+    or "ti" (time integration; ``direction`` of the seeding sweep, "up" or "down": where steady
+    states coexist, the sweep's branch). coarse: points of the first look at the band (default
+    41 for hbm, 81 for ti). Further keywords are solver settings of hbm or steady_state.
+    Raises PeakError when the band holds no interior local maximum.
+    """
+    lo, hi = _check_band(band)
+    if method not in METHODS:
+        raise PeakError(f"method must be 'hbm' or 'ti', got {method!r}")
+    n = COARSE_POINTS[method] if coarse is None else int(coarse)
+    if n < 5:
+        raise PeakError(f"coarse must be an integer >= 5, got {coarse!r}")
+    grid = np.linspace(lo, hi, n)
+    if method == "hbm":
+        peaks, cost = _peaks_hbm(model, (lo, hi), grid, _hbm._check_harmonics(harmonics), solver)
+        H = int(harmonics)
+    else:
+        if direction not in ("up", "down"):
+            raise PeakError(f"direction must be 'up' or 'down', got {direction!r}")
+        peaks, cost = _peaks_ti(model, (lo, hi), grid, direction, solver)
+        H = 0
+    return PeakResult(peaks=tuple(sorted(peaks, key=lambda p: p.omega)), band=(lo, hi),
+                      method=method, harmonics=H, steady_states=cost)
+
+
+class _Counter:
+    """Counts steady states and remembers whether every one converged."""
+
+    def __init__(self):
+        self.n = 0
+        self.failed = []
+
+    def __call__(self, r):
+        self.n += 1
+        if not r.converged:
+            self.failed.append(r)
+        return r
+
+
+def _peak_from(best, count, before):
+    """A Peak from the best refined state; not ok if a refinement state failed."""
+    bad = count.failed[before:]
+    if bad or not best.converged:
+        worst = bad[0] if bad else best
+        return Peak(best.omega, best.amp, best, worst.status,
+                    f"a steady state of the refinement did not converge at omega = "
+                    f"{worst.omega:.9g}: {worst.message}")
+    return Peak(best.omega, best.amp, best)
+
+
+# ---------------------------------------------------------------------------- time integration
+
+def _peaks_ti(model, band, grid, direction, solver):
+    count = _Counter()
+    curve = [count(r) for r in sweep(model, grid, direction=direction, **solver)]
+    curve.sort(key=lambda r: r.omega)
+    maxima = _local_maxima([r.amp for r in curve])
+    if not maxima:
+        raise _no_peak(model, band, curve)
+    refine = {**solver, "tol": min(solver.get("tol", 1.0), REFINE_TOL["ti"])}
+    peaks = []
+    for i in maxima:
+        a, b = curve[i - 1], curve[i + 1]
+        seeds = curve[i - 1:i + 2]
+        cache = {}
+
+        def solve(w, seeds=seeds, cache=cache):
+            seed = min(seeds, key=lambda r: abs(r.omega - w))
+            r = count(steady_state(model, w, init=seed, **refine))
+            cache[w] = r
+            return r.amp if r.converged else -math.inf
+
+        before = len(count.failed)
+        w = _brent(solve, a.omega, b.omega)
+        if w not in cache:
+            solve(w)
+        peaks.append(_peak_from(cache[w], count, before))
+    return peaks, count.n
+
+
+# ---------------------------------------------------------------------------- harmonic balance
+
+def _peaks_hbm(model, band, grid, H, solver):
+    """Peaks along the HBM continuation branch (see the module docstring)."""
+    count = _Counter()
+    coarse = [count(r) for r in _hbm.hbm_sweep(model, grid, H, **solver)]
+    ok = [r for r in coarse if r.converged]
+    if not ok:
+        raise PeakError(f"no harmonic balance solution converged in the band ({band[0]:g}, "
+                        f"{band[1]:g})")
+    start = max(ok, key=lambda r: r.amp).omega
+    curve = _ordered_curve(model, start, band, H, solver, count)
+    maxima = _local_maxima([r.amp for r in curve])
+    if not maxima:
+        raise _no_peak(model, band, curve)
+    refine = {**solver, "tol": min(solver.get("tol", 1.0), REFINE_TOL["hbm"])}
+    peaks = []
+    for i in maxima:
+        before = len(count.failed)
+        seg = curve[i - 1:i + 2]
+        w = [r.omega for r in seg]
+        if (w[1] - w[0]) * (w[2] - w[1]) > 0:  # single-valued in omega around the maximum
+            best = _refine_omega(model, seg, H, refine, count)
+        else:
+            best = _refine_arc(model, seg, H, refine, count)
+        peaks.append(_peak_from(best, count, before))
+    return peaks, count.n
+
+
+def _ordered_curve(model, start, band, H, solver, count):
+    """The response curve from band[0] to band[1] in arc-length order: two branches traced from
+    ``start`` (the largest coarse point), so that hbm_branch scales its arc length by the
+    peak's size and takes few steps; both begin at the same solution, so they join."""
+    parts = []
+    for stop in band:
+        if stop == start:
+            continue
+        br = _hbm.hbm_branch(model, start, stop, H, **solver)
+        count.n += len(br.points)
+        if not br.complete:
+            raise PeakError(f"the continuation from omega = {start:.6g} towards {stop:.6g} "
+                            f"stopped: {br.message}")
+        parts.append(br.points[::-1] if stop < start else br.points)
+    if len(parts) == 1:
+        return parts[0]
+    return parts[0] + parts[1][1:]
+
+
+def _refine_omega(model, seg, H, solver, count):
+    """Brent in omega between the neighbours of a maximum, each solve seeded from the nearest of
+    the three branch points (so it stays on this branch)."""
+    cache = {}
+
+    def solve(w):
+        seed = min(seg, key=lambda r: abs(r.omega - w))
+        r = count(_hbm.hbm(model, w, H, init=seed, **solver))
+        cache[w] = r
+        return r.amp if r.converged else -math.inf
+
+    lo, hi = sorted((seg[0].omega, seg[2].omega))
+    w = _brent(solve, lo, hi)
+    return cache[w] if w in cache else (solve(w), cache[w])[1]
+
+
+# Newton iterations of the bordered corrector (hbm_branch uses 12 from a predictor; from a
+# point of the branch a few more make room for the tighter tolerance)
+ARC_NEWTON_ITER = 30
+# re-centrings of the arc-length refinement when the maximum lies at its bracket's end
+ARC_RECENTRE = 8
+
+
+class _Arc:
+    """The bordered system R(q, omega) = 0, t . (z - z_c) = s around a centre z_c of the branch,
+    z = (q / Q, omega / W) and t the branch's tangent at z_c (harmonic-balance kernels)."""
+
+    def __init__(self, model, seg, H, tol, count):
+        self.p, self.d = _hbm._check_model(model)
+        self.k, self.model, self.H, self.tol, self.count = _hbm._k, model, H, tol, count
+        z = [np.append(r.state[:-1], r.omega) for r in seg]
+        self.N = N = z[0].size - 1
+        Q = max(float(np.max(np.abs(z[1][:N]))), 1e-12)
+        W = max(abs(seg[2].omega - seg[0].omega), abs(seg[1].omega - seg[0].omega),
+                1e-9 * seg[1].omega)
+        self.scale = np.append(np.full(N, Q), W)
+        self.s0 = float(seg[1].state[-1])
+        self.ws = self.k.workspace(self.d, H)
+        self.R, self.J, self.Rw = np.zeros(N), np.zeros((N, N)), np.zeros(N)
+        Z = [zi / self.scale for zi in z]
+        self.ends = (Z[0], Z[2])
+
+    def jacobian(self, z):
+        q, w = z[:self.N] * self.scale[0], z[self.N] * self.scale[-1]
+        out = self.k.residual(self.p, self.d, w, self.H, q, self.s0, self.R, self.J, self.ws)
+        self.k.omega_derivative(self.p, self.d, w, self.H, q, self.Rw)
+        A = np.zeros((self.N + 1, self.N + 1))
+        A[:self.N, :self.N] = self.J * self.scale[0]
+        A[:self.N, self.N] = self.Rw * self.scale[-1]
+        return A, out
+
+    def centre(self, zc, direction):
+        """Put the centre at zc with the branch's tangent there, oriented along direction."""
+        A, _ = self.jacobian(zc)
+        A[self.N, :] = direction
+        t = np.linalg.solve(A, np.eye(self.N + 1)[self.N])
+        self.zc, self.t = zc, t / np.linalg.norm(t)
+
+    def solve(self, s):
+        """The branch point on the hyperplane s; a SteadyState (converged or not)."""
+        z = self.zc + s * self.t
+        ok, res, out, it = False, math.inf, None, 0
+        for it in range(ARC_NEWTON_ITER):
+            A, out = self.jacobian(z)
+            res = float(np.max(np.abs(self.R))) / abs(self.model.f0)
+            if res <= self.tol:
+                ok = True
+                break
+            A[self.N, :] = self.t
+            try:
+                z = z - np.linalg.solve(A, np.append(self.R, self.t @ (z - self.zc) - s))
+            except np.linalg.LinAlgError:
+                break
+        info = np.array([it, res, out[0], out[1], 1.0 if out[2] else 0.0, out[3]])
+        r = _hbm._result(self.model, z[self.N] * self.scale[-1], self.H,
+                         z[:self.N] * self.scale[0], info, ok, sweep="branch")
+        return self.count(r), z
+
+
+def _refine_arc(model, seg, H, solver, count):
+    """Brent in the arc length around a maximum that sits next to a turning point (omega is no
+    parameter there): hyperplanes across the branch's tangent at the best point so far; where
+    the maximum lies at the bracket's end, the bracket moves there and the search goes on."""
+    arc = _Arc(model, seg, H, solver.get("tol", _hbm.DEFAULT_HBM["tol"]), count)
+    z0, z2 = arc.ends
+    zc = np.append(seg[1].state[:-1], seg[1].omega) / arc.scale
+    arc.centre(zc, z2 - z0)
+    half = 0.5 * max(abs(arc.t @ (z2 - zc)), abs(arc.t @ (z0 - zc)))
+    best = seg[1]
+    for _ in range(ARC_RECENTRE):
+        cache = {}
+
+        def f(s):
+            r, z = arc.solve(s)
+            cache[s] = (r, z)
+            return r.amp if r.converged else -math.inf
+
+        s = _brent(f, -half, half)
+        r, z = cache[s] if s in cache else (f(s), cache[s])[1]
+        if not r.converged or r.amp < best.amp:
+            break
+        best = r
+        if abs(s) < 0.9 * half:  # inside the bracket: the maximum
+            break
+        arc.centre(z, arc.t)
+    return best
