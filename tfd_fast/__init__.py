@@ -3,6 +3,7 @@ __version__ = "0.1.0"
 
 from .hbm import Branch, hbm, hbm_branch, hbm_sweep  # noqa: E402
 from .design import Peak, PeakError, PeakResult, peak  # noqa: E402
+from .optimize import DesignError, Optimum, Robust, optimize  # noqa: E402
 from .model import OneDof, Tunable, tuned_md  # noqa: E402
 from .runner import load_table, table_metadata  # noqa: E402
 from .structure import Contact, Structure  # noqa: E402
@@ -11,4 +12,4 @@ from .steady import SteadyState, TimeHistory, steady_state, sweep, time_history 
 __all__ = ["OneDof", "Tunable", "Structure", "Contact", "tuned_md", "SteadyState", "TimeHistory", "steady_state",
            "sweep", "time_history", "hbm", "hbm_sweep", "hbm_branch", "Branch",
            "table_metadata", "load_table", "__version__",
-           "peak", "Peak", "PeakResult", "PeakError"]
+           "peak", "Peak", "PeakResult", "PeakError", "optimize", "Optimum", "Robust", "DesignError"]

@@ -30,7 +30,7 @@ _hbm = importlib.import_module("tfd_fast.hbm")
 METHODS = ("hbm", "ti")
 # coarse points of the first look at the band (the natural sweep of hbm, the sweep of ti): a
 # resonance of the paper's systems spans several of them, so no interior peak is missed
-COARSE_POINTS = {"hbm": 41, "ti": 81}
+COARSE_POINTS = {"hbm": 21, "ti": 81}
 # Brent stops when the bracket is this small relative to omega: the amplitude is flat at a peak,
 # so 1e-10 in omega puts omega within about 1e-8 and amp within rounding of the maximum
 OMEGA_XTOL = 1e-10
@@ -147,7 +147,7 @@ def peak(model, band, method="hbm", harmonics=1, *, direction="up", coarse=None,
     method: "hbm" (harmonic balance with ``harmonics`` harmonics, along the continuation branch)
     or "ti" (time integration; ``direction`` of the seeding sweep, "up" or "down": where steady
     states coexist, the sweep's branch). coarse: points of the first look at the band (default
-    41 for hbm, 81 for ti). Further keywords are solver settings of hbm or steady_state.
+    21 for hbm, 81 for ti). Further keywords are solver settings of hbm or steady_state.
     Raises PeakError when the band holds no interior local maximum.
     """
     lo, hi = _check_band(band)
