@@ -4,6 +4,7 @@
     tfd show TABLE.parquet
     tfd plot TABLE.parquet [--out FILE]
     tfd report [RESULTS]
+    tfd optimize DESIGN.yaml [--out DIR] [--jobs N] [--backend loky|dask] [--scheduler ADDRESS]
     tfd --version
 
 Bad input stops before any work with one line on stderr and exit status 2.
@@ -46,7 +47,34 @@ def _parser():
                     help="figure file (.png or .svg; default <table folder>/figures/<study>.png/.svg)")
     rp = sub.add_parser("report", help="write REPORT.md: the paper's claims against the tables")
     rp.add_argument("results", nargs="?", default="results", help="folder of the paper's tables")
+    o = sub.add_parser("optimize", help="run a design study (an optimize: section): the best "
+                       "damper, its evaluations, summary and figures")
+    o.add_argument("study", help="the design study file (YAML)")
+    o.add_argument("--out", default="results", help="output folder (default: results/)")
+    o.add_argument("--jobs", type=int, default=1, help="worker processes (default: 1)")
+    o.add_argument("--backend", choices=["loky", "dask"], default="loky")
+    o.add_argument("--scheduler", default=None,
+                   help="Dask scheduler address, tcp://HOST:PORT (with --backend dask)")
     return p
+
+
+def _optimize(args):
+    from .design_study import load, run_design
+    from .runner import RunError
+    from .study import StudyError
+    if args.jobs < 1:
+        return _fail(f"--jobs must be >= 1, got {args.jobs}")
+    if args.scheduler and args.backend != "dask":
+        return _fail("--scheduler needs --backend dask")
+    try:
+        study = load(args.study)
+        runs = run_design(study, args.out, jobs=args.jobs, backend=args.backend,
+                          scheduler=args.scheduler,
+                          log=lambda line: print(f"tfd: {line}", file=sys.stderr))
+    except (StudyError, RunError) as e:
+        return _fail(str(e))
+    print(f"tfd: {study.name}: {len(runs)} run(s) -> {args.out}/{study.name}.md", file=sys.stderr)
+    return 0
 
 
 def _fail(message):
@@ -153,7 +181,8 @@ def _report(args):
 
 def main(argv=None):
     args = _parser().parse_args(argv)
-    return {"run": _run, "show": _show, "plot": _plot, "report": _report}[args.command](args)
+    return {"run": _run, "show": _show, "plot": _plot, "report": _report,
+            "optimize": _optimize}[args.command](args)
 
 
 if __name__ == "__main__":

@@ -28,6 +28,9 @@ from .steady import SteadyState, steady_state, sweep
 _hbm = importlib.import_module("tfd_fast.hbm")
 
 METHODS = ("hbm", "ti")
+TRACES = ("branch", "auto")
+# up and down sweeps on the same state: amplitudes within this (else a fold lies between)
+SAME_STATE_RTOL = 1e-6
 # coarse points of the first look at the band (the natural sweep of hbm, the sweep of ti): a
 # resonance of the paper's systems spans several of them, so no interior peak is missed
 COARSE_POINTS = {"hbm": 21, "ti": 81}
@@ -141,13 +144,16 @@ def _no_peak(model, band, curve):
 
 
 def peak(model, band, method="hbm", harmonics=1, *, direction="up", coarse=None,
-         **solver) -> PeakResult:
+         trace="branch", **solver) -> PeakResult:
     """The resonance peaks of ``model``'s response DOF in ``band`` = (omega_lo, omega_hi).
 
     method: "hbm" (harmonic balance with ``harmonics`` harmonics, along the continuation branch)
     or "ti" (time integration; ``direction`` of the seeding sweep, "up" or "down": where steady
     states coexist, the sweep's branch). coarse: points of the first look at the band (default
-    21 for hbm, 81 for ti). Further keywords are solver settings of hbm or steady_state.
+    21 for hbm, 81 for ti). trace (hbm): "branch" traces the whole curve by arc-length
+    continuation; "auto" only where a coarse down sweep disagrees with the up sweep (a fold),
+    else refines on the up sweep's points (fewer states; a fold narrower than the coarse
+    spacing goes unseen). Further keywords are solver settings of hbm or steady_state.
     Raises PeakError when the band holds no interior local maximum.
     """
     lo, hi = _check_band(band)
@@ -158,7 +164,10 @@ def peak(model, band, method="hbm", harmonics=1, *, direction="up", coarse=None,
         raise PeakError(f"coarse must be an integer >= 5, got {coarse!r}")
     grid = np.linspace(lo, hi, n)
     if method == "hbm":
-        peaks, cost = _peaks_hbm(model, (lo, hi), grid, _hbm._check_harmonics(harmonics), solver)
+        if trace not in TRACES:
+            raise PeakError(f"trace must be 'branch' or 'auto', got {trace!r}")
+        peaks, cost = _peaks_hbm(model, (lo, hi), grid, _hbm._check_harmonics(harmonics), solver,
+                                 trace)
         H = int(harmonics)
     else:
         if direction not in ("up", "down"):
@@ -226,7 +235,18 @@ def _peaks_ti(model, band, grid, direction, solver):
 
 # ---------------------------------------------------------------------------- harmonic balance
 
-def _peaks_hbm(model, band, grid, H, solver):
+def _single_valued(model, grid, H, solver, count, up):
+    """The coarse up sweep where a down sweep lands on the same states at every point (no
+    fold at the coarse grid's resolution), else None."""
+    if not all(r.converged for r in up):
+        return None
+    down = [count(r) for r in _hbm.hbm_sweep(model, grid, H, direction="down", **solver)][::-1]
+    same = all(d.converged and abs(d.amp - u.amp) <= SAME_STATE_RTOL * abs(u.amp)
+               for u, d in zip(up, down))
+    return up if same else None
+
+
+def _peaks_hbm(model, band, grid, H, solver, trace):
     """Peaks along the HBM continuation branch (see the module docstring)."""
     count = _Counter()
     coarse = [count(r) for r in _hbm.hbm_sweep(model, grid, H, **solver)]
@@ -234,8 +254,10 @@ def _peaks_hbm(model, band, grid, H, solver):
     if not ok:
         raise PeakError(f"no harmonic balance solution converged in the band ({band[0]:g}, "
                         f"{band[1]:g})")
-    start = max(ok, key=lambda r: r.amp).omega
-    curve = _ordered_curve(model, start, band, H, solver, count)
+    curve = _single_valued(model, grid, H, solver, count, coarse) if trace == "auto" else None
+    if curve is None:
+        start = max(ok, key=lambda r: r.amp).omega
+        curve = _ordered_curve(model, start, band, H, solver, count)
     maxima = _local_maxima([r.amp for r in curve])
     if not maxima:
         raise _no_peak(model, band, curve)

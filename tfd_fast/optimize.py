@@ -38,7 +38,7 @@ from .structure import Structure
 PAPER_PARAMS = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1")
 DERIVED = ("kd_split", "kd_total", "omega_d")
 CONTACT_PARAMS = ("kd", "mu_n0", "mu_gamma")
-SAMPLERS = ("sobol", "halton", "gauss")
+SAMPLERS = ("sobol", "halton", "gauss", "corners")
 DISTRIBUTIONS = ("uniform", "normal")
 # the cost the optimiser sees for a design whose peak could not be located (recorded as NaN):
 # far above any amplitude, finite so that Brent's and Nelder-Mead's arithmetic stays defined
@@ -167,7 +167,10 @@ class Robust:
     "mu" for the friction coefficient (mu_n0 and mu_gamma together). statistic: "worst", "mean"
     or "mean+<k>std" (e.g. "mean+2std") of the peak over the samples. samples: quasi-random
     points (sobol, halton; rounded up to a power of two for sobol) or Gauss points per parameter
-    (gauss: Gauss-Legendre for uniform, Gauss-Hermite for normal); seed: the scrambling seed.
+    (gauss: Gauss-Legendre for uniform, Gauss-Hermite for normal); corners: the 2^d corners of
+    a uniform spread (samples ignored): the exact worst case wherever the peak is quasi-convex
+    in the scattered parameters, as it is in the normal load (a V-shaped performance curve);
+    seed: the scrambling seed.
     The nominal point (no scatter) is always sample 0; the statistics include it.
     """
 
@@ -204,7 +207,11 @@ class Robust:
         for quasi-random samples)."""
         names = list(self.spread)
         d = len(names)
-        if self.sampler == "gauss":
+        if self.sampler == "corners":
+            if any(self.spread[n][0] != "uniform" for n in names):
+                raise DesignError("robust.sampler", "corners needs uniform spreads")
+            pts = [(1.0 / 2**d, list(z)) for z in itertools.product((-1.0, 1.0), repeat=d)]
+        elif self.sampler == "gauss":
             nodes = []
             for name in names:
                 dist, _ = self.spread[name]
@@ -302,6 +309,8 @@ class _Evaluator:
 
     def __init__(self, maker, names, band, method, harmonics, solver, robust, jobs, backend):
         self.maker, self.names, self.band = maker, names, band
+        # HBM: trace the branch only where the coarse sweeps see a fold (tfd.peak's "auto")
+        solver = {"trace": "auto", **solver} if method == "hbm" else dict(solver)
         self.method, self.harmonics, self.solver = method, harmonics, solver
         self.robust = robust
         self.samples = robust.factors() if robust else [(1.0, {})]
@@ -565,3 +574,22 @@ def _comparison(result, ev):
     out.attrs["cost_at_nominal"] = result.peak_amp - nom.peak_amp
     out.attrs["saving_under_scatter"] = nom_cost - result.cost
     return out
+
+
+def design_chart(model, param, values, omega, method="hbm", harmonics=1, *, tune=None, jobs=1,
+                 backend="loky", **solver):
+    """The damper performance curve: the located highest peak in the band ``omega`` against
+    the design parameter ``param`` at ``values`` (e.g. the normal load mu_n0), every other
+    parameter as in ``model``. A DataFrame, one row per value (columns as optimize's
+    evaluations); a value whose peak could not be located says so in status."""
+    from .design import _check_band
+    band = _check_band(omega)
+    values = sorted(float(v) for v in values)
+    if len(values) < 2:
+        raise DesignError(param, "a chart needs at least two values")
+    maker = _Maker(model, tune)
+    _check_bounds(maker, {param: (values[0], values[-1])})
+    ev = _Evaluator(maker, [param], band, method, harmonics, solver, None, int(jobs or 1), backend)
+    ev.costs([np.array([values[0]])], "chart")  # compiles here, before any worker
+    ev.costs([np.array([v]) for v in values[1:]], "chart")
+    return ev.frame()
