@@ -37,8 +37,10 @@ COARSE_POINTS = {"hbm": 21, "ti": 81}
 # Brent stops when the bracket is this small relative to omega: the amplitude is flat at a peak,
 # so 1e-10 in omega puts omega within about 1e-8 and amp within rounding of the maximum
 OMEGA_XTOL = 1e-10
-# tighter steady states while refining (TI period-map residual, HBM residual relative to f0)
-REFINE_TOL = {"ti": 1e-11, "hbm": 1e-12}
+# steady states while refining (TI period-map residual, HBM residual relative to f0): TI
+# tighter than its default 1e-8, so that amp is flat to rounding at the peak; HBM at its default
+# 1e-10 already is (tighter, Newton stalls on some points and restarts from the linear guesses)
+REFINE_TOL = {"ti": 1e-11, "hbm": 1e-10}
 # a local maximum must stand out of the curve by this share of its largest amplitude (rounding
 # wiggles do not; a resonance stands out by far more)
 PEAK_PROMINENCE = 1e-7
@@ -179,17 +181,53 @@ def peak(model, band, method="hbm", harmonics=1, *, direction="up", coarse=None,
 
 
 class _Counter:
-    """Counts steady states and remembers whether every one converged."""
+    """Counts steady states and remembers those that did not converge (``final``: a failure
+    that a retry may still mend is recorded by the retry's outcome)."""
 
     def __init__(self):
         self.n = 0
         self.failed = []
 
-    def __call__(self, r):
+    def __call__(self, r, final=True):
         self.n += 1
-        if not r.converged:
+        if final and not r.converged:
             self.failed.append(r)
         return r
+
+
+# a refinement point that fails from its seed is retried by natural continuation from the
+# nearest converged point in this many steps
+RETRY_STEPS = 2
+
+
+def _brent_on_curve(solve_one, seg, count):
+    """Brent's method in omega on [seg[0].omega, seg[2].omega] around the maximum seg[1]; each
+    steady state seeded from the nearest converged one (the segment's and the refinement's own,
+    so it stays on this curve), and where that fails, continued there in RETRY_STEPS steps."""
+    done = [r for r in seg if r.converged]
+    cache = {}
+
+    def solve(w):
+        seed = min(done, key=lambda r: abs(r.omega - w))
+        r = count(solve_one(w, seed), final=False)
+        if not r.converged:
+            for wi in np.linspace(seed.omega, w, RETRY_STEPS + 1)[1:]:
+                seed = count(solve_one(float(wi), seed), final=False)
+                if not seed.converged:
+                    break
+            r = seed if seed.converged and seed.omega == w else r
+            if not r.converged:
+                count.failed.append(r)
+        if r.converged:
+            done.append(r)
+        cache[w] = r
+        return r.amp if r.converged else -math.inf
+
+    lo, hi = sorted((seg[0].omega, seg[2].omega))
+    w = _brent(solve, lo, hi)
+    if w not in cache:
+        solve(w)
+    return cache[w]
 
 
 def _peak_from(best, count, before):
@@ -215,21 +253,10 @@ def _peaks_ti(model, band, grid, direction, solver):
     refine = {**solver, "tol": min(solver.get("tol", 1.0), REFINE_TOL["ti"])}
     peaks = []
     for i in maxima:
-        a, b = curve[i - 1], curve[i + 1]
-        seeds = curve[i - 1:i + 2]
-        cache = {}
-
-        def solve(w, seeds=seeds, cache=cache):
-            seed = min(seeds, key=lambda r: abs(r.omega - w))
-            r = count(steady_state(model, w, init=seed, **refine))
-            cache[w] = r
-            return r.amp if r.converged else -math.inf
-
         before = len(count.failed)
-        w = _brent(solve, a.omega, b.omega)
-        if w not in cache:
-            solve(w)
-        peaks.append(_peak_from(cache[w], count, before))
+        best = _brent_on_curve(lambda w, seed: steady_state(model, w, init=seed, **refine),
+                               curve[i - 1:i + 2], count)
+        peaks.append(_peak_from(best, count, before))
     return peaks, count.n
 
 
@@ -295,19 +322,9 @@ def _ordered_curve(model, start, band, H, solver, count):
 
 
 def _refine_omega(model, seg, H, solver, count):
-    """Brent in omega between the neighbours of a maximum, each solve seeded from the nearest of
-    the three branch points (so it stays on this branch)."""
-    cache = {}
-
-    def solve(w):
-        seed = min(seg, key=lambda r: abs(r.omega - w))
-        r = count(_hbm.hbm(model, w, H, init=seed, **solver))
-        cache[w] = r
-        return r.amp if r.converged else -math.inf
-
-    lo, hi = sorted((seg[0].omega, seg[2].omega))
-    w = _brent(solve, lo, hi)
-    return cache[w] if w in cache else (solve(w), cache[w])[1]
+    """Brent in omega between the neighbours of a maximum on a single-valued piece of the
+    branch (harmonic balance)."""
+    return _brent_on_curve(lambda w, seed: _hbm.hbm(model, w, H, init=seed, **solver), seg, count)
 
 
 # Newton iterations of the bordered corrector (hbm_branch uses 12 from a predictor; from a

@@ -14,6 +14,7 @@ A design study is a study (study.py) whose ``params`` are the base design and wh
       vary: {mu_n0: [0.1, 5.0]}    # design parameters and bounds (optional with chart)
       tune: omega_b                # optional: md follows paper Eq. 4 as the springs change
       grid: 9                      # optional: coarse points per parameter
+      search: evolution            # optional (several parameters): evolution | polish
       seed: 0                      # optional: differential evolution
       robust: {spread: {mu: [uniform, 0.2]}, statistic: worst, samples: 8, sampler: sobol, seed: 0}
       chart: {mu_n0: {start: 0.1, stop: 5.0, num: 50}}   # optional: the peak against a parameter
@@ -45,7 +46,7 @@ from .optimize import (DesignError, Robust, _check_bounds, _check_scatter, _Make
 from .study import (MODELS, PARAMS, StudyError, _axis, _number, _range, _resolve, _suggest)
 
 TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "optimize")
-OPTIMIZE_KEYS = ("omega", "vary", "tune", "grid", "seed", "robust", "chart")
+OPTIMIZE_KEYS = ("omega", "vary", "tune", "grid", "search", "seed", "robust", "chart")
 ROBUST_KEYS = ("spread", "statistic", "samples", "sampler", "seed")
 SOLVER_KEYS = ("harmonics", "hbm_tol", "tol", "steps_per_period", "max_periods", "warmup",
                "trace")
@@ -71,6 +72,7 @@ class DesignStudy:
     vary: dict
     tune: object
     grid: int | None
+    search: str
     seed: int
     robust: Robust | None
     chart: tuple | None       # (parameter, values)
@@ -153,12 +155,16 @@ def parse(doc, *, text="", path="<design study>") -> DesignStudy:
             raise StudyError(f, "optimize.tune", f"a tuning frequency must be > 0, got {tune!r}")
     if tune is not None and model != "tunable":
         raise StudyError(f, "optimize.tune", "only the tunable model has a tuner to tune")
+    search = opt.get("search", "evolution")
+    if search not in ("evolution", "polish"):
+        raise StudyError(f, "optimize.search", f"expected evolution or polish, got {search!r}")
     grid, seed = (_integer(f, f"optimize.{k}", opt.get(k), low) for k, low in (("grid", 2), ("seed", 0)))
     robust = _robust(f, opt.get("robust"))
     chart = _chart(f, opt.get("chart"))
     desc = doc.get("description")
     study = DesignStudy(path=str(path), text=text, name=name, model=model, method=method,
-                        runs=runs, omega=omega, vary=vary, tune=tune, grid=grid, seed=seed or 0,
+                        runs=runs, omega=omega, vary=vary, tune=tune, grid=grid, search=search,
+                        seed=seed or 0,
                         robust=robust, chart=chart, harmonics=harmonics, solver=solver,
                         description=desc if isinstance(desc, str) else None)
     _check(study, f)
@@ -346,7 +352,8 @@ def run_design(study, out="results", *, jobs=1, backend="loky", scheduler=None, 
             model = study.model_for(run.params)
             try:
                 opt = optimize(model, study.vary, study.omega, robust=study.robust,
-                               grid=study.grid, seed=study.seed, **kw) if study.vary else None
+                               grid=study.grid, search=study.search, seed=study.seed, **kw) \
+                    if study.vary else None
                 chart = design_chart(model, *study.chart, study.omega, **kw) \
                     if study.chart else None
             except (DesignError, PeakError) as e:

@@ -39,14 +39,16 @@ PAPER_PARAMS = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1")
 DERIVED = ("kd_split", "kd_total", "omega_d")
 CONTACT_PARAMS = ("kd", "mu_n0", "mu_gamma")
 SAMPLERS = ("sobol", "halton", "gauss", "corners")
+SEARCHES = ("evolution", "polish")
 DISTRIBUTIONS = ("uniform", "normal")
 # the cost the optimiser sees for a design whose peak could not be located (recorded as NaN):
 # far above any amplitude, finite so that Brent's and Nelder-Mead's arithmetic stays defined
 FAILED_COST = 1e12
 # coarse grid points per parameter that seed the optimisers
-GRID_POINTS = {1: 9, 2: 5, 3: 4}
-# Brent's bracket in a design parameter, relative to its bounds' width
-PARAM_XTOL = 1e-6
+GRID_POINTS = {1: 7, 2: 5, 3: 4}
+# Brent's bracket in a design parameter, relative to its bounds' width: at a smooth minimum an
+# error h in the parameter costs about h^2 in the peak (at a kink of the curve, about h)
+PARAM_XTOL = 1e-4
 # differential evolution: generations, population per parameter, and the seed of its mutation
 DE_MAXITER = 10
 DE_POPSIZE = 5
@@ -443,7 +445,8 @@ def _grid(bounds, points=None):
 
 
 def optimize(model, params, omega, method="hbm", harmonics=1, robust=None, *, tune=None,
-             grid=None, jobs=1, backend="loky", seed=0, compare=True, **solver) -> Optimum:
+             grid=None, search="evolution", jobs=1, backend="loky", seed=0, compare=True,
+             **solver) -> Optimum:
     """The design parameters in the box ``params`` = {name: (lo, hi)} that minimise the highest
     resonance peak of the response DOF in the band ``omega`` = (lo, hi) (see the module).
 
@@ -452,7 +455,10 @@ def optimize(model, params, omega, method="hbm", harmonics=1, robust=None, *, tu
     robust: a Robust (or a dict of its fields) to minimise a statistic of the peak under scatter;
     with compare=True the nominal optimum is found too and both are compared (``comparison``).
     tune: "omega_b" or a frequency: md follows the tuning rule (paper Eq. 4) as the springs
-    change. grid: coarse points per parameter (default 9, 5, 4, 3 for 1, 2, 3, more).
+    change. grid: coarse points per parameter (default 7, 5, 4, 3 for 1, 2, 3, more).
+    search (several parameters): "evolution" (differential evolution seeded by the grid, then
+    a polish) or "polish" (the polish from the best grid point only: fewer evaluations, for
+    landscapes with one basin).
     jobs, backend: parallel evaluation (loky or dask, as tfd run). seed: differential evolution.
     Raises DesignError (bad parameters or bounds) or PeakError (no peak in the band anywhere on
     the coarse grid).
@@ -470,13 +476,15 @@ def optimize(model, params, omega, method="hbm", harmonics=1, robust=None, *, tu
     bounds = _check_bounds(maker, params)
     if robust is not None:
         _check_scatter(maker, bounds, robust)
+    if search not in SEARCHES:
+        raise DesignError("search", f"expected evolution or polish, got {search!r}")
     ev = _Evaluator(maker, list(bounds), band, method, harmonics, solver, robust,
                     int(jobs or 1), backend)
-    best = _search(ev, bounds, grid, seed)
+    best = _search(ev, bounds, grid, seed, search)
     result = _optimum(ev, bounds, best, t0)
     if robust is not None and compare:
         nominal = optimize(model, params, omega, method, harmonics, None, tune=tune, grid=grid,
-                           jobs=jobs, backend=backend, seed=seed, **solver)
+                           search=search, jobs=jobs, backend=backend, seed=seed, **solver)
         ev.costs([np.array([nominal.params[k] for k in bounds])], "compare")
         result = dataclasses.replace(_optimum(ev, bounds, best, t0), nominal=nominal)
         result = dataclasses.replace(result, comparison=_comparison(result, ev))
@@ -502,9 +510,9 @@ def _check_scatter(maker, bounds, robust):
                                   f"the scatter leaves the physical range: {e}") from None
 
 
-def _search(ev, bounds, grid, seed):
+def _search(ev, bounds, grid, seed, search):
     """Coarse grid, then Brent (one parameter) or differential evolution and a polish."""
-    from scipy.optimize import differential_evolution, minimize, minimize_scalar
+    from scipy.optimize import differential_evolution, minimize_scalar
     pts = _grid(bounds, grid)
     ev.costs(pts[:1], "grid")  # compiles (or loads) the kernels here, before any worker
     costs = ev.costs(pts[1:], "grid") if len(pts) > 1 else []
@@ -522,6 +530,9 @@ def _search(ev, bounds, grid, seed):
         res = minimize_scalar(lambda x: ev.cost(x, "brent"), bounds=(lo, hi), method="bounded",
                               options={"xatol": PARAM_XTOL * width})
         return np.array([res.x])
+    span = np.array([hi - lo for lo, hi in lims])
+    if search == "polish":
+        return _polish(ev, pts[int(order[0])], lims, span, math.inf)[0]
     pop = max(DE_POPSIZE * len(bounds), 5)
     init = np.array([pts[i] for i in order[:pop]])
     if len(init) < 5:
@@ -534,11 +545,17 @@ def _search(ev, bounds, grid, seed):
     de = differential_evolution(lambda x: population(x), lims, init=init, maxiter=DE_MAXITER,
                                 polish=False, vectorized=True, updating="deferred", tol=1e-3,
                                 **_seed_kw(differential_evolution, seed))
-    span = np.array([hi - lo for lo, hi in lims])
-    pol = minimize(lambda u: ev.cost(u * span, "polish"), de.x / span, method="Nelder-Mead",
-                   bounds=[(lo / s, hi / s) for (lo, hi), s in zip(lims, span)],
+    return _polish(ev, de.x, lims, span, de.fun)[0]
+
+
+def _polish(ev, x0, lims, span, f0):
+    """Bounded Nelder-Mead from x0 in units of the bounds' widths; (x, cost) of the better of
+    the polish and x0 (whose cost is f0)."""
+    from scipy.optimize import minimize
+    pol = minimize(lambda u: ev.cost(u * span, "polish"), np.asarray(x0) / span,
+                   method="Nelder-Mead", bounds=[(lo / s, hi / s) for (lo, hi), s in zip(lims, span)],
                    options={"xatol": POLISH_TOL, "fatol": POLISH_TOL, "maxfev": POLISH_MAXFEV})
-    return pol.x * span if pol.fun <= de.fun else de.x
+    return (pol.x * span, pol.fun) if pol.fun <= f0 else (np.asarray(x0), f0)
 
 
 def _optimum(ev, bounds, x, t0):
