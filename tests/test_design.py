@@ -106,3 +106,44 @@ def test_a_band_without_a_peak_is_a_clear_error(method):
 def test_a_bad_band_is_a_clear_error(band):
     with pytest.raises(PeakError, match="band"):
         peak(one_dof(), band)
+
+
+def stuck_frf_peak(structure, lo, hi, levels=5):
+    """Peak of the response DOF's |X(omega)| of the structure with every contact a spring kd
+    (linear algebra on nested grids: independent of the steady-state solvers)."""
+    sa = structure.arrays()
+    K = sa.K + sum(c[0] * np.outer(w, w) for c, w in zip(sa.contact_params, sa.W))
+    f = structure.force
+    r = structure.response
+
+    def amp(w):
+        return abs(np.linalg.solve(K - w**2 * sa.M + 1j * w * sa.C, f)[r])
+    grid = np.linspace(lo, hi, 401)
+    for _ in range(levels):
+        a = [amp(w) for w in grid]
+        i = int(np.argmax(a))
+        step = grid[1] - grid[0]
+        grid = np.linspace(grid[i] - 2 * step, grid[i] + 2 * step, 401)
+    return grid[200], a[i]
+
+
+@pytest.mark.parametrize("method", ["hbm", "ti"])
+def test_peak_of_a_stuck_structure_matches_its_frequency_response(method):
+    from tfd_fast.examples import cantilever_blade
+    s = cantilever_blade(dampers=("tip",), mu_n0=200.0)  # never slips: a spring kd at the tip
+    w, a = stuck_frf_peak(s, 0.8, 1.3)
+    r = peak(s, (0.8, 1.3), method=method)
+    assert len(r.peaks) == 1 and r.converged and r.peaks[0].result.always_stuck
+    assert r.amp == pytest.approx(a, rel=1e-6)
+    assert r.omega == pytest.approx(w, abs=1e-6)
+
+
+def test_peaks_of_a_structure_with_a_tunable_damper_match_a_dense_grid():
+    from tfd_fast.examples import cantilever_blade
+    s = cantilever_blade(tuner=True)
+    r = peak(s, (0.7, 1.3), method="hbm")
+    assert len(r.peaks) == 2 and r.converged
+    for p, (lo, hi) in zip(r.peaks, [(0.72, 0.82), (0.95, 1.05)]):
+        w, a = dense_peak(s, lo, hi, "hbm", levels=3)
+        assert p.amp == pytest.approx(a, rel=1e-6)
+        assert p.omega == pytest.approx(w, abs=1e-5)

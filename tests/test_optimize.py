@@ -122,3 +122,22 @@ def test_bad_tunable_bounds_and_scatter_are_clear_errors():
 def test_a_band_with_no_peak_anywhere_is_a_clear_error():
     with pytest.raises(PeakError, match="no design of the coarse grid has a located peak"):
         optimize(one_dof(), {"mu_n0": (0.5, 2.0)}, omega=(0.5, 0.8), grid=3)
+
+
+def test_contact_parameters_of_a_structure_as_design_variables():
+    from tfd_fast.examples import cantilever_blade
+    s = cantilever_blade(dampers=("tip",))
+    band = (0.8, 1.2)
+    o = optimize(s, {"tip.mu_n0": (0.05, 2.0)}, omega=band, grid=7)
+    step = 0.01
+    scan = np.arange(0.6, 0.9 + step / 2, step)
+    peaks = [tfd.peak(s.with_contact("tip", mu_n0=mu), band, trace="auto").amp for mu in scan]
+    i = int(np.argmin(peaks))
+    assert 0 < i < len(scan) - 1
+    assert o.params["tip.mu_n0"] == pytest.approx(scan[i], abs=step)
+    assert o.peak_amp <= peaks[i] * (1 + 1e-9)
+    assert (o.evaluations["model.tip.mu_n0"] == o.evaluations["tip.mu_n0"]).all()
+    with pytest.raises(DesignError, match="tip.mu_n: unknown design parameter"):
+        optimize(s, {"tip.mu_n": (0.1, 1.0)}, omega=band)
+    with pytest.raises(DesignError, match="tip.kd: the bounds leave the physical range"):
+        optimize(s, {"tip.kd": (-0.1, 0.1)}, omega=band)

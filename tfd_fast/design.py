@@ -336,46 +336,50 @@ ARC_RECENTRE = 8
 
 class _Arc:
     """The bordered system R(q, omega) = 0, t . (z - z_c) = s around a centre z_c of the branch,
-    z = (q / Q, omega / W) and t the branch's tangent at z_c (harmonic-balance kernels)."""
+    z = (q / Q, omega / W) and t the branch's tangent at z_c (the harmonic-balance kernels of
+    tfd_fast.hbm, for any model hbm takes)."""
 
     def __init__(self, model, seg, H, tol, count):
-        self.p, self.d = _hbm._check_model(model)
+        self.structure, self.sa, self.load = _hbm._packed(model)
         self.k, self.model, self.H, self.tol, self.count = _hbm._k, model, H, tol, count
-        z = [np.append(r.state[:-1], r.omega) for r in seg]
-        self.N = N = z[0].size - 1
+        n, kc = self.structure.ndof, len(self.structure.contacts)
+        self.N = N = n * (2 * H + 1)
+        z = [np.append(r.state[:N], r.omega) for r in seg]
         Q = max(float(np.max(np.abs(z[1][:N]))), 1e-12)
         W = max(abs(seg[2].omega - seg[0].omega), abs(seg[1].omega - seg[0].omega),
                 1e-9 * seg[1].omega)
         self.scale = np.append(np.full(N, Q), W)
-        self.s0 = float(seg[1].state[-1])
-        self.ws = self.k.workspace(self.d, H)
+        self.s0 = np.array(seg[1].state[N:], dtype=float)
+        self.ws = self.k.workspace(n, kc, H)
         self.R, self.J, self.Rw = np.zeros(N), np.zeros((N, N)), np.zeros(N)
-        Z = [zi / self.scale for zi in z]
-        self.ends = (Z[0], Z[2])
+        self.jacs = np.zeros((kc, 2 * H + 1, 2 * H + 1))
+        self.out_c = np.zeros((kc, 4))
+        self.ends = tuple(zi / self.scale for zi in (z[0], z[2]))
 
     def jacobian(self, z):
         q, w = z[:self.N] * self.scale[0], z[self.N] * self.scale[-1]
-        out = self.k.residual(self.p, self.d, w, self.H, q, self.s0, self.R, self.J, self.ws)
-        self.k.omega_derivative(self.p, self.d, w, self.H, q, self.Rw)
+        self.k.residual(self.sa, w, self.H, q, self.s0, self.R, self.jacs, self.out_c, self.ws)
+        self.k.jacobian(self.sa, w, self.H, self.jacs, self.J)
+        self.k.omega_derivative(self.sa, w, self.H, q, self.Rw)
         A = np.zeros((self.N + 1, self.N + 1))
         A[:self.N, :self.N] = self.J * self.scale[0]
         A[:self.N, self.N] = self.Rw * self.scale[-1]
-        return A, out
+        return A
 
     def centre(self, zc, direction):
         """Put the centre at zc with the branch's tangent there, oriented along direction."""
-        A, _ = self.jacobian(zc)
+        A = self.jacobian(zc)
         A[self.N, :] = direction
         t = np.linalg.solve(A, np.eye(self.N + 1)[self.N])
         self.zc, self.t = zc, t / np.linalg.norm(t)
 
     def solve(self, s):
-        """The branch point on the hyperplane s; a SteadyState (converged or not)."""
+        """The branch point on the hyperplane s; a SteadyState (converged or not) and z."""
         z = self.zc + s * self.t
-        ok, res, out, it = False, math.inf, None, 0
+        ok, res, it = False, math.inf, 0
         for it in range(ARC_NEWTON_ITER):
-            A, out = self.jacobian(z)
-            res = float(np.max(np.abs(self.R))) / abs(self.model.f0)
+            A = self.jacobian(z)
+            res = float(np.max(np.abs(self.R))) / self.load
             if res <= self.tol:
                 ok = True
                 break
@@ -384,9 +388,9 @@ class _Arc:
                 z = z - np.linalg.solve(A, np.append(self.R, self.t @ (z - self.zc) - s))
             except np.linalg.LinAlgError:
                 break
-        info = np.array([it, res, out[0], out[1], 1.0 if out[2] else 0.0, out[3]])
-        r = _hbm._result(self.model, z[self.N] * self.scale[-1], self.H,
-                         z[:self.N] * self.scale[0], info, ok, sweep="branch")
+        r = _hbm._result(self.model, self.structure, self.sa, z[self.N] * self.scale[-1],
+                         self.H, z[:self.N] * self.scale[0], np.array([it, res]),
+                         self.out_c.copy(), ok, sweep="branch")
         return self.count(r), z
 
 
@@ -396,7 +400,7 @@ def _refine_arc(model, seg, H, solver, count):
     the maximum lies at the bracket's end, the bracket moves there and the search goes on."""
     arc = _Arc(model, seg, H, solver.get("tol", _hbm.DEFAULT_HBM["tol"]), count)
     z0, z2 = arc.ends
-    zc = np.append(seg[1].state[:-1], seg[1].omega) / arc.scale
+    zc = np.append(seg[1].state[:arc.N], seg[1].omega) / arc.scale
     arc.centre(zc, z2 - z0)
     half = 0.5 * max(abs(arc.t @ (z2 - zc)), abs(arc.t @ (z0 - zc)))
     best = seg[1]
