@@ -9,12 +9,12 @@ from pathlib import Path
 import sys
 import time
 
-from . import accuracy, common, compile_time, engine, hbm, paper, runner
+from . import accuracy, common, compile_time, design, engine, hbm, paper, runner
 from .common import machine
 
 SUITE = {"engine": engine, "hbm": hbm, "runner": runner, "paper": paper,
          "accuracy": accuracy, "compile": compile_time}
-ON_REQUEST = {"runner_big": runner.big}
+ON_REQUEST = {"runner_big": runner.big, "design": design}
 
 
 def main(argv=None):

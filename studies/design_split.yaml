@@ -24,3 +24,4 @@ optimize:
   grid: 5
   search: polish
   robust: {spread: {mu: [uniform, 0.2]}, statistic: worst, sampler: corners}
+  chart: {mu_n0: [1.0, 2.0, 5.0]}

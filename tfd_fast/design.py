@@ -129,7 +129,11 @@ def _local_maxima(amps):
 def _brent(f, lo, hi):
     """Where f is largest on [lo, hi], by Brent's bounded method."""
     from scipy.optimize import minimize_scalar
-    res = minimize_scalar(lambda x: -f(x), bounds=(lo, hi), method="bounded",
+    def cost(x):  # a point that failed counts as amplitude 0, below every real one
+        v = f(x)
+        return -v if math.isfinite(v) else 0.0
+
+    res = minimize_scalar(cost, bounds=(lo, hi), method="bounded",
                           options={"xatol": OMEGA_XTOL * max(abs(lo), abs(hi), 1.0),
                                    "maxiter": 200})
     return float(res.x)

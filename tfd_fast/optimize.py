@@ -48,7 +48,7 @@ FAILED_COST = 1e12
 GRID_POINTS = {1: 7, 2: 5, 3: 4}
 # Brent's bracket in a design parameter, relative to its bounds' width: at a smooth minimum an
 # error h in the parameter costs about h^2 in the peak (at a kink of the curve, about h)
-PARAM_XTOL = 1e-4
+PARAM_XTOL = 1e-3
 # differential evolution: generations, population per parameter, and the seed of its mutation
 DE_MAXITER = 10
 DE_POPSIZE = 5

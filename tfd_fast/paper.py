@@ -3,11 +3,13 @@
     python -m tfd_fast.paper [--studies studies] [--out results] [--jobs N] [--fresh]
 
 One process runs all studies (so the JIT cache is loaded once and loky's workers are reused),
-then draws every figure from the tables into <out>/figures/ and writes <out>/REPORT.md.
+then draws every figure from the tables into <out>/figures/ and writes <out>/REPORT.md; then the
+design studies (design_report.DESIGN_STUDIES, ``tfd optimize``) and <out>/DESIGN.md.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -18,8 +20,9 @@ PAPER_STUDIES = ("bare_blade", "conventional", "fig04", "fig05", "fig06", "fig07
 
 
 def run_paper(studies="studies", out="results", jobs=None, fresh=False, names=PAPER_STUDIES,
-              log=print):
-    """Run, plot and report; returns {study: seconds} and the report's claim rows."""
+              log=print, design=None):
+    """Run, plot and report; returns {study: seconds} and the report's claim rows. design:
+    also run the design studies and write DESIGN.md (None: where ``studies`` holds them)."""
     from .plots import plot_table
     from .report import write_report
     from .runner import RunError, run
@@ -47,7 +50,23 @@ def run_paper(studies="studies", out="results", jobs=None, fresh=False, names=PA
     timings["(report)"] = time.perf_counter() - t0
     log(f"figures {timings['(figures)']:.1f} s -> {Path(out) / 'figures'}; report "
         f"{timings['(report)']:.1f} s -> {path}")
+    if design is None:
+        from .design_report import DESIGN_STUDIES
+        design = all((Path(studies) / f"{n}.yaml").exists() for n in DESIGN_STUDIES)
+    if design:
+        timings["(design)"] = _design(studies, out, jobs, log)
     return timings, rows
+
+
+def _design(studies, out, jobs, log):
+    """The design studies (tfd optimize) and results/DESIGN.md; their seconds in all."""
+    from .design_report import run_design_studies, write_design_report
+    t0 = time.perf_counter()
+    per_study = run_design_studies(studies, out, jobs=jobs or os.cpu_count(), log=log)
+    path = write_design_report(out, per_study)
+    seconds = time.perf_counter() - t0
+    log(f"design studies {seconds:.1f} s -> {path}")
+    return seconds
 
 
 def main(argv=None):
@@ -65,7 +84,7 @@ def main(argv=None):
         return 2
     total = time.perf_counter() - t0
     held = sum(1 for r in rows if r["verdict"] == "confirmed")
-    print(f"paper: {len(timings) - 2} studies, {held} of {len(rows)} claims confirmed, "
+    print(f"paper: {len(timings) - 2 - ('(design)' in timings)} studies, {held} of {len(rows)} claims confirmed, "
           f"{total:.1f} s in all -> {args.out}/")
     return 0
 

@@ -1,0 +1,118 @@
+"""Design studies from YAML: tfd optimize, its tables, summary and figures; bad input."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+import tfd_fast as tfd
+from tfd_fast.design_study import load, parse, run_design
+from tfd_fast.study import StudyError
+
+STUDY = """\
+study: opt
+model: one_dof
+method: hbm
+params: {m: 1.0, c: 0.01, k: 0.9, f0: 1.0, kd: 0.1, mu_n0: 1.0, mu_gamma: 0.1}
+solver: {harmonics: 1}
+optimize:
+  omega: [0.85, 1.15]
+  vary: {mu_n0: [0.3, 3.0]}
+  grid: 5
+  robust: {spread: {mu: [uniform, 0.2]}, statistic: worst, sampler: corners}
+  chart: {mu_n0: {start: 0.5, stop: 2.5, num: 5}}
+"""
+
+
+def tfd_cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "tfd_fast.cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd, timeout=600)
+
+
+def test_tfd_optimize_writes_evaluations_chart_summary_and_figures(tmp_path):
+    path = tmp_path / "opt.yaml"
+    path.write_text(STUDY)
+    p = tfd_cli("optimize", path, "--out", tmp_path / "out", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    out = tmp_path / "out"
+    ev = pd.read_parquet(out / "opt.parquet")
+    chart = pd.read_parquet(out / "opt_chart.parquet")
+    meta = tfd.table_metadata(out / "opt.parquet")
+    assert meta["study"] == "opt" and meta["study_text"] == STUDY and meta["kind"] == "design"
+    assert set(meta["versions"]) >= {"tfd_fast", "code", "numba", "numpy"}
+    assert {"grid", "brent", "compare"} <= set(ev.stage) and (ev.run == "design").all()
+    assert sorted(chart.mu_n0) == [0.5, 1.0, 1.5, 2.0, 2.5] and (chart.status == "ok").all()
+    summary = json.loads((out / "opt.json").read_text())
+    run = summary["runs"][0]
+    best = ev[ev["sample"] == 0].cost.min()
+    assert run["optimum"]["cost"] == pytest.approx(best)
+    assert run["nominal_under_scatter"] >= run["nominal_optimum"]["peak_amp"]
+    md = (out / "opt.md").read_text()
+    assert f"{run['optimum']['peak_amp']:.6g}" in md and "robust saves under scatter" in md
+    for name in ("opt_chart", "opt_evaluations"):
+        for ext in ("png", "svg"):
+            assert (out / "figures" / f"{name}.{ext}").stat().st_size > 5000
+    # the chart's located peaks are tfd.peak's
+    row = chart[chart.mu_n0 == 1.0].iloc[0]
+    assert row.peak_amp == pytest.approx(tfd.peak(tfd.OneDof(
+        m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_n0=1.0, mu_gamma=0.1), (0.85, 1.15)).amp,
+        rel=1e-9)
+
+
+def test_axes_and_cases_give_one_run_each(tmp_path):
+    text = STUDY.replace("mu_gamma: 0.1}", "mu_gamma: [0.1, 0.6]}").replace(
+        "  robust: {spread: {mu: [uniform, 0.2]}, statistic: worst, sampler: corners}\n", "")
+    study = parse(__import__("yaml").safe_load(text), text=text, path="x.yaml")
+    assert [r.label for r in study.runs] == ["mu_gamma = 0.1", "mu_gamma = 0.6"]
+    tunable = parse({"study": "t", "model": "tunable", "method": "ti",
+                     "params": {"m": 1, "c": 0.1, "k": 0.9, "f0": 1, "md": {"tune": "omega_b"},
+                                "mu_n0": 2.0, "mu_gamma": 0.01},
+                     "cases": [{"name": "a", "kd1": 0.01, "kd": 0.09},
+                               {"name": "b", "kd1": 0.02, "kd": 0.18}],
+                     "optimize": {"omega": [0.6, 1.4], "vary": {"mu_n0": [0.5, 3.0]},
+                                  "tune": "omega_b"}}, path="t.yaml")
+    assert [r.label for r in tunable.runs] == ["a", "b"]
+    assert tunable.runs[1].params["md"] == pytest.approx(0.2 / 0.9)
+
+
+BAD = [
+    ("optimize:\n  omega: [0.85, 1.15]\n  vary: {mu_n: [0.1, 5.0]}\n",
+     "optimize.vary.mu_n: unknown design parameter (did you mean 'mu_n0'?)"),
+    ("optimize:\n  omega: [0.85, 1.15]\n  vary: {mu_n0: [5.0, 0.1]}\n",
+     "optimize.vary.mu_n0: bounds reversed"),
+    ("optimize:\n  omega: [0.85, 1.15]\n  vary: {mu_gamma: [0.5, 1.5]}\n",
+     "optimize.vary.mu_gamma: the bounds leave the physical range"),
+    ("optimize:\n  omega: [1.15, 0.85]\n  vary: {mu_n0: [0.1, 5.0]}\n",
+     "optimize.omega: the band must satisfy 0 < lo < hi"),
+    ("optimize:\n  omega: [0.85, 1.15]\n  vary: {mu_n0: [0.1, 5.0]}\n  robust: {spread: {mu: [gauss, 0.2]}}\n",
+     "optimize.robust.spread.mu: unknown distribution"),
+    ("optimize:\n  omega: [0.85, 1.15]\n  varry: {mu_n0: [0.1, 5.0]}\n",
+     "optimize.varry: unknown key (did you mean 'vary'?)"),
+    ("optimize:\n  omega: [0.5, 0.8]\n  vary: {mu_n0: [0.5, 2.0]}\n  grid: 3\n",
+     "no design of the coarse grid has a located peak"),
+]
+
+
+@pytest.mark.parametrize("section, message", BAD)
+def test_bad_design_studies_stop_with_one_line_and_exit_2(tmp_path, section, message):
+    head = STUDY.split("optimize:")[0]
+    path = tmp_path / "bad.yaml"
+    path.write_text(head + section)
+    p = tfd_cli("optimize", path, "--out", tmp_path / "out", cwd=tmp_path)
+    assert p.returncode == 2
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and lines[0].startswith("tfd: error:")
+    assert "Traceback" not in p.stderr
+
+
+def test_bad_input_is_a_study_error_in_the_api(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text(STUDY.replace("vary: {mu_n0: [0.3, 3.0]}", "vary: {mu_n0: [3.0, 0.3]}"))
+    with pytest.raises(StudyError, match="optimize.vary.mu_n0: bounds reversed"):
+        load(path)
+    path.write_text(STUDY.split("optimize:")[0] + "optimize:\n  omega: [0.5, 0.8]\n"
+                    "  vary: {mu_n0: [0.5, 2.0]}\n  grid: 3\n")
+    with pytest.raises(StudyError, match="run 'design': no design of the coarse grid"):
+        run_design(load(path), tmp_path / "out")
