@@ -141,3 +141,16 @@ def test_contact_parameters_of_a_structure_as_design_variables():
         optimize(s, {"tip.mu_n": (0.1, 1.0)}, omega=band)
     with pytest.raises(DesignError, match="tip.kd: the bounds leave the physical range"):
         optimize(s, {"tip.kd": (-0.1, 0.1)}, omega=band)
+
+
+def test_design_chart_of_a_structure_is_the_located_peak_per_value():
+    from tfd_fast.examples import cantilever_blade
+    from tfd_fast.optimize import design_chart
+    s = cantilever_blade(dampers=("tip",))
+    chart = design_chart(s, "tip.mu_n0", [0.2, 0.7, 2.0], (0.8, 1.2))
+    assert list(chart["tip.mu_n0"]) == [0.2, 0.7, 2.0] and (chart.status == "ok").all()
+    for mu, amp in zip(chart["tip.mu_n0"], chart.peak_amp):
+        ref = tfd.peak(s.with_contact("tip", mu_n0=mu), (0.8, 1.2), trace="auto")
+        assert amp == pytest.approx(ref.amp, rel=1e-12)
+    # the damper performance curve dips between a light and a stuck contact
+    assert chart.peak_amp.iloc[1] < min(chart.peak_amp.iloc[0], chart.peak_amp.iloc[2])
