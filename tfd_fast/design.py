@@ -1,15 +1,16 @@
 """Design studies (DESIGN section 8): resonance peaks located, not read off a grid.
 
 ``peak(model, (omega_lo, omega_hi))`` finds every local maximum over omega of the response DOF's
-amplitude ``amp`` inside the band and refines each to about 1e-9 in omega, so that amp and omega
-hold to 1e-6:
+amplitude ``amp`` inside the band and refines each by Brent's method to a bracket of 1e-10
+omega, so that amp and omega hold to 1e-6 (tests/test_design.py: closed forms, nested grids):
 
 - method "hbm": the response curve is traced by pseudo-arc-length continuation (hbm_branch, so
   folds are followed, not jumped), started at the largest point of a coarse natural sweep so
   that the arc length is scaled by the peak's size; each local maximum of amp along the curve is
   refined on the curve by Brent's method: in omega where the curve is single-valued around the
   maximum, in the arc length of a bordered system (R(q, omega) = 0, t . (z - z_i) = s) where a
-  turning point lies next to it.
+  turning point lies next to it. trace="auto" traces the branch only where a coarse down sweep
+  disagrees with the up sweep (a fold), else refines on the up sweep's points.
 - method "ti": an up (or down) sweep of steady states on a coarse grid, each seeded by its
   neighbour (continuation); each interior local maximum is bracketed by its grid neighbours and
   refined by Brent's method on steady states seeded from the nearest grid point.
