@@ -8,14 +8,16 @@ growing size; the optimiser's own error likewise. The ratio is reported at the s
 measured grid as accurate as the optimiser, or, where no measured grid is, as a lower bound:
 the largest grid's steady states over the optimiser's (that grid still less accurate).
 """
+import importlib
 import math
 
 import numpy as np
 
-import tfd_fast as tfd
-import tfd_fast.optimize as opt
+import tfd_fast as tfd  # the package's optimize is the function
 
 from .common import stats, timings, write
+
+opt = importlib.import_module("tfd_fast.optimize")  # the package's ``optimize`` is the function
 
 FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1)
 FIG11 = dict(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.09, kd1=0.01, md=0.111, mu_gamma=0.01)
