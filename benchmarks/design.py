@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-import tfd_fast as tfd  # the package's optimize is the function
+import tfd_fast as tfd
 
 from .common import stats, timings, write
 
