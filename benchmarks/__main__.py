@@ -9,14 +9,14 @@ from pathlib import Path
 import sys
 import time
 
-from . import (accuracy, common, compile_time, engine, hbm, hbm_structures, paper, runner,
+from . import (accuracy, common, compile_time, design, engine, hbm, hbm_structures, paper, runner,
                structures)
 from .common import machine
 
 SUITE = {"engine": engine, "hbm": hbm, "runner": runner, "paper": paper,
          "accuracy": accuracy, "compile": compile_time}
 ON_REQUEST = {"runner_big": runner.big, "structures": structures,
-              "hbm_structures": hbm_structures}
+              "hbm_structures": hbm_structures, "design": design}
 
 
 def main(argv=None):
