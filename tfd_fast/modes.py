@@ -1,0 +1,415 @@
+"""Nonlinear modes of friction-damped structures: natural frequency and damping ratio against
+amplitude (the extended periodic motion concept, Krack 2015; DESIGN section 9).
+
+The unforced structure gets a self-excitation -xi M q' that makes the damped mode periodic:
+
+    M q'' + (C - xi M) q' + K q + sum_j w_j fn_j(w_j . q) = 0
+
+With H harmonics (exact AFT per contact, _kernels/aft.py) the unknowns are the harmonics of q,
+omega and xi; a phase condition (the response DOF's first-harmonic sine coefficient is 0) and an
+amplitude constraint (its cosine coefficient is the requested amplitude) close the system.
+``damping_ratio = xi / (2 omega)``: the viscous damping ratio that dissipates, per cycle, what
+the structure's damping and the contacts dissipate together. For one DOF, one harmonic and
+mu_gamma = 0 this is the Jenkins describing function of DESIGN section 2:
+omega^2 = (k + a1/A)/m and xi = c/m + W/(pi m omega A^2), W the friction work per cycle.
+
+The curve is continued in amplitude from the linear mode at rest (each contact stuck if it is
+closed at rest, mu_n0 > 0, else open) through micro-slip to gross slip and separation; each
+requested amplitude is reached from the previous one by a secant predictor in log(amplitude)
+and Newton, with smaller steps where Newton fails. ``NonlinearMode.peak`` synthesises the forced
+resonance peak from the curve (single-nonlinear-mode method).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ._kernels import hbm as _hbm_k
+from ._kernels import modes as _k
+from .hbm import _check_harmonics
+from .model import OneDof, Tunable
+from .structure import Structure
+
+DEFAULT_MODE_SOLVER = {"tol": 1e-11, "max_iter": 40}
+# continuation in log(amplitude): the largest step (a factor 2), and the smallest a failed step
+# is halved to before the amplitude is reported not converged
+MAX_LOG_STEP = math.log(2.0)
+MIN_LOG_STEP = 1e-4
+# a corrector farther than this from the predictor (omega relatively; the amplitude-normalised
+# shape relative to its largest entry) left the branch: the step is retried smaller
+JUMP_OMEGA = 0.05
+JUMP_SHAPE = 0.25
+# the linear start lies well inside the stuck (or open) range: half the first transition
+LINEAR_MARGIN = 0.5
+# a mode whose response-DOF component is below this share of its largest is not constrainable
+MIN_RESPONSE_SHARE = 1e-8
+MODE_MESSAGES = {
+    "ok": "converged: harmonic balance residual below tol (relative to the stiffness force)",
+    "not_converged": "Newton did not converge at this amplitude (the curve may end or fold "
+                     "here, or the step from the last converged amplitude was too large)",
+    "diverged": "the harmonic balance became non-finite",
+}
+
+
+def _structure(model):
+    if isinstance(model, (OneDof, Tunable)):
+        return model.to_structure()
+    if isinstance(model, Structure):
+        return model
+    raise TypeError(f"model must be OneDof, Tunable or Structure, got {type(model).__name__}")
+
+
+def _check_amps(amps):
+    try:
+        a = np.atleast_1d(np.asarray(amps, dtype=float))
+    except (TypeError, ValueError):
+        raise TypeError(f"amps must be a sequence of numbers, got {amps!r}") from None
+    if a.ndim != 1 or a.size == 0:
+        raise ValueError("amps must be a non-empty 1-D sequence of amplitudes")
+    if not np.all(np.isfinite(a)) or np.any(a <= 0):
+        bad = a[~(np.isfinite(a) & (a > 0))][0]
+        raise ValueError(f"amplitudes must be finite and > 0, got {bad!r}")
+    return a
+
+
+def rest_stiffness(structure):
+    """K plus the joint springs of the contacts closed at rest (mu_n0 > 0): the linearisation of
+    the structure about rest, whose modes the nonlinear modes start from."""
+    arr = structure.arrays()
+    K = arr.K.copy()
+    for j, (kd, mu_n0, _) in enumerate(arr.contact_params):
+        if mu_n0 > 0:
+            K += kd * np.outer(arr.W[j], arr.W[j])
+    return K
+
+
+def linear_modes(model):
+    """Natural frequencies (ascending) and mass-normalised shapes (columns) of the
+    linearisation about rest (``rest_stiffness``)."""
+    from scipy.linalg import eigh
+    s = _structure(model)
+    lam, phi = eigh(rest_stiffness(s), s.M)
+    return np.sqrt(np.maximum(lam, 0.0)), phi
+
+
+def _pick_mode(mode, omegas):
+    """Index of the starting linear mode: ``mode`` an int (1-based, by ascending frequency) or
+    {"near": frequency} (the mode of the nearest natural frequency)."""
+    n = len(omegas)
+    if isinstance(mode, dict):
+        if set(mode) != {"near"}:
+            raise ValueError(f"mode must be a number 1..{n} or {{'near': frequency}}, got {mode!r}")
+        w = mode["near"]
+        if isinstance(w, bool) or not isinstance(w, (int, float)) or not (math.isfinite(w) and w > 0):
+            raise ValueError(f"mode near: a frequency must be finite and > 0, got {w!r}")
+        return int(np.argmin(np.abs(omegas - w)))
+    if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)):
+        raise TypeError(f"mode must be a mode number 1..{n} (an int) or {{'near': frequency}}, "
+                        f"got {mode!r}")
+    if not 1 <= mode <= n:
+        raise ValueError(f"mode number {mode} is out of range: this structure has {n} mode"
+                         f"{'s' if n > 1 else ''} (1..{n})")
+    return int(mode) - 1
+
+
+class _Problem:
+    """The packed arrays and settings of one nonlinear-mode computation."""
+
+    def __init__(self, s, H, tol, max_iter):
+        arr = s.arrays()
+        self.M, self.C, self.K = arr.M, arr.C, arr.K
+        self.W, self.cp = arr.W, arr.contact_params
+        self.n, self.k, self.H, self.resp = s.ndof, len(s.contacts), H, s.response
+        self.nh = 2 * H + 1
+        self.ia = self.resp * self.nh + 1
+        self.tol, self.max_iter = tol, max_iter
+        self.ws = _k.workspace(self.n, self.k, H)
+        K_rest = rest_stiffness(s)
+        self.stiffness = max(float(np.max(np.abs(K_rest))), 1e-300)
+
+    def solve(self, amp, z, s0):
+        """Newton at ``amp`` from z (changed in place); returns (ok, iterations, residual,
+        contact outputs)."""
+        c_out = np.zeros((self.k, 4))
+        omega = abs(z[self.ia])
+        scale = amp * max(self.stiffness, omega**2 * float(np.max(np.abs(self.M))))
+        ok, it, res = _k.newton(self.M, self.C, self.K, self.W, self.cp, self.H, self.resp,
+                                float(amp), z, s0, scale, self.tol, self.max_iter, c_out,
+                                self.ws)
+        ok = bool(ok) and bool(np.all(np.isfinite(z))) and z[self.ia] > 0
+        return ok, int(it), float(res), c_out
+
+    def normalised(self, amp, z):
+        y = z / amp
+        y[self.ia:self.ia + 2] = z[self.ia:self.ia + 2]
+        return y
+
+    def scaled(self, amp, y):
+        z = y * amp
+        z[self.ia:self.ia + 2] = y[self.ia:self.ia + 2]
+        return z
+
+
+def _predict(prob, history, amp):
+    """Secant predictor in log(amplitude) on the amplitude-normalised unknowns."""
+    (a1, z1, _), = history[-1:]
+    y1 = prob.normalised(a1, z1)
+    if len(history) >= 2 and history[-2][0] != a1:
+        a0, z0, _ = history[-2]
+        y0 = prob.normalised(a0, z0)
+        t = (math.log(amp) - math.log(a1)) / (math.log(a1) - math.log(a0))
+        y1 = y1 + t * (y1 - y0)
+    return prob.scaled(amp, y1)
+
+
+def _jumped(prob, amp, z_pred, z):
+    """True when Newton landed far from the predictor: on another branch (a neighbouring mode)
+    rather than further along this one."""
+    ia = prob.ia
+    if abs(z[ia] - z_pred[ia]) > JUMP_OMEGA * abs(z_pred[ia]):
+        return True
+    y, y_pred = prob.normalised(amp, z), prob.normalised(amp, z_pred)
+    y[ia:ia + 2] = y_pred[ia:ia + 2] = 0.0
+    # 1: the response DOF's first harmonic in these units (its place holds omega, xi)
+    return np.max(np.abs(y - y_pred)) > JUMP_SHAPE * max(1.0, np.max(np.abs(y_pred)))
+
+
+def _advance(prob, history, amp):
+    """Continue from history[-1] (the last converged (amp, z, s0)) to ``amp`` in steps of at
+    most MAX_LOG_STEP, halving a failed step (Newton failed, or jumped off the branch) down to
+    MIN_LOG_STEP. Appends every converged point to history; returns (ok, z, iterations,
+    residual, contact outputs) at ``amp``."""
+    step = MAX_LOG_STEP
+    while True:
+        a_last = history[-1][0]
+        gap = math.log(amp) - math.log(a_last)
+        trial = amp if abs(gap) <= step else a_last * math.exp(math.copysign(step, gap))
+        z_pred = _predict(prob, history, trial)
+        z = z_pred.copy()
+        ok, it, res, c_out = prob.solve(trial, z, history[-1][2].copy())
+        if ok and not _jumped(prob, trial, z_pred, z):
+            if trial != a_last:
+                history.append((trial, z.copy(), c_out[:, 3].copy()))
+                del history[:-2]
+            if trial == amp:
+                return True, z, it, res, c_out
+            step = min(2.0 * step, MAX_LOG_STEP)
+            continue
+        step *= 0.5
+        if step < MIN_LOG_STEP:
+            return False, z, it, res, c_out
+
+
+def _start(prob, s, idx, amp_first):
+    """The linear mode at rest as the first converged point of the continuation."""
+    omegas, phi = linear_modes(s)
+    shape = phi[:, idx]
+    if abs(shape[prob.resp]) <= MIN_RESPONSE_SHARE * np.max(np.abs(shape)):
+        raise ValueError(f"mode {idx + 1} does not move the response DOF "
+                         f"{s.dof_names[prob.resp]!r}: its amplitude cannot be prescribed there "
+                         "(choose another response DOF)")
+    if omegas[idx] <= 0:
+        raise ValueError(f"mode {idx + 1} is a rigid-body mode (zero frequency): it does not "
+                         "oscillate")
+    shape = shape / shape[prob.resp]
+    xi = float(shape @ prob.C @ shape / (shape @ prob.M @ shape))
+    a_lin = amp_first
+    for j, (kd, mu_n0, mg) in enumerate(prob.cp):
+        u = abs(prob.W[j] @ shape)
+        transition = abs(mu_n0) / ((1 + abs(mg)) * kd) if mu_n0 > 0 else \
+            (abs(mu_n0 / (mg * kd)) if mg != 0 and mu_n0 != 0 else math.inf)
+        if u > 0:
+            a_lin = min(a_lin, LINEAR_MARGIN * transition / u)
+    z = np.zeros(prob.n * prob.nh)
+    for i in range(prob.n):
+        z[i * prob.nh + 1] = a_lin * shape[i]
+    z[prob.ia], z[prob.ia + 1] = omegas[idx], xi
+    ok, _, res, c_out = prob.solve(a_lin, z, np.zeros(prob.k))
+    if not ok:
+        raise RuntimeError(f"the linear mode {idx + 1} did not converge as a nonlinear mode at "
+                           f"amplitude {a_lin:.3g} (residual {res:.2g})")
+    return [(a_lin, z.copy(), c_out[:, 3].copy())], omegas[idx], xi / (2 * omegas[idx]), shape
+
+
+@dataclass(frozen=True, eq=False)
+class NonlinearMode:
+    """A nonlinear mode: per requested amplitude (first harmonic of the response DOF, in the
+    order given) the natural frequency ``omega`` (rad per unit time), ``xi`` (the
+    self-excitation, 1/time) and ``damping_ratio = xi / (2 omega)``;
+
+    shapes: complex, (amplitudes, H + 1, n): shapes[i, 0] the offsets, shapes[i, h] = a_h - i b_h,
+            so that q = Re(sum_h shapes[i, h] exp(i h omega t)); the response DOF's first
+            harmonic is the amplitude (real).
+    amps_dof, offsets: half peak-to-peak and mean of each DOF over the period, (amplitudes, n).
+    e_frictions: friction work per cycle per contact, (amplitudes, k); e_friction its sum;
+    e_viscous: the viscous work per cycle; e_input: what the self-excitation puts in per cycle
+            (= e_viscous + e_friction at convergence).
+    stick_fractions: share of the period each contact sticks; always_stuck: no contact slipped.
+    status, message, residual, iterations: per amplitude; status 'ok' or 'not_converged'.
+    mode: the starting linear mode (1-based); omega_linear, damping_ratio_linear, shape_linear:
+    that linear mode (shape normalised to 1 at the response DOF).
+    """
+
+    model: Structure
+    harmonics: int
+    mode: int
+    amps: np.ndarray
+    omega: np.ndarray
+    xi: np.ndarray
+    damping_ratio: np.ndarray
+    shapes: np.ndarray
+    amps_dof: np.ndarray
+    offsets: np.ndarray
+    e_frictions: np.ndarray
+    e_friction: np.ndarray
+    e_viscous: np.ndarray
+    e_input: np.ndarray
+    stick_fractions: np.ndarray
+    always_stuck: np.ndarray
+    status: tuple
+    message: tuple
+    residual: np.ndarray
+    iterations: np.ndarray
+    omega_linear: float
+    damping_ratio_linear: float
+    shape_linear: np.ndarray
+    states: tuple  # per amplitude (z, s0): seeds for refinement (peak)
+    solver: dict
+
+    @property
+    def converged(self) -> np.ndarray:
+        return np.array([st == "ok" for st in self.status])
+
+    def to_frame(self):
+        """One row per amplitude: amp, omega, xi, damping_ratio, e_friction, e_friction_<contact>,
+        e_viscous, stick_fraction_<contact>, amp_<dof>, status, message, residual."""
+        import pandas as pd
+        cols = {"amp": self.amps, "omega": self.omega, "xi": self.xi,
+                "damping_ratio": self.damping_ratio, "e_friction": self.e_friction,
+                "e_viscous": self.e_viscous}
+        for j, name in enumerate(self.model.contact_names):
+            cols[f"e_friction_{name}"] = self.e_frictions[:, j]
+            cols[f"stick_fraction_{name}"] = self.stick_fractions[:, j]
+        for i, name in enumerate(self.model.dof_names):
+            cols[f"amp_{name}"] = self.amps_dof[:, i]
+        cols.update(always_stuck=self.always_stuck, status=list(self.status),
+                    message=list(self.message), residual=self.residual)
+        return pd.DataFrame(cols)
+
+    def peak(self, force=None, *, refine=True):
+        """The forced resonance peak synthesised from this mode (single-nonlinear-mode method);
+        see ``mode_peak``."""
+        from .mode_synthesis import mode_peak
+        return mode_peak(self, force, refine=refine)
+
+
+def _point(prob, amp, z, c_out):
+    """Outputs at one converged (or last-iterate) point."""
+    n, nh, H = prob.n, prob.nh, prob.H
+    Q = z.copy()
+    omega, xi = float(z[prob.ia]), float(z[prob.ia + 1])
+    Q[prob.ia], Q[prob.ia + 1] = amp, 0.0
+    blocks = Q.reshape(n, nh)
+    shape = np.empty((H + 1, n), complex)
+    shape[0] = blocks[:, 0]
+    shape[1:] = (blocks[:, 1::2] - 1j * blocks[:, 2::2]).T
+    ext = np.array([_hbm_k.extrema(blocks[i].copy(), H) for i in range(n)])
+    h2 = np.arange(1, H + 1) ** 2
+    a, b = blocks[:, 1::2], blocks[:, 2::2]
+
+    def quad(A):  # sum_h h^2 (a_h.A a_h + b_h.A b_h)
+        return float(np.sum(h2 * (np.einsum("ih,ij,jh->h", a, A, a)
+                                  + np.einsum("ih,ij,jh->h", b, A, b))))
+
+    return dict(omega=omega, xi=xi, shape=shape, amps_dof=0.5 * (ext[:, 1] - ext[:, 0]),
+                offsets=0.5 * (ext[:, 1] + ext[:, 0]), e_frictions=c_out[:, 0].copy(),
+                stick=c_out[:, 1].copy(), slipped=bool(np.any(c_out[:, 2])),
+                e_viscous=math.pi * omega * quad(prob.C),
+                e_input=math.pi * omega * xi * quad(prob.M))
+
+
+def _settings(solver):
+    unknown = set(solver) - set(DEFAULT_MODE_SOLVER)
+    if unknown:
+        raise TypeError(f"unknown nonlinear_mode setting(s) {sorted(unknown)}; known: "
+                        f"{sorted(DEFAULT_MODE_SOLVER)}")
+    s = {**DEFAULT_MODE_SOLVER, **solver}
+    if not (isinstance(s["tol"], (int, float)) and 0 < s["tol"] < 1):
+        raise ValueError(f"tol must be in (0, 1), got {s['tol']!r}")
+    if isinstance(s["max_iter"], bool) or not isinstance(s["max_iter"], (int, np.integer)) \
+            or s["max_iter"] < 1:
+        raise ValueError(f"max_iter must be an integer >= 1, got {s['max_iter']!r}")
+    return s
+
+
+def nonlinear_mode(model, amps, harmonics=1, mode=1, *, response=None, **solver) -> NonlinearMode:
+    """The nonlinear mode of ``model`` (OneDof, Tunable or Structure) at the amplitudes ``amps``.
+
+    amps: first-harmonic amplitudes of the response DOF (> 0; any order, reported in the order
+    given). harmonics: H. mode: the linear mode at rest it starts from, by number (1-based, in
+    ascending frequency; a Tunable has 2) or {"near": frequency}. response: the DOF (index or
+    name) whose amplitude is prescribed (default: the structure's response DOF; for the paper's
+    models the blade). Settings: tol (residual relative to the stiffness force, default
+    1e-11), max_iter (Newton iterations per step).
+
+    Amplitudes are continued in ascending order. Where Newton fails (the branch turns back in
+    the response amplitude, or ends) that amplitude and all larger ones are reported
+    'not_converged' with NaN values and a message that says where the continuation stopped.
+    """
+    s = _structure(model)
+    if response is not None:
+        s = replace(s, response=response)
+    a = _check_amps(amps)
+    H = _check_harmonics(harmonics)
+    settings = _settings(solver)
+    idx = _pick_mode(mode, linear_modes(s)[0])
+    prob = _Problem(s, H, settings["tol"], settings["max_iter"])
+    order = np.argsort(a, kind="stable")
+    history, w_lin, zeta_lin, shape_lin = _start(prob, s, idx, float(a[order[0]]))
+    points = [None] * a.size
+    stopped = None
+    for i in order:
+        if stopped is None:
+            ok, z, it, res, c_out = _advance(prob, history, float(a[i]))
+            if ok:
+                points[i] = ("ok", it, res, _point(prob, float(a[i]), z, c_out), z.copy(),
+                             history[-1][2].copy(), MODE_MESSAGES["ok"])
+                continue
+            stopped = history[-1][0]
+            status = "not_converged" if np.all(np.isfinite(z)) else "diverged"
+            message = (f"{MODE_MESSAGES[status]}; the last converged amplitude is "
+                       f"{stopped:.6g}")
+            points[i] = (status, it, res, None, None, None, message)
+        else:
+            points[i] = ("not_converged", 0, math.nan, None, None, None,
+                         f"not reached: the continuation stopped at amplitude {stopped:.6g}")
+    return _collect(s, H, idx, a, points, w_lin, zeta_lin, shape_lin, settings)
+
+
+def _collect(s, H, idx, a, points, w_lin, zeta_lin, shape_lin, settings):
+    n, k = s.ndof, len(s.contacts)
+    blank = dict(omega=math.nan, xi=math.nan, shape=np.full((H + 1, n), complex(math.nan)),
+                 amps_dof=np.full(n, math.nan), offsets=np.full(n, math.nan),
+                 e_frictions=np.full(k, math.nan), stick=np.full(k, math.nan), slipped=True,
+                 e_viscous=math.nan, e_input=math.nan)
+    P = [p[3] if p[3] is not None else blank for p in points]
+    stack = lambda key: np.array([p[key] for p in P])  # noqa: E731
+    omega, xi = stack("omega"), stack("xi")
+    status = tuple(p[0] for p in points)
+    stuck = np.array([not p["slipped"] for p in P])
+    messages = tuple(
+        "converged; no contact slips: the linear mode of the stuck joints" if st == "ok" and
+        st_stuck and k else msg for st, st_stuck, msg in zip(status, stuck, (p[6] for p in points)))
+    e_fr = stack("e_frictions").reshape(a.size, k)
+    return NonlinearMode(
+        model=s, harmonics=H, mode=idx + 1, amps=a, omega=omega, xi=xi,
+        damping_ratio=xi / (2 * omega), shapes=stack("shape"), amps_dof=stack("amps_dof"),
+        offsets=stack("offsets"), e_frictions=e_fr, e_friction=e_fr.sum(axis=1),
+        e_viscous=stack("e_viscous"), e_input=stack("e_input"),
+        stick_fractions=stack("stick").reshape(a.size, k), always_stuck=stuck,
+        status=status, message=messages, residual=np.array([p[2] for p in points]),
+        iterations=np.array([p[1] for p in points]), omega_linear=float(w_lin),
+        damping_ratio_linear=float(zeta_lin), shape_linear=shape_lin,
+        states=tuple((p[4], p[5]) for p in points), solver=settings)
