@@ -330,6 +330,16 @@ def _point(prob, amp, z, c_out):
                 e_input=math.pi * omega * xi * quad(prob.M))
 
 
+def mode_point(nm, i, amp):
+    """The outputs (as _point) of the mode ``nm`` at a new amplitude ``amp``, continued from
+    its converged i-th amplitude; None if the continuation fails."""
+    prob = _Problem(nm.model, nm.harmonics, nm.solver["tol"], nm.solver["max_iter"])
+    z, s0 = nm.states[i]
+    history = [(float(nm.amps[i]), z.copy(), s0.copy())]
+    ok, z, _, _, c_out = _advance(prob, history, float(amp))
+    return _point(prob, float(amp), z, c_out) if ok else None
+
+
 def _settings(solver):
     unknown = set(solver) - set(DEFAULT_MODE_SOLVER)
     if unknown:

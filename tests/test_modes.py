@@ -1,0 +1,215 @@
+"""Nonlinear modes (extended periodic motion concept) against closed forms, independent linear
+references, the forced harmonic balance (single-mode synthesis), and their contracts."""
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq, minimize_scalar
+
+import tfd_fast as tfd
+from conftest import one_dof, tunable
+
+M, C, K, KD, MU = 1.0, 0.01, 0.9, 0.1, 1.0
+# from fully stuck (A < mu/kd = 10) through the slip onset to deep gross slip
+AMPS = np.concatenate([np.logspace(-1, 4, 41), [9.999, 10.001, 10.5]])
+
+
+def jenkins_mode(A, m=M, c=C, k=K, kd=KD, mu=MU):
+    """omega and damping ratio of the one-term mode from the Jenkins describing function
+    (DESIGN 2): m omega^2 A = k A + a1; xi m omega A = c omega A - b1 = c omega A + W/(pi A)."""
+    if kd * A <= mu:
+        a1, W = kd * A, 0.0
+    else:
+        beta = math.acos(1 - 2 * mu / (kd * A))
+        a1 = kd * A / math.pi * (beta - math.sin(2 * beta) / 2)
+        W = 4 * mu * (A - mu / kd)
+    w = math.sqrt((k + a1 / A) / m)
+    xi = c / m + W / (math.pi * m * w * A * A)
+    return w, xi / (2 * w), W
+
+
+def test_one_term_mode_is_the_jenkins_describing_function():
+    model = one_dof(mu_n0=MU, mu_gamma=0.0)
+    r = tfd.nonlinear_mode(model, AMPS, harmonics=1)
+    assert all(s == "ok" for s in r.status)
+    ref = np.array([jenkins_mode(A) for A in AMPS])
+    np.testing.assert_allclose(r.omega, ref[:, 0], rtol=1e-8)
+    np.testing.assert_allclose(r.damping_ratio, ref[:, 1], rtol=1e-8)
+    np.testing.assert_allclose(r.e_friction, ref[:, 2], rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(r.damping_ratio, r.xi / (2 * r.omega), rtol=1e-15)
+    assert r.always_stuck[AMPS < MU / KD].all() and not r.always_stuck[AMPS > MU / KD].any()
+    # amplitudes are reported in the order given, whatever order they come in
+    shuffled = tfd.nonlinear_mode(model, AMPS[::-1], harmonics=1)
+    np.testing.assert_allclose(shuffled.omega[::-1], r.omega, rtol=1e-12)
+
+
+def _imaginary_axis_mode(Mm, Cm, Km, omega_guess):
+    """Independent linear reference: the xi for which M q'' + (C - xi M) q' + K q = 0 has an
+    eigenvalue on the imaginary axis near omega_guess, from the companion matrix."""
+    n = Mm.shape[0]
+
+    def eig(xi):
+        A = np.block([[np.zeros((n, n)), np.eye(n)],
+                      [-np.linalg.solve(Mm, Km), -np.linalg.solve(Mm, Cm - xi * Mm)]])
+        lam = np.linalg.eigvals(A)
+        lam = lam[lam.imag > 0]
+        return lam[np.argmin(abs(lam.imag - omega_guess))]
+
+    xi = brentq(lambda x: eig(x).real, -1.0, 1.0, xtol=1e-15)
+    return eig(xi).imag, xi / (2 * eig(xi).imag)
+
+
+@pytest.mark.parametrize("H", [1, 3])
+def test_linear_limits_one_dof(H):
+    stuck = tfd.nonlinear_mode(one_dof(mu_n0=1e6, mu_gamma=0.0), [0.1, 10.0, 1e3], harmonics=H)
+    w = math.sqrt((K + KD) / M)
+    np.testing.assert_allclose(stuck.omega, w, rtol=1e-12)
+    np.testing.assert_allclose(stuck.damping_ratio, C / (2 * M * w), rtol=1e-10)
+    assert stuck.always_stuck.all() and np.all(stuck.e_friction == 0)
+    open_ = tfd.nonlinear_mode(one_dof(mu_n0=-0.5, mu_gamma=0.0), [0.1, 10.0, 1e3], harmonics=H)
+    w = math.sqrt(K / M)
+    np.testing.assert_allclose(open_.omega, w, rtol=1e-12)
+    np.testing.assert_allclose(open_.damping_ratio, C / (2 * M * w), rtol=1e-10)
+    assert np.all(open_.e_friction == 0)
+
+
+@pytest.mark.parametrize("H", [1, 3])
+def test_linear_limits_tunable(H):
+    """Stuck: both modes of K + the joint spring, with the (non-proportional) viscous damping;
+    open: the blade mode of K alone (the tuner's own mode does not move the blade)."""
+    model = tunable(mu_n0=1e6, mu_gamma=0.0, kd=0.09, kd1=0.01)
+    s = model.to_structure()
+    w_stuck = np.sqrt(np.linalg.eigvals(np.linalg.solve(s.M, s.K + 0.09 * np.array(
+        [[1, -1], [-1, 1]]))).real)
+    for mode in (1, 2):
+        r = tfd.nonlinear_mode(model, [0.01, 1.0], harmonics=H, mode=mode)
+        ref_w, ref_zeta = _imaginary_axis_mode(s.M, s.C, s.K + 0.09 * np.array(
+            [[1, -1], [-1, 1]]), np.sort(w_stuck)[mode - 1])
+        np.testing.assert_allclose(r.omega, ref_w, rtol=1e-10)
+        np.testing.assert_allclose(r.damping_ratio, ref_zeta, rtol=1e-8)
+    r = tfd.nonlinear_mode(tunable(mu_n0=-1.0, mu_gamma=0.0), [0.01, 100.0], harmonics=H,
+                           mode=2)
+    w = math.sqrt(0.9)
+    np.testing.assert_allclose(r.omega, w, rtol=1e-12)
+    np.testing.assert_allclose(r.damping_ratio, 0.1 / (2 * w), rtol=1e-10)
+
+
+def test_convergence_with_harmonics():
+    """omega and the damping ratio settle as harmonics are added (weak and strong coupling)."""
+    for mu_gamma in (0.1, 0.6):
+        model = one_dof(mu_n0=0.5, mu_gamma=mu_gamma)
+        amps = [8.0, 30.0]
+        ref = tfd.nonlinear_mode(model, amps, harmonics=15)
+        errs = []
+        for H in (1, 3, 7):
+            r = tfd.nonlinear_mode(model, amps, harmonics=H)
+            errs.append(max(np.max(abs(r.omega / ref.omega - 1)),
+                            np.max(abs(r.damping_ratio / ref.damping_ratio - 1))))
+        assert errs[0] > errs[1] > errs[2]
+        assert errs[2] < 2e-4 and errs[0] > 10 * errs[2]
+
+
+def _hbm_peak(model):
+    """The forced one-term HBM peak, located by a bounded maximisation over omega."""
+    grid = tfd.hbm_sweep(model, np.arange(0.9, 1.06, 0.004), harmonics=1)
+    i = int(np.argmax([h.amp_h1 for h in grid]))
+    res = minimize_scalar(lambda w: -tfd.hbm(model, w, 1, init=grid[i], tol=1e-13).amp_h1,
+                          bracket=(grid[i - 1].omega, grid[i].omega, grid[i + 1].omega),
+                          tol=1e-12)
+    return -res.fun, res.x
+
+
+@pytest.mark.parametrize("mu_n0, mu_gamma", [(1.0, 0.0), (1.0, 0.1), (0.5, 0.6)])
+def test_synthesised_peak_is_the_forced_hbm_peak_at_one_harmonic(mu_n0, mu_gamma):
+    model = one_dof(mu_n0=mu_n0, mu_gamma=mu_gamma)
+    nm = tfd.nonlinear_mode(model, np.logspace(-1, 3, 41), harmonics=1)
+    pk = nm.peak()
+    amp, omega = _hbm_peak(model)
+    assert pk.status == "ok"
+    assert pk.amp == pytest.approx(amp, rel=1e-9)
+    assert pk.omega == pytest.approx(omega, abs=1e-6)
+    rough = nm.peak(refine=False)
+    assert rough.amp == pytest.approx(amp, rel=3e-2)
+    # doubling the force: the peak follows without a new curve
+    pk2 = nm.peak(force=[2.0])
+    assert pk2.amp == pytest.approx(_hbm_peak(one_dof(mu_n0=mu_n0, mu_gamma=mu_gamma,
+                                                      f0=2.0))[0], rel=1e-9)
+    assert nm.peak(force=[1e-9]).status == "out_of_range"
+
+
+def test_weights_and_split_contacts_chain_through_W():
+    """A contact with weight w = 2 e_0 is the joint (4 kd, 2 mu_n0) on the blade; two half
+    contacts are one whole: checks the chaining of the AFT through W (and its Jacobian)."""
+    amps = [1.0, 30.0, 300.0]
+    ref = tfd.nonlinear_mode(one_dof(kd=0.4, mu_n0=2.0, mu_gamma=0.1), amps, harmonics=3)
+    weighted = tfd.Structure([[M]], [[K]], [[C]], contacts=[tfd.Contact(KD, MU, 0.1, w=[2.0])])
+    r = tfd.nonlinear_mode(weighted, amps, harmonics=3)
+    np.testing.assert_allclose(r.omega, ref.omega, rtol=1e-10)
+    np.testing.assert_allclose(r.damping_ratio, ref.damping_ratio, rtol=1e-9)
+    halves = tfd.Structure([[M]], [[K]], [[C]], contacts=[tfd.Contact(0.2, 1.0, 0.1, dof=0),
+                                                          tfd.Contact(0.2, 1.0, 0.1, dof=0)])
+    r = tfd.nonlinear_mode(halves, amps, harmonics=3)
+    np.testing.assert_allclose(r.omega, ref.omega, rtol=1e-10)
+    np.testing.assert_allclose(r.e_frictions.sum(axis=1), ref.e_friction, rtol=1e-9)
+    np.testing.assert_allclose(r.e_frictions[:, 0], r.e_frictions[:, 1], rtol=1e-12)
+
+
+def test_energy_balance_and_shapes():
+    r = tfd.nonlinear_mode(tunable(mu_n0=1.0), np.logspace(-1, 2, 13), harmonics=5, mode=2)
+    assert all(s == "ok" for s in r.status)
+    np.testing.assert_allclose(r.e_input, r.e_viscous + r.e_friction, rtol=1e-8)
+    assert np.all(r.e_friction >= 0)
+    np.testing.assert_allclose(r.shapes[:, 1, 0], r.amps, rtol=1e-14)   # phase and amplitude
+    assert r.shapes.shape == (13, 6, 2)
+    df = r.to_frame()
+    assert {"amp", "omega", "damping_ratio", "e_friction_joint", "amp_tuner", "status"} <= set(df)
+
+
+def test_fold_in_the_response_amplitude_is_reported_not_jumped():
+    """The tuner mode of the Fig. 11 system moves the blade at most about 4.3: beyond that the
+    blade-amplitude continuation must stop (not jump to the other mode); prescribing the tuner
+    amplitude follows the mode all the way to the free tuner."""
+    model = tunable(kd=0.09, kd1=0.01, mu_n0=1.0)
+    amps = np.logspace(-1, 1.5, 30)
+    r = tfd.nonlinear_mode(model, amps, harmonics=1, mode=1)
+    ok = np.array([s == "ok" for s in r.status])
+    first_bad = int(np.argmin(ok))
+    assert 0 < first_bad < len(amps) and not ok[first_bad:].any()
+    assert np.all(r.omega[ok] < 0.83) and np.isnan(r.omega[~ok]).all()
+    assert "stopped at amplitude" in r.message[-1]
+    t = tfd.nonlinear_mode(model, np.logspace(-1, 3, 30), harmonics=1, mode=1, response="tuner")
+    assert all(s == "ok" for s in t.status)
+    assert t.omega[-1] == pytest.approx(math.sqrt(0.01 / 0.111), rel=2e-2)  # tuner slips freely
+
+
+def test_mode_selection():
+    model = tunable(kd=0.09, kd1=0.01, mu_n0=1.0)
+    w = tfd.linear_modes(model)[0]
+    r = tfd.nonlinear_mode(model, [0.01], mode={"near": 1.2})
+    assert r.mode == 2 and r.omega_linear == pytest.approx(w[1])
+    assert tfd.nonlinear_mode(model, [0.01], mode=1).omega[0] == pytest.approx(w[0], rel=1e-10)
+
+
+@pytest.mark.parametrize("amps", [[0.0], [1.0, -2.0], [math.nan], [], [math.inf]])
+def test_bad_amplitudes(amps):
+    with pytest.raises(ValueError, match="amplitude"):
+        tfd.nonlinear_mode(one_dof(), amps)
+
+
+def test_bad_modes_and_settings():
+    with pytest.raises(ValueError, match="out of range.*2 modes"):
+        tfd.nonlinear_mode(tunable(), [1.0], mode=3)
+    with pytest.raises(ValueError, match="out of range"):
+        tfd.nonlinear_mode(one_dof(), [1.0], mode=0)
+    with pytest.raises(TypeError, match="near"):
+        tfd.nonlinear_mode(one_dof(), [1.0], mode=1.0)
+    with pytest.raises(ValueError, match="near"):
+        tfd.nonlinear_mode(one_dof(), [1.0], mode={"near": -1.0})
+    with pytest.raises(ValueError, match="does not move the response DOF"):
+        tfd.nonlinear_mode(tunable(mu_n0=-1.0, mu_gamma=0.0), [1.0], mode=1)
+    with pytest.raises(ValueError, match="harmonics"):
+        tfd.nonlinear_mode(one_dof(), [1.0], harmonics=0)
+    with pytest.raises(TypeError, match="unknown nonlinear_mode setting"):
+        tfd.nonlinear_mode(one_dof(), [1.0], tolerance=1e-8)
+    with pytest.raises(TypeError, match="OneDof, Tunable or Structure"):
+        tfd.nonlinear_mode("blade", [1.0])
