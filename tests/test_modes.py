@@ -213,3 +213,51 @@ def test_bad_modes_and_settings():
         tfd.nonlinear_mode(one_dof(), [1.0], tolerance=1e-8)
     with pytest.raises(TypeError, match="OneDof, Tunable or Structure"):
         tfd.nonlinear_mode("blade", [1.0])
+
+
+MODE_STUDY = """study: m
+model: tunable
+method: mode
+params: {m: 1, c: 0.1, k: 0.9, f0: 1, kd: 0.09, kd1: 0.01, md: 0.111, mu_n0: [-0.2, 1.0],
+         mu_gamma: 0.01, mode: [1, 2], amp: {start: 0.1, stop: 100, num: 7, log: true}}
+solver: {harmonics: 3}
+plot: {x: amp, panels: [omega, damping_ratio], curves: mu_n0, split: mode, logx: true}
+"""
+
+
+def test_mode_study_to_parquet(tmp_path):
+    import pandas as pd
+    from tfd_fast.runner import run
+    from tfd_fast.study import parse
+    study = parse(__import__("yaml").safe_load(MODE_STUDY), text=MODE_STUDY)
+    assert study.omega == pytest.approx(np.logspace(-1, 2, 7), rel=1e-12)
+    summary = run(study, tmp_path, jobs=1)
+    df = pd.read_parquet(summary.table)
+    assert len(df) == 2 * 2 * 7
+    assert {"amp", "omega", "damping_ratio", "e_friction", "status", "mode", "peak_amp"} <= set(df)
+    # the open tuner's own mode does not move the blade: rows that say so, not numbers
+    none = df[(df.mu_n0 == -0.2) & (df["mode"] == 1)]
+    assert (none.status == "no_mode").all() and none.omega.isna().all()
+    line = df[(df.mu_n0 == 1.0) & (df["mode"] == 2)].sort_values("amp")
+    direct = tfd.nonlinear_mode(tunable(kd=0.09, kd1=0.01, mu_n0=1.0), line.amp.to_numpy(),
+                                harmonics=3, mode=2)
+    np.testing.assert_allclose(line.omega, direct.omega, rtol=1e-12)
+    np.testing.assert_allclose(line.damping_ratio, direct.damping_ratio, rtol=1e-12)
+    assert (line.status == "ok").all()
+    from tfd_fast.plots import plot_table
+    assert plot_table(summary.table, tmp_path / "f.png")[0].stat().st_size > 5000
+
+
+@pytest.mark.parametrize("change, key, reason", [
+    (("mode: [1, 2]", "mode: [1, 3]"), "params.mode", "1..2"),
+    (("method: mode", "method: [mode, hbm]"), "method", "cannot share"),
+    (("amp: {", "omega: {"), "params.omega", "unknown parameter"),
+    (("num: 7, log: true", "num: 7, log: yes, step: 1"), "params.amp", "log range"),
+    (("start: 0.1", "start: -0.1"), "params.amp", "0 < start"),
+])
+def test_bad_mode_study(change, key, reason):
+    from tfd_fast.study import StudyError, parse
+    text = MODE_STUDY.replace(*change)
+    with pytest.raises(StudyError, match=reason) as e:
+        parse(__import__("yaml").safe_load(text), text=text)
+    assert e.value.key == key

@@ -14,7 +14,9 @@ from pathlib import Path
 
 # in drawing order; the overlays of Figs. 12-16 need conventional and bare_blade first
 PAPER_STUDIES = ("bare_blade", "conventional", "fig04", "fig05", "fig06", "fig07", "fig10",
-                 "fig11", "fig11_split", "fig12", "fig13", "fig14", "fig15", "fig16")
+                 "fig11", "fig11_split", "fig12", "fig13", "fig14", "fig15", "fig16",
+                 # nonlinear modes of the Fig. 4 and Fig. 11 systems (issue 13)
+                 "fig04_modes", "fig11_modes")
 
 
 def run_paper(studies="studies", out="results", jobs=None, fresh=False, names=PAPER_STUDIES,

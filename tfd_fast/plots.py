@@ -28,8 +28,10 @@ LABELS = {"omega": r"excitation frequency $\omega$", "amp": r"blade amplitude $A
           "mu_n0": r"$\mu N_0$", "mu_gamma": r"$\mu\gamma$", "md": r"$M_d$", "kd1": r"$K_{d1}$",
           "kd": r"$K_d$", "t": r"time $t$", "x": r"blade $x$", "y": r"tuner $y$",
           "fn": r"joint force $f_n$", "e_friction": r"friction work per cycle",
-          "stick_fraction": "share of the period stuck", "case": "case", "method": "method"}
-PLOT_KEYS = {"title", "x", "panels", "curves", "split", "where", "logy", "overlay", "sharey"}
+          "stick_fraction": "share of the period stuck", "case": "case", "method": "method",
+          "damping_ratio": r"damping ratio $\zeta = \xi / (2 \omega)$", "mode": "mode"}
+PLOT_KEYS = {"title", "x", "panels", "curves", "split", "where", "logy", "overlay", "sharey",
+             "logx", "labels"}
 
 
 class PlotError(ValueError):
@@ -121,13 +123,15 @@ def plot_table(table, out=None, formats=("png", "svg")):
             ax.plot(odf[spec["x"]], odf[col], color="k", lw=1.0, ls=[":", "-.", "--"][k % 3],
                     marker=MARKERS[(len(groups) + k) % len(MARKERS)], ms=3,
                     markevery=max(1, len(odf) // 25), label=ov.get("label", ov["table"]))
-        ax.set_ylabel(_label(col))
+        ax.set_ylabel((spec.get("labels") or {}).get(col) or _label(col))
         if spec.get("logy"):
             ax.set_yscale("log")
+        if spec.get("logx"):
+            ax.set_xscale("log")
         ax.grid(True, alpha=0.3)
         if curves or split or spec.get("overlay"):
             ax.legend(fontsize=7, ncol=2 if len(groups) > 4 else 1)
-    axes[-1, 0].set_xlabel(_label(spec["x"]))
+    axes[-1, 0].set_xlabel((spec.get("labels") or {}).get(spec["x"]) or _label(spec["x"]))
     fig.suptitle(spec.get("title", meta.get("study", table.stem)), fontsize=10)
     fig.tight_layout()
     if out is None:

@@ -48,6 +48,19 @@ HISTORY_SCHEMA = pa.schema(
     + [("joint_state", pa.int64()), ("period", pa.int64())])
 
 
+# nonlinear-mode tables (method mode): one row per amplitude of each line. amp is the prescribed
+# first harmonic of the blade; amp_peak its half peak-to-peak; peak_amp, peak_omega the forced
+# peak for the line's f0 synthesised from the whole curve (the same on every row of a line)
+MODE_FLOATS = ("amp", "omega", "xi", "damping_ratio", "e_friction", "e_viscous",
+               "stick_fraction", "amp_peak", "amp_tuner", "peak_amp", "peak_omega", "residual")
+MODE_SCHEMA = pa.schema(
+    [(name, pa.string()) for name in ("study", "model", "method", "case")]
+    + [(name, pa.float64()) for name in PARAM_COLUMNS[:-1]] + [("mode", pa.int64())]
+    + [(name, pa.float64()) for name in MODE_FLOATS]
+    + [("always_stuck", pa.bool_()), ("converged", pa.bool_()), ("iterations", pa.int64()),
+       ("harmonics", pa.int64()), ("status", pa.string()), ("message", pa.string())])
+
+
 class RunError(RuntimeError):
     """A run that cannot start or go on (one line for the user)."""
 
@@ -161,10 +174,59 @@ def compute_history_chunk(study, chunk):
     return pa.Table.from_pydict(cols, schema=HISTORY_SCHEMA)
 
 
+def _mode_line(model, amps, H, mode):
+    """The MODE_FLOATS and status columns of one line; a mode that cannot be started (it does
+    not move the blade, say) gives rows of NaN with status no_mode and the reason."""
+    from .modes import nonlinear_mode
+    n = len(amps)
+    try:
+        nm = nonlinear_mode(model, amps, harmonics=H, mode=mode)
+    except (ValueError, RuntimeError) as e:
+        out = {name: [math.nan] * n for name in MODE_FLOATS}
+        out.update(amp=list(amps), always_stuck=[False] * n, converged=[False] * n,
+                   iterations=[0] * n, status=["no_mode"] * n, message=[str(e)] * n)
+        return out
+    try:
+        pk = nm.peak()
+        peak = (pk.amp, pk.omega)
+    except (RuntimeError, ValueError):   # no force, or the refinement left the curve
+        peak = (math.nan, math.nan)
+    tuner = nm.amps_dof[:, 1] if nm.amps_dof.shape[1] > 1 else np.full(n, np.nan)
+    out = {"amp": nm.amps, "omega": nm.omega, "xi": nm.xi, "damping_ratio": nm.damping_ratio,
+           "e_friction": nm.e_friction, "e_viscous": nm.e_viscous,
+           "stick_fraction": nm.stick_fractions.mean(axis=1),
+           "amp_peak": nm.amps_dof[:, nm.model.response], "amp_tuner": tuner,
+           "peak_amp": np.full(n, peak[0]), "peak_omega": np.full(n, peak[1]),
+           "residual": nm.residual, "always_stuck": nm.always_stuck, "converged": nm.converged,
+           "iterations": nm.iterations, "status": nm.status, "message": nm.message}
+    return {k: list(np.asarray(v).tolist()) for k, v in out.items()}
+
+
+def compute_mode_chunk(study, chunk):
+    """Nonlinear modes for the lines of one chunk: a curve over the amp axis per line."""
+    cols = {name: [] for name in MODE_SCHEMA.names}
+    H = study.hbm["harmonics"]
+    n = len(study.omega)
+    for index in range(chunk.first_line, chunk.stop_line):
+        line = study.line(index)
+        mode = int(line.params.get("mode", 1))
+        rows = _mode_line(study.model_for(line.params), study.omega, H, mode)
+        for name, value in (("study", study.name), ("model", study.model), ("method", "mode"),
+                            ("case", line.case), ("mode", mode), ("harmonics", H)):
+            cols[name] += [value] * n
+        for name in PARAM_COLUMNS[:-1]:
+            cols[name] += [line.params.get(name)] * n
+        for name, values in rows.items():
+            cols[name] += values
+    return pa.Table.from_pydict(cols, schema=MODE_SCHEMA)
+
+
 def compute_chunk(study, chunk):
     """Rows of one chunk as a pyarrow Table (runs in a worker)."""
     if study.history:
         return compute_history_chunk(study, chunk)
+    if study.methods == ("mode",):
+        return compute_mode_chunk(study, chunk)
     cols = {name: [] for name in SCHEMA.names}
     omegas = study.omega
     for index in range(chunk.first_line, chunk.stop_line):
@@ -227,6 +289,9 @@ def _warm_up(study):
     """Compile (or load) the kernels once in the parent, before workers read the cache."""
     line = study.line(0)
     model = study.model_for(line.params)
+    if study.methods == ("mode",):
+        _mode_line(model, study.omega[:2], study.hbm["harmonics"], 1)
+        return
     sweep(model, study.omega[:1], max_periods=2)
     if "hbm" in study.methods:
         hbm_sweep(model, study.omega[:1], study.hbm["harmonics"], max_iter=1)

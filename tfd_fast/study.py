@@ -4,7 +4,9 @@ A study (DESIGN section 4)::
 
     study: fig11                  # names the table <out>/<study>.parquet
     model: tunable                # one_dof | tunable
-    method: ti                    # ti | hbm | [ti, hbm]
+    method: ti                    # ti | hbm | [ti, hbm] | mode (nonlinear modes: params has
+                                  # amp, the response amplitudes, instead of omega, and
+                                  # optionally mode, the linear mode numbers: [1, 2])
     description: free text        # optional
     params:                       # each a number, a list (a grid axis) or a range
       m: 1.0
@@ -38,7 +40,10 @@ from .model import OneDof, ParameterError, ParameterTypeError, Tunable
 from .steady import DEFAULT_SOLVER
 
 MODELS = {"one_dof": OneDof, "tunable": Tunable}
-METHODS = ("ti", "hbm")
+METHODS = ("ti", "hbm", "mode")
+# method mode (nonlinear modes): the line axis is the amplitude ``amp`` instead of omega, and
+# ``mode`` (the linear mode number at rest, 1-based; default 1) may be an axis
+MODE_KEYS = ("amp", "mode")
 TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "plot",
             "history")
 SWEEPS = ("up", "down", "both")
@@ -77,10 +82,12 @@ def _number(file, key, value):
 
 
 def _range(file, key, spec):
-    unknown = set(spec) - {"start", "stop", "step", "num"}
+    unknown = set(spec) - {"start", "stop", "step", "num", "log"}
     if unknown:
         bad = sorted(unknown)[0]
-        raise StudyError(file, f"{key}.{bad}", "unknown range key" + _suggest(bad, ["start", "stop", "step", "num"]))
+        raise StudyError(file, f"{key}.{bad}", "unknown range key" + _suggest(bad, ["start", "stop", "step", "num", "log"]))
+    if spec.get("log", False):
+        return _log_range(file, key, spec)
     for need in ("start", "stop"):
         if need not in spec:
             raise StudyError(file, key, f"a range needs '{need}'")
@@ -105,6 +112,20 @@ def _range(file, key, spec):
             raise StudyError(file, key, f"empty range: stop {stop!r} < start {start!r}")
         values = np.linspace(start, stop, num) if num > 1 else np.array([start])
     return tuple(float(v) for v in values)
+
+
+def _log_range(file, key, spec):
+    """{start, stop, num, log: true}: num values spaced evenly in log (amplitude axes)."""
+    if spec["log"] is not True or "step" in spec or "num" not in spec:
+        raise StudyError(file, key, "a log range is {start, stop, num, log: true}")
+    start = _number(file, f"{key}.start", spec.get("start"))
+    stop = _number(file, f"{key}.stop", spec.get("stop"))
+    num = spec["num"]
+    if isinstance(num, bool) or not isinstance(num, int) or num < 2:
+        raise StudyError(file, f"{key}.num", f"must be an integer >= 2, got {num!r}")
+    if not 0 < start < stop:
+        raise StudyError(file, key, f"a log range needs 0 < start < stop, got {start!r}, {stop!r}")
+    return tuple(float(v) for v in np.round(np.geomspace(start, stop, num), 12))
 
 
 def _tune(file, key, spec):
@@ -157,7 +178,8 @@ class Line:
 @dataclass(frozen=True)
 class Study:
     """A validated study. ``axes`` maps each parameter (except omega) to its candidate values;
-    ``cases`` is a tuple of (name, {param: values}); ``omega`` the frequency axis."""
+    ``cases`` is a tuple of (name, {param: values}); ``omega`` the frequency axis (for method
+    mode: the amplitude axis ``amp``, along which a line is continued)."""
 
     path: str
     text: str
@@ -206,7 +228,7 @@ class Study:
             name, overrides = self.cases[rest]
             case = name
             params.update(overrides)
-        params = {k: params[k] for k in ALL_PARAMS if k in params}
+        params = {k: params[k] for k in ALL_PARAMS + ("mode",) if k in params}
         return Line(index, _resolve(params), case, method, sweep)
 
     def model_for(self, params):
@@ -271,7 +293,11 @@ def parse(doc, *, text="", path="<study>") -> Study:
     if len(set(methods)) != len(methods):
         raise StudyError(f, "method", "a method is listed twice")
 
-    allowed = PARAMS[model]
+    is_mode = "mode" in methods
+    if is_mode and len(methods) > 1:
+        raise StudyError(f, "method", "mode (nonlinear modes, along amp) cannot share a study "
+                         "with ti or hbm (along omega)")
+    allowed = _mode_params(model) if is_mode else PARAMS[model]
     params = doc["params"]
     if not isinstance(params, dict):
         raise StudyError(f, "params", "expected a mapping of parameter names to values")
@@ -300,7 +326,7 @@ def parse(doc, *, text="", path="<study>") -> Study:
             for p, value in case.items():
                 if p == "name":
                     continue
-                if p not in allowed or p == "omega":
+                if p not in allowed or p in ("omega", "amp"):
                     raise StudyError(f, f"{key}.{p}", "unknown case parameter"
                                      + _suggest(p, [a for a in allowed if a != "omega"]))
                 if p in axes:
@@ -317,12 +343,15 @@ def parse(doc, *, text="", path="<study>") -> Study:
 
     provided = set(axes) | (set(cases[0][1]) if cases else set())
     for key in allowed:
-        if key not in provided:
+        if key not in provided and key != "mode":
             raise StudyError(f, f"params.{key}", "missing")
-    omega = axes.pop("omega")
+    line_axis = "amp" if is_mode else "omega"
+    omega = axes.pop(line_axis)
     for w in omega:
         if w <= 0:
-            raise StudyError(f, "params.omega", f"must be > 0, got {w!r}")
+            raise StudyError(f, f"params.{line_axis}", f"must be > 0, got {w!r}")
+    if is_mode:
+        _check_mode_axis(f, model, axes)
 
     solver = dict(DEFAULT_SOLVER)
     sweep = "up"
@@ -366,8 +395,9 @@ def parse(doc, *, text="", path="<study>") -> Study:
         if not isinstance(plot, dict):
             raise StudyError(f, "plot", "expected a mapping")
         from .plots import PlotError, check_spec
-        from .runner import HISTORY_SCHEMA, SCHEMA
-        columns = (HISTORY_SCHEMA if doc.get("history") is not None else SCHEMA).names
+        from .runner import HISTORY_SCHEMA, MODE_SCHEMA, SCHEMA
+        columns = (HISTORY_SCHEMA if doc.get("history") is not None else
+                   MODE_SCHEMA if is_mode else SCHEMA).names
         try:
             check_spec(plot, columns)
         except PlotError as e:
@@ -395,6 +425,20 @@ def parse(doc, *, text="", path="<study>") -> Study:
                   description=description)
     _check_physics(study, f)
     return study
+
+
+def _mode_params(model):
+    """The parameters of a nonlinear-mode study: the model's, with amp in place of omega."""
+    return tuple(p for p in PARAMS[model] if p != "omega") + MODE_KEYS
+
+
+def _check_mode_axis(f, model, axes):
+    """Mode numbers are whole numbers 1..(the model's DOF count)."""
+    ndof = 2 if model == "tunable" else 1
+    for v in axes.get("mode", ()):
+        if v != int(v) or not 1 <= v <= ndof:
+            raise StudyError(f, "params.mode", f"a mode number of {model} is 1..{ndof}, "
+                             f"got {v!r}")
 
 
 def _check_physics(study, f):
