@@ -261,3 +261,26 @@ def test_bad_mode_study(change, key, reason):
     with pytest.raises(StudyError, match=reason) as e:
         parse(__import__("yaml").safe_load(text), text=text)
     assert e.value.key == key
+
+
+def test_mode_kernels_run_without_jit():
+    import json
+    import os
+    import subprocess
+    import sys
+    script = ("import json, tfd_fast as tfd\n"
+              "m = tfd.Tunable(m=1, c=0.1, k=0.9, f0=1, kd=0.09, kd1=0.01, md=0.111, mu_n0=1.0,"
+              " mu_gamma=0.01)\n"
+              "r = tfd.nonlinear_mode(m, [0.5, 8.0, 20.0], harmonics=2, mode=2)\n"
+              "print(json.dumps([list(r.status), r.omega.tolist(), r.damping_ratio.tolist()]))\n")
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run([sys.executable, "-c", script], env={**os.environ,
+                         "NUMBA_DISABLE_JIT": "1"}, cwd=root, capture_output=True, text=True,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr
+    status, omega, zeta = json.loads(out.stdout.strip().splitlines()[-1])
+    r = tfd.nonlinear_mode(tunable(kd=0.09, kd1=0.01, mu_n0=1.0), [0.5, 8.0, 20.0],
+                           harmonics=2, mode=2)
+    assert status == list(r.status) == ["ok"] * 3
+    np.testing.assert_allclose(omega, r.omega, rtol=1e-10)
+    np.testing.assert_allclose(zeta, r.damping_ratio, rtol=1e-8)
