@@ -2,6 +2,8 @@
 __version__ = "0.1.0"
 
 from .hbm import Branch, hbm, hbm_branch, hbm_sweep  # noqa: E402
+from .design import Peak, PeakError, PeakResult, peak  # noqa: E402
+from .optimize import DesignError, Optimum, Robust, optimize  # noqa: E402
 from .model import OneDof, Tunable, tuned_md  # noqa: E402
 from .mode_synthesis import ModePeak, mode_peak  # noqa: E402
 from .modes import NonlinearMode, linear_modes, nonlinear_mode  # noqa: E402
@@ -12,4 +14,5 @@ from .steady import SteadyState, TimeHistory, steady_state, sweep, time_history 
 __all__ = ["OneDof", "Tunable", "Structure", "Contact", "tuned_md", "SteadyState", "TimeHistory", "steady_state",
            "sweep", "time_history", "hbm", "hbm_sweep", "hbm_branch", "Branch",
            "table_metadata", "load_table", "__version__",
-           "nonlinear_mode", "NonlinearMode", "linear_modes", "mode_peak", "ModePeak"]
+           "nonlinear_mode", "NonlinearMode", "linear_modes", "mode_peak", "ModePeak",
+           "peak", "Peak", "PeakResult", "PeakError", "optimize", "Optimum", "Robust", "DesignError"]
