@@ -9,11 +9,11 @@ from pathlib import Path
 import sys
 import time
 
-from . import accuracy, common, compile_time, engine, hbm, paper, runner
+from . import accuracy, common, compile_time, engine, hbm, modes, paper, runner
 from .common import machine
 
 SUITE = {"engine": engine, "hbm": hbm, "runner": runner, "paper": paper,
-         "accuracy": accuracy, "compile": compile_time}
+         "accuracy": accuracy, "compile": compile_time, "modes": modes}
 ON_REQUEST = {"runner_big": runner.big}
 
 

@@ -33,8 +33,8 @@ def summary(result):
     return "\n".join([
         "| make paper (warm JIT cache, every table recomputed) | measured | target | |",
         "|---|---|---|---|",
-        f"| wall time, all 14 studies, figures and report | {result['seconds']:.1f} s | 20 s | {ok} |",
+        f"| wall time, all {len(result['per_study'])} studies, figures and report | {result['seconds']:.1f} s | 20 s | {ok} |",
         f"| of which the studies' computation | {compute:.1f} s (slowest: {slowest}, "
         f"{result['per_study'][slowest]:.1f} s) | | |",
-        f"| of which drawing 14 figures (PNG and SVG) | {result['figures_seconds']:.1f} s | | |",
+        f"| of which drawing {len(result['per_study'])} figures (PNG and SVG) | {result['figures_seconds']:.1f} s | | |",
         "", f"`{result['summary_line']}`"])

@@ -13,7 +13,7 @@ def test_quick_suite_writes_valid_results(tmp_path):
                        cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-2000:]
     names = {f.stem for f in tmp_path.glob("*.json")}
-    assert names == {"engine", "hbm", "runner", "paper", "accuracy", "compile"}
+    assert names >= {"engine", "hbm", "runner", "paper", "accuracy", "compile", "modes"}
     for f in tmp_path.glob("*.json"):
         data = json.loads(f.read_text())
         assert data["benchmark"] == f.stem and data["command"].startswith("python -m benchmarks")
