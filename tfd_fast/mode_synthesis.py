@@ -95,9 +95,12 @@ def mode_peak(nm, force=None, *, refine=True) -> ModePeak:
     cross = [j for j in range(len(ok) - 1) if gaps[j] <= 0 < gaps[j + 1]]
     if not cross:
         where = "above" if gaps[-1] <= 0 else "below"
+        ended = where == "above" and len(ok) < len(nm.amps)
         return ModePeak(math.nan, math.nan, "out_of_range",
                         f"the peak lies {where} the mode's converged amplitudes "
-                        f"[{nm.amps[ok[0]]:.4g}, {nm.amps[ok[-1]]:.4g}]: extend amps")
+                        f"[{nm.amps[ok[0]]:.4g}, {nm.amps[ok[-1]]:.4g}]" +
+                        (": the curve ends there (see the mode's messages)" if ended else
+                         ": extend amps"))
     j = cross[-1]
     lo, hi = ok[j], ok[j + 1]
     if not refine:
