@@ -284,3 +284,16 @@ def test_mode_kernels_run_without_jit():
     assert status == list(r.status) == ["ok"] * 3
     np.testing.assert_allclose(omega, r.omega, rtol=1e-10)
     np.testing.assert_allclose(zeta, r.damping_ratio, rtol=1e-8)
+
+
+def test_curves_are_self_similar_in_the_load():
+    """For mu_n0 > 0 the joint law scales with mu_n0 (L = mu_n0 (1 + mu_gamma kd u / mu_n0)):
+    the mode at amplitude 2 A under 2 mu_n0 is the mode at A under mu_n0, separation included."""
+    amps = np.geomspace(0.5, 2000.0, 15)
+    a = tfd.nonlinear_mode(one_dof(mu_n0=1.0, mu_gamma=0.1), amps, harmonics=5)
+    b = tfd.nonlinear_mode(one_dof(mu_n0=2.0, mu_gamma=0.1), 2 * amps, harmonics=5)
+    assert all(s == "ok" for s in a.status + b.status)
+    np.testing.assert_allclose(b.omega, a.omega, rtol=1e-10)
+    np.testing.assert_allclose(b.damping_ratio, a.damping_ratio, rtol=1e-8)
+    np.testing.assert_allclose(b.e_friction, 4 * a.e_friction, rtol=1e-8)
+    assert np.any(a.stick_fractions[:, 0] < 0.2)    # deep slip reached
