@@ -121,6 +121,8 @@ class _Problem:
         arr = s.arrays()
         self.M, self.C, self.K = arr.M, arr.C, arr.K
         self.W, self.cp = arr.W, arr.contact_params
+        zero = np.zeros(s.ndof)   # unforced
+        self.sa = (arr.M, arr.C, arr.K, zero, zero.copy(), arr.W, arr.contact_params)
         self.n, self.k, self.H, self.resp = s.ndof, len(s.contacts), H, s.response
         self.nh = 2 * H + 1
         self.ia = self.resp * self.nh + 1
@@ -135,9 +137,8 @@ class _Problem:
         c_out = np.zeros((self.k, 4))
         omega = abs(z[self.ia])
         scale = amp * max(self.stiffness, omega**2 * float(np.max(np.abs(self.M))))
-        ok, it, res = _k.newton(self.M, self.C, self.K, self.W, self.cp, self.H, self.resp,
-                                float(amp), z, s0, scale, self.tol, self.max_iter, c_out,
-                                self.ws)
+        ok, it, res = _k.newton(self.sa, self.H, self.resp, float(amp), z, s0, scale, self.tol,
+                                self.max_iter, c_out, self.ws)
         ok = bool(ok) and bool(np.all(np.isfinite(z))) and z[self.ia] > 0
         return ok, int(it), float(res), c_out
 
