@@ -297,3 +297,33 @@ def test_curves_are_self_similar_in_the_load():
     np.testing.assert_allclose(b.damping_ratio, a.damping_ratio, rtol=1e-8)
     np.testing.assert_allclose(b.e_friction, 4 * a.e_friction, rtol=1e-8)
     assert np.any(a.stick_fractions[:, 0] < 0.2)    # deep slip reached
+
+
+def _chain(mu_n0):
+    """A 3-DOF lumped cantilever, non-proportional damping, a tip damper to ground and a
+    contact between DOFs 1 and 2."""
+    Mm = np.diag([1.0, 0.8, 0.5])
+    Km = np.array([[3.0, -1.5, 0.0], [-1.5, 2.5, -1.0], [0.0, -1.0, 1.0]])
+    Cm = np.diag([0.02, 0.0, 0.01])
+    contacts = [tfd.Contact(0.3, mu_n0, 0.1, dof=2, name="tip"),
+                tfd.Contact(0.2, 2 * mu_n0, 0.0, dofs=(1, 2), name="mid")]
+    return tfd.Structure(Mm, Km, Cm, contacts=contacts, dof_names=("root", "mid", "tip"),
+                         response="tip")
+
+
+@pytest.mark.parametrize("mode", [1, 2, 3])
+def test_structure_modes(mode):
+    stuck = _chain(1e6)
+    Kst = stuck.K + 0.3 * np.diag([0, 0, 1.0]) + 0.2 * np.outer([0, 1, -1], [0, 1, -1])
+    w_lin = np.sqrt(np.linalg.eigvals(np.linalg.solve(stuck.M, Kst)).real)
+    ref = _imaginary_axis_mode(stuck.M, stuck.C, Kst, np.sort(w_lin)[mode - 1])
+    r = tfd.nonlinear_mode(stuck, [0.01, 1.0], harmonics=3, mode=mode)
+    np.testing.assert_allclose(r.omega, ref[0], rtol=1e-10)
+    np.testing.assert_allclose(r.damping_ratio, ref[1], rtol=1e-8)
+    s = _chain(0.05)
+    r = tfd.nonlinear_mode(s, np.geomspace(0.01, 10.0, 16), harmonics=3, mode=mode)
+    ok = r.converged
+    assert ok[:8].all()
+    np.testing.assert_allclose(r.e_input[ok], r.e_viscous[ok] + r.e_friction[ok], rtol=1e-8)
+    assert np.all(r.e_frictions[ok] >= 0) and r.e_frictions.shape == (16, 2)
+    assert (r.omega[ok][-1] < r.omega[0]) and r.damping_ratio[ok].max() > 2 * r.damping_ratio[0]
