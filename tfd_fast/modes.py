@@ -249,8 +249,10 @@ class NonlinearMode:
             (= e_viscous + e_friction at convergence).
     stick_fractions: share of the period each contact sticks; always_stuck: no contact slipped.
     status, message, residual, iterations: per amplitude; status 'ok' or 'not_converged'.
-    mode: the starting linear mode (1-based); omega_linear, damping_ratio_linear, shape_linear:
-    that linear mode (shape normalised to 1 at the response DOF).
+    mode: the starting linear mode (1-based); omega_linear, shape_linear: that undamped linear
+    mode at rest (shape normalised to 1 at the response DOF); damping_ratio_linear its modal
+    viscous damping ratio phi^T C phi / (2 omega phi^T M phi) (exact for proportional damping;
+    the small-amplitude ``damping_ratio`` is exact for any C).
     """
 
     model: Structure
