@@ -9,12 +9,12 @@ from pathlib import Path
 import sys
 import time
 
-from . import (accuracy, common, compile_time, design, engine, hbm, hbm_structures, paper, runner,
-               structures)
+from . import (accuracy, common, compile_time, design, engine, hbm, hbm_structures, modes, paper,
+               runner, structures)
 from .common import machine
 
 SUITE = {"engine": engine, "hbm": hbm, "runner": runner, "paper": paper,
-         "accuracy": accuracy, "compile": compile_time}
+         "accuracy": accuracy, "compile": compile_time, "modes": modes}
 ON_REQUEST = {"runner_big": runner.big, "structures": structures,
               "hbm_structures": hbm_structures, "design": design}
 

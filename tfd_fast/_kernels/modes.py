@@ -1,0 +1,107 @@
+"""Nonlinear modes (extended periodic motion concept, Krack 2015) in nopython code: the harmonic
+balance of the unforced structure with the self-excitation -xi M q',
+
+    M q'' + (C - xi M) q' + K q + sum_j w_j fn_j(w_j . q) = 0,
+
+its exact Jacobian, and Newton. The balance itself (linear dynamic stiffness per harmonic, the
+exact AFT per contact chained through W) is the forced structure HBM's, _kernels/hbm.py.
+
+Unknowns z: the Fourier coefficients Q of q, DOF-major blocks [offset, a_1, b_1, ..., a_H, b_H]
+(q_i = offset + sum a_h cos(h theta) + b_h sin(h theta), theta = omega t), except that the places
+of the response DOF's a_1 and b_1 hold omega and xi: the amplitude constraint a_1 = amp and the
+phase condition b_1 = 0 are imposed by substitution, so the system stays square.
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from . import hbm as _hbm
+from .shooting import solve_small
+
+
+@njit(cache=True)
+def unpack(z, H, resp, amp, Q):
+    """Q from z: the response DOF's a_1 = amp, b_1 = 0; returns (omega, xi) from their places."""
+    ia = resp * (2 * H + 1) + 1
+    Q[:] = z
+    Q[ia], Q[ia + 1] = amp, 0.0
+    return z[ia], z[ia + 1]
+
+
+@njit(cache=True)
+def residual(sa, H, resp, amp, z, s0, R, J, c_out, ws):
+    """R(z) and dR/dz of the extended periodic motion concept (module docstring). sa: the
+    structure arrays with a zero force; the balance, its Jacobian and dR/domega are those of the
+    forced structure HBM (_kernels/hbm.py) with the damping C - xi M; dR/dxi = -(the action of
+    M as a damping matrix)."""
+    Q, d_omega, d_xi, C_eff, jacs, hws = ws
+    M, C = sa[0], sa[1]
+    omega, xi = unpack(z, H, resp, amp, Q)
+    n = M.shape[0]
+    for i in range(n):
+        for l in range(n):
+            C_eff[i, l] = C[i, l] - xi * M[i, l]
+    se = (M, C_eff, sa[2], sa[3], sa[4], sa[5], sa[6])
+    _hbm.residual(se, omega, H, Q, s0, R, jacs, c_out, hws)
+    _hbm.jacobian(se, omega, H, jacs, J)
+    _hbm.omega_derivative(se, omega, H, Q, d_omega)
+    _hbm.damping_action(M, omega, H, Q, d_xi)
+    ia = resp * (2 * H + 1) + 1
+    J[:, ia] = d_omega
+    J[:, ia + 1] = -d_xi
+
+
+@njit(cache=True)
+def workspace(n, k, H):
+    """Scratch for residual: Q, dR/domega, dR/dxi, C - xi M, the contacts' Jacobians and the
+    structure HBM's workspace."""
+    nh = 2 * H + 1
+    N = n * nh
+    return (np.zeros(N), np.zeros(N), np.zeros(N), np.zeros((n, n)), np.zeros((k, nh, nh)),
+            _hbm.workspace(n, k, H))
+
+
+@njit(cache=True)
+def newton(sa, H, resp, amp, z, s0, scale, tol, max_iter, c_out, ws):
+    """Newton with backtracking on R(z) = 0, in place on z, the joint slips s0 fixed.
+
+    Converged when max |R| <= tol * scale (scale: a force, the structure's stiffness times the
+    amplitude). c_out receives the contacts' outputs at the final z. Returns (converged,
+    iterations, max |R| / scale); a singular Jacobian or a failed line search ends early.
+    """
+    N = z.shape[0]
+    R = np.zeros(N)
+    J = np.zeros((N, N))
+    R_try = np.zeros(N)
+    z_try = np.zeros(N)
+    step = np.zeros(N)
+    out_try = np.zeros_like(c_out)
+    residual(sa, H, resp, amp, z, s0, R, J, c_out, ws)
+    norm = np.max(np.abs(R)) / scale
+    it = 0
+    converged = norm <= tol
+    while not converged and it < max_iter and math.isfinite(norm):
+        it += 1
+        step[:] = -R
+        if not solve_small(J.copy(), step):
+            break
+        lam = 1.0
+        accepted = False
+        for _ in range(30):
+            z_try[:] = z + lam * step
+            residual(sa, H, resp, amp, z_try, s0, R_try, J, out_try, ws)
+            norm_try = np.max(np.abs(R_try)) / scale
+            if math.isfinite(norm_try) and norm_try < (1.0 - 1e-4 * lam) * norm:
+                accepted = True
+                break
+            lam *= 0.5
+        if not accepted:
+            residual(sa, H, resp, amp, z, s0, R, J, c_out, ws)
+            break
+        z[:] = z_try
+        R[:] = R_try
+        c_out[:, :] = out_try
+        norm = norm_try
+        converged = norm <= tol
+    return converged, it, norm
