@@ -1,12 +1,14 @@
 """The ``tfd`` command: run a study, summarise a table.
 
     tfd run STUDY.yaml [--out DIR] [--jobs N] [--backend loky|dask] [--scheduler ADDRESS] [--fresh]
+                       [--max-points N]
     tfd show TABLE.parquet
     tfd plot TABLE.parquet [--out FILE]
     tfd report [RESULTS]
     tfd --version
 
-Bad input stops before any work with one line on stderr and exit status 2.
+Every failure is one line on stderr and an exit status (EXIT_STATUS, the README's "When things go
+wrong"): bad input stops before any work with status 2.
 """
 import argparse
 import os
@@ -15,6 +17,18 @@ import sys
 from . import __version__
 
 EXIT_BAD_INPUT = 2
+EXIT_ENVIRONMENT = 3
+EXIT_BUSY = 4
+EXIT_INTERRUPTED = 130
+EXIT_STATUS = {
+    0: "done (points that did not converge say so in their status column)",
+    EXIT_BAD_INPUT: "bad input: the study, an option, a grid above --max-points, a table folder "
+                    "of another study or holding files tfd did not write; nothing was changed",
+    EXIT_ENVIRONMENT: "the machine: --out is a file, a folder that cannot be written, a full "
+                      "disk, a Dask scheduler out of reach; finished chunks are kept",
+    EXIT_BUSY: "another tfd run holds the table's lock; nothing was changed",
+    EXIT_INTERRUPTED: "interrupted (Ctrl-C); finished chunks are kept",
+}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -38,6 +52,8 @@ def _parser():
     r.add_argument("--fresh", action="store_true",
                    help="discard an existing table of this study instead of resuming it")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--max-points", type=_count, default=None, metavar="N",
+                   help="refuse a larger grid (default 1e8)")
     s = sub.add_parser("show", help="print a short summary of a result table")
     s.add_argument("table")
     pl = sub.add_parser("plot", help="draw a table's figure from its study's plot section")
@@ -49,13 +65,24 @@ def _parser():
     return p
 
 
-def _fail(message):
+def _count(text):
+    """A positive whole number, also written 1e8."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of points, got {text!r}") from None
+    if not (value >= 1 and value == int(value)):
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return int(value)
+
+
+def _fail(message, status=EXIT_BAD_INPUT):
     print(f"tfd: error: {message}", file=sys.stderr)
-    return EXIT_BAD_INPUT
+    return status
 
 
 def _run(args):
-    from .runner import RunError, run
+    from .runner import DEFAULT_MAX_POINTS, EnvironmentFault, TableBusy, TableError, run
     from .study import StudyError, load
     try:
         study = load(args.study)
@@ -66,35 +93,52 @@ def _run(args):
     if args.scheduler and args.backend != "dask":
         return _fail("--scheduler needs --backend dask")
     bar = None
-    if not args.quiet:
-        from tqdm import tqdm
-        bar = tqdm(total=study.n_points, unit="pt", file=sys.stderr, desc=study.name,
-                   mininterval=0.5, dynamic_ncols=True)
 
     def progress(done, total):
+        nonlocal bar
+        if bar is None and not args.quiet:
+            from tqdm import tqdm
+            bar = tqdm(total=total, unit="pt", file=sys.stderr, desc=study.name,
+                       mininterval=0.5, dynamic_ncols=True)
         if bar is not None:
             bar.n = done
             bar.refresh()
 
+    def log(line):
+        (bar.write if bar is not None else print)(f"tfd: {line}", file=sys.stderr)
+
     try:
         summary = run(study, args.out, jobs=args.jobs, backend=args.backend,
-                      scheduler=args.scheduler, fresh=args.fresh, progress=progress)
-    except RunError as e:
+                      scheduler=args.scheduler, fresh=args.fresh, progress=progress, log=log,
+                      max_points=args.max_points or DEFAULT_MAX_POINTS)
+    except (TableError, EnvironmentFault, OSError, KeyboardInterrupt) as e:
         if bar is not None:
             bar.close()
-        return _fail(str(e))
-    except KeyboardInterrupt:
-        if bar is not None:
-            bar.close()
-        print("tfd: interrupted; finished chunks are kept: run the same command to resume",
-              file=sys.stderr)
-        return 130
+        return _run_failed(e, TableBusy, EnvironmentFault)
     if bar is not None:
         bar.close()
     reused = f", {summary.chunks_reused} chunks reused" if summary.chunks_reused else ""
+    repaired = f", {summary.chunks_repaired} damaged parts recomputed" if summary.chunks_repaired else ""
     print(f"tfd: {study.name}: {summary.points} points, {summary.not_converged} not converged, "
-          f"{summary.seconds:.1f} s{reused} -> {summary.table}", file=sys.stderr)
+          f"{summary.seconds:.1f} s{reused}{repaired} -> {summary.table}", file=sys.stderr)
     return 0
+
+
+def _run_failed(e, busy, environment):
+    """The one line and the exit status of a run that stopped."""
+    if isinstance(e, KeyboardInterrupt):
+        print("tfd: interrupted; finished chunks are kept: run the same command to resume",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if isinstance(e, busy):
+        return _fail(str(e), EXIT_BUSY)
+    if isinstance(e, environment):
+        return _fail(str(e), EXIT_ENVIRONMENT)
+    if isinstance(e, OSError):
+        where = f" {e.filename}" if e.filename else ""
+        return _fail(f"cannot use{where}: {e.strerror or e}; finished chunks are kept",
+                     EXIT_ENVIRONMENT)
+    return _fail(str(e))
 
 
 def _show(args):

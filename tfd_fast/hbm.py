@@ -17,6 +17,10 @@ from ._kernels import hbm as _k
 from .steady import SteadyState, _check_model, _check_omega
 
 DEFAULT_HBM = {"tol": 1e-10, "max_iter": 50}
+# The most harmonics accepted. The dense Newton system grows as harmonics^3; measured per point
+# (2-core Xeon, warm): 50 harmonics 0.03 s, 100: 0.6-0.7 s, 200: 0.5-2 s, 400: 4-8.5 s, 1000:
+# 24 s. Beyond 15 harmonics amp changes by < 3e-7 on the paper's systems (benchmarks hbm).
+MAX_HARMONICS = 100
 HBM_MESSAGES = {
     "ok": "converged: harmonic balance residual below tol (relative to f0)",
     "not_converged": "Newton on the harmonic balance did not converge from any start",
@@ -38,6 +42,9 @@ def _settings(solver):
 def _check_harmonics(harmonics):
     if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 1:
         raise ValueError(f"harmonics must be an integer >= 1, got {harmonics!r}")
+    if harmonics > MAX_HARMONICS:
+        raise ValueError(f"harmonics must be at most MAX_HARMONICS = {MAX_HARMONICS} (the cost "
+                         f"grows as harmonics^3: 1000 take about 24 s a point), got {harmonics!r}")
     return int(harmonics)
 
 
@@ -195,6 +202,9 @@ def hbm_branch(model, omega_start, omega_stop, harmonics=1, *, ds=None, max_poin
     s = _settings(solver)
     p, d = _check_model(model)
     w0, w1 = _check_omega(omega_start), _check_omega(omega_stop)
+    if w0 == w1:
+        raise ValueError(f"omega_start and omega_stop are both {w0!r}: an empty interval has no "
+                         "curve to trace (hbm() gives the single point)")
     first = hbm(model, w0, H, **solver)
     if not first.converged:
         raise RuntimeError(f"no harmonic balance solution at omega_start = {w0}: {first.message}")

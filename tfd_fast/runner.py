@@ -13,9 +13,10 @@ import hashlib
 import json
 import math
 import os
-import shutil
 import sys
+import threading
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,10 +27,18 @@ import pyarrow.compute  # noqa: F401  (pa.compute)
 import pyarrow.parquet as pq
 
 from . import __version__
+from . import _table
+from ._table import MANIFEST, EnvironmentFault, TableBusy, TableError  # noqa: F401 (re-export)
 from .hbm import hbm_sweep
 from .steady import sweep, time_history
+from .study import canonical
 
-MANIFEST = "_tfd_manifest.json"
+# the largest grid run() starts unless told otherwise (tfd run --max-points)
+DEFAULT_MAX_POINTS = 10**8
+# the calibration before a run: up to this many points of the first line, or this many seconds
+CALIBRATION_POINTS, CALIBRATION_SECONDS = 8, 0.5
+# a loky worker checks this often (s) whether the tfd process that started it is still there
+WATCHDOG_SECONDS = 0.5
 PARAM_COLUMNS = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega")
 OUTPUT_FLOATS = ("amp", "offset", "amp_h1", "phase", "amp_tuner", "offset_tuner", "e_input",
                  "e_viscous", "e_friction", "stick_fraction", "residual", "floquet")
@@ -48,7 +57,7 @@ HISTORY_SCHEMA = pa.schema(
     + [("joint_state", pa.int64()), ("period", pa.int64())])
 
 
-class RunError(RuntimeError):
+class RunError(TableError):
     """A run that cannot start or go on (one line for the user)."""
 
 
@@ -67,14 +76,31 @@ class RunSummary:
     chunks_computed: int
     chunks_reused: int
     seconds: float
+    chunks_repaired: int = 0
+
+
+class Chunks(Sequence):
+    """The chunks of a study, each made from its index on demand (no list of them is built)."""
+
+    def __init__(self, n_lines, lines_per_chunk):
+        self.n_lines, self.lines_per_chunk = n_lines, lines_per_chunk
+
+    def __len__(self):
+        return -(-self.n_lines // self.lines_per_chunk)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        i = i + len(self) if i < 0 else i
+        if not 0 <= i < len(self):
+            raise IndexError("chunk index out of range")
+        a = i * self.lines_per_chunk
+        return Chunk(i, a, min(a + self.lines_per_chunk, self.n_lines))
 
 
 def chunks(study):
     """The fixed cut of the grid: whole omega lines, at least study.chunk_points points each."""
-    lines_per_chunk = max(1, math.ceil(study.chunk_points / len(study.omega)))
-    n = study.n_lines
-    return [Chunk(i, a, min(a + lines_per_chunk, n))
-            for i, a in enumerate(range(0, n, lines_per_chunk))]
+    return Chunks(study.n_lines, max(1, math.ceil(study.chunk_points / len(study.omega))))
 
 
 def code_hash():
@@ -88,12 +114,11 @@ def code_hash():
 
 
 def fingerprint(study):
-    """What makes two runs the same: the study text, the settings and the code."""
+    """What makes two runs the same: the parsed study (study.canonical: what changes numbers,
+    not comments or layout) and the code."""
     h = hashlib.sha256()
-    h.update(study.text.encode())
-    h.update(json.dumps({"solver": study.solver, "chunk_points": study.chunk_points,
-                         "hbm": study.hbm, "tfd_fast": __version__,
-                         "code": code_hash()}).encode())
+    h.update(json.dumps({"study": canonical(study), "tfd_fast": __version__,
+                         "code": code_hash()}, sort_keys=True).encode())
     return h.hexdigest()
 
 
@@ -196,31 +221,138 @@ def _part_name(index):
 
 def _write_atomic(path, write):
     tmp = path.with_name("." + path.name + ".tmp")
-    write(tmp)
-    os.replace(tmp, path)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except OSError as e:
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            pass
+        raise _table.fault("write", path, e) from None
+
+
+@dataclass
+class _Folder:
+    """A locked table folder; ``created``: this run made it (and --out, if ``created_out``)."""
+
+    table: Path
+    lock: _table.TableLock
+    created: bool
+    created_out: bool
+
+    def close(self, failed=False):
+        """Release the lock; after a failure that left no part, remove what this run made."""
+        empty = failed and self.created and not _table.part_indices(self.table)
+        if empty:
+            for p in self.table.iterdir():
+                if _table.TFD_FILE.fullmatch(p.name) and p.name != _table.LOCK:
+                    p.unlink(missing_ok=True)
+        self.lock.release(remove=empty)
+        if empty:
+            for folder in (self.table, self.table.parent) if self.created_out else (self.table,):
+                try:
+                    folder.rmdir()
+                except OSError:
+                    break  # not empty: another run is starting in it
 
 
 def _open_table_dir(study, out, fresh):
-    table = Path(out) / f"{study.name}.parquet"
+    """Lock ``<out>/<study>.parquet`` (made if missing) and check that it holds this study."""
+    out = Path(out)
+    table = out / f"{study.name}.parquet"
+    if out.exists() and not out.is_dir():
+        raise EnvironmentFault(f"--out {out} is a file, not a folder")
+    if table.exists() and not table.is_dir():
+        raise RunError(f"{table} is a file, not a tfd table folder: move it away or choose "
+                       "another --out")
+    folder = _Folder(table, _table.TableLock(table), not table.exists(), not out.exists())
+    try:
+        folder.lock.acquire()
+    except OSError as e:
+        raise _table.fault("create", table, e) from None
+    try:
+        _check_table_dir(study, table, fresh)
+    except BaseException:
+        folder.close(failed=True)
+        raise
+    return folder
+
+
+def _check_table_dir(study, table, fresh):
     fp = fingerprint(study)
-    if table.exists() and fresh:
-        shutil.rmtree(table) if table.is_dir() else table.unlink()
-    if table.exists():
-        manifest = table / MANIFEST
-        try:
-            old = json.loads(manifest.read_text())["fingerprint"]
-        except (OSError, ValueError, KeyError):
-            old = None
-        if old != fp:
+    try:
+        if fresh:
+            foreign = _table.foreign_files(table)
+            if foreign:
+                raise RunError(f"{table} holds files tfd did not write ({', '.join(foreign[:3])}"
+                               f"{', ...' if len(foreign) > 3 else ''}); --fresh deletes only "
+                               "tfd's own files: move those away first")
+            _table.delete_own_files(table)
+        manifest = _table.read_manifest(table)
+        if manifest is None and set(os.listdir(table)) - {_table.LOCK}:
+            if _table.foreign_files(table):
+                raise RunError(f"{table} is not a tfd table (no {MANIFEST} in it): refusing to "
+                               "write into it; move it away or choose another --out")
+            raise RunError(f"{table} holds parts without a {MANIFEST}; refusing to mix them "
+                           "(use --fresh to start afresh)")
+        if manifest is None:
+            _write_atomic(table / MANIFEST, lambda p: p.write_text(json.dumps(
+                {"fingerprint": fp, "format": _table.MANIFEST_FORMAT, "study": study.name,
+                 "tfd_fast": __version__}, indent=1)))
+        elif manifest.get("format") != _table.MANIFEST_FORMAT:
+            raise RunError(f"{table} was made by an older tfd-fast (it fingerprinted the study's "
+                           "text); refusing to mix them (use --fresh to start afresh)")
+        elif manifest.get("fingerprint") != fp:
             raise RunError(f"{table} holds results of a different study or tfd-fast code; "
                            "refusing to mix them (use --fresh to start afresh)")
-    else:
-        table.mkdir(parents=True)
-        _write_atomic(table / MANIFEST, lambda p: p.write_text(json.dumps(
-            {"fingerprint": fp, "study": study.name, "tfd_fast": __version__}, indent=1)))
-    for stale in table.glob(".*.tmp"):
-        stale.unlink()  # a write that a kill interrupted
-    return table
+        for stale in table.glob(".*.tmp"):
+            if _table.TFD_FILE.fullmatch(stale.name):
+                stale.unlink()  # a write that a kill interrupted
+    except OSError as e:
+        raise _table.fault("use", table, e) from None
+
+
+def _check_part(study, path, chunk, fp):
+    """(None, not-converged count) for a sound part; (why it is not, 0) otherwise."""
+    try:
+        if path.stat().st_size == 0:
+            return "empty (zero bytes)", 0
+        meta = pq.read_metadata(path)
+        info = json.loads((meta.metadata or {}).get(b"tfd_fast", b"{}"))
+        if info.get("fingerprint") != fp:
+            return "made by another study or tfd-fast code", 0
+        expected = (chunk.stop_line - chunk.first_line) * len(study.omega)
+        if study.history:
+            return None, 0
+        if meta.num_rows != expected:
+            return f"holds {meta.num_rows} rows, not {expected}", 0
+        conv = pq.read_table(path, columns=["converged"]).column(0)
+        return None, _count_not_converged(conv)
+    except (OSError, ValueError, KeyError, pa.ArrowException) as e:
+        first = str(e).splitlines()[0] if str(e) else type(e).__name__
+        return f"unreadable ({first})", 0
+
+
+def _sound_parts(study, table, all_chunks, log):
+    """{chunk index: not-converged count} of the parts a resume can keep, and how many were
+    damaged (truncated, zero bytes, unreadable: deleted, so their chunks are computed again)."""
+    fp = fingerprint(study)
+    done, damaged = {}, 0
+    for index, path in sorted(_table.part_indices(table).items()):
+        if index >= len(all_chunks):
+            continue
+        why, not_converged = _check_part(study, path, all_chunks[index], fp)
+        if why is None:
+            done[index] = not_converged
+            continue
+        damaged += 1
+        log(f"{path} is damaged: {why}; its chunk is computed again")
+        try:
+            path.unlink()
+        except OSError as e:
+            raise _table.fault("delete the damaged part", path, e) from None
+    return done, damaged
 
 
 def _warm_up(study):
@@ -232,76 +364,155 @@ def _warm_up(study):
         hbm_sweep(model, study.omega[:1], study.hbm["harmonics"], max_iter=1)
 
 
+def _calibrate(study):
+    """(seconds per grid point, points timed): a short sweep of the first line of each method
+    (a time history: one point), weighted by the methods' shares of the grid."""
+    k = min(CALIBRATION_POINTS, len(study.omega))
+    omegas = study.omega[:k]
+    costs, timed = [], 0
+    for j, method in enumerate(study.methods):
+        line = study.line(j * study.lines_per_method * len(study.sweeps))
+        model = study.model_for(line.params)
+        t = time.perf_counter()
+        if study.history:
+            time_history(model, omegas[0], study.history["periods"],
+                         steps_per_period=study.solver["steps_per_period"])
+            n = 1
+        elif method == "hbm":
+            n = len(hbm_sweep(model, omegas, study.hbm["harmonics"], tol=study.hbm["tol"]))
+        else:
+            n = len(sweep(model, omegas, **study.solver))
+        costs.append((time.perf_counter() - t) / n)
+        timed += n
+    return sum(costs) / len(costs), timed
+
+
+def _duration(seconds):
+    if seconds < 120:
+        return f"{seconds:.2g} s" if seconds < 10 else f"{seconds:.0f} s"
+    return f"{seconds / 60:.0f} min" if seconds < 7200 else f"{seconds / 3600:.1f} h"
+
+
+def _check_size(study, max_points):
+    n = study.n_points
+    if n > max_points:
+        raise RunError(f"{study.name}: {n:,} points ({study.n_lines:,} lines of "
+                       f"{len(study.omega):,} omegas) is above the limit of {int(max_points):,} "
+                       f"points; raise it with --max-points {n} (max_points= in Python) if you "
+                       "mean it")
+
+
 def _dask_client(jobs, backend, scheduler):
     """A Dask client for the dask backend (None for loky): the given scheduler, or a local one."""
     if backend == "loky":
         return None
-    if backend != "dask":
-        raise RunError(f"unknown backend {backend!r}, expected loky or dask")
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:
         raise RunError("the dask backend needs dask.distributed: pip install 'tfd-fast[dask]'") from None
     if scheduler:
-        client = Client(scheduler)
-    else:
-        client = Client(LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                                     dashboard_address=None))
-    return client
+        try:
+            return Client(scheduler)
+        except (OSError, TimeoutError) as e:
+            first = str(e).splitlines()[0] if str(e) else type(e).__name__
+            raise EnvironmentFault(f"cannot reach the Dask scheduler at {scheduler}: {first}") from None
+    return Client(LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
+                               dashboard_address=None))
+
+
+def _close_client(client):
+    if client is not None:
+        cluster = getattr(client, "cluster", None)
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def run(study, out="results", *, jobs=None, backend="loky", scheduler=None, fresh=False,
-        progress=None):
+        progress=None, max_points=DEFAULT_MAX_POINTS, log=None):
     """Run ``study`` into ``<out>/<study>.parquet``; resumes where an earlier run stopped.
 
     jobs: worker processes (default: the core count). backend: "loky" (this machine) or "dask"
     (``scheduler`` = "tcp://HOST:PORT" of a running cluster; a local cluster without it).
-    progress: a callable(points_done, points_total) or None.
+    progress: a callable(points_done, points_total) or None. max_points: a larger grid is
+    refused (RunError). log: a callable(line) for one-line notices (the plan with its time
+    estimate, damaged parts recomputed), or None.
+
+    Raises RunError (bad input, a table of another study), TableBusy (another run holds the
+    table), EnvironmentFault (the folder cannot be written, the disk is full, the scheduler
+    is out of reach). Finished chunks are always kept; a run that failed before its first chunk
+    leaves no folder behind.
     """
-    import joblib
     t0 = time.perf_counter()
     jobs = jobs or os.cpu_count() or 1
-    table = _open_table_dir(study, out, fresh)
+    if backend not in ("loky", "dask"):
+        raise RunError(f"unknown backend {backend!r}, expected loky or dask")
+    _check_size(study, max_points)
+    folder = _open_table_dir(study, out, fresh)
+    try:
+        summary = _run_in(folder.table, study, jobs, backend, scheduler, progress,
+                          log or (lambda line: None))
+    except BaseException:
+        folder.close(failed=True)
+        raise
+    folder.close()
+    return RunSummary(**{**summary, "seconds": time.perf_counter() - t0})
+
+
+def _run_in(table, study, jobs, backend, scheduler, progress, log):
     all_chunks = chunks(study)
-    done = {int(p.name[5:11]) for p in table.glob("part-*.parquet")}
-    todo = [c for c in all_chunks if c.index not in done]
-    n_omega = len(study.omega)
+    done, damaged = _sound_parts(study, table, all_chunks, log)
     points_total = study.n_points
-    points_done = sum((c.stop_line - c.first_line) * n_omega for c in all_chunks if c.index in done)
+    points_done = sum(_chunk_points(study, i, all_chunks) for i in done)
     if progress:
         progress(points_done, points_total)
-    meta = metadata(study)
-    not_converged = 0
-    if todo:
+    n_todo = len(all_chunks) - len(done)
+    not_converged, computed = sum(done.values()), 0
+    if n_todo:
         _warm_up(study)
+        per_point, timed = _calibrate(study)
+        workers = min(jobs, n_todo)
+        log(f"{study.name}: {points_total:,} points in {len(all_chunks):,} chunks, "
+            f"{points_total - points_done:,} to compute on {workers} worker(s): about "
+            f"{_duration(per_point * (points_total - points_done) / workers)} "
+            f"(from {timed} calibration points)")
+        meta = metadata(study)
         client = _dask_client(jobs, backend, scheduler)
         try:
-            # joblib registers its dask backend only through parallel_config
-            with joblib.parallel_config(backend=backend):
-                parallel = joblib.Parallel(n_jobs=jobs, return_as="generator_unordered")
-                results = parallel(joblib.delayed(_compute_indexed)(study, c) for c in todo)
-            for index, rows in results:
-                rows = rows.replace_schema_metadata(meta)
-                _write_atomic(table / _part_name(index),
-                              lambda p, rows=rows: pq.write_table(rows, p))
+            for index, rows in _compute(study, (c for c in all_chunks if c.index not in done),
+                                        jobs, backend):
+                _write_part(table, index, rows, meta, computed + len(done))
+                computed += 1
                 points_done += _chunk_points(study, index, all_chunks)
                 if "converged" in rows.column_names:
                     not_converged += _count_not_converged(rows.column("converged"))
                 if progress:
                     progress(points_done, points_total)
         finally:
-            if client is not None:
-                cluster = getattr(client, "cluster", None)
-                client.close()
-                if cluster is not None:
-                    cluster.close()
-    for c in all_chunks:
-        if c.index in done and not study.history:
-            conv = pq.read_table(table / _part_name(c.index), columns=["converged"]).column(0)
-            not_converged += _count_not_converged(conv)
-    return RunSummary(table=table, points=points_total, not_converged=not_converged,
-                      chunks_computed=len(todo), chunks_reused=len(done),
-                      seconds=time.perf_counter() - t0)
+            _close_client(client)
+    return dict(table=table, points=points_total, not_converged=not_converged,
+                chunks_computed=computed, chunks_reused=len(done), chunks_repaired=damaged)
+
+
+def _compute(study, todo, jobs, backend):
+    """(chunk index, rows) for each chunk of ``todo``, in the order they finish."""
+    import joblib
+    parent = os.getpid() if backend == "loky" else None
+    # joblib registers its dask backend only through parallel_config
+    with joblib.parallel_config(backend=backend):
+        parallel = joblib.Parallel(n_jobs=jobs, return_as="generator_unordered")
+        return parallel(joblib.delayed(_compute_indexed)(study, c, parent) for c in todo)
+
+
+def _write_part(table, index, rows, meta, kept):
+    rows = rows.replace_schema_metadata(meta)
+    try:
+        _write_atomic(table / _part_name(index), lambda p: pq.write_table(rows, p))
+    except EnvironmentFault as e:
+        if kept:
+            raise EnvironmentFault(f"{e}; the {kept} chunks finished before are kept: run the "
+                                   "same command again to resume") from None
+        raise
 
 
 def _chunk_points(study, index, all_chunks):
@@ -310,8 +521,30 @@ def _chunk_points(study, index, all_chunks):
     return (c.stop_line - c.first_line) * len(study.omega)
 
 
-def _compute_indexed(study, chunk):
+def _compute_indexed(study, chunk, parent=None):
+    _watch_parent(parent)
     return chunk.index, compute_chunk(study, chunk)
+
+
+_watched_parent = None
+
+
+def _watch_parent(parent):
+    """In a loky worker, a child of the tfd process ``parent``: end this process within
+    WATCHDOG_SECONDS of the parent's end, however it ended (after a kill -9 of the parent,
+    loky's workers would otherwise compute on for minutes). Nothing in the parent itself
+    (--jobs 1) or in a Dask worker (not our child)."""
+    global _watched_parent
+    if parent is None or _watched_parent == parent or os.getppid() != parent:
+        return
+    _watched_parent = parent
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(WATCHDOG_SECONDS)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="tfd-watch-parent", daemon=True).start()
 
 
 def _count_not_converged(column):

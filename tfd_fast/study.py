@@ -31,9 +31,10 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import yaml
 
+from .grid import STEP_DECIMALS, Range
+from .hbm import MAX_HARMONICS
 from .model import OneDof, ParameterError, ParameterTypeError, Tunable
 from .steady import DEFAULT_SOLVER
 
@@ -46,6 +47,12 @@ PARAMS = {"one_dof": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "omega"),
           "tunable": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega")}
 ALL_PARAMS = PARAMS["tunable"]
 SOLVER_KEYS = tuple(DEFAULT_SOLVER) + ("sweep", "chunk_points", "harmonics", "hbm_tol")
+# solver keys that one method reads and the other ignores (a study must not set what it ignores)
+METHOD_SOLVER_KEYS = {"ti": tuple(DEFAULT_SOLVER), "hbm": ("harmonics", "hbm_tol")}
+# the finest step range: values are rounded to STEP_DECIMALS decimals, so finer steps repeat values
+MIN_STEP = 10.0 ** (1 - STEP_DECIMALS)
+# the finest {start, stop, num} spacing, relative to the values (float64 resolves about 2e-16)
+MIN_SPACING = 1e-12
 # whole omega lines go into one chunk (one Parquet part, one task) until it holds this many points
 DEFAULT_CHUNK_POINTS = 1024
 
@@ -94,17 +101,22 @@ def _range(file, key, spec):
             raise StudyError(file, f"{key}.step", f"must be > 0, got {step!r}")
         if stop < start:
             raise StudyError(file, key, f"empty range: stop {stop!r} < start {start!r}")
+        if step < MIN_STEP:
+            raise StudyError(file, f"{key}.step", f"must be >= {MIN_STEP} (grid values are "
+                             f"rounded to {STEP_DECIMALS} decimals), got {step!r}")
         n = int(math.floor((stop - start) / step * (1 + 1e-12) + 1e-9)) + 1
-        # rounding keeps grid values exact-looking (0.92 + 3 * 0.01 is 0.9500000000000001)
-        values = np.round(start + step * np.arange(n), 12)
-    else:
-        num = spec["num"]
-        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
-            raise StudyError(file, f"{key}.num", f"must be an integer >= 1, got {num!r}")
-        if num > 1 and stop < start:
-            raise StudyError(file, key, f"empty range: stop {stop!r} < start {start!r}")
-        values = np.linspace(start, stop, num) if num > 1 else np.array([start])
-    return tuple(float(v) for v in values)
+        # values are computed on demand (grid.Range), never all at once: rounding keeps them
+        # exact-looking (0.92 + 3 * 0.01 is 0.9500000000000001)
+        return Range("step", start, stop, step, n)
+    num = spec["num"]
+    if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+        raise StudyError(file, f"{key}.num", f"must be an integer >= 1, got {num!r}")
+    if num > 1 and stop < start:
+        raise StudyError(file, key, f"empty range: stop {stop!r} < start {start!r}")
+    if num > 1 and not (stop - start) / (num - 1) > MIN_SPACING * max(abs(start), abs(stop)):
+        raise StudyError(file, key, f"{num} values from {start!r} to {stop!r} are not distinct "
+                         "numbers (give a single value, or a wider range)")
+    return Range("num", start, stop, None, num)
 
 
 def _tune(file, key, spec):
@@ -233,14 +245,48 @@ def load(path) -> Study:
         raise StudyError(path, None, "no such file") from None
     except OSError as e:
         raise StudyError(path, None, f"cannot read: {e.strerror}") from None
+    loader = yaml.SafeLoader(text)
     try:
-        doc = yaml.safe_load(text)
+        node = loader.get_single_node()
+        twice = _duplicate_key(node)
+        if twice:
+            key, first, again = twice
+            raise StudyError(path, key, f"given twice, at line {first} and line {again} "
+                             "(YAML would silently keep the last): keep one")
+        doc = loader.construct_document(node) if node is not None else None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(e, "problem", None) or "invalid YAML"
         raise StudyError(path, None, f"YAML syntax error{where}: {problem}") from None
+    finally:
+        loader.dispose()
     return parse(doc, text=text, path=path)
+
+
+def _duplicate_key(node, path="", seen_nodes=None):
+    """The first mapping key given twice in a YAML node tree: (dotted key, line, line), or None."""
+    seen_nodes = set() if seen_nodes is None else seen_nodes
+    if id(node) in seen_nodes:  # an alias of a node already walked
+        return None
+    seen_nodes.add(id(node))
+    children = []
+    if isinstance(node, yaml.MappingNode):
+        lines = {}
+        for k, v in node.value:
+            name = k.value if isinstance(k, yaml.ScalarNode) else None
+            key = f"{path}.{name}" if path else str(name)
+            if name is not None and name in lines:
+                return key, lines[name], k.start_mark.line + 1
+            lines[name] = k.start_mark.line + 1
+            children.append((key, v))
+    elif isinstance(node, yaml.SequenceNode):
+        children = [(f"{path}[{i}]", v) for i, v in enumerate(node.value)]
+    for key, child in children:
+        found = _duplicate_key(child, key, seen_nodes)
+        if found:
+            return found
+    return None
 
 
 def parse(doc, *, text="", path="<study>") -> Study:
@@ -320,9 +366,10 @@ def parse(doc, *, text="", path="<study>") -> Study:
         if key not in provided:
             raise StudyError(f, f"params.{key}", "missing")
     omega = axes.pop("omega")
-    for w in omega:
-        if w <= 0:
-            raise StudyError(f, "params.omega", f"must be > 0, got {w!r}")
+    if min(_extremes(omega)) <= 0:
+        raise StudyError(f, "params.omega", f"must be > 0, got {min(_extremes(omega))!r}")
+    if not isinstance(omega, Range):  # a Range is increasing and distinct already
+        omega = tuple(sorted(set(omega)))
 
     solver = dict(DEFAULT_SOLVER)
     sweep = "up"
@@ -334,6 +381,11 @@ def parse(doc, *, text="", path="<study>") -> Study:
     for key, value in raw_solver.items():
         if key not in SOLVER_KEYS:
             raise StudyError(f, f"solver.{key}", "unknown solver setting" + _suggest(key, SOLVER_KEYS))
+        for method, keys in METHOD_SOLVER_KEYS.items():
+            if key in keys and method not in methods:
+                raise StudyError(f, f"solver.{key}", f"only method {method} reads it, and this "
+                                 f"study runs {' and '.join(methods)}: remove it (or add "
+                                 f"{method} to method)")
         if key == "sweep":
             if value not in SWEEPS:
                 raise StudyError(f, "solver.sweep", f"expected up, down or both, got {value!r}")
@@ -353,6 +405,9 @@ def parse(doc, *, text="", path="<study>") -> Study:
                    "harmonics": 1}.get(key, 0)
             if value < low:
                 raise StudyError(f, f"solver.{key}", f"must be >= {low}, got {value!r}")
+            if key == "harmonics" and value > MAX_HARMONICS:
+                raise StudyError(f, "solver.harmonics", f"at most {MAX_HARMONICS} (the cost grows "
+                                 f"as harmonics^3: see tfd_fast.hbm.MAX_HARMONICS), got {value!r}")
             if key == "chunk_points":
                 chunk_points = value
             elif key == "harmonics":
@@ -389,7 +444,7 @@ def parse(doc, *, text="", path="<study>") -> Study:
         raise StudyError(f, "description", "expected text")
 
     study = Study(path=str(path), text=text, name=name, model=model, methods=tuple(methods),
-                  axes=axes, cases=tuple(cases), omega=tuple(sorted(set(omega))),
+                  axes=axes, cases=tuple(cases), omega=omega,
                   solver=solver, sweeps=sweeps, chunk_points=chunk_points, hbm=hbm_settings,
                   history=history, plot=plot,
                   description=description)
@@ -397,9 +452,20 @@ def parse(doc, *, text="", path="<study>") -> Study:
     return study
 
 
+def _extremes(values):
+    """The smallest and largest of an axis's values (a tuning rule stands for itself)."""
+    if isinstance(values, Range):
+        return values.extremes()
+    if all(isinstance(v, float) for v in values):
+        return (min(values), max(values))
+    return tuple(values)
+
+
 def _check_physics(study, f):
-    """Build the model of every parameter combination once: non-physical values stop here."""
-    combos = itertools.product(*study.axes.values())
+    """Build the model of every combination of the axes' extremes: non-physical values stop
+    here. The model checks bounds of single parameters (and md from a tuning rule grows with
+    kd1 + kd), so the extremes decide, and a grid of 1e9 lines costs no more than one of 2."""
+    combos = itertools.product(*(_extremes(v) for v in study.axes.values()))
     keys = list(study.axes)
     for values in combos:
         for cname, overrides in (study.cases or [(None, {})]):
@@ -412,3 +478,27 @@ def _check_physics(study, f):
                 else:
                     where = f"params.{e.name}"
                 raise StudyError(f, where, str(e)) from None
+
+
+def _canonical_values(values):
+    if isinstance(values, Range):
+        return {"range": values.spec()}
+    return [list(v) if isinstance(v, tuple) else v for v in values]
+
+
+def canonical(study) -> dict:
+    """What decides a study's table, in a canonical form (JSON-ready, exact floats): the model,
+    methods, sweeps, every parameter's values, the cases, omega, the solver settings, the
+    history, the chunk size, and the order of the axes with several values (it orders the
+    lines, and so the chunks). Not comments, layout, the order of single values, the
+    description or the plot section: edits of those change no number."""
+    return {
+        "study": study.name, "model": study.model, "methods": list(study.methods),
+        "sweeps": list(study.sweeps),
+        "params": {k: _canonical_values(v) for k, v in sorted(study.axes.items())},
+        "axis_order": [k for k, v in study.axes.items() if len(v) > 1],
+        "cases": [[name, dict(sorted(over.items()))] for name, over in study.cases],
+        "omega": _canonical_values(study.omega),
+        "solver": dict(sorted(study.solver.items())), "hbm": dict(sorted(study.hbm.items())),
+        "history": dict(sorted(study.history.items())) if study.history else None,
+        "chunk_points": study.chunk_points}

@@ -1,0 +1,131 @@
+"""The table folder ``<out>/<study>.parquet`` on disk: its lock, its manifest, its parts.
+
+Only one run works on a table at a time: the OS file lock (``fcntl.flock``) on ``_tfd.lock`` in
+the folder. The kernel releases it when the holding process ends, however it ends (kill -9
+included), so a stale lock never blocks; the file's text (pid, host, start time) only names the
+holder in the refusal. tfd deletes only the files it writes (``TFD_FILE``); a folder that holds
+anything else is never emptied by ``--fresh``.
+"""
+from __future__ import annotations
+
+import errno
+import fcntl
+import json
+import os
+import re
+import socket
+import time
+from pathlib import Path
+
+MANIFEST = "_tfd_manifest.json"
+LOCK = "_tfd.lock"
+# the manifest's format: 2 fingerprints the parsed study (1, unnamed, fingerprinted its text)
+MANIFEST_FORMAT = 2
+PART = re.compile(r"part-(\d{6})\.parquet")
+# every name tfd writes into a table folder: parts, their temporary files, manifest, lock
+TFD_FILE = re.compile(r"\.?part-\d{6}\.parquet(\.tmp)?|\.?_tfd_manifest\.json(\.tmp)?|_tfd\.lock")
+
+
+class TableError(RuntimeError):
+    """A table that cannot be used as asked (bad input: exit status 2)."""
+
+
+class TableBusy(TableError):
+    """Another run holds the table's lock."""
+
+
+class EnvironmentFault(RuntimeError):
+    """The machine, not the input: a folder that cannot be written, a full disk, a scheduler
+    out of reach. One line for the user."""
+
+
+def fault(action, path, err):
+    """An EnvironmentFault from an OSError, in one line."""
+    reason = err.strerror or str(err)
+    return EnvironmentFault(f"cannot {action} {path}: {reason} (errno {err.errno}"
+                            f"{', ' + errno.errorcode[err.errno] if err.errno in errno.errorcode else ''})")
+
+
+class TableLock:
+    """The exclusive lock of one table folder, held from ``acquire`` to ``release``."""
+
+    def __init__(self, table: Path):
+        self.path = table / LOCK
+        self.fd = None
+
+    def acquire(self):
+        """Take the lock at once or raise TableBusy naming the holder. The folder may vanish
+        between open and lock (a run that computed nothing removes it): then try again."""
+        while True:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            except FileNotFoundError:
+                continue
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.pread(fd, 1000, 0).decode(errors="replace").strip()
+                os.close(fd)
+                raise TableBusy(f"{self.path.parent} is in use by another tfd run "
+                                f"({_describe(holder)}); wait for it to finish, or stop it "
+                                "(its finished chunks are kept) and run again") from None
+            try:
+                same = os.stat(self.path).st_ino == os.fstat(fd).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)  # we locked a file that was removed meanwhile
+        self.fd = fd
+        note = json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
+                           "started": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())})
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, note.encode() + b"\n", 0)
+
+    def release(self, remove=False):
+        """Let go of the lock (removing the lock file first if ``remove``)."""
+        if self.fd is None:
+            return
+        if remove:
+            self.path.unlink(missing_ok=True)
+        os.close(self.fd)
+        self.fd = None
+
+
+def _describe(holder):
+    try:
+        h = json.loads(holder)
+        return f"pid {h['pid']} on {h['host']}, started {h['started']}"
+    except (ValueError, KeyError, TypeError):
+        return "it has not written its name yet"
+
+
+def foreign_files(table: Path):
+    """Names in the table folder that tfd did not write, sorted."""
+    return sorted(p.name for p in table.iterdir() if not TFD_FILE.fullmatch(p.name) or p.is_dir())
+
+
+def delete_own_files(table: Path):
+    """--fresh: delete tfd's parts, temporary files and manifest (not the lock: it is held)."""
+    for p in table.iterdir():
+        if TFD_FILE.fullmatch(p.name) and p.name != LOCK and p.is_file():
+            p.unlink()
+
+
+def read_manifest(table: Path):
+    """The manifest as a dict, or None if there is none (or it is unreadable)."""
+    try:
+        return json.loads((table / MANIFEST).read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def part_indices(table: Path):
+    """{chunk index: path} of the part files in the folder."""
+    out = {}
+    for p in table.glob("part-*.parquet"):
+        m = PART.fullmatch(p.name)
+        if m:
+            out[int(m.group(1))] = p
+    return out
