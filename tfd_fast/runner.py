@@ -270,7 +270,7 @@ def _open_table_dir(study, out, fresh):
     try:
         folder.lock.acquire()
     except OSError as e:
-        raise _table.fault("create", table, e) from None
+        raise _table.fault("create" if folder.created else "lock", table, e) from None
     try:
         _check_table_dir(study, table, fresh)
     except BaseException:
@@ -469,16 +469,12 @@ def _run_in(table, study, jobs, backend, scheduler, progress, log):
     n_todo = len(all_chunks) - len(done)
     not_converged, computed = sum(done.values()), 0
     if n_todo:
-        _warm_up(study)
-        per_point, timed = _calibrate(study)
-        workers = min(jobs, n_todo)
-        log(f"{study.name}: {points_total:,} points in {len(all_chunks):,} chunks, "
-            f"{points_total - points_done:,} to compute on {workers} worker(s): about "
-            f"{_duration(per_point * (points_total - points_done) / workers)} "
-            f"(from {timed} calibration points)")
-        meta = metadata(study)
         client = _dask_client(jobs, backend, scheduler)
         try:
+            _warm_up(study)
+            _log_plan(study, all_chunks, points_total - points_done, n_todo,
+                      jobs if client is None else client, log)
+            meta = metadata(study)
             for index, rows in _compute(study, (c for c in all_chunks if c.index not in done),
                                         jobs, backend):
                 _write_part(table, index, rows, meta, computed + len(done))
@@ -492,6 +488,17 @@ def _run_in(table, study, jobs, backend, scheduler, progress, log):
             _close_client(client)
     return dict(table=table, points=points_total, not_converged=not_converged,
                 chunks_computed=computed, chunks_reused=len(done), chunks_repaired=damaged)
+
+
+def _log_plan(study, all_chunks, points_todo, n_todo, workers, log):
+    """One line before the work: the grid's size and the time a short calibration predicts."""
+    if not isinstance(workers, int):  # a Dask client: the cluster's workers
+        workers = len(workers.scheduler_info().get("workers", {})) or 1
+    per_point, timed = _calibrate(study)
+    workers = min(workers, n_todo)
+    log(f"{study.name}: {study.n_points:,} points in {len(all_chunks):,} chunks, "
+        f"{points_todo:,} to compute on {workers} worker(s): about "
+        f"{_duration(per_point * points_todo / workers)} (from {timed} calibration points)")
 
 
 def _compute(study, todo, jobs, backend):
