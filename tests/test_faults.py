@@ -309,6 +309,14 @@ def test_a_huge_grid_costs_no_memory_and_is_refused_with_the_way_to_raise_the_li
     assert not (tmp_path / "out").exists()
 
 
+def test_an_omega_line_too_long_for_one_task_is_refused_even_above_max_points(tmp_path):
+    path = write(tmp_path / "grid.yaml", HUGE_AXIS)
+    p = tfd_run(path, "--out", tmp_path / "out", "--max-points", "1e10", "--quiet", cwd=tmp_path)
+    line = one_line(p)
+    assert p.returncode == cli.EXIT_BAD_INPUT and "1,000,000,000 points" in line
+    assert "coarser omega step" in line and not (tmp_path / "out").exists()
+
+
 def test_a_run_tells_its_size_and_time_before_it_starts(tmp_path):
     path = write(tmp_path / "grid.yaml", STUDY)
     p = tfd_run(path, "--out", tmp_path / "out", "--jobs", 1, "--quiet", cwd=tmp_path)

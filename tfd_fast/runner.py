@@ -35,6 +35,9 @@ from .study import canonical
 
 # the largest grid run() starts unless told otherwise (tfd run --max-points)
 DEFAULT_MAX_POINTS = 10**8
+# the longest omega line run() starts: a line is one task (continuation runs along it), held in
+# its worker's memory until written, about 2.2 kB a point (216 MiB measured for 1e5 points)
+MAX_LINE_POINTS = 10**5
 # the calibration before a run: up to this many points of the first line, or this many seconds
 CALIBRATION_POINTS, CALIBRATION_SECONDS = 8, 0.5
 # a loky worker checks this often (s) whether the tfd process that started it is still there
@@ -400,6 +403,11 @@ def _check_size(study, max_points):
                        f"{len(study.omega):,} omegas) is above the limit of {int(max_points):,} "
                        f"points; raise it with --max-points {n} (max_points= in Python) if you "
                        "mean it")
+    if len(study.omega) > MAX_LINE_POINTS:
+        raise RunError(f"{study.name}: omega has {len(study.omega):,} points, above the "
+                       f"{MAX_LINE_POINTS:,} of one line (a line is computed in one piece, "
+                       "about 2 kB a point in memory): use a coarser omega step, or split the "
+                       "omega range into several studies")
 
 
 def _dask_client(jobs, backend, scheduler):
