@@ -82,7 +82,7 @@ def _fail(message, status=EXIT_BAD_INPUT):
 
 
 def _run(args):
-    from .runner import DEFAULT_MAX_POINTS, EnvironmentFault, TableBusy, TableError, run
+    from .runner import DEFAULT_MAX_POINTS, EnvironmentFault, TableError, run
     from .study import StudyError, load
     try:
         study = load(args.study)
@@ -114,7 +114,7 @@ def _run(args):
     except (TableError, EnvironmentFault, OSError, KeyboardInterrupt) as e:
         if bar is not None:
             bar.close()
-        return _run_failed(e, TableBusy, EnvironmentFault)
+        return _run_failed(e)
     if bar is not None:
         bar.close()
     reused = f", {summary.chunks_reused} chunks reused" if summary.chunks_reused else ""
@@ -124,15 +124,16 @@ def _run(args):
     return 0
 
 
-def _run_failed(e, busy, environment):
+def _run_failed(e):
     """The one line and the exit status of a run that stopped."""
+    from .runner import EnvironmentFault, TableBusy
     if isinstance(e, KeyboardInterrupt):
         print("tfd: interrupted; finished chunks are kept: run the same command to resume",
               file=sys.stderr)
         return EXIT_INTERRUPTED
-    if isinstance(e, busy):
+    if isinstance(e, TableBusy):
         return _fail(str(e), EXIT_BUSY)
-    if isinstance(e, environment):
+    if isinstance(e, EnvironmentFault):
         return _fail(str(e), EXIT_ENVIRONMENT)
     if isinstance(e, OSError):
         where = f" {e.filename}" if e.filename else ""

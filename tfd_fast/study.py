@@ -169,7 +169,8 @@ class Line:
 @dataclass(frozen=True)
 class Study:
     """A validated study. ``axes`` maps each parameter (except omega) to its candidate values;
-    ``cases`` is a tuple of (name, {param: values}); ``omega`` the frequency axis."""
+    ``cases`` is a tuple of (name, {param: values}); ``omega`` the frequency axis. A range
+    axis is a grid.Range (values computed on demand), a list axis a tuple."""
 
     path: str
     text: str
