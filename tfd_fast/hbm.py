@@ -18,8 +18,8 @@ from .steady import SteadyState, _check_model, _check_omega
 
 DEFAULT_HBM = {"tol": 1e-10, "max_iter": 50}
 # The most harmonics accepted. The dense Newton system grows as harmonics^3; measured per point
-# (2-core Xeon, warm): 50 harmonics 0.03 s, 100: 0.6-0.7 s, 200: 0.5-2 s, 400: 4-8.5 s, 1000:
-# 24 s. Beyond 15 harmonics amp changes by < 3e-7 on the paper's systems (benchmarks hbm).
+# (2-core Xeon, warm, one-DOF / tunable): 50 harmonics 0.03 s, 100: 0.56 / 0.70 s, 400: 3.9 /
+# 8.5 s. Beyond 15 harmonics amp changes by < 3e-7 on the paper's systems (benchmarks hbm).
 MAX_HARMONICS = 100
 HBM_MESSAGES = {
     "ok": "converged: harmonic balance residual below tol (relative to f0)",
@@ -44,7 +44,7 @@ def _check_harmonics(harmonics):
         raise ValueError(f"harmonics must be an integer >= 1, got {harmonics!r}")
     if harmonics > MAX_HARMONICS:
         raise ValueError(f"harmonics must be at most MAX_HARMONICS = {MAX_HARMONICS} (the cost "
-                         f"grows as harmonics^3: 1000 take about 24 s a point), got {harmonics!r}")
+                         f"grows as harmonics^3: 400 take 4 to 8 s a point), got {harmonics!r}")
     return int(harmonics)
 
 
