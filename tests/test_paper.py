@@ -7,6 +7,7 @@ import pandas as pd
 
 from tfd_fast import paper
 from tfd_fast.report import CONFIRMED, PARTLY, REFUTED
+from tfd_fast.report import verdict as verdict_of
 
 
 def coarse(text):
@@ -34,6 +35,15 @@ def test_paper_end_to_end_on_coarse_studies(tmp_path):
     for r in rows:
         assert r["verdict"] in (CONFIRMED, PARTLY, REFUTED)
         assert r["numbers"] and r["numbers"] in report
+        # the verdict follows from the checks its line shows: a failing part is never confirmed
+        assert r["verdict"] == verdict_of(r["parts"])
+        for text, ok in r["parts"]:
+            assert f"{text}: {'yes' if ok else 'no'}" in r["numbers"]
+        if not all(ok for _, ok in r["parts"]):
+            assert r["verdict"] != CONFIRMED
+    for name in paper.LOCATED:
+        peaks = pd.read_parquet(out / f"{name}.peaks.parquet")
+        assert len(peaks) and (peaks.amp >= peaks.grid_amp * (1 - 1e-8)).all()
     # the claims that hold on any grid: the stuck absorber and the tuner's large motion
     def verdict(start):
         return next(r["verdict"] for r in rows if r["claim"].startswith(start))

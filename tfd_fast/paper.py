@@ -17,9 +17,15 @@ PAPER_STUDIES = ("bare_blade", "conventional", "fig04", "fig05", "fig06", "fig07
                  "fig11", "fig11_split", "fig12", "fig13", "fig14", "fig15", "fig16")
 
 
+# the studies whose peaks the report reads and whose curves Figs. 4 and 5 draw: their peaks
+# are located on the curves (tfd_fast/peaks.py) into <out>/<study>.peaks.parquet
+LOCATED = ("fig04", "fig05", "fig11", "fig16", "conventional")
+
+
 def run_paper(studies="studies", out="results", jobs=None, fresh=False, names=PAPER_STUDIES,
               log=print):
     """Run, plot and report; returns {study: seconds} and the report's claim rows."""
+    from .peaks import peaks_table
     from .plots import plot_table
     from .report import write_report
     from .runner import RunError, run
@@ -40,13 +46,18 @@ def run_paper(studies="studies", out="results", jobs=None, fresh=False, names=PA
             f"{timings[name]:6.1f} s")
     t0 = time.perf_counter()
     for name in names:
+        if name in LOCATED:
+            peaks_table(Path(out) / f"{name}.parquet")
+    timings["(peaks)"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for name in names:
         plot_table(Path(out) / f"{name}.parquet")
     timings["(figures)"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     path, rows = write_report(out, names=names)
     timings["(report)"] = time.perf_counter() - t0
-    log(f"figures {timings['(figures)']:.1f} s -> {Path(out) / 'figures'}; report "
-        f"{timings['(report)']:.1f} s -> {path}")
+    log(f"peaks {timings['(peaks)']:.1f} s; figures {timings['(figures)']:.1f} s -> "
+        f"{Path(out) / 'figures'}; report {timings['(report)']:.1f} s -> {path}")
     return timings, rows
 
 
@@ -65,7 +76,7 @@ def main(argv=None):
         return 2
     total = time.perf_counter() - t0
     held = sum(1 for r in rows if r["verdict"] == "confirmed")
-    print(f"paper: {len(timings) - 2} studies, {held} of {len(rows)} claims confirmed, "
+    print(f"paper: {len(timings) - 3} studies, {held} of {len(rows)} claims confirmed, "
           f"{total:.1f} s in all -> {args.out}/")
     return 0
 
