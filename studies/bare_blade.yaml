@@ -20,3 +20,4 @@ plot:
   curves: c
   where: {method: ti}
   logy: true
+  units: dimensionless

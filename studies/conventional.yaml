@@ -19,3 +19,4 @@ plot:
   panels: [amp]
   curves: mu_n0
   where: {c: 0.1}
+  units: dimensionless

@@ -19,3 +19,5 @@ plot:
   x: omega
   panels: [amp, offset]
   curves: mu_n0
+  units: dimensionless
+  fine: branch                 # the continuation curve under the paper's grid points

@@ -20,3 +20,5 @@ plot:
   panels: [amp]
   curves: mu_n0
   split: method
+  units: dimensionless
+  difference: [hbm, ti]        # a panel of A_hbm - A_ti per load

@@ -15,9 +15,12 @@ params:
   mu_n0: 2.0
   mu_gamma: 0.01
   omega: 0.9
-history: {periods: 200, every: 8}
+history: {periods: 200, every: 4}
 plot:
   title: "Fig. 10: (a) blade, (b) tuner, from rest ($\\mu N_0$ = 2, $\\omega$ = 0.9)"
   x: t
   panels: [x, y]
   curves: null
+  units: dimensionless
+  envelope: period             # extremes of each cycle over the 200 cycles
+  cycles: [1, 5, 20, 50, 200]  # and these single cycles beside them

@@ -26,3 +26,4 @@ plot:
   x: omega
   panels: [amp, amp_tuner]
   curves: mu_n0
+  units: dimensionless

@@ -24,3 +24,4 @@ plot:
   panels: [amp]
   curves: case
   where: {mu_n0: 2.0}
+  units: dimensionless

@@ -26,3 +26,4 @@ plot:
   overlay:
     - {table: conventional, label: "1 dof: conventional damper", where: {mu_n0: 1.0, c: 0.01}, panels: [amp]}
     - {table: bare_blade, label: "1 dof: bare blade", where: {c: 0.01, method: ti}, panels: [amp]}
+  units: dimensionless

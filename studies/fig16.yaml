@@ -30,3 +30,5 @@ plot:
   logy: true
   overlay:
     - {table: conventional, label: "1 dof: conventional damper", where: {mu_n0: 2.0, c: 0.01}, panels: [amp]}
+  units: dimensionless
+  label: "$K_{d1} + K_{d2}$ = {} of $K$"

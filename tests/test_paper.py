@@ -73,3 +73,47 @@ def test_tfd_plot_command(tmp_path):
     p = tfd("run", study, "--out", tmp_path / "out2", "--quiet")
     assert p.returncode == 2 and "plot.panels" in p.stderr and "energy" in p.stderr
     assert "Traceback" not in p.stderr and not (tmp_path / "out2").exists()
+
+
+NO_PLOT_SECTION = """\
+study: s
+model: one_dof
+method: [ti, hbm]
+params: {m: 1, c: 0.01, k: 0.9, f0: 1, kd: 0.1, mu_gamma: 0.1,
+         omega: {start: 0.9, stop: 1.1, num: 7}}
+cases:
+  - {name: light, mu_n0: 0.5}
+  - {name: heavy, mu_n0: 2.0}
+solver: {sweep: both}
+"""
+
+
+def _drawn(ax):
+    return [line for line in ax.get_lines() if len(line.get_xdata()) > 1]
+
+
+def test_plot_without_a_plot_section_gives_each_line_of_the_table_its_own_line(tmp_path):
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from tfd_fast import plots, runner, study as st
+    path = tmp_path / "s.yaml"
+    path.write_text(NO_PLOT_SECTION)
+    table = runner.run(st.load(path), tmp_path / "out", jobs=1).table
+    fig = plots.figure(table)
+    lines = _drawn(fig.axes[0])
+    assert len(lines) == 2 * 2 * 2          # cases x methods x sweep directions
+    labels = {line.get_label() for line in lines}
+    assert len(labels) == 8 and all("sweep = " in lab and "method = " in lab for lab in labels)
+    for line in lines:                      # no zig-zag: each line runs once along omega
+        assert np.all(np.diff(line.get_xdata()) > 0)
+    plt.close(fig)
+    # a plot section that names fewer curves than the table has lines: still no zig-zag
+    path.write_text(NO_PLOT_SECTION + "plot: {curves: case}\n")
+    table = runner.run(st.load(path), tmp_path / "out2", jobs=1).table
+    fig = plots.figure(table)
+    lines = _drawn(fig.axes[0])
+    assert len(lines) == 8 and all(np.all(np.diff(line.get_xdata()) > 0) for line in lines)
+    assert {line.get_label() for line in lines if not line.get_label().startswith("_")} \
+        == {"light", "heavy"}
+    plt.close(fig)

@@ -35,7 +35,7 @@ def test_hbm_peak_of_fig5_is_the_dense_grid_peak_not_the_paper_grid_value():
     w, a = dense_max(tfd.hbm_sweep(blade, dense_w, harmonics=1, init=grid[4]))
     assert abs(p.omega - w) <= 2e-6
     assert p.amp >= a * (1 - 1e-12) and p.amp - a <= 1e-7 * a
-    assert branch.complete and len(branch.points) > 4 * len(PAPER_GRID)
+    assert branch.n_branch == len(branch.points) > 4 * len(PAPER_GRID)   # no fold, no kink
 
 
 def test_ti_peaks_of_a_two_peak_curve_match_a_dense_sweep(fig11):

@@ -84,7 +84,9 @@ def test_one_dof_table_has_null_tuner(tmp_path):
     summary = runner.run(s, tmp_path / "out", jobs=1)
     df = pd.read_parquet(summary.table)
     assert df["md"].isna().all() and df["kd1"].isna().all()
-    assert df["md"].dtype == "float64"
+    assert df["amp_tuner"].isna().all() and df["offset_tuner"].isna().all()
+    assert df["md"].dtype == "float64" and df["amp_tuner"].dtype == "float64"
+    assert df["amp"].notna().all()
 
 
 def test_two_jobs_give_the_identical_table(reference_table, tmp_path):

@@ -5,8 +5,9 @@ peak is 64.5. For each curve (one omega line of a table) this module finds every
 of the blade amplitude ``amp`` and refines it where d amp / d omega = 0 (or at the kink where a
 stuck joint starts to slip, which has no derivative):
 
-- harmonic balance: the curve is traced by pseudo-arc-length continuation (hbm_branch, through
-  any fold); each local maximum along it is refined by a golden-section search in omega,
+- harmonic balance: the curve is traced by pseudo-arc-length continuation (hbm_curve: hbm_branch
+  through any fold, natural continuation past a kink where it stops); each local maximum along
+  it is refined by a golden-section search in omega,
   each evaluation seeded from the nearest solution already found;
 - time integration: each local maximum of the grid is refined the same way between its two
   grid neighbours, each steady state seeded from its neighbour on the side the table's sweep
@@ -27,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .hbm import hbm, hbm_branch
+from .hbm import hbm, hbm_branch, hbm_sweep
 from .model import OneDof, Tunable
 from .runner import MANIFEST, PARAM_COLUMNS, table_metadata
 from .steady import steady_state, sweep
@@ -39,6 +40,8 @@ GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 # a re-computed grid point must reproduce the table's amp to this (relative) to seed from it
 SAME_BRANCH_RTOL = 1e-6
 CURVE_KEYS = ("method", "sweep", "case") + PARAM_COLUMNS[:-1]
+# where the continuation stops early, the rest of the curve in steps of 1/FINE_STEPS of the range
+FINE_STEPS = 400
 
 
 @dataclass(frozen=True)
@@ -146,11 +149,41 @@ def locate_ti(model, omegas, amps, direction="up", **solver):
     return out + _edge_or_none(omegas, amps, out)
 
 
-def locate_hbm(model, omegas, amps, harmonics=1, tol=1e-10, branch=None):
+@dataclass(frozen=True)
+class Curve:
+    """A harmonic-balance response curve: points in arc-length order, the indices of folds,
+    and how many leading points came from the continuation (hbm_branch); the rest, where it
+    stopped at a non-smooth point of the curve, from natural continuation on a fine step."""
+
+    points: list
+    turning_points: list
+    n_branch: int
+
+
+def hbm_curve(model, omega_start, omega_stop, harmonics=1, tol=1e-10):
+    """The response curve from omega_start to omega_stop: hbm_branch through its folds; where
+    the continuation stops early (a kink, e.g. a stuck joint starting to slip), the rest by
+    hbm_sweep from its last point on steps of 1/FINE_STEPS of the range."""
+    try:
+        br = hbm_branch(model, omega_start, omega_stop, harmonics, tol=tol)
+        pts, turning = list(br.points), list(br.turning_points)
+    except RuntimeError:       # no solution at omega_start: the sweep alone
+        pts, turning = [], []
+    n_branch = len(pts)
+    last = pts[-1].omega if pts else omega_start
+    if last < omega_stop:
+        n = max(2, math.ceil((omega_stop - last) / (omega_stop - omega_start) * FINE_STEPS))
+        fill = np.linspace(last, omega_stop, n + 1)[1 if pts else 0:]
+        seed = pts[-1] if pts else None
+        pts += [r for r in hbm_sweep(model, fill, harmonics, init=seed, tol=tol) if r.converged]
+    return Curve(points=pts, turning_points=turning, n_branch=n_branch)
+
+
+def locate_hbm(model, omegas, amps, harmonics=1, tol=1e-10, curve=None):
     """Located peaks of a harmonic-balance curve (grid ``omegas``, ``amps`` from the table)
-    and the continuation branch they were found on: (peaks, branch)."""
+    and the curve (hbm_curve) they were found on: (peaks, curve)."""
     omegas, amps = np.asarray(omegas, float), np.asarray(amps, float)
-    branch = branch or hbm_branch(model, omegas[0], omegas[-1], harmonics, tol=tol)
+    branch = curve or hbm_curve(model, omegas[0], omegas[-1], harmonics, tol=tol)
     pts = branch.points
     out = []
     for j in _local_maxima([p.amp for p in pts]):
@@ -229,7 +262,8 @@ def _compute(table):
                 branch_rows.append({**keys, "omega": p.omega, "amp": p.amp, "offset": p.offset,
                                     "amp_tuner": p.amp_tuner if model.ndof == 2 else None,
                                     "always_stuck": p.always_stuck,
-                                    "turning": i in branch.turning_points, "point": i})
+                                    "turning": i in branch.turning_points, "point": i,
+                                    "how": "branch" if i < branch.n_branch else "sweep"})
         else:
             found = locate_ti(model, w, a, first["sweep"], **solver)
         for p in found:
@@ -263,6 +297,7 @@ def peaks_table(table):
 
 def branch_table(table):
     """The continuation curves of the harmonic-balance lines of ``table`` (omega, amp, offset,
-    amp_tuner, always_stuck, turning: a fold there; point: index along the curve). Kept as
+    amp_tuner, always_stuck, turning: a fold there; point: index along the curve; how:
+    "branch" for continuation, "sweep" where it stopped early, see hbm_curve). Kept as
     <study>.branch.parquet beside the table (empty for a time-integration table)."""
     return _derived(table, "branch")

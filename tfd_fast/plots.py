@@ -5,20 +5,33 @@ what to draw, so a user's own study gets its figure without code.
       title: "Fig. 11: tuned to omega_b"
       x: omega                       # x column
       panels: [amp, amp_tuner]       # one panel per y column
-      curves: mu_n0                  # one curve per value of this column (the paper's markers)
+      curves: mu_n0                  # one curve per value of this column (or a list of columns)
+      label: "{} of K"               # optional: the legend entry of a curve, {} its value
       split: method                  # optional: same colour, first value with markers
+      difference: [hbm, ti]          # optional (with split): a panel of hbm - ti per curve
+      fine: branch                   # optional (hbm tables): the continuation curve of each
+                                     # line drawn under the grid's markers
       where: {sweep: up}             # optional filter: column -> value or list of values
       logy: false
+      units: dimensionless           # optional: said on every axis
+      envelope: period               # optional (time histories): per-cycle extremes over the
+      cycles: [1, 10, 200]           #   whole run, and these single cycles beside them
       overlay:                       # optional: curves from other tables in the same folder
         - {table: fig12_1dof, label: "1 dof", where: {mu_n0: 1.0}, panels: [amp]}
+
+Without a plot section (or without ``curves``), every column that tells one omega line of the
+table from another (method, sweep, case, any parameter axis) gets its own line. A drawn line never
+joins points of different lines: where x repeats inside one, it is split by those columns.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
-from .runner import table_metadata
+from .runner import PARAM_COLUMNS, table_metadata
 
 # the paper's markers, in its order: diamond, square, triangle, circle, star, cross, ...
 MARKERS = ["D", "s", "v", "o", "*", "x", "^", "<", ">", "P"]
@@ -26,10 +39,17 @@ LABELS = {"omega": r"excitation frequency $\omega$", "amp": r"blade amplitude $A
           "offset": r"blade offset $B$", "amp_tuner": r"tuner amplitude $A_d$",
           "offset_tuner": r"tuner offset", "amp_h1": r"first harmonic of $x$",
           "mu_n0": r"$\mu N_0$", "mu_gamma": r"$\mu\gamma$", "md": r"$M_d$", "kd1": r"$K_{d1}$",
-          "kd": r"$K_d$", "t": r"time $t$", "x": r"blade $x$", "y": r"tuner $y$",
+          "kd": r"$K_d$", "c": r"$C$", "t": r"time $t$", "x": r"blade $x$", "y": r"tuner $y$",
           "fn": r"joint force $f_n$", "e_friction": r"friction work per cycle",
-          "stick_fraction": "share of the period stuck", "case": "case", "method": "method"}
-PLOT_KEYS = {"title", "x", "panels", "curves", "split", "where", "logy", "overlay", "sharey"}
+          "stick_fraction": "share of the period stuck", "case": "case", "method": "method",
+          "sweep": "sweep", "phase_in_cycle": r"time in the cycle $t/T$ (from its start)"}
+# columns that are names or counts: no unit is said on them
+UNITLESS = {"case", "method", "sweep", "stick_fraction", "phase_in_cycle", "period"}
+PLOT_KEYS = {"title", "x", "panels", "curves", "split", "where", "logy", "overlay", "sharey",
+             "label", "difference", "fine", "units", "envelope", "cycles"}
+# the columns that tell one omega line of a table from another
+KEY_COLUMNS = ("method", "sweep", "case") + PARAM_COLUMNS[:-1]
+DPI = 110
 
 
 class PlotError(ValueError):
@@ -45,26 +65,246 @@ def _filter(df, where):
     return df
 
 
-def _label(col):
-    return LABELS.get(col, col)
+def _label(col, units=None):
+    text = LABELS.get(col, col)
+    return f"{text} ({units})" if units and col not in UNITLESS else text
 
 
 def _value(v):
     if isinstance(v, float):
         return f"{v:g}"
-    return str(v)
+    return str(v).strip()
+
+
+def _as_list(cols):
+    return [] if cols is None else ([cols] if isinstance(cols, str) else list(cols))
 
 
 def check_spec(spec, columns):
     unknown = set(spec) - PLOT_KEYS
     if unknown:
         raise PlotError(f"plot.{sorted(unknown)[0]}: unknown plot key; known: {sorted(PLOT_KEYS)}")
-    for key in ("x", "curves", "split"):
+    for key in ("x", "split", "envelope"):
         if spec.get(key) is not None and spec[key] not in columns:
             raise PlotError(f"plot.{key}: no column {spec[key]!r} in the table")
+    for col in _as_list(spec.get("curves")):
+        if col not in columns:
+            raise PlotError(f"plot.curves: no column {col!r} in the table")
     for col in spec.get("panels", []):
         if col not in columns:
             raise PlotError(f"plot.panels: no column {col!r} in the table")
+    diff = spec.get("difference")
+    if diff is not None and (not spec.get("split") or not isinstance(diff, list) or len(diff) != 2):
+        raise PlotError("plot.difference: expected two values of the split column, [a, b], "
+                        "and a split")
+    if spec.get("fine") not in (None, "branch"):
+        raise PlotError("plot.fine: the only fine curve is 'branch' (harmonic-balance "
+                        "continuation)")
+
+
+def varying(df, x="omega"):
+    """The key columns (omega too, unless it is the x axis) that take more than one value."""
+    keys = KEY_COLUMNS + (("omega",) if x != "omega" else ())
+    return [k for k in keys if k in df and df[k].nunique(dropna=True) > 1]
+
+
+def _spec(meta, df):
+    """The study's plot section over the defaults: one line per omega line of the table."""
+    import yaml
+    study = yaml.safe_load(meta.get("study_text", "")) or {}
+    spec = dict(study.get("plot") or {})
+    if "t" in df:
+        default = {"x": "t", "panels": ["x"] + (["y"] if meta.get("model") == "tunable" else [])}
+    else:
+        default = {"x": "omega", "panels": ["amp"] + (["amp_tuner"] if meta.get("model") ==
+                                                      "tunable" else [])}
+    if "curves" not in spec:
+        default["curves"] = varying(_filter(df, spec.get("where")), spec.get("x", default["x"]))
+        default["curves"] = default["curves"] or None
+    return {**default, **spec}
+
+
+def _lines(g, x, keys):
+    """g cut into lines along x: by the key columns that vary inside it (never a zig-zag)."""
+    split = [k for k in varying(g, x) if k not in keys] if g[x].duplicated().any() else []
+    parts = [g] if not split else [sg for _, sg in g.groupby(split, dropna=False, sort=True)]
+    return [p.sort_values(x) for p in parts]
+
+
+def _groups(df, curves):
+    cols = _as_list(curves)
+    if not cols:
+        return [(None, df)]
+    key = cols[0] if len(cols) == 1 else cols
+    return list(df.groupby(key, sort=True, dropna=False))
+
+
+def _curve_label(spec, value):
+    cols = _as_list(spec.get("curves"))
+    if not cols:
+        return None
+    values = value if isinstance(value, tuple) else (value,)
+    if spec.get("label"):
+        return spec["label"].replace("{}", ", ".join(_value(v) for v in values))
+    return ", ".join(_value(v) if c == "case" else f"{_label(c)} = {_value(v)}"
+                     for c, v in zip(cols, values))
+
+
+def _style(i):
+    import matplotlib.pyplot as plt
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    return colours[i % len(colours)], MARKERS[i % len(MARKERS)]
+
+
+def _branch_lines(fine, spec, value):
+    """The continuation curve(s) of one curve value, in arc-length order (folds kept)."""
+    cols = _as_list(spec.get("curves"))
+    f = fine
+    for c, v in zip(cols, value if isinstance(value, tuple) else (value,)):
+        f = f[f[c].isna()] if pd.isna(v) else f[f[c] == v]
+    rest = [k for k in varying(f, spec["x"]) if k not in cols]
+    parts = [f] if not rest else [g for _, g in f.groupby(rest, dropna=False, sort=True)]
+    return [p.sort_values("point") for p in parts]
+
+
+def _draw_curves(ax, groups, spec, col, fine):
+    x, split = spec["x"], spec.get("split")
+    used = _as_list(spec.get("curves")) + _as_list(split)
+    for i, (value, g) in enumerate(groups):
+        colour, marker = _style(i)
+        label = _curve_label(spec, value)
+        parts = [(None, g)] if not split else list(g.groupby(split, sort=False))
+        for j, (sval, sg) in enumerate(parts):
+            lab = label if not split else (f"{label}, {sval}" if label else str(sval))
+            for k, line in enumerate(_lines(sg, x, used)):
+                style = dict(color=colour, lw=1.2 if label else 0.8,
+                             label=lab if k == 0 and fine is None else None)
+                if fine is not None:      # the grid's points, on the continuation curve
+                    style.update(ls="none", marker=marker, ms=4)
+                elif j == 0 and label is not None:
+                    style.update(marker=marker, ms=4, markevery=max(1, len(line) // 25))
+                elif split:
+                    style.update(ls="--")
+                ax.plot(line[x], line[col], **style)
+        if fine is not None:
+            for line in _branch_lines(fine, spec, value):
+                ax.plot(line[x], line[col], color=colour, lw=1.0)
+            ax.plot([], [], color=colour, lw=1.0, marker=marker, ms=4, label=label)
+
+
+def _draw_difference(ax, groups, spec, col):
+    """One curve per group of (col at split value a) - (col at split value b), same x."""
+    (a, b), split, x = spec["difference"], spec["split"], spec["x"]
+    for i, (value, g) in enumerate(groups):
+        colour, marker = _style(i)
+        keys = [x] + [k for k in varying(g, x) if k not in _as_list(spec.get("curves")) + [split]]
+        both = g[g[split] == a].merge(g[g[split] == b], on=keys, suffixes=("_a", "_b"))
+        for k, line in enumerate(_lines(both, x, keys)):
+            ax.plot(line[x], line[col + "_a"] - line[col + "_b"], color=colour, lw=1.0,
+                    marker=marker, ms=3, markevery=max(1, len(line) // 25))
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_ylabel(f"{a} $-$ {b}:\n{_label(col, spec.get('units'))}", fontsize=9)
+
+
+def _draw_overlays(ax, table, spec, col, n_groups):
+    for k, ov in enumerate(spec.get("overlay") or []):
+        other = table.parent / f"{ov['table']}.parquet"
+        if not other.exists():
+            raise PlotError(f"plot.overlay: table {other} is missing: run studies/"
+                            f"{ov['table']}.yaml first")
+        if col not in ov.get("panels", [col]):
+            continue
+        odf = _filter(pd.read_parquet(other), ov.get("where")).sort_values(spec["x"])
+        ax.plot(odf[spec["x"]], odf[col], color="k", lw=1.0, ls=[":", "-.", "--"][k % 3],
+                marker=MARKERS[(n_groups + k) % len(MARKERS)], ms=3,
+                markevery=max(1, len(odf) // 25), label=ov.get("label", ov["table"]))
+
+
+def _curves_figure(table, df, spec):
+    import matplotlib.pyplot as plt
+    panels, units = spec["panels"], spec.get("units")
+    rows = [(c, "curves") for c in panels]
+    rows += [(c, "difference") for c in panels] if spec.get("difference") else []
+    heights = [3.4 if kind == "curves" else 2.1 for _, kind in rows]
+    fig, axes = plt.subplots(len(rows), 1, figsize=(6.4, sum(heights)), squeeze=False,
+                             sharex=True, gridspec_kw={"height_ratios": heights})
+    groups = _groups(df, spec.get("curves"))
+    fine = None
+    if spec.get("fine"):
+        from .peaks import branch_table
+        fine = _filter(branch_table(table), spec.get("where"))
+    for ax, (col, kind) in zip(axes[:, 0], rows):
+        if kind == "difference":
+            _draw_difference(ax, groups, spec, col)
+        else:
+            _draw_curves(ax, groups, spec, col, fine)
+            _draw_overlays(ax, table, spec, col, len(groups))
+            ax.set_ylabel(_label(col, units))
+            if spec.get("logy"):
+                ax.set_yscale("log")
+            if ax.get_legend_handles_labels()[1]:
+                ax.legend(fontsize=7, ncol=2 if len(groups) > 4 else 1)
+        ax.grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel(_label(spec["x"], units))
+    return fig
+
+
+def _history_figure(df, spec):
+    """Time histories: per-cycle extremes over the whole run (left), single cycles (right)."""
+    import matplotlib.pyplot as plt
+    x, by, units = spec["x"], spec["envelope"], spec.get("units")
+    panels, cycles = spec["panels"], list(spec.get("cycles") or [])
+    fig, axes = plt.subplots(len(panels), 2, figsize=(10.0, 3.2 * len(panels)), squeeze=False,
+                             sharex="col", gridspec_kw={"width_ratios": [1.7, 1.0]})
+    runs = _groups(df, spec.get("curves"))
+    cmap = plt.get_cmap("viridis")
+    for row, col in enumerate(panels):
+        env, one = axes[row]
+        for i, (value, g) in enumerate(runs):
+            colour, _ = _style(i)
+            per = g.groupby(by).agg(t0=(x, "min"), t1=(x, "max"), lo=(col, "min"),
+                                    hi=(col, "max"))
+            env.fill_between(per.t0, per.lo, per.hi, step="post", color=colour, alpha=0.3, lw=0)
+            for edge in ("lo", "hi"):
+                env.plot(per.t0, per[edge], drawstyle="steps-post", color=colour, lw=0.8,
+                         label=(_curve_label(spec, value) or "extremes per cycle")
+                         if edge == "hi" else None)
+            period = 2 * math.pi / float(g.omega.iloc[0])
+            for k, n in enumerate(cycles):
+                shade = cmap(k / max(len(cycles) - 1, 1) * 0.85)
+                c = g[g[by] == n - 1].sort_values(x)
+                if not len(c):
+                    continue
+                env.axvspan(per.t0[n - 1], per.t1[n - 1], color=shade, alpha=0.7, lw=0)
+                one.plot((c[x] - c[x].iloc[0]) / period, c[col], color=shade, lw=1.2,
+                         ls=["-", "--", ":"][i % 3], label=f"cycle {n}" if i == 0 else None)
+        env.set_ylabel(_label(col, units))
+        for ax in (env, one):
+            ax.grid(True, alpha=0.3)
+        if cycles:
+            one.legend(fontsize=7)
+    axes[0, 0].set_title("extremes of each cycle, whole run (shaded: the cycles at right)",
+                         fontsize=9)
+    axes[0, 1].set_title("single cycles", fontsize=9)
+    axes[-1, 0].set_xlabel(_label(x, units))
+    axes[-1, 1].set_xlabel(_label("phase_in_cycle"))
+    return fig
+
+
+def figure(table):
+    """The matplotlib Figure of a table, drawn from its study's plot section."""
+    import matplotlib
+    matplotlib.use("Agg")
+    table = Path(table)
+    meta = table_metadata(table)
+    df = pd.read_parquet(table)
+    spec = _spec(meta, df)
+    check_spec(spec, df.columns)
+    df = _filter(df, spec.get("where"))
+    fig = _history_figure(df, spec) if spec.get("envelope") else _curves_figure(table, df, spec)
+    fig.suptitle(spec.get("title", meta.get("study", table.stem)), fontsize=10)
+    fig.tight_layout()
+    return fig
 
 
 def plot_table(table, out=None, formats=("png", "svg")):
@@ -73,72 +313,18 @@ def plot_table(table, out=None, formats=("png", "svg")):
     ``out``: a file path (its suffix picks the format) or None for <table folder>/figures/
     <study>.png and .svg.
     """
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import yaml
-
     table = Path(table)
-    meta = table_metadata(table)
-    study = yaml.safe_load(meta.get("study_text", "")) or {}
-    spec = study.get("plot") or {}
-    df = pd.read_parquet(table)
-    spec = {"x": "omega", "panels": ["amp"] + (["amp_tuner"] if meta.get("model") == "tunable"
-                                               and "amp_tuner" in df else []),
-            "curves": "mu_n0" if "mu_n0" in df else None, **spec}
-    check_spec(spec, df.columns)
-    df = _filter(df, spec.get("where"))
-    panels = spec["panels"]
-    fig, axes = plt.subplots(len(panels), 1, figsize=(6.4, 3.4 * len(panels)), squeeze=False,
-                             sharex=True)
-    curves = spec.get("curves")
-    groups = [(None, df)] if not curves else list(df.groupby(curves, sort=True))
-    split = spec.get("split")
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for ax, col in zip(axes[:, 0], panels):
-        for i, (value, g) in enumerate(groups):
-            colour, marker = colours[i % len(colours)], MARKERS[i % len(MARKERS)]
-            parts = [(None, g)] if not split else list(g.groupby(split, sort=False))
-            for j, (sval, sg) in enumerate(parts):
-                sg = sg.sort_values(spec["x"])
-                label = _label(curves) + " = " + _value(value) if curves else None
-                if split:
-                    label = f"{label}, {sval}" if label else str(sval)
-                style = dict(color=colour, lw=1.2 if curves else 0.6)
-                if j == 0 and curves:
-                    style.update(marker=marker, ms=4, markevery=max(1, len(sg) // 25))
-                else:
-                    style.update(ls="--")
-                ax.plot(sg[spec["x"]], sg[col], label=label, **style)
-        for k, ov in enumerate(spec.get("overlay") or []):
-            other = table.parent / f"{ov['table']}.parquet"
-            if not other.exists():
-                raise PlotError(f"plot.overlay: table {other} is missing: run studies/"
-                                f"{ov['table']}.yaml first")
-            if col not in ov.get("panels", [col]):
-                continue
-            odf = _filter(pd.read_parquet(other), ov.get("where")).sort_values(spec["x"])
-            ax.plot(odf[spec["x"]], odf[col], color="k", lw=1.0, ls=[":", "-.", "--"][k % 3],
-                    marker=MARKERS[(len(groups) + k) % len(MARKERS)], ms=3,
-                    markevery=max(1, len(odf) // 25), label=ov.get("label", ov["table"]))
-        ax.set_ylabel(_label(col))
-        if spec.get("logy"):
-            ax.set_yscale("log")
-        ax.grid(True, alpha=0.3)
-        if curves or split or spec.get("overlay"):
-            ax.legend(fontsize=7, ncol=2 if len(groups) > 4 else 1)
-    axes[-1, 0].set_xlabel(_label(spec["x"]))
-    fig.suptitle(spec.get("title", meta.get("study", table.stem)), fontsize=10)
-    fig.tight_layout()
+    fig = figure(table)
     if out is None:
         folder = table.parent / "figures"
         folder.mkdir(parents=True, exist_ok=True)
-        paths = [folder / f"{meta.get('study', table.stem)}.{fmt}" for fmt in formats]
+        name = table_metadata(table).get("study", table.stem)
+        paths = [folder / f"{name}.{fmt}" for fmt in formats]
     else:
         paths = [Path(out)]
         paths[0].parent.mkdir(parents=True, exist_ok=True)
     for path in paths:
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=DPI)
     plt.close(fig)
     return paths
-

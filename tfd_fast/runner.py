@@ -187,6 +187,8 @@ def compute_chunk(study, chunk):
             for name in OUTPUT_FLOATS + ("always_stuck", "converged", "periods",
                                          "steps_per_period", "harmonics", "status", "message"):
                 cols[name].append(getattr(r, name))
+            if study.model == "one_dof":   # no tuner: null, not a measured 0
+                cols["amp_tuner"][-1] = cols["offset_tuner"][-1] = None
     return pa.Table.from_pydict(cols, schema=SCHEMA)
 
 
