@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: test test-slow bench paper notebooks clean clean-cache
+.PHONY: test test-slow bench paper notebooks lab clean clean-cache
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -28,6 +28,10 @@ notebooks: $(STAMP)
 	test -f results/design_space.parquet || $(VENV)/bin/tfd run studies/design_space.yaml --out results --quiet
 	TFD_RESULTS=$(CURDIR)/results $(VENV)/bin/jupyter nbconvert --to html --execute \
 		--output-dir results/notebooks notebooks/*.ipynb
+
+# the notebooks opened interactively in JupyterLab, reading the tables in results/
+lab: $(STAMP)
+	TFD_RESULTS=$(CURDIR)/results $(VENV)/bin/jupyter lab notebooks/
 
 bench: $(STAMP)
 	$(PY) -m benchmarks

@@ -9,7 +9,7 @@ params:
   c: [0.01, 0.1]
   k: 0.9
   f0: 1.0
-  kd: 0.1
+  kd: 0.1                 # joint stiffness (Kd of the paper's one-DOF model)
   mu_n0: -1.0
   mu_gamma: 0.0
   omega: {start: 0.4, stop: 1.6, step: 0.0025}

@@ -14,7 +14,7 @@ params:
   mu_n0: [0.5, 1.0, 2.0, 4.0]
   mu_gamma: 0.01
   omega: {start: 0.8, stop: 1.1, step: 0.005}
-cases:
+cases:   # kd1: tuner spring to ground (Kd1 of the paper); kd: joint stiffness (Kd2 of the paper)
   - {name: "Kd 5 % of K", kd1: 0.0045, kd: 0.0405}
   - {name: "Kd 11 % of K", kd1: 0.0099, kd: 0.0891}
 plot:

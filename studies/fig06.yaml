@@ -9,7 +9,7 @@ params:
   c: 0.01
   k: 0.9
   f0: 1.0
-  kd: 0.1
+  kd: 0.1                 # joint stiffness (Kd of the paper's one-DOF model)
   mu_n0: [-0.2, 0.1, 0.5, 1.0, 2.0, 5.0]
   mu_gamma: 0.01
   omega: {start: 0.92, stop: 1.04, step: 0.0025}

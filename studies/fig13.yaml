@@ -11,8 +11,8 @@ params:
   c: 0.1
   k: 0.9
   f0: 1.0
-  kd: 0.09
-  kd1: 0.01
+  kd: 0.09                # joint stiffness (Kd2 of the paper)
+  kd1: 0.01               # tuner spring to ground (Kd1 of the paper)
   md: [0.05, 0.111, 0.3]
   mu_n0: 2.0
   mu_gamma: 0.01

@@ -14,7 +14,7 @@ params:
   mu_n0: 2.0
   mu_gamma: 0.01
   omega: {start: 0.6, stop: 1.4, step: 0.0025}
-cases:
+cases:   # kd1: tuner spring to ground (Kd1 of the paper); kd: joint stiffness (Kd2 of the paper)
   - {name: " 1 %", kd1: 0.0009, kd: 0.0081}
   - {name: " 6 %", kd1: 0.0054, kd: 0.0486}
   - {name: "11 %", kd1: 0.0099, kd: 0.0891}

@@ -3,16 +3,18 @@
     python -m tfd_fast.paper [--studies studies] [--out results] [--jobs N] [--fresh]
 
 One process runs all studies (so the JIT cache is loaded once and loky's workers are reused),
-then draws every figure from the tables into <out>/figures/ and writes <out>/REPORT.md.
+then, in the same workers, locates the peaks the report reads (<out>/<study>.peaks.parquet) and
+draws every figure from the tables into <out>/figures/, and writes <out>/REPORT.md.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
 
-# in drawing order; the overlays of Figs. 12-16 need conventional and bare_blade first
+# every table is made before any figure is drawn (the overlays of Figs. 12-16 read others)
 PAPER_STUDIES = ("bare_blade", "conventional", "fig04", "fig05", "fig06", "fig07", "fig10",
                  "fig11", "fig11_split", "fig12", "fig13", "fig14", "fig15", "fig16")
 
@@ -22,11 +24,22 @@ PAPER_STUDIES = ("bare_blade", "conventional", "fig04", "fig05", "fig06", "fig07
 LOCATED = ("fig04", "fig05", "fig11", "fig16", "conventional")
 
 
+def _finish(out, name, fresh):
+    """Locate the peaks of one table (if the report reads them) and draw its figure."""
+    from .peaks import peaks_table
+    from .plots import plot_table
+    table = Path(out) / f"{name}.parquet"
+    if name in LOCATED:
+        peaks_table(table, fresh=fresh)
+    plot_table(table)
+    return name
+
+
 def run_paper(studies="studies", out="results", jobs=None, fresh=False, names=PAPER_STUDIES,
               log=print):
     """Run, plot and report; returns {study: seconds} and the report's claim rows."""
-    from .peaks import peaks_table
-    from .plots import plot_table
+    import joblib
+
     from .report import write_report
     from .runner import RunError, run
     from .study import load
@@ -45,18 +58,17 @@ def run_paper(studies="studies", out="results", jobs=None, fresh=False, names=PA
         log(f"{name:<13} {summary.points:>6} points, {summary.not_converged:>3} not converged, "
             f"{timings[name]:6.1f} s")
     t0 = time.perf_counter()
-    for name in names:
-        if name in LOCATED:
-            peaks_table(Path(out) / f"{name}.parquet")
-    timings["(peaks)"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    for name in names:
-        plot_table(Path(out) / f"{name}.parquet")
+    # one task per table, the slowest first, in the workers the runs started
+    order = sorted(names, key=lambda n: n not in LOCATED)
+    with joblib.parallel_config(backend="loky"):
+        tasks = joblib.Parallel(n_jobs=jobs or os.cpu_count() or 1,
+                                return_as="generator_unordered")
+        list(tasks(joblib.delayed(_finish)(out, name, fresh) for name in order))
     timings["(figures)"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     path, rows = write_report(out, names=names)
     timings["(report)"] = time.perf_counter() - t0
-    log(f"peaks {timings['(peaks)']:.1f} s; figures {timings['(figures)']:.1f} s -> "
+    log(f"located peaks and figures {timings['(figures)']:.1f} s -> "
         f"{Path(out) / 'figures'}; report {timings['(report)']:.1f} s -> {path}")
     return timings, rows
 
@@ -76,7 +88,7 @@ def main(argv=None):
         return 2
     total = time.perf_counter() - t0
     held = sum(1 for r in rows if r["verdict"] == "confirmed")
-    print(f"paper: {len(timings) - 3} studies, {held} of {len(rows)} claims confirmed, "
+    print(f"paper: {len(timings) - 2} studies, {held} of {len(rows)} claims confirmed, "
           f"{total:.1f} s in all -> {args.out}/")
     return 0
 

@@ -273,13 +273,13 @@ def _compute(table):
     return pd.DataFrame(peak_rows), pd.DataFrame(branch_rows)
 
 
-def _derived(table, suffix):
+def _derived(table, suffix, fresh=False):
     table = Path(table)
     source = _source(table)
     peaks_path = table.with_name(table.stem + ".peaks.parquet")
     branch_path = table.with_name(table.stem + ".branch.parquet")
     wanted = {"peaks": peaks_path, "branch": branch_path}[suffix]
-    got = _cached(wanted, source)
+    got = None if fresh else _cached(wanted, source)
     if got is not None:
         return got
     peaks, branch = _compute(table)
@@ -288,11 +288,12 @@ def _derived(table, suffix):
     return {"peaks": peaks, "branch": branch}[suffix]
 
 
-def peaks_table(table):
+def peaks_table(table, fresh=False):
     """The located peaks of every curve of ``table`` (a steady-state table): one row per peak
     with the curve's keys, omega, amp (located), grid_omega, grid_amp, status, evaluations.
-    Kept as <study>.peaks.parquet beside the table; remade when the table changes."""
-    return _derived(table, "peaks")
+    Kept as <study>.peaks.parquet beside the table; remade when the table changes (or
+    ``fresh``)."""
+    return _derived(table, "peaks", fresh)
 
 
 def branch_table(table):
