@@ -33,8 +33,9 @@ def summary(result):
     return "\n".join([
         "| make paper (warm JIT cache, every table recomputed) | measured | target | |",
         "|---|---|---|---|",
-        f"| wall time, all 14 studies, figures and report | {result['seconds']:.1f} s | 20 s | {ok} |",
+        f"| wall time, all 14 studies, located peaks, figures and report | {result['seconds']:.1f} s | 20 s | {ok} |",
         f"| of which the studies' computation | {compute:.1f} s (slowest: {slowest}, "
         f"{result['per_study'][slowest]:.1f} s) | | |",
-        f"| of which drawing 14 figures (PNG and SVG) | {result['figures_seconds']:.1f} s | | |",
+        f"| of which locating the report's peaks and drawing 14 figures (PNG and SVG; "
+        f"in the run's 2 workers) | {result['figures_seconds']:.1f} s | | |",
         "", f"`{result['summary_line']}`"])
