@@ -311,8 +311,18 @@ def figure(table):
     df = _filter(df, spec.get("where"))
     fig = _history_figure(df, spec) if spec.get("envelope") else _curves_figure(table, df, spec)
     fig.suptitle(spec.get("title", meta.get("study", table.stem)), fontsize=10)
-    fig.tight_layout()
+    _margins(fig, top=0.75 if spec.get("envelope") else 0.45)
     return fig
+
+
+def _margins(fig, top):
+    """Fixed margins in inches (tight_layout would cost a third of the drawing time): room for
+    two-line y labels at left, the x label below, the title (and panel titles) above."""
+    w, h = fig.get_size_inches()
+    rows = fig.axes[0].get_gridspec().nrows
+    fig.subplots_adjust(left=1.05 / w, right=1 - 0.15 / w, bottom=0.55 / h, top=1 - top / h,
+                        hspace=0.25 * rows / max(h - 1.05 - 0.25 * rows, 1.0),
+                        wspace=0.6 / w * 2)
 
 
 def plot_table(table, out=None, formats=("png", "svg")):
