@@ -146,7 +146,7 @@ def hbm_gap_claim(weak, strong):
     parts = [("the largest difference grows", strong[0] > weak[0]),
              ("the mean difference grows", strong[1] > weak[1])]
     return _row("fig06, fig07", "HBM and time integration differ more as the coupling grows",
-                f"|A_hbm - A_ti| / A_ti on the grid, mu N0 > 0: mu gamma 0.01: max "
+                f"abs(A_hbm - A_ti) / A_ti on the grid, mu N0 > 0: mu gamma 0.01: max "
                 f"{_fmt(weak[0], 3)}, mean {_fmt(weak[1], 3)}; mu gamma 0.6: max "
                 f"{_fmt(strong[0], 3)}, mean {_fmt(strong[1], 3)}", parts)
 
