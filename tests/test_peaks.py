@@ -61,3 +61,20 @@ def test_a_curve_rising_to_the_end_of_its_range_has_an_edge_peak_only():
     amps = np.array([r.amp for r in tfd.sweep(blade, omegas)])
     (p,) = locate_ti(blade, omegas, amps)
     assert p.status == "edge" and p.omega == 0.8 and p.amp == amps[-1]
+
+
+def test_ti_peaks_follow_each_sweep_to_its_fold():
+    """Where three steady states coexist (the fold of README 'Folds'), the up sweep's peak is
+    the upper fold and the down sweep's the lower one, as the 7-harmonic continuation puts
+    them; from rest the refinement would land on the other branch, so it follows the sweep."""
+    model = tfd.Tunable(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_n0=0.3,
+                        mu_gamma=0.6)
+    branch = tfd.hbm_branch(model, 0.75, 0.85, harmonics=7)
+    folds = sorted(branch.points[i].omega for i in branch.turning_points)
+    assert len(folds) == 2
+    omegas = np.round(np.arange(0.74, 0.86 + 1e-9, 0.005), 10)
+    for direction, fold in (("up", folds[1]), ("down", folds[0])):
+        rs = sorted(tfd.sweep(model, omegas, direction=direction), key=lambda r: r.omega)
+        amps = np.array([r.amp for r in rs])
+        (p,) = [p for p in locate_ti(model, omegas, amps, direction) if p.status != "edge"]
+        assert abs(p.omega - fold) < 2e-3 and p.amp > p.grid_amp
