@@ -28,7 +28,6 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from .runner import PARAM_COLUMNS, table_metadata
