@@ -9,15 +9,18 @@ params:
   c: 0.1
   k: 0.9
   f0: 1.0
-  kd: 0.09
-  kd1: 0.01
+  kd: 0.09                # joint stiffness (Kd2 of the paper)
+  kd1: 0.01               # tuner spring to ground (Kd1 of the paper)
   md: 0.111
   mu_n0: 2.0
   mu_gamma: 0.01
   omega: 0.9
-history: {periods: 200, every: 8}
+history: {periods: 200, every: 4}
 plot:
   title: "Fig. 10: (a) blade, (b) tuner, from rest ($\\mu N_0$ = 2, $\\omega$ = 0.9)"
   x: t
   panels: [x, y]
   curves: null
+  units: dimensionless
+  envelope: period             # extremes of each cycle over the 200 cycles
+  cycles: [1, 5, 20, 50, 200]  # and these single cycles beside them

@@ -292,6 +292,8 @@ def compute_chunk(study, chunk):
                 cols[name].append(extra.pop(name) if name in extra else getattr(r, name))
             for name, value in extra.items():
                 cols[name].append(value)
+            if study.model == "one_dof":   # no tuner: null, not a measured 0
+                cols["amp_tuner"][-1] = cols["offset_tuner"][-1] = None
     return pa.Table.from_pydict(cols, schema=schema)
 
 
