@@ -55,8 +55,11 @@ def _check_harmonics(harmonics):
 
 
 # the Newton steps go through the contact coordinates (condensed_solve) when the structure has
-# more than this many DOFs per contact: below it the dense system is as small or smaller
+# at least this many DOFs per contact and this many DOFs: measured (benchmarks hbm_structures)
+# as fast or faster from the 3-DOF blade up (5x on the 24-sector disk at H = 5); the paper's
+# one- and two-DOF models keep the dense solve
 CONDENSE_DOFS_PER_CONTACT = 2
+CONDENSE_MIN_DOFS = 3
 # a static stiffness eigenvalue below this fraction of the largest is a neutral direction
 NEUTRAL_RTOL = 1e-9
 
@@ -82,7 +85,7 @@ def _check_structure(model):
 def _condensed(sa, condense):
     n, k = sa[5].shape[1], sa[5].shape[0]
     if condense is None:
-        return k > 0 and n > CONDENSE_DOFS_PER_CONTACT * k
+        return k > 0 and n >= CONDENSE_DOFS_PER_CONTACT * k and n >= CONDENSE_MIN_DOFS
     return bool(condense) and k > 0
 
 
@@ -196,8 +199,8 @@ def hbm(model, omega, harmonics=1, *, init=None, **solver) -> SteadyState:
     init: a previous hbm result of the same model and harmonics (continuation); otherwise
     Newton starts from the linear solutions with the contacts stuck, open and sliding.
     Settings: tol (the residual relative to the largest load amplitude), max_iter, condense
-    (None: through the contact coordinates when there are more than 2 DOFs per contact;
-    True, False to choose). ``periods`` reports the Newton iterations. Per DOF: amps,
+    (None: through the contact coordinates when there are at least 2 DOFs per contact and 3
+    DOFs; True, False to choose). ``periods`` reports the Newton iterations. Per DOF: amps,
     offsets; per contact: e_frictions, stick_fractions (stick_fraction is their mean).
     """
     structure = _check_structure(model)[0]
