@@ -230,3 +230,28 @@ def test_more_harmonics_converge_to_time_integration_on_structures(case, omega):
     assert ti.status == "ok" and not ti.always_stuck
     errs = [np.max(np.abs(tfd.hbm(s, omega, H).amps - ti.amps) / ti.amps) for H in (1, 15)]
     assert errs[1] < 2e-5 and errs[1] < errs[0] / 10, errs
+
+
+NOJIT = """
+import json, sys
+sys.path.insert(0, "tests")
+import tfd_fast as tfd
+from test_hbm_structure import chain
+out = [list(tfd.hbm(chain(), 0.9, 2, condense=c).amps) for c in (False, True)]
+print(json.dumps(out))
+"""
+
+
+def test_structure_kernels_run_without_jit():
+    import json
+    import os
+    import subprocess
+    import sys
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run([sys.executable, "-c", NOJIT], env=env, cwd=root, capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    dense, cond = json.loads(out.stdout.strip().splitlines()[-1])
+    r = tfd.hbm(chain(), 0.9, 2)
+    assert np.allclose(dense, r.amps, rtol=1e-9) and np.allclose(cond, r.amps, rtol=1e-9)
