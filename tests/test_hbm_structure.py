@@ -214,3 +214,44 @@ def test_hbm_refuses_other_models():
         tfd.hbm(object(), 1.0, 1)
     with pytest.raises(ValueError, match="condense"):
         tfd.hbm(chain(), 1.0, 1, condense="yes")
+
+
+@pytest.mark.parametrize("case,omega", [("blade_tip", 1.0), ("blade_tip_mid", 1.05),
+                                        ("blade_tuner", 1.0), ("disk_4", 1.0)])
+def test_more_harmonics_converge_to_time_integration_on_structures(case, omega):
+    """HBM with 15 harmonics against the time integration (struct-ti's exact stepper and
+    shooting) on the example structures: every DOF's amplitude."""
+    from tfd_fast.examples import bladed_disk, cantilever_blade
+    s = {"blade_tip": lambda: cantilever_blade(),
+         "blade_tip_mid": lambda: cantilever_blade(dampers=("tip", "mid")),
+         "blade_tuner": lambda: cantilever_blade(tuner=True),
+         "disk_4": lambda: bladed_disk(4, engine_order=1)}[case]()
+    ti = tfd.steady_state(s, omega)
+    assert ti.status == "ok" and not ti.always_stuck
+    errs = [np.max(np.abs(tfd.hbm(s, omega, H).amps - ti.amps) / ti.amps) for H in (1, 15)]
+    assert errs[1] < 2e-5 and errs[1] < errs[0] / 10, errs
+
+
+NOJIT = """
+import json, sys
+sys.path.insert(0, "tests")
+import tfd_fast as tfd
+from test_hbm_structure import chain
+out = [list(tfd.hbm(chain(), 0.9, 2, condense=c).amps) for c in (False, True)]
+print(json.dumps(out))
+"""
+
+
+def test_structure_kernels_run_without_jit():
+    import json
+    import os
+    import subprocess
+    import sys
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run([sys.executable, "-c", NOJIT], env=env, cwd=root, capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    dense, cond = json.loads(out.stdout.strip().splitlines()[-1])
+    r = tfd.hbm(chain(), 0.9, 2)
+    assert np.allclose(dense, r.amps, rtol=1e-9) and np.allclose(cond, r.amps, rtol=1e-9)
