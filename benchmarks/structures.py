@@ -23,7 +23,7 @@ CASES = {
     "disk_4": (lambda: bladed_disk(4, engine_order=1), 1.0),
     "disk_24": (lambda: bladed_disk(24, engine_order=3), 1.0),
 }
-SWEEP_POINTS = 5
+SWEEP_POINTS = 3
 SWEEP_STEP = 0.01
 
 
