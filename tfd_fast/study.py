@@ -33,6 +33,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from .grid import STEP_DECIMALS, Range
@@ -54,7 +55,9 @@ PARAMS = {"one_dof": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "omega"),
 ALL_PARAMS = PARAMS["tunable"]
 SOLVER_KEYS = tuple(DEFAULT_SOLVER) + ("sweep", "chunk_points", "harmonics", "hbm_tol")
 # solver keys that one method reads and the other ignores (a study must not set what it ignores)
-METHOD_SOLVER_KEYS = {"ti": tuple(DEFAULT_SOLVER), "hbm": ("harmonics", "hbm_tol")}
+# (the methods that read each such key: nonlinear modes read the harmonic count too)
+SOLVER_KEY_READERS = {**{key: ("ti",) for key in DEFAULT_SOLVER}, "harmonics": ("hbm", "mode"),
+                      "hbm_tol": ("hbm",)}
 # the finest step range: values are rounded to STEP_DECIMALS decimals, so finer steps repeat values
 MIN_STEP = 10.0 ** (1 - STEP_DECIMALS)
 # the finest {start, stop, num} spacing, relative to the values (float64 resolves about 2e-16)
@@ -434,11 +437,11 @@ def parse(doc, *, text="", path="<study>") -> Study:
     for key, value in raw_solver.items():
         if key not in SOLVER_KEYS:
             raise StudyError(f, f"solver.{key}", "unknown solver setting" + _suggest(key, SOLVER_KEYS))
-        for method, keys in METHOD_SOLVER_KEYS.items():
-            if key in keys and method not in methods:
-                raise StudyError(f, f"solver.{key}", f"only method {method} reads it, and this "
-                                 f"study runs {' and '.join(methods)}: remove it (or add "
-                                 f"{method} to method)")
+        readers = SOLVER_KEY_READERS.get(key, METHODS)
+        if not set(readers) & set(methods):
+            raise StudyError(f, f"solver.{key}", f"only method {' or '.join(readers)} reads it, "
+                             f"and this study runs {' and '.join(methods)}: remove it (or add "
+                             f"{readers[0]} to method)")
         if key == "sweep":
             if value not in SWEEPS:
                 raise StudyError(f, "solver.sweep", f"expected up, down or both, got {value!r}")
