@@ -99,10 +99,13 @@ def main(argv=None):
     p.add_argument("--out", default="results")
     p.add_argument("--jobs", type=int, default=None)
     p.add_argument("--fresh", action="store_true", help="recompute every table")
+    p.add_argument("--no-design", action="store_true",
+                   help="only the paper's figures and REPORT.md, not the design studies")
     args = p.parse_args(argv)
     t0 = time.perf_counter()
     try:
-        timings, rows = run_paper(args.studies, args.out, args.jobs, args.fresh)
+        timings, rows = run_paper(args.studies, args.out, args.jobs, args.fresh,
+                                  design=False if args.no_design else None)
     except Exception as e:  # one line for the user; the tables written so far are kept
         print(f"paper: error: {e}", file=sys.stderr)
         return 2
