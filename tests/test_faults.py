@@ -355,7 +355,7 @@ def test_range_values_are_those_of_the_whole_array(spec):
     (STUDY + "model: one_dof\n", "model", "at line 2 and line 15"),
     (STUDY + "solver: {harmonics: 3}\n", "solver", "at line 14 and line 15"),
     (STUDY.replace("chunk_points: 16", "chunk_points: 16, harmonics: 3"), "solver.harmonics",
-     "only method hbm reads it"),
+     "only method hbm or mode reads it"),
     (STUDY.replace("model: tunable", "model: tunable\nmethod: hbm").replace(
         "chunk_points: 16", "chunk_points: 16, steps_per_period: 512"), "solver.steps_per_period",
      "only method ti reads it"),

@@ -4,6 +4,7 @@ import math
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -127,3 +128,11 @@ def test_unreadable_study(tmp_path, text, reason):
     assert reason in p.stderr and str(path) in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("path", sorted(p.name for p in (Path(__file__).resolve().parents[1] / "studies").glob("*.yaml")
+                                        if not p.name.startswith("design_")))
+def test_every_shipped_study_parses(path):
+    """Each study in studies/ (the design studies have their own parser) loads: a merge that
+    makes a shipped study invalid (fig04_modes, fig11_modes with solver.harmonics) fails here."""
+    st.load(Path(__file__).resolve().parents[1] / "studies" / path)

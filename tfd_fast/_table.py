@@ -1,4 +1,5 @@
-"""The table folder ``<out>/<study>.parquet`` on disk: its lock, its manifest, its parts.
+"""The table folder ``<out>/<study>.parquet`` on disk: its lock, its manifest, its parts, and
+reading a table and its metadata back (no numba, no physics: plots and reports read this).
 
 Only one run works on a table at a time: the OS file lock (``fcntl.flock``) on ``_tfd.lock`` in
 the folder. The kernel releases it when the holding process ends, however it ends (kill -9
@@ -16,6 +17,8 @@ import re
 import socket
 import time
 from pathlib import Path
+
+import pyarrow.parquet as pq
 
 MANIFEST = "_tfd_manifest.json"
 LOCK = "_tfd.lock"
@@ -129,3 +132,27 @@ def part_indices(table: Path):
         if m:
             out[int(m.group(1))] = p
     return out
+
+
+def table_metadata(path):
+    """How a table was made: the ``tfd_fast`` schema metadata of a table file or folder, as a
+    dict (study, model, methods, sweeps, solver, study_text, versions, ...); {} if absent."""
+    path = Path(path)
+    first = path if path.is_file() else min(path.glob("part-*.parquet"), default=None)
+    if first is None:
+        first = min(path.rglob("*.parquet"), default=None)
+    if first is None:
+        raise FileNotFoundError(f"{path}: no Parquet file in it")
+    meta = pq.read_schema(first).metadata or {}
+    return json.loads(meta[b"tfd_fast"]) if b"tfd_fast" in meta else {}
+
+
+def load_table(results, study):
+    """The table ``<results>/<study>.parquet`` as a DataFrame, or an error that says which
+    study to run to make it."""
+    import pandas as pd
+    path = Path(results) / f"{study}.parquet"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} is missing: run `tfd run studies/{study}.yaml --out "
+                                f"{results}` (or `make paper` for the paper's tables)")
+    return pd.read_parquet(path)

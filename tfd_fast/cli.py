@@ -173,7 +173,7 @@ def _run_failed(e):
 def _show(args):
     import pandas as pd
 
-    from .runner import table_metadata
+    from ._table import table_metadata
     path = args.table
     if not os.path.exists(path):
         return _fail(f"{path}: no such table")

@@ -345,7 +345,7 @@ class _Arc:
     tfd_fast.hbm, for any model hbm takes)."""
 
     def __init__(self, model, seg, H, tol, count):
-        self.structure, self.sa, self.load = _hbm._packed(model)
+        self.structure, self.sa, self.load, _ = _hbm._packed(model)
         self.k, self.model, self.H, self.tol, self.count = _hbm._k, model, H, tol, count
         n, kc = self.structure.ndof, len(self.structure.contacts)
         self.N = N = n * (2 * H + 1)

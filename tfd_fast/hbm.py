@@ -23,19 +23,9 @@ import numpy as np
 
 from ._kernels import hbm as _k
 from .model import OneDof, Tunable
+from .schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS  # noqa: F401 (re-export)
 from .steady import SteadyState, _check_omega
 from .structure import Structure
-
-DEFAULT_HBM = {"tol": 1e-10, "max_iter": 50, "condense": None}
-# The most harmonics accepted. The dense Newton system grows as harmonics^3; measured per point
-# (2-core Xeon, warm, one-DOF / tunable): 50 harmonics 0.03 s, 100: 0.56 / 0.70 s, 400: 3.9 /
-# 8.5 s. Beyond 15 harmonics amp changes by < 3e-7 on the paper's systems (benchmarks hbm).
-MAX_HARMONICS = 100
-HBM_MESSAGES = {
-    "ok": "converged: harmonic balance residual below tol (relative to the largest load "
-          "amplitude)",
-    "not_converged": "Newton on the harmonic balance did not converge from any start",
-}
 
 
 def _settings(solver):

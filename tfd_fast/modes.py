@@ -30,6 +30,7 @@ from ._kernels import hbm as _hbm_k
 from ._kernels import modes as _k
 from .hbm import _check_harmonics
 from .model import OneDof, Tunable
+from .schema import MODE_MESSAGES
 from .structure import Structure
 
 DEFAULT_MODE_SOLVER = {"tol": 1e-11, "max_iter": 40}
@@ -45,12 +46,6 @@ JUMP_SHAPE = 0.25
 LINEAR_MARGIN = 0.5
 # a mode whose response-DOF component is below this share of its largest is not constrainable
 MIN_RESPONSE_SHARE = 1e-8
-MODE_MESSAGES = {
-    "ok": "converged: harmonic balance residual below tol (relative to the stiffness force)",
-    "not_converged": "Newton did not converge at this amplitude (the curve may end or fold "
-                     "here, or the step from the last converged amplitude was too large)",
-    "diverged": "the harmonic balance became non-finite",
-}
 
 
 def _structure(model):

@@ -30,7 +30,8 @@ import pandas as pd
 
 from .hbm import hbm, hbm_branch, hbm_sweep
 from .model import OneDof, Tunable
-from .runner import MANIFEST, PARAM_COLUMNS, table_metadata
+from ._table import MANIFEST, table_metadata
+from .schema import PARAM_COLUMNS
 from .steady import steady_state, sweep
 
 # the located peak's omega is known to this width (absolute; the paper's omega is O(1))

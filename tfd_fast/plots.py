@@ -30,7 +30,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from .runner import PARAM_COLUMNS, table_metadata
+from ._table import table_metadata
+from .plot_spec import PLOT_KEYS, PlotError, _as_list, check_spec  # noqa: F401 (re-export)
+from .schema import PARAM_COLUMNS
 
 # the paper's markers, in its order: diamond, square, triangle, circle, star, cross, ...
 MARKERS = ["D", "s", "v", "o", "*", "x", "^", "<", ">", "P"]
@@ -46,15 +48,9 @@ LABELS = {"omega": r"excitation frequency $\omega$", "amp": r"blade amplitude $A
 # columns that are names or counts: no unit is said on them
 UNITLESS = {"case", "method", "sweep", "stick_fraction", "phase_in_cycle", "period",
             "damping_ratio", "mode"}
-PLOT_KEYS = {"title", "x", "panels", "curves", "split", "where", "logy", "overlay", "sharey",
-             "label", "difference", "fine", "units", "envelope", "cycles", "logx", "labels"}
 # the columns that tell one omega line of a table from another
 KEY_COLUMNS = ("method", "sweep", "case") + PARAM_COLUMNS[:-1]
 DPI = 110
-
-
-class PlotError(ValueError):
-    """A plot section that cannot be drawn (names the key)."""
 
 
 def _filter(df, where):
@@ -75,32 +71,6 @@ def _value(v):
     if isinstance(v, float):
         return f"{v:g}"
     return str(v).strip()
-
-
-def _as_list(cols):
-    return [] if cols is None else ([cols] if isinstance(cols, str) else list(cols))
-
-
-def check_spec(spec, columns):
-    unknown = set(spec) - PLOT_KEYS
-    if unknown:
-        raise PlotError(f"plot.{sorted(unknown)[0]}: unknown plot key; known: {sorted(PLOT_KEYS)}")
-    for key in ("x", "split", "envelope"):
-        if spec.get(key) is not None and spec[key] not in columns:
-            raise PlotError(f"plot.{key}: no column {spec[key]!r} in the table")
-    for col in _as_list(spec.get("curves")):
-        if col not in columns:
-            raise PlotError(f"plot.curves: no column {col!r} in the table")
-    for col in spec.get("panels", []):
-        if col not in columns:
-            raise PlotError(f"plot.panels: no column {col!r} in the table")
-    diff = spec.get("difference")
-    if diff is not None and (not spec.get("split") or not isinstance(diff, list) or len(diff) != 2):
-        raise PlotError("plot.difference: expected two values of the split column, [a, b], "
-                        "and a split")
-    if spec.get("fine") not in (None, "branch"):
-        raise PlotError("plot.fine: the only fine curve is 'branch' (harmonic-balance "
-                        "continuation)")
 
 
 def varying(df, x="omega"):

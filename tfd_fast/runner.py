@@ -29,7 +29,10 @@ import pyarrow.parquet as pq
 from . import __version__
 from . import _table
 from ._table import MANIFEST, EnvironmentFault, TableBusy, TableError  # noqa: F401 (re-export)
+from ._table import load_table, table_metadata  # noqa: F401 (re-export)
 from .hbm import hbm_sweep
+from .schema import (HISTORY_SCHEMA, MODE_FLOATS, MODE_SCHEMA, OUTPUT_FLOATS,  # noqa: F401
+                     PARAM_COLUMNS, SCHEMA, schema_for)
 from .steady import sweep, time_history
 from .study import canonical
 
@@ -42,43 +45,6 @@ MAX_LINE_POINTS = 10**5
 CALIBRATION_POINTS, CALIBRATION_SECONDS = 8, 0.5
 # a loky worker checks this often (s) whether the tfd process that started it is still there
 WATCHDOG_SECONDS = 0.5
-PARAM_COLUMNS = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega")
-OUTPUT_FLOATS = ("amp", "offset", "amp_h1", "phase", "amp_tuner", "offset_tuner", "e_input",
-                 "e_viscous", "e_friction", "stick_fraction", "residual", "floquet")
-SCHEMA = pa.schema(
-    [(name, pa.string()) for name in ("study", "model", "method", "sweep", "case")]
-    + [(name, pa.float64()) for name in PARAM_COLUMNS + OUTPUT_FLOATS]
-    + [("always_stuck", pa.bool_()), ("converged", pa.bool_()), ("periods", pa.int64()),
-       ("steps_per_period", pa.int64()), ("harmonics", pa.int64()), ("status", pa.string()),
-       ("message", pa.string())])
-
-
-# time-history tables (a study with history:): one row per kept grid point
-HISTORY_SCHEMA = pa.schema(
-    [(name, pa.string()) for name in ("study", "model", "case")]
-    + [(name, pa.float64()) for name in PARAM_COLUMNS + ("t", "x", "y", "fn")]
-    + [("joint_state", pa.int64()), ("period", pa.int64())])
-
-
-def schema_for(study):
-    """The table schema of a study: SCHEMA, plus for model structure its per-DOF and per-contact
-    columns (structure_study.Layout)."""
-    if study.source is None:
-        return SCHEMA
-    return pa.schema(list(SCHEMA) + [pa.field(n, t) for n, t in study.source.layout.fields()])
-
-
-# nonlinear-mode tables (method mode): one row per amplitude of each line. amp is the prescribed
-# first harmonic of the blade; amp_peak its half peak-to-peak; peak_amp, peak_omega the forced
-# peak for the line's f0 synthesised from the whole curve (the same on every row of a line)
-MODE_FLOATS = ("amp", "omega", "xi", "damping_ratio", "e_friction", "e_viscous",
-               "stick_fraction", "amp_peak", "amp_tuner", "peak_amp", "peak_omega", "residual")
-MODE_SCHEMA = pa.schema(
-    [(name, pa.string()) for name in ("study", "model", "method", "case")]
-    + [(name, pa.float64()) for name in PARAM_COLUMNS[:-1]] + [("mode", pa.int64())]
-    + [(name, pa.float64()) for name in MODE_FLOATS]
-    + [("always_stuck", pa.bool_()), ("converged", pa.bool_()), ("iterations", pa.int64()),
-       ("harmonics", pa.int64()), ("status", pa.string()), ("message", pa.string())])
 
 
 class RunError(TableError):
@@ -158,31 +124,6 @@ def metadata(study):
         "versions": {"tfd_fast": __version__, "code": code_hash(), "numba": numba.__version__,
                      "numpy": np.__version__, "pyarrow": pa.__version__,
                      "python": sys.version.split()[0]}})}
-
-
-def table_metadata(path):
-    """How a table was made: the ``tfd_fast`` schema metadata of a table file or folder, as a
-    dict (study, model, methods, sweeps, solver, study_text, versions, ...); {} if absent."""
-    path = Path(path)
-    first = path if path.is_file() else min(path.glob("part-*.parquet"), default=None)
-    if first is None:
-        first = min(path.rglob("*.parquet"), default=None)
-    if first is None:
-        raise FileNotFoundError(f"{path}: no Parquet file in it")
-    meta = pq.read_schema(first).metadata or {}
-    return json.loads(meta[b"tfd_fast"]) if b"tfd_fast" in meta else {}
-
-
-
-def load_table(results, study):
-    """The table ``<results>/<study>.parquet`` as a DataFrame, or an error that says which
-    study to run to make it."""
-    import pandas as pd
-    path = Path(results) / f"{study}.parquet"
-    if not path.exists():
-        raise FileNotFoundError(f"{path} is missing: run `tfd run studies/{study}.yaml --out "
-                                f"{results}` (or `make paper` for the paper's tables)")
-    return pd.read_parquet(path)
 
 
 def compute_history_chunk(study, chunk):

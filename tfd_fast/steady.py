@@ -19,25 +19,12 @@ from ._kernels.joint import rest_modes
 from ._kernels.stepper import acc_layout, cache_slots
 from ._kernels.stepper import steps_per_period as steps_per_period_for
 from .model import OneDof, ParameterError, Tunable
+from .schema import DEFAULT_SOLVER, JOINT_STATES, TI_MESSAGES, TI_STATUSES
 from .structure import Structure
 
-STATUS = {_shooting.OK: "ok", _shooting.NOT_CONVERGED: "not_converged",
-          _shooting.DIVERGED: "diverged", _shooting.DRIFT: "drift",
-          _shooting.UNSTABLE: "unstable", _shooting.ENERGY_MISMATCH: "energy_mismatch"}
-MESSAGES = {
-    "ok": "converged: period-map residual below tol",
-    "not_converged": "period-map residual still above tol after max_periods periods",
-    "diverged": "the response became non-finite",
-    "drift": "a DOF without spring to ground (a tuner with kd1 = 0) runs away: no periodic "
-             "steady state",
-    "unstable": "a periodic solution, but it repels (largest |Floquet multiplier| > 1): "
-                "a run from rest would not settle on it",
-    "energy_mismatch": "the period map closes, but the work of the forcing does not match the "
-                       "dissipation: no genuine steady state (resonance without damping?)",
-}
-JOINT_STATES = ("stick", "slip_pos", "slip_neg", "open")
-
-DEFAULT_SOLVER = {"steps_per_period": 256, "tol": 1e-8, "max_periods": 2000, "warmup": 4}
+# kernel status code -> status name (the code is the index in TI_STATUSES)
+STATUS = dict(enumerate(TI_STATUSES))
+MESSAGES = TI_MESSAGES
 
 
 @dataclass(frozen=True)

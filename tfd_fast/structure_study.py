@@ -43,6 +43,7 @@ import pyarrow as pa
 
 from . import examples
 from .model import ParameterError, ParameterTypeError
+from .schema import SCHEMA
 from .structure import Contact, Structure, read_matrices
 from .study import StudyError, _axis, _suggest
 
@@ -55,7 +56,7 @@ MATRIX_KEYS = ("M", "K", "C", "force", "force_im")
 COMMON_KEYS = ("dof_names", "response")
 CONTACT_KEYS = ("name", "kd", "mu_n0", "mu_gamma", "dof", "dofs", "w")
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
-# the paper's parameter columns a generator argument of the same name fills (runner.PARAM_COLUMNS)
+# the paper's parameter columns a generator argument of the same name fills (schema.PARAM_COLUMNS)
 PAPER_ARGS = ("m", "c", "k", "f0", "md", "kd1")
 AMP_MAX = "amp_max"
 TUNER = "tuner"               # the DOF whose amplitude is the paper's amp_tuner column
@@ -73,7 +74,7 @@ class Layout:
     def fields(self):
         out = [(FORCE_SCALE, pa.float64())] + list(self.args)
         out += [(f"{p}_{c}", pa.float64()) for c in self.contacts for p in CONTACT_FIELDS]
-        # a DOF named tuner fills the paper's amp_tuner, offset_tuner (runner.SCHEMA)
+        # a DOF named tuner fills the paper's amp_tuner, offset_tuner (schema.SCHEMA)
         out += [(f"{p}_{d}", pa.float64()) for d in self.dofs for p in ("amp", "offset")
                 if d != TUNER]
         out += [(f"{p}_{c}", pa.float64()) for c in self.contacts
@@ -154,7 +155,6 @@ class Source:
         return replace(self, layout=layout)
 
     def _check_names(self, f, layout):
-        from .runner import SCHEMA
         base = set(SCHEMA.names)
         for what, names in (("DOF", layout.dofs), ("contact", layout.contacts)):
             for name in names:
@@ -263,7 +263,7 @@ class Source:
     # -- rows ----------------------------------------------------------------------------------
 
     def paper_columns(self, structure, params):
-        """Values of the paper's parameter columns (m ... kd1, runner.PARAM_COLUMNS) for a line:
+        """Values of the paper's parameter columns (m ... kd1, schema.PARAM_COLUMNS) for a line:
         see the module docstring for what each holds for a structure."""
         out = {}
         args = self._args(params)

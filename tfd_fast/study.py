@@ -33,12 +33,14 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from .grid import STEP_DECIMALS, Range
-from .hbm import MAX_HARMONICS
 from .model import OneDof, ParameterError, ParameterTypeError, Tunable
-from .steady import DEFAULT_SOLVER
+from .plot_spec import PlotError, check_spec
+from .schema import (DEFAULT_SOLVER, HISTORY_SCHEMA, MAX_HARMONICS, MODE_SCHEMA, PARAMS,
+                     SCHEMA)
 
 MODELS = {"one_dof": OneDof, "tunable": Tunable}
 METHODS = ("ti", "hbm", "mode")
@@ -49,12 +51,12 @@ TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solve
             "history", "structure", "contacts")
 STRUCTURE = "structure"   # model: structure, the user's own structure (structure_study.py)
 SWEEPS = ("up", "down", "both")
-PARAMS = {"one_dof": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "omega"),
-          "tunable": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega")}
 ALL_PARAMS = PARAMS["tunable"]
 SOLVER_KEYS = tuple(DEFAULT_SOLVER) + ("sweep", "chunk_points", "harmonics", "hbm_tol")
-# solver keys that one method reads and the other ignores (a study must not set what it ignores)
-METHOD_SOLVER_KEYS = {"ti": tuple(DEFAULT_SOLVER), "hbm": ("harmonics", "hbm_tol")}
+# solver keys that some methods read and the others ignore (a study must not set what it
+# ignores): key -> the methods that read it (a nonlinear mode reads harmonics, not hbm_tol)
+KEY_READERS = {**{key: ("ti",) for key in DEFAULT_SOLVER}, "harmonics": ("hbm", "mode"),
+               "hbm_tol": ("hbm",)}
 # the finest step range: values are rounded to STEP_DECIMALS decimals, so finer steps repeat values
 MIN_STEP = 10.0 ** (1 - STEP_DECIMALS)
 # the finest {start, stop, num} spacing, relative to the values (float64 resolves about 2e-16)
@@ -434,11 +436,11 @@ def parse(doc, *, text="", path="<study>") -> Study:
     for key, value in raw_solver.items():
         if key not in SOLVER_KEYS:
             raise StudyError(f, f"solver.{key}", "unknown solver setting" + _suggest(key, SOLVER_KEYS))
-        for method, keys in METHOD_SOLVER_KEYS.items():
-            if key in keys and method not in methods:
-                raise StudyError(f, f"solver.{key}", f"only method {method} reads it, and this "
-                                 f"study runs {' and '.join(methods)}: remove it (or add "
-                                 f"{method} to method)")
+        readers = KEY_READERS.get(key, methods)
+        if not set(readers) & set(methods):
+            raise StudyError(f, f"solver.{key}", f"only method {' or '.join(readers)} reads it, "
+                             f"and this study runs {' and '.join(methods)}: remove it (or add "
+                             f"{readers[0]} to method)")
         if key == "sweep":
             if value not in SWEEPS:
                 raise StudyError(f, "solver.sweep", f"expected up, down or both, got {value!r}")
@@ -473,8 +475,6 @@ def parse(doc, *, text="", path="<study>") -> Study:
     if plot is not None:
         if not isinstance(plot, dict):
             raise StudyError(f, "plot", "expected a mapping")
-        from .plots import PlotError, check_spec
-        from .runner import HISTORY_SCHEMA, MODE_SCHEMA, SCHEMA
         columns = (HISTORY_SCHEMA if doc.get("history") is not None else
                    MODE_SCHEMA if is_mode else SCHEMA).names
         if source is not None:

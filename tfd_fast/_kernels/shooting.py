@@ -14,18 +14,23 @@ import math
 import numpy as np
 from numba import njit
 
+from ..schema import TI_RESULT, TI_STATUSES
 from .joint import C_MU_GAMMA, STICK, consistent_mode
 from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, acc_layout, contact_motion,
                       new_cache, period, phase_tables, sizes, workspace)
 
-# result vector layout (steady.py turns it into a SteadyState)
+# result vector layout (steady.py turns it into a SteadyState): the index of each name in
+# schema.TI_RESULT; status codes: the index of each name in schema.TI_STATUSES (steady.MESSAGES
+# explains each)
 (R_AMP, R_OFFSET, R_AMP_H1, R_PHASE, R_E_INPUT, R_E_VISCOUS, R_E_FRICTION, R_STICK_FRACTION,
  R_ALWAYS_STUCK, R_PERIODS, R_STATUS, R_RESIDUAL, R_STEPS, R_FLOQUET, R_CACHE_MISSES,
- R_CACHE_LOOKUPS) = range(16)
-N_RESULT = 16
-
-# status codes; steady.MESSAGES explains each
-OK, NOT_CONVERGED, DIVERGED, DRIFT, UNSTABLE, ENERGY_MISMATCH = 0, 1, 2, 3, 4, 5
+ R_CACHE_LOOKUPS) = (TI_RESULT.index(name) for name in (
+    "amp", "offset", "amp_h1", "phase", "e_input", "e_viscous", "e_friction", "stick_fraction",
+    "always_stuck", "periods", "status", "residual", "steps", "floquet", "cache_misses",
+    "cache_lookups"))
+N_RESULT = len(TI_RESULT)
+OK, NOT_CONVERGED, DIVERGED, DRIFT, UNSTABLE, ENERGY_MISMATCH = (TI_STATUSES.index(name) for name in (
+    "ok", "not_converged", "diverged", "drift", "unstable", "energy_mismatch"))
 
 # plain periods taken when a Newton step with a fresh Jacobian fails to reduce the residual,
 # doubled at each such failure up to MAX_BURST

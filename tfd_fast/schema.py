@@ -1,0 +1,95 @@
+"""Every name tfd-fast shares between its layers, in one place: parameter names, output names,
+statuses and their messages, solver defaults and limits, and the Parquet schemas of the tables.
+
+The study parser (input), the solvers (steady.py, hbm.py, modes.py, their kernels) and the
+output layers (runner.py, report.py, plots.py) all read these; adding an output column is an
+edit here (and in the code that computes it), not in five lists. This module imports neither
+numba nor the kernels, so the input and output layers can use it without loading the physics.
+"""
+from __future__ import annotations
+
+import pyarrow as pa
+
+# --- parameters: the paper's symbols (DESIGN section 1); omega is the line axis ------------------
+PARAMS = {"one_dof": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "omega"),
+          "tunable": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega")}
+# every parameter column of a table (the tunable model's: a one-DOF row has null md, kd1)
+PARAM_COLUMNS = PARAMS["tunable"]
+
+# --- time integration (shooting): the kernel's result vector, in this order ----------------------
+# _kernels/shooting.py takes its R_* indices from this tuple; steady.py reads them back
+TI_RESULT = ("amp", "offset", "amp_h1", "phase", "e_input", "e_viscous", "e_friction",
+             "stick_fraction", "always_stuck", "periods", "status", "residual", "steps",
+             "floquet", "cache_misses", "cache_lookups")
+# TI statuses, in the order of the kernel's status codes (code = index)
+TI_STATUSES = ("ok", "not_converged", "diverged", "drift", "unstable", "energy_mismatch")
+TI_MESSAGES = {
+    "ok": "converged: period-map residual below tol",
+    "not_converged": "period-map residual still above tol after max_periods periods",
+    "diverged": "the response became non-finite",
+    "drift": "a DOF without spring to ground (a tuner with kd1 = 0) runs away: no periodic "
+             "steady state",
+    "unstable": "a periodic solution, but it repels (largest |Floquet multiplier| > 1): "
+                "a run from rest would not settle on it",
+    "energy_mismatch": "the period map closes, but the work of the forcing does not match the "
+                       "dissipation: no genuine steady state (resonance without damping?)",
+}
+# a contact's state in a time history, in the order of the kernel's codes (_kernels/joint.py)
+JOINT_STATES = ("stick", "slip_pos", "slip_neg", "open")
+DEFAULT_SOLVER = {"steps_per_period": 256, "tol": 1e-8, "max_periods": 2000, "warmup": 4}
+
+# --- harmonic balance ---------------------------------------------------------------------------
+DEFAULT_HBM = {"tol": 1e-10, "max_iter": 50, "condense": None}
+# The most harmonics accepted. The dense Newton system grows as harmonics^3; measured per point
+# (2-core Xeon, warm, one-DOF / tunable): 50 harmonics 0.03 s, 100: 0.56 / 0.70 s, 400: 3.9 /
+# 8.5 s. Beyond 15 harmonics amp changes by < 3e-7 on the paper's systems (benchmarks hbm).
+MAX_HARMONICS = 100
+HBM_MESSAGES = {
+    "ok": "converged: harmonic balance residual below tol (relative to the largest load "
+          "amplitude)",
+    "not_converged": "Newton on the harmonic balance did not converge from any start",
+}
+
+# --- nonlinear modes ----------------------------------------------------------------------------
+MODE_MESSAGES = {
+    "ok": "converged: harmonic balance residual below tol (relative to the stiffness force)",
+    "not_converged": "Newton did not converge at this amplitude (the curve may end or fold "
+                     "here, or the step from the last converged amplitude was too large)",
+    "diverged": "the harmonic balance became non-finite",
+}
+
+# --- tables -------------------------------------------------------------------------------------
+OUTPUT_FLOATS = ("amp", "offset", "amp_h1", "phase", "amp_tuner", "offset_tuner", "e_input",
+                 "e_viscous", "e_friction", "stick_fraction", "residual", "floquet")
+SCHEMA = pa.schema(
+    [(name, pa.string()) for name in ("study", "model", "method", "sweep", "case")]
+    + [(name, pa.float64()) for name in PARAM_COLUMNS + OUTPUT_FLOATS]
+    + [("always_stuck", pa.bool_()), ("converged", pa.bool_()), ("periods", pa.int64()),
+       ("steps_per_period", pa.int64()), ("harmonics", pa.int64()), ("status", pa.string()),
+       ("message", pa.string())])
+
+# time-history tables (a study with history:): one row per kept grid point
+HISTORY_SCHEMA = pa.schema(
+    [(name, pa.string()) for name in ("study", "model", "case")]
+    + [(name, pa.float64()) for name in PARAM_COLUMNS + ("t", "x", "y", "fn")]
+    + [("joint_state", pa.int64()), ("period", pa.int64())])
+
+# nonlinear-mode tables (method mode): one row per amplitude of each line. amp is the prescribed
+# first harmonic of the blade; amp_peak its half peak-to-peak; peak_amp, peak_omega the forced
+# peak for the line's f0 synthesised from the whole curve (the same on every row of a line)
+MODE_FLOATS = ("amp", "omega", "xi", "damping_ratio", "e_friction", "e_viscous",
+               "stick_fraction", "amp_peak", "amp_tuner", "peak_amp", "peak_omega", "residual")
+MODE_SCHEMA = pa.schema(
+    [(name, pa.string()) for name in ("study", "model", "method", "case")]
+    + [(name, pa.float64()) for name in PARAM_COLUMNS[:-1]] + [("mode", pa.int64())]
+    + [(name, pa.float64()) for name in MODE_FLOATS]
+    + [("always_stuck", pa.bool_()), ("converged", pa.bool_()), ("iterations", pa.int64()),
+       ("harmonics", pa.int64()), ("status", pa.string()), ("message", pa.string())])
+
+
+def schema_for(study):
+    """The table schema of a study: SCHEMA, plus for model structure its per-DOF and per-contact
+    columns (structure_study.Layout)."""
+    if study.source is None:
+        return SCHEMA
+    return pa.schema(list(SCHEMA) + [pa.field(n, t) for n, t in study.source.layout.fields()])
