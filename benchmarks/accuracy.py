@@ -57,8 +57,8 @@ def measure(points, quick):
                 rows.append(_row(f"tfd-fast TI ({steps} steps/period)", f"tol {tol:g}", kind,
                                  omega, t, r.amp, truth))
         for H in ((1, 7) if quick else (1, 3, 7, 15)):
-            tfd.hbm(model, omega, H)
-            t, r = _time(lambda: tfd.hbm(model, omega, H), repeats)
+            tfd.hbm(model, omega, harmonics=H)
+            t, r = _time(lambda: tfd.hbm(model, omega, harmonics=H), repeats)
             rows.append(_row("tfd-fast HBM", f"H = {H}", kind, omega, t, r.amp, truth))
         periods = 40 if quick else 150
         for method in (("DOP853",) if quick else ("RK45", "DOP853", "LSODA")):
@@ -93,8 +93,8 @@ def peer(quick):
             rows.append(_row(f"pyHarm {out.get('pyharm_version', '')} HBM".strip(), setting,
                              "one_dof", pt["omega"], pt["seconds_median"], pt["amp"], truth))
         model = tfd.OneDof(**p)
-        tfd.hbm(model, pt["omega"], pt["harmonics"])
-        t, r = _time(lambda: tfd.hbm(model, pt["omega"], pt["harmonics"]), 5)
+        tfd.hbm(model, pt["omega"], harmonics=pt["harmonics"])
+        t, r = _time(lambda: tfd.hbm(model, pt["omega"], harmonics=pt["harmonics"]), 5)
         rows.append(_row("tfd-fast HBM (constant load)", f"H = {pt['harmonics']}", "one_dof",
                          pt["omega"], t, r.amp, truth))
         compare.append({**{k: pt[k] for k in ("omega", "mu_n0", "harmonics", "samples")},

@@ -54,7 +54,7 @@ def grid_search(n):
     best = (math.inf, None)
     omegas = np.linspace(*BAND, n)
     for mu in np.linspace(*BOUNDS, n):
-        rs = tfd.hbm_sweep(tfd.OneDof(**FIG4, mu_n0=float(mu), mu_gamma=0.1), omegas, 1)
+        rs = tfd.hbm_sweep(tfd.OneDof(**FIG4, mu_n0=float(mu), mu_gamma=0.1), omegas, harmonics=1)
         peak = max(r.amp for r in rs if r.converged)
         best = min(best, (peak, float(mu)))
     return best[0], best[1], n * n

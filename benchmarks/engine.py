@@ -61,9 +61,9 @@ def per_point(model_of, mu_n0s, omegas, repeats):
     sweep_t, sweep_periods = [], []
     for mu_n0 in mu_n0s:
         model = model_of(mu_n0)
-        t = timings(lambda: tfd.sweep(model, omegas, "up"), repeats)
+        t = timings(lambda: tfd.sweep(model, omegas, direction="up"), repeats)
         sweep_t.append(t["median"] / len(omegas))
-        sweep_periods += [r.periods for r in tfd.sweep(model, omegas, "up")]
+        sweep_periods += [r.periods for r in tfd.sweep(model, omegas, direction="up")]
     return {"points": len(medians), "status_counts": statuses,
             "from_rest": {"seconds_per_point": stats(medians),
                           "periods_per_point": {"median": float(np.median(periods)),

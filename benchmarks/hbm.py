@@ -23,14 +23,14 @@ def one_term_grid():
     statuses = {}
     for g in (0.1, 0.6):
         for mu in MU_N0:
-            for r in tfd.hbm_sweep(tfd.OneDof(**FIG4, mu_n0=mu, mu_gamma=g), OMEGA, 1):
+            for r in tfd.hbm_sweep(tfd.OneDof(**FIG4, mu_n0=mu, mu_gamma=g), OMEGA, harmonics=1):
                 statuses[r.status] = statuses.get(r.status, 0) + 1
     return statuses
 
 
 def tunable_sweep():
     model = tfd.Tunable(**FIG11, mu_n0=1.0)
-    return tfd.hbm_sweep(model, np.round(np.arange(0.6, 1.4001, 0.01), 2), 7)
+    return tfd.hbm_sweep(model, np.round(np.arange(0.6, 1.4001, 0.01), 2), harmonics=7)
 
 
 def run(quick=False):
@@ -44,7 +44,7 @@ def run(quick=False):
     table = {}
     for label, (model, omega) in CASES.items():
         ti = tfd.steady_state(model, omega)
-        table[label] = {str(H): abs(tfd.hbm(model, omega, H).amp - ti.amp) / ti.amp
+        table[label] = {str(H): abs(tfd.hbm(model, omega, harmonics=H).amp - ti.amp) / ti.amp
                         for H in (HARMONICS[:3] if quick else HARMONICS)}
     result = {"targets": {"one_term_grid_seconds": 1.0},
               "one_term_grid": {"points": 156, "seconds": t_grid, "status_counts": statuses},

@@ -35,12 +35,12 @@ PEER_SCRIPT = Path(__file__).resolve().parent / "peer" / "run_pyharm_structure.p
 def per_point(s, H, repeats):
     row = {"ndof": s.ndof, "contacts": len(s.contacts), "harmonics": H, "omega": OMEGA}
     for label, condense in (("auto", None), ("dense", False), ("condensed", True)):
-        r = tfd.hbm(s, OMEGA, H, condense=condense)
-        row[label] = {"seconds": timings(lambda: tfd.hbm(s, OMEGA, H, condense=condense),
+        r = tfd.hbm(s, OMEGA, harmonics=H, condense=condense)
+        row[label] = {"seconds": timings(lambda: tfd.hbm(s, OMEGA, harmonics=H, condense=condense),
                                          repeats),
                       "status": r.status, "newton_iterations": r.periods, "amp": r.amp}
     t0 = time.perf_counter()
-    sweep = tfd.hbm_sweep(s, SWEEP, H)
+    sweep = tfd.hbm_sweep(s, SWEEP, harmonics=H)
     row["sweep_seconds_per_point"] = (time.perf_counter() - t0) / len(SWEEP)
     row["sweep_status"] = [x.status for x in sweep]
     return row
@@ -87,8 +87,8 @@ def against_pyharm(quick):
     if not res.get("ok"):
         return res
     for p in res["points"]:
-        r = tfd.hbm(s, p["omega"], p["harmonics"])
-        p["tfd_seconds"] = timings(lambda: tfd.hbm(s, p["omega"], p["harmonics"]),
+        r = tfd.hbm(s, p["omega"], harmonics=p["harmonics"])
+        p["tfd_seconds"] = timings(lambda: tfd.hbm(s, p["omega"], harmonics=p["harmonics"]),
                                    3 if quick else 10)["median"]
         p["tfd_amps"] = r.amps.tolist()
         p["tfd_status"] = r.status
@@ -101,7 +101,7 @@ def against_pyharm(quick):
 def run(quick=False):
     repeats = 2 if quick else 7
     for make in CASES.values():     # compile
-        tfd.hbm(make(), OMEGA, 1)
+        tfd.hbm(make(), OMEGA, harmonics=1)
     table = {f"{name} H={H}": per_point(make(), H, repeats)
              for name, make in CASES.items() for H in HARMONICS}
     result = {"per_point": table, "pyharm_disk_4": against_pyharm(quick),

@@ -34,7 +34,7 @@ def per_point(structure, omega, repeats):
     t = timings(lambda: tfd.steady_state(structure, omega), repeats)
     omegas = omega + SWEEP_STEP * np.arange(SWEEP_POINTS)
     t0 = time.perf_counter()
-    rs = tfd.sweep(structure, omegas, "up")
+    rs = tfd.sweep(structure, omegas, direction="up")
     sweep_s = (time.perf_counter() - t0) / SWEEP_POINTS
     return {"ndof": structure.ndof, "contacts": len(structure.contacts), "omega": omega,
             "status": r.status, "periods": r.periods, "steps_per_period": r.steps_per_period,

@@ -15,7 +15,7 @@ def dense_peak(model, lo, hi, method, harmonics=1, levels=4):
     points across four steps of the level above, centred on its largest point."""
     def curve(grid, init):
         if method == "hbm":
-            rs = tfd.hbm_sweep(model, grid, harmonics, init=init, tol=1e-12)
+            rs = tfd.hbm_sweep(model, grid, harmonics=harmonics, init=init, tol=1e-12)
         else:
             rs = tfd.sweep(model, grid, init=init, tol=1e-11)
         ok = [r for r in rs if r.converged]

@@ -1,5 +1,6 @@
 """Harmonic balance: the exact AFT against closed forms, the one-term method against an
 independent check, convergence to time integration with harmonics, and folds."""
+import importlib
 import math
 
 import numpy as np
@@ -74,7 +75,7 @@ FIG45 = [(mu_n0, g, w) for g in (0.1, 0.6) for mu_n0 in (-0.2, 0.1, 0.5, 1.0, 2.
 @pytest.mark.parametrize("mu_n0,mu_gamma,omega", FIG45)
 def test_one_term_matches_an_independent_root_solve(mu_n0, mu_gamma, omega):
     model = one_dof(mu_n0=mu_n0, mu_gamma=mu_gamma)
-    r = tfd.hbm(model, omega, 1)
+    r = tfd.hbm(model, omega, harmonics=1)
     assert r.status == "ok", r.message
     A, B = one_term(1.0, 0.01, 0.9, 1.0, 0.1, mu_n0, mu_gamma, omega, r.amp_h1)
     assert r.amp_h1 == pytest.approx(A, rel=1e-6)
@@ -84,7 +85,7 @@ def test_one_term_matches_an_independent_root_solve(mu_n0, mu_gamma, omega):
 
 def harmonics_errors(model, omega, harmonics):
     ti = tfd.steady_state(model, omega)
-    return [abs(tfd.hbm(model, omega, H).amp - ti.amp) / ti.amp for H in harmonics]
+    return [abs(tfd.hbm(model, omega, harmonics=H).amp - ti.amp) / ti.amp for H in harmonics]
 
 
 @pytest.mark.parametrize("model,omega", [(one_dof(mu_n0=1.0, mu_gamma=0.1), 0.98),
@@ -105,13 +106,13 @@ def test_one_term_error_grows_with_coupling():
 
 
 def test_linear_limit():
-    r = tfd.hbm(one_dof(mu_n0=-1.0, mu_gamma=0.0), 0.97, 3)
+    r = tfd.hbm(one_dof(mu_n0=-1.0, mu_gamma=0.0), 0.97, harmonics=3)
     X = 1.0 / (0.9 - 0.97**2 + 0.01j * 0.97)
     assert r.amp == pytest.approx(abs(X), rel=1e-10) and r.e_friction == 0.0
 
 
 def test_always_stuck_is_flagged():
-    r = tfd.hbm(one_dof(mu_n0=50.0), 0.97, 3)
+    r = tfd.hbm(one_dof(mu_n0=50.0), 0.97, harmonics=3)
     assert r.status == "ok" and r.always_stuck and "history" in r.message
 
 
@@ -123,13 +124,13 @@ def test_continuation_passes_a_fold_and_finds_coexisting_solutions():
     curve is traced through both turning points, and the coexisting solutions at one omega are
     the ones time integration reaches by sweeping up and down."""
     model = tunable(**FOLD)
-    branch = tfd.hbm_branch(model, 0.7, 0.9, 7)
+    branch = tfd.hbm_branch(model, 0.7, 0.9, harmonics=7)
     assert branch.points[-1].omega >= 0.9
     assert len(branch.turning_points) >= 2
     sols = sorted(r.amp for r in branch.solutions_at(0.8))
     assert len(sols) == 3
-    up = [r for r in tfd.sweep(model, np.arange(0.74, 0.8001, 0.005), "up")][-1]
-    down = [r for r in tfd.sweep(model, np.arange(0.8, 0.8601, 0.005)[::-1], "down")][-1]
+    up = [r for r in tfd.sweep(model, np.arange(0.74, 0.8001, 0.005), direction="up")][-1]
+    down = [r for r in tfd.sweep(model, np.arange(0.8, 0.8601, 0.005)[::-1], direction="down")][-1]
     assert up.omega == pytest.approx(0.8) and down.omega == pytest.approx(0.8)
     # each sweep of the time integration lands on one of the coexisting solutions (the third
     # is the unstable one between them), and they are not the same one
@@ -137,16 +138,16 @@ def test_continuation_passes_a_fold_and_finds_coexisting_solutions():
     match_down = [i for i, a in enumerate(sols) if abs(down.amp - a) <= 1e-3 * a]
     assert len(match_up) == 1 and len(match_down) == 1 and match_up != match_down
     # natural continuation (hbm_sweep) lands on one of the branch's solutions at each omega
-    for r in tfd.hbm_sweep(model, [0.78, 0.79, 0.8], 7, "up"):
+    for r in tfd.hbm_sweep(model, [0.78, 0.79, 0.8], harmonics=7, direction="up"):
         assert r.converged and any(abs(r.amp - b.amp) <= 1e-6 * b.amp
                                    for b in branch.solutions_at(r.omega))
 
 
 def test_hbm_refuses_bad_input():
     with pytest.raises(ValueError, match="harmonics"):
-        tfd.hbm(one_dof(), 1.0, 0)
+        tfd.hbm(one_dof(), 1.0, harmonics=0)
     with pytest.raises(TypeError, match="unknown hbm setting"):
-        tfd.hbm(one_dof(), 1.0, 1, steps_per_period=64)
+        tfd.hbm(one_dof(), 1.0, harmonics=1, steps_per_period=64)
 
 
 def test_time_integration_finds_the_middle_branch_unstable():
@@ -154,7 +155,7 @@ def test_time_integration_finds_the_middle_branch_unstable():
     and calls it unstable (a disturbance grows), while the outer two are attracting."""
     import dataclasses
     model = tunable(**FOLD)
-    branch = tfd.hbm_branch(model, 0.7, 0.9, 7)
+    branch = tfd.hbm_branch(model, 0.7, 0.9, harmonics=7)
     sols = sorted(branch.solutions_at(0.8), key=lambda r: r.amp)
     template = tfd.steady_state(model, 0.8)
     found = {}
@@ -174,3 +175,27 @@ def test_time_integration_finds_the_middle_branch_unstable():
     assert status == "unstable" and floquet > 1.05
     assert amp == pytest.approx(middle, rel=1e-3)
     assert sum(s == "ok" for s, _, _ in found.values()) >= 1
+
+
+def test_branch_corrector_steps():
+    """hbm_branch's named steps: the tangent is a unit vector, the corrector started on a
+    converged point of the curve accepts it at once, and one started off the curve converges
+    back onto it (R below tol, the arc condition held)."""
+    h = importlib.import_module("tfd_fast.hbm")   # tfd_fast.hbm is the function
+    model = tunable()
+    first = tfd.hbm(model, 0.75, harmonics=3)
+    structure, sa, scale, _ = h._packed(model)
+    N = structure.ndof * 7
+    q = first.state[:N].copy()
+    Q = float(np.max(np.abs(q)))
+    b = h._Bordered(structure, sa, 3, first.state[N:].copy(), Q, 0.2)
+    t = b.tangent(q, 0.75, np.append(np.zeros(N), 1.0))
+    assert np.linalg.norm(t) == pytest.approx(1.0) and t[N] != 0.0
+    z = np.append(q, 0.75) / b.scale_z
+    zc, it, ok = b.correct(z, t, 1e-10, scale)
+    assert ok and it == 0
+    zc, it, ok = b.correct(z + 0.01 * t, t, 1e-10, scale)
+    assert ok and 0 < it < h.CORRECTOR_ITERATIONS
+    assert abs(t @ (zc - (z + 0.01 * t))) <= h.ARC_TOL
+    again = tfd.hbm(model, zc[N] * b.W, harmonics=3, init=first)
+    assert np.allclose(again.state[:N], zc[:N] * Q, rtol=1e-6, atol=1e-9 * Q)

@@ -66,7 +66,7 @@ def check_linear(r, z, H):
 def test_never_slipping_contacts_give_the_linear_response_with_the_joint_springs(omega, H,
                                                                                  condense):
     s = chain(mu_n0=(1e4, 1e4, 1e4))
-    r = tfd.hbm(s, omega, H, condense=condense)
+    r = tfd.hbm(s, omega, harmonics=H, condense=condense)
     check_linear(r, linear_response(s, omega, [c.kd for c in s.contacts]), H)
     assert r.always_stuck and "history" in r.message
     assert np.allclose(r.stick_fractions, 1.0, rtol=0, atol=1e-14)
@@ -79,7 +79,7 @@ def test_never_slipping_contacts_give_the_linear_response_with_the_joint_springs
 @pytest.mark.parametrize("omega", [0.35, 0.8, 1.6])
 def test_always_open_contacts_give_the_response_of_K_alone(omega, H, condense):
     s = chain(mu_n0=(-1.0, -1.0, -1.0), mu_gamma=(0.0, 0.0, 0.0))
-    r = tfd.hbm(s, omega, H, condense=condense)
+    r = tfd.hbm(s, omega, harmonics=H, condense=condense)
     check_linear(r, linear_response(s, omega, [0.0, 0.0, 0.0]), H)
     assert not r.always_stuck and np.all(r.stick_fractions == 0.0) and r.e_friction == 0.0
 
@@ -90,8 +90,8 @@ SLIPPING = [(0.45, 1), (0.45, 5), (0.62, 3), (0.9, 5), (1.3, 3)]
 @pytest.mark.parametrize("omega,H", SLIPPING)
 def test_condensed_and_dense_newton_agree(omega, H):
     s = chain()
-    dense = tfd.hbm(s, omega, H, condense=False)
-    cond = tfd.hbm(s, omega, H, condense=True)
+    dense = tfd.hbm(s, omega, harmonics=H, condense=False)
+    cond = tfd.hbm(s, omega, harmonics=H, condense=True)
     assert dense.status == cond.status == "ok"
     assert not dense.always_stuck and np.any(dense.stick_fractions < 1.0)
     assert np.allclose(cond.state, dense.state, rtol=0, atol=1e-9 * np.max(np.abs(dense.state)))
@@ -100,7 +100,7 @@ def test_condensed_and_dense_newton_agree(omega, H):
 
 @pytest.mark.parametrize("omega,H", SLIPPING)
 def test_energy_balance_with_every_contact(omega, H):
-    r = tfd.hbm(chain(), omega, H)
+    r = tfd.hbm(chain(), omega, harmonics=H)
     assert r.status == "ok" and np.all(r.e_frictions >= 0.0)
     assert r.e_friction == pytest.approx(float(np.sum(r.e_frictions)), rel=1e-14)
     assert r.e_input == pytest.approx(r.e_viscous + r.e_friction, rel=1e-8)
@@ -120,7 +120,7 @@ def test_multi_contact_balance_matches_an_independent_sampled_aft(omega, H):
     """The multi-DOF, multi-contact balance (phased force, mu_gamma != 0 on one contact)
     solved by scipy on an AFT of its own (predictor-and-clip on 40,000 samples a period)."""
     s = chain()
-    r = tfd.hbm(s, omega, H)
+    r = tfd.hbm(s, omega, harmonics=H)
     N = 4 * (2 * H + 1)
     q = solve_sampled(s, omega, H, r.state[:N] * 1.01)
     assert np.max(np.abs(q - r.state[:N])) <= 2e-5 * np.max(np.abs(q))
@@ -141,7 +141,7 @@ def test_a_dof_without_spring_to_ground_held_by_a_stuck_contact(condense):
     takes them out of the contact part): the damper sticks, its offset set by the slip s0."""
     s = free_damper(0.6, 0.3)
     assert np.linalg.matrix_rank(s.K) == 4
-    r = tfd.hbm(s, 0.8, 3, condense=condense)
+    r = tfd.hbm(s, 0.8, harmonics=3, condense=condense)
     assert r.status == "ok" and r.stick_fractions[1] == pytest.approx(1.0, abs=1e-14)
     assert r.stick_fractions[0] < 1.0
     q = solve_sampled(s, 0.8, 3, r.state[:35] * 1.01)
@@ -156,8 +156,8 @@ def test_a_free_damper_that_slips_has_a_neutral_offset(mu_gamma, condense):
     drift to separation), and then it floats. Both come out ok with the neutral direction
     named, and the dense and condensed solves agree."""
     s = free_damper(0.3, mu_gamma)
-    r = tfd.hbm(s, 0.8, 3, condense=condense)
-    ref = tfd.hbm(s, 0.8, 3, condense=not condense)
+    r = tfd.hbm(s, 0.8, harmonics=3, condense=condense)
+    ref = tfd.hbm(s, 0.8, harmonics=3, condense=not condense)
     assert r.status == ref.status == "ok", r.message
     assert "neutral direction" in r.message
     assert r.amps == pytest.approx(ref.amps, rel=1e-8)
@@ -170,7 +170,7 @@ def test_a_free_damper_that_slips_has_a_neutral_offset(mu_gamma, condense):
 
 def test_tuner_without_spring():
     """kd1 = 0: the tunable model's tuner has no spring to ground; HBM still converges."""
-    r = tfd.hbm(tunable(kd1=0.0, mu_n0=1.0), 0.9, 5)
+    r = tfd.hbm(tunable(kd1=0.0, mu_n0=1.0), 0.9, harmonics=5)
     assert r.status == "ok", r.message
     assert r.e_input == pytest.approx(r.e_viscous + r.e_friction, rel=1e-8)
 
@@ -179,7 +179,7 @@ def test_paper_models_through_structures_match():
     """hbm of the paper's models and of their to_structure() give the same numbers."""
     for model, omega, H in ((one_dof(mu_n0=0.5, mu_gamma=0.6), 0.97, 3),
                             (tunable(mu_n0=1.0), 0.9, 5)):
-        a, b = tfd.hbm(model, omega, H), tfd.hbm(model.to_structure(), omega, H)
+        a, b = tfd.hbm(model, omega, harmonics=H), tfd.hbm(model.to_structure(), omega, harmonics=H)
         assert a.status == b.status == "ok"
         assert np.array_equal(a.state, b.state) and a.amp == b.amp
         assert np.array_equal(a.amps, b.amps) and a.amps[0] == a.amp
@@ -190,30 +190,30 @@ def test_paper_models_through_structures_match():
 
 def test_fields_per_dof_and_contact():
     s = chain()
-    r = tfd.hbm(s, 0.9, 3)
+    r = tfd.hbm(s, 0.9, harmonics=3)
     assert r.amps.shape == r.offsets.shape == (4,)
     assert r.e_frictions.shape == r.stick_fractions.shape == (3,)
     assert r.stick_fraction == pytest.approx(float(np.mean(r.stick_fractions)))
     assert r.amp == r.amps[s.response] and r.amp_tuner is None and r.offset_tuner is None
-    hb = tfd.hbm_sweep(s, [0.88, 0.9, 0.92], 3)
+    hb = tfd.hbm_sweep(s, [0.88, 0.9, 0.92], harmonics=3)
     assert [x.status for x in hb] == ["ok"] * 3
     assert hb[1].amps == pytest.approx(r.amps, rel=1e-9)
 
 
 def test_branch_of_a_structure_agrees_with_points():
     s = chain()
-    branch = tfd.hbm_branch(s, 0.8, 1.0, 3)
+    branch = tfd.hbm_branch(s, 0.8, 1.0, harmonics=3)
     assert branch.complete
     for p in branch.points[1::7]:
-        r = tfd.hbm(s, p.omega, 3, init=p)
+        r = tfd.hbm(s, p.omega, harmonics=3, init=p)
         assert r.status == "ok" and r.amps == pytest.approx(p.amps, rel=1e-7)
 
 
 def test_hbm_refuses_other_models():
     with pytest.raises(TypeError, match="Structure"):
-        tfd.hbm(object(), 1.0, 1)
+        tfd.hbm(object(), 1.0, harmonics=1)
     with pytest.raises(ValueError, match="condense"):
-        tfd.hbm(chain(), 1.0, 1, condense="yes")
+        tfd.hbm(chain(), 1.0, harmonics=1, condense="yes")
 
 
 @pytest.mark.parametrize("case,omega", [("blade_tip", 1.0), ("blade_tip_mid", 1.05),
@@ -228,5 +228,6 @@ def test_more_harmonics_converge_to_time_integration_on_structures(case, omega):
          "disk_4": lambda: bladed_disk(4, engine_order=1)}[case]()
     ti = tfd.steady_state(s, omega)
     assert ti.status == "ok" and not ti.always_stuck
-    errs = [np.max(np.abs(tfd.hbm(s, omega, H).amps - ti.amps) / ti.amps) for H in (1, 15)]
+    errs = [np.max(np.abs(tfd.hbm(s, omega, harmonics=H).amps - ti.amps) / ti.amps)
+            for H in (1, 15)]
     assert errs[1] < 2e-5 and errs[1] < errs[0] / 10, errs

@@ -81,8 +81,8 @@ def test_time_history_from_a_steady_state_is_periodic():
 def test_sweep_continuation_matches_pointwise_solves():
     model = one_dof(mu_n0=1.0, mu_gamma=0.1)
     omegas = np.round(np.arange(0.92, 1.0401, 0.01), 2)
-    up = tfd.sweep(model, omegas, "up")
-    down = tfd.sweep(model, omegas, "down")
+    up = tfd.sweep(model, omegas, direction="up")
+    down = tfd.sweep(model, omegas, direction="down")
     assert [r.omega for r in up] == sorted(omegas.tolist())
     assert [r.omega for r in down] == sorted(omegas.tolist(), reverse=True)
     assert {r.sweep for r in up} == {"up"} and {r.sweep for r in down} == {"down"}

@@ -113,7 +113,7 @@ def _hbm_peak(model):
     """The forced one-term HBM peak, located by a bounded maximisation over omega."""
     grid = tfd.hbm_sweep(model, np.arange(0.9, 1.06, 0.004), harmonics=1)
     i = int(np.argmax([h.amp_h1 for h in grid]))
-    res = minimize_scalar(lambda w: -tfd.hbm(model, w, 1, init=grid[i], tol=1e-13).amp_h1,
+    res = minimize_scalar(lambda w: -tfd.hbm(model, w, harmonics=1, init=grid[i], tol=1e-13).amp_h1,
                           bracket=(grid[i - 1].omega, grid[i].omega, grid[i + 1].omega),
                           tol=1e-12)
     return -res.fun, res.x

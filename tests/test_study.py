@@ -136,3 +136,27 @@ def test_every_shipped_study_parses(path):
     """Each study in studies/ (the design studies have their own parser) loads: a merge that
     makes a shipped study invalid (fig04_modes, fig11_modes with solver.harmonics) fails here."""
     st.load(Path(__file__).resolve().parents[1] / "studies" / path)
+
+
+def test_parse_steps():
+    """study.parse's named steps on their own: integer settings and their bounds, history
+    defaults, the line axis taken out of the axes."""
+    f = "s.yaml"
+    assert st._solver_integer(f, "harmonics", 5) == 5
+    for key, bad in (("harmonics", 0), ("harmonics", st.MAX_HARMONICS + 1),
+                     ("steps_per_period", 7), ("max_periods", True), ("warmup", 1.5)):
+        with pytest.raises(st.StudyError) as e:
+            st._solver_integer(f, key, bad)
+        assert e.value.key == f"solver.{key}"
+    assert st._parse_history(f, None, ["ti"], None) is None
+    assert st._parse_history(f, {"every": 3}, ["ti"], None) == {"every": 3, "periods": 100}
+    with pytest.raises(st.StudyError, match="time integration"):
+        st._parse_history(f, {}, ["hbm"], None)
+    axes = {"m": (1.0,), "omega": (0.9, 0.8, 0.9)}
+    allowed = ("m", "omega")
+    assert st._line_values(f, axes, [], allowed, None, False) == (0.8, 0.9)
+    assert "omega" not in axes
+    solver, sweeps, chunk, hbm = st._parse_solver(f, {"sweep": "both", "harmonics": 3},
+                                                  ["ti", "hbm"])
+    assert sweeps == ("up", "down") and hbm == {"harmonics": 3, "tol": 1e-10}
+    assert solver == st.DEFAULT_SOLVER and chunk == st.DEFAULT_CHUNK_POINTS

@@ -150,7 +150,7 @@ def _no_peak(model, band, curve):
                      f"omega = {w[i]:.6g}); widen or move the band")
 
 
-def peak(model, band, method="hbm", harmonics=1, *, direction="up", coarse=None,
+def peak(model, band, method="hbm", *, harmonics=1, direction="up", coarse=None,
          trace="branch", **solver) -> PeakResult:
     """The resonance peaks of ``model``'s response DOF in ``band`` = (omega_lo, omega_hi).
 
@@ -272,7 +272,8 @@ def _single_valued(model, grid, H, solver, count, up):
     fold at the coarse grid's resolution), else None."""
     if not all(r.converged for r in up):
         return None
-    down = [count(r) for r in _hbm.hbm_sweep(model, grid, H, direction="down", **solver)][::-1]
+    down = [count(r) for r in _hbm.hbm_sweep(model, grid, harmonics=H, direction="down",
+                                             **solver)][::-1]
     same = all(d.converged and abs(d.amp - u.amp) <= SAME_STATE_RTOL * abs(u.amp)
                for u, d in zip(up, down))
     return up if same else None
@@ -281,7 +282,7 @@ def _single_valued(model, grid, H, solver, count, up):
 def _peaks_hbm(model, band, grid, H, solver, trace):
     """Peaks along the HBM continuation branch (see the module docstring)."""
     count = _Counter()
-    coarse = [count(r) for r in _hbm.hbm_sweep(model, grid, H, **solver)]
+    coarse = [count(r) for r in _hbm.hbm_sweep(model, grid, harmonics=H, **solver)]
     ok = [r for r in coarse if r.converged]
     if not ok:
         raise PeakError(f"no harmonic balance solution converged in the band ({band[0]:g}, "
@@ -315,7 +316,7 @@ def _ordered_curve(model, start, band, H, solver, count):
     for stop in band:
         if stop == start:
             continue
-        br = _hbm.hbm_branch(model, start, stop, H, **solver)
+        br = _hbm.hbm_branch(model, start, stop, harmonics=H, **solver)
         count.n += len(br.points)
         if not br.complete:
             raise PeakError(f"the continuation from omega = {start:.6g} towards {stop:.6g} "
@@ -329,11 +330,12 @@ def _ordered_curve(model, start, band, H, solver, count):
 def _refine_omega(model, seg, H, solver, count):
     """Brent in omega between the neighbours of a maximum on a single-valued piece of the
     branch (harmonic balance)."""
-    return _brent_on_curve(lambda w, seed: _hbm.hbm(model, w, H, init=seed, **solver), seg, count)
+    return _brent_on_curve(lambda w, seed: _hbm.hbm(model, w, harmonics=H, init=seed, **solver),
+                           seg, count)
 
 
-# Newton iterations of the bordered corrector (hbm_branch uses 12 from a predictor; from a
-# point of the branch a few more make room for the tighter tolerance)
+# Newton iterations of the bordered corrector (hbm_branch uses hbm.CORRECTOR_ITERATIONS = 12
+# from a predictor; from a point of the branch a few more make room for the tighter tolerance)
 ARC_NEWTON_ITER = 30
 # re-centrings of the arc-length refinement when the maximum lies at its bracket's end
 ARC_RECENTRE = 8

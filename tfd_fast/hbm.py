@@ -165,7 +165,7 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
         stick_fraction=float(np.mean(stick_fractions)) if k else None,
         always_stuck=always_stuck, periods=int(info[0]), converged=status == "ok",
         status=status, message=message, residual=float(info[1]), floquet=math.nan,
-        steps_per_period=0, joint_state="stick", state=np.append(q, out_c[:, 3]),
+        steps_per_period=0, joint_state=None, state=np.append(q, out_c[:, 3]),
         method="hbm", sweep=sweep, harmonics=H, amps=amps, offsets=offsets,
         e_frictions=e_frictions, stick_fractions=stick_fractions)
 
@@ -186,7 +186,7 @@ def _seed(init, H, k):
     return None
 
 
-def hbm(model, omega, harmonics=1, *, init=None, **solver) -> SteadyState:
+def hbm(model, omega, *, harmonics=1, init=None, **solver) -> SteadyState:
     """Harmonic-balance steady state of ``model`` (OneDof, Tunable or Structure) at ``omega``
     with ``harmonics`` harmonics.
 
@@ -204,7 +204,7 @@ def hbm(model, omega, harmonics=1, *, init=None, **solver) -> SteadyState:
     return _point(model, omega, H, _seed(init, H, len(structure.contacts)), s)
 
 
-def hbm_sweep(model, omegas, harmonics=1, direction="up", *, init=None, **solver):
+def hbm_sweep(model, omegas, *, harmonics=1, direction="up", init=None, **solver):
     """hbm at each of ``omegas`` in the sweep direction, each point seeded from the previous
     (natural continuation: at a fold it jumps to the other branch, as a slow sweep would).
     For curves with folds, hbm_branch traces through the turning points."""
@@ -248,13 +248,82 @@ class Branch:
             a, b = self.points[i], self.points[i + 1]
             if (a.omega - omega) * (b.omega - omega) <= 0 and a.omega != b.omega:
                 seed = a if abs(a.omega - omega) < abs(b.omega - omega) else b
-                r = hbm(self.model, omega, self.harmonics, init=seed, **solver)
+                r = hbm(self.model, omega, harmonics=self.harmonics, init=seed, **solver)
                 if r.converged and not any(abs(r.amp - o.amp) <= 1e-6 * r.amp for o in out):
                     out.append(r)
         return out
 
 
-def hbm_branch(model, omega_start, omega_stop, harmonics=1, *, ds=None, max_points=5000,
+# hbm_branch: Newton iterations of the bordered corrector from one predictor before the step is
+# halved
+CORRECTOR_ITERATIONS = 12
+# the arc-length condition t . (z - z_pred) = 0 holds to this (z is scaled to O(1))
+ARC_TOL = 1e-12
+# a corrector that converged in at most FAST_CORRECTOR iterations lets the step grow by
+# STEP_GROWTH (up to MAX_DS); a failed one halves it (down to MIN_DS)
+FAST_CORRECTOR = 4
+STEP_GROWTH = 1.5
+# arc-length steps, as fractions of the scaled curve: the default start, the largest, the smallest
+DEFAULT_DS, MAX_DS, MIN_DS = 1.0 / 200, 1.0 / 20, 1.0 / 20000
+# the response size Q of the scaling never below this (a start at rest)
+MIN_SCALE = 1e-12
+
+
+class _Bordered:
+    """The bordered harmonic-balance system of hbm_branch on z = (q / Q, omega / W): its
+    residual R(q, omega), Jacobian and d R / d omega (kernels' buffers), the tangent and the
+    corrector."""
+
+    def __init__(self, structure, sa, H, s0, Q, W):
+        n, k = structure.ndof, len(structure.contacts)
+        self.sa, self.H, self.s0, self.Q, self.W = sa, H, s0, Q, W
+        self.N = N = n * (2 * H + 1)
+        self.ws = _k.workspace(n, k, H)
+        self.R, self.J, self.Rw = np.zeros(N), np.zeros((N, N)), np.zeros(N)
+        self.jacs = np.zeros((k, 2 * H + 1, 2 * H + 1))
+        self.out_c = np.zeros((k, 4))
+        self.scale_z = np.append(np.full(N, Q), W)
+
+    def evaluate(self, q, w):
+        """R, J and d R / d omega at (q, w)."""
+        _k.residual(self.sa, w, self.H, q, self.s0, self.R, self.jacs, self.out_c, self.ws)
+        _k.jacobian(self.sa, w, self.H, self.jacs, self.J)
+        _k.omega_derivative(self.sa, w, self.H, q, self.Rw)
+
+    def matrix(self, t):
+        """[J Q, R_omega W; t]: regular at a fold, where J alone is singular."""
+        N = self.N
+        A = np.zeros((N + 1, N + 1))
+        A[:N, :N] = self.J * self.Q
+        A[:N, N] = self.Rw * self.W
+        A[N, :] = t
+        return A
+
+    def tangent(self, q, w, prev):
+        """The unit tangent of the curve at (q, w), oriented along ``prev``."""
+        self.evaluate(q, w)
+        rhs = np.zeros(self.N + 1)
+        rhs[self.N] = 1.0
+        t = np.linalg.solve(self.matrix(prev), rhs)
+        return t / np.linalg.norm(t)
+
+    def correct(self, z_pred, t, tol, scale):
+        """Newton on (R = 0, t . (z - z_pred) = 0) from the predictor: (z, iterations, ok)."""
+        N = self.N
+        zc = z_pred.copy()
+        for it in range(CORRECTOR_ITERATIONS):
+            self.evaluate(zc[:N] * self.Q, zc[N] * self.W)
+            F = np.append(self.R, t @ (zc - z_pred))
+            if np.max(np.abs(self.R)) / scale <= tol and abs(F[-1]) <= ARC_TOL:
+                return zc, it, bool(np.all(np.isfinite(zc)))
+            try:
+                zc = zc - np.linalg.solve(self.matrix(t), F)
+            except np.linalg.LinAlgError:
+                break
+        return zc, it, False
+
+
+def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_points=5000,
                **solver) -> Branch:
     """Trace the response curve from omega_start to omega_stop through its turning points.
 
@@ -270,80 +339,38 @@ def hbm_branch(model, omega_start, omega_stop, harmonics=1, *, ds=None, max_poin
     if w0 == w1:
         raise ValueError(f"omega_start and omega_stop are both {w0!r}: an empty interval has no "
                          "curve to trace (hbm() gives the single point)")
-    first = hbm(model, w0, H, **solver)
+    first = hbm(model, w0, harmonics=H, **solver)
     if not first.converged:
         raise RuntimeError(f"no harmonic balance solution at omega_start = {w0}: {first.message}")
-    n, k = structure.ndof, len(structure.contacts)
-    N = n * (2 * H + 1)
+    N = structure.ndof * (2 * H + 1)
     q = first.state[:N].copy()
-    s0 = first.state[N:].copy()
-    Q = max(float(np.max(np.abs(q))), 1e-12)
-    W = abs(w1 - w0)
+    Q = max(float(np.max(np.abs(q))), MIN_SCALE)
+    b = _Bordered(structure, sa, H, first.state[N:].copy(), Q, abs(w1 - w0))
     direction = math.copysign(1.0, w1 - w0)
-    ds = ds or 1.0 / 200
-    ws = _k.workspace(n, k, H)
-    R = np.zeros(N)
-    J = np.zeros((N, N))
-    Rw = np.zeros(N)
-    jacs = np.zeros((k, 2 * H + 1, 2 * H + 1))
-    out_c = np.zeros((k, 4))
-    scale_z = np.append(np.full(N, Q), W)
-
-    def evaluate(q, w):
-        _k.residual(sa, w, H, q, s0, R, jacs, out_c, ws)
-        _k.jacobian(sa, w, H, jacs, J)
-        _k.omega_derivative(sa, w, H, q, Rw)
-
-    def bordered(t):
-        A = np.zeros((N + 1, N + 1))
-        A[:N, :N] = J * Q
-        A[:N, N] = Rw * W
-        A[N, :] = t
-        return A
-
-    def tangent(q, w, prev):
-        evaluate(q, w)
-        rhs = np.zeros(N + 1)
-        rhs[N] = 1.0
-        t = np.linalg.solve(bordered(prev), rhs)
-        return t / np.linalg.norm(t)
-
-    z = np.append(q, w0) / scale_z
-    t = tangent(q, w0, np.append(np.zeros(N), direction))
+    z = np.append(q, w0) / b.scale_z
+    t = b.tangent(q, w0, np.append(np.zeros(N), direction))
     points, turning = [first], []
+    ds = ds or DEFAULT_DS
     message = f"stopped after max_points = {max_points} points"
     while len(points) < max_points:
-        z_pred = z + ds * t
-        zc = z_pred.copy()
-        ok = False
-        for it in range(12):
-            qc, wc = zc[:N] * Q, zc[N] * W
-            evaluate(qc, wc)
-            F = np.append(R, t @ (zc - z_pred))
-            if np.max(np.abs(R)) / scale <= s["tol"] and abs(F[-1]) <= 1e-12:
-                ok = True
-                break
-            try:
-                zc = zc - np.linalg.solve(bordered(t), F)
-            except np.linalg.LinAlgError:
-                break
-        if not ok or not np.all(np.isfinite(zc)):
+        zc, it, ok = b.correct(z + ds * t, t, s["tol"], scale)
+        if not ok:
             ds *= 0.5
-            if ds < 1.0 / 20000:
-                message = (f"the corrector failed at omega = {z[N] * W:.6g} even with the "
+            if ds < MIN_DS:
+                message = (f"the corrector failed at omega = {z[N] * b.W:.6g} even with the "
                            "smallest step (a non-smooth point of the curve?)")
                 break
             continue
-        qc, wc = zc[:N] * Q, zc[N] * W
-        s0 = out_c[:, 3].copy()
-        info = np.array([it, np.max(np.abs(R)) / scale])
-        r = _result(model, structure, sa, wc, H, qc, info, out_c.copy(), True, sweep="branch")
-        t_new = tangent(qc, wc, t)
+        qc, wc = zc[:N] * Q, zc[N] * b.W
+        b.s0 = b.out_c[:, 3].copy()
+        info = np.array([it, np.max(np.abs(b.R)) / scale])
+        points.append(_result(model, structure, sa, wc, H, qc, info, b.out_c.copy(), True,
+                              sweep="branch"))
+        t_new = b.tangent(qc, wc, t)
         if t_new[N] * t[N] < 0:
-            turning.append(len(points))
-        points.append(r)
+            turning.append(len(points) - 1)
         z, t = zc, t_new
-        ds = min(ds * (1.5 if it <= 4 else 1.0), 1.0 / 20)
+        ds = min(ds * (STEP_GROWTH if it <= FAST_CORRECTOR else 1.0), MAX_DS)
         if (wc - w1) * direction >= 0:
             message = "reached omega_stop"
             break

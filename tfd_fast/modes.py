@@ -352,7 +352,7 @@ def _settings(solver):
     return s
 
 
-def nonlinear_mode(model, amps, harmonics=1, mode=1, *, response=None, **solver) -> NonlinearMode:
+def nonlinear_mode(model, amps, *, harmonics=1, mode=1, response=None, **solver) -> NonlinearMode:
     """The nonlinear mode of ``model`` (OneDof, Tunable or Structure) at the amplitudes ``amps``.
 
     amps: first-harmonic amplitudes of the response DOF (> 0; any order, reported in the order

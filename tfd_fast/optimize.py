@@ -289,7 +289,7 @@ def evaluate(maker, values, factors, band, method, harmonics, solver):
     try:
         model = _scatter(maker(dict(values)), factors)
         row.update({f"model.{k}": v for k, v in _model_params(model).items()})
-        r = peak(model, band, method, harmonics, **solver)
+        r = peak(model, band, method, harmonics=harmonics, **solver)
     except (ParameterError, ParameterTypeError) as e:
         row.update(status="invalid", message=f"{e.name}: {e}")
     except PeakError as e:
@@ -444,7 +444,7 @@ def _grid(bounds, points=None):
     return [np.array(x) for x in itertools.product(*axes)]
 
 
-def optimize(model, params, omega, method="hbm", harmonics=1, robust=None, *, tune=None,
+def optimize(model, params, omega, method="hbm", *, harmonics=1, robust=None, tune=None,
              grid=None, search="evolution", jobs=1, backend="loky", seed=0, compare=True,
              **solver) -> Optimum:
     """The design parameters in the box ``params`` = {name: (lo, hi)} that minimise the highest
@@ -483,8 +483,9 @@ def optimize(model, params, omega, method="hbm", harmonics=1, robust=None, *, tu
     best = _search(ev, bounds, grid, seed, search)
     result = _optimum(ev, bounds, best, t0)
     if robust is not None and compare:
-        nominal = optimize(model, params, omega, method, harmonics, None, tune=tune, grid=grid,
-                           search=search, jobs=jobs, backend=backend, seed=seed, **solver)
+        nominal = optimize(model, params, omega, method, harmonics=harmonics, robust=None,
+                           tune=tune, grid=grid, search=search, jobs=jobs, backend=backend,
+                           seed=seed, **solver)
         ev.costs([np.array([nominal.params[k] for k in bounds])], "compare")
         result = dataclasses.replace(_optimum(ev, bounds, best, t0), nominal=nominal)
         result = dataclasses.replace(result, comparison=_comparison(result, ev))
@@ -593,7 +594,7 @@ def _comparison(result, ev):
     return out
 
 
-def design_chart(model, param, values, omega, method="hbm", harmonics=1, *, tune=None, jobs=1,
+def design_chart(model, param, values, omega, method="hbm", *, harmonics=1, tune=None, jobs=1,
                  backend="loky", **solver):
     """The damper performance curve: the located highest peak in the band ``omega`` against
     the design parameter ``param`` at ``values`` (e.g. the normal load mu_n0), every other

@@ -166,7 +166,7 @@ def hbm_curve(model, omega_start, omega_stop, harmonics=1, tol=1e-10):
     the continuation stops early (a kink, e.g. a stuck joint starting to slip), the rest by
     hbm_sweep from its last point on steps of 1/FINE_STEPS of the range."""
     try:
-        br = hbm_branch(model, omega_start, omega_stop, harmonics, tol=tol)
+        br = hbm_branch(model, omega_start, omega_stop, harmonics=harmonics, tol=tol)
         pts, turning = list(br.points), list(br.turning_points)
     except RuntimeError:       # no solution at omega_start: the sweep alone
         pts, turning = [], []
@@ -176,7 +176,8 @@ def hbm_curve(model, omega_start, omega_stop, harmonics=1, tol=1e-10):
         n = max(2, math.ceil((omega_stop - last) / (omega_stop - omega_start) * FINE_STEPS))
         fill = np.linspace(last, omega_stop, n + 1)[1 if pts else 0:]
         seed = pts[-1] if pts else None
-        pts += [r for r in hbm_sweep(model, fill, harmonics, init=seed, tol=tol) if r.converged]
+        pts += [r for r in hbm_sweep(model, fill, harmonics=harmonics, init=seed, tol=tol)
+                if r.converged]
     return Curve(points=pts, turning_points=turning, n_branch=n_branch)
 
 
@@ -198,7 +199,7 @@ def locate_hbm(model, omegas, amps, harmonics=1, tol=1e-10, curve=None):
                             grid_amp=amps[k]))   # at a fold: the branch point itself
             continue
         solved = {p.omega: p for p in near}
-        out.append(_refine(lambda w, seed: hbm(model, w, harmonics, init=seed, tol=tol),
+        out.append(_refine(lambda w, seed: hbm(model, w, harmonics=harmonics, init=seed, tol=tol),
                            solved, lo, hi, "nearest", omegas[k], amps[k], len(solved)))
     return out + _edge_or_none(omegas, amps, out), branch
 

@@ -214,8 +214,8 @@ def compute_chunk(study, chunk):
         params = line.params if study.source is None else \
             study.source.paper_columns(model, line.params)
         if line.method == "hbm":
-            results = hbm_sweep(model, omegas, study.hbm["harmonics"], direction=line.sweep,
-                                tol=study.hbm["tol"])
+            results = hbm_sweep(model, omegas, harmonics=study.hbm["harmonics"],
+                                direction=line.sweep, tol=study.hbm["tol"])
         else:
             results = sweep(model, omegas, direction=line.sweep, **study.solver)
         for r in results:
@@ -387,7 +387,7 @@ def _warm_up(study):
         return
     sweep(model, study.omega[:1], max_periods=2)
     if "hbm" in study.methods:
-        hbm_sweep(model, study.omega[:1], study.hbm["harmonics"], max_iter=1)
+        hbm_sweep(model, study.omega[:1], harmonics=study.hbm["harmonics"], max_iter=1)
 
 
 def _calibrate(study):
@@ -405,7 +405,8 @@ def _calibrate(study):
                          steps_per_period=study.solver["steps_per_period"])
             n = 1
         elif method == "hbm":
-            n = len(hbm_sweep(model, omegas, study.hbm["harmonics"], tol=study.hbm["tol"]))
+            n = len(hbm_sweep(model, omegas, harmonics=study.hbm["harmonics"],
+                              tol=study.hbm["tol"]))
         else:
             n = len(sweep(model, omegas, **study.solver))
         costs.append((time.perf_counter() - t) / n)

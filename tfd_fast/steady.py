@@ -192,7 +192,8 @@ def _packed(model) -> _Packed:
 
 
 def _seed(pk, init):
-    """Augmented state and contact states to start from: rest, or a previous TI result."""
+    """Augmented state and contact states to start from: rest, or a previous TI result of the
+    same model (an HBM result or another model's raises; a non-finite state starts from rest)."""
     n, k = pk.n, pk.k
     z = np.zeros(2 * n + k + 3)
     rest = rest_modes(pk.ks[6])
@@ -200,10 +201,16 @@ def _seed(pk, init):
         return z, rest
     if not isinstance(init, SteadyState):
         raise TypeError("init must be a SteadyState from a previous call (or None for rest)")
+    if init.method != "ti":
+        raise TypeError(f"init must be a time-integration result (steady_state, sweep), got a "
+                        f"{init.method} result: its state is harmonic coefficients, not a state "
+                        "at phase 0")
     q = init.state
     states = init.joint_states if init.joint_states is not None else (init.joint_state,)
-    if (init.method != "ti" or q.shape != (2 * n + k,) or len(states) != k
-            or not np.all(np.isfinite(q))):
+    if q.shape != (2 * n + k,) or len(states) != k:
+        raise ValueError(f"init is a result of another model: its state has {q.size} entries "
+                         f"and {len(states)} contact(s), this model needs {2 * n + k} and {k}")
+    if not np.all(np.isfinite(q)):
         return z, rest
     z[:2 * n + k] = q
     return z, np.array([JOINT_STATES.index(s) for s in states], np.int64)
@@ -271,7 +278,7 @@ def _result(pk, omega, out, z_out, modes_out, acc_out, sweep="none"):
         joint_states=states)
 
 
-def sweep(model, omegas, direction="up", *, init=None, **solver) -> list[SteadyState]:
+def sweep(model, omegas, *, direction="up", init=None, **solver) -> list[SteadyState]:
     """Steady states along ``omegas``, each seeded from the previous point (continuation).
 
     direction "up" visits omegas in increasing order, "down" in decreasing order; up and down

@@ -321,8 +321,49 @@ def _duplicate_key(node, path="", seen_nodes=None):
 
 
 def parse(doc, *, text="", path="<study>") -> Study:
-    """Validate an already-parsed study mapping (see load)."""
+    """Validate an already-parsed study mapping (see load). The steps below run in this order,
+    so that the first error of a study is the one reported."""
     f = path
+    name, model = _parse_top(f, doc)
+    source = None
+    if model == STRUCTURE:
+        from .structure_study import parse_source
+        source = parse_source(doc, f)
+    for key in ("structure", "contacts"):
+        if key in doc and source is None:
+            raise StudyError(f, key, "only for model: structure")
+    methods = _parse_methods(f, doc, source)
+    is_mode = "mode" in methods
+    allowed = source.params if source is not None else \
+        _mode_params(model) if is_mode else PARAMS[model]
+    axes = _parse_params(f, doc["params"], allowed)
+    cases = _parse_cases(f, doc.get("cases"), allowed, axes, source)
+    omega = _line_values(f, axes, cases, allowed, source, is_mode)
+    if source is not None:
+        source.check_axes(f, axes)
+        source = source.checked(f, axes, cases)
+    if is_mode:
+        _check_mode_axis(f, model, axes)
+    solver, sweeps, chunk_points, hbm_settings = _parse_solver(f, doc.get("solver") or {}, methods)
+    plot = doc.get("plot")
+    if plot is not None:
+        _check_plot(f, plot, doc.get("history") is not None, is_mode, source)
+    history = _parse_history(f, doc.get("history"), methods, source)
+    description = doc.get("description")
+    if description is not None and not isinstance(description, str):
+        raise StudyError(f, "description", "expected text")
+
+    study = Study(path=str(path), text=text, name=name, model=model, methods=tuple(methods),
+                  axes=axes, cases=tuple(cases), omega=omega,
+                  solver=solver, sweeps=sweeps, chunk_points=chunk_points, hbm=hbm_settings,
+                  history=history, plot=plot,
+                  description=description, source=source)
+    _check_physics(study, f)
+    return study
+
+
+def _parse_top(f, doc):
+    """The top-level keys: known, the required ones present; (study name, model name)."""
     if not isinstance(doc, dict):
         raise StudyError(f, None, "a study is a mapping with keys " + ", ".join(TOP_KEYS))
     for key in doc:
@@ -338,13 +379,11 @@ def parse(doc, *, text="", path="<study>") -> Study:
     if model not in MODELS and model != STRUCTURE:
         raise StudyError(f, "model", f"unknown model {model!r}, expected one_dof, tunable or "
                          "structure" + _suggest(model, list(MODELS) + [STRUCTURE]))
-    source = None
-    if model == STRUCTURE:
-        from .structure_study import parse_source
-        source = parse_source(doc, f)
-    for key in ("structure", "contacts"):
-        if key in doc and source is None:
-            raise StudyError(f, key, "only for model: structure")
+    return name, model
+
+
+def _parse_methods(f, doc, source):
+    """method: one of METHODS or a list of them, each once; mode alone and not for a structure."""
     methods = doc.get("method", "ti")
     methods = [methods] if isinstance(methods, str) else methods
     if not isinstance(methods, list) or not methods:
@@ -354,17 +393,17 @@ def parse(doc, *, text="", path="<study>") -> Study:
             raise StudyError(f, "method", f"unknown method {m!r}" + _suggest(m, METHODS))
     if len(set(methods)) != len(methods):
         raise StudyError(f, "method", "a method is listed twice")
-
-    is_mode = "mode" in methods
-    if is_mode and len(methods) > 1:
+    if "mode" in methods and len(methods) > 1:
         raise StudyError(f, "method", "mode (nonlinear modes, along amp) cannot share a study "
                          "with ti or hbm (along omega)")
-    if is_mode and source is not None:
+    if "mode" in methods and source is not None:
         raise StudyError(f, "method", "method mode is not available for model structure in a "
                          "study yet (use tfd.nonlinear_mode on the Structure)")
-    allowed = source.params if source is not None else \
-        _mode_params(model) if is_mode else PARAMS[model]
-    params = doc["params"]
+    return methods
+
+
+def _parse_params(f, params, allowed):
+    """params: {name: value or axis} over the ``allowed`` names -> {name: values}."""
     if not isinstance(params, dict):
         raise StudyError(f, "params", "expected a mapping of parameter names to values")
     axes = {}
@@ -373,42 +412,55 @@ def parse(doc, *, text="", path="<study>") -> Study:
             extra = " (one_dof has no tuner)" if key in ALL_PARAMS else ""
             raise StudyError(f, f"params.{key}", "unknown parameter" + extra + _suggest(key, allowed))
         axes[key] = _axis(f, f"params.{key}", value)
+    return axes
 
-    cases = []
-    raw_cases = doc.get("cases")
-    if raw_cases is not None:
-        if not isinstance(raw_cases, list) or not raw_cases:
-            raise StudyError(f, "cases", "expected a non-empty list of parameter sets")
-        names = set()
-        for i, case in enumerate(raw_cases):
-            key = f"cases[{i}]"
-            if not isinstance(case, dict) or "name" not in case:
-                raise StudyError(f, key, "each case is a mapping with a 'name'")
-            cname = str(case["name"])
-            if cname in names:
-                raise StudyError(f, f"{key}.name", f"case name {cname!r} is used twice")
-            names.add(cname)
-            overrides = {}
-            for p, value in case.items():
-                if p == "name":
-                    continue
-                if p not in allowed or p in ("omega", "amp"):
-                    raise StudyError(f, f"{key}.{p}", "unknown case parameter"
-                                     + _suggest(p, [a for a in allowed if a != "omega"]))
-                if p in axes:
-                    raise StudyError(f, f"{key}.{p}", "set in params too: give it in one place")
-                vals = _axis(f, f"{key}.{p}", value) if source is None else \
-                    source.case_value(f, f"{key}.{p}", p, value)
-                if len(vals) != 1:
-                    raise StudyError(f, f"{key}.{p}", "a case holds single values, not axes")
-                overrides[p] = vals[0]
-            cases.append((cname, overrides))
-        case_keys = set(cases[0][1])
-        for i, (cname, overrides) in enumerate(cases):
-            # a structure's generator has defaults: its cases may set different arguments
-            if set(overrides) != case_keys and source is None:
-                raise StudyError(f, f"cases[{i}]", "every case must set the same parameters")
 
+def _parse_cases(f, raw_cases, allowed, axes, source):
+    """cases: a list of named parameter sets -> [(name, {parameter: value})]."""
+    if raw_cases is None:
+        return []
+    if not isinstance(raw_cases, list) or not raw_cases:
+        raise StudyError(f, "cases", "expected a non-empty list of parameter sets")
+    cases, names = [], set()
+    for i, case in enumerate(raw_cases):
+        key = f"cases[{i}]"
+        if not isinstance(case, dict) or "name" not in case:
+            raise StudyError(f, key, "each case is a mapping with a 'name'")
+        cname = str(case["name"])
+        if cname in names:
+            raise StudyError(f, f"{key}.name", f"case name {cname!r} is used twice")
+        names.add(cname)
+        cases.append((cname, _case_overrides(f, key, case, allowed, axes, source)))
+    case_keys = set(cases[0][1])
+    for i, (cname, overrides) in enumerate(cases):
+        # a structure's generator has defaults: its cases may set different arguments
+        if set(overrides) != case_keys and source is None:
+            raise StudyError(f, f"cases[{i}]", "every case must set the same parameters")
+    return cases
+
+
+def _case_overrides(f, key, case, allowed, axes, source):
+    """The parameters one case sets: single values, none of them an axis of params."""
+    overrides = {}
+    for p, value in case.items():
+        if p == "name":
+            continue
+        if p not in allowed or p in ("omega", "amp"):
+            raise StudyError(f, f"{key}.{p}", "unknown case parameter"
+                             + _suggest(p, [a for a in allowed if a != "omega"]))
+        if p in axes:
+            raise StudyError(f, f"{key}.{p}", "set in params too: give it in one place")
+        vals = _axis(f, f"{key}.{p}", value) if source is None else \
+            source.case_value(f, f"{key}.{p}", p, value)
+        if len(vals) != 1:
+            raise StudyError(f, f"{key}.{p}", "a case holds single values, not axes")
+        overrides[p] = vals[0]
+    return overrides
+
+
+def _line_values(f, axes, cases, allowed, source, is_mode):
+    """Every parameter given; the line axis (omega, or amp for a mode study) taken out of
+    ``axes``: positive, increasing, distinct."""
     provided = set(axes) | (set(cases[0][1]) if cases else set())
     for key in (allowed if source is None else ("omega",)):
         if key not in provided and key != "mode":
@@ -420,17 +472,15 @@ def parse(doc, *, text="", path="<study>") -> Study:
                          f"must be > 0, got {min(_extremes(omega))!r}")
     if not isinstance(omega, Range):  # a Range is increasing and distinct already
         omega = tuple(sorted(set(omega)))
-    if source is not None:
-        source.check_axes(f, axes)
-        source = source.checked(f, axes, cases)
-    if is_mode:
-        _check_mode_axis(f, model, axes)
+    return omega
 
+
+def _parse_solver(f, raw_solver, methods):
+    """solver: -> (TI settings, sweeps, chunk_points, HBM settings {harmonics, tol})."""
     solver = dict(DEFAULT_SOLVER)
     sweep = "up"
     chunk_points = DEFAULT_CHUNK_POINTS
     hbm_settings = {"harmonics": 1, "tol": 1e-10}
-    raw_solver = doc.get("solver") or {}
     if not isinstance(raw_solver, dict):
         raise StudyError(f, "solver", "expected a mapping")
     for key, value in raw_solver.items():
@@ -454,15 +504,7 @@ def parse(doc, *, text="", path="<study>") -> Study:
             else:
                 hbm_settings["tol"] = v
         else:
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise StudyError(f, f"solver.{key}", f"expected an integer, got {value!r}")
-            low = {"steps_per_period": 8, "max_periods": 1, "chunk_points": 1,
-                   "harmonics": 1}.get(key, 0)
-            if value < low:
-                raise StudyError(f, f"solver.{key}", f"must be >= {low}, got {value!r}")
-            if key == "harmonics" and value > MAX_HARMONICS:
-                raise StudyError(f, "solver.harmonics", f"at most {MAX_HARMONICS} (the cost grows "
-                                 f"as harmonics^3: see tfd_fast.hbm.MAX_HARMONICS), got {value!r}")
+            value = _solver_integer(f, key, value)
             if key == "chunk_points":
                 chunk_points = value
             elif key == "harmonics":
@@ -470,45 +512,61 @@ def parse(doc, *, text="", path="<study>") -> Study:
             else:
                 solver[key] = value
     sweeps = ("up", "down") if sweep == "both" else (sweep,)
+    return solver, sweeps, chunk_points, hbm_settings
 
-    plot = doc.get("plot")
-    if plot is not None:
-        if not isinstance(plot, dict):
-            raise StudyError(f, "plot", "expected a mapping")
-        columns = (HISTORY_SCHEMA if doc.get("history") is not None else
-                   MODE_SCHEMA if is_mode else SCHEMA).names
-        if source is not None:
-            columns = columns + [name for name, _ in source.layout.fields()]
-        try:
-            check_spec(plot, columns)
-        except PlotError as e:
-            key, _, reason = str(e).partition(": ")
-            raise StudyError(f, key, reason) from None
-    history = doc.get("history")
-    if history is not None:
-        if not isinstance(history, dict) or set(history) - {"periods", "every"}:
-            raise StudyError(f, "history", "expected {periods: <int>, every: <int>}")
-        for key, default in (("periods", 100), ("every", 1)):
-            v = history.get(key, default)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise StudyError(f, f"history.{key}", f"must be an integer >= 1, got {v!r}")
-            history = {**history, key: v}
-        if methods != ["ti"]:
-            raise StudyError(f, "method", "time histories come from time integration (ti)")
-        if source is not None:
-            raise StudyError(f, "history", "time histories of a structure are not written to "
-                             "tables yet: use tfd.time_history")
-    description = doc.get("description")
-    if description is not None and not isinstance(description, str):
-        raise StudyError(f, "description", "expected text")
 
-    study = Study(path=str(path), text=text, name=name, model=model, methods=tuple(methods),
-                  axes=axes, cases=tuple(cases), omega=omega,
-                  solver=solver, sweeps=sweeps, chunk_points=chunk_points, hbm=hbm_settings,
-                  history=history, plot=plot,
-                  description=description, source=source)
-    _check_physics(study, f)
-    return study
+# the smallest value of each integer solver setting (steps_per_period: the stepper's minimum)
+SOLVER_MINIMA = {"steps_per_period": 8, "max_periods": 1, "chunk_points": 1, "harmonics": 1}
+
+
+def _solver_integer(f, key, value):
+    """An integer solver setting, at least its SOLVER_MINIMA (0), harmonics at most MAX_HARMONICS."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise StudyError(f, f"solver.{key}", f"expected an integer, got {value!r}")
+    low = SOLVER_MINIMA.get(key, 0)
+    if value < low:
+        raise StudyError(f, f"solver.{key}", f"must be >= {low}, got {value!r}")
+    if key == "harmonics" and value > MAX_HARMONICS:
+        raise StudyError(f, "solver.harmonics", f"at most {MAX_HARMONICS} (the cost grows "
+                         f"as harmonics^3: see tfd_fast.hbm.MAX_HARMONICS), got {value!r}")
+    return value
+
+
+def _check_plot(f, plot, is_history, is_mode, source):
+    """plot: drawable from the columns of the table this study writes."""
+    if not isinstance(plot, dict):
+        raise StudyError(f, "plot", "expected a mapping")
+    columns = (HISTORY_SCHEMA if is_history else MODE_SCHEMA if is_mode else SCHEMA).names
+    if source is not None:
+        columns = columns + [name for name, _ in source.layout.fields()]
+    try:
+        check_spec(plot, columns)
+    except PlotError as e:
+        key, _, reason = str(e).partition(": ")
+        raise StudyError(f, key, reason) from None
+
+
+# history: defaults (periods integrated from rest; every how many grid points one is kept)
+HISTORY_DEFAULTS = (("periods", 100), ("every", 1))
+
+
+def _parse_history(f, history, methods, source):
+    """history: {periods, every} (defaults filled in) of a TI study of a paper model, or None."""
+    if history is None:
+        return None
+    if not isinstance(history, dict) or set(history) - {"periods", "every"}:
+        raise StudyError(f, "history", "expected {periods: <int>, every: <int>}")
+    for key, default in HISTORY_DEFAULTS:
+        v = history.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise StudyError(f, f"history.{key}", f"must be an integer >= 1, got {v!r}")
+        history = {**history, key: v}
+    if methods != ["ti"]:
+        raise StudyError(f, "method", "time histories come from time integration (ti)")
+    if source is not None:
+        raise StudyError(f, "history", "time histories of a structure are not written to "
+                         "tables yet: use tfd.time_history")
+    return history
 
 
 def _mode_params(model):

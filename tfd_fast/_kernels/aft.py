@@ -20,6 +20,9 @@ from .joint import OPEN, P_KD, P_MU_GAMMA, P_MU_N0, SLIP_NEG, SLIP_POS, STICK
 
 SAMPLES_PER_HARMONIC = 32
 MAX_PIECES = 512
+# the most joint-state switches the walk follows within one sample interval of the period (each
+# a root of a trig polynomial); the loop's bound, after which the walk goes to the next sample
+MAX_EVENTS_PER_SAMPLE = 16
 # columns of a contact's parameter row cp (a row of StructureArrays.contact_params)
 C_KD, C_MU_N0, C_MU_GAMMA = 0, 1, 2
 
@@ -136,7 +139,7 @@ def walk(cp, U, H, s0, pieces):
     ta = t0
     for i in range(1, 2 * N + 1):
         tb = t0 + two_pi * i / N
-        for _ in range(16):
+        for _ in range(MAX_EVENTS_PER_SAMPLE):
             kind, level, nxt = _leaves(cp, mode, s, trig(U, H, tb, 0), trig(U, H, tb, 1))
             if kind < 0:
                 break

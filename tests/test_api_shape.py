@@ -1,0 +1,85 @@
+"""One shape of API (issue 16): direction, harmonics and the solver settings are keyword-only
+with the same names across sweep, hbm, hbm_sweep, hbm_branch, nonlinear_mode, peak; fields
+that do not apply are None; a seed of the wrong kind raises instead of restarting from rest."""
+import inspect
+
+import numpy as np
+import pytest
+
+import tfd_fast as tfd
+from conftest import one_dof, tunable
+
+OMEGAS = [0.95, 0.97, 0.99]
+
+
+@pytest.mark.parametrize("call", [
+    lambda: tfd.hbm_sweep(one_dof(), OMEGAS, "down"),     # "down" is not harmonics
+    lambda: tfd.hbm_sweep(one_dof(), OMEGAS, 3),
+    lambda: tfd.hbm(one_dof(), 0.97, 3),
+    lambda: tfd.hbm_branch(one_dof(), 0.9, 1.0, 3),
+    lambda: tfd.sweep(one_dof(), OMEGAS, "down"),
+    lambda: tfd.nonlinear_mode(one_dof(), [1.0, 2.0], 3),
+    lambda: tfd.peak(one_dof(), (0.9, 1.1), "hbm", 3),
+], ids=["hbm_sweep_direction", "hbm_sweep_harmonics", "hbm", "hbm_branch", "sweep",
+        "nonlinear_mode", "peak"])
+def test_direction_and_harmonics_are_keyword_only(call):
+    with pytest.raises(TypeError, match="positional argument"):
+        call()
+
+
+def test_the_same_names_mean_the_same_thing():
+    """direction and harmonics are keyword-only wherever they appear in the public API."""
+    from tfd_fast.optimize import design_chart
+    for f in (tfd.sweep, tfd.hbm, tfd.hbm_sweep, tfd.hbm_branch, tfd.nonlinear_mode, tfd.peak,
+              tfd.optimize, design_chart):
+        params = inspect.signature(f).parameters
+        for key in ("direction", "harmonics", "init", "mode"):
+            if key in params:
+                assert params[key].kind is inspect.Parameter.KEYWORD_ONLY, (f.__name__, key)
+    assert inspect.signature(tfd.sweep).parameters["direction"].default == "up"
+    assert inspect.signature(tfd.hbm_sweep).parameters["direction"].default == "up"
+
+
+def test_keywords_give_the_same_down_sweep():
+    """hbm_sweep(..., direction="down") visits omegas in decreasing order, as sweep does."""
+    down = tfd.hbm_sweep(one_dof(), OMEGAS, direction="down", harmonics=1)
+    assert [r.omega for r in down] == OMEGAS[::-1]
+    assert all(r.sweep == "down" for r in down)
+    ti = tfd.sweep(one_dof(), OMEGAS, direction="down", steps_per_period=64)
+    assert [r.omega for r in ti] == OMEGAS[::-1]
+
+
+def test_hbm_result_has_no_placeholder_joint_state():
+    """An HBM result has no time-integrated joint state at phase 0: joint_state is None."""
+    r = tfd.hbm(one_dof(), 0.97, harmonics=3)
+    assert r.converged and r.joint_state is None and r.joint_states is None
+
+
+def test_hbm_seed_to_time_integration_raises():
+    """An HBM result given as init to steady_state, sweep or time_history raises a TypeError
+    that says why (it used to restart from rest without a word)."""
+    seed = tfd.hbm(one_dof(), 0.97, harmonics=3)
+    with pytest.raises(TypeError, match="time-integration result"):
+        tfd.steady_state(one_dof(), 0.97, init=seed)
+    with pytest.raises(TypeError, match="time-integration result"):
+        tfd.sweep(one_dof(), OMEGAS, init=seed)
+    with pytest.raises(TypeError, match="time-integration result"):
+        tfd.time_history(one_dof(), 0.97, 2, init=seed)
+
+
+def test_seed_of_another_model_raises():
+    """A TI result of a one-DOF model seeding a tunable model (other state size) raises."""
+    seed = tfd.steady_state(one_dof(), 0.97, steps_per_period=64)
+    with pytest.raises(ValueError, match="another model"):
+        tfd.steady_state(tunable(), 0.97, init=seed, steps_per_period=64)
+
+
+def test_a_good_seed_is_still_used():
+    """A TI seed of the same model is taken (no warm-up: fewer periods than from rest)."""
+    cold = tfd.steady_state(one_dof(), 0.97, steps_per_period=64)
+    warm = tfd.steady_state(one_dof(), 0.97, init=cold, steps_per_period=64)
+    assert warm.converged and warm.periods < cold.periods
+    assert warm.amp == pytest.approx(cold.amp, rel=1e-6)
+    with pytest.raises(TypeError, match="result of hbm"):
+        tfd.hbm(one_dof(), 0.97, harmonics=1, init=cold)
+    assert np.isfinite(warm.amp)
