@@ -24,13 +24,13 @@ out = {}
 t0 = time.perf_counter()
 for name, model, om, H in lines:
     for d in ("up", "down"):
-        rs = tfd.hbm_sweep(model, om, H, d)
+        rs = tfd.hbm_sweep(model, om, harmonics=H, direction=d)
         out[(name, d)] = [{f: getattr(r, f) for f in FIELDS} | {"state": r.state} for r in rs]
     # independent points (no seed)
     out[(name, "points")] = [{f: getattr(r, f) for f in FIELDS} | {"state": r.state}
                              for r in (tfd.hbm(model, w, H) for w in om[::4])]
 FOLD = tfd.Tunable(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_n0=0.3, mu_gamma=0.6)
-b = tfd.hbm_branch(FOLD, 0.7, 0.9, 7)
+b = tfd.hbm_branch(FOLD, 0.7, 0.9, harmonics=7)
 out[("fold", "branch")] = [{f: getattr(r, f) for f in FIELDS} | {"state": r.state} for r in b.points]
 out[("fold", "turning")] = list(b.turning_points)
 print("seconds", time.perf_counter() - t0, "lines", len(lines), file=sys.stderr)
@@ -69,13 +69,13 @@ def dump(path):
     t0 = time.perf_counter()
     for name, model, om, H in lines:
         for d in ("up", "down"):
-            rs = tfd.hbm_sweep(model, om, H, d)
+            rs = tfd.hbm_sweep(model, om, harmonics=H, direction=d)
             out[(name, d)] = [{f: getattr(r, f) for f in FIELDS} | {"state": r.state} for r in rs]
         # independent points (no seed)
         out[(name, "points")] = [{f: getattr(r, f) for f in FIELDS} | {"state": r.state}
                                  for r in (tfd.hbm(model, w, H) for w in om[::4])]
     FOLD = tfd.Tunable(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_n0=0.3, mu_gamma=0.6)
-    b = tfd.hbm_branch(FOLD, 0.7, 0.9, 7)
+    b = tfd.hbm_branch(FOLD, 0.7, 0.9, harmonics=7)
     out[("fold", "branch")] = [{f: getattr(r, f) for f in FIELDS} | {"state": r.state} for r in b.points]
     out[("fold", "turning")] = list(b.turning_points)
     print("seconds", time.perf_counter() - t0, "lines", len(lines), file=sys.stderr)

@@ -238,7 +238,7 @@ import json, sys
 sys.path.insert(0, "tests")
 import tfd_fast as tfd
 from test_hbm_structure import chain
-out = [list(tfd.hbm(chain(), 0.9, 2, condense=c).amps) for c in (False, True)]
+out = [list(tfd.hbm(chain(), 0.9, harmonics=2, condense=c).amps) for c in (False, True)]
 print(json.dumps(out))
 """
 
@@ -254,5 +254,5 @@ def test_structure_kernels_run_without_jit():
                          text=True, timeout=600)
     assert out.returncode == 0, out.stderr
     dense, cond = json.loads(out.stdout.strip().splitlines()[-1])
-    r = tfd.hbm(chain(), 0.9, 2)
+    r = tfd.hbm(chain(), 0.9, harmonics=2)
     assert np.allclose(dense, r.amps, rtol=1e-9) and np.allclose(cond, r.amps, rtol=1e-9)
