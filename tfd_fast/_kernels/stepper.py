@@ -20,15 +20,19 @@ split at the earliest root, that contact changes state, and the step continues i
 combination (several contacts may change in one step). Extrema of every DOF are located the
 same way (roots of q_i'), so the amplitudes are exact to rounding.
 
-The period integrals (energies, first harmonic of the response DOF) use the trapezoidal rule with
-end corrections (Euler-Maclaurin), exact to O(h^4) per smooth stretch between transitions; on a
-stretch without transitions that wraps the whole period the rule is spectrally accurate.
+The period integrals (energies, first harmonic of the response DOF) are exact (integrals.py): on
+a piece of a step split at transitions, the integrand is a polynomial (a product of two Taylor
+polynomials), integrated term by term; on a stretch of whole steps between transitions, the
+trapezoidal rule with the Euler-Maclaurin end corrections summed to convergence from the Taylor
+coefficients at the two ends, a cost per stretch, not per step.
 """
 import math
 
 import numpy as np
 from numba import njit
 
+from .integrals import (I_EIN, I_EVISC, I_HC, I_HS, N_FIXED_INT, end_sums, integral_table,
+                        piece_integrals, stretch_moved)
 from .joint import (C_MU_GAMMA, STICK, entered_slip, force_coeffs, joint_force, leave_coeffs,
                     next_mode, slip_rate_factor)
 
@@ -49,9 +53,6 @@ N_LAW = 12
 # time stuck, transitions); see acc_layout
 A_EIN, A_EVISC, A_HC, A_HS, A_NTRANS = range(5)
 N_FIXED_ACC = 5
-# integrands: input, viscous, x cos, x sin of the response DOF, then friction per contact
-I_EIN, I_EVISC, I_HC, I_HS = range(4)
-N_FIXED_INT = 4
 
 
 @njit(cache=True)
@@ -364,43 +365,6 @@ def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
 
 
 @njit(cache=True)
-def integrand_rates(z, LC, W, C, f_re, f_im, n, k, resp, Av, omega, a, out, io):
-    """Time derivatives of the integrands at z into out[io] (end corrections); a: scratch."""
-    nd = 2 * n + k
-    D = nd + 3
-    cs, sn = z[nd + 1], z[nd + 2]
-    for i in range(n):
-        acc = 0.0
-        for c in range(D):
-            acc += Av[i, c] * z[c]
-        a[i] = acc
-    fv_re = fv_im = fa_re = fa_im = vca = 0.0
-    for i in range(n):
-        fv_re += f_re[i] * z[n + i]
-        fv_im += f_im[i] * z[n + i]
-        fa_re += f_re[i] * a[i]
-        fa_im += f_im[i] * a[i]
-        acc = 0.0
-        for c in range(n):
-            acc += C[i, c] * a[c]
-        vca += z[n + i] * acc
-    out[io, I_EIN] = fa_re * cs - fv_re * omega * sn - fa_im * sn - fv_im * omega * cs
-    out[io, I_EVISC] = 2.0 * vca
-    x, v = z[resp], z[n + resp]
-    out[io, I_HC] = v * cs - omega * x * sn
-    out[io, I_HS] = v * sn + omega * x * cs
-    for j in range(k):
-        u, ud = contact_motion(W, z, n, j)
-        udd = 0.0
-        for c in range(n):
-            udd += W[j, c] * a[c]
-        r = LC[j, L_R]
-        fn = LC[j, L_FU] * u + LC[j, L_FS] * z[2 * n + j] + LC[j, L_F1]
-        dfn = (LC[j, L_FU] + LC[j, L_FS] * r) * ud
-        out[io, N_FIXED_INT + j] = dfn * r * ud + fn * r * udd
-
-
-@njit(cache=True)
 def extrema_inside(coef, n_terms, a_buf, za, zb, dt, n, work, acc, qmax, qmin):
     """Widen the DOF ranges by each turning point inside [0, dt] (where q_i' changes sign)."""
     found = False
@@ -428,11 +392,13 @@ def widen(acc, i_max, i_min, v):
 
 @njit(cache=True)
 def workspace(ks):
-    """Scratch arrays for period(): Taylor coefficients, state vectors, per-contact values."""
+    """Scratch arrays for period(): Taylor coefficients, state vectors, per-contact values,
+    the factor table of the period integrals (integrals.py), the start of the current stretch."""
     n, k, nd, D = sizes(ks)
     ni = N_FIXED_INT + k
     return (np.zeros((TAYLOR_MAX, D)), np.zeros((4, D)), np.zeros((6, TAYLOR_MAX)),
-            np.zeros((4, 2 * k)), np.zeros((4, ni)), np.zeros(max(n, 1)))
+            np.zeros((4, 2 * k)), np.zeros((4, ni)), np.zeros(max(n, 1)),
+            integral_table(n, k, TAYLOR_MAX), np.zeros(D))
 
 
 @njit(cache=True)
@@ -465,25 +431,30 @@ def phase_tables(n_steps):
 
 
 @njit(cache=True)
-def start_stretch(z, ks, resp, Av, WAv, LC, omega, h, ws, ia):
+def start_stretch(z, modes, ks, resp, Av, WAv, LC, omega, h, ws, ia):
     """At the start of a smooth stretch: leave conditions (rows ia, 2 + ia of ws[3]),
-    integrands (row ia of ws[4]) and their rates (row 2, for close_stretch)."""
-    gm, ints, a = ws[3], ws[4], ws[5]
+    integrands (row ia of ws[4]); z is kept (ws[7]) for close_stretch."""
+    gm, ints, z_start = ws[3], ws[4], ws[7]
     n, k, nd, D = sizes(ks)
     W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
     leave_state(z, LC, W, WAv, n, k, h, gm, ia, 2 + ia)
     integrands(z, LC, W, C, f_re, f_im, n, k, resp, ints, ia)
-    integrand_rates(z, LC, W, C, f_re, f_im, n, k, resp, Av, omega, a, ints, 2)
+    for c in range(D):
+        z_start[c] = z[c]
 
 
 @njit(cache=True)
-def close_stretch(z, LC, ks, resp, Av, omega, h, ws, acc, efric):
-    """End correction h^2/12 (f'(start) - f'(end)) of the stretch that ends at z."""
-    ints, a = ws[4], ws[5]
-    n = Av.shape[0]
-    k = LC.shape[0]
-    integrand_rates(z, LC, ks[5], ks[7], ks[8], ks[9], n, k, resp, Av, omega, a, ints, 3)
-    add_integrals(acc, efric, ints, 2, 3, h * h / 12.0)
+def close_stretch(z, modes, ks, resp, Av, omega, h, ws, acc, efric):
+    """End correction S(start) - S(end) of the stretch of whole steps that ends at z, if it has
+    any steps (integrals.end_sums: its trapezoid plus this is the exact integral)."""
+    coef, ints, P, z_start = ws[0], ws[4], ws[6], ws[7]
+    if not stretch_moved(z, z_start):
+        return
+    nt = taylor(Av, modes, ks, omega, z_start, h, coef)
+    end_sums(coef, nt, h, modes, ks, resp, P, ints, 2)
+    nt = taylor(Av, modes, ks, omega, z, h, coef)
+    end_sums(coef, nt, h, modes, ks, resp, P, ints, 3)
+    add_integrals(acc, efric, ints, 2, 3, 1.0)
 
 
 @njit(cache=True)
@@ -499,14 +470,12 @@ def add_integrals(acc, efric, f, ia, ib, w):
 
 
 @njit(cache=True)
-def trapezoid(acc, efric, f, ia, ib, w):
-    """acc += w * (f[ia] + f[ib])."""
-    acc[A_EIN] += w * (f[ia, I_EIN] + f[ib, I_EIN])
-    acc[A_EVISC] += w * (f[ia, I_EVISC] + f[ib, I_EVISC])
-    acc[A_HC] += w * (f[ia, I_HC] + f[ib, I_HC])
-    acc[A_HS] += w * (f[ia, I_HS] + f[ib, I_HS])
+def add_row(acc, efric, f, io):
+    """acc += f[io] for the fixed integrals; friction per contact to acc[efric + j]."""
+    for c in range(N_FIXED_INT):   # A_EIN..A_HS line up with I_EIN..I_HS
+        acc[c] += f[io, c]
     for j in range(f.shape[1] - N_FIXED_INT):
-        acc[efric + j] += w * (f[ia, N_FIXED_INT + j] + f[ib, N_FIXED_INT + j])
+        acc[efric + j] += f[io, N_FIXED_INT + j]
 
 
 @njit(cache=True)
@@ -575,7 +544,7 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc):
     znew, zs, work = vecs[0], vecs[1], vecs[2]
     W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
     qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
-    close_stretch(Z, LC[slot], ks, resp, Av[slot], omega, h, ws, acc, efric)
+    close_stretch(Z, modes, ks, resp, Av[slot], omega, h, ws, acc, efric)
     left = h
     max_events = MAX_EVENTS_PER_STEP + EVENTS_PER_CONTACT * k
     for n_ev in range(max_events + 1):
@@ -592,12 +561,8 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc):
         # the piece [0, tau] in the current combination
         LCs, Ac = LC[slot], Av[slot]
         extrema_inside(coef, nt, bufs[0], Z, zs, tau, n, work, acc, qmax, qmin)
-        integrands(Z, LCs, W, C, f_re, f_im, n, k, resp, ints, 0)
-        integrands(zs, LCs, W, C, f_re, f_im, n, k, resp, ints, 1)
-        trapezoid(acc, efric, ints, 0, 1, 0.5 * tau)
-        integrand_rates(Z, LCs, W, C, f_re, f_im, n, k, resp, Ac, omega, a, ints, 2)
-        integrand_rates(zs, LCs, W, C, f_re, f_im, n, k, resp, Ac, omega, a, ints, 3)
-        add_integrals(acc, efric, ints, 2, 3, tau * tau / 12.0)
+        piece_integrals(coef, nt, tau, modes, ks, resp, ws[6], ints, 0)
+        add_row(acc, efric, ints, 0)
         stick_time(acc, tstick, modes, tau)
         for c in range(D):
             Z[c] = zs[c]
@@ -645,7 +610,7 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
     slot = lookup(modes, cache, ks, omega, h, coef, work)
     P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
     ia = 0          # row of the step's start in gm and ints; 1 - ia its end
-    start_stretch(Z, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
+    start_stretch(Z, modes, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
     for i in range(n_steps):
         # The step in the current combination, written out: a call that takes arrays costs
         # two atomic reference counts per array, more than the arithmetic of a small model.
@@ -738,7 +703,7 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
             # back on the grid, where the forcing phase is known exactly
             set_phase(Z, nd, i + 1, cos_tab, sin_tab)
             ia = 0
-            start_stretch(Z, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
+            start_stretch(Z, modes, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
         if record:
             record_row(rec, i + 1, Z, modes, ks)
-    close_stretch(Z, LC[slot], ks, resp, Av[slot], omega, h, ws, acc, efric)
+    close_stretch(Z, modes, ks, resp, Av[slot], omega, h, ws, acc, efric)

@@ -1,0 +1,164 @@
+"""Exact period integrals along the exact trajectory of stepper.py.
+
+Every integrand is a sum of products of two linear functionals of the augmented state Z:
+
+    input      (f_re . v) COS - (f_im . v) SIN
+    viscous    v . (C v)
+    harmonic   x_resp COS,   x_resp SIN             (x_resp: the response DOF)
+    friction   fn_j (r_j u_j'),  fn_j = F_U u_j + F_S s_j + F_1 ONE   per contact (joint.py)
+
+Inside one combination of contact states Z(t0 + t) = sum_m coef[m] t^m (stepper.taylor), so each
+factor is a polynomial a(t) = sum_m a_m t^m and a product a(t) b(t) has the coefficients
+c_p = sum_{i+l=p} a_i b_l. Both uses are one weighted sum, sum_{i,l} a_i b_l w[i + l]:
+
+- a piece [0, tau] of a step split at transitions: w[p] = tau^(p+1) / (p+1), the exact integral;
+- a stretch of whole steps h between transitions, summed by the composite trapezoidal rule: the
+  Euler-Maclaurin end sum S = sum_q B_2q / (2q) h^2q c_(2q-1) at each end, so that
+  int = trapezoid + S(start) - S(end) (f^(2q-1) = (2q-1)! c_(2q-1)). The integrand is a sum of
+  exponentials e^(mu t) with |mu h| <= 2 RHO_MAX = 1 < 2 pi (stepper.steps_per_period), where the
+  series converges by a factor (|mu h| / 2 pi)^2 <= 0.026 per term; END_TERMS terms leave
+  < 1e-16 of one step's integral. A stretch costs two end sums, not work per step.
+
+The factors are held in rows of a table P (integral_table) with coefficient m scaled by dt^m
+(dt = tau or h), so that nothing overflows whatever the time unit; the weights absorb the rest.
+"""
+import numpy as np
+from numba import njit
+
+from .joint import C_MU_GAMMA, force_coeffs, slip_rate_factor
+
+# integrands (columns of stepper's ints rows): input, viscous, x cos, x sin of the response DOF,
+# then friction per contact
+I_EIN, I_EVISC, I_HC, I_HS = range(4)
+N_FIXED_INT = 4
+
+# rows of the factor table P: weights, f_re . v, f_im . v, COS, SIN, x_resp, then per contact
+# fn_j and r_j u_j', then the n velocities and the n entries of C v
+P_W, P_FRE, P_FIM, P_COS, P_SIN, P_X = range(6)
+P_CONTACTS = 6
+# Euler-Maclaurin end sums: B_2q / (2q) for q = 1..END_TERMS (Bernoulli numbers B_2q)
+END_WEIGHTS = np.array([1.0 / 12.0, -1.0 / 120.0, 1.0 / 252.0, -1.0 / 240.0, 1.0 / 132.0,
+                        -691.0 / 32760.0, 1.0 / 12.0, -3617.0 / 8160.0, 43867.0 / 14364.0,
+                        -174611.0 / 6600.0])
+END_TERMS = END_WEIGHTS.shape[0]
+
+
+@njit(cache=True)
+def integral_table(n, k, terms):
+    """The factor table P for n DOFs, k contacts and up to ``terms`` Taylor coefficients."""
+    return np.zeros((P_CONTACTS + 2 * k + 2 * n, 2 * terms))
+
+
+@njit(cache=True)
+def stretch_moved(z, z_start):
+    """Whether the stretch from z_start to z has any step in it: an empty stretch (a split step
+    right after another) has no trapezoid and no end correction."""
+    for c in range(z.shape[0]):
+        if z_start[c] != z[c]:
+            return True
+    return False
+
+
+@njit(cache=True)
+def factors(coef, nt, dt, modes, ks, resp, P):
+    """Rows of P: the factors of the integrands as polynomials in t / dt, from the Taylor
+    coefficients coef[:nt] of Z (ks: the kernel arrays of stepper.py)."""
+    W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
+    n = f_re.shape[0]
+    k = W.shape[0]
+    nd = 2 * n + k
+    iv, icv = P_CONTACTS + 2 * k, P_CONTACTS + 2 * k + n
+    power = 1.0
+    for m in range(nt):
+        fre = 0.0
+        fim = 0.0
+        for i in range(n):
+            fre += f_re[i] * coef[m, n + i]
+            fim += f_im[i] * coef[m, n + i]
+            cv = 0.0
+            for c in range(n):
+                cv += C[i, c] * coef[m, n + c]
+            P[iv + i, m] = power * coef[m, n + i]
+            P[icv + i, m] = power * cv
+        P[P_FRE, m] = power * fre
+        P[P_FIM, m] = power * fim
+        P[P_COS, m] = power * coef[m, nd + 1]
+        P[P_SIN, m] = power * coef[m, nd + 2]
+        P[P_X, m] = power * coef[m, resp]
+        for j in range(k):
+            f_u, f_s, f_1 = force_coeffs(modes[j], cp[j, 0], cp[j, 1], cp[j, 2])
+            r = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
+            u = 0.0
+            ud = 0.0
+            for c in range(n):
+                u += W[j, c] * coef[m, c]
+                ud += W[j, c] * coef[m, n + c]
+            P[P_CONTACTS + 2 * j, m] = power * (f_u * u + f_s * coef[m, 2 * n + j] +
+                                                f_1 * coef[m, nd])
+            P[P_CONTACTS + 2 * j + 1, m] = power * r * ud
+        power *= dt
+
+
+@njit(cache=True, inline="always")
+def against_weights(P, row, i, nt, n_w, stride):
+    """sum over l of P[row, l] w[i + l] (i + l < n_w; stride 2: only odd i + l)."""
+    acc = 0.0
+    for l in range((i + 1) % 2 if stride == 2 else 0, min(nt, n_w - i), stride):
+        acc += P[row, l] * P[P_W, i + l]
+    return acc
+
+
+@njit(cache=True)
+def weighted_sums(P, nt, n_w, stride, n, k, out, io):
+    """out[io, integrand] = sum over i, l < nt of a_i b_l w[i + l] for each integrand's factors
+    (a, b) in P, weights in P[P_W] (i + l < n_w; stride 2: only odd i + l)."""
+    iv, icv = P_CONTACTS + 2 * k, P_CONTACTS + 2 * k + n
+    ein = 0.0
+    hc = 0.0
+    hs = 0.0
+    visc = 0.0
+    for j in range(k):
+        out[io, N_FIXED_INT + j] = 0.0
+    for i in range(min(nt, n_w)):
+        sc = against_weights(P, P_COS, i, nt, n_w, stride)
+        ss = against_weights(P, P_SIN, i, nt, n_w, stride)
+        ein += P[P_FRE, i] * sc - P[P_FIM, i] * ss
+        hc += P[P_X, i] * sc
+        hs += P[P_X, i] * ss
+        for c in range(n):
+            visc += P[iv + c, i] * against_weights(P, icv + c, i, nt, n_w, stride)
+        for j in range(k):
+            out[io, N_FIXED_INT + j] += P[P_CONTACTS + 2 * j, i] * against_weights(
+                P, P_CONTACTS + 2 * j + 1, i, nt, n_w, stride)
+    out[io, I_EIN] = ein
+    out[io, I_EVISC] = visc
+    out[io, I_HC] = hc
+    out[io, I_HS] = hs
+
+
+@njit(cache=True)
+def piece_integrals(coef, nt, tau, modes, ks, resp, P, out, io):
+    """out[io]: the integrals over [0, tau] of every integrand along the polynomial coef[:nt]
+    (exact: the integrand is the product polynomial, integrated term by term)."""
+    n = ks[0].shape[0]
+    k = ks[5].shape[0]
+    factors(coef, nt, tau, modes, ks, resp, P)
+    n_w = 2 * nt - 1
+    for p in range(n_w):
+        P[P_W, p] = tau / (p + 1)
+    weighted_sums(P, nt, n_w, 1, n, k, out, io)
+
+
+@njit(cache=True)
+def end_sums(coef, nt, h, modes, ks, resp, P, out, io):
+    """out[io]: the Euler-Maclaurin end sum S = sum_q B_2q / (2q) h^2q f^(2q-1) / (2q-1)! of every
+    integrand at the point whose Taylor coefficients are coef[:nt] (trapezoid + S(start) - S(end)
+    is the exact integral over a stretch of whole steps h)."""
+    n = ks[0].shape[0]
+    k = ks[5].shape[0]
+    factors(coef, nt, h, modes, ks, resp, P)
+    n_w = 2 * END_TERMS
+    for q in range(END_TERMS):
+        P[P_W, 2 * q] = 0.0
+        P[P_W, 2 * q + 1] = END_WEIGHTS[q] * h
+    weighted_sums(P, nt, n_w, 2, n, k, out, io)
