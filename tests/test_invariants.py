@@ -1,10 +1,11 @@
 """Physics invariants and the integrator's order: energy balance, friction dissipates, the joint
-force respects its limit, accuracy set by the step only through the period integrals."""
+force respects its limit, accuracy independent of the step."""
 import numpy as np
 import pytest
 
 import tfd_fast as tfd
 from conftest import one_dof, tunable
+from reference import reference_steady_state
 
 SLIPPING = (
     [(one_dof(mu_n0=mu_n0, mu_gamma=g), w)
@@ -23,28 +24,18 @@ def test_energy_balance(model, omega):
         assert 0.0 <= r.stick_fraction < 1.0
 
 
-def _errors(model, omega, steps):
-    ref = tfd.steady_state(model, omega, steps_per_period=4096, tol=1e-12)
-    rows = []
-    for n in steps:
-        r = tfd.steady_state(model, omega, steps_per_period=n, tol=1e-12)
-        rows.append((2 * np.pi / omega / n, abs(r.e_friction - ref.e_friction) / ref.e_friction,
-                     abs(r.amp_h1 - ref.amp_h1) / ref.amp_h1, abs(r.amp - ref.amp) / ref.amp))
-    return np.array(rows)
-
-
 @pytest.mark.parametrize("model,omega", [(one_dof(mu_n0=0.5, mu_gamma=0.1), 0.98),
                                          (tunable(mu_n0=1.0), 0.9)])
-def test_order_of_convergence(model, omega):
-    """Regression of log error on log step (diffrax test_ode_order): order >= 3."""
-    rows = _errors(model, omega, [16, 24, 32, 48, 64])
-    h, e_fric, e_h1, e_amp = rows.T
-    for err in (e_fric, e_h1):
-        assert np.all(err > 0)
-        order = np.polyfit(np.log(h), np.log(err), 1)[0]
-        assert order >= 3.0, order
-    # amp comes from located turning points of the exact solution: no step error at all
-    assert np.all(e_amp < 1e-10)
+def test_accuracy_does_not_depend_on_the_step(model, omega):
+    """The steps are exact and so are the period integrals (integrals.py): e_friction, amp_h1
+    and amp agree with the event-driven reference at every step count, 16 steps included (the
+    trapezoid with a first-order end correction it replaced was off by 1e-5 at 16 steps)."""
+    ref = reference_steady_state({k: getattr(model, k) for k in model.__dataclass_fields__}, omega)
+    for n in (16, 24, 32, 48, 64, 256):
+        r = tfd.steady_state(model, omega, steps_per_period=n, tol=1e-12)
+        assert r.e_friction == pytest.approx(ref["e_friction"], rel=1e-9), n
+        assert r.amp_h1 == pytest.approx(ref["amp_h1"], rel=1e-9), n
+        assert r.amp == pytest.approx(ref["amp"], rel=1e-9), n
 
 
 def test_time_history_respects_the_joint_law():

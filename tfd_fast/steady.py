@@ -141,10 +141,11 @@ class _Packed:
 
 def _kernel_arrays(a):
     """(M^-1 K, M^-1 C, M^-1 W^T, M^-1 force_re, M^-1 force_im, W, contact_params, C,
-    force_re, force_im): what stepper.py reads, all float64 and C-contiguous."""
+    force_re, force_im, M, K): what stepper.py reads (M and K: the stored energy of
+    shooting.energy_check), all float64 and C-contiguous."""
     Minv = np.linalg.inv(a.M)
     arrays = (Minv @ a.K, Minv @ a.C, Minv @ a.W.T, Minv @ a.force_re, Minv @ a.force_im, a.W,
-              a.contact_params, a.C, a.force_re, a.force_im)
+              a.contact_params, a.C, a.force_re, a.force_im, a.M, a.K)
     # fresh writable copies: a read-only array would be another numba type (another compile)
     return tuple(np.array(x, dtype=np.float64, order="C") for x in arrays)
 

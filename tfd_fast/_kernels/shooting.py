@@ -53,8 +53,13 @@ CONFIRM_GROWTH = 4.0
 SINGULAR = 1e-8
 # largest Newton step, relative to the current response amplitude
 MAX_STEP = 1e6
-# a closed period map whose energy balance misses by more than this share is no steady state
-ENERGY_TOL = 1e-3
+# the energy balance of the final period, e_input - e_viscous - e_friction = the change of the
+# stored energy over it (exact for any trajectory, converged or not), may miss by this share of
+# the energies: the period integrals are exact (integrals.py), so a miss is an integration fault
+ENERGY_TOL = 1e-9
+# a closed period map whose stored energy still changes by more than this share of the energies
+# per period is no steady state (the change follows the residual: 3e-5 measured at tol 1e-3)
+BALANCE_TOL = 1e-3
 # a weight of a rigid-body mode on a contact below this is no coupling
 RIGID_TOUCH = 1e-12
 
@@ -476,7 +481,7 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, z0, modes0,
             abs(rigid_offset(z1, rigid) - offset_start) > scale:
         status = DRIFT
     if status == OK:
-        status = energy_check(acc, ks, scale)
+        status = energy_check(acc, ks, scale, zb, z1)
     results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n_steps, cache,
             out)
     z_out[:] = z1
@@ -485,10 +490,28 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, z0, modes0,
 
 
 @njit(cache=True)
-def energy_check(acc, ks, scale):
-    """OK, or ENERGY_MISMATCH where the work of the forcing does not match the dissipation,
-    measured against the energies or against the work the force could do over the response
-    where they all vanish (a blade held still by a tuned absorber)."""
+def stored_energy(z, ks):
+    """Kinetic, strain and joint-spring energy at z: v M v / 2 + q K q / 2 + sum_j kd_j (u_j -
+    s_j)^2 / 2 (the joint force is kd (u - s) in every joint state)."""
+    n, k, nd, D = sizes(ks)
+    W, cp, M, K = ks[5], ks[6], ks[10], ks[11]
+    e = 0.0
+    for i in range(n):
+        for c in range(n):
+            e += 0.5 * (z[n + i] * M[i, c] * z[n + c] + z[i] * K[i, c] * z[c])
+    for j in range(k):
+        u, ud = contact_motion(W, z, n, j)
+        e += 0.5 * cp[j, 0] * (u - z[2 * n + j]) ** 2
+    return e
+
+
+@njit(cache=True)
+def energy_check(acc, ks, scale, z_start, z_end):
+    """OK, or ENERGY_MISMATCH where the work of the forcing over the period from z_start to z_end
+    does not match the dissipation plus the change of the stored energy (an integration fault),
+    or the stored energy still changes (no genuine steady state), measured against the energies
+    or against the work the force could do over the response where they all vanish (a blade
+    held still by a tuned absorber)."""
     n, k, nd, D = sizes(ks)
     efric = acc_layout(n, k)[2]
     e_fric = 0.0
@@ -498,9 +521,13 @@ def energy_check(acc, ks, scale):
     force = 0.0
     for i in range(n):
         force += f_re[i] ** 2 + f_im[i] ** 2
-    gap = abs(acc[A_EIN] - acc[A_EVISC] - e_fric)
+    stored = stored_energy(z_end, ks) - stored_energy(z_start, ks)
+    balance = acc[A_EIN] - acc[A_EVISC] - e_fric
     size = max(abs(acc[A_EIN]) + acc[A_EVISC] + abs(e_fric), math.pi * math.sqrt(force) * scale)
-    return ENERGY_MISMATCH if gap > ENERGY_TOL * (size + 1e-300) else OK
+    size += 1e-300
+    if abs(balance - stored) > ENERGY_TOL * size or abs(balance) > BALANCE_TOL * size:
+        return ENERGY_MISMATCH
+    return OK
 
 
 @njit(cache=True)
