@@ -16,7 +16,8 @@ from .common import machine
 SUITE = {"engine": engine, "hbm": hbm, "runner": runner, "paper": paper,
          "accuracy": accuracy, "compile": compile_time, "modes": modes}
 ON_REQUEST = {"runner_big": runner.big, "structures": structures,
-              "hbm_structures": hbm_structures, "design": design}
+              "hbm_structures": hbm_structures, "design": design,
+              "accuracy_energies": accuracy.energies}
 
 
 def main(argv=None):

@@ -254,3 +254,80 @@ def summary(result):
               "the peer's sample counts; the peer's amplitudes approach tfd-fast's as its samples "
               "grow."]
     return "\n".join(lines)
+
+
+# --- period integrals ---------------------------------------------------------------------------
+STIFF = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=100.0, mu_gamma=0.1)
+FIG11_PAPER = dict(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_gamma=0.01)
+ENERGY_POINTS = ([("one_dof", {**FIG4, "mu_n0": mu}, w) for mu in (0.5, 1.0, 2.0)
+                  for w in (0.96, 0.98, 1.04)]
+                 + [("tunable", {**FIG11_PAPER, "mu_n0": mu}, w) for mu in (0.3, 1.0)
+                    for w in (0.9, 0.95)]
+                 + [("one_dof", {**STIFF, "mu_n0": mu}, w) for mu, w in
+                    ((0.1, 3.0), (0.1, 10.0), (0.5, 3.0), (0.5, 10.0))])
+
+
+def _energy_error(got, ref):
+    """Largest error of e_input, e_viscous, e_friction, relative to e_input."""
+    fric = got["e_friction"] if "e_friction" in got else float(np.sum(got["e_frictions"]))
+    return max(abs(got["e_input"] - ref["e_input"]), abs(got["e_viscous"] - ref["e_viscous"]),
+               abs(fric - ref["e_friction"])) / abs(ref["e_input"])
+
+
+def energy_rows(points):
+    """Per point: the energy error of the steady state at default settings against the
+    reference, of one period integrated from the reference's own state (the integrals alone),
+    and the periodic balance |e_input - e_viscous - e_friction| / e_input."""
+    from test_integrals import one_period, paper_state
+    rows = []
+    for kind, p, omega in points:
+        ref = reference_steady_state(p, omega)
+        model = _model(kind, p)
+        r = tfd.steady_state(model, omega)
+        z0, modes0 = paper_state(model, ref)
+        period_ = one_period(model, omega, z0, modes0)[0]
+        rows.append({"model": kind, "params": p, "omega": omega, "status": r.status,
+                     "transitions": ref["n_switches"],
+                     "steady_error": _energy_error(
+                         {k: getattr(r, k) for k in ("e_input", "e_viscous", "e_friction")}, ref),
+                     "period_error": _energy_error(period_, ref),
+                     "amp_error": abs(r.amp - ref["amp"]) / ref["amp"],
+                     "balance": abs(r.e_input - r.e_viscous - r.e_friction) / r.e_input})
+    return rows
+
+
+def run_energies(quick=False):
+    rows = energy_rows(ENERGY_POINTS[:3] if quick else ENERGY_POINTS)
+    return write("accuracy_energies", {"target": 1e-8, "rows": rows}), {"rows": rows}
+
+
+def summary_energies(result):
+    rows = result["rows"]
+    lines = ["Period integrals (energies) against the event-driven reference (tests/reference.py, "
+             "the integrals as ODE components at rtol 1e-12), relative to e_input, at default "
+             "settings (256 steps per period at least, tol 1e-8); `period`: one period from the "
+             "reference's own phase-0 state (the integrals alone), `steady`: the steady state "
+             "(integrals and the solver's convergence).", "",
+             "| model | omega | mu_n0 | kd | transitions | period error | steady error | amp error "
+             "| periodic balance |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        p = r["params"]
+        lines.append(f"| {r['model']} | {r['omega']} | {p['mu_n0']} | {p['kd']} | "
+                     f"{r['transitions']} | {r['period_error']:.1e} | {r['steady_error']:.1e} | "
+                     f"{r['amp_error']:.1e} | {r['balance']:.1e} |")
+    worst_period = max(r["period_error"] for r in rows)
+    worst_steady = max(r["steady_error"] for r in rows)
+    met = sum(r["steady_error"] <= result.get("target", 1e-8) for r in rows)
+    lines += ["", f"Largest error: one period {worst_period:.1e}, steady state {worst_steady:.1e}; "
+              f"{met} of {len(rows)} steady states within the target 1e-8 (DESIGN section 5). "
+              "A steady-state error above the period error is the solver's convergence at "
+              "tol 1e-8 (amp error alongside), not the integrals."]
+    return "\n".join(lines)
+
+
+class _Energies:
+    run = staticmethod(run_energies)
+    summary = staticmethod(summary_energies)
+
+
+energies = _Energies()
