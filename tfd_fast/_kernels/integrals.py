@@ -19,7 +19,7 @@ c_p = sum_{i+l=p} a_i b_l. Both uses are one weighted sum, sum_{i,l} a_i b_l w[i
   series converges by a factor (|mu h| / 2 pi)^2 <= 0.026 per term; END_TERMS terms leave
   < 1e-16 of one step's integral. A stretch costs two end sums, not work per step.
 
-The factors are held in rows of a table P (integral_table) with coefficient m scaled by dt^m
+The factors are held in a table P (integral_table), row m their coefficient m scaled by dt^m
 (dt = tau or h), so that nothing overflows whatever the time unit; the weights absorb the rest.
 """
 import numpy as np
@@ -32,8 +32,9 @@ from .joint import C_MU_GAMMA, force_coeffs, slip_rate_factor
 I_EIN, I_EVISC, I_HC, I_HS = range(4)
 N_FIXED_INT = 4
 
-# rows of the factor table P: weights, f_re . v, f_im . v, COS, SIN, x_resp, then per contact
-# fn_j and r_j u_j', then the n velocities and the n entries of C v
+# columns of the factor table P (row m: Taylor order m): the weight w[m], f_re . v, f_im . v,
+# COS, SIN, x_resp, then per contact fn_j and r_j u_j', then the n velocities and the n entries
+# of C v
 P_W, P_FRE, P_FIM, P_COS, P_SIN, P_X = range(6)
 P_CONTACTS = 6
 # Euler-Maclaurin end sums: B_2q / (2q) for q = 1..END_TERMS (Bernoulli numbers B_2q)
@@ -46,7 +47,7 @@ END_TERMS = END_WEIGHTS.shape[0]
 @njit(cache=True)
 def integral_table(n, k, terms):
     """The factor table P for n DOFs, k contacts and up to ``terms`` Taylor coefficients."""
-    return np.zeros((P_CONTACTS + 2 * k + 2 * n, 2 * terms))
+    return np.zeros((2 * terms, P_CONTACTS + 2 * k + 2 * n))
 
 
 @njit(cache=True)
@@ -59,9 +60,9 @@ def stretch_moved(z, z_start):
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def factors(coef, nt, dt, modes, ks, resp, P):
-    """Rows of P: the factors of the integrands as polynomials in t / dt, from the Taylor
+    """Rows m < nt of P: the factors of the integrands as polynomials in t / dt, from the Taylor
     coefficients coef[:nt] of Z (ks: the kernel arrays of stepper.py)."""
     W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
     n = f_re.shape[0]
@@ -78,13 +79,13 @@ def factors(coef, nt, dt, modes, ks, resp, P):
             cv = 0.0
             for c in range(n):
                 cv += C[i, c] * coef[m, n + c]
-            P[iv + i, m] = power * coef[m, n + i]
-            P[icv + i, m] = power * cv
-        P[P_FRE, m] = power * fre
-        P[P_FIM, m] = power * fim
-        P[P_COS, m] = power * coef[m, nd + 1]
-        P[P_SIN, m] = power * coef[m, nd + 2]
-        P[P_X, m] = power * coef[m, resp]
+            P[m, iv + i] = power * coef[m, n + i]
+            P[m, icv + i] = power * cv
+        P[m, P_FRE] = power * fre
+        P[m, P_FIM] = power * fim
+        P[m, P_COS] = power * coef[m, nd + 1]
+        P[m, P_SIN] = power * coef[m, nd + 2]
+        P[m, P_X] = power * coef[m, resp]
         for j in range(k):
             f_u, f_s, f_1 = force_coeffs(modes[j], cp[j, 0], cp[j, 1], cp[j, 2])
             r = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
@@ -93,25 +94,17 @@ def factors(coef, nt, dt, modes, ks, resp, P):
             for c in range(n):
                 u += W[j, c] * coef[m, c]
                 ud += W[j, c] * coef[m, n + c]
-            P[P_CONTACTS + 2 * j, m] = power * (f_u * u + f_s * coef[m, 2 * n + j] +
+            P[m, P_CONTACTS + 2 * j] = power * (f_u * u + f_s * coef[m, 2 * n + j] +
                                                 f_1 * coef[m, nd])
-            P[P_CONTACTS + 2 * j + 1, m] = power * r * ud
+            P[m, P_CONTACTS + 2 * j + 1] = power * r * ud
         power *= dt
 
 
 @njit(cache=True, inline="always")
-def against_weights(P, row, i, nt, n_w, stride):
-    """sum over l of P[row, l] w[i + l] (i + l < n_w; stride 2: only odd i + l)."""
-    acc = 0.0
-    for l in range((i + 1) % 2 if stride == 2 else 0, min(nt, n_w - i), stride):
-        acc += P[row, l] * P[P_W, i + l]
-    return acc
-
-
-@njit(cache=True)
 def weighted_sums(P, nt, n_w, stride, n, k, out, io):
-    """out[io, integrand] = sum over i, l < nt of a_i b_l w[i + l] for each integrand's factors
-    (a, b) in P, weights in P[P_W] (i + l < n_w; stride 2: only odd i + l)."""
+    """out[io, integrand] = sum over i, l < nt with i + l < n_w of a_i b_l w[i + l] for each
+    integrand's factors (a, b) in P, weights w in column P_W (stride 2: only odd i + l, where
+    the others weigh 0). One pass over the pairs (i, l) for every integrand."""
     iv, icv = P_CONTACTS + 2 * k, P_CONTACTS + 2 * k + n
     ein = 0.0
     hc = 0.0
@@ -120,23 +113,27 @@ def weighted_sums(P, nt, n_w, stride, n, k, out, io):
     for j in range(k):
         out[io, N_FIXED_INT + j] = 0.0
     for i in range(min(nt, n_w)):
-        sc = against_weights(P, P_COS, i, nt, n_w, stride)
-        ss = against_weights(P, P_SIN, i, nt, n_w, stride)
-        ein += P[P_FRE, i] * sc - P[P_FIM, i] * ss
-        hc += P[P_X, i] * sc
-        hs += P[P_X, i] * ss
-        for c in range(n):
-            visc += P[iv + c, i] * against_weights(P, icv + c, i, nt, n_w, stride)
-        for j in range(k):
-            out[io, N_FIXED_INT + j] += P[P_CONTACTS + 2 * j, i] * against_weights(
-                P, P_CONTACTS + 2 * j + 1, i, nt, n_w, stride)
+        fre, fim, x = P[i, P_FRE], P[i, P_FIM], P[i, P_X]
+        for l in range((i + 1) % 2 if stride == 2 else 0, min(nt, n_w - i), stride):
+            w = P[i + l, P_W]
+            cs, sn = w * P[l, P_COS], w * P[l, P_SIN]
+            ein += fre * cs - fim * sn
+            hc += x * cs
+            hs += x * sn
+            vcv = 0.0
+            for c in range(n):
+                vcv += P[i, iv + c] * P[l, icv + c]
+            visc += w * vcv
+            for j in range(k):
+                out[io, N_FIXED_INT + j] += w * P[i, P_CONTACTS + 2 * j] * \
+                    P[l, P_CONTACTS + 2 * j + 1]
     out[io, I_EIN] = ein
     out[io, I_EVISC] = visc
     out[io, I_HC] = hc
     out[io, I_HS] = hs
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def piece_integrals(coef, nt, tau, modes, ks, resp, P, out, io):
     """out[io]: the integrals over [0, tau] of every integrand along the polynomial coef[:nt]
     (exact: the integrand is the product polynomial, integrated term by term)."""
@@ -145,11 +142,11 @@ def piece_integrals(coef, nt, tau, modes, ks, resp, P, out, io):
     factors(coef, nt, tau, modes, ks, resp, P)
     n_w = 2 * nt - 1
     for p in range(n_w):
-        P[P_W, p] = tau / (p + 1)
+        P[p, P_W] = tau / (p + 1)
     weighted_sums(P, nt, n_w, 1, n, k, out, io)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def end_sums(coef, nt, h, modes, ks, resp, P, out, io):
     """out[io]: the Euler-Maclaurin end sum S = sum_q B_2q / (2q) h^2q f^(2q-1) / (2q-1)! of every
     integrand at the point whose Taylor coefficients are coef[:nt] (trapezoid + S(start) - S(end)
@@ -159,6 +156,6 @@ def end_sums(coef, nt, h, modes, ks, resp, P, out, io):
     factors(coef, nt, h, modes, ks, resp, P)
     n_w = 2 * END_TERMS
     for q in range(END_TERMS):
-        P[P_W, 2 * q] = 0.0
-        P[P_W, 2 * q + 1] = END_WEIGHTS[q] * h
+        P[2 * q, P_W] = 0.0
+        P[2 * q + 1, P_W] = END_WEIGHTS[q] * h
     weighted_sums(P, nt, n_w, 2, n, k, out, io)

@@ -16,7 +16,7 @@ from numba import njit
 
 from ..schema import TI_RESULT, TI_STATUSES
 from .joint import C_MU_GAMMA, STICK, consistent_mode
-from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, acc_layout, contact_motion,
+from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, EXACT_INTEGRALS, acc_layout, contact_motion,
                       new_cache, period, phase_tables, sizes, workspace)
 
 # result vector layout (steady.py turns it into a SteadyState): the index of each name in
@@ -342,6 +342,7 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, z0, modes0,
     cache = new_cache(ks, slots)
     tabs = phase_tables(n_steps)
     ws = workspace(ks)
+    ws[EXACT_INTEGRALS][0] = 0.0   # until the final period (see the end)
     acc = np.zeros(acc_out.shape[0])
     acc_fd = np.zeros(acc_out.shape[0])
     no_rec = np.zeros((0, 1))
@@ -480,6 +481,14 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, z0, modes0,
     if status == NOT_CONVERGED and nr > 0 and \
             abs(rigid_offset(z1, rigid) - offset_start) > scale:
         status = DRIFT
+    if status != DIVERGED:
+        # the final period again, now with its integrals exact (the iterations read only the
+        # state and the extrema: the same trajectory, bit for bit)
+        ws[EXACT_INTEGRALS][0] = 1.0
+        z1[:] = zb
+        modes1[:] = modes_b
+        period(z1, modes1, ks, resp, omega, n_steps, cache, tabs, ws, acc, no_rec)
+        phase_zero(z1, nd)
     if status == OK:
         status = energy_check(acc, ks, scale, zb, z1)
     results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n_steps, cache,

@@ -49,6 +49,10 @@ CACHE_BYTES = 32 * 2**20
 L_R, L_FU, L_FS, L_F1 = 8, 9, 10, 11
 N_LAW = 12
 
+# the element of workspace() that switches the period integrals' exact corrections on (1) or
+# off (0: the integrals are then the bare trapezoid, for periods whose integrals are not read)
+EXACT_INTEGRALS = 8
+
 # period accumulators: fixed part, then per DOF (max, min) and per contact (friction work,
 # time stuck, transitions); see acc_layout
 A_EIN, A_EVISC, A_HC, A_HS, A_NTRANS = range(5)
@@ -393,12 +397,13 @@ def widen(acc, i_max, i_min, v):
 @njit(cache=True)
 def workspace(ks):
     """Scratch arrays for period(): Taylor coefficients, state vectors, per-contact values,
-    the factor table of the period integrals (integrals.py), the start of the current stretch."""
+    the factor table of the period integrals (integrals.py), the start of the current stretch,
+    the switch of the exact corrections (EXACT_INTEGRALS: 1 on, 0 off)."""
     n, k, nd, D = sizes(ks)
     ni = N_FIXED_INT + k
     return (np.zeros((TAYLOR_MAX, D)), np.zeros((4, D)), np.zeros((6, TAYLOR_MAX)),
             np.zeros((4, 2 * k)), np.zeros((4, ni)), np.zeros(max(n, 1)),
-            integral_table(n, k, TAYLOR_MAX), np.zeros(D))
+            integral_table(n, k, TAYLOR_MAX), np.zeros(D), np.ones(1))
 
 
 @njit(cache=True)
@@ -448,7 +453,7 @@ def close_stretch(z, modes, ks, resp, Av, omega, h, ws, acc, efric):
     """End correction S(start) - S(end) of the stretch of whole steps that ends at z, if it has
     any steps (integrals.end_sums: its trapezoid plus this is the exact integral)."""
     coef, ints, P, z_start = ws[0], ws[4], ws[6], ws[7]
-    if not stretch_moved(z, z_start):
+    if ws[EXACT_INTEGRALS][0] == 0.0 or not stretch_moved(z, z_start):
         return
     nt = taylor(Av, modes, ks, omega, z_start, h, coef)
     end_sums(coef, nt, h, modes, ks, resp, P, ints, 2)
@@ -561,8 +566,9 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc):
         # the piece [0, tau] in the current combination
         LCs, Ac = LC[slot], Av[slot]
         extrema_inside(coef, nt, bufs[0], Z, zs, tau, n, work, acc, qmax, qmin)
-        piece_integrals(coef, nt, tau, modes, ks, resp, ws[6], ints, 0)
-        add_row(acc, efric, ints, 0)
+        if ws[EXACT_INTEGRALS][0] != 0.0:
+            piece_integrals(coef, nt, tau, modes, ks, resp, ws[6], ints, 0)
+            add_row(acc, efric, ints, 0)
         stick_time(acc, tstick, modes, tau)
         for c in range(D):
             Z[c] = zs[c]
