@@ -439,7 +439,7 @@ def test_hbm_branch_refuses_an_empty_interval():
 def test_hbm_refuses_more_harmonics_than_its_limit():
     from tfd_fast.hbm import MAX_HARMONICS
     assert MAX_HARMONICS == 100
-    with pytest.raises(ValueError, match="at most MAX_HARMONICS = 100"):
+    with pytest.raises(ValueError, match="at most 100 = MAX_HARMONICS"):
         tfd.hbm(one_dof(), 0.98, harmonics=MAX_HARMONICS + 1)
     with pytest.raises(ValueError, match="at most"):
         tfd.hbm_branch(one_dof(), 0.9, 1.0, harmonics=1000)

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from tfd_fast import study as st
+from tfd_fast.schema import MAX_HARMONICS
 
 GOOD = """\
 study: s
@@ -143,10 +144,11 @@ def test_parse_steps():
     defaults, the line axis taken out of the axes."""
     f = "s.yaml"
     assert st._solver_integer(f, "harmonics", 5) == 5
-    for key, bad in (("harmonics", 0), ("harmonics", st.MAX_HARMONICS + 1),
-                     ("steps_per_period", 7), ("max_periods", True), ("warmup", 1.5)):
+    for key, bad in (("harmonics", 0), ("harmonics", MAX_HARMONICS + 1),
+                     ("steps_per_period", 7), ("max_periods", True), ("warmup", 1.5),
+                     ("chunk_points", 0), ("tol", 1.0)):
         with pytest.raises(st.StudyError) as e:
-            st._solver_integer(f, key, bad)
+            st._parse_solver(f, {key: bad}, ["ti", "hbm"])
         assert e.value.key == f"solver.{key}"
     assert st._parse_history(f, None, ["ti"], None) is None
     assert st._parse_history(f, {"every": 3}, ["ti"], None) == {"every": 3, "periods": 100}

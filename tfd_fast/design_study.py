@@ -43,7 +43,9 @@ from . import __version__
 from .design import PeakError
 from .optimize import (DesignError, Robust, _check_bounds, _check_scatter, _Maker, design_chart,
                        optimize)
-from .study import (MODELS, PARAMS, StudyError, _axis, _number, _range, _resolve, _suggest)
+from .settings import HBMSettings, SettingError, TISettings, check_harmonics
+from .study import (MODELS, PARAMS, StudyError, _axis, _checked, _number, _range, _resolve,
+                    _suggest)
 
 TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "optimize")
 OPTIMIZE_KEYS = ("omega", "vary", "tune", "grid", "search", "seed", "robust", "chart")
@@ -225,27 +227,31 @@ def _runs(f, doc, model):
 
 
 def _solver(f, raw, method):
+    """solver: -> (harmonics, the settings of the method as keywords of peak/optimize), each
+    value checked by settings.py; the other method's settings are checked and not passed."""
     if not isinstance(raw, dict):
         raise StudyError(f, "solver", "expected a mapping")
-    harmonics, solver = 1, {}
+    harmonics, ti, hbm = 1, {}, {}
     for key, value in raw.items():
         if key not in SOLVER_KEYS:
             raise StudyError(f, f"solver.{key}", "unknown solver setting" + _suggest(key, SOLVER_KEYS))
         if key == "harmonics":
-            harmonics = _integer(f, "solver.harmonics", value, 1)
+            try:
+                harmonics = check_harmonics(value)
+            except SettingError as e:
+                raise StudyError(f, "solver.harmonics", e.reason) from None
         elif key == "trace":
             if value not in ("branch", "auto"):
                 raise StudyError(f, "solver.trace", f"expected branch or auto, got {value!r}")
-            if method == "hbm":
-                solver["trace"] = value
         elif key in ("hbm_tol", "tol"):
-            v = _number(f, f"solver.{key}", value)
-            if not 0 < v < 1:
-                raise StudyError(f, f"solver.{key}", f"must be in (0, 1), got {v!r}")
-            if (key == "hbm_tol") == (method == "hbm"):
-                solver["tol"] = v
-        elif method == "ti":
-            solver[key] = _integer(f, f"solver.{key}", value, 8 if key == "steps_per_period" else 0)
+            (hbm if key == "hbm_tol" else ti)["tol"] = _number(f, f"solver.{key}", value)
+        else:
+            ti[key] = value
+    _checked(f, TISettings, ti, {})
+    _checked(f, HBMSettings, hbm, {"tol": "hbm_tol"})
+    solver = hbm if method == "hbm" else ti
+    if method == "hbm" and "trace" in raw:
+        solver["trace"] = raw["trace"]
     return harmonics, solver
 
 

@@ -24,31 +24,18 @@ import numpy as np
 from ._kernels import hbm as _k
 from .model import OneDof, Tunable
 from .schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS  # noqa: F401 (re-export)
+from .settings import HBMSettings, check_harmonics
 from .steady import SteadyState, _check_omega
 from .structure import Structure
 
 
-def _settings(solver):
-    unknown = set(solver) - set(DEFAULT_HBM)
-    if unknown:
-        raise TypeError(f"unknown hbm setting(s) {sorted(unknown)}; known: {sorted(DEFAULT_HBM)}")
-    s = {**DEFAULT_HBM, **solver}
-    if not (isinstance(s["tol"], (int, float)) and 0 < s["tol"] < 1):
-        raise ValueError(f"tol must be in (0, 1), got {s['tol']!r}")
-    if not (isinstance(s["max_iter"], (int, np.integer)) and s["max_iter"] >= 1):
-        raise ValueError(f"max_iter must be an integer >= 1, got {s['max_iter']!r}")
-    if s["condense"] not in (None, True, False):
-        raise ValueError(f"condense must be None, True or False, got {s['condense']!r}")
-    return s
+def _settings(solver, settings=None):
+    """The checked settings (settings.HBMSettings: ``settings`` with the keywords on top)."""
+    return HBMSettings.resolve(settings, solver)
 
 
-def _check_harmonics(harmonics):
-    if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 1:
-        raise ValueError(f"harmonics must be an integer >= 1, got {harmonics!r}")
-    if harmonics > MAX_HARMONICS:
-        raise ValueError(f"harmonics must be at most MAX_HARMONICS = {MAX_HARMONICS} (the cost "
-                         f"grows as harmonics^3: 400 take 4 to 8 s a point), got {harmonics!r}")
-    return int(harmonics)
+# the harmonic count, 1 to MAX_HARMONICS (modes.py and design.py check it here too)
+_check_harmonics = check_harmonics
 
 
 # the Newton steps go through the contact coordinates (condensed_solve) when the structure has
@@ -97,7 +84,7 @@ def _solve(sa, scale, omega, H, init, s):
         q = np.zeros(N)
         _k.linear_guess(sa, omega, H, np.ascontiguousarray(stiffness), q)
         starts.append((q, np.zeros(k)))
-    condensed = _condensed(sa, s["condense"])
+    condensed = _condensed(sa, s.condense)
     best = None
     out_c = np.zeros((k, 4))
     info = np.zeros(2)
@@ -105,7 +92,7 @@ def _solve(sa, scale, omega, H, init, s):
         q = np.array(q0, dtype=float)
         if q.shape != (N,) or np.shape(s0) != (k,):
             continue
-        ok = _k.newton(sa, omega, H, q, np.array(s0, dtype=float), s["tol"], s["max_iter"],
+        ok = _k.newton(sa, omega, H, q, np.array(s0, dtype=float), s.tol, s.max_iter,
                        scale, condensed, out_c, info)
         if ok:
             return q, info.copy(), out_c.copy(), True
@@ -153,12 +140,9 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
         message = ("converged; the balance has a neutral direction (a DOF without a spring to "
                    "ground whose contacts slip with mu_gamma = 0 or are open), so its offset "
                    "depends on history")
-    if isinstance(model, Tunable):
-        amp_tuner, offset_tuner = float(amps[1]), float(offsets[1])
-    elif isinstance(model, OneDof):
-        amp_tuner = offset_tuner = 0.0
-    else:
-        amp_tuner = offset_tuner = None
+    # the paper's tuner (DOF 1 of a Tunable); a OneDof or Structure has none: None
+    tuner = isinstance(model, Tunable)
+    amp_tuner, offset_tuner = (float(amps[1]), float(offsets[1])) if tuner else (None, None)
     e_frictions, stick_fractions = out_c[:, 0].copy(), out_c[:, 1].copy()
     return SteadyState(
         omega=omega, amp=float(amps[r]), offset=float(offsets[r]),
@@ -167,8 +151,8 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
         e_viscous=e_viscous, e_friction=float(np.sum(e_frictions)),
         stick_fraction=float(np.mean(stick_fractions)) if k else None,
         always_stuck=always_stuck, periods=int(info[0]), converged=status == "ok",
-        status=status, message=message, residual=float(info[1]), floquet=math.nan,
-        steps_per_period=0, joint_state=None, state=np.append(q, out_c[:, 3]),
+        status=status, message=message, residual=float(info[1]), floquet=None,
+        steps_per_period=None, joint_state=None, state=np.append(q, out_c[:, 3]),
         method="hbm", sweep=sweep, harmonics=H, amps=amps, offsets=offsets,
         e_frictions=e_frictions, stick_fractions=stick_fractions)
 
@@ -179,35 +163,49 @@ def _point(model, omega, H, seed, s, sweep="none"):
     return _result(model, structure, sa, omega, H, q, info, out_c, ok, sweep)
 
 
-def _seed(init, H, k):
+def _seed(init, H, n, k):
+    """(harmonic coefficients, slips) to start Newton from, or None: a previous HBM result of
+    the same model and harmonics (a time-integration result, another model's or another
+    harmonic count's raises; a non-finite one starts from the linear solutions)."""
     if init is None:
         return None
-    if not isinstance(init, SteadyState) or init.method != "hbm":
-        raise TypeError("init must be a result of hbm() (or None)")
-    if init.harmonics == H and np.all(np.isfinite(init.state)):
+    if not isinstance(init, SteadyState):
+        raise TypeError("init must be a result of hbm(), hbm_sweep() or hbm_branch() (or None), "
+                        f"got {type(init).__name__}")
+    if init.method != "hbm":
+        raise TypeError(f"init must be a result of hbm() (harmonic balance), got a {init.method} "
+                        "result: its state is a state at phase 0, not harmonic coefficients")
+    if init.harmonics != H or init.state.shape != (n * (2 * H + 1) + k,):
+        raise ValueError(f"init is a result of another model or harmonic count ({init.harmonics} "
+                         f"harmonics, {init.state.size} unknowns); this one needs {H} harmonics, "
+                         f"{n * (2 * H + 1) + k} unknowns")
+    if np.all(np.isfinite(init.state)):
         return init.state[:init.state.size - k], init.state[init.state.size - k:]
     return None
 
 
-def hbm(model, omega, *, harmonics=1, init=None, **solver) -> SteadyState:
+def hbm(model, omega, *, harmonics=1, init=None, settings=None, **solver) -> SteadyState:
     """Harmonic-balance steady state of ``model`` (OneDof, Tunable or Structure) at ``omega``
     with ``harmonics`` harmonics.
 
     init: a previous hbm result of the same model and harmonics (continuation); otherwise
     Newton starts from the linear solutions with the contacts stuck, open and sliding.
-    Settings: tol (the residual relative to the largest load amplitude), max_iter, condense
-    (None: through the contact coordinates when there are at least 2 DOFs per contact and 3
-    DOFs; True, False to choose). ``periods`` reports the Newton iterations. Per DOF: amps,
+    Settings (settings.HBMSettings, or as keywords on top of it): tol (the largest residual of
+    the balance of forces over the Fourier coefficients, relative to the largest load
+    amplitude; not the time integration's tol, see settings.py), max_iter, condense (None:
+    through the contact coordinates when there are at least 2 DOFs per contact and 3 DOFs;
+    True, False to choose). ``periods`` reports the Newton iterations. Per DOF: amps,
     offsets; per contact: e_frictions, stick_fractions (stick_fraction is their mean).
     """
     structure = _check_structure(model)[0]
     omega = _check_omega(omega)
     H = _check_harmonics(harmonics)
-    s = _settings(solver)
-    return _point(model, omega, H, _seed(init, H, len(structure.contacts)), s)
+    s = _settings(solver, settings)
+    return _point(model, omega, H, _seed(init, H, structure.ndof, len(structure.contacts)), s)
 
 
-def hbm_sweep(model, omegas, *, harmonics=1, direction="up", init=None, **solver):
+def hbm_sweep(model, omegas, *, harmonics=1, direction="up", init=None, settings=None,
+              **solver):
     """hbm at each of ``omegas`` in the sweep direction, each point seeded from the previous
     (natural continuation: at a fold it jumps to the other branch, as a slow sweep would).
     For curves with folds, hbm_branch traces through the turning points."""
@@ -215,16 +213,16 @@ def hbm_sweep(model, omegas, *, harmonics=1, direction="up", init=None, **solver
         raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
     structure = _check_structure(model)[0]
     H = _check_harmonics(harmonics)
-    s = _settings(solver)
-    k = len(structure.contacts)
+    s = _settings(solver, settings)
+    n, k = structure.ndof, len(structure.contacts)
     omegas = sorted(_check_omega(w) for w in omegas)
     if direction == "down":
         omegas = omegas[::-1]
-    out, seed = [], _seed(init, H, k)
+    out, seed = [], _seed(init, H, n, k)
     for w in omegas:
         r = _point(model, w, H, seed, s, direction)
         out.append(r)
-        seed = _seed(r, H, k) if r.converged else None
+        seed = _seed(r, H, n, k) if r.converged else None
     return out
 
 
@@ -327,7 +325,7 @@ class _Bordered:
 
 
 def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_points=5000,
-               **solver) -> Branch:
+               settings=None, **solver) -> Branch:
     """Trace the response curve from omega_start to omega_stop through its turning points.
 
     Arc length is measured in (q / Q, omega / W) with Q the start's response size and W the
@@ -336,13 +334,13 @@ def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_poin
     densely (it stays regular at a fold, where the Jacobian alone is singular).
     """
     H = _check_harmonics(harmonics)
-    s = _settings(solver)
+    s = _settings(solver, settings)
     structure, sa, scale, _ = _check_structure(model)
     w0, w1 = _check_omega(omega_start), _check_omega(omega_stop)
     if w0 == w1:
         raise ValueError(f"omega_start and omega_stop are both {w0!r}: an empty interval has no "
                          "curve to trace (hbm() gives the single point)")
-    first = hbm(model, w0, harmonics=H, **solver)
+    first = hbm(model, w0, harmonics=H, settings=s)
     if not first.converged:
         raise RuntimeError(f"no harmonic balance solution at omega_start = {w0}: {first.message}")
     N = structure.ndof * (2 * H + 1)
@@ -356,7 +354,7 @@ def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_poin
     ds = ds or DEFAULT_DS
     message = f"stopped after max_points = {max_points} points"
     while len(points) < max_points:
-        zc, it, ok = b.correct(z + ds * t, t, s["tol"], scale)
+        zc, it, ok = b.correct(z + ds * t, t, s.tol, scale)
         if not ok:
             ds *= 0.5
             if ds < MIN_DS:

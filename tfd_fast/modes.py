@@ -31,9 +31,9 @@ from ._kernels import modes as _k
 from .hbm import _check_harmonics
 from .model import OneDof, Tunable
 from .schema import MODE_MESSAGES
+from .settings import ModeSettings
 from .structure import Structure
 
-DEFAULT_MODE_SOLVER = {"tol": 1e-11, "max_iter": 40}
 # continuation in log(amplitude): the largest step (a factor 2), and the smallest a failed step
 # is halved to before the amplitude is reported not converged
 MAX_LOG_STEP = math.log(2.0)
@@ -338,29 +338,22 @@ def mode_point(nm, i, amp):
     return _point(prob, float(amp), z, c_out) if ok else None
 
 
-def _settings(solver):
-    unknown = set(solver) - set(DEFAULT_MODE_SOLVER)
-    if unknown:
-        raise TypeError(f"unknown nonlinear_mode setting(s) {sorted(unknown)}; known: "
-                        f"{sorted(DEFAULT_MODE_SOLVER)}")
-    s = {**DEFAULT_MODE_SOLVER, **solver}
-    if not (isinstance(s["tol"], (int, float)) and 0 < s["tol"] < 1):
-        raise ValueError(f"tol must be in (0, 1), got {s['tol']!r}")
-    if isinstance(s["max_iter"], bool) or not isinstance(s["max_iter"], (int, np.integer)) \
-            or s["max_iter"] < 1:
-        raise ValueError(f"max_iter must be an integer >= 1, got {s['max_iter']!r}")
-    return s
+def _settings(solver, settings=None):
+    """The checked settings (settings.ModeSettings) as the dict NonlinearMode.solver holds."""
+    return ModeSettings.resolve(settings, solver).as_dict()
 
 
-def nonlinear_mode(model, amps, *, harmonics=1, mode=1, response=None, **solver) -> NonlinearMode:
+def nonlinear_mode(model, amps, *, harmonics=1, mode=1, response=None, settings=None,
+                   **solver) -> NonlinearMode:
     """The nonlinear mode of ``model`` (OneDof, Tunable or Structure) at the amplitudes ``amps``.
 
     amps: first-harmonic amplitudes of the response DOF (> 0; any order, reported in the order
     given). harmonics: H. mode: the linear mode at rest it starts from, by number (1-based, in
     ascending frequency; a Tunable has 2) or {"near": frequency}. response: the DOF (index or
     name) whose amplitude is prescribed (default: the structure's response DOF; for the paper's
-    models the blade). Settings: tol (residual relative to the stiffness force, default
-    1e-11), max_iter (Newton iterations per step).
+    models the blade). Settings (settings.ModeSettings, or as keywords): tol (the balance
+    residual relative to the stiffness force, default 1e-11), max_iter (Newton iterations per
+    step).
 
     Amplitudes are continued in ascending order. Where Newton fails (the branch turns back in
     the response amplitude, or ends) that amplitude and all larger ones are reported
@@ -371,7 +364,7 @@ def nonlinear_mode(model, amps, *, harmonics=1, mode=1, response=None, **solver)
         s = replace(s, response=response)
     a = _check_amps(amps)
     H = _check_harmonics(harmonics)
-    settings = _settings(solver)
+    settings = _settings(solver, settings)
     idx = _pick_mode(mode, linear_modes(s)[0])
     prob = _Problem(s, H, settings["tol"], settings["max_iter"])
     order = np.argsort(a, kind="stable")

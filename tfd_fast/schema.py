@@ -36,6 +36,7 @@ TI_MESSAGES = {
 }
 # a contact's state in a time history, in the order of the kernel's codes (_kernels/joint.py)
 JOINT_STATES = ("stick", "slip_pos", "slip_neg", "open")
+# defaults of the solver settings (settings.TISettings, HBMSettings, ModeSettings check them)
 DEFAULT_SOLVER = {"steps_per_period": 256, "tol": 1e-8, "max_periods": 2000, "warmup": 4}
 
 # --- harmonic balance ---------------------------------------------------------------------------
@@ -51,6 +52,7 @@ HBM_MESSAGES = {
 }
 
 # --- nonlinear modes ----------------------------------------------------------------------------
+DEFAULT_MODE = {"tol": 1e-11, "max_iter": 40}
 MODE_MESSAGES = {
     "ok": "converged: harmonic balance residual below tol (relative to the stiffness force)",
     "not_converged": "Newton did not converge at this amplitude (the curve may end or fold "

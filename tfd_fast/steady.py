@@ -19,7 +19,8 @@ from ._kernels.joint import rest_modes
 from ._kernels.stepper import acc_layout, cache_slots
 from ._kernels.stepper import steps_per_period as steps_per_period_for
 from .model import OneDof, ParameterError, Tunable
-from .schema import DEFAULT_SOLVER, JOINT_STATES, TI_MESSAGES, TI_STATUSES
+from .schema import JOINT_STATES, TI_MESSAGES, TI_STATUSES
+from .settings import TISettings
 from .structure import Structure
 
 # kernel status code -> status name (the code is the index in TI_STATUSES)
@@ -33,15 +34,20 @@ class SteadyState:
 
     amp, offset: half the peak-to-peak of x and its mid-point; amp_h1, phase: first harmonic,
     x ~ mean + amp_h1 cos(omega t - phase) (phase in rad); amp_tuner, offset_tuner: the same
-    peak-to-peak measures for y (0 for the one-DOF model). e_input, e_viscous, e_friction: work of
+    peak-to-peak measures for the tuner y of a Tunable (None for a OneDof or a Structure,
+    which have no tuner: see amps, offsets). e_input, e_viscous, e_friction: work of
     the forcing, of the viscous damper and of the joint over one period (e_input = e_viscous +
     e_friction at steady state). stick_fraction: share of the period in STICK; always_stuck: the
     joint never left STICK, so the offset depends on history. periods: periods integrated,
-    including the Jacobian's. state, joint_state: the state (x, v, s[, y, w]) and joint state at
-    phase 0 of the final period, to seed a neighbouring point (``init=``). residual: the final
-    period-map residual; floquet: the largest |Floquet multiplier| of the period map (< 1 for an
-    attracting steady state; NaN where the solver converged without a Jacobian, and for hbm).
-    method: "ti" (time integration) or "hbm"; harmonics: the harmonic count of hbm (0 for ti).
+    including the Jacobian's (for hbm: Newton iterations). state, joint_state: the state
+    (x, v, s[, y, w]) and joint state at phase 0 of the final period, to seed a neighbouring
+    point (``init=``; joint_state None without contacts, and for hbm). residual: the final
+    period-map residual (for hbm: the harmonic-balance residual, see settings.py); floquet: the
+    largest |Floquet multiplier| of the period map (< 1 for an attracting steady state; NaN
+    where it applies but the solver converged without a Jacobian; None for hbm, which has no
+    period map). steps_per_period: the steps of the final period (None for hbm).
+    method: "ti" (time integration) or "hbm"; harmonics: the harmonic count of hbm (None for
+    ti).
     Per DOF and per contact (DESIGN section 7; every model, the paper's included): amps, offsets
     (per DOF, half peak-to-peak and mid-point, in the model's DOF order), e_frictions and
     stick_fractions (per contact, in contact order); amp is amps[response], e_friction the sum
@@ -55,8 +61,8 @@ class SteadyState:
     offset: float
     amp_h1: float
     phase: float
-    amp_tuner: float
-    offset_tuner: float
+    amp_tuner: float | None
+    offset_tuner: float | None
     e_input: float
     e_viscous: float
     e_friction: float
@@ -67,13 +73,13 @@ class SteadyState:
     status: str
     message: str
     residual: float
-    floquet: float
-    steps_per_period: int
-    joint_state: str
+    floquet: float | None
+    steps_per_period: int | None
+    joint_state: str | None
     state: np.ndarray = field(repr=False)
     method: str = "ti"
     sweep: str = "none"
-    harmonics: int = 0
+    harmonics: int | None = None
     amps: np.ndarray | None = field(default=None, repr=False)
     offsets: np.ndarray | None = field(default=None, repr=False)
     e_frictions: np.ndarray | None = field(default=None, repr=False)
@@ -95,19 +101,10 @@ def _check_omega(omega):
     return float(omega)
 
 
-def _solver_settings(solver):
-    unknown = set(solver) - set(DEFAULT_SOLVER)
-    if unknown:
-        raise TypeError(f"unknown solver setting(s) {sorted(unknown)}; known: {sorted(DEFAULT_SOLVER)}")
-    s = {**DEFAULT_SOLVER, **solver}
-    if not (isinstance(s["steps_per_period"], (int, np.integer)) and s["steps_per_period"] >= 8):
-        raise ValueError(f"steps_per_period must be an integer >= 8, got {s['steps_per_period']!r}")
-    if not (isinstance(s["tol"], (int, float)) and 0 < s["tol"] < 1):
-        raise ValueError(f"tol must be in (0, 1), got {s['tol']!r}")
-    for key in ("max_periods", "warmup"):
-        if not (isinstance(s[key], (int, np.integer)) and s[key] >= 0):
-            raise ValueError(f"{key} must be an integer >= 0, got {s[key]!r}")
-    return s
+def _solver_settings(solver, settings=None):
+    """The checked settings (settings.TISettings: ``settings`` with the keywords on top) as the
+    dict the driver reads."""
+    return TISettings.resolve(settings, solver).as_dict()
 
 
 # a rigid-body mode is an eigenvector of K with an eigenvalue below this share of the largest
@@ -216,17 +213,18 @@ def _seed(pk, init):
     return z, np.array([JOINT_STATES.index(s) for s in states], np.int64)
 
 
-def steady_state(model, omega, *, init=None, **solver) -> SteadyState:
+def steady_state(model, omega, *, init=None, settings=None, **solver) -> SteadyState:
     """Steady periodic response of ``model`` (a Structure, OneDof or Tunable) to its harmonic
     force at ``omega``.
 
     From rest (init=None) or from the final state of a previous result (continuation). Solver
-    settings: steps_per_period (minimum; raised where the model is stiff), tol (period-map
-    residual, scaled by the amplitude), max_periods, warmup (plain periods before Newton when
-    starting from rest).
+    settings (settings.TISettings, or as keywords on top of it): steps_per_period (minimum;
+    raised where the model is stiff), tol (the largest |z(T) - z(0)| of the period map over the
+    state, relative to the response amplitude; not HBM's tol, see settings.py), max_periods,
+    warmup (plain periods before Newton when starting from rest).
     """
     pk = _packed(model)
-    return _solve(pk, _check_omega(omega), init, _solver_settings(solver), "none")
+    return _solve(pk, _check_omega(omega), init, _solver_settings(solver, settings), "none")
 
 
 def _solve(pk, omega, init, s, sweep_label):
@@ -266,19 +264,20 @@ def _result(pk, omega, out, z_out, modes_out, acc_out, sweep="none"):
     states = tuple(JOINT_STATES[int(m)] for m in modes_out)
     return SteadyState(
         omega=omega, **{name: float(out[i]) for name, i in _FLOAT_FIELDS},
-        amp_tuner=float(amps[1]) if pk.tuner else 0.0,
-        offset_tuner=float(offsets[1]) if pk.tuner else 0.0,
+        amp_tuner=float(amps[1]) if pk.tuner else None,     # only a Tunable has the tuner
+        offset_tuner=float(offsets[1]) if pk.tuner else None,
         always_stuck=always_stuck,
         periods=int(out[R.R_PERIODS]), converged=status == "ok", status=status, message=message,
         residual=float(out[R.R_RESIDUAL]), floquet=float(out[R.R_FLOQUET]),
         steps_per_period=int(out[R.R_STEPS]),
-        joint_state=states[0] if k else "open", state=z_out[:2 * n + k].copy(), sweep=sweep,
+        joint_state=states[0] if k else None, state=z_out[:2 * n + k].copy(), sweep=sweep,
         amps=amps, offsets=offsets, e_frictions=acc_out[efric:efric + k].copy(),
         stick_fractions=acc_out[tstick:tstick + k] / (2.0 * math.pi / omega),
         joint_states=states)
 
 
-def sweep(model, omegas, *, direction="up", init=None, **solver) -> list[SteadyState]:
+def sweep(model, omegas, *, direction="up", init=None, settings=None,
+          **solver) -> list[SteadyState]:
     """Steady states along ``omegas``, each seeded from the previous point (continuation).
 
     direction "up" visits omegas in increasing order, "down" in decreasing order; up and down
@@ -288,7 +287,7 @@ def sweep(model, omegas, *, direction="up", init=None, **solver) -> list[SteadyS
     if direction not in ("up", "down"):
         raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
     pk = _packed(model)
-    s = _solver_settings(solver)
+    s = _solver_settings(solver, settings)
     omegas = sorted(_check_omega(w) for w in omegas)
     if direction == "down":
         omegas = omegas[::-1]

@@ -39,8 +39,8 @@ import yaml
 from .grid import STEP_DECIMALS, Range
 from .model import OneDof, ParameterError, ParameterTypeError, Tunable
 from .plot_spec import PlotError, check_spec
-from .schema import (DEFAULT_SOLVER, HISTORY_SCHEMA, MAX_HARMONICS, MODE_SCHEMA, PARAMS,
-                     SCHEMA)
+from .schema import DEFAULT_SOLVER, HISTORY_SCHEMA, MODE_SCHEMA, PARAMS, SCHEMA
+from .settings import HBMSettings, SettingError, TISettings, check_harmonics, integer
 
 MODELS = {"one_dof": OneDof, "tunable": Tunable}
 METHODS = ("ti", "hbm", "mode")
@@ -476,11 +476,12 @@ def _line_values(f, axes, cases, allowed, source, is_mode):
 
 
 def _parse_solver(f, raw_solver, methods):
-    """solver: -> (TI settings, sweeps, chunk_points, HBM settings {harmonics, tol})."""
-    solver = dict(DEFAULT_SOLVER)
+    """solver: -> (TI settings, sweeps, chunk_points, HBM settings {harmonics, tol}), the
+    values checked by settings.py (TISettings, HBMSettings, check_harmonics), as dicts."""
+    ti, hbm_tol = {}, {}
     sweep = "up"
     chunk_points = DEFAULT_CHUNK_POINTS
-    hbm_settings = {"harmonics": 1, "tol": 1e-10}
+    harmonics = 1
     if not isinstance(raw_solver, dict):
         raise StudyError(f, "solver", "expected a mapping")
     for key, value in raw_solver.items():
@@ -496,40 +497,36 @@ def _parse_solver(f, raw_solver, methods):
                 raise StudyError(f, "solver.sweep", f"expected up, down or both, got {value!r}")
             sweep = value
         elif key in ("tol", "hbm_tol"):
-            v = _number(f, f"solver.{key}", value)
-            if not 0 < v < 1:
-                raise StudyError(f, f"solver.{key}", f"must be in (0, 1), got {v!r}")
-            if key == "tol":
-                solver[key] = v
-            else:
-                hbm_settings["tol"] = v
+            (ti if key == "tol" else hbm_tol)["tol"] = _number(f, f"solver.{key}", value)
+        elif key == "chunk_points":
+            chunk_points = _solver_integer(f, key, value)
+        elif key == "harmonics":
+            harmonics = _solver_integer(f, key, value)
         else:
-            value = _solver_integer(f, key, value)
-            if key == "chunk_points":
-                chunk_points = value
-            elif key == "harmonics":
-                hbm_settings["harmonics"] = value
-            else:
-                solver[key] = value
+            ti[key] = value
+    solver = _checked(f, TISettings, ti, {}).as_dict()
+    hbm_settings = {"harmonics": harmonics,
+                    "tol": _checked(f, HBMSettings, hbm_tol, {"tol": "hbm_tol"}).tol}
     sweeps = ("up", "down") if sweep == "both" else (sweep,)
     return solver, sweeps, chunk_points, hbm_settings
 
 
-# the smallest value of each integer solver setting (steps_per_period: the stepper's minimum)
-SOLVER_MINIMA = {"steps_per_period": 8, "max_periods": 1, "chunk_points": 1, "harmonics": 1}
+def _checked(f, kind, values, keys):
+    """kind(**values) (settings.py checks each value), its SettingError as a StudyError on
+    solver.<the study's key> (``keys``: setting name -> study key where they differ)."""
+    try:
+        return kind(**values)
+    except SettingError as e:
+        raise StudyError(f, f"solver.{keys.get(e.key, e.key)}", e.reason) from None
 
 
 def _solver_integer(f, key, value):
-    """An integer solver setting, at least its SOLVER_MINIMA (0), harmonics at most MAX_HARMONICS."""
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise StudyError(f, f"solver.{key}", f"expected an integer, got {value!r}")
-    low = SOLVER_MINIMA.get(key, 0)
-    if value < low:
-        raise StudyError(f, f"solver.{key}", f"must be >= {low}, got {value!r}")
-    if key == "harmonics" and value > MAX_HARMONICS:
-        raise StudyError(f, "solver.harmonics", f"at most {MAX_HARMONICS} (the cost grows "
-                         f"as harmonics^3: see tfd_fast.hbm.MAX_HARMONICS), got {value!r}")
-    return value
+    """An integer solver setting of the study (chunk_points >= 1; harmonics: 1 to
+    MAX_HARMONICS, as settings.check_harmonics has it)."""
+    try:
+        return check_harmonics(value) if key == "harmonics" else integer(key, value, 1)
+    except SettingError as e:
+        raise StudyError(f, f"solver.{key}", e.reason) from None
 
 
 def _check_plot(f, plot, is_history, is_mode, source):
