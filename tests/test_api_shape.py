@@ -83,3 +83,53 @@ def test_a_good_seed_is_still_used():
     with pytest.raises(TypeError, match="result of hbm"):
         tfd.hbm(one_dof(), 0.97, harmonics=1, init=cold)
     assert np.isfinite(warm.amp)
+
+
+def test_fields_that_do_not_apply_are_none():
+    """None where a field does not apply (not 0 or a placeholder): amp_tuner, offset_tuner
+    without a tuner (OneDof, Structure) in TI and HBM; harmonics of TI; steps_per_period and
+    floquet of HBM. A Tunable keeps its tuner values, TI keeps a float floquet (NaN only where
+    it applies but no Jacobian was made)."""
+    structure = one_dof().to_structure()
+    for model in (one_dof(), structure):
+        ti = tfd.steady_state(model, 0.97, steps_per_period=64)
+        hb = tfd.hbm(model, 0.97, harmonics=3)
+        assert ti.converged and hb.converged
+        assert ti.amp_tuner is ti.offset_tuner is hb.amp_tuner is hb.offset_tuner is None
+        assert ti.harmonics is None and isinstance(ti.steps_per_period, int)
+        assert isinstance(ti.floquet, float)
+        assert hb.steps_per_period is None and hb.floquet is None and hb.harmonics == 3
+    tun = tunable()
+    ti, hb = tfd.steady_state(tun, 0.95, steps_per_period=64), tfd.hbm(tun, 0.95, harmonics=3)
+    assert ti.amp_tuner == ti.amps[1] > 0 and hb.amp_tuner == hb.amps[1] > 0
+    assert ti.offset_tuner == ti.offsets[1] and hb.offset_tuner == hb.offsets[1]
+
+
+def test_time_integration_seed_to_hbm_raises():
+    """A TI result (or anything but an HBM result) as init to hbm or hbm_sweep: TypeError."""
+    ti = tfd.steady_state(one_dof(), 0.97, steps_per_period=64)
+    for call in (lambda s: tfd.hbm(one_dof(), 0.97, harmonics=3, init=s),
+                 lambda s: tfd.hbm_sweep(one_dof(), OMEGAS, harmonics=3, init=s)):
+        with pytest.raises(TypeError, match="got a ti result"):
+            call(ti)
+        with pytest.raises(TypeError, match="got ndarray"):
+            call(ti.state)
+
+
+def test_hbm_seed_of_another_model_or_harmonic_count_raises():
+    """An HBM seed with other harmonics or another model's unknowns raises ValueError (it used
+    to be dropped without a word); a seed of the same model and harmonics is taken."""
+    h3 = tfd.hbm(one_dof(), 0.97, harmonics=3)
+    with pytest.raises(ValueError, match="another model or harmonic count"):
+        tfd.hbm(one_dof(), 0.97, harmonics=5, init=h3)
+    with pytest.raises(ValueError, match="another model or harmonic count"):
+        tfd.hbm_sweep(tunable(), OMEGAS, harmonics=3, init=h3)
+    again = tfd.hbm(one_dof(), 0.97, harmonics=3, init=h3)
+    assert again.converged and again.periods <= 1 and again.amp == pytest.approx(h3.amp, rel=1e-9)
+
+
+def test_nonlinear_mode_takes_no_seed():
+    """nonlinear_mode continues from the linear mode; it has no init to give a wrong seed."""
+    assert "init" not in inspect.signature(tfd.nonlinear_mode).parameters
+    with pytest.raises(TypeError, match="unknown nonlinear_mode setting"):
+        tfd.nonlinear_mode(one_dof(), [1.0], init=tfd.hbm(one_dof(), 0.97))

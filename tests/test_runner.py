@@ -161,9 +161,21 @@ def test_hbm_and_ti_in_one_table(tmp_path):
     text = STUDY.replace("params:", "method: [ti, hbm]\nparams:").replace(
         "solver: {sweep: both, chunk_points: 40}", "solver: {harmonics: 5}")
     s = st.load(write(tmp_path / "g.yaml", text))
-    df = pd.read_parquet(runner.run(s, tmp_path / "out", jobs=1).table)
+    table = runner.run(s, tmp_path / "out", jobs=1).table
+    df = pd.read_parquet(table)
     assert set(df["method"]) == {"ti", "hbm"} and set(df["status"]) == {"ok"}
     assert set(df[df.method == "hbm"]["harmonics"]) == {5}
-    assert set(df[df.method == "ti"]["harmonics"]) == {0}
+    # what does not apply is null, in the column's own type (int64, float64), not 0
+    arrow = pq.read_table(table)
+    types = {name: str(arrow.schema.field(name).type) for name in
+             ("harmonics", "steps_per_period", "floquet", "periods")}
+    assert types == {"harmonics": "int64", "steps_per_period": "int64", "floquet": "double",
+                     "periods": "int64"}
+    ti, hb = df.method == "ti", df.method == "hbm"
+    assert df[ti]["harmonics"].isna().all() and df[hb]["steps_per_period"].isna().all()
+    assert df[hb]["floquet"].isna().all() and (df[ti]["steps_per_period"] >= 256).all()
+    method = arrow.column("method").to_pylist()
+    floquet = arrow.column("floquet").to_pylist()
+    assert all(f is None for f, m in zip(floquet, method) if m == "hbm")   # null, not NaN
     both = df.pivot_table(index=["mu_n0", "mu_gamma", "omega"], columns="method", values="amp")
     assert ((both["hbm"] - both["ti"]).abs() / both["ti"]).max() < 0.05

@@ -20,6 +20,7 @@ _PUBLIC = {
     "_table": ("load_table", "table_metadata"),
     "structure": ("Contact", "Structure"),
     "steady": ("SteadyState", "TimeHistory", "steady_state", "sweep", "time_history"),
+    "settings": ("HBMSettings", "ModeSettings", "SettingError", "TISettings"),
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}
 
@@ -27,7 +28,8 @@ __all__ = ["OneDof", "Tunable", "Structure", "Contact", "tuned_md", "SteadyState
            "sweep", "time_history", "hbm", "hbm_sweep", "hbm_branch", "Branch",
            "table_metadata", "load_table", "__version__",
            "nonlinear_mode", "NonlinearMode", "linear_modes", "mode_peak", "ModePeak",
-           "peak", "Peak", "PeakResult", "PeakError", "optimize", "Optimum", "Robust", "DesignError"]
+           "peak", "Peak", "PeakResult", "PeakError", "optimize", "Optimum", "Robust", "DesignError",
+           "TISettings", "HBMSettings", "ModeSettings", "SettingError"]
 
 
 # public functions named like the module that defines them: they, not the module, are tfd.<name>
