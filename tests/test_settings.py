@@ -164,3 +164,13 @@ def test_design_study_passes_only_its_method_settings(tmp_path):
                                         "tol: 1.0e-7, steps_per_period: 64"))
     d = design_study.load(path)
     assert d.harmonics == 3 and d.solver == {"tol": 1e-11}
+
+
+def test_peak_refinement_reads_tol_from_settings_too():
+    """peak tightens tol to REFINE_TOL for its refinement, but keeps a tighter tol of the
+    caller's, given as a keyword or inside settings=."""
+    from tfd_fast.design import REFINE_TOL, _refine
+    assert _refine({}, "ti")["tol"] == REFINE_TOL["ti"]
+    assert _refine({"tol": 1e-13}, "ti")["tol"] == 1e-13
+    assert _refine({"settings": TISettings(tol=1e-13)}, "ti")["tol"] == 1e-13
+    assert _refine({"settings": HBMSettings(tol=1e-6)}, "hbm")["tol"] == REFINE_TOL["hbm"]

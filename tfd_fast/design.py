@@ -42,6 +42,15 @@ OMEGA_XTOL = 1e-10
 # tighter than its default 1e-8, so that amp is flat to rounding at the peak; HBM at its default
 # 1e-10 already is (tighter, Newton stalls on some points and restarts from the linear guesses)
 REFINE_TOL = {"ti": 1e-11, "hbm": 1e-10}
+
+
+def _refine(solver, method):
+    """The solver keywords of a peak's refinement: tol at most REFINE_TOL[method], whether the
+    caller's tol came as a keyword or in settings= (a TISettings or HBMSettings)."""
+    given = solver.get("tol", getattr(solver.get("settings"), "tol", 1.0))
+    return {**solver, "tol": min(given, REFINE_TOL[method])}
+
+
 # a local maximum must stand out of the curve by this share of its largest amplitude (rounding
 # wiggles do not; a resonance stands out by far more)
 PEAK_PROMINENCE = 1e-7
@@ -255,7 +264,7 @@ def _peaks_ti(model, band, grid, direction, solver):
     maxima = _local_maxima([r.amp for r in curve])
     if not maxima:
         raise _no_peak(model, band, curve)
-    refine = {**solver, "tol": min(solver.get("tol", 1.0), REFINE_TOL["ti"])}
+    refine = _refine(solver, "ti")
     peaks = []
     for i in maxima:
         before = len(count.failed)
@@ -294,7 +303,7 @@ def _peaks_hbm(model, band, grid, H, solver, trace):
     maxima = _local_maxima([r.amp for r in curve])
     if not maxima:
         raise _no_peak(model, band, curve)
-    refine = {**solver, "tol": min(solver.get("tol", 1.0), REFINE_TOL["hbm"])}
+    refine = _refine(solver, "hbm")
     peaks = []
     for i in maxima:
         before = len(count.failed)
