@@ -25,7 +25,10 @@ def assert_linear(r, X, Y, c, omega):
     assert abs(r.offset) <= 1e-9 * abs(X)
     # x ~ |X| cos(omega t + arg X) = amp_h1 cos(omega t - phase)
     assert np.angle(np.exp(1j * (r.phase + np.angle(X)))) == pytest.approx(0.0, abs=1e-9)
-    assert r.amp_tuner == pytest.approx(abs(Y), rel=1e-9, abs=1e-12)
+    if Y is None:      # a one-DOF model has no tuner: None, not a measured 0
+        assert r.amp_tuner is None and r.offset_tuner is None
+    else:
+        assert r.amp_tuner == pytest.approx(abs(Y), rel=1e-9, abs=1e-12)
     e_visc = np.pi * c * omega * abs(X) ** 2
     assert r.e_viscous == pytest.approx(e_visc, rel=1e-9)
     assert r.e_input == pytest.approx(e_visc, rel=1e-9)
@@ -36,7 +39,7 @@ def assert_linear(r, X, Y, c, omega):
 def test_one_dof_always_open(omega):
     model = one_dof(mu_n0=-1.0, mu_gamma=0.0)
     r = tfd.steady_state(model, omega)
-    assert_linear(r, linear_one_dof(1.0, 0.01, 0.9, 1.0, omega), 0.0, 0.01, omega)
+    assert_linear(r, linear_one_dof(1.0, 0.01, 0.9, 1.0, omega), None, 0.01, omega)
     assert r.stick_fraction == 0.0 and not r.always_stuck
 
 
@@ -44,7 +47,7 @@ def test_one_dof_always_open(omega):
 def test_one_dof_always_stuck(omega):
     model = one_dof(mu_n0=1e3, mu_gamma=0.1)
     r = tfd.steady_state(model, omega)
-    assert_linear(r, linear_one_dof(1.0, 0.01, 0.9 + 0.1, 1.0, omega), 0.0, 0.01, omega)
+    assert_linear(r, linear_one_dof(1.0, 0.01, 0.9 + 0.1, 1.0, omega), None, 0.01, omega)
     assert r.always_stuck and r.stick_fraction == pytest.approx(1.0, abs=1e-12)
     assert "history" in r.message
 
