@@ -220,10 +220,11 @@ def steady_state(model, omega, *, init=None, **solver) -> SteadyState:
     """Steady periodic response of ``model`` (a Structure, OneDof or Tunable) to its harmonic
     force at ``omega``.
 
-    From rest (init=None) or from the final state of a previous result (continuation). Solver
-    settings: steps_per_period (minimum; raised where the model is stiff), tol (period-map
-    residual, scaled by the amplitude), max_periods, warmup (plain periods before Newton when
-    starting from rest).
+    From rest (init=None: the first guess is the linear response with every contact stuck) or
+    from the final state of a previous result (continuation). Newton on the period map with its
+    exact Jacobian. Solver settings: steps_per_period (minimum; raised where the model is
+    stiff), tol (period-map residual, scaled by the amplitude), max_periods (every integrated
+    period counts), warmup (plain periods before Newton when starting from rest).
     """
     pk = _packed(model)
     return _solve(pk, _check_omega(omega), init, _solver_settings(solver), "none")
@@ -238,10 +239,12 @@ def _solve(pk, omega, init, s, sweep_label):
     modes_out = np.zeros(k, np.int64)
     acc_out = np.zeros(acc_layout(n, k)[5])
     n_steps = steps_per_period_for(pk.rate, omega, s["steps_per_period"])
-    # a seed from a neighbouring steady state is already on the branch: no plain warm-up
+    # from rest the kernel starts from the linear stuck response (shooting.linear_seed); a seed
+    # from a neighbouring steady state is already on the branch: no plain warm-up
     warmup = s["warmup"] if init is None else 0
     _shooting.steady_state(pk.ks, pk.resp, omega, n_steps, s["tol"], s["max_periods"], warmup,
-                           z0, modes0, pk.rigid, pk.slots, out, z_out, modes_out, acc_out)
+                           init is None, z0, modes0, pk.rigid, pk.slots, out,
+                           z_out, modes_out, acc_out)
     return _result(pk, omega, out, z_out, modes_out, acc_out, sweep_label)
 
 

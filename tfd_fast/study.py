@@ -15,7 +15,7 @@ A study (DESIGN section 4)::
       omega: {start: 0.6, stop: 1.4, step: 0.005}    # or {start, stop, num}
     cases:                        # optional: named parameter sets that move together
       - {name: "kd1 = 1 %", kd1: 0.009, md: {tune: omega_b}}
-    solver: {steps_per_period: 256, tol: 1.0e-8, max_periods: 2000, warmup: 4, sweep: both,
+    solver: {steps_per_period: 256, tol: 1.0e-8, max_periods: 2000, warmup: 0, sweep: both,
              chunk_points: 1024,   # least points per chunk (one task, one file)
              harmonics: 1, hbm_tol: 1.0e-10}   # method hbm
     plot: {...}                   # optional, read by the plotting layer only

@@ -5,6 +5,7 @@ from numba import njit
 
 from .shooting import consistent, phase_zero
 from .stepper import A_NTRANS, acc_layout, new_cache, period, phase_tables, sizes, workspace
+from .tangent import tangent_workspace
 
 
 @njit(cache=True)
@@ -15,6 +16,7 @@ def time_history(ks, resp, omega, n, z0, modes0, slots, rec, z_out, modes_out):
     cache = new_cache(ks, slots)
     tabs = phase_tables(n)
     ws = workspace(ks)
+    no_tg = tangent_workspace(nd, D, False)
     acc = np.zeros(acc_layout(nq, k)[5])
     z = z0.copy()
     modes = modes0.copy()
@@ -22,7 +24,8 @@ def time_history(ks, resp, omega, n, z0, modes0, slots, rec, z_out, modes_out):
     consistent(z, modes, ks)
     periods = (rec.shape[0] - 1) // n
     for p in range(periods):
-        period(z, modes, ks, resp, omega, n, cache, tabs, ws, acc, rec[p * n:(p + 1) * n + 1])
+        period(z, modes, ks, resp, omega, n, cache, tabs, ws, acc, rec[p * n:(p + 1) * n + 1],
+               no_tg)
         phase_zero(z, nd)
     z_out[:] = z
     modes_out[:] = modes
@@ -36,6 +39,7 @@ def free_run(ks, resp, omega, n, periods, z0, modes0, slots, z_out):
     cache = new_cache(ks, slots)
     tabs = phase_tables(n)
     ws = workspace(ks)
+    no_tg = tangent_workspace(nd, D, False)
     acc = np.zeros(acc_layout(nq, k)[5])
     no_rec = np.zeros((0, 1))
     z = z0.copy()
@@ -44,7 +48,7 @@ def free_run(ks, resp, omega, n, periods, z0, modes0, slots, z_out):
     consistent(z, modes, ks)
     transitions = 0
     for _ in range(periods):
-        period(z, modes, ks, resp, omega, n, cache, tabs, ws, acc, no_rec)
+        period(z, modes, ks, resp, omega, n, cache, tabs, ws, acc, no_rec, no_tg)
         transitions += int(acc[A_NTRANS])
         phase_zero(z, nd)
     z_out[:] = z

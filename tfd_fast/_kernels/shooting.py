@@ -10,6 +10,7 @@ Floquet multiplier exactly 1, a family of periodic orbits) are handled rather th
   the step has no component along it. Only a real runaway along it is DRIFT.
 """
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
@@ -18,6 +19,7 @@ from ..schema import TI_RESULT, TI_STATUSES
 from .joint import C_MU_GAMMA, STICK, consistent_mode
 from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, acc_layout, contact_motion,
                       new_cache, period, phase_tables, sizes, workspace)
+from .tangent import consistent_jacobian, tangent_workspace
 
 # result vector layout (steady.py turns it into a SteadyState): the index of each name in
 # schema.TI_RESULT; status codes: the index of each name in schema.TI_STATUSES (steady.MESSAGES
@@ -36,7 +38,9 @@ OK, NOT_CONVERGED, DIVERGED, DRIFT, UNSTABLE, ENERGY_MISMATCH = (TI_STATUSES.ind
 # doubled at each such failure up to MAX_BURST
 PLAIN_BURST = 8
 MAX_BURST = 512
-FD_STEP = 1e-7
+# a Newton step that does not pay is halved, down to this share, before falling back to plain
+# periods (each try costs one period)
+MIN_DAMPING = 1.0 / 8.0
 POLISH = 1e-4
 # a periodic solution whose largest |Floquet multiplier| exceeds 1 by more than this repels;
 # within it of 1 it is neutral (undamped or decoupled motion that never dies out)
@@ -48,8 +52,8 @@ CONFIRM_PERIODS = 40
 # ... and grows means past this many kicks: along a neutral direction (a family of orbits: the
 # slip of a stuck contact, a free tuner) a kick moves to a neighbour and stays of its own size
 CONFIRM_GROWTH = 4.0
-# pivots below this share of the largest entry make the Newton matrix singular: the finite-
-# difference Jacobian is good to about 1e-9, so smaller pivots are noise (resonance at c = 0)
+# pivots below this share of the largest entry make the Newton matrix singular (resonance at
+# c = 0; a neutral direction not bordered)
 SINGULAR = 1e-8
 # largest Newton step, relative to the current response amplitude
 MAX_STEP = 1e6
@@ -255,41 +259,8 @@ def newton_step(Jac, F, held, neutral, rigid, A, rhs):
 
 
 @njit(cache=True)
-def fd_jacobian(zb, modes_b, z1, ks, resp, omega, n_steps, cache, tabs, ws, acc_fd, scale,
-                Jac, zj, mj):
-    """Forward-difference Jacobian of P(z) - z in the unknowns (nq periods)."""
-    n, k, nd, D = sizes(ks)
-    no_rec = np.zeros((0, 1))
-    for j in range(nd):
-        eps = FD_STEP * unit(j, n, scale, omega)
-        zj[:] = zb
-        zj[j] += eps
-        mj[:] = modes_b
-        consistent(zj, mj, ks)
-        period(zj, mj, ks, resp, omega, n_steps, cache, tabs, ws, acc_fd, no_rec)
-        for i in range(nd):
-            Jac[i, j] = (zj[i] - z1[i]) / eps
-        Jac[j, j] -= 1.0
-
-
-@njit(cache=True)
-def broyden(Jac, step, z1, zb, F_prev):
-    """Correct Jac with what the last step taught (one period, no finite differences)."""
-    nq = step.shape[0]
-    dq2 = 0.0
-    for i in range(nq):
-        dq2 += step[i] * step[i]
-    for i in range(nq):
-        y = (z1[i] - zb[i]) - F_prev[i]
-        for j in range(nq):
-            y -= Jac[i, j] * step[j]
-        for j in range(nq):
-            Jac[i, j] += y * step[j] / dq2
-
-
-@njit(cache=True)
 def confirm_unstable(z1, modes1, ks, resp, omega, n_steps, cache, tabs, ws, acc_fd, scale,
-                     zj, mj):
+                     zj, mj, no_tg):
     """(grows, multiplier): disturb the orbit by CONFIRM_KICK of its amplitude and integrate
     CONFIRM_PERIODS periods; near grazing the Jacobian of the non-smooth map can mislead."""
     n, k, nd, D = sizes(ks)
@@ -299,7 +270,7 @@ def confirm_unstable(z1, modes1, ks, resp, omega, n_steps, cache, tabs, ws, acc_
     mj[:] = modes1
     consistent(zj, mj, ks)
     for _ in range(CONFIRM_PERIODS):
-        period(zj, mj, ks, resp, omega, n_steps, cache, tabs, ws, acc_fd, no_rec)
+        period(zj, mj, ks, resp, omega, n_steps, cache, tabs, ws, acc_fd, no_rec, no_tg)
         phase_zero(zj, nd)
     gap = residual(zj, z1, nd, n, scale, omega)
     if gap > CONFIRM_GROWTH * CONFIRM_KICK:
@@ -319,9 +290,27 @@ def rigid_offset(z, rigid):
     return big
 
 
+# everything one steady state works in, made once per point: the step-matrix table, phase
+# tables, the stepper's scratch, the tangent (with and without), accumulators, Newton arrays
+Solver = namedtuple("Solver", ("cache", "tabs", "ws", "tg", "no_tg", "acc", "acc_fd", "no_rec",
+                               "jac", "F", "A", "rhs", "held", "neutral", "zj", "mj"))
+
+
 @njit(cache=True)
-def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, z0, modes0, rigid, slots,
-                 out, z_out, modes_out, acc_out):
+def Solver_for(ks, n_steps, slots, nr, n_acc):
+    """The Solver workspace of one point (nr rigid-body directions, n_acc accumulators)."""
+    n, k, nd, D = sizes(ks)
+    return Solver(new_cache(ks, slots), phase_tables(n_steps), workspace(ks),
+                  tangent_workspace(nd, D, True), tangent_workspace(nd, D, False),
+                  np.zeros(n_acc), np.zeros(n_acc), np.zeros((0, 1)), np.zeros((nd, nd)),
+                  np.zeros(nd), np.zeros((nd + nr, nd + nr)), np.zeros(nd + nr),
+                  np.zeros(nd, np.bool_), np.zeros(max(nr, 1), np.bool_), np.zeros(D),
+                  np.zeros(k, np.int64))
+
+
+@njit(cache=True)
+def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, z0, modes0,
+                 rigid, slots, out, z_out, modes_out, acc_out):
     """Converged steady state at ``omega`` from the seed ``z0`` (length D) in the contact states
     ``modes0``.
 
@@ -331,157 +320,185 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, z0, modes0,
     to ``z_out``, its contact states to ``modes_out`` and the final period's accumulators
     (stepper.acc_layout) to ``acc_out``. ``tol`` bounds the period-map residual
     |z(T) - z(0)|, scaled by the response amplitude (velocities by omega times it).
-    ``max_periods`` counts every integrated period, including the Jacobian's.
+    ``max_periods`` counts every integrated period.
+
+    Newton on P(z) - z with the exact Jacobian of the period map, carried along the same period
+    (tangent.py): one period per iteration. A step that does not halve the residual falls back
+    to a burst of plain periods, longer each time, so that a stubborn point ends as plain
+    integration (which settles on any attractor).
     """
     n, k, nd, D = sizes(ks)
-    cache = new_cache(ks, slots)
-    tabs = phase_tables(n_steps)
-    ws = workspace(ks)
-    acc = np.zeros(acc_out.shape[0])
-    acc_fd = np.zeros(acc_out.shape[0])
-    no_rec = np.zeros((0, 1))
-    nq = nd
-    nr = rigid.shape[0]
-    Jac = np.zeros((nq, nq))
-    A = np.zeros((nq + nr, nq + nr))
-    rhs = np.zeros(nq + nr)
-    held = np.zeros(nq, np.bool_)
-    neutral = np.zeros(max(nr, 1), np.bool_)
-
+    sv = Solver_for(ks, n_steps, slots, rigid.shape[0], acc_out.shape[0])
     zb = z0.copy()
     modes_b = modes0.copy()
+    if from_rest:
+        linear_seed(ks, omega, zb)
     phase_zero(zb, nd)
     consistent(zb, modes_b, ks)
     periods = 0
     for _ in range(warmup):
-        period(zb, modes_b, ks, resp, omega, n_steps, cache, tabs, ws, acc, no_rec)
+        plain_period(zb, modes_b, ks, resp, omega, n_steps, sv)
         periods += 1
-        phase_zero(zb, nd)
     offset_start = rigid_offset(zb, rigid)
     z1 = zb.copy()
-    zj = zb.copy()
     z_good = zb.copy()   # the image of the last iterate before a Newton step
+    z_prev = zb.copy()   # ... and that iterate
+    lam = 1.0            # the share of the Newton step taken
     modes1 = modes_b.copy()
-    mj = modes_b.copy()
     modes_good = modes_b.copy()
+    J = sv.tg[0]
     burst = PLAIN_BURST
-    F_prev = np.zeros(nq)
-    step = np.zeros(nq)
     status = NOT_CONVERGED
     res = math.inf
     res_prev = math.inf
     plain_left = 0
-    have_jac = False     # Jac approximates D(P - I) near zb
-    stepped = False      # the last update of zb was a (quasi-)Newton step
-    jac_fresh = False    # ... with a finite-difference Jacobian rather than a Broyden update
-    floquet = math.nan
+    stepped = False      # the last update of zb was a Newton step
     polished = False
+    with_jac = False
+    floquet = math.nan
     scale = 1e-300
     while True:
+        with_jac = plain_left == 0
         z1[:] = zb
         modes1[:] = modes_b
-        period(z1, modes1, ks, resp, omega, n_steps, cache, tabs, ws, acc, no_rec)
+        if with_jac:
+            consistent_jacobian(modes_b, ks, J)
+        period(z1, modes1, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc,
+               sv.no_rec, sv.tg if with_jac else sv.no_tg)
         periods += 1
         phase_zero(z1, nd)
-        if not (finite(z1) and finite(acc)):
+        if not (finite(z1) and finite(sv.acc)):
             status = DIVERGED
             break
-        scale = response_scale(acc, n)
-        res = residual(z1, zb, nq, n, scale, omega)
-        all_stuck = neutral_directions(acc, modes_b, ks, rigid, held, neutral)
-        # Below tol after a quasi-Newton step, one more step (one period) takes the error from
-        # about tol / (1 - floquet) to rounding: the residual alone understates it.
-        polish = stepped and not polished and res > POLISH * tol
+        scale = response_scale(sv.acc, n)
+        res = residual(z1, zb, nd, n, scale, omega)
+        all_stuck = neutral_directions(sv.acc, modes_b, ks, rigid, sv.held, sv.neutral)
+        # Below tol after a Newton step, one more step (one period) takes the error from about
+        # tol / (1 - floquet) to rounding: the residual alone understates it.
+        polish = stepped and not polished and res > POLISH * tol and with_jac
         if res <= tol and not polish:
             status = OK
-            if have_jac:
-                floquet = floquet_radius(Jac, held, neutral, rigid)
-                # a stuck orbit is linear and damped, never repelling; on the edge of the stuck
-                # family the finite differences see one-sided slips that say otherwise
-                if floquet > 1.0 + UNSTABLE_MARGIN and not all_stuck:
-                    grows, mult = confirm_unstable(z1, modes1, ks, resp, omega, n_steps, cache,
-                                                   tabs, ws, acc_fd, scale, zj, mj)
-                    periods += CONFIRM_PERIODS
-                    if grows:
-                        status = UNSTABLE
-                    else:
-                        # it decayed: the multiplier it shows is the better estimate
-                        floquet = mult
+            if with_jac:
+                status, floquet, extra = stability(z1, modes1, ks, resp, omega, n_steps, sv,
+                                                   rigid, all_stuck, scale)
+                periods += extra
             break
         if periods >= max_periods:
             break
         if res <= tol:
             polished = True
-        contracting = res <= 0.5 * res_prev
-        if stepped and contracting:
-            broyden(Jac, step, z1, zb, F_prev)
-            jac_fresh = False
-        elif stepped:
-            # The step did not pay: back to where plain integration had got to, then a fresh
-            # Jacobian, or, if it was fresh, a burst of plain periods, longer each time, so that
-            # a stubborn point ends as plain integration (which settles on any attractor)
-            have_jac = False
-            if jac_fresh:
-                plain_left = burst
-                burst = min(2 * burst, MAX_BURST)
+        if stepped and not res <= (1.0 - 0.5 * lam) * res_prev:
+            stepped = False
+            if lam > MIN_DAMPING:
+                # the step did not pay: try half of it from the same iterate
+                lam *= 0.5
+                for i in range(nd):
+                    zb[i] = z_prev[i] + lam * sv.rhs[i]
+                modes_b[:] = modes_good
+                consistent(zb, modes_b, ks)
+                stepped = True
+                continue
+            # nor did its halves: back to where plain integration had got to, then a burst
             zb[:] = z_good
             modes_b[:] = modes_good
             consistent(zb, modes_b, ks)
-            stepped = False
+            plain_left = burst
+            burst = min(2 * burst, MAX_BURST)
             res_prev = math.inf
             continue
         stepped = False
-        if plain_left > 0:
-            plain_left -= 1
+        z_prev[:] = zb
+        if not with_jac or not newton_update(zb, z1, J, sv, rigid, n, scale, omega):
+            # a plain period, or no sensible Newton step (singular, or a leap no physical
+            # response makes: resonance without damping): carry on from the image
+            if with_jac:
+                plain_left = burst
+                burst = min(2 * burst, MAX_BURST)
+            else:
+                plain_left -= 1
             res_prev = math.inf
             zb[:] = z1
             modes_b[:] = modes1
             consistent(zb, modes_b, ks)
             continue
-        if not have_jac:
-            fd_jacobian(zb, modes_b, z1, ks, resp, omega, n_steps, cache, tabs, ws, acc_fd,
-                        scale, Jac, zj, mj)
-            periods += nq
-            have_jac = True
-            jac_fresh = True
-        for i in range(nq):
-            F_prev[i] = z1[i] - zb[i]
-        step_size = math.inf
-        if newton_step(Jac, F_prev, held, neutral, rigid, A, rhs):
-            step_size = 0.0
-            for i in range(nq):
-                step_size = max(step_size, abs(rhs[i]) / unit(i, n, scale, omega))
-        if not step_size <= MAX_STEP:
-            # singular, or a leap no physical response makes (resonance without damping)
-            plain_left = burst
-            burst = min(2 * burst, MAX_BURST)
-            have_jac = False
-            continue
-        z_good[:] = z1
-        modes_good[:] = modes1
-        for i in range(nq):
-            step[i] = rhs[i]
-            zb[i] += rhs[i]
         if not finite(zb):
             status = DIVERGED
             break
+        z_good[:] = z1
+        modes_good[:] = modes1
         res_prev = res
+        lam = 1.0
         stepped = True
         modes_b[:] = modes1
         consistent(zb, modes_b, ks)
 
     # a run that did not settle and moved along a rigid-body direction by more than the
     # response amplitude runs away: no periodic steady state
-    if status == NOT_CONVERGED and nr > 0 and \
+    if status == NOT_CONVERGED and rigid.shape[0] > 0 and \
             abs(rigid_offset(z1, rigid) - offset_start) > scale:
         status = DRIFT
     if status == OK:
-        status = energy_check(acc, ks, scale)
-    results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n_steps, cache,
-            out)
+        status = energy_check(sv.acc, ks, scale)
+    results(sv.acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n_steps,
+            sv.cache, out)
     z_out[:] = z1
     modes_out[:] = modes1
-    acc_out[:] = acc
+    acc_out[:] = sv.acc
+
+
+@njit(cache=True)
+def plain_period(z, modes, ks, resp, omega, n_steps, sv):
+    """One period without the Jacobian, in place, back at phase 0."""
+    period(z, modes, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec,
+           sv.no_tg)
+    phase_zero(z, sizes(ks)[2])
+
+
+@njit(cache=True)
+def newton_update(zb, z1, J, sv, rigid, n, scale, omega):
+    """zb += the Newton step of P(z) - z = 0 (J = DP at zb); False, zb untouched, if the step is
+    singular or larger than MAX_STEP response amplitudes."""
+    nq = zb.shape[0] - 3
+    Jac, F = sv.jac, sv.F
+    for i in range(nq):
+        F[i] = z1[i] - zb[i]
+        for c in range(nq):
+            Jac[i, c] = J[i, c]
+        Jac[i, i] -= 1.0
+    if not newton_step(Jac, F, sv.held, sv.neutral, rigid, sv.A, sv.rhs):
+        return False
+    step_size = 0.0
+    for i in range(nq):
+        step_size = max(step_size, abs(sv.rhs[i]) / unit(i, n, scale, omega))
+    if not step_size <= MAX_STEP:
+        return False
+    for i in range(nq):
+        zb[i] += sv.rhs[i]
+    return True
+
+
+@njit(cache=True)
+def stability(z1, modes1, ks, resp, omega, n_steps, sv, rigid, all_stuck, scale):
+    """(status, |largest Floquet multiplier|, periods spent) of a converged orbit, from the
+    exact Jacobian of its last period (sv.tg[0]). A multiplier above 1 is confirmed by a
+    disturbed run: near grazing the map is not smooth and its Jacobian can mislead."""
+    nq = sizes(ks)[2]
+    Jac = sv.jac
+    J = sv.tg[0]
+    for i in range(nq):
+        for c in range(nq):
+            Jac[i, c] = J[i, c]
+        Jac[i, i] -= 1.0
+    floquet = floquet_radius(Jac, sv.held, sv.neutral, rigid)
+    # a stuck orbit is linear and damped, never repelling
+    if not (floquet > 1.0 + UNSTABLE_MARGIN) or all_stuck:
+        return OK, floquet, 0
+    grows, mult = confirm_unstable(z1, modes1, ks, resp, omega, n_steps, sv.cache, sv.tabs,
+                                   sv.ws, sv.acc_fd, scale, sv.zj, sv.mj, sv.no_tg)
+    if grows:
+        return UNSTABLE, floquet, CONFIRM_PERIODS
+    # it decayed: the multiplier it shows is the better estimate
+    return OK, mult, CONFIRM_PERIODS
 
 
 @njit(cache=True)
@@ -542,3 +559,56 @@ def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n
     out[R_FLOQUET] = floquet
     out[R_CACHE_MISSES] = cache[6][1]
     out[R_CACHE_LOOKUPS] = cache[6][0]
+
+
+@njit(cache=True)
+def linear_seed(ks, omega, z):
+    """z (at phase 0) = the steady response of the linear system with every contact that is
+    closed at rest stuck (its spring kd in series, s = 0): the joint state of a weakly
+    loaded damper is unknown before the first period, but this is the right size near the
+    stuck resonance and a better start than rest everywhere else."""
+    MinvK, MinvC, MinvWT, mfre, mfim, W, cp = ks[0], ks[1], ks[2], ks[3], ks[4], ks[5], ks[6]
+    n, k, nd, D = sizes(ks)
+    # (M^-1 K_stuck - omega^2 I + i omega M^-1 C) X = M^-1 (f_re + i f_im), as a real 2n system
+    A = np.zeros((2 * n, 2 * n))
+    b = np.zeros(2 * n)
+    for r in range(n):
+        for c in range(n):
+            kst = MinvK[r, c]
+            for j in range(k):
+                if cp[j, 1] > 0.0:
+                    kst += MinvWT[r, j] * cp[j, 0] * W[j, c]
+            A[r, c] = kst
+            A[n + r, n + c] = kst
+            A[r, n + c] = -omega * MinvC[r, c]
+            A[n + r, c] = omega * MinvC[r, c]
+        A[r, r] -= omega * omega
+        A[n + r, n + r] -= omega * omega
+        b[r] = mfre[r]
+        b[n + r] = mfim[r]
+    z[:] = 0.0
+    if not solve_small(A, b):
+        return False
+    # q(t) = Re(X e^{i omega t}): q(0) = Re X, v(0) = -omega Im X
+    for i in range(n):
+        z[i] = b[i]
+        z[n + i] = -omega * b[n + i]
+    return True
+
+
+@njit(cache=True)
+def period_map(ks, resp, omega, n_steps, slots, z, modes, J):
+    """One period of the period map from the unknowns z (length 2n + k + 3, phase entries
+    ignored) in the contact states ``modes``, in place; if J is nd x nd it receives the exact
+    Jacobian dz(T)/dz (tangent.py), consistent() included. For tests and callers that iterate
+    the map themselves."""
+    n, k, nd, D = sizes(ks)
+    sv = Solver_for(ks, n_steps, slots, 0, acc_layout(n, k)[5])
+    phase_zero(z, nd)
+    consistent(z, modes, ks)
+    tg = sv.no_tg
+    if J.shape[0] == nd:
+        tg = (J, sv.tg[1], sv.tg[2], sv.tg[3], sv.tg[4], sv.tg[5], sv.tg[6])
+        consistent_jacobian(modes, ks, J)
+    period(z, modes, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec, tg)
+    phase_zero(z, nd)

@@ -31,6 +31,7 @@ from numba import njit
 
 from .joint import (C_MU_GAMMA, STICK, entered_slip, force_coeffs, joint_force, leave_coeffs,
                     next_mode, slip_rate_factor)
+from .tangent import event_gradient, rates, saltation, step_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
 RHO_MAX = 0.5
@@ -171,6 +172,22 @@ def taylor_eval(coef, n_terms, tau, out):
 
 
 @njit(cache=True)
+def propagate_columns(J, Av, modes, ks, omega, tau, coef, col, img):
+    """J <- exp(A tau) J over a piece of a step (tangent.py): each column as a state whose
+    forcing entries are zero."""
+    nd = J.shape[0]
+    for c in range(nd):
+        for i in range(nd):
+            col[i] = J[i, c]
+        for i in range(nd, col.shape[0]):
+            col[i] = 0.0
+        nt = taylor(Av, modes, ks, omega, col, tau, coef)
+        taylor_eval(coef, nt, tau, img)
+        for i in range(nd):
+            J[i, c] = img[i]
+
+
+@njit(cache=True)
 def new_cache(ks, slots):
     """The table of step matrices: (codes, stamps, Phi, Av, WAv, LC, meta); LC the joint law's
     coefficients per contact (law_row), meta = clock, misses."""
@@ -229,7 +246,8 @@ def poly_root(a, n_terms, dt):
     p1 = 0.0
     for m in range(n_terms - 1, -1, -1):
         p1 = p1 * dt + a[m]
-    tau = dt * (-p0) / (p1 - p0) if p0 < 0.0 else 0.5 * dt
+    # secant start; where rounding left no sign change on the polynomial, the middle
+    tau = dt * (-p0) / (p1 - p0) if p0 < 0.0 < p1 else 0.5 * dt
     for _ in range(100):
         p = 0.0
         dp = 0.0
@@ -566,9 +584,10 @@ def widen_all(acc, qmax, qmin, z, n):
 
 
 @njit(cache=True)
-def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc):
+def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
     """Integrate one step of length h from Z through every transition inside it, in place;
-    returns the slot of the final combination."""
+    returns the slot of the final combination. If tg[0] is not empty, the tangent J = tg[0]
+    follows the step (tangent.py)."""
     n, k, nd, D = sizes(ks)
     codes, stamps, Phi, Av, WAv, LC, meta = cache
     coef, vecs, bufs, ints, a = ws[0], ws[1], ws[2], ws[4], ws[5]
@@ -603,26 +622,37 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc):
             Z[c] = zs[c]
         widen_all(acc, qmax, qmin, Z, n)
         left -= tau
+        tangent = tg[0].shape[0] > 0
+        if tangent:
+            propagate_columns(tg[0], Ac, modes, ks, omega, tau, coef, tg[2], tg[3])
         if ev_j < 0:
             break
+        if tangent:
+            event_gradient(modes[ev_j], ev_e, ev_j, ks, tg[4])
+            rates(Z, Ac, modes, ks, tg[5])
         switch_contact(Z, modes, ev_j, ev_e, ks)
         acc[A_NTRANS] += 1.0
         acc[ntrans + ev_j] += 1.0
         slot = lookup(modes, cache, ks, omega, h, coef, work)
+        if tangent:
+            rates(Z, Av[slot], modes, ks, tg[6])
+            saltation(tg[0], tg[4], tg[5], tg[6], modes[ev_j], ev_j, ks)
         if left <= 0.0:
             break
     return slot
 
 
 @njit(cache=True)
-def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
+def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     """Integrate one forcing period from phase 0, in place on Z and the contact states modes.
 
     Z must be consistent with ``modes`` (shooting.consistent) and at phase 0. ``cache`` comes
     from new_cache (step matrices for this omega and n_steps), ``tabs`` from phase_tables,
     ``ws`` from workspace. acc (acc_layout) receives the period integrals, the extrema of every
     DOF, per contact the friction work, time stuck and transitions. rec, if it has n_steps + 1
-    rows, receives q, fn and the joint states at every grid point.
+    rows, receives q, fn and the joint states at every grid point. tg from
+    tangent.tangent_workspace: if its J = tg[0] is not empty, J (set by the caller, e.g. to
+    tangent.consistent_jacobian) is carried along to dz(T)/dz_b.
     """
     n, k, nd, D = sizes(ks)
     h = 2.0 * math.pi / omega / n_steps
@@ -644,6 +674,9 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
     # reference count each, and the ends are swapped rather than copied
     slot = lookup(modes, cache, ks, omega, h, coef, work)
     P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
+    J, Jt = tg[0], tg[1]
+    tangent = J.shape[0] > 0
+    swapped = False  # J is tg[1] after an odd number of whole steps
     ia = 0          # row of the step's start in gm and ints; 1 - ia its end
     start_stretch(Z, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
     for i in range(n_steps):
@@ -726,6 +759,10 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
                 Z[c] = znew[c]
             Z[nd + 1] = cs
             Z[nd + 2] = sn
+            if tangent:
+                step_tangent(P, J, Jt, nd)
+                J, Jt = Jt, J
+                swapped = not swapped
             for q in range(n):
                 if Z[q] > acc[qmax + q]:
                     acc[qmax + q] = Z[q]
@@ -733,7 +770,12 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
                     acc[qmin + q] = Z[q]
             ia = ib
         else:
-            slot = split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc)
+            if swapped:
+                # split_step carries the tangent in tg[0]
+                tg[0][:, :] = J
+                J, Jt = tg[0], tg[1]
+                swapped = False
+            slot = split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg)
             P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
             # back on the grid, where the forcing phase is known exactly
             set_phase(Z, nd, i + 1, cos_tab, sin_tab)
@@ -742,3 +784,5 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
         if record:
             record_row(rec, i + 1, Z, modes, ks)
     close_stretch(Z, LC[slot], ks, resp, Av[slot], omega, h, ws, acc, efric)
+    if swapped:
+        tg[0][:, :] = J
