@@ -1,0 +1,87 @@
+"""The exact Jacobian of the period map (_kernels/tangent.py): against central differences of
+the map itself, on orbits that stick, slip and switch inside the period, and the Floquet
+multiplier of a stuck (linear) orbit against its closed form."""
+import math
+
+import numpy as np
+import pytest
+
+import tfd_fast as tfd
+from tfd_fast._kernels import shooting
+from tfd_fast._kernels.stepper import steps_per_period
+from tfd_fast.examples import cantilever_blade
+from tfd_fast.schema import JOINT_STATES
+from tfd_fast.steady import _pack
+
+FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_gamma=0.1)
+FIG11 = dict(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_gamma=0.01)
+# central differences of the map at this step (relative to the state's size) are good to
+# about 1e-9: the map's rounding is ~1e-15, and the curvature term eps^2 is below it
+EPS = 1e-4
+
+
+def map_and_jacobian(model, omega, result):
+    """(J exact, J by central differences) of the period map at a converged state."""
+    pk = _pack(model)
+    n_steps = steps_per_period(pk.rate, omega, 256)
+    nd = 2 * pk.n + pk.k
+    z = np.zeros(nd + 3)
+    z[:nd] = result.state
+    modes = np.array([JOINT_STATES.index(s) for s in result.joint_states], np.int64)
+
+    def image(zz, J):
+        zz, mm = zz.copy(), modes.copy()
+        shooting.period_map(pk.ks, pk.resp, omega, n_steps, pk.slots, zz, mm, J)
+        return zz[:nd]
+
+    J = np.zeros((nd, nd))
+    image(z, J)
+    size = max(np.abs(result.state).max(), 1e-3)
+    J_fd = np.zeros((nd, nd))
+    for j in range(nd):
+        h = EPS * size
+        zp, zm = z.copy(), z.copy()
+        zp[j] += h
+        zm[j] -= h
+        J_fd[:, j] = (image(zp, np.zeros((0, 0))) - image(zm, np.zeros((0, 0)))) / (2 * h)
+    return J, J_fd
+
+
+CASES = [
+    ("one-DOF slipping", tfd.OneDof(**FIG4, mu_n0=1.0), 0.96),
+    ("one-DOF strong coupling", tfd.OneDof(**{**FIG4, "mu_gamma": 0.6}, mu_n0=0.1), 0.97),
+    ("tunable", tfd.Tunable(**FIG11, mu_n0=1.0), 0.9),
+    ("3-DOF blade, two contacts", cantilever_blade(dampers=("tip", "mid"), mu_n0=0.05), 1.0),
+]
+
+
+@pytest.mark.parametrize("name,model,omega", CASES, ids=[c[0] for c in CASES])
+def test_exact_jacobian_matches_central_differences(name, model, omega):
+    r = tfd.steady_state(model, omega)
+    assert r.status == "ok"
+    assert r.stick_fraction < 0.999, "the case must slip, or the saltations go untested"
+    J, J_fd = map_and_jacobian(model, omega, r)
+    assert np.abs(J - J_fd).max() <= 1e-7 * max(1.0, np.abs(J_fd).max())
+
+
+def test_floquet_multiplier_of_a_stuck_orbit_is_exp_of_its_decay():
+    """Stuck, the one-DOF system is linear with spring k + kd: both multipliers have modulus
+    exp(-c T / 2m) (the held slip, a neutral direction, is left out)."""
+    model = tfd.OneDof(**FIG4, mu_n0=50.0)
+    omega = 0.9
+    r = tfd.steady_state(model, omega)
+    assert r.status == "ok" and r.always_stuck
+    T = 2 * math.pi / omega
+    assert r.floquet == pytest.approx(math.exp(-FIG4["c"] / (2 * FIG4["m"]) * T), rel=1e-9)
+
+
+def test_floquet_multiplier_of_an_open_orbit_is_that_of_the_bare_system():
+    model = tfd.Tunable(**FIG11, mu_n0=-0.2)   # the contact is open: tuner and blade decouple
+    omega = 1.1
+    r = tfd.steady_state(model, omega)
+    assert r.status == "ok"
+    T = 2 * math.pi / omega
+    # the blade decays at c / 2m; the undamped tuner is neutral (a free oscillation) and the
+    # slip follows u: the largest multiplier is the tuner's, 1
+    assert r.floquet == pytest.approx(1.0, abs=1e-9)
+    assert r.floquet >= math.exp(-FIG11["c"] / 2 * T)
