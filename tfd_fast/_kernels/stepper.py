@@ -31,7 +31,7 @@ from numba import njit
 
 from .joint import (C_MU_GAMMA, STICK, entered_slip, force_coeffs, joint_force, leave_coeffs,
                     next_mode, slip_rate_factor)
-from .tangent import event_gradient, rates, saltation, step_tangent
+from .tangent import saltation, step_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
 RHO_MAX = 0.5
@@ -627,16 +627,12 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
             propagate_columns(tg[0], Ac, modes, ks, omega, tau, coef, tg[2], tg[3])
         if ev_j < 0:
             break
-        if tangent:
-            event_gradient(modes[ev_j], ev_e, ev_j, ks, tg[4])
-            rates(Z, Ac, modes, ks, tg[5])
         switch_contact(Z, modes, ev_j, ev_e, ks)
         acc[A_NTRANS] += 1.0
         acc[ntrans + ev_j] += 1.0
         slot = lookup(modes, cache, ks, omega, h, coef, work)
         if tangent:
-            rates(Z, Av[slot], modes, ks, tg[6])
-            saltation(tg[0], tg[4], tg[5], tg[6], modes[ev_j], ev_j, ks)
+            saltation(tg[0], modes[ev_j], ev_j, ks)
         if left <= 0.0:
             break
     return slot

@@ -7,30 +7,27 @@ unknowns at phase 0) is carried with the state:
 - on a piece of a step of length tau, J <- exp(A tau) J, each column by the same Taylor series
   that carries the state (the forcing entries of a column are zero: a perturbation of the
   unknowns does not move the forcing);
-- at a located transition of contact j by leave condition g_e, J <- S J with the saltation
-  matrix S = DR + (f+ - DR f-) grad g^T / (grad g . f-): f- and f+ the rates of z before and
-  after, DR the Jacobian of the reset of s_j (joint.entered_slip). It carries how the event time
-  moves with z_b, so the map's Jacobian is exact, not a finite difference.
+- at a located transition of contact j, J <- S J with the saltation matrix
+  S = DR + (f+ - DR f-) grad g^T / (grad g . f-), f- and f+ the rates of z just before and just
+  after, DR the Jacobian of the reset of s_j (joint.entered_slip). For the Jenkins joint the
+  second term vanishes: the joint force is continuous through every transition and so is s'
+  (zero where u' turns, r u' on both sides of a stick-slip or open-slip change once the reset
+  row DR is applied), so f+ = DR f- and S = DR. The event time still moves with z_b, but the
+  flow is continuous across it, which is why no term of it remains.
 At the start, J is the Jacobian of shooting.consistent (a slipping contact's s follows its u).
-Near grazing grad g . f- -> 0 and S grows without bound: the true period map is not smooth there.
 """
 import numpy as np
 from numba import njit
 
-from .joint import (C_KD, C_MU_GAMMA, C_MU_N0, OPEN, SLIP_NEG, SLIP_POS, STICK, leave_coeffs,
-                    slip_rate_factor)
-
-# a transition whose rate grad g . f- is below this share of its terms is a graze
-GRAZE_RATE = 1e-12
+from .joint import C_MU_GAMMA, OPEN, SLIP_NEG, SLIP_POS, STICK
 
 
 @njit(cache=True)
 def tangent_workspace(nd, D, want):
-    """(J, Jt, column, image, grad, f_minus, f_plus) for a period with its Jacobian, or empty
-    arrays (want False: a period without one)."""
+    """(J, Jt, column, image) for a period with its Jacobian, or empty arrays (want False: a
+    period without one)."""
     m = nd if want else 0
-    return (np.zeros((m, m)), np.zeros((m, m)), np.zeros(D), np.zeros(D), np.zeros(nd),
-            np.zeros(nd), np.zeros(nd))
+    return np.zeros((m, m)), np.zeros((m, m)), np.zeros(D), np.zeros(D)
 
 
 @njit(cache=True, inline="always")
@@ -78,71 +75,17 @@ def step_tangent(P, J, Jt, nd):
 
 
 @njit(cache=True)
-def rates(z, Av, modes, ks, f):
-    """f = the dynamic part of z' = A z in the combination ``modes`` (Av: its v' rows)."""
-    W, cp = ks[5], ks[6]
-    n = Av.shape[0]
-    D = z.shape[0]
-    for i in range(n):
-        f[i] = z[n + i]
-        acc = 0.0
-        for c in range(D):
-            acc += Av[i, c] * z[c]
-        f[n + i] = acc
-    for j in range(modes.shape[0]):
-        ud = 0.0
-        for c in range(n):
-            ud += W[j, c] * z[n + c]
-        f[2 * n + j] = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA]) * ud
-
-
-@njit(cache=True)
-def event_gradient(mode, event, j, ks, grad):
-    """grad of leave condition ``event`` of contact j in ``mode`` over the dynamic state."""
+def saltation(J, new_mode, j, ks):
+    """J <- S J at a transition of contact j into ``new_mode``: S = DR, the Jacobian of the
+    reset of s_j (joint.entered_slip; the identity where the contact sticks)."""
+    if new_mode == STICK:
+        return
     W, cp = ks[5], ks[6]
     n = W.shape[1]
-    a_u, a_ud, a_s, _ = leave_coeffs(mode, event, cp[j, C_KD], cp[j, C_MU_N0],
-                                     cp[j, C_MU_GAMMA])
-    grad[:] = 0.0
-    for c in range(n):
-        grad[c] = a_u * W[j, c]
-        grad[n + c] = a_ud * W[j, c]
-    grad[2 * n + j] = a_s
-
-
-@njit(cache=True)
-def saltation(J, grad, f_minus, f_plus, new_mode, j, ks):
-    """J <- S J at a transition of contact j into ``new_mode``; f_minus, f_plus the rates just
-    before and just after (f_plus after the reset of s_j), grad that of the leave condition."""
-    W, cp = ks[5], ks[6]
-    n = W.shape[1]
-    nd = J.shape[0]
     r = 2 * n + j
     slope = reset_slope(new_mode, cp[j, C_MU_GAMMA])
-    rate = 0.0
-    size = 0.0
-    for i in range(nd):
-        rate += grad[i] * f_minus[i]
-        size += abs(grad[i] * f_minus[i])
-    # a transition at zero rate (a graze on the event itself): the event time does not move
-    # smoothly with z_b, so keep the smooth part of the map only
-    inv_rate = 1.0 / rate if abs(rate) > GRAZE_RATE * size else 0.0
-    # DR f-: only the reset row differs from f-
-    dr_f_s = f_minus[r]
-    if new_mode != STICK:
-        dr_f_s = 0.0
+    for col in range(J.shape[0]):
+        acc = 0.0
         for c in range(n):
-            dr_f_s += slope * W[j, c] * f_minus[c]
-    for col in range(nd):
-        gJ = 0.0
-        for i in range(nd):
-            gJ += grad[i] * J[i, col]
-        w = gJ * inv_rate
-        if new_mode != STICK:
-            acc = 0.0
-            for c in range(n):
-                acc += W[j, c] * J[c, col]
-            J[r, col] = slope * acc
-        for i in range(nd):
-            jump = f_plus[i] - (dr_f_s if i == r else f_minus[i])
-            J[i, col] += jump * w
+            acc += W[j, c] * J[c, col]
+        J[r, col] = slope * acc
