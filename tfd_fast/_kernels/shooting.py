@@ -41,6 +41,9 @@ MAX_BURST = 512
 # a Newton step that does not pay is halved, down to this share, before falling back to plain
 # periods (each try costs one period)
 MIN_DAMPING = 1.0 / 8.0
+# ... and a step (or share of one) pays if it reduces the residual by this share of its size
+# (Armijo's sufficient decrease)
+ARMIJO = 1e-4
 POLISH = 1e-4
 # a periodic solution whose largest |Floquet multiplier| exceeds 1 by more than this repels;
 # within it of 1 it is neutral (undamped or decoupled motion that never dies out)
@@ -387,7 +390,7 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
             break
         if res <= tol:
             polished = True
-        if stepped and not res <= (1.0 - 0.5 * lam) * res_prev:
+        if stepped and not res <= (1.0 - ARMIJO * lam) * res_prev:
             stepped = False
             if lam > MIN_DAMPING:
                 # the step did not pay: try half of it from the same iterate
@@ -433,9 +436,12 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
         consistent(zb, modes_b, ks)
 
     # a run that did not settle and moved along a rigid-body direction by more than the
-    # response amplitude runs away: no periodic steady state
-    if status == NOT_CONVERGED and rigid.shape[0] > 0 and \
-            abs(rigid_offset(z1, rigid) - offset_start) > scale:
+    # response amplitude runs away: no periodic steady state. So does one that settled there on
+    # a neutral orbit (multiplier 1: a free tuner parked where its contact opened): from the
+    # start the motion walks off, and Newton only found a member of a family it never reaches
+    moved = rigid.shape[0] > 0 and abs(rigid_offset(z1, rigid) - offset_start) > scale
+    neutral_orbit = status == OK and floquet >= 1.0 - UNSTABLE_MARGIN
+    if moved and (status == NOT_CONVERGED or neutral_orbit):
         status = DRIFT
     if status == OK:
         status = energy_check(sv.acc, ks, scale)
