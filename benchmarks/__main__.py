@@ -9,14 +9,14 @@ from pathlib import Path
 import sys
 import time
 
-from . import (accuracy, common, compile_time, design, engine, hbm, hbm_structures, modes, paper,
-               runner, structures)
+from . import (accuracy, common, compile_time, design, engine, first_engine, hbm, hbm_structures,
+               modes, paper, runner, structures)
 from .common import machine
 
 SUITE = {"engine": engine, "hbm": hbm, "runner": runner, "paper": paper,
          "accuracy": accuracy, "compile": compile_time, "modes": modes}
 ON_REQUEST = {"runner_big": runner.big, "structures": structures,
-              "hbm_structures": hbm_structures, "design": design}
+              "hbm_structures": hbm_structures, "design": design, "first_engine": first_engine}
 
 
 def main(argv=None):

@@ -614,7 +614,7 @@ def period_map(ks, resp, omega, n_steps, slots, z, modes, J):
     consistent(z, modes, ks)
     tg = sv.no_tg
     if J.shape[0] == nd:
-        tg = (J, sv.tg[1], sv.tg[2], sv.tg[3])
+        tg = (J, sv.tg[1], sv.tg[2], sv.tg[3], sv.tg[4])
         consistent_jacobian(modes, ks, J)
     period(z, modes, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec, tg)
     phase_zero(z, nd)

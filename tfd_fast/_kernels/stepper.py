@@ -31,7 +31,7 @@ from numba import njit
 
 from .joint import (C_MU_GAMMA, STICK, entered_slip, force_coeffs, joint_force, leave_coeffs,
                     next_mode, slip_rate_factor)
-from .tangent import saltation, step_tangent
+from .tangent import piece_tangent, saltation, step_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
 RHO_MAX = 0.5
@@ -169,22 +169,6 @@ def taylor_eval(coef, n_terms, tau, out):
     for m in range(n_terms - 2, -1, -1):
         for i in range(out.shape[0]):
             out[i] = out[i] * tau + coef[m, i]
-
-
-@njit(cache=True)
-def propagate_columns(J, Av, modes, ks, omega, tau, coef, col, img):
-    """J <- exp(A tau) J over a piece of a step (tangent.py): each column as a state whose
-    forcing entries are zero."""
-    nd = J.shape[0]
-    for c in range(nd):
-        for i in range(nd):
-            col[i] = J[i, c]
-        for i in range(nd, col.shape[0]):
-            col[i] = 0.0
-        nt = taylor(Av, modes, ks, omega, col, tau, coef)
-        taylor_eval(coef, nt, tau, img)
-        for i in range(nd):
-            J[i, c] = img[i]
 
 
 @njit(cache=True)
@@ -624,7 +608,7 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
         left -= tau
         tangent = tg[0].shape[0] > 0
         if tangent:
-            propagate_columns(tg[0], Ac, modes, ks, omega, tau, coef, tg[2], tg[3])
+            piece_tangent(tg, Ac, modes, ks, tau)
         if ev_j < 0:
             break
         switch_contact(Z, modes, ev_j, ev_e, ks)

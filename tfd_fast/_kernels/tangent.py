@@ -19,15 +19,67 @@ At the start, J is the Jacobian of shooting.consistent (a slipping contact's s f
 import numpy as np
 from numba import njit
 
-from .joint import C_MU_GAMMA, OPEN, SLIP_NEG, SLIP_POS, STICK
+from .joint import C_MU_GAMMA, OPEN, SLIP_NEG, SLIP_POS, STICK, slip_rate_factor
+
+
+# terms of the matrix series exp(A tau) below this size (relative to 1, the identity's entries)
+# are dropped; tau * rate <= stepper.RHO_MAX keeps the series short
+SERIES_TOL = 1e-18
+SERIES_MAX = 60
 
 
 @njit(cache=True)
 def tangent_workspace(nd, D, want):
-    """(J, Jt, column, image) for a period with its Jacobian, or empty arrays (want False: a
-    period without one)."""
+    """(J, Jt, term, next term, exp(A tau)): nd x nd each, for a period with its Jacobian; or
+    empty arrays (want False: a period without one)."""
     m = nd if want else 0
-    return np.zeros((m, m)), np.zeros((m, m)), np.zeros(D), np.zeros(D)
+    return (np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)),
+            np.zeros((m, m)))
+
+
+@njit(cache=True)
+def piece_tangent(tg, Av, modes, ks, tau):
+    """J <- exp(A tau) J over a piece of a step in the combination ``modes`` (Av: its v' rows),
+    exp(A tau) summed as a matrix series of the dynamic block of A (q' = v, v' = Av,
+    s_j' = r_j w_j . v)."""
+    J, Jt, term, nxt, phi = tg
+    W, cp = ks[5], ks[6]
+    n = Av.shape[0]
+    nd = J.shape[0]
+    term[:, :] = 0.0
+    for i in range(nd):
+        term[i, i] = 1.0
+    phi[:, :] = term
+    for m in range(1, SERIES_MAX):
+        f = tau / m
+        big = 0.0
+        for c in range(nd):
+            for i in range(n):
+                nxt[i, c] = f * term[n + i, c]
+                acc = 0.0
+                for l in range(nd):
+                    acc += Av[i, l] * term[l, c]
+                nxt[n + i, c] = f * acc
+            for j in range(nd - 2 * n):
+                r = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
+                acc = 0.0
+                if r != 0.0:
+                    for l in range(n):
+                        acc += W[j, l] * term[n + l, c]
+                nxt[2 * n + j, c] = f * r * acc
+            for i in range(nd):
+                phi[i, c] += nxt[i, c]
+                big = max(big, abs(nxt[i, c]))
+        term, nxt = nxt, term
+        if big <= SERIES_TOL:
+            break
+    for i in range(nd):
+        for c in range(nd):
+            acc = 0.0
+            for l in range(nd):
+                acc += phi[i, l] * J[l, c]
+            Jt[i, c] = acc
+    J[:, :] = Jt
 
 
 @njit(cache=True, inline="always")

@@ -1,0 +1,220 @@
+"""This engine against the first one (commit d461800, DESIGN section 5), side by side in one run.
+
+The first engine's tree is extracted from git (``git archive``, no network) into a temporary
+folder, and the same timing script runs once under each tree in a fresh interpreter of this
+Python, one after the other (never at the same time: the machine has 2 cores). Measured per
+model (the Fig. 4 one-DOF grid, the Fig. 11 tunable grid): median seconds per point from rest,
+per point along up-sweeps, periods per point, and how far the amplitudes of the two engines
+are apart where both converged (the same branches: from rest, and up-sweeps).
+"""
+import json
+import subprocess
+import sys
+import tarfile
+import tempfile
+from io import BytesIO
+from pathlib import Path
+
+import numpy as np
+
+from .common import write
+
+FIRST_ENGINE = "d461800"
+ROOT = Path(__file__).resolve().parents[1]
+
+# the script each engine runs: prints one JSON line (it must work on both APIs)
+SCRIPT = r'''
+import json, sys, time
+import numpy as np
+import tfd_fast as tfd
+FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_gamma=0.1)
+FIG11 = dict(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_gamma=0.01)
+GRIDS = {
+    "one_dof": (lambda mu: tfd.OneDof(**FIG4, mu_n0=mu), (-0.2, 0.1, 0.5, 1.0, 2.0, 5.0),
+                np.round(np.arange(0.92, 1.0401, 0.01), 2)),
+    "tunable": (lambda mu: tfd.Tunable(**FIG11, mu_n0=mu), (-0.2, 1.0, 2.0, 5.0, 10.0),
+                np.round(np.arange(0.6, 1.4001, 0.02), 2)),
+}
+repeats = int(sys.argv[1])
+
+def median_time(f):
+    f()
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter(); f(); ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+out = {}
+for name, (model_of, mus, omegas) in GRIDS.items():
+    rest_t, rest_p, rest_amp, rest_ok = [], [], [], []
+    sweep_t, sweep_p, sweep_amp, sweep_ok = [], [], [], []
+    for mu in mus:
+        model = model_of(mu)
+        for w in omegas:
+            rest_t.append(median_time(lambda: tfd.steady_state(model, float(w))))
+            r = tfd.steady_state(model, float(w))
+            rest_p.append(r.periods); rest_amp.append(r.amp); rest_ok.append(r.status == "ok")
+        up = lambda: tfd.sweep(model, omegas, direction="up")
+        sweep_t.append(median_time(up) / len(omegas))
+        for r in up():
+            sweep_p.append(r.periods); sweep_amp.append(r.amp); sweep_ok.append(r.status == "ok")
+    out[name] = {"rest_seconds": float(np.median(rest_t)), "rest_periods": rest_p,
+                 "rest_amp": rest_amp, "rest_ok": rest_ok,
+                 "sweep_seconds": float(np.median(sweep_t)), "sweep_periods": sweep_p,
+                 "sweep_amp": sweep_amp, "sweep_ok": sweep_ok}
+print(json.dumps(out))
+'''
+
+
+def extract(commit, into):
+    data = subprocess.run(["git", "-C", str(ROOT), "archive", commit], check=True,
+                          capture_output=True).stdout
+    with tarfile.open(fileobj=BytesIO(data)) as tar:
+        tar.extractall(into, filter="data")
+    return Path(into)
+
+
+def measure(tree, repeats):
+    env = {"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin"}
+    done = subprocess.run([sys.executable, "-c", SCRIPT, str(repeats)], check=True, env=env,
+                          capture_output=True, text=True, cwd=tree)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def compare(first, now):
+    rows = {}
+    for name in now:
+        a, b = first[name], now[name]
+        diffs = {}
+        for kind in ("rest", "sweep"):
+            ok = np.array(a[kind + "_ok"]) & np.array(b[kind + "_ok"])
+            x, y = np.array(a[kind + "_amp"])[ok], np.array(b[kind + "_amp"])[ok]
+            diffs[kind] = {"points_both_ok": int(ok.sum()), "points": len(ok),
+                           "max_amp_rel_diff": float(np.max(np.abs(x - y) / np.abs(x)))}
+        rows[name] = {
+            "first": {"rest_seconds": a["rest_seconds"], "sweep_seconds": a["sweep_seconds"],
+                      "rest_periods_median": float(np.median(a["rest_periods"])),
+                      "sweep_periods_median": float(np.median(a["sweep_periods"]))},
+            "now": {"rest_seconds": b["rest_seconds"], "sweep_seconds": b["sweep_seconds"],
+                    "rest_periods_median": float(np.median(b["rest_periods"])),
+                    "sweep_periods_median": float(np.median(b["sweep_periods"]))},
+            "speedup_rest": a["rest_seconds"] / b["rest_seconds"],
+            "speedup_sweep": a["sweep_seconds"] / b["sweep_seconds"],
+            "amp": diffs}
+    return rows
+
+
+def run(quick=False):
+    repeats = 3 if quick else 7
+    with tempfile.TemporaryDirectory() as tmp:
+        first = measure(extract(FIRST_ENGINE, tmp), repeats)
+    now = measure(ROOT, repeats)
+    result = {"first_engine": FIRST_ENGINE, "repeats": repeats, "models": compare(first, now),
+              "breakdown": breakdown()}
+    return write("first_engine", result), result
+
+
+TARGETS = {"one_dof": (50e-6, 20e-6), "tunable": (100e-6, 40e-6)}
+
+
+def summary(result):
+    lines = ["| model | first engine (d461800): per point from rest / along a sweep | now | "
+             "speed-up | target (DESIGN 5) | amp: max rel. diff where both ok |",
+             "|---|---|---|---|---|---|"]
+    for name, r in result["models"].items():
+        f, n = r["first"], r["now"]
+        t_rest, t_sweep = TARGETS[name]
+        met = "met" if n["rest_seconds"] <= t_rest and n["sweep_seconds"] <= t_sweep and \
+            min(r["speedup_rest"], r["speedup_sweep"]) >= 4 else "not met"
+        amp = r["amp"]
+        lines.append(
+            f"| {name} | {f['rest_seconds'] * 1e6:.0f} us ({f['rest_periods_median']:.0f} periods)"
+            f" / {f['sweep_seconds'] * 1e6:.0f} us ({f['sweep_periods_median']:.0f}) "
+            f"| {n['rest_seconds'] * 1e6:.0f} us ({n['rest_periods_median']:.0f}) / "
+            f"{n['sweep_seconds'] * 1e6:.0f} us ({n['sweep_periods_median']:.0f}) "
+            f"| {r['speedup_rest']:.2f}x / {r['speedup_sweep']:.2f}x "
+            f"| {t_rest * 1e6:.0f} / {t_sweep * 1e6:.0f} us, >= 4x: {met} "
+            f"| from rest {amp['rest']['max_amp_rel_diff']:.1e} ({amp['rest']['points_both_ok']}/"
+            f"{amp['rest']['points']}), sweeps {amp['sweep']['max_amp_rel_diff']:.1e} "
+            f"({amp['sweep']['points_both_ok']}/{amp['sweep']['points']}) |")
+    b = result["breakdown"]
+    per = b["period_256_slipping_s"]
+    quiet = 256 * b["quiet_step_s"]
+    lines += ["", "Where a one-DOF point's time goes (Fig. 4, omega 0.98, mu_n0 1; this engine):", "",
+              "| part | measured |", "|---|---|",
+              f"| set-up of one point (step-matrix table, phase tables, work arrays) | {b['solver_setup_s'] * 1e6:.1f} us |",
+              f"| one step matrix (a contact-state combination first met; 3 per point here) | {b['step_matrix_miss_s'] * 1e6:.1f} us |",
+              f"| one quiet step (no transition near) | {b['quiet_step_s'] * 1e9:.0f} ns, {b['quiet_step_with_jacobian_s'] * 1e9:.0f} ns with the Jacobian |",
+              f"| one period, 256 steps, contact open (no transition) | {b['period_256_open_s'] * 1e6:.1f} us |",
+              f"| one period, 256 steps, 4 transitions | {per * 1e6:.1f} us, {b['period_256_slipping_with_jacobian_s'] * 1e6:.1f} us with the Jacobian |",
+              f"| of which the 4 split steps (period less 256 quiet steps) | {(per - quiet) * 1e6:.1f} us, {(per - quiet) / 4 * 1e6:.1f} us each |"]
+    return "\n".join(lines)
+
+
+BREAKDOWN = r'''
+import json, math, time
+import numpy as np
+from numba import njit
+import tfd_fast as tfd
+from tfd_fast.steady import _pack
+from tfd_fast._kernels import shooting as sh, stepper as st
+from tfd_fast._kernels.tangent import tangent_workspace
+
+FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_gamma=0.1)
+
+@njit
+def parts(ks, z, modes, slots, omega, n_steps, reps, which, J):
+    sv = sh.Solver_for(ks, n_steps, slots, 0, 12)
+    h = 2 * math.pi / omega / n_steps
+    slot = st.lookup(modes, sv.cache, ks, omega, h, sv.ws[0], sv.ws[1][2])
+    tg = sv.no_tg if J.shape[0] == 0 else sv.tg
+    for _ in range(reps):
+        if which == 0:
+            sh.Solver_for(ks, n_steps, slots, 0, 12)
+        elif which == 1:
+            sv.cache[0][:] = -1     # forget the table: every lookup a miss
+            st.lookup(modes, sv.cache, ks, omega, h, sv.ws[0], sv.ws[1][2])
+        else:
+            zz = z.copy()
+            mm = modes.copy()
+            st.period(zz, mm, ks, 0, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc,
+                      sv.no_rec, tg)
+
+def per_call(which, model, z, modes, omega, n_steps, J, reps=3000):
+    pk = _pack(model)
+    parts(pk.ks, z, modes, pk.slots, omega, n_steps, 1, which, J)
+    ts = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        parts(pk.ks, z, modes, pk.slots, omega, n_steps, reps, which, J)
+        ts.append((time.perf_counter() - t0) / reps)
+    return float(np.median(ts))
+
+none, J3 = np.zeros((0, 0)), np.zeros((3, 3))
+slipping = tfd.OneDof(**FIG4, mu_n0=1.0)
+r = tfd.steady_state(slipping, 0.98)
+z = np.zeros(6); z[:3] = r.state
+stick = np.array([0])
+open_ = tfd.OneDof(**FIG4, mu_n0=-0.2)
+zo = np.zeros(6); zo[:3] = tfd.steady_state(open_, 0.98).state
+out = {
+    "solver_setup_s": per_call(0, slipping, z, stick, 0.98, 256, none),
+    "step_matrix_miss_s": per_call(1, slipping, z, stick, 0.98, 256, none),
+    "quiet_step_s": (per_call(2, open_, zo, np.array([3]), 0.98, 4096, none) -
+                     per_call(2, open_, zo, np.array([3]), 0.98, 1024, none)) / 3072,
+    "quiet_step_with_jacobian_s": (per_call(2, open_, zo, np.array([3]), 0.98, 4096, J3) -
+                                   per_call(2, open_, zo, np.array([3]), 0.98, 1024, J3)) / 3072,
+    "period_256_slipping_s": per_call(2, slipping, z, stick, 0.98, 256, none),
+    "period_256_slipping_with_jacobian_s": per_call(2, slipping, z, stick, 0.98, 256, J3),
+    "period_256_open_s": per_call(2, open_, zo, np.array([3]), 0.98, 256, none),
+    "transitions_per_period": 4,
+}
+print(json.dumps(out))
+'''
+
+
+def breakdown():
+    """Where a one-DOF point's time goes (this engine, Fig. 4 at omega 0.98, mu_n0 1)."""
+    done = subprocess.run([sys.executable, "-c", BREAKDOWN], check=True, capture_output=True,
+                          text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    return json.loads(done.stdout.strip().splitlines()[-1])
