@@ -31,6 +31,7 @@ from numba import njit
 
 from .joint import (C_MU_GAMMA, STICK, entered_slip, force_coeffs, joint_force, leave_coeffs,
                     next_mode, slip_rate_factor)
+from .tangent import piece_tangent, saltation, step_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
 RHO_MAX = 0.5
@@ -73,7 +74,7 @@ def steps_per_period(rate, omega, n_min):
     return max(n, n_min)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sizes(ks):
     """(n, k, nd, D): DOFs, contacts, dynamic and augmented state sizes."""
     n = ks[0].shape[0]
@@ -81,7 +82,7 @@ def sizes(ks):
     return n, k, 2 * n + k, 2 * n + k + 3
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def combination_code(modes):
     code = 0
     for j in range(modes.shape[0] - 1, -1, -1):
@@ -120,7 +121,7 @@ def build_rates(modes, ks, Av, WAv):
             WAv[j, c] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def taylor(Av, modes, ks, omega, Z, dt, coef):
     """Fill coef[m] = A^m Z / m! (A the combination whose v' rows are Av); returns how many
     terms matter over an interval dt. Rows by index: no array views, no reference counts."""
@@ -161,7 +162,7 @@ def taylor(Av, modes, ks, omega, Z, dt, coef):
     return n_terms
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def taylor_eval(coef, n_terms, tau, out):
     """out = sum_m coef[m] tau^m (Horner)."""
     out[:] = coef[n_terms - 1]
@@ -188,7 +189,7 @@ def cache_slots(n, k):
     return int(max(2, min(4 ** min(k, 30), CACHE_BYTES // per_slot)))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lookup(modes, cache, ks, omega, h, coef, work):
     """Slot of the combination ``modes`` in the table; computes Phi = exp(A h) on a miss,
     evicting the least recently used combination when the table is full."""
@@ -221,7 +222,7 @@ def lookup(modes, cache, ks, omega, h, coef, work):
     return victim
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def poly_root(a, n_terms, dt):
     """Root in (0, dt] of sum a[m] tau^m, given p(0) <= 0 < p(dt): safeguarded Newton."""
     lo, hi = 0.0, dt
@@ -229,7 +230,8 @@ def poly_root(a, n_terms, dt):
     p1 = 0.0
     for m in range(n_terms - 1, -1, -1):
         p1 = p1 * dt + a[m]
-    tau = dt * (-p0) / (p1 - p0) if p0 < 0.0 else 0.5 * dt
+    # secant start; where rounding left no sign change on the polynomial, the middle
+    tau = dt * (-p0) / (p1 - p0) if p0 < 0.0 < p1 else 0.5 * dt
     for _ in range(100):
         p = 0.0
         dp = 0.0
@@ -249,7 +251,7 @@ def poly_root(a, n_terms, dt):
     return tau
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def first_crossing(a, n_terms, dt, g_end, d_buf):
     """Earliest tau in (0, dt] where the polynomial g(tau) = sum a[m] tau^m, inside (<= 0) at
     0, crosses to > 0; inf if it does not. Catches a crossing and return within the interval
@@ -289,7 +291,7 @@ def may_graze(ga, gb, ma, mb):
     return ga + 0.5 * ma * t_star > -0.25 * (ma - mb)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def contact_motion(W, z, n, j):
     """u_j = w_j . q and u_j' = w_j . v at z."""
     u = 0.0
@@ -312,7 +314,7 @@ def law_row(mode, cp, row):
     row[L_FU], row[L_FS], row[L_F1] = force_coeffs(mode, cp[0], cp[1], cp[2])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def leave_state(z, LC, W, WAv, n, k, h, gm, ig, im):
     """Leave conditions gm[ig, 2j + e] and their rates times h, gm[im, 2j + e], at z for every
     contact (LC: the law rows of the current combination). Rows by index, not views: a view
@@ -332,7 +334,7 @@ def leave_state(z, LC, W, WAv, n, k, h, gm, ig, im):
         gm[im, 2 * j + 1] = h * ((LC[j, 4] + LC[j, 6] * r) * ud + LC[j, 5] * udd)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
     """Integrands of the period integrals at z: input (force . v), viscous (v C v), x cos and
     x sin of the response DOF, friction fn_j s_j' per contact."""
@@ -363,7 +365,7 @@ def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
         out[io, N_FIXED_INT + j] = fn * r * ud
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def integrand_rates(z, LC, W, C, f_re, f_im, n, k, resp, Av, omega, a, out, io):
     """Time derivatives of the integrands at z into out[io] (end corrections); a: scratch."""
     nd = 2 * n + k
@@ -400,7 +402,7 @@ def integrand_rates(z, LC, W, C, f_re, f_im, n, k, resp, Av, omega, a, out, io):
         out[io, N_FIXED_INT + j] = dfn * r * ud + fn * r * udd
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def extrema_inside(coef, n_terms, a_buf, za, zb, dt, n, work, acc, qmax, qmin):
     """Widen the DOF ranges by each turning point inside [0, dt] (where q_i' changes sign)."""
     found = False
@@ -418,7 +420,7 @@ def extrema_inside(coef, n_terms, a_buf, za, zb, dt, n, work, acc, qmax, qmin):
     return found
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def widen(acc, i_max, i_min, v):
     if v > acc[i_max]:
         acc[i_max] = v
@@ -448,7 +450,7 @@ def record_row(rec, row, z, modes, ks):
         rec[row, n + k + j] = modes[j]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def set_phase(z, nd, i, cos_tab, sin_tab):
     z[nd] = 1.0
     z[nd + 1] = cos_tab[i]
@@ -464,7 +466,7 @@ def phase_tables(n_steps):
     return cos_tab, sin_tab
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def start_stretch(z, ks, resp, Av, WAv, LC, omega, h, ws, ia):
     """At the start of a smooth stretch: leave conditions (rows ia, 2 + ia of ws[3]),
     integrands (row ia of ws[4]) and their rates (row 2, for close_stretch)."""
@@ -476,7 +478,7 @@ def start_stretch(z, ks, resp, Av, WAv, LC, omega, h, ws, ia):
     integrand_rates(z, LC, W, C, f_re, f_im, n, k, resp, Av, omega, a, ints, 2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def close_stretch(z, LC, ks, resp, Av, omega, h, ws, acc, efric):
     """End correction h^2/12 (f'(start) - f'(end)) of the stretch that ends at z."""
     ints, a = ws[4], ws[5]
@@ -486,7 +488,7 @@ def close_stretch(z, LC, ks, resp, Av, omega, h, ws, acc, efric):
     add_integrals(acc, efric, ints, 2, 3, h * h / 12.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def add_integrals(acc, efric, f, ia, ib, w):
     """acc += w * (f[ia] - f[ib]) for the fixed integrals; friction per contact to
     acc[efric + j]."""
@@ -498,7 +500,7 @@ def add_integrals(acc, efric, f, ia, ib, w):
         acc[efric + j] += w * (f[ia, N_FIXED_INT + j] - f[ib, N_FIXED_INT + j])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def trapezoid(acc, efric, f, ia, ib, w):
     """acc += w * (f[ia] + f[ib])."""
     acc[A_EIN] += w * (f[ia, I_EIN] + f[ib, I_EIN])
@@ -509,7 +511,7 @@ def trapezoid(acc, efric, f, ia, ib, w):
         acc[efric + j] += w * (f[ia, N_FIXED_INT + j] + f[ib, N_FIXED_INT + j])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def earliest_event(coef, nt, left, z_end, modes, W, cp, n, k, bufs):
     """(tau, contact, event) of the earliest leave condition crossed in (0, left] along the
     Taylor polynomial coef; (left, -1, -1) if none."""
@@ -542,7 +544,7 @@ def earliest_event(coef, nt, left, z_end, modes, W, cp, n, k, bufs):
     return tau, ev_j, ev_e
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def switch_contact(z, modes, j, e, ks):
     """Contact j leaves its state by event e at z: new state, fn kept continuous."""
     W, cp = ks[5], ks[6]
@@ -552,23 +554,24 @@ def switch_contact(z, modes, j, e, ks):
     z[2 * n + j] = entered_slip(modes[j], cp[j], u, z[2 * n + j])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def stick_time(acc, tstick, modes, dt):
     for j in range(modes.shape[0]):
         if modes[j] == STICK:
             acc[tstick + j] += dt
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def widen_all(acc, qmax, qmin, z, n):
     for i in range(n):
         widen(acc, qmax + i, qmin + i, z[i])
 
 
 @njit(cache=True)
-def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc):
+def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
     """Integrate one step of length h from Z through every transition inside it, in place;
-    returns the slot of the final combination."""
+    returns the slot of the final combination. If tg[0] is not empty, the tangent J = tg[0]
+    follows the step (tangent.py)."""
     n, k, nd, D = sizes(ks)
     codes, stamps, Phi, Av, WAv, LC, meta = cache
     coef, vecs, bufs, ints, a = ws[0], ws[1], ws[2], ws[4], ws[5]
@@ -603,26 +606,33 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc):
             Z[c] = zs[c]
         widen_all(acc, qmax, qmin, Z, n)
         left -= tau
+        tangent = tg[0].shape[0] > 0
+        if tangent:
+            piece_tangent(tg, Ac, modes, ks, tau)
         if ev_j < 0:
             break
         switch_contact(Z, modes, ev_j, ev_e, ks)
         acc[A_NTRANS] += 1.0
         acc[ntrans + ev_j] += 1.0
         slot = lookup(modes, cache, ks, omega, h, coef, work)
+        if tangent:
+            saltation(tg[0], modes[ev_j], ev_j, ks)
         if left <= 0.0:
             break
     return slot
 
 
 @njit(cache=True)
-def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
+def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     """Integrate one forcing period from phase 0, in place on Z and the contact states modes.
 
     Z must be consistent with ``modes`` (shooting.consistent) and at phase 0. ``cache`` comes
     from new_cache (step matrices for this omega and n_steps), ``tabs`` from phase_tables,
     ``ws`` from workspace. acc (acc_layout) receives the period integrals, the extrema of every
     DOF, per contact the friction work, time stuck and transitions. rec, if it has n_steps + 1
-    rows, receives q, fn and the joint states at every grid point.
+    rows, receives q, fn and the joint states at every grid point. tg from
+    tangent.tangent_workspace: if its J = tg[0] is not empty, J (set by the caller, e.g. to
+    tangent.consistent_jacobian) is carried along to dz(T)/dz_b.
     """
     n, k, nd, D = sizes(ks)
     h = 2.0 * math.pi / omega / n_steps
@@ -644,6 +654,9 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
     # reference count each, and the ends are swapped rather than copied
     slot = lookup(modes, cache, ks, omega, h, coef, work)
     P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
+    J, Jt = tg[0], tg[1]
+    tangent = J.shape[0] > 0
+    swapped = False  # J is tg[1] after an odd number of whole steps
     ia = 0          # row of the step's start in gm and ints; 1 - ia its end
     start_stretch(Z, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
     for i in range(n_steps):
@@ -726,6 +739,10 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
                 Z[c] = znew[c]
             Z[nd + 1] = cs
             Z[nd + 2] = sn
+            if tangent:
+                step_tangent(P, J, Jt, nd)
+                J, Jt = Jt, J
+                swapped = not swapped
             for q in range(n):
                 if Z[q] > acc[qmax + q]:
                     acc[qmax + q] = Z[q]
@@ -733,7 +750,12 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
                     acc[qmin + q] = Z[q]
             ia = ib
         else:
-            slot = split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc)
+            if swapped:
+                # split_step carries the tangent in tg[0]
+                tg[0][:, :] = J
+                J, Jt = tg[0], tg[1]
+                swapped = False
+            slot = split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg)
             P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
             # back on the grid, where the forcing phase is known exactly
             set_phase(Z, nd, i + 1, cos_tab, sin_tab)
@@ -742,3 +764,5 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec):
         if record:
             record_row(rec, i + 1, Z, modes, ks)
     close_stretch(Z, LC[slot], ks, resp, Av[slot], omega, h, ws, acc, efric)
+    if swapped:
+        tg[0][:, :] = J
