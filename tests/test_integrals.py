@@ -15,6 +15,7 @@ import tfd_fast as tfd
 from conftest import one_dof, tunable
 from reference import STATE_NAMES, reference_steady_state, reference_structure_steady_state
 from tfd_fast._kernels import shooting, stepper
+from tfd_fast._kernels.tangent import tangent_workspace
 from tfd_fast.examples import cantilever_blade
 from tfd_fast.steady import _pack, steps_per_period_for
 
@@ -47,7 +48,8 @@ def one_period(model, omega, z0, modes0, n_min=256):
     shooting.consistent(Z, modes, pk.ks)
     start = Z.copy()
     stepper.period(Z, modes, pk.ks, pk.resp, omega, n_steps, cache,
-                   stepper.phase_tables(n_steps), stepper.workspace(pk.ks), acc, np.zeros((0, 1)))
+                   stepper.phase_tables(n_steps), stepper.workspace(pk.ks), acc, np.zeros((0, 1)),
+                   tangent_workspace(nd, nd + 3, False))
     efric = stepper.acc_layout(n, k)[2]
     T = 2 * math.pi / omega
     a1, b1 = 2 / T * acc[stepper.A_HC], 2 / T * acc[stepper.A_HS]

@@ -1,0 +1,143 @@
+"""The Jacobian of the period map from the exact propagation itself (issue 14 item 2).
+
+Along one period the tangent matrix J = dz(t)/dz_b (z the dynamic state q, v, s; z_b the
+unknowns at phase 0) is carried with the state:
+- on a whole step in one combination of contact states, J <- Phi J (Phi the dynamic block of
+  the cached step matrix, stepper.py);
+- on a piece of a step of length tau, J <- exp(A tau) J, each column by the same Taylor series
+  that carries the state (the forcing entries of a column are zero: a perturbation of the
+  unknowns does not move the forcing);
+- at a located transition of contact j, J <- S J with the saltation matrix
+  S = DR + (f+ - DR f-) grad g^T / (grad g . f-), f- and f+ the rates of z just before and just
+  after, DR the Jacobian of the reset of s_j (joint.entered_slip). For the Jenkins joint the
+  second term vanishes: the joint force is continuous through every transition and so is s'
+  (zero where u' turns, r u' on both sides of a stick-slip or open-slip change once the reset
+  row DR is applied), so f+ = DR f- and S = DR. The event time still moves with z_b, but the
+  flow is continuous across it, which is why no term of it remains.
+At the start, J is the Jacobian of shooting.consistent (a slipping contact's s follows its u).
+"""
+import numpy as np
+from numba import njit
+
+from .joint import C_MU_GAMMA, OPEN, SLIP_NEG, SLIP_POS, STICK, slip_rate_factor
+
+
+# terms of the matrix series exp(A tau) below this size (relative to 1, the identity's entries)
+# are dropped; tau * rate <= stepper.RHO_MAX keeps the series short
+SERIES_TOL = 1e-18
+SERIES_MAX = 60
+
+
+@njit(cache=True)
+def tangent_workspace(nd, D, want):
+    """(J, Jt, term, next term, exp(A tau)): nd x nd each, for a period with its Jacobian; or
+    empty arrays (want False: a period without one)."""
+    m = nd if want else 0
+    return (np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)),
+            np.zeros((m, m)))
+
+
+@njit(cache=True)
+def piece_tangent(tg, Av, modes, ks, tau):
+    """J <- exp(A tau) J over a piece of a step in the combination ``modes`` (Av: its v' rows),
+    exp(A tau) summed as a matrix series of the dynamic block of A (q' = v, v' = Av,
+    s_j' = r_j w_j . v)."""
+    J, Jt, term, nxt, phi = tg
+    W, cp = ks[5], ks[6]
+    n = Av.shape[0]
+    nd = J.shape[0]
+    term[:, :] = 0.0
+    for i in range(nd):
+        term[i, i] = 1.0
+    phi[:, :] = term
+    for m in range(1, SERIES_MAX):
+        f = tau / m
+        big = 0.0
+        for c in range(nd):
+            for i in range(n):
+                nxt[i, c] = f * term[n + i, c]
+                acc = 0.0
+                for l in range(nd):
+                    acc += Av[i, l] * term[l, c]
+                nxt[n + i, c] = f * acc
+            for j in range(nd - 2 * n):
+                r = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
+                acc = 0.0
+                if r != 0.0:
+                    for l in range(n):
+                        acc += W[j, l] * term[n + l, c]
+                nxt[2 * n + j, c] = f * r * acc
+            for i in range(nd):
+                phi[i, c] += nxt[i, c]
+                big = max(big, abs(nxt[i, c]))
+        term, nxt = nxt, term
+        if big <= SERIES_TOL:
+            break
+    for i in range(nd):
+        for c in range(nd):
+            acc = 0.0
+            for l in range(nd):
+                acc += phi[i, l] * J[l, c]
+            Jt[i, c] = acc
+    J[:, :] = Jt
+
+
+@njit(cache=True, inline="always")
+def reset_slope(mode, mu_gamma):
+    """ds/du of the slip a contact is given on entering ``mode`` (joint.entered_slip); STICK
+    keeps s (returns nan: the row is the identity)."""
+    if mode == SLIP_POS:
+        return 1.0 - mu_gamma
+    if mode == SLIP_NEG:
+        return 1.0 + mu_gamma
+    if mode == OPEN:
+        return 1.0
+    return np.nan
+
+
+@njit(cache=True)
+def consistent_jacobian(modes, ks, J):
+    """J = the Jacobian of shooting.consistent at the unknowns, for the states it settled on:
+    the identity, except that a contact that is not stuck has s_j = (ds/du) w_j . q."""
+    W, cp = ks[5], ks[6]
+    n = W.shape[1]
+    nd = J.shape[0]
+    J[:, :] = 0.0
+    for i in range(nd):
+        J[i, i] = 1.0
+    for j in range(modes.shape[0]):
+        if modes[j] == STICK:
+            continue
+        r = 2 * n + j
+        J[r, r] = 0.0
+        slope = reset_slope(modes[j], cp[j, C_MU_GAMMA])
+        for c in range(n):
+            J[r, c] = slope * W[j, c]
+
+
+@njit(cache=True, inline="always")
+def step_tangent(P, J, Jt, nd):
+    """Jt = P[:nd, :nd] J (a whole step in one combination)."""
+    for r in range(nd):
+        for c in range(nd):
+            acc = 0.0
+            for m in range(nd):
+                acc += P[r, m] * J[m, c]
+            Jt[r, c] = acc
+
+
+@njit(cache=True)
+def saltation(J, new_mode, j, ks):
+    """J <- S J at a transition of contact j into ``new_mode``: S = DR, the Jacobian of the
+    reset of s_j (joint.entered_slip; the identity where the contact sticks)."""
+    if new_mode == STICK:
+        return
+    W, cp = ks[5], ks[6]
+    n = W.shape[1]
+    r = 2 * n + j
+    slope = reset_slope(new_mode, cp[j, C_MU_GAMMA])
+    for col in range(J.shape[0]):
+        acc = 0.0
+        for c in range(n):
+            acc += W[j, c] * J[c, col]
+        J[r, col] = slope * acc
