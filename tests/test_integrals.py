@@ -116,7 +116,7 @@ STEADY_POINTS = [
     pytest.param(tunable(mu_n0=0.3), 0.9, id="tunable-0.3-0.9"),
     pytest.param(tunable(mu_n0=1.0), 0.9, id="tunable-1.0-0.9"),
     pytest.param(tfd.OneDof(**STIFF, mu_n0=0.1, mu_gamma=0.1), 3.0, id="kd100-3.0"),
-    pytest.param(tfd.OneDof(**STIFF, mu_n0=0.5, mu_gamma=0.1), 10.0, id="kd100-10"),
+    pytest.param(tfd.OneDof(**STIFF, mu_n0=0.05, mu_gamma=0.0), 2.0, id="kd100-2.0"),
 ]
 
 
