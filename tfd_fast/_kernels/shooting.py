@@ -315,7 +315,7 @@ def Solver_for(ks, n_steps, slots, nr, n_acc):
 def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, z0, modes0,
                  rigid, slots, out, z_out, modes_out, acc_out):
     """Converged steady state at ``omega`` from the seed ``z0`` (length D) in the contact states
-    ``modes0``.
+    ``modes0`` (from_rest: from the linear stuck response instead, linear_seed).
 
     ks: the structure's kernel arrays (steady.py); resp: the response DOF; rigid: orthonormal
     rigid-body directions in the unknowns (rows of length 2n + k); slots: size of the step
@@ -324,117 +324,21 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
     (stepper.acc_layout) to ``acc_out``. ``tol`` bounds the period-map residual
     |z(T) - z(0)|, scaled by the response amplitude (velocities by omega times it).
     ``max_periods`` counts every integrated period.
-
-    Newton on P(z) - z with the exact Jacobian of the period map, carried along the same period
-    (tangent.py): one period per iteration. A step that does not halve the residual falls back
-    to a burst of plain periods, longer each time, so that a stubborn point ends as plain
-    integration (which settles on any attractor).
     """
-    n, k, nd, D = sizes(ks)
     sv = Solver_for(ks, n_steps, slots, rigid.shape[0], acc_out.shape[0])
     zb = z0.copy()
     modes_b = modes0.copy()
     if from_rest:
         linear_seed(ks, omega, zb)
-    phase_zero(zb, nd)
-    consistent(zb, modes_b, ks)
-    periods = 0
+    set_from(zb, modes_b, zb, modes_b, ks)
     for _ in range(warmup):
         plain_period(zb, modes_b, ks, resp, omega, n_steps, sv)
-        periods += 1
     offset_start = rigid_offset(zb, rigid)
     z1 = zb.copy()
-    z_good = zb.copy()   # the image of the last iterate before a Newton step
-    z_prev = zb.copy()   # ... and that iterate
-    lam = 1.0            # the share of the Newton step taken
     modes1 = modes_b.copy()
-    modes_good = modes_b.copy()
-    J = sv.tg[0]
-    burst = PLAIN_BURST
-    status = NOT_CONVERGED
-    res = math.inf
-    res_prev = math.inf
-    plain_left = 0
-    stepped = False      # the last update of zb was a Newton step
-    polished = False
-    with_jac = False
-    floquet = math.nan
-    scale = 1e-300
-    while True:
-        with_jac = plain_left == 0
-        z1[:] = zb
-        modes1[:] = modes_b
-        if with_jac:
-            consistent_jacobian(modes_b, ks, J)
-        period(z1, modes1, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc,
-               sv.no_rec, sv.tg if with_jac else sv.no_tg)
-        periods += 1
-        phase_zero(z1, nd)
-        if not (finite(z1) and finite(sv.acc)):
-            status = DIVERGED
-            break
-        scale = response_scale(sv.acc, n)
-        res = residual(z1, zb, nd, n, scale, omega)
-        all_stuck = neutral_directions(sv.acc, modes_b, ks, rigid, sv.held, sv.neutral)
-        # Below tol after a Newton step, one more step (one period) takes the error from about
-        # tol / (1 - floquet) to rounding: the residual alone understates it.
-        polish = stepped and not polished and res > POLISH * tol and with_jac
-        if res <= tol and not polish:
-            status = OK
-            if with_jac:
-                status, floquet, extra = stability(z1, modes1, ks, resp, omega, n_steps, sv,
-                                                   rigid, all_stuck, scale)
-                periods += extra
-            break
-        if periods >= max_periods:
-            break
-        if res <= tol:
-            polished = True
-        if stepped and not res <= (1.0 - ARMIJO * lam) * res_prev:
-            stepped = False
-            if lam > MIN_DAMPING:
-                # the step did not pay: try half of it from the same iterate
-                lam *= 0.5
-                for i in range(nd):
-                    zb[i] = z_prev[i] + lam * sv.rhs[i]
-                modes_b[:] = modes_good
-                consistent(zb, modes_b, ks)
-                stepped = True
-                continue
-            # nor did its halves: back to where plain integration had got to, then a burst
-            zb[:] = z_good
-            modes_b[:] = modes_good
-            consistent(zb, modes_b, ks)
-            plain_left = burst
-            burst = min(2 * burst, MAX_BURST)
-            res_prev = math.inf
-            continue
-        stepped = False
-        z_prev[:] = zb
-        if not with_jac or not newton_update(zb, z1, J, sv, rigid, n, scale, omega):
-            # a plain period, or no sensible Newton step (singular, or a leap no physical
-            # response makes: resonance without damping): carry on from the image
-            if with_jac:
-                plain_left = burst
-                burst = min(2 * burst, MAX_BURST)
-            else:
-                plain_left -= 1
-            res_prev = math.inf
-            zb[:] = z1
-            modes_b[:] = modes1
-            consistent(zb, modes_b, ks)
-            continue
-        if not finite(zb):
-            status = DIVERGED
-            break
-        z_good[:] = z1
-        modes_good[:] = modes1
-        res_prev = res
-        lam = 1.0
-        stepped = True
-        modes_b[:] = modes1
-        consistent(zb, modes_b, ks)
-
+    status, periods, res, floquet, scale = iterate(ks, resp, omega, n_steps, tol,
+                                                   max_periods - warmup, zb, modes_b, z1,
+                                                   modes1, rigid, sv)
     # a run that did not settle and moved along a rigid-body direction by more than the
     # response amplitude runs away: no periodic steady state. So does one that settled there on
     # a neutral orbit (multiplier 1: a free tuner parked where its contact opened): from the
@@ -445,11 +349,110 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
         status = DRIFT
     if status == OK:
         status = energy_check(sv.acc, ks, scale)
-    results(sv.acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n_steps,
-            sv.cache, out)
+    results(sv.acc, ks, resp, omega, tol, modes_b, status, warmup + periods, res, floquet,
+            n_steps, sv.cache, out)
     z_out[:] = z1
     modes_out[:] = modes1
     acc_out[:] = sv.acc
+
+
+@njit(cache=True)
+def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1, rigid, sv):
+    """Newton on P(z) - z = 0 from zb, with the exact Jacobian of the period map carried along
+    the same period (tangent.py): one period per iteration. A step that does not pay is halved
+    (down to MIN_DAMPING), then falls back to a burst of plain periods, longer each time, so
+    that a stubborn point ends as plain integration (which settles on any attractor). z1,
+    modes1 end as the last image. Returns (status, periods, residual, floquet, scale)."""
+    n, k, nd, D = sizes(ks)
+    z_good = zb.copy()   # the image of the last iterate before a Newton step
+    z_prev = zb.copy()   # ... and that iterate
+    modes_good = modes_b.copy()
+    lam = 1.0            # the share of the Newton step taken
+    burst = PLAIN_BURST
+    res_prev = math.inf
+    plain_left = 0
+    stepped = False      # the last update of zb was a Newton step (or a share of one)
+    polished = False
+    periods = 0
+    while True:
+        with_jac = plain_left == 0
+        ok, res, scale, all_stuck = take_period(ks, resp, omega, n_steps, zb, modes_b, z1,
+                                                modes1, with_jac, rigid, sv)
+        periods += 1
+        if not ok:
+            return DIVERGED, periods, res, math.nan, scale
+        # Below tol after a Newton step, one more step (one period) takes the error from about
+        # tol / (1 - floquet) to rounding: the residual alone understates it.
+        if res <= tol and not (stepped and not polished and res > POLISH * tol and with_jac):
+            if not with_jac:
+                return OK, periods, res, math.nan, scale
+            status, floquet, extra = stability(z1, modes1, ks, resp, omega, n_steps, sv,
+                                               rigid, all_stuck, scale)
+            return status, periods + extra, res, floquet, scale
+        if periods >= max_periods:
+            return NOT_CONVERGED, periods, res, math.nan, scale
+        polished = polished or res <= tol
+        if stepped and not res <= (1.0 - ARMIJO * lam) * res_prev and lam > MIN_DAMPING:
+            # the step did not pay: try half of it from the same iterate
+            lam *= 0.5
+            for i in range(nd):
+                zb[i] = z_prev[i] + lam * sv.rhs[i]
+            set_from(zb, modes_b, zb, modes_good, ks)
+            continue
+        if stepped and not res <= (1.0 - ARMIJO * lam) * res_prev:
+            # nor did its halves: back to where plain integration had got to, then a burst
+            set_from(zb, modes_b, z_good, modes_good, ks)
+            plain_left, burst, stepped, res_prev = burst, min(2 * burst, MAX_BURST), False, math.inf
+            continue
+        stepped = False
+        z_prev[:] = zb
+        if not with_jac or not newton_update(zb, z1, sv.tg[0], sv, rigid, n, scale, omega):
+            # a plain period, or no sensible Newton step (singular, or a leap no physical
+            # response makes: resonance without damping): carry on from the image
+            if with_jac:
+                plain_left, burst = burst, min(2 * burst, MAX_BURST)
+            else:
+                plain_left -= 1
+            res_prev = math.inf
+            set_from(zb, modes_b, z1, modes1, ks)
+            continue
+        if not finite(zb):
+            return DIVERGED, periods, res, math.nan, scale
+        z_good[:] = z1
+        modes_good[:] = modes1
+        res_prev, lam, stepped = res, 1.0, True
+        set_from(zb, modes_b, zb, modes1, ks)
+
+
+@njit(cache=True)
+def take_period(ks, resp, omega, n_steps, zb, modes_b, z1, modes1, with_jac, rigid, sv):
+    """z1 = P(zb) (with the Jacobian in sv.tg[0] if with_jac); returns (finite, residual,
+    response scale, every contact stuck all period), the neutral directions set in sv."""
+    n, k, nd, D = sizes(ks)
+    z1[:] = zb
+    modes1[:] = modes_b
+    if with_jac:
+        consistent_jacobian(modes_b, ks, sv.tg[0])
+    period(z1, modes1, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec,
+           sv.tg if with_jac else sv.no_tg)
+    phase_zero(z1, nd)
+    if not (finite(z1) and finite(sv.acc)):
+        return False, math.inf, 1e-300, False
+    scale = response_scale(sv.acc, n)
+    res = residual(z1, zb, nd, n, scale, omega)
+    all_stuck = neutral_directions(sv.acc, modes_b, ks, rigid, sv.held, sv.neutral)
+    return True, res, scale, all_stuck
+
+
+@njit(cache=True)
+def set_from(zb, modes_b, z, modes, ks):
+    """zb, modes_b = z, modes at phase 0, made consistent (z may be zb itself)."""
+    for i in range(zb.shape[0]):
+        zb[i] = z[i]
+    for j in range(modes_b.shape[0]):
+        modes_b[j] = modes[j]
+    phase_zero(zb, sizes(ks)[2])
+    consistent(zb, modes_b, ks)
 
 
 @njit(cache=True)
