@@ -320,8 +320,9 @@ def summary_energies(result):
     met = sum(r["steady_error"] <= result.get("target", 1e-8) for r in rows)
     lines += ["", f"Largest error: one period {worst_period:.1e}, steady state {worst_steady:.1e}; "
               f"{met} of {len(rows)} steady states within the target 1e-8 (DESIGN section 5). "
-              "A steady-state error above the period error is the solver's convergence at "
-              "tol 1e-8 (amp error alongside), not the integrals."]
+              "A steady-state error above the period error is the solver's (amp error "
+              "alongside: convergence at tol 1e-8, or, where amp is off by more than 1e-6, "
+              "another orbit than the reference's), not the integrals."]
     return "\n".join(lines)
 
 
