@@ -116,3 +116,103 @@ def test_bad_input_is_a_study_error_in_the_api(tmp_path):
                     "  vary: {mu_n0: [0.5, 2.0]}\n  grid: 3\n")
     with pytest.raises(StudyError, match="run 'design': no design of the coarse grid"):
         run_design(load(path), tmp_path / "out")
+
+
+# ------------------------------------------------------------------ model: structure
+
+STRUCTURE_STUDY = """\
+study: blade
+model: structure
+method: hbm
+structure: {example: cantilever_blade, damping_ratio: 0.02}
+params: {tip.mu_n0: 0.5}
+solver: {harmonics: 1}
+optimize:
+  omega: [0.8, 1.3]
+  chart: {tip.mu_n0: [0.7, 200.0]}
+"""
+
+
+def test_the_design_chart_of_a_structure_from_yaml_locates_its_peaks(tmp_path):
+    """tfd optimize on model: structure: the chart's located peaks against a dense grid refined
+    around the maximum (slipping contact) and against the linear system with the joint spring
+    (mu_n0 = 200: the contact never slips)."""
+    from test_design import dense_peak, stuck_frf_peak
+
+    from tfd_fast.examples import cantilever_blade
+    path = tmp_path / "blade.yaml"
+    path.write_text(STRUCTURE_STUDY)
+    p = tfd_cli("optimize", path, "--out", tmp_path / "out", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    out = tmp_path / "out"
+    chart = pd.read_parquet(out / "blade_chart.parquet").set_index("tip.mu_n0")
+    assert (chart.status == "ok").all()
+    assert tfd.table_metadata(out / "blade_chart.parquet")["structure"]["example"] == \
+        "cantilever_blade"
+    for ext in ("png", "svg"):
+        assert (out / "figures" / f"blade_chart.{ext}").stat().st_size > 5000
+    w, a = dense_peak(cantilever_blade(damping_ratio=0.02, mu_n0=0.7), 0.8, 1.3, "hbm", levels=3)
+    assert chart.loc[0.7, "peak_amp"] == pytest.approx(a, rel=1e-6)
+    assert chart.loc[0.7, "peak_omega"] == pytest.approx(w, abs=1e-5)
+    w, a = stuck_frf_peak(cantilever_blade(damping_ratio=0.02, mu_n0=200.0), 0.8, 1.3)
+    assert chart.loc[200.0, "peak_amp"] == pytest.approx(a, rel=1e-6)
+    assert chart.loc[200.0, "peak_omega"] == pytest.approx(w, abs=1e-6)
+
+
+def test_a_structure_design_optimises_contact_parameters_and_the_force_scale(tmp_path):
+    text = STRUCTURE_STUDY.replace("  chart: {tip.mu_n0: [0.7, 200.0]}\n",
+                                   "  vary: {tip.mu_n0: [0.2, 2.0]}\n  grid: 5\n").replace(
+        "params: {tip.mu_n0: 0.5}", "params: {tip.mu_n0: 0.5, force_scale: [1.0, 2.0]}")
+    study = parse(__import__("yaml").safe_load(text), text=text, path="blade.yaml")
+    assert [r.label for r in study.runs] == ["force_scale = 1", "force_scale = 2"]
+    res = run_design(study, tmp_path / "out")
+    one, two = (r.optimum for r in res)
+    # friction is rate-independent: twice the force wants twice the normal load, twice the peak
+    assert two.params["tip.mu_n0"] == pytest.approx(2 * one.params["tip.mu_n0"], rel=2e-3)
+    assert two.peak_amp == pytest.approx(2 * one.peak_amp, rel=1e-6)
+    from test_design import stuck_frf_peak
+
+    from tfd_fast.examples import cantilever_blade
+    from tfd_fast.optimize import design_chart
+    stuck = cantilever_blade(damping_ratio=0.02, mu_n0=200.0)   # linear: the peak scales with f
+    chart = design_chart(stuck, "force_scale", [0.5, 2.0], (0.8, 1.3))
+    _, a = stuck_frf_peak(stuck, 0.8, 1.3)
+    assert list(chart.peak_amp) == pytest.approx([0.5 * a, 2.0 * a], rel=1e-6)
+
+
+STRUCTURE_BAD = [
+    ("vary: {tipp.mu_n0: [0.1, 2.0]}",
+     "optimize.vary.tipp.mu_n0: unknown design parameter (did you mean 'tip.mu_n0'?)"),
+    ("vary: {tip.mu_n1: [0.1, 2.0]}", "optimize.vary.tip.mu_n1: unknown design parameter"),
+    ("vary: {tip.mu_n0: [2.0, 0.1]}", "optimize.vary.tip.mu_n0: bounds reversed"),
+    ("vary: {tip.kd: [-0.01, 0.05]}", "optimize.vary.tip.kd: the bounds leave the physical range"),
+    ("vary: {force_scale: [0.0, 2.0]}",
+     "optimize.vary.force_scale: the bounds leave the physical range"),
+    ("chart: {tip.mu_gamma: [0.5, 1.5]}",
+     "optimize.chart.tip.mu_gamma: the bounds leave the physical range"),
+    ("vary: {tip.mu_n0: [0.1, 2.0]}\n  grid: 3\n  omega: [0.3, 0.6]",
+     "no design of the coarse grid has a located peak"),
+]
+
+
+@pytest.mark.parametrize("section, message", STRUCTURE_BAD)
+def test_bad_structure_design_studies_stop_with_one_line_and_exit_2(tmp_path, section, message):
+    text = STRUCTURE_STUDY.replace("  chart: {tip.mu_n0: [0.7, 200.0]}", "  " + section)
+    if "omega: [0.3" in section:
+        text = text.replace("  omega: [0.8, 1.3]\n", "")
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    p = tfd_cli("optimize", path, "--out", tmp_path / "out", cwd=tmp_path)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("tfd: error:") and "bad.yaml" in lines[0]
+    assert message in lines[0]
+
+
+def test_bad_structure_params_name_the_key(tmp_path):
+    for params, message in [("{tipp.mu_n0: 0.5}", "params.tipp.mu_n0: no contact named 'tipp'"),
+                            ("{tip.mu_n0: 0.5, omega: 1.0}", "params.omega: unknown parameter"),
+                            ("{tip.mu_n0: 0.5, tip.kd: -1.0}", "params.tip.kd: kd must be > 0")]:
+        text = STRUCTURE_STUDY.replace("params: {tip.mu_n0: 0.5}", f"params: {params}")
+        with pytest.raises(StudyError, match=message.replace(".", r"\.")):
+            parse(__import__("yaml").safe_load(text), text=text, path="bad.yaml")

@@ -51,6 +51,11 @@ class PeakError(ValueError):
     """No resonance peak can be located in the band (the reason says why)."""
 
 
+class PeakSolverError(PeakError):
+    """No peak was located because the solver failed (no converged start, a continuation that
+    stopped), not because the band holds none: a design evaluation records it as failed."""
+
+
 @dataclass(frozen=True)
 class Peak:
     """One local maximum over omega of the response amplitude.
@@ -285,7 +290,7 @@ def _peaks_hbm(model, band, grid, H, solver, trace):
     coarse = [count(r) for r in _hbm.hbm_sweep(model, grid, harmonics=H, **solver)]
     ok = [r for r in coarse if r.converged]
     if not ok:
-        raise PeakError(f"no harmonic balance solution converged in the band ({band[0]:g}, "
+        raise PeakSolverError(f"no harmonic balance solution converged in the band ({band[0]:g}, "
                         f"{band[1]:g})")
     curve = _single_valued(model, grid, H, solver, count, coarse) if trace == "auto" else None
     if curve is None:
@@ -319,8 +324,8 @@ def _ordered_curve(model, start, band, H, solver, count):
         br = _hbm.hbm_branch(model, start, stop, harmonics=H, **solver)
         count.n += len(br.points)
         if not br.complete:
-            raise PeakError(f"the continuation from omega = {start:.6g} towards {stop:.6g} "
-                            f"stopped: {br.message}")
+            raise PeakSolverError(f"the continuation from omega = {start:.6g} towards "
+                                  f"{stop:.6g} stopped: {br.message}")
         parts.append(br.points[::-1] if stop < start else br.points)
     if len(parts) == 1:
         return parts[0]

@@ -4,7 +4,7 @@ A design study is a study (study.py) whose ``params`` are the base design and wh
 ``optimize:`` section says what to find::
 
     study: design_load
-    model: one_dof                 # one_dof | tunable
+    model: one_dof                 # one_dof | tunable | structure
     method: hbm                    # hbm | ti (one method)
     params: {m: 1.0, c: 0.01, k: 0.9, f0: 1.0, kd: 0.1, mu_n0: 1.0, mu_gamma: [0.1, 0.6]}
     cases: [...]                   # optional, as in studies; lists and cases give one run each
@@ -18,6 +18,12 @@ A design study is a study (study.py) whose ``params`` are the base design and wh
       seed: 0                      # optional: differential evolution
       robust: {spread: {mu: [uniform, 0.2]}, statistic: worst, samples: 8, sampler: sobol, seed: 0}
       chart: {mu_n0: {start: 0.1, stop: 5.0, num: 50}}   # optional: the peak against a parameter
+
+``model: structure`` takes the ``structure:`` (and ``contacts:``) sections of a structure study
+(structure_study.py parses them); its params and cases are a structure study's without omega
+(``<contact>.<kd|mu_n0|mu_gamma>``, ``all.<field>``, ``force_scale``, generator arguments); its
+design and chart parameters are ``<contact>.<field>``, the bare field (every contact) and
+``force_scale`` (a factor on the run's force).
 
 Writes ``<out>/<study>.parquet`` (every evaluation, one row per design point and sample, with
 the run's labels; the same ``tfd_fast`` provenance metadata as a study's table),
@@ -45,7 +51,9 @@ from .optimize import (DesignError, Robust, _check_bounds, _check_scatter, _Make
                        optimize)
 from .study import (MODELS, PARAMS, StudyError, _axis, _number, _range, _resolve, _suggest)
 
-TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "optimize")
+TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "optimize",
+            "structure", "contacts")
+STRUCTURE = "structure"   # model: structure (the structure and contacts sections)
 OPTIMIZE_KEYS = ("omega", "vary", "tune", "grid", "search", "seed", "robust", "chart")
 ROBUST_KEYS = ("spread", "statistic", "samples", "sampler", "seed")
 SOLVER_KEYS = ("harmonics", "hbm_tol", "tol", "steps_per_period", "max_periods", "warmup",
@@ -79,8 +87,11 @@ class DesignStudy:
     harmonics: int
     solver: dict
     description: str | None
+    source: object = None     # model structure: a structure_study.Source
 
     def model_for(self, params):
+        if self.source is not None:
+            return self.source.build(params)
         cls = MODELS[self.model]
         return cls(**{k: params[k] for k in PARAMS[self.model] if k != "omega"})
 
@@ -121,13 +132,20 @@ def parse(doc, *, text="", path="<design study>") -> DesignStudy:
     if not isinstance(name, str) or not name or any(c in name for c in "/\\:") or name.startswith("."):
         raise StudyError(f, "study", f"must be a plain name for the table file, got {name!r}")
     model = doc["model"]
-    if model not in MODELS:
-        raise StudyError(f, "model", f"unknown model {model!r}, expected one_dof or tunable"
-                         + _suggest(model, list(MODELS)))
+    if model not in MODELS and model != STRUCTURE:
+        raise StudyError(f, "model", f"unknown model {model!r}, expected one_dof, tunable or "
+                         "structure" + _suggest(model, list(MODELS) + [STRUCTURE]))
+    for key in ("structure", "contacts"):
+        if key in doc and model != STRUCTURE:
+            raise StudyError(f, key, "only for model: structure")
     method = doc.get("method", "hbm")
     if method not in ("hbm", "ti"):
         raise StudyError(f, "method", f"expected hbm or ti (one method), got {method!r}")
-    runs = _runs(f, doc, model)
+    source = None
+    if model == STRUCTURE:
+        source, runs = _structure_runs(f, doc)
+    else:
+        runs = _runs(f, doc, model)
     harmonics, solver = _solver(f, doc.get("solver") or {}, method)
     opt = doc["optimize"]
     if not isinstance(opt, dict):
@@ -166,7 +184,7 @@ def parse(doc, *, text="", path="<design study>") -> DesignStudy:
                         runs=runs, omega=omega, vary=vary, tune=tune, grid=grid, search=search,
                         seed=seed or 0,
                         robust=robust, chart=chart, harmonics=harmonics, solver=solver,
-                        description=desc if isinstance(desc, str) else None)
+                        description=desc if isinstance(desc, str) else None, source=source)
     _check(study, f)
     return study
 
@@ -222,6 +240,32 @@ def _runs(f, doc, model):
             label = ", ".join([f"{k} = {p[k]:g}" for k in multi] + ([cname.strip()] if cname else []))
             runs.append(Run(label or "design", _resolve({k: p[k] for k in allowed})))
     return tuple(runs)
+
+
+def _structure_runs(f, doc):
+    """model structure: the Source (structure_study's parser) and one Run per combination of
+    the params axes and the cases, as a structure study's lines without the omega axis."""
+    from .structure_study import parse_source
+    from .study import _parse_cases, _parse_params
+    source = parse_source(doc, f)
+    allowed = source.params
+    if "omega" in (doc.get("params") or {}):
+        raise StudyError(f, "params.omega", "unknown parameter (a design study has no omega "
+                         "axis: the band is optimize.omega)")
+    axes = _parse_params(f, doc["params"], allowed)
+    cases = _parse_cases(f, doc.get("cases"), allowed, axes, source)
+    if any("omega" in over for _, over in cases):
+        raise StudyError(f, "cases", "a case sets no omega: the band is optimize.omega")
+    source.check_axes(f, axes)
+    source = source.checked(f, axes, cases)
+    multi = [k for k, v in axes.items() if len(v) > 1]
+    runs = []
+    for values in itertools.product(*axes.values()):
+        for cname, over in cases or [(None, {})]:
+            p = {**dict(zip(axes, values)), **over}
+            label = ", ".join([f"{k} = {p[k]:g}" for k in multi] + ([cname.strip()] if cname else []))
+            runs.append(Run(label or "design", p))
+    return source, tuple(runs)
 
 
 def _solver(f, raw, method):
@@ -287,6 +331,8 @@ def _check(study, f):
     for run in study.runs:
         try:
             base = study.model_for(run.params)
+        except StudyError:
+            raise
         except (ValueError, TypeError) as e:
             raise StudyError(f, f"params.{getattr(e, 'name', '')}", str(e)) from None
         maker = _Maker(base, study.tune)
@@ -324,11 +370,14 @@ def metadata(study):
     from .runner import code_hash
     h = hashlib.sha256()
     h.update(study.text.encode())
-    h.update(json.dumps({"tfd_fast": __version__, "code": code_hash()}).encode())
+    structure = study.source.fingerprint() if study.source is not None else None
+    h.update(json.dumps({"tfd_fast": __version__, "code": code_hash(),
+                         "structure": structure}).encode())
     return {"tfd_fast": json.dumps({
         "study": study.name, "model": study.model, "methods": [study.method], "sweeps": [],
         "solver": study.solver, "hbm": {"harmonics": study.harmonics}, "history": None,
         "kind": "design", "study_text": study.text, "study_file": study.path,
+        "structure": structure,
         "fingerprint": h.hexdigest(),
         "versions": {"tfd_fast": __version__, "code": code_hash(), "numba": numba.__version__,
                      "numpy": np.__version__, "pyarrow": pa.__version__,

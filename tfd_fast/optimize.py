@@ -11,7 +11,7 @@ and the derived ``kd_split`` (kd1's share of kd1 + kd, the total held), ``kd_tot
 the share held) and ``omega_d`` (the tuning frequency: md = (kd1 + kd) / omega_d^2). With
 ``tune="omega_b"`` (or a frequency) md follows the tuning rule whenever the springs change.
 Of a Structure: ``<contact>.<kd|mu_n0|mu_gamma>`` (or the bare name for every contact), through
-Structure.with_contact. Or any callable ``make(**params) -> model``.
+Structure.with_contact, and ``force_scale`` (a factor > 0 on its force, Structure.with_force). Or any callable ``make(**params) -> model``.
 
 Robust design: ``robust=Robust(spread={"mu": ("uniform", 0.2)}, statistic="worst")`` scatters
 named parameters by a relative spread (``mu``, the friction coefficient, scales mu_n0 and
@@ -31,13 +31,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .design import PeakError, peak
+from .design import PeakError, PeakSolverError, peak
 from .model import OneDof, ParameterError, ParameterTypeError, Tunable
 from .structure import Structure
 
 PAPER_PARAMS = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1")
 DERIVED = ("kd_split", "kd_total", "omega_d")
 CONTACT_PARAMS = ("kd", "mu_n0", "mu_gamma")
+FORCE_SCALE = "force_scale"   # a Structure's design parameter: a factor on its force vector
 SAMPLERS = ("sobol", "halton", "gauss", "corners")
 SEARCHES = ("evolution", "polish")
 DISTRIBUTIONS = ("uniform", "normal")
@@ -84,7 +85,7 @@ class _Maker:
         if callable(self.base) and not isinstance(self.base, (OneDof, Tunable, Structure)):
             return None  # a user function: its keywords are its business
         if isinstance(self.base, Structure):
-            names = set(CONTACT_PARAMS)
+            names = set(CONTACT_PARAMS) | {FORCE_SCALE}
             for c in self.base.contact_names:
                 names |= {f"{c}.{p}" for p in CONTACT_PARAMS}
             return names
@@ -122,11 +123,22 @@ def _paper_with(base, values, tune):
 def _structure_with(base, values):
     s = base
     for key, v in values.items():
+        if key == FORCE_SCALE:
+            s = _scaled_force(s, v)
+            continue
         contact, _, name = key.rpartition(".")
         targets = [contact] if contact else list(s.contact_names)
         for c in targets:
             s = s.with_contact(c, **{name: v})
     return s
+
+
+def _scaled_force(structure, scale):
+    """The structure with its force multiplied by ``scale`` (> 0: no force, no peak)."""
+    if isinstance(scale, bool) or not isinstance(scale, (int, float, np.integer, np.floating)) \
+            or not scale > 0:
+        raise ParameterError(FORCE_SCALE, f"force_scale must be > 0, got {scale!r}")
+    return structure.with_force(float(scale))
 
 
 def _scatter(model, factors):
@@ -142,6 +154,9 @@ def _scatter(model, factors):
     if isinstance(model, Structure):
         s = model
         for key, f in factors.items():
+            if key == FORCE_SCALE:
+                s = _scaled_force(s, f)
+                continue
             contact, _, name = key.rpartition(".")
             for c in ([contact] if contact else list(s.contact_names)):
                 j = s.contact_names.index(c)
@@ -292,6 +307,8 @@ def evaluate(maker, values, factors, band, method, harmonics, solver):
         r = peak(model, band, method, harmonics=harmonics, **solver)
     except (ParameterError, ParameterTypeError) as e:
         row.update(status="invalid", message=f"{e.name}: {e}")
+    except PeakSolverError as e:  # the solver failed: not a verdict on the band
+        row.update(status="failed", message=str(e))
     except PeakError as e:
         row.update(status="no_peak", message=str(e))
     except RuntimeError as e:  # the continuation could not start
