@@ -1,10 +1,10 @@
-"""Located peaks (tfd_fast/peaks.py) against a dense grid around them: the peak of a curve, not
-the largest value of a coarse grid."""
+"""Located peaks of a table's curves (tfd_fast/peaks.py, by tfd.peak) against a dense grid around
+them: the peak of a curve, not the largest value of a coarse grid."""
 import numpy as np
 import pytest
 
 import tfd_fast as tfd
-from tfd_fast.peaks import golden_max, locate_hbm, locate_ti
+from tfd_fast.peaks import hbm_curve, locate_hbm, locate_ti
 
 from conftest import one_dof
 
@@ -16,25 +16,19 @@ def dense_max(results):
     return best.omega, best.amp
 
 
-def test_golden_max_finds_a_smooth_and_a_kinked_maximum():
-    x, fx = golden_max(lambda x: -(x - 0.3137) ** 2, 0.0, 1.0, tol=1e-9)
-    assert abs(x - 0.3137) < 1e-8 and fx <= 0
-    x, fx = golden_max(lambda x: 1 - abs(x - 0.61), 0.5, 0.7, tol=1e-9)
-    assert abs(x - 0.61) < 1e-8 and fx == pytest.approx(1, abs=1e-8)
-
-
 def test_hbm_peak_of_fig5_is_the_dense_grid_peak_not_the_paper_grid_value():
     """Fig. 5, mu N0 = 0.5: 55.5 on the paper's 0.01 grid; the curve peaks near 64."""
     blade = one_dof(mu_n0=0.5, mu_gamma=0.6)
     grid = tfd.hbm_sweep(blade, PAPER_GRID, harmonics=1)
     amps = np.array([r.amp for r in grid])
-    peaks, branch = locate_hbm(blade, PAPER_GRID, amps, harmonics=1)
+    peaks = locate_hbm(blade, PAPER_GRID, amps, harmonics=1)
     (p,) = [p for p in peaks if p.status == "ok"]
     assert p.grid_amp == pytest.approx(amps.max()) and p.amp > p.grid_amp + 5
     dense_w = np.linspace(p.omega - 1e-3, p.omega + 1e-3, 1001)   # step 2e-6
     w, a = dense_max(tfd.hbm_sweep(blade, dense_w, harmonics=1, init=grid[4]))
     assert abs(p.omega - w) <= 2e-6
     assert p.amp >= a * (1 - 1e-12) and p.amp - a <= 1e-7 * a
+    branch = hbm_curve(blade, PAPER_GRID[0], PAPER_GRID[-1], harmonics=1)
     assert branch.n_branch == len(branch.points) > 4 * len(PAPER_GRID)   # no fold, no kink
 
 

@@ -1,22 +1,20 @@
-"""Resonance peaks located on the response curve, not read off a table's omega grid.
+"""Resonance peaks of a table's curves, located on the response curve by tfd.peak (design.py),
+not read off the table's omega grid, and the harmonic-balance curves the figures draw.
 
 A grid cuts peaks: on the paper's 0.01 grid the Fig. 5 curve of mu N0 = 0.5 reads 55.5, its
-peak is 64.5. For each curve (one omega line of a table) this module finds every local maximum
-of the blade amplitude ``amp`` and refines it where d amp / d omega = 0 (or at the kink where a
-stuck joint starts to slip, which has no derivative):
+peak is 64.5. For each curve (one omega line of a table) ``peaks_table`` locates every local
+maximum of the blade amplitude ``amp`` with tfd.peak (DESIGN section 8), the one peak locator:
 
-- harmonic balance: the curve is traced by pseudo-arc-length continuation (hbm_curve: hbm_branch
-  through any fold, natural continuation past a kink where it stops); each local maximum along
-  it is refined by a golden-section search in omega,
-  each evaluation seeded from the nearest solution already found;
-- time integration: each local maximum of the grid is refined the same way between its two
-  grid neighbours, each steady state seeded from its neighbour on the side the table's sweep
-  came from (so the search stays on the branch the sweep was on).
+- harmonic balance: tfd.peak over the curve's omega range, along the continuation branch;
+- time integration: tfd.peak on the table's own grid points around each local maximum of the
+  grid (five of them), swept in the table's direction, so that the search stays on the branch
+  the table's sweep was on; where the re-computed points are not the table's (from rest the
+  sweep landed on another branch), on the table's whole grid (its own sweep).
 
-This is the one place that locates peaks (``locate_hbm``, ``locate_ti``): when ``tfd.peak``
-(DESIGN section 8) lands, these two calls are what to swap. ``peaks_table`` and
-``branch_table`` compute the peaks and curves of a whole table and keep them beside it as
-``<study>.peaks.parquet`` and ``<study>.branch.parquet``, remade when the table changes.
+A curve whose largest grid value lies at an end of its range gets an "edge" row (no peak
+inside the range). ``hbm_curve`` traces the harmonic-balance curves drawn by the figures
+(``branch_table``). Both are kept beside the table as ``<study>.peaks.parquet`` and
+``<study>.branch.parquet``, remade when the table changes.
 """
 from __future__ import annotations
 
@@ -28,18 +26,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .hbm import hbm, hbm_branch, hbm_sweep
+from .design import PeakError, peak
+from .hbm import hbm_branch, hbm_sweep
 from .model import OneDof, Tunable
 from ._table import MANIFEST, table_metadata
 from .schema import PARAM_COLUMNS
-from .steady import steady_state, sweep
+from .steady import sweep
 
-# the located peak's omega is known to this width (absolute; the paper's omega is O(1))
-OMEGA_TOL = 1e-7
-# golden-section ratio (b - a shrinks by this factor per evaluation)
-GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
-# a re-computed grid point must reproduce the table's amp to this (relative) to seed from it
+# a re-computed grid point must reproduce the table's amp to this (relative) to be its branch
 SAME_BRANCH_RTOL = 1e-6
+# table points around a TI grid maximum that tfd.peak sweeps (the maximum among them, interior)
+TI_WINDOW = 5
 CURVE_KEYS = ("method", "sweep", "case") + PARAM_COLUMNS[:-1]
 # where the continuation stops early, the rest of the curve in steps of 1/FINE_STEPS of the range
 FINE_STEPS = 400
@@ -52,7 +49,7 @@ class Peak:
     omega, amp: the located peak; grid_omega, grid_amp: the largest grid point next to it
     (what a reader of the table sees); status: "ok", "edge" (the largest value is at the end
     of the omega range: no peak inside it) or "not_converged" (a refinement point failed:
-    the value is the best converged one); evaluations: solver calls of the refinement.
+    the value is the best converged one); evaluations: steady states tfd.peak solved.
     """
 
     omega: float
@@ -63,61 +60,10 @@ class Peak:
     evaluations: int = 0
 
 
-def golden_max(f, a, b, tol=OMEGA_TOL):
-    """Maximum of a unimodal f on [a, b] by golden-section search: (x, f(x))."""
-    c, d = b - GOLDEN * (b - a), a + GOLDEN * (b - a)
-    fc, fd = f(c), f(d)
-    while b - a > tol:
-        if fc >= fd:
-            b, d, fd = d, c, fc
-            c = b - GOLDEN * (b - a)
-            fc = f(c)
-        else:
-            a, c, fc = c, d, fd
-            d = a + GOLDEN * (b - a)
-            fd = f(d)
-    return (c, fc) if fc >= fd else (d, fd)
-
-
-def _local_maxima(amps):
+def _grid_maxima(amps):
     """Indices of the interior local maxima of a sampled curve (plateaus: their first point)."""
     a = np.asarray(amps, dtype=float)
     return [i for i in range(1, len(a) - 1) if a[i] > a[i - 1] and a[i] >= a[i + 1]]
-
-
-class _Refiner:
-    """amp(omega) for a golden-section search; every solution kept to seed the next one."""
-
-    def __init__(self, solve, solved, seed_side):
-        self.solve, self.solved, self.side, self.failed = solve, dict(solved), seed_side, False
-
-    def _seed(self, w):
-        ws = np.array(sorted(self.solved))
-        upstream = ws[ws <= w] if self.side == "below" else ws[ws >= w]
-        if self.side == "nearest" or not len(upstream):
-            return self.solved[ws[np.argmin(np.abs(ws - w))]]
-        return self.solved[upstream.max() if self.side == "below" else upstream.min()]
-
-    def __call__(self, w):
-        r = self.solve(w, self._seed(w))
-        if not r.converged:
-            self.failed = True
-            return -math.inf
-        self.solved[w] = r
-        return r.amp
-
-    def best(self, lo, hi):
-        inside = [r for w, r in self.solved.items() if lo <= w <= hi]
-        return max(inside, key=lambda r: r.amp)
-
-
-def _refine(solve, solved, lo, hi, side, grid_omega, grid_amp, before):
-    ref = _Refiner(solve, solved, side)
-    golden_max(ref, lo, hi)
-    r = ref.best(lo, hi)
-    return Peak(omega=r.omega, amp=r.amp, grid_omega=grid_omega, grid_amp=grid_amp,
-                status="not_converged" if ref.failed else "ok",
-                evaluations=len(ref.solved) - before)
 
 
 def _edge_or_none(omegas, amps, found):
@@ -129,24 +75,58 @@ def _edge_or_none(omegas, amps, found):
     return []
 
 
-def locate_ti(model, omegas, amps, direction="up", **solver):
-    """Located peaks of a time-integration curve sampled at ``omegas`` (sorted) with values
-    ``amps`` (the table's, swept in ``direction``); solver: steady_state settings."""
-    omegas, amps = np.asarray(omegas, float), np.asarray(amps, float)
-    side = "below" if direction == "up" else "above"
-    full = None
+def _from_result(result, omegas, amps):
+    """tfd.peak's peaks as rows, each beside the largest table point next to it."""
     out = []
-    for i in _local_maxima(amps):
-        trio = list(omegas[i - 1:i + 2])
-        results = sweep(model, trio, direction=direction, **solver)
-        got = {r.omega: r for r in results}
-        if abs(got[omegas[i]].amp - amps[i]) > SAME_BRANCH_RTOL * amps[i]:
-            # from rest it landed elsewhere: follow the table's own sweep to get there
-            full = full or {r.omega: r for r in sweep(model, list(omegas), direction=direction,
-                                                        **solver)}
-            got = {w: full[w] for w in trio}
-        out.append(_refine(lambda w, seed: steady_state(model, w, init=seed, **solver), got,
-                           trio[0], trio[2], side, omegas[i], amps[i], len(got)))
+    for p in result.peaks:
+        g = int(np.argmin(np.abs(omegas - p.omega)))
+        window = slice(max(g - 1, 0), g + 2)
+        k = window.start + int(np.argmax(amps[window]))
+        out.append(Peak(omega=p.omega, amp=p.amp, grid_omega=omegas[k], grid_amp=amps[k],
+                        status=p.status, evaluations=result.steady_states))
+    return out
+
+
+def _peak_or_none(model, band, method, **kw):
+    try:
+        return peak(model, band, method, **kw)
+    except PeakError:   # no interior maximum of the re-computed curve: the edge row says so
+        return None
+
+
+def locate_ti(model, omegas, amps, direction="up", **solver):
+    """Located peaks of a time-integration curve sampled at ``omegas`` (sorted, evenly spaced)
+    with values ``amps`` (the table's, swept in ``direction``); solver: steady_state settings.
+    One peak per interior local maximum of the grid: tfd.peak's peak nearest to it."""
+    omegas, amps = np.asarray(omegas, float), np.asarray(amps, float)
+    n, out, full = len(omegas), [], None
+    for i in _grid_maxima(amps):
+        j0 = min(max(i - TI_WINDOW // 2, 0), max(n - TI_WINDOW, 0))
+        window = slice(j0, min(j0 + TI_WINDOW, n))
+        w = omegas[window]
+        again = [r.amp for r in sweep(model, list(w), direction=direction, **solver)]
+        if len(w) == TI_WINDOW and all(abs(x - a) <= SAME_BRANCH_RTOL * abs(a)
+                                       for x, a in zip(again, amps[window])):
+            r = _peak_or_none(model, (w[0], w[-1]), "ti", direction=direction,
+                              coarse=TI_WINDOW, **solver)
+        else:   # from rest it landed elsewhere: the table's own sweep of the whole grid
+            if full is None:
+                full = _peak_or_none(model, (omegas[0], omegas[-1]), "ti", direction=direction,
+                                     coarse=max(n, TI_WINDOW), **solver) or False
+            r = full or None
+        found = _from_result(r, omegas, amps) if r is not None else []
+        if found:
+            out.append(min(found, key=lambda p: abs(p.omega - omegas[i])))
+    return out + _edge_or_none(omegas, amps, out)
+
+
+def locate_hbm(model, omegas, amps, harmonics=1, tol=1e-10):
+    """Located peaks of a harmonic-balance curve (grid ``omegas``, ``amps`` from the table):
+    tfd.peak along the continuation branch over the grid's range."""
+    omegas, amps = np.asarray(omegas, float), np.asarray(amps, float)
+    r = _peak_or_none(model, (omegas[0], omegas[-1]), "hbm", harmonics=harmonics, tol=tol,
+                      trace="branch")
+    out = _from_result(r, omegas, amps) if r is not None else []
     return out + _edge_or_none(omegas, amps, out)
 
 
@@ -179,29 +159,6 @@ def hbm_curve(model, omega_start, omega_stop, harmonics=1, tol=1e-10):
         pts += [r for r in hbm_sweep(model, fill, harmonics=harmonics, init=seed, tol=tol)
                 if r.converged]
     return Curve(points=pts, turning_points=turning, n_branch=n_branch)
-
-
-def locate_hbm(model, omegas, amps, harmonics=1, tol=1e-10, curve=None):
-    """Located peaks of a harmonic-balance curve (grid ``omegas``, ``amps`` from the table)
-    and the curve (hbm_curve) they were found on: (peaks, curve)."""
-    omegas, amps = np.asarray(omegas, float), np.asarray(amps, float)
-    branch = curve or hbm_curve(model, omegas[0], omegas[-1], harmonics, tol=tol)
-    pts = branch.points
-    out = []
-    for j in _local_maxima([p.amp for p in pts]):
-        near = pts[j - 1:j + 2]
-        lo, hi = sorted((near[0].omega, near[2].omega))
-        g = int(np.argmin(np.abs(omegas - pts[j].omega)))
-        window = slice(max(g - 1, 0), g + 2)
-        k = window.start + int(np.argmax(amps[window]))
-        if any(t in (j - 1, j, j + 1) for t in branch.turning_points):
-            out.append(Peak(omega=pts[j].omega, amp=pts[j].amp, grid_omega=omegas[k],
-                            grid_amp=amps[k]))   # at a fold: the branch point itself
-            continue
-        solved = {p.omega: p for p in near}
-        out.append(_refine(lambda w, seed: hbm(model, w, harmonics=harmonics, init=seed, tol=tol),
-                           solved, lo, hi, "nearest", omegas[k], amps[k], len(solved)))
-    return out + _edge_or_none(omegas, amps, out), branch
 
 
 def _model(row):
@@ -259,7 +216,8 @@ def _compute(table):
         model = _model(first)
         w, a = g.omega.to_numpy(), g.amp.to_numpy()
         if first["method"] == "hbm":
-            found, branch = locate_hbm(model, w, a, int(first["harmonics"]), hbm_tol)
+            found = locate_hbm(model, w, a, int(first["harmonics"]), hbm_tol)
+            branch = hbm_curve(model, w[0], w[-1], int(first["harmonics"]), tol=hbm_tol)
             for i, p in enumerate(branch.points):
                 branch_rows.append({**keys, "omega": p.omega, "amp": p.amp, "offset": p.offset,
                                     "amp_tuner": p.amp_tuner if model.ndof == 2 else None,
