@@ -322,12 +322,23 @@ def evaluate(maker, values, factors, band, method, harmonics, solver):
     return row
 
 
+def _key(values, factors):
+    """What decides an evaluation: the design values and the scatter factors (the nominal
+    sample, every factor 1, is the model itself: the same key as no scatter)."""
+    f = () if all(x == 1.0 for x in factors.values()) else tuple(sorted(factors.items()))
+    return tuple(sorted(values.items())), f
+
+
 class _Evaluator:
     """Evaluates batches of design points (each over the robust samples), in parallel on the
     runner's joblib backends, and records every evaluation."""
 
-    def __init__(self, maker, names, band, method, harmonics, solver, robust, jobs, backend):
+    def __init__(self, maker, names, band, method, harmonics, solver, robust, jobs, backend,
+                 known=None):
         self.maker, self.names, self.band = maker, names, band
+        # evaluations already made, {key: row} (see _key): a design point met again (or the
+        # nominal sample of a point the nominal optimisation evaluated) is not solved again
+        self.known = dict(known or {})
         # HBM: trace the branch only where the coarse sweeps see a fold (tfd.peak's "auto")
         solver = {"trace": "auto", **solver} if method == "hbm" else dict(solver)
         self.method, self.harmonics, self.solver = method, harmonics, solver
@@ -350,7 +361,19 @@ class _Evaluator:
         """The cost (the statistic of the peak over the samples) of each design: a list."""
         designs = [dict(zip(self.names, map(float, x))) for x in designs]
         tasks = [(v, f) for v in designs for _, f in self.samples]
-        rows = self._map(tasks)
+        todo = {}
+        for v, f in tasks:
+            if _key(v, f) not in self.known:
+                todo.setdefault(_key(v, f), (v, f))
+        for k, row in zip(todo, self._map(list(todo.values()))):
+            self.known[k] = {**row, "reused": False}
+        seen, rows = set(todo), []
+        for v, f in tasks:   # a row solved before this batch: recorded at no cost
+            k = _key(v, f)
+            row = self.known[k]
+            rows.append(row if k in seen else {**row, "reused": True, "steady_states": 0,
+                                               "seconds": 0.0})
+            seen.discard(k)
         out, S = [], len(self.samples)
         for i, v in enumerate(designs):
             mine = rows[i * S:(i + 1) * S]
@@ -495,18 +518,21 @@ def optimize(model, params, omega, method="hbm", *, harmonics=1, robust=None, tu
         _check_scatter(maker, bounds, robust)
     if search not in SEARCHES:
         raise DesignError("search", f"expected evolution or polish, got {search!r}")
-    ev = _Evaluator(maker, list(bounds), band, method, harmonics, solver, robust,
-                    int(jobs or 1), backend)
-    best = _search(ev, bounds, grid, seed, search)
-    result = _optimum(ev, bounds, best, t0)
-    if robust is not None and compare:
-        nominal = optimize(model, params, omega, method, harmonics=harmonics, robust=None,
-                           tune=tune, grid=grid, search=search, jobs=jobs, backend=backend,
-                           seed=seed, **solver)
-        ev.costs([np.array([nominal.params[k] for k in bounds])], "compare")
-        result = dataclasses.replace(_optimum(ev, bounds, best, t0), nominal=nominal)
-        result = dataclasses.replace(result, comparison=_comparison(result, ev))
-    return result
+    def run(robust, known=None):
+        ev = _Evaluator(maker, list(bounds), band, method, harmonics, solver, robust,
+                        int(jobs or 1), backend, known)
+        return ev, _search(ev, bounds, grid, seed, search)
+
+    if robust is None or not compare:
+        ev, best = run(robust)
+        return _optimum(ev, bounds, best, t0)
+    # the nominal optimum first: its evaluations are the robust search's nominal samples
+    nom_ev, nom_best = run(None)
+    nominal = _optimum(nom_ev, bounds, nom_best, t0)
+    ev, best = run(robust, nom_ev.known)
+    ev.costs([np.array([nominal.params[k] for k in bounds])], "compare")
+    result = dataclasses.replace(_optimum(ev, bounds, best, t0), nominal=nominal)
+    return dataclasses.replace(result, comparison=_comparison(result, ev))
 
 
 def _check_scatter(maker, bounds, robust):
