@@ -216,3 +216,13 @@ def test_bad_structure_params_name_the_key(tmp_path):
         text = STRUCTURE_STUDY.replace("params: {tip.mu_n0: 0.5}", f"params: {params}")
         with pytest.raises(StudyError, match=message.replace(".", r"\.")):
             parse(__import__("yaml").safe_load(text), text=text, path="bad.yaml")
+
+
+@pytest.mark.parametrize("path", sorted(
+    p.name for p in (Path(__file__).resolve().parents[1] / "studies").glob("*.yaml")
+    if "optimize" in __import__("yaml").safe_load(p.read_text())))
+def test_every_shipped_design_study_loads(path):
+    """Each design study in studies/ (an optimize: section; test_study leaves them out) passes
+    the design loader."""
+    study = load(Path(__file__).resolve().parents[1] / "studies" / path)
+    assert study.runs and (study.vary or study.chart)

@@ -7,6 +7,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+import yaml
 
 from tfd_fast import study as st
 
@@ -131,9 +132,9 @@ def test_unreadable_study(tmp_path, text, reason):
 
 
 @pytest.mark.parametrize("path", sorted(p.name for p in (Path(__file__).resolve().parents[1] / "studies").glob("*.yaml")
-                                        if not p.name.startswith("design_")))
+                                        if "optimize" not in yaml.safe_load(p.read_text())))
 def test_every_shipped_study_parses(path):
-    """Each study in studies/ (the design studies have their own parser) loads: a merge that
+    """Each study in studies/ (the design studies, with an optimize: section, have their own parser) loads: a merge that
     makes a shipped study invalid (fig04_modes, fig11_modes with solver.harmonics) fails here."""
     st.load(Path(__file__).resolve().parents[1] / "studies" / path)
 

@@ -180,7 +180,8 @@ def write_design_report(out="results", timings=None):
     """Write <out>/DESIGN.md from the design studies' summaries; returns its path."""
     datas = [_load(out, name) for name in DESIGN_STUDIES]
     lines = ["# The paper's design questions, answered", "",
-             "Made by `make paper` from `studies/design_*.yaml` (`tfd optimize`): every peak "
+             "Made by `make paper` from " + ", ".join(f"`studies/{n}.yaml`" for n in DESIGN_STUDIES)
+             + " (`tfd optimize`): every peak "
              "located on the response curve (tfd.peak, 1e-6 in amplitude and frequency), every "
              "optimum found by tfd.optimize; every evaluation is in "
              "`<study>.parquet`, the summaries in `<study>.json` and `<study>.md`.", ""]

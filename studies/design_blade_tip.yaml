@@ -7,8 +7,8 @@
 # tuner on the first mode). A structure's design parameters are <contact>.<kd|mu_n0|mu_gamma>
 # and force_scale.
 #
-#   tfd optimize studies/blade_tip_design.yaml --out results
-study: blade_tip_design
+#   tfd optimize studies/design_blade_tip.yaml --out results
+study: design_blade_tip
 model: structure
 method: hbm
 description: the best tip normal load of the 3-DOF cantilever blade, tip damper and tunable damper (one-term HBM)
