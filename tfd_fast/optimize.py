@@ -11,7 +11,7 @@ and the derived ``kd_split`` (kd1's share of kd1 + kd, the total held), ``kd_tot
 the share held) and ``omega_d`` (the tuning frequency: md = (kd1 + kd) / omega_d^2). With
 ``tune="omega_b"`` (or a frequency) md follows the tuning rule whenever the springs change.
 Of a Structure: ``<contact>.<kd|mu_n0|mu_gamma>`` (or the bare name for every contact), through
-Structure.with_contact. Or any callable ``make(**params) -> model``.
+Structure.with_contact, and ``force_scale`` (a factor > 0 on its force, Structure.with_force). Or any callable ``make(**params) -> model``.
 
 Robust design: ``robust=Robust(spread={"mu": ("uniform", 0.2)}, statistic="worst")`` scatters
 named parameters by a relative spread (``mu``, the friction coefficient, scales mu_n0 and
@@ -31,13 +31,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .design import PeakError, peak
+from .design import PeakError, PeakSolverError, peak
 from .model import OneDof, ParameterError, ParameterTypeError, Tunable
 from .structure import Structure
 
 PAPER_PARAMS = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1")
 DERIVED = ("kd_split", "kd_total", "omega_d")
 CONTACT_PARAMS = ("kd", "mu_n0", "mu_gamma")
+FORCE_SCALE = "force_scale"   # a Structure's design parameter: a factor on its force vector
 SAMPLERS = ("sobol", "halton", "gauss", "corners")
 SEARCHES = ("evolution", "polish")
 DISTRIBUTIONS = ("uniform", "normal")
@@ -84,7 +85,7 @@ class _Maker:
         if callable(self.base) and not isinstance(self.base, (OneDof, Tunable, Structure)):
             return None  # a user function: its keywords are its business
         if isinstance(self.base, Structure):
-            names = set(CONTACT_PARAMS)
+            names = set(CONTACT_PARAMS) | {FORCE_SCALE}
             for c in self.base.contact_names:
                 names |= {f"{c}.{p}" for p in CONTACT_PARAMS}
             return names
@@ -122,11 +123,22 @@ def _paper_with(base, values, tune):
 def _structure_with(base, values):
     s = base
     for key, v in values.items():
+        if key == FORCE_SCALE:
+            s = _scaled_force(s, v)
+            continue
         contact, _, name = key.rpartition(".")
         targets = [contact] if contact else list(s.contact_names)
         for c in targets:
             s = s.with_contact(c, **{name: v})
     return s
+
+
+def _scaled_force(structure, scale):
+    """The structure with its force multiplied by ``scale`` (> 0: no force, no peak)."""
+    if isinstance(scale, bool) or not isinstance(scale, (int, float, np.integer, np.floating)) \
+            or not scale > 0:
+        raise ParameterError(FORCE_SCALE, f"force_scale must be > 0, got {scale!r}")
+    return structure.with_force(float(scale))
 
 
 def _scatter(model, factors):
@@ -142,6 +154,9 @@ def _scatter(model, factors):
     if isinstance(model, Structure):
         s = model
         for key, f in factors.items():
+            if key == FORCE_SCALE:
+                s = _scaled_force(s, f)
+                continue
             contact, _, name = key.rpartition(".")
             for c in ([contact] if contact else list(s.contact_names)):
                 j = s.contact_names.index(c)
@@ -292,6 +307,8 @@ def evaluate(maker, values, factors, band, method, harmonics, solver):
         r = peak(model, band, method, harmonics=harmonics, **solver)
     except (ParameterError, ParameterTypeError) as e:
         row.update(status="invalid", message=f"{e.name}: {e}")
+    except PeakSolverError as e:  # the solver failed: not a verdict on the band
+        row.update(status="failed", message=str(e))
     except PeakError as e:
         row.update(status="no_peak", message=str(e))
     except RuntimeError as e:  # the continuation could not start
@@ -305,12 +322,23 @@ def evaluate(maker, values, factors, band, method, harmonics, solver):
     return row
 
 
+def _key(values, factors):
+    """What decides an evaluation: the design values and the scatter factors (the nominal
+    sample, every factor 1, is the model itself: the same key as no scatter)."""
+    f = () if all(x == 1.0 for x in factors.values()) else tuple(sorted(factors.items()))
+    return tuple(sorted(values.items())), f
+
+
 class _Evaluator:
     """Evaluates batches of design points (each over the robust samples), in parallel on the
     runner's joblib backends, and records every evaluation."""
 
-    def __init__(self, maker, names, band, method, harmonics, solver, robust, jobs, backend):
+    def __init__(self, maker, names, band, method, harmonics, solver, robust, jobs, backend,
+                 known=None):
         self.maker, self.names, self.band = maker, names, band
+        # evaluations already made, {key: row} (see _key): a design point met again (or the
+        # nominal sample of a point the nominal optimisation evaluated) is not solved again
+        self.known = dict(known or {})
         # HBM: trace the branch only where the coarse sweeps see a fold (tfd.peak's "auto")
         solver = {"trace": "auto", **solver} if method == "hbm" else dict(solver)
         self.method, self.harmonics, self.solver = method, harmonics, solver
@@ -333,7 +361,19 @@ class _Evaluator:
         """The cost (the statistic of the peak over the samples) of each design: a list."""
         designs = [dict(zip(self.names, map(float, x))) for x in designs]
         tasks = [(v, f) for v in designs for _, f in self.samples]
-        rows = self._map(tasks)
+        todo = {}
+        for v, f in tasks:
+            if _key(v, f) not in self.known:
+                todo.setdefault(_key(v, f), (v, f))
+        for k, row in zip(todo, self._map(list(todo.values()))):
+            self.known[k] = {**row, "reused": False}
+        seen, rows = set(todo), []
+        for v, f in tasks:   # a row solved before this batch: recorded at no cost
+            k = _key(v, f)
+            row = self.known[k]
+            rows.append(row if k in seen else {**row, "reused": True, "steady_states": 0,
+                                               "seconds": 0.0})
+            seen.discard(k)
         out, S = [], len(self.samples)
         for i, v in enumerate(designs):
             mine = rows[i * S:(i + 1) * S]
@@ -478,18 +518,21 @@ def optimize(model, params, omega, method="hbm", *, harmonics=1, robust=None, tu
         _check_scatter(maker, bounds, robust)
     if search not in SEARCHES:
         raise DesignError("search", f"expected evolution or polish, got {search!r}")
-    ev = _Evaluator(maker, list(bounds), band, method, harmonics, solver, robust,
-                    int(jobs or 1), backend)
-    best = _search(ev, bounds, grid, seed, search)
-    result = _optimum(ev, bounds, best, t0)
-    if robust is not None and compare:
-        nominal = optimize(model, params, omega, method, harmonics=harmonics, robust=None,
-                           tune=tune, grid=grid, search=search, jobs=jobs, backend=backend,
-                           seed=seed, **solver)
-        ev.costs([np.array([nominal.params[k] for k in bounds])], "compare")
-        result = dataclasses.replace(_optimum(ev, bounds, best, t0), nominal=nominal)
-        result = dataclasses.replace(result, comparison=_comparison(result, ev))
-    return result
+    def run(robust, known=None):
+        ev = _Evaluator(maker, list(bounds), band, method, harmonics, solver, robust,
+                        int(jobs or 1), backend, known)
+        return ev, _search(ev, bounds, grid, seed, search)
+
+    if robust is None or not compare:
+        ev, best = run(robust)
+        return _optimum(ev, bounds, best, t0)
+    # the nominal optimum first: its evaluations are the robust search's nominal samples
+    nom_ev, nom_best = run(None)
+    nominal = _optimum(nom_ev, bounds, nom_best, t0)
+    ev, best = run(robust, nom_ev.known)
+    ev.costs([np.array([nominal.params[k] for k in bounds])], "compare")
+    result = dataclasses.replace(_optimum(ev, bounds, best, t0), nominal=nominal)
+    return dataclasses.replace(result, comparison=_comparison(result, ev))
 
 
 def _check_scatter(maker, bounds, robust):
