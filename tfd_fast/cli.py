@@ -1,6 +1,6 @@
 """The ``tfd`` command: run a study, summarise a table.
 
-    tfd run STUDY.yaml [--out DIR] [--jobs N] [--backend loky|dask] [--scheduler ADDRESS] [--fresh]
+    tfd run STUDY.yaml [--out DIR] [--jobs N] [--backend threads|loky|dask] [--scheduler ADDRESS] [--fresh]
                        [--max-points N]
     tfd show TABLE.parquet
     tfd plot TABLE.parquet [--out FILE]
@@ -46,8 +46,11 @@ def _parser():
     r = sub.add_parser("run", help="run a YAML study into <out>/<study>.parquet")
     r.add_argument("study", help="the study file (YAML)")
     r.add_argument("--out", default="results", help="output folder (default: results/)")
-    r.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
-    r.add_argument("--backend", choices=["loky", "dask"], default="loky")
+    r.add_argument("--jobs", type=int, default=None,
+                   help="threads or worker processes (default: cores)")
+    r.add_argument("--backend", choices=["threads", "loky", "dask"], default="threads",
+                   help="threads: this process (default); loky: worker processes; dask: a "
+                        "cluster (--scheduler) or local worker processes")
     r.add_argument("--scheduler", default=None,
                    help="Dask scheduler address, tcp://HOST:PORT (with --backend dask)")
     r.add_argument("--fresh", action="store_true",

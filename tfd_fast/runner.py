@@ -1,8 +1,10 @@
-"""Grid -> chunks -> joblib (loky here, dask on a cluster) -> Parquet.
+"""Grid -> chunks -> threads (one machine), or joblib (loky processes, dask on a cluster) -> Parquet.
 
 The grid of a Study is cut into chunks of whole omega lines (so continuation runs inside a
-worker), a fixed cut that depends on the study alone. Workers return each chunk's rows; the
-parent writes every chunk the moment it arrives as its own Parquet file, atomically (write, then
+worker), a fixed cut that depends on the study alone. The threads backend (the default) hands
+the lines themselves to a thread pool, since the kernels release the GIL; loky and dask
+workers compute whole chunks. Either way the parent writes every chunk the moment its rows are
+complete as its own Parquet file, atomically (write, then
 rename), into the table directory ``<out>/<study>.parquet``, which ``pandas.read_parquet`` reads
 as one table. A run into a folder that already holds part of the same study computes only the
 missing chunks; a folder made by a different study (or another tfd-fast version) is refused.
@@ -10,6 +12,7 @@ missing chunks; a folder made by a different study (or another tfd-fast version)
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import math
 import os
@@ -17,6 +20,8 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from contextlib import closing
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,7 +38,7 @@ from ._table import load_table, table_metadata  # noqa: F401 (re-export)
 from .hbm import hbm_sweep
 from .schema import (HISTORY_SCHEMA, MODE_FLOATS, MODE_SCHEMA, OUTPUT_FLOATS,  # noqa: F401
                      PARAM_COLUMNS, SCHEMA, schema_for)
-from .steady import sweep, time_history
+from .steady import sweep, sweep_columns, time_history
 from .study import canonical
 
 # the largest grid run() starts unless told otherwise (tfd run --max-points)
@@ -45,6 +50,11 @@ MAX_LINE_POINTS = 10**5
 CALIBRATION_POINTS, CALIBRATION_SECONDS = 8, 0.5
 # a loky worker checks this often (s) whether the tfd process that started it is still there
 WATCHDOG_SECONDS = 0.5
+# the threads backend keeps this many lines per thread queued or running: enough that no thread
+# waits while the parent writes a part, few enough that rows waiting for the rest of their chunk
+# stay small
+LINES_PER_THREAD = 4
+BACKENDS = ("threads", "loky", "dask")
 
 
 class RunError(TableError):
@@ -126,29 +136,28 @@ def metadata(study):
                      "python": sys.version.split()[0]}})}
 
 
-def compute_history_chunk(study, chunk):
-    """Time histories from rest for the lines of one chunk, every ``every``-th grid point."""
+def _history_line(study, index):
+    """Time histories from rest for one line, every ``every``-th grid point."""
     cols = {name: [] for name in HISTORY_SCHEMA.names}
     periods, every = study.history["periods"], study.history["every"]
-    for index in range(chunk.first_line, chunk.stop_line):
-        line = study.line(index)
-        model = study.model_for(line.params)
-        for w in study.omega:
-            th = time_history(model, w, periods, steps_per_period=study.solver["steps_per_period"])
-            keep = slice(None, None, every)
-            n = len(th.t[keep])
-            steps = (len(th.t) - 1) // periods
-            cols["study"] += [study.name] * n
-            cols["model"] += [study.model] * n
-            cols["case"] += [line.case] * n
-            for name in PARAM_COLUMNS[:-1]:
-                cols[name] += [line.params.get(name)] * n
-            cols["omega"] += [w] * n
-            for name in ("t", "x", "y", "fn"):
-                cols[name] += getattr(th, name)[keep].tolist()
-            cols["joint_state"] += th.joint_state[keep].astype(int).tolist()
-            # the closing sample t = periods T belongs to the last period
-            cols["period"] += np.minimum(np.arange(len(th.t))[keep] // steps, periods - 1).tolist()
+    line = study.line(index)
+    model = study.model_for(line.params)
+    for w in study.omega:
+        th = time_history(model, w, periods, steps_per_period=study.solver["steps_per_period"])
+        keep = slice(None, None, every)
+        n = len(th.t[keep])
+        steps = (len(th.t) - 1) // periods
+        cols["study"] += [study.name] * n
+        cols["model"] += [study.model] * n
+        cols["case"] += [line.case] * n
+        for name in PARAM_COLUMNS[:-1]:
+            cols[name] += [line.params.get(name)] * n
+        cols["omega"] += [w] * n
+        for name in ("t", "x", "y", "fn"):
+            cols[name] += getattr(th, name)[keep].tolist()
+        cols["joint_state"] += th.joint_state[keep].astype(int).tolist()
+        # the closing sample t = periods T belongs to the last period
+        cols["period"] += np.minimum(np.arange(len(th.t))[keep] // steps, periods - 1).tolist()
     return pa.Table.from_pydict(cols, schema=HISTORY_SCHEMA)
 
 
@@ -180,62 +189,87 @@ def _mode_line(model, amps, H, mode):
     return {k: list(np.asarray(v).tolist()) for k, v in out.items()}
 
 
-def compute_mode_chunk(study, chunk):
-    """Nonlinear modes for the lines of one chunk: a curve over the amp axis per line."""
+def _mode_line_table(study, index):
+    """The nonlinear mode of one line: its curve over the amp axis."""
     cols = {name: [] for name in MODE_SCHEMA.names}
     H = study.hbm["harmonics"]
     n = len(study.omega)
-    for index in range(chunk.first_line, chunk.stop_line):
-        line = study.line(index)
-        mode = int(line.params.get("mode", 1))
-        rows = _mode_line(study.model_for(line.params), study.omega, H, mode)
-        for name, value in (("study", study.name), ("model", study.model), ("method", "mode"),
-                            ("case", line.case), ("mode", mode), ("harmonics", H)):
-            cols[name] += [value] * n
-        for name in PARAM_COLUMNS[:-1]:
-            cols[name] += [line.params.get(name)] * n
-        for name, values in rows.items():
-            cols[name] += values
+    line = study.line(index)
+    mode = int(line.params.get("mode", 1))
+    rows = _mode_line(study.model_for(line.params), study.omega, H, mode)
+    for name, value in (("study", study.name), ("model", study.model), ("method", "mode"),
+                        ("case", line.case), ("mode", mode), ("harmonics", H)):
+        cols[name] += [value] * n
+    for name in PARAM_COLUMNS[:-1]:
+        cols[name] += [line.params.get(name)] * n
+    for name, values in rows.items():
+        cols[name] += values
     return pa.Table.from_pydict(cols, schema=MODE_SCHEMA)
 
 
-def compute_chunk(study, chunk):
-    """Rows of one chunk as a pyarrow Table (runs in a worker)."""
+# the table columns of a steady state that are its own outputs (not the line's keys)
+_OUTPUTS = OUTPUT_FLOATS + ("always_stuck", "converged", "periods", "steps_per_period",
+                            "harmonics", "status", "message")
+
+
+def _steady_line(study, index, stop=None):
+    """The steady states of one line (None if ``stop`` ended it). Time integration of the
+    paper's models goes from the kernel's arrays to the columns (steady.sweep_columns); hbm and
+    model structure (its extra columns) go through a SteadyState per point."""
+    line = study.line(index)
+    model = study.model_for(line.params)
+    n = len(study.omega)
+    params = line.params if study.source is None else \
+        study.source.paper_columns(model, line.params)
+    cols = {"study": [study.name] * n, "model": [study.model] * n, "method": [line.method] * n,
+            "sweep": [line.sweep] * n, "case": [line.case] * n,
+            **{name: [params.get(name)] * n for name in PARAM_COLUMNS[:-1]}}
+    if line.method == "ti" and study.source is None:
+        out = sweep_columns(model, study.omega, direction=line.sweep, stop=stop, **study.solver)
+        if out is None:
+            return None
+        cols.update(out)
+    else:
+        _result_columns(study, line, model, cols)
+    if study.model == "one_dof":   # no tuner: null, not a measured 0
+        cols["amp_tuner"] = cols["offset_tuner"] = [None] * n
+    return pa.Table.from_pydict(cols, schema=schema_for(study))
+
+
+def _result_columns(study, line, model, cols):
+    """The output columns of one line from a SteadyState per point, into ``cols``."""
+    if line.method == "hbm":
+        results = hbm_sweep(model, study.omega, harmonics=study.hbm["harmonics"],
+                            direction=line.sweep, tol=study.hbm["tol"])
+    else:
+        results = sweep(model, study.omega, direction=line.sweep, **study.solver)
+    cols["omega"] = [r.omega for r in results]
+    for r in results:
+        extra = {} if study.source is None else study.source.extra_columns(model, line.params, r)
+        for name in _OUTPUTS:
+            cols.setdefault(name, []).append(extra.pop(name) if name in extra else getattr(r, name))
+        for name, value in extra.items():
+            cols.setdefault(name, []).append(value)
+
+
+def compute_line(study, index, stop=None):
+    """Rows of omega line ``index`` as a pyarrow Table (None if the threading.Event ``stop``
+    ended it early)."""
     if study.history:
-        return compute_history_chunk(study, chunk)
+        return _history_line(study, index)
     if study.methods == ("mode",):
-        return compute_mode_chunk(study, chunk)
-    schema = schema_for(study)
-    cols = {name: [] for name in schema.names}
-    omegas = study.omega
-    for index in range(chunk.first_line, chunk.stop_line):
-        line = study.line(index)
-        model = study.model_for(line.params)
-        params = line.params if study.source is None else \
-            study.source.paper_columns(model, line.params)
-        if line.method == "hbm":
-            results = hbm_sweep(model, omegas, harmonics=study.hbm["harmonics"],
-                                direction=line.sweep, tol=study.hbm["tol"])
-        else:
-            results = sweep(model, omegas, direction=line.sweep, **study.solver)
-        for r in results:
-            extra = {} if study.source is None else study.source.extra_columns(model, line.params, r)
-            cols["study"].append(study.name)
-            cols["model"].append(study.model)
-            cols["method"].append(line.method)
-            cols["sweep"].append(line.sweep)
-            cols["case"].append(line.case)
-            for name in PARAM_COLUMNS[:-1]:
-                cols[name].append(params.get(name))
-            cols["omega"].append(r.omega)
-            for name in OUTPUT_FLOATS + ("always_stuck", "converged", "periods",
-                                         "steps_per_period", "harmonics", "status", "message"):
-                cols[name].append(extra.pop(name) if name in extra else getattr(r, name))
-            for name, value in extra.items():
-                cols[name].append(value)
-            if study.model == "one_dof":   # no tuner: null, not a measured 0
-                cols["amp_tuner"][-1] = cols["offset_tuner"][-1] = None
-    return pa.Table.from_pydict(cols, schema=schema)
+        return _mode_line_table(study, index)
+    return _steady_line(study, index, stop)
+
+
+def _join(tables):
+    """One chunk's table from its lines' tables, in line order (one Arrow chunk a column)."""
+    return pa.concat_tables(tables).combine_chunks()
+
+
+def compute_chunk(study, chunk):
+    """Rows of one chunk as a pyarrow Table (runs in a worker): its lines' rows, in order."""
+    return _join([compute_line(study, i) for i in range(chunk.first_line, chunk.stop_line)])
 
 
 def _part_name(index):
@@ -435,8 +469,9 @@ def _check_size(study, max_points):
 
 
 def _dask_client(jobs, backend, scheduler):
-    """A Dask client for the dask backend (None for loky): the given scheduler, or a local one."""
-    if backend == "loky":
+    """A Dask client for the dask backend (None for the others): the given scheduler, or a local
+    one."""
+    if backend != "dask":
         return None
     try:
         from dask.distributed import Client, LocalCluster
@@ -460,12 +495,14 @@ def _close_client(client):
             cluster.close()
 
 
-def run(study, out="results", *, jobs=None, backend="loky", scheduler=None, fresh=False,
+def run(study, out="results", *, jobs=None, backend="threads", scheduler=None, fresh=False,
         progress=None, max_points=DEFAULT_MAX_POINTS, log=None):
     """Run ``study`` into ``<out>/<study>.parquet``; resumes where an earlier run stopped.
 
-    jobs: worker processes (default: the core count). backend: "loky" (this machine) or "dask"
-    (``scheduler`` = "tcp://HOST:PORT" of a running cluster; a local cluster without it).
+    jobs: threads or worker processes (default: the core count). backend: "threads" (this
+    machine, in this process), "loky" (this machine, worker processes) or "dask"
+    (``scheduler`` = "tcp://HOST:PORT" of a running cluster; a local cluster without it). The
+    table is the same, bit for bit, for every backend and job count.
     progress: a callable(points_done, points_total) or None. max_points: a larger grid is
     refused (RunError). log: a callable(line) for one-line notices (the plan with its time
     estimate, damaged parts recomputed), or None.
@@ -477,8 +514,8 @@ def run(study, out="results", *, jobs=None, backend="loky", scheduler=None, fres
     """
     t0 = time.perf_counter()
     jobs = jobs or os.cpu_count() or 1
-    if backend not in ("loky", "dask"):
-        raise RunError(f"unknown backend {backend!r}, expected loky or dask")
+    if backend not in BACKENDS:
+        raise RunError(f"unknown backend {backend!r}, expected one of {', '.join(BACKENDS)}")
     _check_size(study, max_points)
     folder = _open_table_dir(study, out, fresh)
     try:
@@ -504,30 +541,36 @@ def _run_in(table, study, jobs, backend, scheduler, progress, log):
         client = _dask_client(jobs, backend, scheduler)
         try:
             _warm_up(study)
-            _log_plan(study, all_chunks, points_total - points_done, n_todo,
+            # a thread takes one line at a time, a worker process one chunk
+            tasks = (points_total - points_done) // len(study.omega) if backend == "threads" \
+                else n_todo
+            _log_plan(study, all_chunks, points_total - points_done, tasks,
                       jobs if client is None else client, log)
             meta = metadata(study)
-            for index, rows in _compute(study, (c for c in all_chunks if c.index not in done),
-                                        jobs, backend):
-                _write_part(table, index, rows, meta, computed + len(done))
-                computed += 1
-                points_done += _chunk_points(study, index, all_chunks)
-                if "converged" in rows.column_names:
-                    not_converged += _count_not_converged(rows.column("converged"))
-                if progress:
-                    progress(points_done, points_total)
+            todo = (c for c in all_chunks if c.index not in done)
+            compute = _compute_threads(study, todo, jobs) if backend == "threads" else \
+                _compute(study, todo, jobs, backend)
+            with closing(compute) as finished:   # an interrupt anywhere stops the workers
+                for index, rows in finished:
+                    _write_part(table, index, rows, meta, computed + len(done))
+                    computed += 1
+                    points_done += _chunk_points(study, index, all_chunks)
+                    if "converged" in rows.column_names:
+                        not_converged += _count_not_converged(rows.column("converged"))
+                    if progress:
+                        progress(points_done, points_total)
         finally:
             _close_client(client)
     return dict(table=table, points=points_total, not_converged=not_converged,
                 chunks_computed=computed, chunks_reused=len(done), chunks_repaired=damaged)
 
 
-def _log_plan(study, all_chunks, points_todo, n_todo, workers, log):
+def _log_plan(study, all_chunks, points_todo, tasks, workers, log):
     """One line before the work: the grid's size and the time a short calibration predicts."""
     if not isinstance(workers, int):  # a Dask client: the cluster's workers
         workers = len(workers.scheduler_info().get("workers", {})) or 1
     per_point, timed = _calibrate(study)
-    workers = min(workers, n_todo)
+    workers = min(workers, tasks)
     log(f"{study.name}: {study.n_points:,} points in {len(all_chunks):,} chunks, "
         f"{points_todo:,} to compute on {workers} worker(s): about "
         f"{_duration(per_point * points_todo / workers)} (from {timed} calibration points)")
@@ -541,6 +584,40 @@ def _compute(study, todo, jobs, backend):
     with joblib.parallel_config(backend=backend):
         parallel = joblib.Parallel(n_jobs=jobs, return_as="generator_unordered")
         return parallel(joblib.delayed(_compute_indexed)(study, c, parent) for c in todo)
+
+
+def _compute_threads(study, todo, jobs):
+    """(chunk index, rows) for each chunk of ``todo`` as its rows are complete, from ``jobs``
+    threads of this process (the kernels release the GIL). A task is one line, not one chunk,
+    so every thread is busy until the last lines; a chunk's rows are its lines' in line order,
+    as compute_chunk's. Closing the generator (an interrupt, an error) stops the threads: each
+    ends at its next point (time integration) or line and is joined before this returns."""
+    lines = ((c, i) for c in todo for i in range(c.first_line, c.stop_line))
+    stop = threading.Event()
+    held = {}   # chunk index -> {line index: rows} of chunks not complete yet
+    with ThreadPoolExecutor(jobs, thread_name_prefix="tfd-line") as pool:
+        running = {}
+
+        def submit():
+            for c, i in itertools.islice(lines, jobs * LINES_PER_THREAD - len(running)):
+                running[pool.submit(compute_line, study, i, stop)] = (c, i)
+
+        try:
+            submit()
+            while running:
+                complete = []
+                for f in wait(running, return_when=FIRST_COMPLETED)[0]:
+                    c, i = running.pop(f)
+                    rows = held.setdefault(c.index, {})
+                    rows[i] = f.result()
+                    if len(rows) == c.stop_line - c.first_line:
+                        complete.append((c.index, _join([rows[j] for j in sorted(held.pop(c.index))])))
+                submit()
+                yield from complete
+        finally:
+            stop.set()
+            for f in running:
+                f.cancel()
 
 
 def _write_part(table, index, rows, meta, kept):

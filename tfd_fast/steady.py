@@ -114,6 +114,8 @@ def _solver_settings(solver):
 RIGID_RTOL = 1e-12
 # contact-state combinations are coded in an int64 as sum_j mode_j 4^j
 MAX_CONTACTS = 31
+# a converged point with its largest |Floquet multiplier| at least this is neutrally stable
+NEUTRAL_FLOQUET = 1.0 - 1e-6
 
 
 @dataclass(frozen=True)
@@ -194,26 +196,31 @@ def _packed(model) -> _Packed:
 def _seed(pk, init):
     """Augmented state and contact states to start from: rest, or a previous TI result of the
     same model (an HBM result or another model's raises; a non-finite state starts from rest)."""
-    n, k = pk.n, pk.k
-    z = np.zeros(2 * n + k + 3)
-    rest = rest_modes(pk.ks[6])
     if init is None:
-        return z, rest
+        return np.zeros(2 * pk.n + pk.k + 3), rest_modes(pk.ks[6])
     if not isinstance(init, SteadyState):
         raise TypeError("init must be a SteadyState from a previous call (or None for rest)")
     if init.method != "ti":
         raise TypeError(f"init must be a time-integration result (steady_state, sweep), got a "
                         f"{init.method} result: its state is harmonic coefficients, not a state "
                         "at phase 0")
+    n, k = pk.n, pk.k
     q = init.state
     states = init.joint_states if init.joint_states is not None else (init.joint_state,)
     if q.shape != (2 * n + k,) or len(states) != k:
         raise ValueError(f"init is a result of another model: its state has {q.size} entries "
                          f"and {len(states)} contact(s), this model needs {2 * n + k} and {k}")
-    if not np.all(np.isfinite(q)):
-        return z, rest
-    z[:2 * n + k] = q
-    return z, np.array([JOINT_STATES.index(s) for s in states], np.int64)
+    return _seed_from(pk, q, np.array([JOINT_STATES.index(s) for s in states], np.int64))
+
+
+def _seed_from(pk, q, modes):
+    """The augmented state of the dynamic state q (length 2n + k) in the contact states
+    ``modes``; rest if q is not finite."""
+    z = np.zeros(2 * pk.n + pk.k + 3)
+    if not np.isfinite(q).all():
+        return z, rest_modes(pk.ks[6])
+    z[:q.shape[0]] = q
+    return z, modes
 
 
 def steady_state(model, omega, *, init=None, **solver) -> SteadyState:
@@ -230,23 +237,66 @@ def steady_state(model, omega, *, init=None, **solver) -> SteadyState:
 
 
 def _solve(pk, omega, init, s, sweep_label):
-    """One point, inputs already checked (steady_state and sweep share it)."""
+    """One point, inputs already checked."""
+    return _result_of(pk, _sweep_raw(pk, [omega], init, s), 0, sweep_label)
+
+
+@dataclass(frozen=True)
+class _Raw:
+    """What the kernel wrote along a sweep, one row per visited omega (in visit order): the
+    result vectors (_shooting.R_* layout), the final states at phase 0 (augmented, length
+    2n + k + 3) and their contact states, the final periods' accumulators (acc_layout)."""
+
+    omegas: list
+    out: np.ndarray
+    z: np.ndarray
+    modes: np.ndarray
+    acc: np.ndarray
+
+
+def _sweep_raw(pk, omegas, init, s, stop=None):
+    """Steady states at ``omegas`` (checked floats, in visit order), each seeded from the one
+    before (the first from ``init``; after a diverged point, from rest with warm-up), written
+    by the kernel into the rows of a _Raw: no Python object per point. ``stop``: a
+    threading.Event; once it is set, the remaining points are not computed (None returned)."""
+    n, k, m = pk.n, pk.k, len(omegas)
+    raw = _Raw(list(omegas), np.zeros((m, _shooting.N_RESULT)), np.zeros((m, 2 * n + k + 3)),
+               np.zeros((m, k), np.int64), np.zeros((m, acc_layout(n, k)[5])))
     z0, modes0 = _seed(pk, init)
-    n, k = pk.n, pk.k
-    out = np.zeros(_shooting.N_RESULT)
-    z_out = np.zeros_like(z0)
-    modes_out = np.zeros(k, np.int64)
-    acc_out = np.zeros(acc_layout(n, k)[5])
-    n_steps = steps_per_period_for(pk.rate, omega, s["steps_per_period"])
     # a seed from a neighbouring steady state is already on the branch: no plain warm-up
     warmup = s["warmup"] if init is None else 0
-    _shooting.steady_state(pk.ks, pk.resp, omega, n_steps, s["tol"], s["max_periods"], warmup,
-                           z0, modes0, pk.rigid, pk.slots, out, z_out, modes_out, acc_out)
-    return _result(pk, omega, out, z_out, modes_out, acc_out, sweep_label)
+    for i, omega in enumerate(raw.omegas):
+        if stop is not None and stop.is_set():
+            return None
+        if i and raw.out[i - 1, _shooting.R_STATUS] == _shooting.DIVERGED:
+            (z0, modes0), warmup = _seed(pk, None), s["warmup"]
+        elif i:
+            (z0, modes0), warmup = _seed_from(pk, raw.z[i - 1, :2 * n + k], raw.modes[i - 1].copy()), 0
+        n_steps = steps_per_period_for(pk.rate, omega, s["steps_per_period"])
+        _shooting.steady_state(pk.ks, pk.resp, omega, n_steps, s["tol"], s["max_periods"],
+                               warmup, z0, modes0, pk.rigid, pk.slots, raw.out[i], raw.z[i],
+                               raw.modes[i], raw.acc[i])
+    return raw
+
+
+def _result_of(pk, raw, i, sweep="none"):
+    """Point i of a _Raw as a SteadyState."""
+    return _result(pk, raw.omegas[i], raw.out[i], raw.z[i], raw.modes[i], raw.acc[i], sweep)
 
 
 _FLOAT_FIELDS = [(name, getattr(_shooting, "R_" + name.upper())) for name in (
     "amp", "offset", "amp_h1", "phase", "e_input", "e_viscous", "e_friction", "stick_fraction")]
+
+
+def _message(status, always_stuck, floquet):
+    """The message of a point: its status's, said more precisely where it converged."""
+    message = MESSAGES[status]
+    if status == "ok" and always_stuck:
+        message = "converged; the joint never slips, so the offset depends on history"
+    if status == "ok" and floquet >= NEUTRAL_FLOQUET:
+        message += ("; neutrally stable (|Floquet multiplier| = 1): transients of an "
+                    "undamped motion never die out")
+    return message
 
 
 def _result(pk, omega, out, z_out, modes_out, acc_out, sweep="none"):
@@ -256,26 +306,31 @@ def _result(pk, omega, out, z_out, modes_out, acc_out, sweep="none"):
     amps = 0.5 * (acc_out[qmax:qmax + n] - acc_out[qmin:qmin + n])
     offsets = 0.5 * (acc_out[qmax:qmax + n] + acc_out[qmin:qmin + n])
     status = STATUS[int(out[R.R_STATUS])]
-    message = MESSAGES[status]
     always_stuck = bool(out[R.R_ALWAYS_STUCK])
-    if status == "ok" and always_stuck:
-        message = "converged; the joint never slips, so the offset depends on history"
-    if status == "ok" and out[R.R_FLOQUET] >= 1.0 - 1e-6:
-        message += ("; neutrally stable (|Floquet multiplier| = 1): transients of an "
-                    "undamped motion never die out")
     states = tuple(JOINT_STATES[int(m)] for m in modes_out)
     return SteadyState(
         omega=omega, **{name: float(out[i]) for name, i in _FLOAT_FIELDS},
         amp_tuner=float(amps[1]) if pk.tuner else 0.0,
         offset_tuner=float(offsets[1]) if pk.tuner else 0.0,
         always_stuck=always_stuck,
-        periods=int(out[R.R_PERIODS]), converged=status == "ok", status=status, message=message,
+        periods=int(out[R.R_PERIODS]), converged=status == "ok", status=status,
+        message=_message(status, always_stuck, out[R.R_FLOQUET]),
         residual=float(out[R.R_RESIDUAL]), floquet=float(out[R.R_FLOQUET]),
         steps_per_period=int(out[R.R_STEPS]),
         joint_state=states[0] if k else "open", state=z_out[:2 * n + k].copy(), sweep=sweep,
         amps=amps, offsets=offsets, e_frictions=acc_out[efric:efric + k].copy(),
         stick_fractions=acc_out[tstick:tstick + k] / (2.0 * math.pi / omega),
         joint_states=states)
+
+
+def _sweep_setup(model, omegas, direction, solver):
+    """(packed model, solver settings, omegas in visit order), all checked."""
+    if direction not in ("up", "down"):
+        raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
+    pk = _packed(model)
+    s = _solver_settings(solver)
+    omegas = sorted(_check_omega(w) for w in omegas)
+    return pk, s, omegas[::-1] if direction == "down" else omegas
 
 
 def sweep(model, omegas, *, direction="up", init=None, **solver) -> list[SteadyState]:
@@ -285,20 +340,42 @@ def sweep(model, omegas, *, direction="up", init=None, **solver) -> list[SteadyS
     sweeps can end on different branches where several steady states coexist. Results come in
     the order visited. A point that diverged does not seed the next one (it restarts from rest).
     """
-    if direction not in ("up", "down"):
-        raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
-    pk = _packed(model)
-    s = _solver_settings(solver)
-    omegas = sorted(_check_omega(w) for w in omegas)
-    if direction == "down":
-        omegas = omegas[::-1]
-    results = []
-    seed = init
-    for w in omegas:
-        r = _solve(pk, w, seed, s, direction)
-        results.append(r)
-        seed = None if r.status == "diverged" else r
-    return results
+    pk, s, omegas = _sweep_setup(model, omegas, direction, solver)
+    raw = _sweep_raw(pk, omegas, init, s)
+    return [_result_of(pk, raw, i, direction) for i in range(len(omegas))]
+
+
+# (column, result index) of the table columns read straight from the kernel's result vector
+_RESULT_COLUMNS = _FLOAT_FIELDS + [(name, getattr(_shooting, "R_" + name.upper()))
+                                   for name in ("residual", "floquet")]
+
+
+def sweep_columns(model, omegas, *, direction="up", stop=None, **solver):
+    """sweep(model, omegas, ...) as table columns (a dict: omega, schema.OUTPUT_FLOATS,
+    always_stuck, converged, periods, steps_per_period, harmonics, status, message), rows in the
+    order visited, the same numbers bit for bit but without a SteadyState per point: the
+    runner's way, which holds the GIL for only a few microseconds a point. ``stop``: a
+    threading.Event that ends the sweep early (None is returned)."""
+    pk, s, omegas = _sweep_setup(model, omegas, direction, solver)
+    raw = _sweep_raw(pk, omegas, None, s, stop)
+    if raw is None:
+        return None
+    R, out = _shooting, raw.out
+    qmax, qmin = acc_layout(pk.n, pk.k)[:2]
+    cols = {"omega": raw.omegas, **{name: out[:, i].copy() for name, i in _RESULT_COLUMNS}}
+    if pk.tuner:   # the tuner is DOF 1
+        hi, lo = raw.acc[:, qmax + 1], raw.acc[:, qmin + 1]
+        cols["amp_tuner"], cols["offset_tuner"] = 0.5 * (hi - lo), 0.5 * (hi + lo)
+    else:
+        cols["amp_tuner"] = cols["offset_tuner"] = np.zeros(len(omegas))
+    status = [STATUS[int(c)] for c in out[:, R.R_STATUS].tolist()]
+    stuck = (out[:, R.R_ALWAYS_STUCK] != 0.0).tolist()
+    cols.update(always_stuck=stuck, converged=[st == "ok" for st in status],
+                periods=out[:, R.R_PERIODS].astype(np.int64),
+                steps_per_period=out[:, R.R_STEPS].astype(np.int64),
+                harmonics=np.zeros(len(omegas), np.int64), status=status,
+                message=[_message(*p) for p in zip(status, stuck, out[:, R.R_FLOQUET].tolist())])
+    return cols
 
 
 @dataclass(frozen=True)

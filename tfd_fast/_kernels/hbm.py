@@ -82,7 +82,7 @@ def damping_action(D, omega, H, Q, out):
             out[i * nb + 2 * h] = rs
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def residual(sa, omega, H, Q, s0, R, jacs, out_c, ws):
     """The harmonic balance residual R(Q) (module docstring), jacs[j] = d coef_j / d U_j of
     every contact j (k x (2H+1) x (2H+1)), out_c[j] its (work, stick share, slipped, s start).
@@ -113,7 +113,7 @@ def residual(sa, omega, H, Q, s0, R, jacs, out_c, ws):
         R[i * nb + 2] += force_im[i]   # the sin coefficient of the load is -force_im
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def jacobian(sa, omega, H, jacs, J):
     """Dense dR/dQ: the linear dynamic stiffness plus, per contact j, (w_j w_j^T) (x) jacs[j]."""
     M, C, K, W = sa[0], sa[1], sa[2], sa[5]
@@ -144,7 +144,7 @@ def jacobian(sa, omega, H, jacs, J):
                         J[i * nb + r, m * nb + c] += w * jacs[j, r, c]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def omega_derivative(sa, omega, H, Q, out):
     """dR/domega at fixed Q (only the linear dynamic stiffness depends on omega)."""
     M, C = sa[0], sa[1]
@@ -341,7 +341,7 @@ def condensed_solve(sa, H, jacs, cws, b, x):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def linear_guess(sa, omega, H, stiffness, Q):
     """Q of the linear steady state with contact j replaced by a spring stiffness[j] (kd_j:
     stuck, 0: open): only the first harmonic is loaded. False when that system is singular."""
@@ -393,7 +393,7 @@ def _step(sa, omega, H, jacs, R, step, J, cws, condensed):
     return rank > 0 and np.all(np.isfinite(x))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def newton(sa, omega, H, Q, s0, tol, max_iter, scale, condensed, out_c, info):
     """Newton with backtracking on R(Q) = 0, in place on Q; each contact's loop starts from
     s0[j]. condensed: solve each step through the contact coordinates (condensed_solve)
@@ -444,7 +444,7 @@ def newton(sa, omega, H, Q, s0, tol, max_iter, scale, condensed, out_c, info):
     return converged
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def dof_extrema(Q, n, H, lo, hi):
     """(min, max) of every DOF's trigonometric polynomial, into lo and hi (length n)."""
     nb = 2 * H + 1

@@ -7,7 +7,7 @@ from .shooting import consistent, phase_zero
 from .stepper import A_NTRANS, acc_layout, new_cache, period, phase_tables, sizes, workspace
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def time_history(ks, resp, omega, n, z0, modes0, slots, rec, z_out, modes_out):
     """Integrate (rec.shape[0] - 1) // n periods of n steps from z0 in contact states modes0;
     rec rows: q (n DOFs), fn (k), joint states (k). z_out, modes_out receive the final state."""

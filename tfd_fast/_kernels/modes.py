@@ -62,7 +62,7 @@ def workspace(n, k, H):
             _hbm.workspace(n, k, H))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def newton(sa, H, resp, amp, z, s0, scale, tol, max_iter, c_out, ws):
     """Newton with backtracking on R(z) = 0, in place on z, the joint slips s0 fixed.
 

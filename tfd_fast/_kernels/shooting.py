@@ -319,7 +319,7 @@ def rigid_offset(z, rigid):
     return big
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, z0, modes0, rigid, slots,
                  out, z_out, modes_out, acc_out):
     """Converged steady state at ``omega`` from the seed ``z0`` (length D) in the contact states
