@@ -405,10 +405,12 @@ def _alive(pid):
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_workers_die_within_seconds_of_a_kill_9_of_the_run(tmp_path):
+    """loky's worker processes (the threads backend, the default, has none to orphan)."""
     path = write(tmp_path / "grid.yaml", SLOW)
     out = tmp_path / "out" / "grid.parquet"
     proc = subprocess.Popen([sys.executable, "-m", "tfd_fast.cli", "run", str(path), "--out",
-                             str(tmp_path / "out"), "--jobs", "2", "--quiet"], cwd=tmp_path,
+                             str(tmp_path / "out"), "--jobs", "2", "--backend", "loky",
+                             "--quiet"], cwd=tmp_path,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.time() + 120

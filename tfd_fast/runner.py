@@ -11,6 +11,7 @@ missing chunks; a folder made by a different study (or another tfd-fast version)
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -158,7 +159,7 @@ def _history_line(study, index):
         cols["joint_state"] += th.joint_state[keep].astype(int).tolist()
         # the closing sample t = periods T belongs to the last period
         cols["period"] += np.minimum(np.arange(len(th.t))[keep] // steps, periods - 1).tolist()
-    return pa.Table.from_pydict(cols, schema=HISTORY_SCHEMA)
+    return cols
 
 
 def _mode_line(model, amps, H, mode):
@@ -189,7 +190,7 @@ def _mode_line(model, amps, H, mode):
     return {k: list(np.asarray(v).tolist()) for k, v in out.items()}
 
 
-def _mode_line_table(study, index):
+def _mode_line_columns(study, index):
     """The nonlinear mode of one line: its curve over the amp axis."""
     cols = {name: [] for name in MODE_SCHEMA.names}
     H = study.hbm["harmonics"]
@@ -204,7 +205,7 @@ def _mode_line_table(study, index):
         cols[name] += [line.params.get(name)] * n
     for name, values in rows.items():
         cols[name] += values
-    return pa.Table.from_pydict(cols, schema=MODE_SCHEMA)
+    return cols
 
 
 # the table columns of a steady state that are its own outputs (not the line's keys)
@@ -221,19 +222,27 @@ def _steady_line(study, index, stop=None):
     n = len(study.omega)
     params = line.params if study.source is None else \
         study.source.paper_columns(model, line.params)
-    cols = {"study": [study.name] * n, "model": [study.model] * n, "method": [line.method] * n,
-            "sweep": [line.sweep] * n, "case": [line.case] * n,
-            **{name: [params.get(name)] * n for name in PARAM_COLUMNS[:-1]}}
+    cols = {"study": _Same(study.name, n), "model": _Same(study.model, n),
+            "method": _Same(line.method, n), "sweep": _Same(line.sweep, n),
+            "case": _Same(line.case, n),
+            **{name: _Same(params.get(name), n) for name in PARAM_COLUMNS[:-1]}}
     if line.method == "ti" and study.source is None:
-        out = sweep_columns(model, study.omega, direction=line.sweep, stop=stop, **study.solver)
+        out = sweep_columns(model, _omega_array(study.omega), direction=line.sweep, stop=stop,
+                            **study.solver)
         if out is None:
             return None
         cols.update(out)
     else:
         _result_columns(study, line, model, cols)
     if study.model == "one_dof":   # no tuner: null, not a measured 0
-        cols["amp_tuner"] = cols["offset_tuner"] = [None] * n
-    return pa.Table.from_pydict(cols, schema=schema_for(study))
+        cols["amp_tuner"] = cols["offset_tuner"] = _Same(None, n)
+    return cols
+
+
+@functools.lru_cache(maxsize=8)
+def _omega_array(omega):
+    """A study's omega axis as a float64 array, made once (not once a line)."""
+    return np.array(omega, dtype=np.float64)
 
 
 def _result_columns(study, line, model, cols):
@@ -252,24 +261,49 @@ def _result_columns(study, line, model, cols):
             cols.setdefault(name, []).append(value)
 
 
-def compute_line(study, index, stop=None):
-    """Rows of omega line ``index`` as a pyarrow Table (None if the threading.Event ``stop``
-    ended it early)."""
+def line_columns(study, index, stop=None):
+    """The columns of omega line ``index`` (a dict: name -> list or array; None if the
+    threading.Event ``stop`` ended the line early)."""
     if study.history:
         return _history_line(study, index)
     if study.methods == ("mode",):
-        return _mode_line_table(study, index)
+        return _mode_line_columns(study, index)
     return _steady_line(study, index, stop)
 
 
-def _join(tables):
-    """One chunk's table from its lines' tables, in line order (one Arrow chunk a column)."""
-    return pa.concat_tables(tables).combine_chunks()
+@dataclass(frozen=True)
+class _Same:
+    """A line's column that holds one value on all its n rows (a parameter, the sweep)."""
+
+    value: object
+    n: int
+
+
+def _join(study, lines):
+    """One chunk's pyarrow Table from its lines' columns (lists, arrays or _Same), in line
+    order: one conversion a column for the whole chunk, not one a line (each costs a few
+    microseconds), and a _Same column from its values alone, not a Python object a row."""
+    schema = HISTORY_SCHEMA if study.history else \
+        MODE_SCHEMA if study.methods == ("mode",) else schema_for(study)
+    cols = {}
+    for name in schema.names:
+        parts = [line[name] for line in lines]
+        if all(isinstance(part, np.ndarray) for part in parts):
+            cols[name] = np.concatenate(parts)
+        elif all(isinstance(part, _Same) for part in parts):
+            rows = np.repeat(np.arange(len(parts)), [part.n for part in parts])
+            cols[name] = pa.array([part.value for part in parts],
+                                  type=schema.field(name).type).take(rows)
+        else:
+            cols[name] = list(itertools.chain.from_iterable(
+                part.tolist() if isinstance(part, np.ndarray) else
+                [part.value] * part.n if isinstance(part, _Same) else part for part in parts))
+    return pa.Table.from_pydict(cols, schema=schema)
 
 
 def compute_chunk(study, chunk):
     """Rows of one chunk as a pyarrow Table (runs in a worker): its lines' rows, in order."""
-    return _join([compute_line(study, i) for i in range(chunk.first_line, chunk.stop_line)])
+    return _join(study, [line_columns(study, i) for i in range(chunk.first_line, chunk.stop_line)])
 
 
 def _part_name(index):
@@ -591,16 +625,17 @@ def _compute_threads(study, todo, jobs):
     threads of this process (the kernels release the GIL). A task is one line, not one chunk,
     so every thread is busy until the last lines; a chunk's rows are its lines' in line order,
     as compute_chunk's. Closing the generator (an interrupt, an error) stops the threads: each
-    ends at its next point (time integration) or line and is joined before this returns."""
+    ends its line within steady.SWEEP_BLOCK points (time integration; other lines run to their
+    end) and is joined before this returns."""
     lines = ((c, i) for c in todo for i in range(c.first_line, c.stop_line))
     stop = threading.Event()
-    held = {}   # chunk index -> {line index: rows} of chunks not complete yet
+    held = {}   # chunk index -> {line index: its columns} of the chunks not complete yet
     with ThreadPoolExecutor(jobs, thread_name_prefix="tfd-line") as pool:
         running = {}
 
         def submit():
             for c, i in itertools.islice(lines, jobs * LINES_PER_THREAD - len(running)):
-                running[pool.submit(compute_line, study, i, stop)] = (c, i)
+                running[pool.submit(line_columns, study, i, stop)] = (c, i)
 
         try:
             submit()
@@ -608,10 +643,11 @@ def _compute_threads(study, todo, jobs):
                 complete = []
                 for f in wait(running, return_when=FIRST_COMPLETED)[0]:
                     c, i = running.pop(f)
-                    rows = held.setdefault(c.index, {})
-                    rows[i] = f.result()
-                    if len(rows) == c.stop_line - c.first_line:
-                        complete.append((c.index, _join([rows[j] for j in sorted(held.pop(c.index))])))
+                    got = held.setdefault(c.index, {})
+                    got[i] = f.result()
+                    if len(got) == c.stop_line - c.first_line:
+                        del held[c.index]
+                        complete.append((c.index, _join(study, [got[j] for j in sorted(got)])))
                 submit()
                 yield from complete
         finally:

@@ -15,6 +15,7 @@ import scipy.linalg
 
 from ._kernels import history as _history
 from ._kernels import shooting as _shooting
+from ._kernels import sweep as _sweep
 from ._kernels.joint import rest_modes
 from ._kernels.stepper import acc_layout, cache_slots
 from ._kernels.stepper import steps_per_period as steps_per_period_for
@@ -24,6 +25,7 @@ from .structure import Structure
 
 # kernel status code -> status name (the code is the index in TI_STATUSES)
 STATUS = dict(enumerate(TI_STATUSES))
+_STATUS_NAMES = np.array(TI_STATUSES, dtype=object)
 MESSAGES = TI_MESSAGES
 
 
@@ -116,6 +118,9 @@ RIGID_RTOL = 1e-12
 MAX_CONTACTS = 31
 # a converged point with its largest |Floquet multiplier| at least this is neutrally stable
 NEUTRAL_FLOQUET = 1.0 - 1e-6
+# points of a sweep per kernel call (_kernels.sweep): between calls the runner's stop request
+# (an interrupt) is seen, so a thread ends within this many points of it
+SWEEP_BLOCK = 32
 
 
 @dataclass(frozen=True)
@@ -196,31 +201,26 @@ def _packed(model) -> _Packed:
 def _seed(pk, init):
     """Augmented state and contact states to start from: rest, or a previous TI result of the
     same model (an HBM result or another model's raises; a non-finite state starts from rest)."""
+    n, k = pk.n, pk.k
+    z = np.zeros(2 * n + k + 3)
+    rest = rest_modes(pk.ks[6])
     if init is None:
-        return np.zeros(2 * pk.n + pk.k + 3), rest_modes(pk.ks[6])
+        return z, rest
     if not isinstance(init, SteadyState):
         raise TypeError("init must be a SteadyState from a previous call (or None for rest)")
     if init.method != "ti":
         raise TypeError(f"init must be a time-integration result (steady_state, sweep), got a "
                         f"{init.method} result: its state is harmonic coefficients, not a state "
                         "at phase 0")
-    n, k = pk.n, pk.k
     q = init.state
     states = init.joint_states if init.joint_states is not None else (init.joint_state,)
     if q.shape != (2 * n + k,) or len(states) != k:
         raise ValueError(f"init is a result of another model: its state has {q.size} entries "
                          f"and {len(states)} contact(s), this model needs {2 * n + k} and {k}")
-    return _seed_from(pk, q, np.array([JOINT_STATES.index(s) for s in states], np.int64))
-
-
-def _seed_from(pk, q, modes):
-    """The augmented state of the dynamic state q (length 2n + k) in the contact states
-    ``modes``; rest if q is not finite."""
-    z = np.zeros(2 * pk.n + pk.k + 3)
-    if not np.isfinite(q).all():
-        return z, rest_modes(pk.ks[6])
-    z[:q.shape[0]] = q
-    return z, modes
+    if not np.all(np.isfinite(q)):
+        return z, rest
+    z[:2 * n + k] = q
+    return z, np.array([JOINT_STATES.index(s) for s in states], np.int64)
 
 
 def steady_state(model, omega, *, init=None, **solver) -> SteadyState:
@@ -264,18 +264,15 @@ def _sweep_raw(pk, omegas, init, s, stop=None):
                np.zeros((m, k), np.int64), np.zeros((m, acc_layout(n, k)[5])))
     z0, modes0 = _seed(pk, init)
     # a seed from a neighbouring steady state is already on the branch: no plain warm-up
-    warmup = s["warmup"] if init is None else 0
-    for i, omega in enumerate(raw.omegas):
+    warmup0 = s["warmup"] if init is None else 0
+    w = np.array(raw.omegas, dtype=np.float64)
+    for first in range(0, m, SWEEP_BLOCK):
         if stop is not None and stop.is_set():
             return None
-        if i and raw.out[i - 1, _shooting.R_STATUS] == _shooting.DIVERGED:
-            (z0, modes0), warmup = _seed(pk, None), s["warmup"]
-        elif i:
-            (z0, modes0), warmup = _seed_from(pk, raw.z[i - 1, :2 * n + k], raw.modes[i - 1].copy()), 0
-        n_steps = steps_per_period_for(pk.rate, omega, s["steps_per_period"])
-        _shooting.steady_state(pk.ks, pk.resp, omega, n_steps, s["tol"], s["max_periods"],
-                               warmup, z0, modes0, pk.rigid, pk.slots, raw.out[i], raw.z[i],
-                               raw.modes[i], raw.acc[i])
+        _sweep.sweep_rows(pk.ks, pk.resp, w, pk.rate, s["steps_per_period"], s["tol"],
+                          s["max_periods"], s["warmup"], z0, modes0, warmup0, pk.rigid,
+                          pk.slots, first, min(first + SWEEP_BLOCK, m), raw.out, raw.z,
+                          raw.modes, raw.acc)
     return raw
 
 
@@ -288,15 +285,21 @@ _FLOAT_FIELDS = [(name, getattr(_shooting, "R_" + name.upper())) for name in (
     "amp", "offset", "amp_h1", "phase", "e_input", "e_viscous", "e_friction", "stick_fraction")]
 
 
-def _message(status, always_stuck, floquet):
-    """The message of a point: its status's, said more precisely where it converged."""
+def _message(status, always_stuck, neutral):
+    """The message of a point: its status's, said more precisely where it converged (neutral:
+    its largest |Floquet multiplier| is 1)."""
     message = MESSAGES[status]
     if status == "ok" and always_stuck:
         message = "converged; the joint never slips, so the offset depends on history"
-    if status == "ok" and floquet >= NEUTRAL_FLOQUET:
+    if status == "ok" and neutral:
         message += ("; neutrally stable (|Floquet multiplier| = 1): transients of an "
                     "undamped motion never die out")
     return message
+
+
+# _message of every (status code, always stuck, neutral), at index code * 4 + stuck * 2 + neutral
+_MESSAGE_TABLE = np.array([_message(status, stuck, neutral) for status in TI_STATUSES
+                           for stuck in (False, True) for neutral in (False, True)], dtype=object)
 
 
 def _result(pk, omega, out, z_out, modes_out, acc_out, sweep="none"):
@@ -314,7 +317,7 @@ def _result(pk, omega, out, z_out, modes_out, acc_out, sweep="none"):
         offset_tuner=float(offsets[1]) if pk.tuner else 0.0,
         always_stuck=always_stuck,
         periods=int(out[R.R_PERIODS]), converged=status == "ok", status=status,
-        message=_message(status, always_stuck, out[R.R_FLOQUET]),
+        message=_message(status, always_stuck, out[R.R_FLOQUET] >= NEUTRAL_FLOQUET),
         residual=float(out[R.R_RESIDUAL]), floquet=float(out[R.R_FLOQUET]),
         steps_per_period=int(out[R.R_STEPS]),
         joint_state=states[0] if k else "open", state=z_out[:2 * n + k].copy(), sweep=sweep,
@@ -329,8 +332,21 @@ def _sweep_setup(model, omegas, direction, solver):
         raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
     pk = _packed(model)
     s = _solver_settings(solver)
-    omegas = sorted(_check_omega(w) for w in omegas)
+    omegas = _sorted_omegas(omegas)
     return pk, s, omegas[::-1] if direction == "down" else omegas
+
+
+def _sorted_omegas(omegas):
+    """The omegas as checked floats, increasing: at once where they are all finite positive
+    float64 (a study's grid), one by one otherwise (naming the first bad one)."""
+    try:
+        w = np.asarray(omegas)
+    except (TypeError, ValueError):
+        w = None
+    if w is not None and w.dtype == np.float64 and w.ndim == 1 and \
+            np.isfinite(w).all() and (w > 0).all():
+        return np.sort(w).tolist()
+    return sorted(_check_omega(w) for w in omegas)
 
 
 def sweep(model, omegas, *, direction="up", init=None, **solver) -> list[SteadyState]:
@@ -362,19 +378,20 @@ def sweep_columns(model, omegas, *, direction="up", stop=None, **solver):
         return None
     R, out = _shooting, raw.out
     qmax, qmin = acc_layout(pk.n, pk.k)[:2]
-    cols = {"omega": raw.omegas, **{name: out[:, i].copy() for name, i in _RESULT_COLUMNS}}
+    cols = {"omega": np.array(raw.omegas), **{name: out[:, i].copy() for name, i in _RESULT_COLUMNS}}
     if pk.tuner:   # the tuner is DOF 1
         hi, lo = raw.acc[:, qmax + 1], raw.acc[:, qmin + 1]
         cols["amp_tuner"], cols["offset_tuner"] = 0.5 * (hi - lo), 0.5 * (hi + lo)
     else:
         cols["amp_tuner"] = cols["offset_tuner"] = np.zeros(len(omegas))
-    status = [STATUS[int(c)] for c in out[:, R.R_STATUS].tolist()]
-    stuck = (out[:, R.R_ALWAYS_STUCK] != 0.0).tolist()
-    cols.update(always_stuck=stuck, converged=[st == "ok" for st in status],
+    codes = out[:, R.R_STATUS].astype(np.int64)
+    stuck = out[:, R.R_ALWAYS_STUCK] != 0.0
+    kinds = codes * 4 + stuck * 2 + (out[:, R.R_FLOQUET] >= NEUTRAL_FLOQUET)
+    cols.update(always_stuck=stuck, converged=codes == R.OK,
                 periods=out[:, R.R_PERIODS].astype(np.int64),
                 steps_per_period=out[:, R.R_STEPS].astype(np.int64),
-                harmonics=np.zeros(len(omegas), np.int64), status=status,
-                message=[_message(*p) for p in zip(status, stuck, out[:, R.R_FLOQUET].tolist())])
+                harmonics=np.zeros(len(omegas), np.int64),
+                status=_STATUS_NAMES[codes].tolist(), message=_MESSAGE_TABLE[kinds].tolist())
     return cols
 
 
