@@ -1,8 +1,10 @@
 """Steady-state responses by time integration: single points, omega sweeps, time histories.
 
 A thin driver: it validates, packs the model (a Structure, or one of the paper's models through
-``to_structure()``) into arrays, calls one nopython kernel per point
-(_kernels.shooting.steady_state) and names what comes back.
+``to_structure()``) into arrays, calls one nopython kernel for a block of points of a sweep
+(_kernels.sweep.sweep_rows, each point by _kernels.shooting.steady_state, seeded from the one
+before) and names what comes back: a SteadyState per point, or (sweep_columns, for the runner)
+table columns straight from the kernel's arrays.
 """
 from __future__ import annotations
 
