@@ -1,6 +1,8 @@
-"""The study runner: 2 jobs against 1 on a 10,000-point tunable grid, and (on request:
-``python -m benchmarks runner_big``) the wall time and peak memory of a 1,000,000-point grid
-against a 100,000-point one, memory summed over the `tfd run` process and its workers."""
+"""The study runner: 2 jobs against 1 on a 10,000-point tunable grid for the threads backend
+(the default) and for loky, in one run; the time per point that holds the GIL (what bounds the
+threads' speed-up); and (on request: ``python -m benchmarks runner_big``) the wall time and peak
+memory of a 1,000,000-point grid against a 100,000-point one, memory summed over the `tfd run`
+process and its workers."""
 import os
 import subprocess
 import sys
@@ -8,9 +10,17 @@ import tempfile
 import time
 from pathlib import Path
 
-from tfd_fast import runner, study as st
+from numba import njit
+
+from tfd_fast import runner, steady, study as st
 
 from .common import stats, write
+
+# issue 14: two jobs at least this many times faster than one
+TARGET_SPEEDUP = 1.9
+# (backend, jobs) timed, interleaved round by round so that the load of a shared machine falls
+# on all of them alike
+CONFIGS = (("threads", 1), ("threads", 2), ("loky", 1), ("loky", 2))
 
 GRID = """\
 study: scaling
@@ -36,22 +46,72 @@ def _study(d, n_mu, n_omega):
 
 
 def scaling(repeats):
-    """Median wall time of the same 10,000-point run with --jobs 1 and --jobs 2 (warm JIT cache;
-    the first run of each also starts loky's worker processes, which later runs reuse)."""
+    """Median wall time of the same 10,000-point run for each of CONFIGS (warm JIT cache; one
+    untimed run of each first, which also starts loky's worker processes that later runs
+    reuse)."""
     out = {}
     with tempfile.TemporaryDirectory() as d:
         s = st.load(_study(d, 25, 100))
         assert s.n_points == 10_000
-        runner.run(s, Path(d) / "warm", jobs=1)   # compile once
-        for jobs in (1, 2):
-            ts = []
-            for r in range(repeats):
-                summary = runner.run(s, Path(d) / f"j{jobs}-{r}", jobs=jobs)
-                ts.append(summary.seconds)
-            out[f"jobs_{jobs}"] = stats(ts)
+        ts = {c: [] for c in CONFIGS}
+        cpu = {c: [] for c in CONFIGS if c[0] == "threads"}
+        load = [os.getloadavg()[0]]
+        for r in range(-1, repeats):
+            for backend, jobs in CONFIGS:
+                c0 = time.process_time()
+                summary = runner.run(s, Path(d) / f"{backend}{jobs}-{r}", jobs=jobs,
+                                     backend=backend)
+                if r >= 0:
+                    ts[backend, jobs].append(summary.seconds)
+                    if backend == "threads":   # this process does all of the work
+                        cpu[backend, jobs].append(time.process_time() - c0)
+        load.append(os.getloadavg()[0])
+        for backend, jobs in CONFIGS:
+            out[f"{backend}_jobs_{jobs}"] = stats(ts[backend, jobs])
+        for backend, jobs in cpu:
+            out[f"{backend}_jobs_{jobs}_cpu"] = stats(cpu[backend, jobs])
+        # 1-minute load average of the machine before and after (the other work on it)
+        out["load_average"] = load
+        out["gil"] = gil_held(s)
     out["points"] = 10_000
-    out["speedup"] = out["jobs_1"]["median"] / out["jobs_2"]["median"]
+    for backend in ("threads", "loky"):
+        out[f"{backend}_speedup"] = (out[f"{backend}_jobs_1"]["median"]
+                                     / out[f"{backend}_jobs_2"]["median"])
     return out
+
+
+@njit(nogil=True)
+def _no_sweep(ks, resp, omegas, rate, n_min, tol, max_periods, warmup, z0, modes0, warmup0,
+              rigid, slots, first, stop, out, z_out, modes_out, acc_out):
+    """_kernels.sweep.sweep_rows that computes nothing (every point 'ok', all zeros)."""
+    for i in range(first, stop):
+        out[i, 10] = 0.0
+
+
+def gil_held(s, lines=20, repeats=7):
+    """Thread CPU time per point of compute_chunk over the first ``lines`` lines of ``s``
+    (best of ``repeats``): with the kernels ("cpu_us"), and with the sweep kernel swapped for
+    one that computes nothing ("gil_us": all that holds the GIL, the Python driver and the
+    Arrow table), as for a thread of the threads backend."""
+    chunk = runner.Chunk(0, 0, lines)
+    n = lines * len(s.omega)
+
+    def best(k):
+        runner.compute_chunk(s, chunk)
+        t = []
+        for _ in range(k):
+            t0 = time.thread_time()
+            runner.compute_chunk(s, chunk)
+            t.append(time.thread_time() - t0)
+        return min(t) / n * 1e6
+
+    cpu = best(3)
+    real, steady._sweep.sweep_rows = steady._sweep.sweep_rows, _no_sweep
+    try:
+        gil = best(repeats)
+    finally:
+        steady._sweep.sweep_rows = real
+    return {"cpu_us": cpu, "gil_us": gil, "points": n}
 
 
 def _tree_rss(pid):
@@ -98,7 +158,7 @@ def big_run(n_mu, n_omega, jobs=2):
 
 
 def run(quick=False):
-    result = {"targets": {"speedup_2_jobs": 1.8}, "scaling": scaling(1 if quick else 5)}
+    result = {"targets": {"speedup_2_jobs": TARGET_SPEEDUP}, "scaling": scaling(1 if quick else 5)}
     return write("runner", result), result
 
 
@@ -110,13 +170,42 @@ def run_big(quick=False):
 
 def summary(result):
     sc = result["scaling"]
-    ok = "met" if sc["speedup"] >= 1.8 else "not met"
+    target = result["targets"]["speedup_2_jobs"]
+    if "threads_speedup" not in sc:   # recorded before the threads backend
+        return _summary_loky_only(sc, target)
+    rows = ["| runner, 10,000-point tunable grid (median wall) | --jobs 1 | --jobs 2 | speed-up "
+            f"| target {target}x |", "|---|---|---|---|---|"]
+    for backend, label in (("threads", "threads (the default)"), ("loky", "loky processes")):
+        one, two = sc[f"{backend}_jobs_1"], sc[f"{backend}_jobs_2"]
+        speedup = sc[f"{backend}_speedup"]
+        rows.append(f"| {label} | {one['median']:.2f} s | {two['median']:.2f} s | "
+                    f"{speedup:.2f}x | {'met' if speedup >= target else 'not met'} |")
+    if "threads_jobs_2_cpu" in sc:
+        one, two = sc["threads_jobs_1_cpu"]["median"], sc["threads_jobs_2_cpu"]["median"]
+        rows.append(f"\nCPU time of the threaded runs (median): {one:.2f} s with 1 job, "
+                    f"{two:.2f} s with 2, in {sc['threads_jobs_2']['median']:.2f} s of wall "
+                    f"time: {two / sc['threads_jobs_2']['median']:.2f} cores busy of 2. Load "
+                    f"average of the machine (1 min) before and after: "
+                    f"{sc['load_average'][0]:.1f}, {sc['load_average'][1]:.1f} (2 cores).")
+    g = sc["gil"]
+    rows.append(f"\nPer point of the time-integration lines (thread CPU time, {g['points']} "
+                f"points): {g['cpu_us']:.0f} us in all, of which {g['gil_us']:.1f} us hold the "
+                f"GIL (the Python driver and the Arrow table, measured with the sweep kernel "
+                f"swapped for one that computes nothing): {100 * g['gil_us'] / g['cpu_us']:.1f}% "
+                "of the time, what bounds the threads' speed-up. The machine is shared with "
+                "other work: runs are interleaved round by round, medians of "
+                f"{one['repeats']}.")
+    return "\n".join(rows)
+
+
+def _summary_loky_only(sc, target):
+    ok = "met" if sc["speedup"] >= target else "not met"
     return "\n".join([
         "| runner | measured | target | |", "|---|---|---|---|",
         f"| 10,000-point tunable grid, --jobs 1 (median wall) | {sc['jobs_1']['median']:.2f} s | | |",
         f"| same, --jobs 2 | {sc['jobs_2']['median']:.2f} s (first run, starting the "
         f"workers: {sc['jobs_2']['max']:.2f} s) | | |",
-        f"| speed-up, 2 jobs over 1 | {sc['speedup']:.2f}x | 1.8x | {ok} |"])
+        f"| speed-up, 2 jobs over 1 | {sc['speedup']:.2f}x | {target}x | {ok} |"])
 
 
 def summary_big(result):
