@@ -181,10 +181,10 @@ def summary(result):
         rows.append(f"| {label} | {one['median']:.2f} s | {two['median']:.2f} s | "
                     f"{speedup:.2f}x | {'met' if speedup >= target else 'not met'} |")
     if "threads_jobs_2_cpu" in sc:
-        one, two = sc["threads_jobs_1_cpu"]["median"], sc["threads_jobs_2_cpu"]["median"]
-        rows.append(f"\nCPU time of the threaded runs (median): {one:.2f} s with 1 job, "
-                    f"{two:.2f} s with 2, in {sc['threads_jobs_2']['median']:.2f} s of wall "
-                    f"time: {two / sc['threads_jobs_2']['median']:.2f} cores busy of 2. Load "
+        cpu1, cpu2 = sc["threads_jobs_1_cpu"]["median"], sc["threads_jobs_2_cpu"]["median"]
+        rows.append(f"\nCPU time of the threaded runs (median): {cpu1:.2f} s with 1 job, "
+                    f"{cpu2:.2f} s with 2, in {sc['threads_jobs_2']['median']:.2f} s of wall "
+                    f"time: {cpu2 / sc['threads_jobs_2']['median']:.2f} cores busy of 2. Load "
                     f"average of the machine (1 min) before and after: "
                     f"{sc['load_average'][0]:.1f}, {sc['load_average'][1]:.1f} (2 cores).")
     g = sc["gil"]
