@@ -241,8 +241,11 @@ def _steady_line(study, index, stop=None):
 
 @functools.lru_cache(maxsize=8)
 def _omega_array(omega):
-    """A study's omega axis as a float64 array, made once (not once a line)."""
-    return np.array(omega, dtype=np.float64)
+    """A study's omega axis as a float64 array, made once (not once a line); read-only, as
+    every thread shares it."""
+    w = np.array(omega, dtype=np.float64)
+    w.flags.writeable = False
+    return w
 
 
 def _result_columns(study, line, model, cols):
