@@ -1,8 +1,10 @@
 """Steady-state responses by time integration: single points, omega sweeps, time histories.
 
 A thin driver: it validates, packs the model (a Structure, or one of the paper's models through
-``to_structure()``) into arrays, calls one nopython kernel per point
-(_kernels.shooting.steady_state) and names what comes back.
+``to_structure()``) into arrays, calls one nopython kernel for a block of points of a sweep
+(_kernels.sweep.sweep_rows, each point by _kernels.shooting.steady_state, seeded from the one
+before) and names what comes back: a SteadyState per point, or (sweep_columns, for the runner)
+table columns straight from the kernel's arrays.
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ import scipy.linalg
 
 from ._kernels import history as _history
 from ._kernels import shooting as _shooting
+from ._kernels import sweep as _sweep
 from ._kernels.joint import rest_modes
 from ._kernels.stepper import acc_layout, cache_slots
 from ._kernels.stepper import steps_per_period as steps_per_period_for
@@ -25,6 +28,7 @@ from .structure import Structure
 
 # kernel status code -> status name (the code is the index in TI_STATUSES)
 STATUS = dict(enumerate(TI_STATUSES))
+_STATUS_NAMES = np.array(TI_STATUSES, dtype=object)
 MESSAGES = TI_MESSAGES
 
 
@@ -111,6 +115,11 @@ def _solver_settings(solver, settings=None):
 RIGID_RTOL = 1e-12
 # contact-state combinations are coded in an int64 as sum_j mode_j 4^j
 MAX_CONTACTS = 31
+# a converged point with its largest |Floquet multiplier| at least this is neutrally stable
+NEUTRAL_FLOQUET = 1.0 - 1e-6
+# points of a sweep per kernel call (_kernels.sweep): between calls the runner's stop request
+# (an interrupt) is seen, so a thread ends within this many points of it
+SWEEP_BLOCK = 32
 
 
 @dataclass(frozen=True)
@@ -231,25 +240,70 @@ def steady_state(model, omega, *, init=None, settings=None, **solver) -> SteadyS
 
 
 def _solve(pk, omega, init, s, sweep_label):
-    """One point, inputs already checked (steady_state and sweep share it)."""
+    """One point, inputs already checked."""
+    return _result_of(pk, _sweep_raw(pk, [omega], init, s), 0, sweep_label)
+
+
+@dataclass(frozen=True)
+class _Raw:
+    """What the kernel wrote along a sweep, one row per visited omega (in visit order): the
+    result vectors (_shooting.R_* layout), the final states at phase 0 (augmented, length
+    2n + k + 3) and their contact states, the final periods' accumulators (acc_layout)."""
+
+    omegas: list
+    out: np.ndarray
+    z: np.ndarray
+    modes: np.ndarray
+    acc: np.ndarray
+
+
+def _sweep_raw(pk, omegas, init, s, stop=None):
+    """Steady states at ``omegas`` (checked floats, in visit order), each seeded from the one
+    before (the first from ``init``; after a diverged point, from rest with warm-up), written
+    by the kernel into the rows of a _Raw: no Python object per point. ``stop``: a
+    threading.Event; once it is set, the remaining points are not computed (None returned)."""
+    n, k, m = pk.n, pk.k, len(omegas)
+    raw = _Raw(list(omegas), np.zeros((m, _shooting.N_RESULT)), np.zeros((m, 2 * n + k + 3)),
+               np.zeros((m, k), np.int64), np.zeros((m, acc_layout(n, k)[5])))
     z0, modes0 = _seed(pk, init)
-    n, k = pk.n, pk.k
-    out = np.zeros(_shooting.N_RESULT)
-    z_out = np.zeros_like(z0)
-    modes_out = np.zeros(k, np.int64)
-    acc_out = np.zeros(acc_layout(n, k)[5])
-    n_steps = steps_per_period_for(pk.rate, omega, s["steps_per_period"])
     # from rest the kernel starts from the linear stuck response (shooting.linear_seed); a seed
     # from a neighbouring steady state is already on the branch: no plain warm-up
-    warmup = s["warmup"] if init is None else 0
-    _shooting.steady_state(pk.ks, pk.resp, omega, n_steps, s["tol"], s["max_periods"], warmup,
-                           init is None, z0, modes0, pk.rigid, pk.slots, out,
-                           z_out, modes_out, acc_out)
-    return _result(pk, omega, out, z_out, modes_out, acc_out, sweep_label)
+    warmup0 = s["warmup"] if init is None else 0
+    w = np.array(raw.omegas, dtype=np.float64)
+    for first in range(0, m, SWEEP_BLOCK):
+        if stop is not None and stop.is_set():
+            return None
+        _sweep.sweep_rows(pk.ks, pk.resp, w, pk.rate, s["steps_per_period"], s["tol"],
+                          s["max_periods"], s["warmup"], z0, modes0, warmup0, init is None,
+                          pk.rigid, pk.slots, first, min(first + SWEEP_BLOCK, m), raw.out,
+                          raw.z, raw.modes, raw.acc)
+    return raw
+
+
+def _result_of(pk, raw, i, sweep="none"):
+    """Point i of a _Raw as a SteadyState."""
+    return _result(pk, raw.omegas[i], raw.out[i], raw.z[i], raw.modes[i], raw.acc[i], sweep)
 
 
 _FLOAT_FIELDS = [(name, getattr(_shooting, "R_" + name.upper())) for name in (
     "amp", "offset", "amp_h1", "phase", "e_input", "e_viscous", "e_friction", "stick_fraction")]
+
+
+def _message(status, always_stuck, neutral):
+    """The message of a point: its status's, said more precisely where it converged (neutral:
+    its largest |Floquet multiplier| is 1)."""
+    message = MESSAGES[status]
+    if status == "ok" and always_stuck:
+        message = "converged; the joint never slips, so the offset depends on history"
+    if status == "ok" and neutral:
+        message += ("; neutrally stable (|Floquet multiplier| = 1): transients of an "
+                    "undamped motion never die out")
+    return message
+
+
+# _message of every (status code, always stuck, neutral), at index code * 4 + stuck * 2 + neutral
+_MESSAGE_TABLE = np.array([_message(status, stuck, neutral) for status in TI_STATUSES
+                           for stuck in (False, True) for neutral in (False, True)], dtype=object)
 
 
 def _result(pk, omega, out, z_out, modes_out, acc_out, sweep="none"):
@@ -259,26 +313,44 @@ def _result(pk, omega, out, z_out, modes_out, acc_out, sweep="none"):
     amps = 0.5 * (acc_out[qmax:qmax + n] - acc_out[qmin:qmin + n])
     offsets = 0.5 * (acc_out[qmax:qmax + n] + acc_out[qmin:qmin + n])
     status = STATUS[int(out[R.R_STATUS])]
-    message = MESSAGES[status]
     always_stuck = bool(out[R.R_ALWAYS_STUCK])
-    if status == "ok" and always_stuck:
-        message = "converged; the joint never slips, so the offset depends on history"
-    if status == "ok" and out[R.R_FLOQUET] >= 1.0 - 1e-6:
-        message += ("; neutrally stable (|Floquet multiplier| = 1): transients of an "
-                    "undamped motion never die out")
     states = tuple(JOINT_STATES[int(m)] for m in modes_out)
     return SteadyState(
         omega=omega, **{name: float(out[i]) for name, i in _FLOAT_FIELDS},
         amp_tuner=float(amps[1]) if pk.tuner else None,     # only a Tunable has the tuner
         offset_tuner=float(offsets[1]) if pk.tuner else None,
         always_stuck=always_stuck,
-        periods=int(out[R.R_PERIODS]), converged=status == "ok", status=status, message=message,
+        periods=int(out[R.R_PERIODS]), converged=status == "ok", status=status,
+        message=_message(status, always_stuck, out[R.R_FLOQUET] >= NEUTRAL_FLOQUET),
         residual=float(out[R.R_RESIDUAL]), floquet=float(out[R.R_FLOQUET]),
         steps_per_period=int(out[R.R_STEPS]),
         joint_state=states[0] if k else None, state=z_out[:2 * n + k].copy(), sweep=sweep,
         amps=amps, offsets=offsets, e_frictions=acc_out[efric:efric + k].copy(),
         stick_fractions=acc_out[tstick:tstick + k] / (2.0 * math.pi / omega),
         joint_states=states)
+
+
+def _sweep_setup(model, omegas, direction, solver, settings):
+    """(packed model, solver settings, omegas in visit order), all checked."""
+    if direction not in ("up", "down"):
+        raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
+    pk = _packed(model)
+    s = _solver_settings(solver, settings)
+    omegas = _sorted_omegas(omegas)
+    return pk, s, omegas[::-1] if direction == "down" else omegas
+
+
+def _sorted_omegas(omegas):
+    """The omegas as checked floats, increasing: at once where they are all finite positive
+    float64 (a study's grid), one by one otherwise (naming the first bad one)."""
+    try:
+        w = np.asarray(omegas)
+    except (TypeError, ValueError):
+        w = None
+    if w is not None and w.dtype == np.float64 and w.ndim == 1 and \
+            np.isfinite(w).all() and (w > 0).all():
+        return np.sort(w).tolist()
+    return sorted(_check_omega(w) for w in omegas)
 
 
 def sweep(model, omegas, *, direction="up", init=None, settings=None,
@@ -289,20 +361,43 @@ def sweep(model, omegas, *, direction="up", init=None, settings=None,
     sweeps can end on different branches where several steady states coexist. Results come in
     the order visited. A point that diverged does not seed the next one (it restarts from rest).
     """
-    if direction not in ("up", "down"):
-        raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
-    pk = _packed(model)
-    s = _solver_settings(solver, settings)
-    omegas = sorted(_check_omega(w) for w in omegas)
-    if direction == "down":
-        omegas = omegas[::-1]
-    results = []
-    seed = init
-    for w in omegas:
-        r = _solve(pk, w, seed, s, direction)
-        results.append(r)
-        seed = None if r.status == "diverged" else r
-    return results
+    pk, s, omegas = _sweep_setup(model, omegas, direction, solver, settings)
+    raw = _sweep_raw(pk, omegas, init, s)
+    return [_result_of(pk, raw, i, direction) for i in range(len(omegas))]
+
+
+# (column, result index) of the table columns read straight from the kernel's result vector
+_RESULT_COLUMNS = _FLOAT_FIELDS + [(name, getattr(_shooting, "R_" + name.upper()))
+                                   for name in ("residual", "floquet")]
+
+
+def sweep_columns(model, omegas, *, direction="up", stop=None, settings=None, **solver):
+    """sweep(model, omegas, ...) as table columns (a dict: omega, schema.OUTPUT_FLOATS,
+    always_stuck, converged, periods, steps_per_period, harmonics, status, message), rows in the
+    order visited, the same numbers bit for bit but without a SteadyState per point: the
+    runner's way, which holds the GIL for only a few microseconds a point. ``stop``: a
+    threading.Event that ends the sweep early (None is returned)."""
+    pk, s, omegas = _sweep_setup(model, omegas, direction, solver, settings)
+    raw = _sweep_raw(pk, omegas, None, s, stop)
+    if raw is None:
+        return None
+    R, out = _shooting, raw.out
+    qmax, qmin = acc_layout(pk.n, pk.k)[:2]
+    cols = {"omega": np.array(raw.omegas), **{name: out[:, i].copy() for name, i in _RESULT_COLUMNS}}
+    if pk.tuner:   # the tuner is DOF 1
+        hi, lo = raw.acc[:, qmax + 1], raw.acc[:, qmin + 1]
+        cols["amp_tuner"], cols["offset_tuner"] = 0.5 * (hi - lo), 0.5 * (hi + lo)
+    else:
+        cols["amp_tuner"] = cols["offset_tuner"] = np.zeros(len(omegas))
+    codes = out[:, R.R_STATUS].astype(np.int64)
+    stuck = out[:, R.R_ALWAYS_STUCK] != 0.0
+    kinds = codes * 4 + stuck * 2 + (out[:, R.R_FLOQUET] >= NEUTRAL_FLOQUET)
+    cols.update(always_stuck=stuck, converged=codes == R.OK,
+                periods=out[:, R.R_PERIODS].astype(np.int64),
+                steps_per_period=out[:, R.R_STEPS].astype(np.int64),
+                harmonics=[None] * len(omegas),    # not a harmonic balance
+                status=_STATUS_NAMES[codes].tolist(), message=_MESSAGE_TABLE[kinds].tolist())
+    return cols
 
 
 @dataclass(frozen=True)

@@ -320,7 +320,7 @@ def Solver_for(ks, n_steps, slots, nr, n_acc):
                   np.zeros(k, np.int64))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, z0, modes0,
                  rigid, slots, out, z_out, modes_out, acc_out):
     """Converged steady state at ``omega`` from the seed ``z0`` (length D) in the contact states
