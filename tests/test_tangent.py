@@ -85,3 +85,17 @@ def test_floquet_multiplier_of_an_open_orbit_is_that_of_the_bare_system():
     # slip follows u: the largest multiplier is the tuner's, 1
     assert r.floquet == pytest.approx(1.0, abs=1e-9)
     assert r.floquet >= math.exp(-FIG11["c"] / 2 * T)
+
+
+@pytest.mark.parametrize("mu_n0,omega", [(0.5, 3.0), (0.1, 10.0)])
+def test_from_rest_a_stiff_slipping_damper_finds_the_orbit_rest_leads_to(mu_n0, omega):
+    """kd = 100 puts the stuck resonance at 10.04. Seeded with the stuck response there, Newton
+    settled on a stuck orbit with a drifted offset (or an unstable one at omega 3); the seed now
+    opens a contact the stuck response would pull past its limit, and the solver lands on the
+    orbit that integration from rest (the event-driven reference) reaches."""
+    from reference import reference_steady_state
+    params = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=100.0, mu_n0=mu_n0, mu_gamma=0.1)
+    r = tfd.steady_state(tfd.OneDof(**params), omega)
+    ref = reference_steady_state(params, omega)
+    assert r.status == "ok"
+    assert r.amp == pytest.approx(ref["amp"], rel=1e-6)

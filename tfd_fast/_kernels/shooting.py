@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from ..schema import TI_RESULT, TI_STATUSES
-from .joint import C_MU_GAMMA, STICK, consistent_mode
+from .joint import C_MU_GAMMA, SLIP_NEG, SLIP_POS, STICK, consistent_mode
 from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, EXACT_INTEGRALS, acc_layout, contact_motion,
                       new_cache, period, phase_tables, sizes, workspace)
 from .tangent import consistent_jacobian, tangent_workspace
@@ -339,7 +339,7 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
     zb = z0.copy()
     modes_b = modes0.copy()
     if from_rest:
-        linear_seed(ks, omega, zb)
+        linear_seed(ks, omega, zb, modes_b)
     set_from(zb, modes_b, zb, modes_b, ks)
     for _ in range(warmup):
         plain_period(zb, modes_b, ks, resp, omega, n_steps, sv)
@@ -613,21 +613,61 @@ def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n
 
 
 @njit(cache=True)
-def linear_seed(ks, omega, z):
+def linear_seed(ks, omega, z, modes):
     """z (at phase 0) = the steady response of the linear system with every contact that is
-    closed at rest stuck (its spring kd in series, s = 0): the joint state of a weakly
-    loaded damper is unknown before the first period, but this is the right size near the
-    stuck resonance and a better start than rest everywhere else."""
+    closed at rest stuck (its spring kd in series, s = 0), or, where that response would pull
+    a contact beyond its friction limit mu_n0, with those contacts open (no spring): the joint
+    states are unknown before the first period, and a seed on the stuck resonance of a damper
+    that slips is far from the orbit (and can settle on a stuck orbit with a drifted offset).
+    Those contacts are given a slip state in ``modes`` (by the sign of u'), so that the first
+    period starts at their friction limit rather than stuck at s = 0."""
+    W, cp = ks[5], ks[6]
+    n, k, nd, D = sizes(ks)
+    stuck = np.zeros(k, np.bool_)
+    for j in range(k):
+        stuck[j] = cp[j, 1] > 0.0
+    X = np.zeros(2 * n)
+    if not linear_response(ks, omega, stuck, X):
+        return False
+    pulled = False
+    for j in range(k):
+        if stuck[j]:
+            u_re, u_im = 0.0, 0.0
+            for c in range(n):
+                u_re += W[j, c] * X[c]
+                u_im += W[j, c] * X[n + c]
+            if cp[j, 0] * math.hypot(u_re, u_im) > cp[j, 1]:
+                stuck[j] = False
+                pulled = True
+    if pulled and not linear_response(ks, omega, stuck, X):
+        return False
+    z[:] = 0.0
+    # q(t) = Re(X e^{i omega t}): q(0) = Re X, v(0) = -omega Im X
+    for i in range(n):
+        z[i] = X[i]
+        z[n + i] = -omega * X[n + i]
+    for j in range(k):
+        if cp[j, 1] > 0.0 and not stuck[j]:
+            ud = 0.0
+            for c in range(n):
+                ud += W[j, c] * z[n + c]
+            modes[j] = SLIP_POS if ud > 0.0 else SLIP_NEG
+    return True
+
+
+@njit(cache=True)
+def linear_response(ks, omega, stuck, X):
+    """X = (Re, Im) of the complex amplitude of the linear system with the contacts ``stuck``
+    as springs kd and the others open: (M^-1 K_stuck - omega^2 I + i omega M^-1 C) X =
+    M^-1 (f_re + i f_im), as a real 2n system. False if singular (undamped resonance)."""
     MinvK, MinvC, MinvWT, mfre, mfim, W, cp = ks[0], ks[1], ks[2], ks[3], ks[4], ks[5], ks[6]
     n, k, nd, D = sizes(ks)
-    # (M^-1 K_stuck - omega^2 I + i omega M^-1 C) X = M^-1 (f_re + i f_im), as a real 2n system
     A = np.zeros((2 * n, 2 * n))
-    b = np.zeros(2 * n)
     for r in range(n):
         for c in range(n):
             kst = MinvK[r, c]
             for j in range(k):
-                if cp[j, 1] > 0.0:
+                if stuck[j]:
                     kst += MinvWT[r, j] * cp[j, 0] * W[j, c]
             A[r, c] = kst
             A[n + r, n + c] = kst
@@ -635,16 +675,9 @@ def linear_seed(ks, omega, z):
             A[n + r, c] = omega * MinvC[r, c]
         A[r, r] -= omega * omega
         A[n + r, n + r] -= omega * omega
-        b[r] = mfre[r]
-        b[n + r] = mfim[r]
-    z[:] = 0.0
-    if not solve_small(A, b):
-        return False
-    # q(t) = Re(X e^{i omega t}): q(0) = Re X, v(0) = -omega Im X
-    for i in range(n):
-        z[i] = b[i]
-        z[n + i] = -omega * b[n + i]
-    return True
+        X[r] = mfre[r]
+        X[n + r] = mfim[r]
+    return solve_small(A, X)
 
 
 @njit(cache=True)
