@@ -349,13 +349,13 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
     status, periods, res, floquet, scale = iterate(ks, resp, omega, n_steps, tol,
                                                    max_periods - warmup, zb, modes_b, z1,
                                                    modes1, rigid, sv)
-    # a run that did not settle and moved along a rigid-body direction by more than the
-    # response amplitude runs away: no periodic steady state. So does one that settled there on
-    # a neutral orbit (multiplier 1: a free tuner parked where its contact opened): from the
-    # start the motion walks off, and Newton only found a member of a family it never reaches
+    # a run that moved along a rigid-body direction by more than the response amplitude runs
+    # away: no periodic steady state, whether it did not settle or Newton found an orbit out
+    # there (a free tuner parked where its contact opened, or stuck with the offset it walked
+    # to): integration from the start walks off (the tuner with kd1 = 0 and mu_gamma != 0 of
+    # test_status flies away with its contact open), so such an orbit is not the one reached
     moved = rigid.shape[0] > 0 and abs(rigid_offset(z1, rigid) - offset_start) > scale
-    neutral_orbit = status == OK and floquet >= 1.0 - UNSTABLE_MARGIN
-    if moved and (status == NOT_CONVERGED or neutral_orbit):
+    if moved and (status == NOT_CONVERGED or status == OK):
         status = DRIFT
     if status != DIVERGED and sv.ws[EXACT_INTEGRALS][0] == 0.0:
         # the final period again, now with its integrals exact (the iterations read only the
