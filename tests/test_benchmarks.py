@@ -5,15 +5,31 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
+# the compile benchmark compiles every kernel in a fresh process with an empty cache (about
+# 150 s on this machine): it runs with the slow tests
+QUICK = ["engine", "hbm", "runner", "paper", "accuracy", "modes"]
+
+
+@pytest.mark.slow
+def test_compile_benchmark_writes_valid_results(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path),
+                        "compile"], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stderr[-2000:]
+    data = json.loads((tmp_path / "compile.json").read_text())
+    assert data["benchmark"] == "compile"
+
+
 def test_quick_suite_writes_valid_results(tmp_path):
-    p = subprocess.run([sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path)],
-                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    p = subprocess.run([sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path),
+                        *QUICK], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-2000:]
     names = {f.stem for f in tmp_path.glob("*.json")}
-    assert names >= {"engine", "hbm", "runner", "paper", "accuracy", "compile", "modes"}
+    assert names >= set(QUICK)
     for f in tmp_path.glob("*.json"):
         data = json.loads(f.read_text())
         assert data["benchmark"] == f.stem and data["command"].startswith("python -m benchmarks")

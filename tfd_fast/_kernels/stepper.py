@@ -79,7 +79,7 @@ def steps_per_period(rate, omega, n_min):
     return max(n, n_min)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def sizes(ks):
     """(n, k, nd, D): DOFs, contacts, dynamic and augmented state sizes."""
     n = ks[0].shape[0]
@@ -87,7 +87,7 @@ def sizes(ks):
     return n, k, 2 * n + k, 2 * n + k + 3
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def combination_code(modes):
     code = 0
     for j in range(modes.shape[0] - 1, -1, -1):
@@ -126,7 +126,7 @@ def build_rates(modes, ks, Av, WAv):
             WAv[j, c] = acc
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def taylor(Av, modes, ks, omega, Z, dt, coef):
     """Fill coef[m] = A^m Z / m! (A the combination whose v' rows are Av); returns how many
     terms matter over an interval dt. Rows by index: no array views, no reference counts."""
@@ -167,7 +167,7 @@ def taylor(Av, modes, ks, omega, Z, dt, coef):
     return n_terms
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def taylor_eval(coef, n_terms, tau, out):
     """out = sum_m coef[m] tau^m (Horner)."""
     out[:] = coef[n_terms - 1]
@@ -194,7 +194,7 @@ def cache_slots(n, k):
     return int(max(2, min(4 ** min(k, 30), CACHE_BYTES // per_slot)))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def lookup(modes, cache, ks, omega, h, coef, work):
     """Slot of the combination ``modes`` in the table; computes Phi = exp(A h) on a miss,
     evicting the least recently used combination when the table is full."""
@@ -227,7 +227,7 @@ def lookup(modes, cache, ks, omega, h, coef, work):
     return victim
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def poly_root(a, n_terms, dt):
     """Root in (0, dt] of sum a[m] tau^m, given p(0) <= 0 < p(dt): safeguarded Newton."""
     lo, hi = 0.0, dt
@@ -256,7 +256,7 @@ def poly_root(a, n_terms, dt):
     return tau
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def first_crossing(a, n_terms, dt, g_end, d_buf):
     """Earliest tau in (0, dt] where the polynomial g(tau) = sum a[m] tau^m, inside (<= 0) at
     0, crosses to > 0; inf if it does not. Catches a crossing and return within the interval
@@ -296,7 +296,7 @@ def may_graze(ga, gb, ma, mb):
     return ga + 0.5 * ma * t_star > -0.25 * (ma - mb)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def contact_motion(W, z, n, j):
     """u_j = w_j . q and u_j' = w_j . v at z."""
     u = 0.0
@@ -319,7 +319,7 @@ def law_row(mode, cp, row):
     row[L_FU], row[L_FS], row[L_F1] = force_coeffs(mode, cp[0], cp[1], cp[2])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def leave_state(z, LC, W, WAv, n, k, h, gm, ig, im):
     """Leave conditions gm[ig, 2j + e] and their rates times h, gm[im, 2j + e], at z for every
     contact (LC: the law rows of the current combination). Rows by index, not views: a view
@@ -339,7 +339,7 @@ def leave_state(z, LC, W, WAv, n, k, h, gm, ig, im):
         gm[im, 2 * j + 1] = h * ((LC[j, 4] + LC[j, 6] * r) * ud + LC[j, 5] * udd)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
     """Integrands of the period integrals at z: input (force . v), viscous (v C v), x cos and
     x sin of the response DOF, friction fn_j s_j' per contact."""
@@ -370,7 +370,7 @@ def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
         out[io, N_FIXED_INT + j] = fn * r * ud
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def extrema_inside(coef, n_terms, a_buf, za, zb, dt, n, work, acc, qmax, qmin):
     """Widen the DOF ranges by each turning point inside [0, dt] (where q_i' changes sign)."""
     found = False
@@ -388,7 +388,7 @@ def extrema_inside(coef, n_terms, a_buf, za, zb, dt, n, work, acc, qmax, qmin):
     return found
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def widen(acc, i_max, i_min, v):
     if v > acc[i_max]:
         acc[i_max] = v
@@ -421,7 +421,7 @@ def record_row(rec, row, z, modes, ks):
         rec[row, n + k + j] = modes[j]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def set_phase(z, nd, i, cos_tab, sin_tab):
     z[nd] = 1.0
     z[nd + 1] = cos_tab[i]
@@ -437,7 +437,7 @@ def phase_tables(n_steps):
     return cos_tab, sin_tab
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def start_stretch(z, modes, ks, resp, Av, WAv, LC, omega, h, ws, ia):
     """At the start of a smooth stretch: leave conditions (rows ia, 2 + ia of ws[3]),
     integrands (row ia of ws[4]); z is kept (ws[7]) for close_stretch."""
@@ -450,7 +450,7 @@ def start_stretch(z, modes, ks, resp, Av, WAv, LC, omega, h, ws, ia):
         z_start[c] = z[c]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def close_stretch(z, modes, ks, resp, Av, omega, h, ws, acc, efric):
     """End correction S(start) - S(end) of the stretch of whole steps that ends at z, if it has
     any steps (integrals.end_sums: its trapezoid plus this is the exact integral)."""
@@ -464,7 +464,7 @@ def close_stretch(z, modes, ks, resp, Av, omega, h, ws, acc, efric):
     add_integrals(acc, efric, ints, 2, 3, 1.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def add_integrals(acc, efric, f, ia, ib, w):
     """acc += w * (f[ia] - f[ib]) for the fixed integrals; friction per contact to
     acc[efric + j]."""
@@ -485,7 +485,7 @@ def add_row(acc, efric, f, io):
         acc[efric + j] += f[io, N_FIXED_INT + j]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def earliest_event(coef, nt, left, z_end, modes, W, cp, n, k, bufs):
     """(tau, contact, event) of the earliest leave condition crossed in (0, left] along the
     Taylor polynomial coef; (left, -1, -1) if none."""
@@ -518,7 +518,7 @@ def earliest_event(coef, nt, left, z_end, modes, W, cp, n, k, bufs):
     return tau, ev_j, ev_e
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def switch_contact(z, modes, j, e, ks):
     """Contact j leaves its state by event e at z: new state, fn kept continuous."""
     W, cp = ks[5], ks[6]
@@ -528,14 +528,14 @@ def switch_contact(z, modes, j, e, ks):
     z[2 * n + j] = entered_slip(modes[j], cp[j], u, z[2 * n + j])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def stick_time(acc, tstick, modes, dt):
     for j in range(modes.shape[0]):
         if modes[j] == STICK:
             acc[tstick + j] += dt
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def widen_all(acc, qmax, qmin, z, n):
     for i in range(n):
         widen(acc, qmax + i, qmin + i, z[i])
