@@ -324,6 +324,11 @@ def _write_atomic(path, write):
         except OSError:
             pass
         raise _table.fault("write", path, e) from None
+    except BaseException:
+        # an interrupt (Ctrl-C reaches the parent, which writes the parts) mid-write: no
+        # half-written part is left behind; the chunk is computed again on resume
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 @dataclass
