@@ -166,14 +166,14 @@ FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_gamma=0.1)
 def parts(ks, z, modes, slots, omega, n_steps, reps, which, J):
     sv = sh.Solver_for(ks, n_steps, slots, 0, 12)
     h = 2 * math.pi / omega / n_steps
-    slot = st.lookup(modes, sv.cache, ks, omega, h, sv.ws[0], sv.ws[1][2])
+    slot = st.lookup(modes, sv.cache, ks, omega, h, sv.ws[0], sv.ws[1])
     tg = sv.no_tg if J.shape[0] == 0 else sv.tg
     for _ in range(reps):
         if which == 0:
             sh.Solver_for(ks, n_steps, slots, 0, 12)
         elif which == 1:
             sv.cache[0][:] = -1     # forget the table: every lookup a miss
-            st.lookup(modes, sv.cache, ks, omega, h, sv.ws[0], sv.ws[1][2])
+            st.lookup(modes, sv.cache, ks, omega, h, sv.ws[0], sv.ws[1])
         else:
             zz = z.copy()
             mm = modes.copy()

@@ -44,10 +44,10 @@ def test_step_matrices_are_exact_and_cached_least_recently_used():
     cache = stepper.new_cache(pk.ks, 2)
     codes, stamps, Phi, Av, WAv, LC, meta = cache
     D = 2 * 3 + 3 + 3
-    coef, work = np.zeros((stepper.TAYLOR_MAX, D)), np.zeros(D)
+    coef, vecs = np.zeros((stepper.TAYLOR_MAX, D)), np.zeros((4, D))
 
     def look(modes):
-        return stepper.lookup(np.array(modes, np.int64), cache, pk.ks, omega, h, coef, work)
+        return stepper.lookup(np.array(modes, np.int64), cache, pk.ks, omega, h, coef, vecs)
 
     a = look([0, 0, 0])
     b = look([1, 3, 2])

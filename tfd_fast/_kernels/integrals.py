@@ -50,7 +50,7 @@ def integral_table(n, k, terms):
     return np.zeros((2 * terms, P_CONTACTS + 2 * k + 2 * n))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def stretch_moved(z, z_start):
     """Whether the stretch from z_start to z has any step in it: an empty stretch (a split step
     right after another) has no trapezoid and no end correction."""
@@ -60,7 +60,7 @@ def stretch_moved(z, z_start):
     return False
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def factors(coef, nt, dt, modes, ks, resp, P):
     """Rows m < nt of P: the factors of the integrands as polynomials in t / dt, from the Taylor
     coefficients coef[:nt] of Z (ks: the kernel arrays of stepper.py)."""
@@ -100,7 +100,7 @@ def factors(coef, nt, dt, modes, ks, resp, P):
         power *= dt
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def weighted_sums(P, nt, n_w, stride, n, k, out, io):
     """out[io, integrand] = sum over i, l < nt with i + l < n_w of a_i b_l w[i + l] for each
     integrand's factors (a, b) in P, weights w in column P_W (stride 2: only odd i + l, where
@@ -133,7 +133,7 @@ def weighted_sums(P, nt, n_w, stride, n, k, out, io):
     out[io, I_HS] = hs
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def piece_integrals(coef, nt, tau, modes, ks, resp, P, out, io):
     """out[io]: the integrals over [0, tau] of every integrand along the polynomial coef[:nt]
     (exact: the integrand is the product polynomial, integrated term by term)."""
@@ -146,7 +146,7 @@ def piece_integrals(coef, nt, tau, modes, ks, resp, P, out, io):
     weighted_sums(P, nt, n_w, 1, n, k, out, io)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def end_sums(coef, nt, h, modes, ks, resp, P, out, io):
     """out[io]: the Euler-Maclaurin end sum S = sum_q B_2q / (2q) h^2q f^(2q-1) / (2q-1)! of every
     integrand at the point whose Taylor coefficients are coef[:nt] (trapezoid + S(start) - S(end)

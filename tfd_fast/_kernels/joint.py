@@ -30,7 +30,7 @@ C_KD, C_MU_N0, C_MU_GAMMA = 0, 1, 2
 P_M, P_C, P_K, P_F0, P_KD, P_MU_N0, P_MU_GAMMA, P_MD, P_KD1 = range(9)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def slip_rate_factor(mode, mu_gamma):
     """ds/du' in each joint state: s' = factor * u' (DESIGN section 2)."""
     if mode == SLIP_POS:
@@ -42,7 +42,7 @@ def slip_rate_factor(mode, mu_gamma):
     return 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def force_coeffs(mode, kd, mu_n0, mu_gamma):
     """(F_U, F_S, F_1): the joint force fn = F_U u + F_S s + F_1 in ``mode``."""
     if mode == STICK:
@@ -54,7 +54,7 @@ def force_coeffs(mode, kd, mu_n0, mu_gamma):
     return 0.0, 0.0, 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def leave_coeffs(mode, event, kd, mu_n0, mu_gamma):
     """(A_U, A_UD, A_S, A_1) of leave condition ``event`` (0 or 1) of ``mode``:
     g = A_U u + A_UD u' + A_S s + A_1, and the joint stays in ``mode`` while g <= 0.
@@ -77,28 +77,28 @@ def leave_coeffs(mode, event, kd, mu_n0, mu_gamma):
     return 0.0, 0.0, 0.0, -1.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def leave_value(mode, event, cp, u, ud, s):
     """g of leave condition ``event`` at (u, u', s); cp = (kd, mu_n0, mu_gamma)."""
     a_u, a_ud, a_s, a_1 = leave_coeffs(mode, event, cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA])
     return a_u * u + a_ud * ud + a_s * s + a_1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def leave_rate(mode, event, cp, ud, udd):
     """g' of leave condition ``event`` along the motion (s' = r u' in ``mode``)."""
     a_u, a_ud, a_s, _ = leave_coeffs(mode, event, cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA])
     return (a_u + a_s * slip_rate_factor(mode, cp[C_MU_GAMMA])) * ud + a_ud * udd
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def joint_force(mode, cp, u, ud, s):
     """fn and its time derivative fn' in ``mode``."""
     f_u, f_s, f_1 = force_coeffs(mode, cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA])
     return f_u * u + f_s * s + f_1, (f_u + f_s * slip_rate_factor(mode, cp[C_MU_GAMMA])) * ud
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def next_mode(mode, event, ud):
     """The state entered when ``event`` of ``mode`` fires (u' = ud at that instant)."""
     if mode == STICK:
@@ -109,7 +109,7 @@ def next_mode(mode, event, ud):
     return STICK if event == 0 else OPEN
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def entered_slip(mode, cp, u, s):
     """The slip s that makes fn continuous on entering ``mode`` at u (STICK keeps s)."""
     limit = cp[C_MU_N0] + cp[C_MU_GAMMA] * cp[C_KD] * u
@@ -122,7 +122,7 @@ def entered_slip(mode, cp, u, s):
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def consistent_mode(mode, cp, u, ud, s):
     """(state, s): the joint state that (u, u', s) admits, given the hinted ``mode``, and the
     slip made consistent with it. Used where a state did not come from a located transition:

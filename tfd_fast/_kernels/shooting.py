@@ -19,7 +19,7 @@ from ..schema import TI_RESULT, TI_STATUSES
 from .joint import C_MU_GAMMA, SLIP_NEG, SLIP_POS, STICK, consistent_mode
 from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, EXACT_INTEGRALS, acc_layout, contact_motion,
                       new_cache, period, phase_tables, sizes, workspace)
-from .tangent import consistent_jacobian, tangent_workspace
+from .tangent import consistent_jacobian, copy_into, matmul_into, tangent_workspace
 
 # result vector layout (steady.py turns it into a SteadyState): the index of each name in
 # schema.TI_RESULT; status codes: the index of each name in schema.TI_STATUSES (steady.MESSAGES
@@ -87,14 +87,8 @@ def spectral_radius(B):
     power = 1.0
     C = np.zeros((n, n))
     for _ in range(40):
-        # B = B @ B, by hand: numba's matmul would need scipy's BLAS
-        for i in range(n):
-            for j in range(n):
-                acc = 0.0
-                for l in range(n):
-                    acc += B[i, l] * B[l, j]
-                C[i, j] = acc
-        B[:, :] = C
+        matmul_into(C, B, B, n)
+        copy_into(B, C)
         nb = np.max(np.abs(B))
         if nb == 0.0:
             return 0.0

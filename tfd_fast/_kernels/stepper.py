@@ -35,7 +35,7 @@ from .integrals import (I_EIN, I_EVISC, I_HC, I_HS, N_FIXED_INT, end_sums, integ
                         piece_integrals, stretch_moved)
 from .joint import (C_MU_GAMMA, STICK, entered_slip, force_coeffs, joint_force, leave_coeffs,
                     next_mode, slip_rate_factor)
-from .tangent import piece_tangent, saltation, step_tangent
+from .tangent import copy_into, piece_tangent, saltation, step_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
 RHO_MAX = 0.5
@@ -60,7 +60,7 @@ A_EIN, A_EVISC, A_HC, A_HS, A_NTRANS = range(5)
 N_FIXED_ACC = 5
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def acc_layout(n, k):
     """Offsets in the accumulator vector: (qmax, qmin, e_fric, t_stick, n_trans, size)."""
     qmax = N_FIXED_ACC
@@ -71,7 +71,7 @@ def acc_layout(n, k):
     return qmax, qmin, efric, tstick, ntrans, ntrans + k
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def steps_per_period(rate, omega, n_min):
     """The step count: at least ``n_min`` and small enough that h * rate <= RHO_MAX."""
     period_ = 2.0 * math.pi / omega
@@ -79,7 +79,7 @@ def steps_per_period(rate, omega, n_min):
     return max(n, n_min)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def sizes(ks):
     """(n, k, nd, D): DOFs, contacts, dynamic and augmented state sizes."""
     n = ks[0].shape[0]
@@ -87,7 +87,7 @@ def sizes(ks):
     return n, k, 2 * n + k, 2 * n + k + 3
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def combination_code(modes):
     code = 0
     for j in range(modes.shape[0] - 1, -1, -1):
@@ -95,7 +95,7 @@ def combination_code(modes):
     return code
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def build_rates(modes, ks, Av, WAv):
     """Av: the v' rows of A (n x D) for the contact states ``modes``; WAv = W Av (u'' rows)."""
     MinvK, MinvC, MinvWT, mfre, mfim, W, cp = ks[0], ks[1], ks[2], ks[3], ks[4], ks[5], ks[6]
@@ -126,7 +126,7 @@ def build_rates(modes, ks, Av, WAv):
             WAv[j, c] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def taylor(Av, modes, ks, omega, Z, dt, coef):
     """Fill coef[m] = A^m Z / m! (A the combination whose v' rows are Av); returns how many
     terms matter over an interval dt. Rows by index: no array views, no reference counts."""
@@ -167,10 +167,11 @@ def taylor(Av, modes, ks, omega, Z, dt, coef):
     return n_terms
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def taylor_eval(coef, n_terms, tau, out):
     """out = sum_m coef[m] tau^m (Horner)."""
-    out[:] = coef[n_terms - 1]
+    for i in range(out.shape[0]):
+        out[i] = coef[n_terms - 1, i]
     for m in range(n_terms - 2, -1, -1):
         for i in range(out.shape[0]):
             out[i] = out[i] * tau + coef[m, i]
@@ -194,10 +195,11 @@ def cache_slots(n, k):
     return int(max(2, min(4 ** min(k, 30), CACHE_BYTES // per_slot)))
 
 
-@njit(cache=True)
-def lookup(modes, cache, ks, omega, h, coef, work):
+@njit(cache=True, _nrt=False)
+def lookup(modes, cache, ks, omega, h, coef, vecs):
     """Slot of the combination ``modes`` in the table; computes Phi = exp(A h) on a miss,
-    evicting the least recently used combination when the table is full."""
+    evicting the least recently used combination when the table is full (vecs: the state
+    vectors of workspace(), rows 2 and 3 used)."""
     codes, stamps, Phi, Av, WAv, LC, meta = cache
     code = combination_code(modes)
     meta[0] += 1
@@ -216,7 +218,7 @@ def lookup(modes, cache, ks, omega, h, coef, work):
     for j in range(modes.shape[0]):
         law_row(modes[j], cp[j], LC[victim, j])
     n, k, nd, D = sizes(ks)
-    unit = np.zeros(D)
+    work, unit = vecs[2], vecs[3]
     for c in range(D):
         unit[:] = 0.0
         unit[c] = 1.0
@@ -227,7 +229,7 @@ def lookup(modes, cache, ks, omega, h, coef, work):
     return victim
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def poly_root(a, n_terms, dt):
     """Root in (0, dt] of sum a[m] tau^m, given p(0) <= 0 < p(dt): safeguarded Newton."""
     lo, hi = 0.0, dt
@@ -256,7 +258,7 @@ def poly_root(a, n_terms, dt):
     return tau
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def first_crossing(a, n_terms, dt, g_end, d_buf):
     """Earliest tau in (0, dt] where the polynomial g(tau) = sum a[m] tau^m, inside (<= 0) at
     0, crosses to > 0; inf if it does not. Catches a crossing and return within the interval
@@ -284,7 +286,7 @@ def first_crossing(a, n_terms, dt, g_end, d_buf):
     return poly_root(a, n_terms, t_max)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def may_graze(ga, gb, ma, mb):
     """Could g, inside at both ends of a step (ga, gb <= 0) with slopes*h ma, mb, have poked
     outside in between? A cheap screen: the maximum of the quadratic through the end slopes,
@@ -296,7 +298,7 @@ def may_graze(ga, gb, ma, mb):
     return ga + 0.5 * ma * t_star > -0.25 * (ma - mb)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def contact_motion(W, z, n, j):
     """u_j = w_j . q and u_j' = w_j . v at z."""
     u = 0.0
@@ -307,7 +309,7 @@ def contact_motion(W, z, n, j):
     return u, ud
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def law_row(mode, cp, row):
     """The joint law of one contact in ``mode`` as numbers (joint.py), so that the step loop
     needs no branches: leave conditions 0 and 1 (A_U, A_UD, A_S, A_1 each), slip rate factor,
@@ -319,7 +321,7 @@ def law_row(mode, cp, row):
     row[L_FU], row[L_FS], row[L_F1] = force_coeffs(mode, cp[0], cp[1], cp[2])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def leave_state(z, LC, W, WAv, n, k, h, gm, ig, im):
     """Leave conditions gm[ig, 2j + e] and their rates times h, gm[im, 2j + e], at z for every
     contact (LC: the law rows of the current combination). Rows by index, not views: a view
@@ -339,7 +341,7 @@ def leave_state(z, LC, W, WAv, n, k, h, gm, ig, im):
         gm[im, 2 * j + 1] = h * ((LC[j, 4] + LC[j, 6] * r) * ud + LC[j, 5] * udd)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
     """Integrands of the period integrals at z: input (force . v), viscous (v C v), x cos and
     x sin of the response DOF, friction fn_j s_j' per contact."""
@@ -370,7 +372,7 @@ def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
         out[io, N_FIXED_INT + j] = fn * r * ud
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def extrema_inside(coef, n_terms, a_buf, za, zb, dt, n, work, acc, qmax, qmin):
     """Widen the DOF ranges by each turning point inside [0, dt] (where q_i' changes sign)."""
     found = False
@@ -388,7 +390,7 @@ def extrema_inside(coef, n_terms, a_buf, za, zb, dt, n, work, acc, qmax, qmin):
     return found
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def widen(acc, i_max, i_min, v):
     if v > acc[i_max]:
         acc[i_max] = v
@@ -408,7 +410,7 @@ def workspace(ks):
             integral_table(n, k, TAYLOR_MAX), np.zeros(D), np.ones(1))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def record_row(rec, row, z, modes, ks):
     """rec row: q (n), fn (k), joint state (k)."""
     W, cp = ks[5], ks[6]
@@ -421,7 +423,7 @@ def record_row(rec, row, z, modes, ks):
         rec[row, n + k + j] = modes[j]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def set_phase(z, nd, i, cos_tab, sin_tab):
     z[nd] = 1.0
     z[nd + 1] = cos_tab[i]
@@ -437,7 +439,7 @@ def phase_tables(n_steps):
     return cos_tab, sin_tab
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def start_stretch(z, modes, ks, resp, Av, WAv, LC, omega, h, ws, ia):
     """At the start of a smooth stretch: leave conditions (rows ia, 2 + ia of ws[3]),
     integrands (row ia of ws[4]); z is kept (ws[7]) for close_stretch."""
@@ -450,7 +452,7 @@ def start_stretch(z, modes, ks, resp, Av, WAv, LC, omega, h, ws, ia):
         z_start[c] = z[c]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def close_stretch(z, modes, ks, resp, Av, omega, h, ws, acc, efric):
     """End correction S(start) - S(end) of the stretch of whole steps that ends at z, if it has
     any steps (integrals.end_sums: its trapezoid plus this is the exact integral)."""
@@ -464,7 +466,7 @@ def close_stretch(z, modes, ks, resp, Av, omega, h, ws, acc, efric):
     add_integrals(acc, efric, ints, 2, 3, 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def add_integrals(acc, efric, f, ia, ib, w):
     """acc += w * (f[ia] - f[ib]) for the fixed integrals; friction per contact to
     acc[efric + j]."""
@@ -476,7 +478,7 @@ def add_integrals(acc, efric, f, ia, ib, w):
         acc[efric + j] += w * (f[ia, N_FIXED_INT + j] - f[ib, N_FIXED_INT + j])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def add_row(acc, efric, f, io):
     """acc += f[io] for the fixed integrals; friction per contact to acc[efric + j]."""
     for c in range(N_FIXED_INT):   # A_EIN..A_HS line up with I_EIN..I_HS
@@ -485,7 +487,7 @@ def add_row(acc, efric, f, io):
         acc[efric + j] += f[io, N_FIXED_INT + j]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def earliest_event(coef, nt, left, z_end, modes, W, cp, n, k, bufs):
     """(tau, contact, event) of the earliest leave condition crossed in (0, left] along the
     Taylor polynomial coef; (left, -1, -1) if none."""
@@ -518,7 +520,7 @@ def earliest_event(coef, nt, left, z_end, modes, W, cp, n, k, bufs):
     return tau, ev_j, ev_e
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def switch_contact(z, modes, j, e, ks):
     """Contact j leaves its state by event e at z: new state, fn kept continuous."""
     W, cp = ks[5], ks[6]
@@ -528,20 +530,20 @@ def switch_contact(z, modes, j, e, ks):
     z[2 * n + j] = entered_slip(modes[j], cp[j], u, z[2 * n + j])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def stick_time(acc, tstick, modes, dt):
     for j in range(modes.shape[0]):
         if modes[j] == STICK:
             acc[tstick + j] += dt
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def widen_all(acc, qmax, qmin, z, n):
     for i in range(n):
         widen(acc, qmax + i, qmin + i, z[i])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
     """Integrate one step of length h from Z through every transition inside it, in place;
     returns the slot of the final combination. If tg[0] is not empty, the tangent J = tg[0]
@@ -585,7 +587,7 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
         switch_contact(Z, modes, ev_j, ev_e, ks)
         acc[A_NTRANS] += 1.0
         acc[ntrans + ev_j] += 1.0
-        slot = lookup(modes, cache, ks, omega, h, coef, work)
+        slot = lookup(modes, cache, ks, omega, h, coef, vecs)
         if tangent:
             saltation(tg[0], modes[ev_j], ev_j, ks)
         if left <= 0.0:
@@ -593,7 +595,7 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
     return slot
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     """Integrate one forcing period from phase 0, in place on Z and the contact states modes.
 
@@ -623,7 +625,7 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     a_buf = ws[2][0]
     # views of the current combination and the two ends of a step, made once: views cost a
     # reference count each, and the ends are swapped rather than copied
-    slot = lookup(modes, cache, ks, omega, h, coef, work)
+    slot = lookup(modes, cache, ks, omega, h, coef, vecs)
     P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
     J, Jt = tg[0], tg[1]
     tangent = J.shape[0] > 0
@@ -723,7 +725,7 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
         else:
             if swapped:
                 # split_step carries the tangent in tg[0]
-                tg[0][:, :] = J
+                copy_into(tg[0], J)
                 J, Jt = tg[0], tg[1]
                 swapped = False
             slot = split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg)
@@ -736,4 +738,4 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
             record_row(rec, i + 1, Z, modes, ks)
     close_stretch(Z, modes, ks, resp, Av[slot], omega, h, ws, acc, efric)
     if swapped:
-        tg[0][:, :] = J
+        copy_into(tg[0], J)

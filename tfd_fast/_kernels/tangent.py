@@ -19,13 +19,40 @@ At the start, J is the Jacobian of shooting.consistent (a slipping contact's s f
 import numpy as np
 from numba import njit
 
-from .joint import C_MU_GAMMA, OPEN, SLIP_NEG, SLIP_POS, STICK, slip_rate_factor
+from .joint import C_MU_GAMMA, STICK, slip_rate_factor
 
 
 # terms of the matrix series exp(A tau) below this size (relative to 1, the identity's entries)
 # are dropped; tau * rate <= stepper.RHO_MAX keeps the series short
 SERIES_TOL = 1e-18
 SERIES_MAX = 60
+
+@njit(cache=True, _nrt=False, inline="always")
+def set_identity(J):
+    """J = I (square)."""
+    for r in range(J.shape[0]):
+        for c in range(J.shape[1]):
+            J[r, c] = 1.0 if r == c else 0.0
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def copy_into(dst, src):
+    """dst = src, element by element (a slice assignment would need the runtime's allocator
+    for its overlap check)."""
+    for r in range(dst.shape[0]):
+        for c in range(dst.shape[1]):
+            dst[r, c] = src[r, c]
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def matmul_into(out, A, B, m):
+    """out = A[:m, :m] B[:m, :m], by hand: numba's matmul would need scipy's BLAS."""
+    for r in range(m):
+        for c in range(m):
+            acc = 0.0
+            for l in range(m):
+                acc += A[r, l] * B[l, c]
+            out[r, c] = acc
 
 
 @njit(cache=True)
@@ -37,7 +64,7 @@ def tangent_workspace(nd, D, want):
             np.zeros((m, m)))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def piece_tangent(tg, Av, modes, ks, tau):
     """J <- exp(A tau) J over a piece of a step in the combination ``modes`` (Av: its v' rows),
     exp(A tau) summed as a matrix series of the dynamic block of A (q' = v, v' = Av,
@@ -46,10 +73,8 @@ def piece_tangent(tg, Av, modes, ks, tau):
     W, cp = ks[5], ks[6]
     n = Av.shape[0]
     nd = J.shape[0]
-    term[:, :] = 0.0
-    for i in range(nd):
-        term[i, i] = 1.0
-    phi[:, :] = term
+    set_identity(term)
+    set_identity(phi)
     for m in range(1, SERIES_MAX):
         f = tau / m
         big = 0.0
@@ -73,60 +98,35 @@ def piece_tangent(tg, Av, modes, ks, tau):
         term, nxt = nxt, term
         if big <= SERIES_TOL:
             break
-    for i in range(nd):
-        for c in range(nd):
-            acc = 0.0
-            for l in range(nd):
-                acc += phi[i, l] * J[l, c]
-            Jt[i, c] = acc
-    J[:, :] = Jt
+    matmul_into(Jt, phi, J, nd)
+    copy_into(J, Jt)
 
 
-@njit(cache=True, inline="always")
-def reset_slope(mode, mu_gamma):
-    """ds/du of the slip a contact is given on entering ``mode`` (joint.entered_slip); STICK
-    keeps s (returns nan: the row is the identity)."""
-    if mode == SLIP_POS:
-        return 1.0 - mu_gamma
-    if mode == SLIP_NEG:
-        return 1.0 + mu_gamma
-    if mode == OPEN:
-        return 1.0
-    return np.nan
-
-
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def consistent_jacobian(modes, ks, J):
     """J = the Jacobian of shooting.consistent at the unknowns, for the states it settled on:
     the identity, except that a contact that is not stuck has s_j = (ds/du) w_j . q."""
     W, cp = ks[5], ks[6]
     n = W.shape[1]
     nd = J.shape[0]
-    J[:, :] = 0.0
-    for i in range(nd):
-        J[i, i] = 1.0
+    set_identity(J)
     for j in range(modes.shape[0]):
         if modes[j] == STICK:
             continue
         r = 2 * n + j
         J[r, r] = 0.0
-        slope = reset_slope(modes[j], cp[j, C_MU_GAMMA])
+        slope = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
         for c in range(n):
             J[r, c] = slope * W[j, c]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def step_tangent(P, J, Jt, nd):
     """Jt = P[:nd, :nd] J (a whole step in one combination)."""
-    for r in range(nd):
-        for c in range(nd):
-            acc = 0.0
-            for m in range(nd):
-                acc += P[r, m] * J[m, c]
-            Jt[r, c] = acc
+    matmul_into(Jt, P, J, nd)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def saltation(J, new_mode, j, ks):
     """J <- S J at a transition of contact j into ``new_mode``: S = DR, the Jacobian of the
     reset of s_j (joint.entered_slip; the identity where the contact sticks)."""
@@ -135,7 +135,7 @@ def saltation(J, new_mode, j, ks):
     W, cp = ks[5], ks[6]
     n = W.shape[1]
     r = 2 * n + j
-    slope = reset_slope(new_mode, cp[j, C_MU_GAMMA])
+    slope = slip_rate_factor(new_mode, cp[j, C_MU_GAMMA])
     for col in range(J.shape[0]):
         acc = 0.0
         for c in range(n):
