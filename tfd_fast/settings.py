@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import dataclass, fields, replace
 
 from .schema import DEFAULT_HBM, DEFAULT_MODE, DEFAULT_SOLVER, MAX_HARMONICS
 
@@ -85,7 +85,8 @@ class _Settings:
         return replace(settings, **keywords) if keywords else settings
 
     def as_dict(self):
-        return asdict(self)
+        # by hand: dataclasses.asdict deep-copies every field, a tenth of a one-DOF point
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 @dataclass(frozen=True)

@@ -107,8 +107,13 @@ def _check_omega(omega):
 
 def _solver_settings(solver, settings=None):
     """The checked settings (settings.TISettings: ``settings`` with the keywords on top) as the
-    dict the driver reads."""
+    dict the driver reads (a copy: the caller may change it)."""
+    if settings is None and not solver:
+        return dict(_DEFAULT_SETTINGS)   # checked once: most calls take the defaults
     return TISettings.resolve(settings, solver).as_dict()
+
+
+_DEFAULT_SETTINGS = TISettings().as_dict()
 
 
 # a rigid-body mode is an eigenvector of K with an eigenvalue below this share of the largest

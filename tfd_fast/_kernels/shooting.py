@@ -19,7 +19,8 @@ from ..schema import TI_RESULT, TI_STATUSES
 from .joint import C_MU_GAMMA, SLIP_NEG, SLIP_POS, STICK, consistent_mode
 from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, EXACT_INTEGRALS, acc_layout, contact_motion,
                       new_cache, period, phase_tables, sizes, workspace)
-from .tangent import consistent_jacobian, copy_into, matmul_into, tangent_workspace
+from .dense import copy_into, copy_vector, matmul_into
+from .tangent import consistent_jacobian, tangent_workspace
 
 # result vector layout (steady.py turns it into a SteadyState): the index of each name in
 # schema.TI_RESULT; status codes: the index of each name in schema.TI_STATUSES (steady.MESSAGES
@@ -156,14 +157,14 @@ def solve_small(A, b):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def phase_zero(Z, nd):
     Z[nd] = 1.0
     Z[nd + 1] = 1.0
     Z[nd + 2] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def consistent(Z, modes, ks):
     """Make every contact's state and slip consistent with Z (joint.consistent_mode)."""
     W, cp = ks[5], ks[6]
@@ -173,7 +174,7 @@ def consistent(Z, modes, ks):
         modes[j], Z[2 * n + j] = consistent_mode(modes[j], cp[j], u, ud, Z[2 * n + j])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def response_scale(acc, n):
     """The largest half peak-to-peak of any DOF over the period."""
     qmax = acc_layout(n, 0)[0]
@@ -183,14 +184,14 @@ def response_scale(acc, n):
     return max(scale, 1e-300)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def unit(i, n, scale, omega):
     """The size that state entry i is measured against: the response amplitude for
     displacements and slips, omega times it for velocities."""
     return scale * omega if n <= i < 2 * n else scale
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def finite(Z):
     for i in range(Z.shape[0]):
         if not math.isfinite(Z[i]):
@@ -198,7 +199,7 @@ def finite(Z):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def residual(z1, zb, nq, n, scale, omega):
     res = 0.0
     for j in range(nq):
@@ -206,14 +207,15 @@ def residual(z1, zb, nq, n, scale, omega):
     return res
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def neutral_directions(acc, modes_b, ks, rigid, held, neutral):
     """Which slips are held (contact stuck all period) and which rigid-body directions are
     neutral (they move only contacts that slip or stay open with a constant limit)."""
     n, k, nd, D = sizes(ks)
     cp = ks[6]
     ntrans = acc_layout(n, k)[4]
-    held[:] = False
+    for i in range(held.shape[0]):
+        held[i] = False
     all_stuck = k > 0
     for j in range(k):
         stuck = modes_b[j] == STICK and acc[ntrans + j] == 0.0
@@ -284,7 +286,7 @@ def confirm_unstable(z1, modes1, ks, resp, omega, n_steps, cache, tabs, ws, acc_
     return False, (max(gap, 1e-300) / CONFIRM_KICK) ** (1.0 / CONFIRM_PERIODS)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rigid_offset(z, rigid):
     """The largest |position along a rigid-body direction| of z (its q and s part)."""
     big = 0.0
@@ -438,13 +440,13 @@ def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1,
         set_from(zb, modes_b, zb, modes1, ks)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def take_period(ks, resp, omega, n_steps, zb, modes_b, z1, modes1, with_jac, rigid, sv):
     """z1 = P(zb) (with the Jacobian in sv.tg[0] if with_jac); returns (finite, residual,
     response scale, every contact stuck all period), the neutral directions set in sv."""
     n, k, nd, D = sizes(ks)
-    z1[:] = zb
-    modes1[:] = modes_b
+    copy_vector(z1, zb)
+    copy_vector(modes1, modes_b)
     if with_jac:
         consistent_jacobian(modes_b, ks, sv.tg[0])
     period(z1, modes1, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec,
@@ -458,7 +460,7 @@ def take_period(ks, resp, omega, n_steps, zb, modes_b, z1, modes1, with_jac, rig
     return True, res, scale, all_stuck
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def set_from(zb, modes_b, z, modes, ks):
     """zb, modes_b = z, modes at phase 0, made consistent (z may be zb itself)."""
     for i in range(zb.shape[0]):
@@ -469,7 +471,7 @@ def set_from(zb, modes_b, z, modes, ks):
     consistent(zb, modes_b, ks)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def plain_period(z, modes, ks, resp, omega, n_steps, sv):
     """One period without the Jacobian, in place, back at phase 0."""
     period(z, modes, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec,
@@ -524,7 +526,7 @@ def stability(z1, modes1, ks, resp, omega, n_steps, sv, rigid, all_stuck, scale)
     return OK, mult, CONFIRM_PERIODS
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def stored_energy(z, ks):
     """Kinetic, strain and joint-spring energy at z: v M v / 2 + q K q / 2 + sum_j kd_j (u_j -
     s_j)^2 / 2 (the joint force is kd (u - s) in every joint state)."""
@@ -540,7 +542,7 @@ def stored_energy(z, ks):
     return e
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def energy_check(acc, ks, scale, z_start, z_end):
     """OK, or ENERGY_MISMATCH where the work of the forcing over the period from z_start to z_end
     does not match the dissipation plus the change of the stored energy (an integration fault),
@@ -565,7 +567,7 @@ def energy_check(acc, ks, scale, z_start, z_end):
     return OK
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n_steps, cache,
             out):
     """The result vector of the final period (the per-DOF and per-contact values stay in acc)."""

@@ -35,7 +35,8 @@ from .integrals import (I_EIN, I_EVISC, I_HC, I_HS, N_FIXED_INT, end_sums, integ
                         piece_integrals, stretch_moved)
 from .joint import (C_MU_GAMMA, STICK, entered_slip, force_coeffs, joint_force, leave_coeffs,
                     next_mode, slip_rate_factor)
-from .tangent import copy_into, piece_tangent, saltation, step_tangent
+from .dense import copy_into
+from .tangent import piece_tangent, saltation, step_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
 RHO_MAX = 0.5

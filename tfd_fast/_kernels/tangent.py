@@ -19,6 +19,7 @@ At the start, J is the Jacobian of shooting.consistent (a slipping contact's s f
 import numpy as np
 from numba import njit
 
+from .dense import copy_into, matmul_into, set_identity
 from .joint import C_MU_GAMMA, STICK, slip_rate_factor
 
 
@@ -26,34 +27,6 @@ from .joint import C_MU_GAMMA, STICK, slip_rate_factor
 # are dropped; tau * rate <= stepper.RHO_MAX keeps the series short
 SERIES_TOL = 1e-18
 SERIES_MAX = 60
-
-@njit(cache=True, _nrt=False, inline="always")
-def set_identity(J):
-    """J = I (square)."""
-    for r in range(J.shape[0]):
-        for c in range(J.shape[1]):
-            J[r, c] = 1.0 if r == c else 0.0
-
-
-@njit(cache=True, _nrt=False, inline="always")
-def copy_into(dst, src):
-    """dst = src, element by element (a slice assignment would need the runtime's allocator
-    for its overlap check)."""
-    for r in range(dst.shape[0]):
-        for c in range(dst.shape[1]):
-            dst[r, c] = src[r, c]
-
-
-@njit(cache=True, _nrt=False, inline="always")
-def matmul_into(out, A, B, m):
-    """out = A[:m, :m] B[:m, :m], by hand: numba's matmul would need scipy's BLAS."""
-    for r in range(m):
-        for c in range(m):
-            acc = 0.0
-            for l in range(m):
-                acc += A[r, l] * B[l, c]
-            out[r, c] = acc
-
 
 @njit(cache=True)
 def tangent_workspace(nd, D, want):
