@@ -35,7 +35,7 @@ from .integrals import (I_EIN, I_EVISC, I_HC, I_HS, N_FIXED_INT, end_sums, integ
                         piece_integrals, stretch_moved)
 from .joint import (C_MU_GAMMA, STICK, entered_slip, force_coeffs, joint_force, leave_coeffs,
                     next_mode, slip_rate_factor)
-from .dense import copy_into
+from .dense import copy_into, copy_vector
 from .tangent import piece_tangent, saltation, step_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
@@ -299,7 +299,7 @@ def may_graze(ga, gb, ma, mb):
     return ga + 0.5 * ma * t_star > -0.25 * (ma - mb)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def contact_motion(W, z, n, j):
     """u_j = w_j . q and u_j' = w_j . v at z."""
     u = 0.0
@@ -322,7 +322,7 @@ def law_row(mode, cp, row):
     row[L_FU], row[L_FS], row[L_F1] = force_coeffs(mode, cp[0], cp[1], cp[2])
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def leave_state(z, LC, W, WAv, n, k, h, gm, ig, im):
     """Leave conditions gm[ig, 2j + e] and their rates times h, gm[im, 2j + e], at z for every
     contact (LC: the law rows of the current combination). Rows by index, not views: a view
@@ -342,7 +342,7 @@ def leave_state(z, LC, W, WAv, n, k, h, gm, ig, im):
         gm[im, 2 * j + 1] = h * ((LC[j, 4] + LC[j, 6] * r) * ud + LC[j, 5] * udd)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
     """Integrands of the period integrals at z: input (force . v), viscous (v C v), x cos and
     x sin of the response DOF, friction fn_j s_j' per contact."""
@@ -391,7 +391,7 @@ def extrema_inside(coef, n_terms, a_buf, za, zb, dt, n, work, acc, qmax, qmin):
     return found
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def widen(acc, i_max, i_min, v):
     if v > acc[i_max]:
         acc[i_max] = v
@@ -424,7 +424,7 @@ def record_row(rec, row, z, modes, ks):
         rec[row, n + k + j] = modes[j]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def set_phase(z, nd, i, cos_tab, sin_tab):
     z[nd] = 1.0
     z[nd + 1] = cos_tab[i]
@@ -480,6 +480,16 @@ def add_integrals(acc, efric, f, ia, ib, w):
 
 
 @njit(cache=True, _nrt=False, inline="always")
+def add_trapezoid(acc, efric, f, ia, ib, h):
+    """acc += h (f[ia] + f[ib]) / 2 for the fixed integrals; friction per contact to
+    acc[efric + j]."""
+    for c in range(N_FIXED_INT):   # A_EIN..A_HS line up with I_EIN..I_HS
+        acc[c] += 0.5 * h * (f[ia, c] + f[ib, c])
+    for j in range(f.shape[1] - N_FIXED_INT):
+        acc[efric + j] += 0.5 * h * (f[ia, N_FIXED_INT + j] + f[ib, N_FIXED_INT + j])
+
+
+@njit(cache=True, _nrt=False, inline="always")
 def add_row(acc, efric, f, io):
     """acc += f[io] for the fixed integrals; friction per contact to acc[efric + j]."""
     for c in range(N_FIXED_INT):   # A_EIN..A_HS line up with I_EIN..I_HS
@@ -531,14 +541,14 @@ def switch_contact(z, modes, j, e, ks):
     z[2 * n + j] = entered_slip(modes[j], cp[j], u, z[2 * n + j])
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def stick_time(acc, tstick, modes, dt):
     for j in range(modes.shape[0]):
         if modes[j] == STICK:
             acc[tstick + j] += dt
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def widen_all(acc, qmax, qmin, z, n):
     for i in range(n):
         widen(acc, qmax + i, qmin + i, z[i])
@@ -596,6 +606,61 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
     return slot
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def propagate(P, Z, znew, nd, i, cos_tab, sin_tab):
+    """znew = Phi Z over the whole step i of the grid in one combination (P: its Phi)."""
+    for r in range(nd):
+        val = P[r, nd] + P[r, nd + 1] * cos_tab[i] + P[r, nd + 2] * sin_tab[i]
+        for c in range(nd):
+            val += P[r, c] * Z[c]
+        znew[r] = val
+    set_phase(znew, nd, i + 1, cos_tab, sin_tab)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def stays_quiet(znew, LCs, W, WA, n, k, h, gm, ia, ib):
+    """The leave conditions and their rates at the step's end znew (rows ib and 2 + ib of gm);
+    True if no contact can have left its state inside the step: every condition still inside
+    and none could have poked outside between the ends (may_graze)."""
+    leave_state(znew, LCs, W, WA, n, k, h, gm, ib, 2 + ib)
+    for c in range(2 * k):
+        if gm[ib, c] > 0.0 or may_graze(gm[ia, c], gm[ib, c], gm[2 + ia, c], gm[2 + ib, c]):
+            return False
+    return True
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def quiet_step(Z, znew, modes, ks, resp, Ac, LCs, omega, h, ws, acc, ia, ib):
+    """Z = znew at the end of a step without transitions: the trapezoid of the period integrals
+    (integrands at znew into row ib of ws[4]; the stretch's end correction comes in
+    close_stretch), time stuck, and the extrema (turning points inside the step located)."""
+    n, k, nd, D = sizes(ks)
+    W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
+    ints = ws[4]
+    qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
+    integrands(znew, LCs, W, C, f_re, f_im, n, k, resp, ints, ib)
+    add_trapezoid(acc, efric, ints, ia, ib, h)
+    stick_time(acc, tstick, modes, h)
+    for q in range(n):
+        if Z[n + q] * znew[n + q] < 0.0:
+            nt = taylor(Ac, modes, ks, omega, Z, h, ws[0])
+            extrema_inside(ws[0], nt, ws[2][0], Z, znew, h, n, ws[1][2], acc, qmax, qmin)
+            break
+    copy_vector(Z, znew)
+    widen_all(acc, qmax, qmin, Z, n)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def start_period(Z, n, k, acc):
+    """Accumulators empty, the DOF ranges at Z."""
+    qmax, qmin = acc_layout(n, k)[:2]
+    for c in range(acc.shape[0]):
+        acc[c] = 0.0
+    for i in range(n):
+        acc[qmax + i] = Z[i]
+        acc[qmin + i] = Z[i]
+
+
 @njit(cache=True, _nrt=False)
 def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     """Integrate one forcing period from phase 0, in place on Z and the contact states modes.
@@ -607,121 +672,37 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     rows, receives q, fn and the joint states at every grid point. tg from
     tangent.tangent_workspace: if its J = tg[0] is not empty, J (set by the caller, e.g. to
     tangent.consistent_jacobian) is carried along to dz(T)/dz_b.
+
+    A step is taken whole (Phi Z) where no contact can leave its state inside it, else split
+    at its transitions (split_step); the integrals' trapezoid over a stretch of whole steps is
+    made exact at the stretch's ends (start_stretch, close_stretch).
     """
     n, k, nd, D = sizes(ks)
     h = 2.0 * math.pi / omega / n_steps
-    codes, stamps, Phi, Av, WAv, LC, meta = cache
+    Phi, Av, WAv, LC = cache[2], cache[3], cache[4], cache[5]
     cos_tab, sin_tab = tabs
-    W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
-    coef, vecs, gm, ints = ws[0], ws[1], ws[3], ws[4]
-    znew, work = vecs[0], vecs[2]
-    qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
-    acc[:] = 0.0
-    for i in range(n):
-        acc[qmax + i] = Z[i]
-        acc[qmin + i] = Z[i]
+    W, gm, znew = ks[5], ws[3], ws[1][0]
+    efric = acc_layout(n, k)[2]
+    start_period(Z, n, k, acc)
     record = rec.shape[0] > n_steps
     if record:
         record_row(rec, 0, Z, modes, ks)
-    a_buf = ws[2][0]
-    # views of the current combination and the two ends of a step, made once: views cost a
-    # reference count each, and the ends are swapped rather than copied
-    slot = lookup(modes, cache, ks, omega, h, coef, vecs)
-    P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
+    slot = lookup(modes, cache, ks, omega, h, ws[0], ws[1])
     J, Jt = tg[0], tg[1]
     tangent = J.shape[0] > 0
     swapped = False  # J is tg[1] after an odd number of whole steps
     ia = 0          # row of the step's start in gm and ints; 1 - ia its end
-    start_stretch(Z, modes, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
+    start_stretch(Z, modes, ks, resp, Av[slot], WAv[slot], LC[slot], omega, h, ws, ia)
     for i in range(n_steps):
-        # The step in the current combination, written out: a call that takes arrays costs
-        # two atomic reference counts per array, more than the arithmetic of a small model.
         ib = 1 - ia
-        cs, sn = cos_tab[i + 1], sin_tab[i + 1]
-        for r in range(nd):
-            val = P[r, nd] + P[r, nd + 1] * cos_tab[i] + P[r, nd + 2] * sin_tab[i]
-            for c in range(nd):
-                val += P[r, c] * Z[c]
-            znew[r] = val
-        znew[nd] = 1.0
-        znew[nd + 1] = cs
-        znew[nd + 2] = sn
-        quiet = True
-        for j in range(k):
-            u = 0.0
-            ud = 0.0
-            for c in range(n):
-                u += W[j, c] * znew[c]
-                ud += W[j, c] * znew[n + c]
-            udd = 0.0
-            if LCs[j, 1] != 0.0 or LCs[j, 5] != 0.0:
-                for c in range(D):
-                    udd += WA[j, c] * znew[c]
-            s_j = znew[2 * n + j]
-            r_j = LCs[j, L_R]
-            for e in range(2):
-                o = 4 * e
-                g = LCs[j, o] * u + LCs[j, o + 1] * ud + LCs[j, o + 2] * s_j + LCs[j, o + 3]
-                m = h * ((LCs[j, o] + LCs[j, o + 2] * r_j) * ud + LCs[j, o + 1] * udd)
-                gm[ib, 2 * j + e] = g
-                gm[2 + ib, 2 * j + e] = m
-                if g > 0.0 or may_graze(gm[ia, 2 * j + e], g, gm[2 + ia, 2 * j + e], m):
-                    quiet = False
-        if quiet:
-            # trapezoid of the period integrals over the step
-            fv_re = 0.0
-            fv_im = 0.0
-            vcv = 0.0
-            for q in range(n):
-                vq = znew[n + q]
-                fv_re += f_re[q] * vq
-                fv_im += f_im[q] * vq
-                cv = 0.0
-                for c in range(n):
-                    cv += C[q, c] * znew[n + c]
-                vcv += vq * cv
-            ints[ib, I_EIN] = fv_re * cs - fv_im * sn
-            ints[ib, I_EVISC] = vcv
-            ints[ib, I_HC] = znew[resp] * cs
-            ints[ib, I_HS] = znew[resp] * sn
-            for j in range(k):
-                f_j = 0.0
-                r_j = LCs[j, L_R]
-                if r_j != 0.0:
-                    u = 0.0
-                    ud = 0.0
-                    for c in range(n):
-                        u += W[j, c] * znew[c]
-                        ud += W[j, c] * znew[n + c]
-                    fn = LCs[j, L_FU] * u + LCs[j, L_FS] * znew[2 * n + j] + LCs[j, L_F1]
-                    f_j = fn * r_j * ud
-                else:
-                    acc[tstick + j] += h
-                ints[ib, N_FIXED_INT + j] = f_j
-            for c in range(N_FIXED_INT):   # A_EIN..A_HS line up with I_EIN..I_HS
-                acc[c] += 0.5 * h * (ints[ia, c] + ints[ib, c])
-            for j in range(k):
-                acc[efric + j] += 0.5 * h * (ints[ia, N_FIXED_INT + j] + ints[ib, N_FIXED_INT + j])
-            turning = False
-            for q in range(n):
-                if Z[n + q] * znew[n + q] < 0.0:
-                    turning = True
-            if turning:
-                nt = taylor(Ac, modes, ks, omega, Z, h, coef)
-                extrema_inside(coef, nt, a_buf, Z, znew, h, n, work, acc, qmax, qmin)
-            for c in range(nd):
-                Z[c] = znew[c]
-            Z[nd + 1] = cs
-            Z[nd + 2] = sn
+        propagate(Phi[slot], Z, znew, nd, i, cos_tab, sin_tab)
+        if stays_quiet(znew, LC[slot], W, WAv[slot], n, k, h, gm, ia, ib):
+            quiet_step(Z, znew, modes, ks, resp, Av[slot], LC[slot], omega, h, ws, acc, ia, ib)
             if tangent:
-                step_tangent(P, J, Jt, nd)
+                # J and Jt swap roles rather than copy
+                step_tangent(Phi[slot], J, Jt, nd)
                 J, Jt = Jt, J
                 swapped = not swapped
-            for q in range(n):
-                if Z[q] > acc[qmax + q]:
-                    acc[qmax + q] = Z[q]
-                if Z[q] < acc[qmin + q]:
-                    acc[qmin + q] = Z[q]
             ia = ib
         else:
             if swapped:
@@ -730,11 +711,10 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
                 J, Jt = tg[0], tg[1]
                 swapped = False
             slot = split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg)
-            P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
             # back on the grid, where the forcing phase is known exactly
             set_phase(Z, nd, i + 1, cos_tab, sin_tab)
             ia = 0
-            start_stretch(Z, modes, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
+            start_stretch(Z, modes, ks, resp, Av[slot], WAv[slot], LC[slot], omega, h, ws, ia)
         if record:
             record_row(rec, i + 1, Z, modes, ks)
     close_stretch(Z, modes, ks, resp, Av[slot], omega, h, ws, acc, efric)
