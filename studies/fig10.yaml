@@ -16,6 +16,8 @@ params:
   mu_gamma: 0.01
   omega: 0.9
 history: {periods: 200, every: 4}
+# the history is sampled on the step grid: 256 steps a period, every 4th kept
+solver: {steps_per_period: 256}
 plot:
   title: "Fig. 10: (a) blade, (b) tuner, from rest ($\\mu N_0$ = 2, $\\omega$ = 0.9)"
   x: t

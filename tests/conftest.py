@@ -1,4 +1,7 @@
-"""Shared models: the paper's systems (Figs. 4-7 one-DOF, Fig. 11 tunable)."""
+"""Shared models (the paper's systems: Figs. 4-7 one-DOF, Fig. 11 tunable) and study helpers."""
+import textwrap
+
+import pandas as pd
 import pytest
 
 import tfd_fast as tfd
@@ -23,3 +26,21 @@ def fig4():
 @pytest.fixture
 def fig11():
     return tunable
+
+
+# the columns that identify a row of a paper-model table
+TABLE_KEYS = ["method", "sweep", "mu_n0", "mu_gamma", "omega"]
+
+
+def write(path, text, name="s.yaml"):
+    """A study file with the dedented ``text``: at ``path``, or ``path / name`` if ``path`` is a
+    folder (pytest's tmp_path)."""
+    if path.is_dir():
+        path = path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def table(path):
+    """A paper-model table read back, in a fixed row order (TABLE_KEYS)."""
+    return pd.read_parquet(path).sort_values(TABLE_KEYS).reset_index(drop=True)

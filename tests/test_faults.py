@@ -9,7 +9,6 @@ import signal
 import socket
 import subprocess
 import sys
-import textwrap
 import time
 import tracemalloc
 
@@ -18,7 +17,7 @@ import pandas as pd
 import pytest
 
 import tfd_fast as tfd
-from conftest import one_dof
+from conftest import one_dof, table, TABLE_KEYS, write
 from tfd_fast import cli, runner, study as st
 
 STUDY = """\
@@ -37,17 +36,8 @@ params:
   omega: {start: 0.8, stop: 1.1, num: 16}
 solver: {sweep: both, chunk_points: 16}
 """
-KEYS = ["method", "sweep", "mu_n0", "mu_gamma", "omega"]
+KEYS = TABLE_KEYS
 ROWS = 2 * 16 * 2
-
-
-def write(path, text):
-    path.write_text(textwrap.dedent(text))
-    return path
-
-
-def table(path):
-    return pd.read_parquet(path).sort_values(KEYS).reset_index(drop=True)
 
 
 def tfd_run(*args, cwd, env=None, timeout=300):

@@ -5,7 +5,6 @@ import os
 import signal
 import subprocess
 import sys
-import textwrap
 import time
 
 import pandas as pd
@@ -13,6 +12,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from tfd_fast import runner, study as st
+from tfd_fast.schema import DEFAULT_SOLVER
+
+from conftest import table, TABLE_KEYS, write
 
 STUDY = """\
 study: grid
@@ -30,16 +32,7 @@ params:
   omega: {start: 0.8, stop: 1.1, num: 16}
 solver: {sweep: both, chunk_points: 40}
 """
-KEYS = ["method", "sweep", "mu_n0", "mu_gamma", "omega"]
-
-
-def write(path, text):
-    path.write_text(textwrap.dedent(text))
-    return path
-
-
-def table(path):
-    return pd.read_parquet(path).sort_values(KEYS).reset_index(drop=True)
+KEYS = TABLE_KEYS
 
 
 def tfd(*args, cwd, **kw):
@@ -173,7 +166,7 @@ def test_hbm_and_ti_in_one_table(tmp_path):
                      "periods": "int64"}
     ti, hb = df.method == "ti", df.method == "hbm"
     assert df[ti]["harmonics"].isna().all() and df[hb]["steps_per_period"].isna().all()
-    assert df[hb]["floquet"].isna().all() and (df[ti]["steps_per_period"] >= 256).all()
+    assert df[hb]["floquet"].isna().all() and (df[ti]["steps_per_period"] >= DEFAULT_SOLVER["steps_per_period"]).all()
     method = arrow.column("method").to_pylist()
     floquet = arrow.column("floquet").to_pylist()
     assert all(f is None for f, m in zip(floquet, method) if m == "hbm")   # null, not NaN

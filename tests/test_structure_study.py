@@ -1,6 +1,5 @@
 """Studies of the user's own structure (model: structure): the grid, the built Structures, the
 columns, and every kind of bad input refused with one line naming file, key and reason, exit 2."""
-import textwrap
 
 import numpy as np
 import pytest
@@ -10,6 +9,8 @@ import scipy.sparse
 from tfd_fast import cli, runner, study as st
 from tfd_fast.examples import bladed_disk, cantilever_blade
 from tfd_fast.steady import SteadyState
+
+from conftest import write
 
 INLINE = """\
 study: inline
@@ -67,12 +68,6 @@ contacts:
 params:
   omega: 1.0
 """
-
-
-def write(tmp_path, text, name="s.yaml"):
-    path = tmp_path / name
-    path.write_text(textwrap.dedent(text))
-    return path
 
 
 def blade_file(tmp_path, name="blade.npz", **changes):

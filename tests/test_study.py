@@ -12,6 +12,8 @@ import yaml
 from tfd_fast import study as st
 from tfd_fast.schema import MAX_HARMONICS
 
+from conftest import write
+
 GOOD = """\
 study: s
 model: tunable
@@ -28,12 +30,6 @@ params:
   mu_gamma: 0.01
   omega: {start: 0.9, stop: 1.0, step: 0.05}
 """
-
-
-def write(tmp_path, text, name="s.yaml"):
-    path = tmp_path / name
-    path.write_text(textwrap.dedent(text))
-    return path
 
 
 def test_grid_is_the_product_of_the_axes(tmp_path):

@@ -6,7 +6,6 @@ results."""
 import signal
 import subprocess
 import sys
-import textwrap
 import time
 from dataclasses import replace
 
@@ -15,7 +14,7 @@ import pandas as pd
 import pytest
 
 import tfd_fast as tfd
-from conftest import one_dof, tunable
+from conftest import one_dof, TABLE_KEYS, tunable, write
 from tfd_fast import runner, study as st
 from tfd_fast.schema import OUTPUT_FLOATS
 
@@ -36,12 +35,7 @@ params:
   omega: {start: 0.8, stop: 1.1, num: 16}
 solver: {sweep: both, chunk_points: 40, harmonics: 3}
 """
-KEYS = ["method", "sweep", "mu_n0", "mu_gamma", "omega"]
-
-
-def write(path, text):
-    path.write_text(textwrap.dedent(text))
-    return path
+KEYS = TABLE_KEYS
 
 
 def parts(table):

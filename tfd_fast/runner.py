@@ -234,8 +234,6 @@ def _steady_line(study, index, stop=None):
         cols.update(out)
     else:
         _result_columns(study, line, model, cols)
-    if study.model == "one_dof":   # no tuner: null, not a measured 0
-        cols["amp_tuner"] = cols["offset_tuner"] = _Same(None, n)
     return cols
 
 

@@ -37,7 +37,7 @@ TI_MESSAGES = {
 # a contact's state in a time history, in the order of the kernel's codes (_kernels/joint.py)
 JOINT_STATES = ("stick", "slip_pos", "slip_neg", "open")
 # defaults of the solver settings (settings.TISettings, HBMSettings, ModeSettings check them)
-DEFAULT_SOLVER = {"steps_per_period": 256, "tol": 1e-8, "max_periods": 2000, "warmup": 0}
+DEFAULT_SOLVER = {"steps_per_period": 64, "tol": 1e-8, "max_periods": 2000, "warmup": 0}
 
 # --- harmonic balance ---------------------------------------------------------------------------
 DEFAULT_HBM = {"tol": 1e-10, "max_iter": 50, "condense": None}

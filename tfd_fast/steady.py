@@ -392,8 +392,8 @@ def sweep_columns(model, omegas, *, direction="up", stop=None, settings=None, **
     if pk.tuner:   # the tuner is DOF 1
         hi, lo = raw.acc[:, qmax + 1], raw.acc[:, qmin + 1]
         cols["amp_tuner"], cols["offset_tuner"] = 0.5 * (hi - lo), 0.5 * (hi + lo)
-    else:
-        cols["amp_tuner"] = cols["offset_tuner"] = np.zeros(len(omegas))
+    else:   # no tuner: null, not a measured 0 (as SteadyState's None)
+        cols["amp_tuner"] = cols["offset_tuner"] = [None] * len(omegas)
     codes = out[:, R.R_STATUS].astype(np.int64)
     stuck = out[:, R.R_ALWAYS_STUCK] != 0.0
     kinds = codes * 4 + stuck * 2 + (out[:, R.R_FLOQUET] >= NEUTRAL_FLOQUET)
