@@ -107,13 +107,26 @@ def _check_omega(omega):
 
 def _solver_settings(solver, settings=None):
     """The checked settings (settings.TISettings: ``settings`` with the keywords on top) as the
-    dict the driver reads (a copy: the caller may change it)."""
-    if settings is None and not solver:
-        return dict(_DEFAULT_SETTINGS)   # checked once: most calls take the defaults
+    dict the driver reads (a copy: the caller may change it). Keywords alone are checked once
+    per distinct set (a study's runner passes the same ones for every line)."""
+    if settings is None:
+        try:
+            key = tuple(sorted((name, type(v), v) for name, v in solver.items()))
+            hash(key)
+        except TypeError:
+            key = None   # an unhashable value: TISettings says why it is wrong
+        if key is not None:
+            return dict(_checked_keywords(key))
     return TISettings.resolve(settings, solver).as_dict()
 
 
-_DEFAULT_SETTINGS = TISettings().as_dict()
+@lru_cache(maxsize=64)
+def _checked_keywords(key):
+    """TISettings from keywords as a dict; key: sorted (name, type, value) triples (the type
+    keeps True apart from 1, which compare and hash alike)."""
+    return TISettings.resolve(None, {name: v for name, _, v in key}).as_dict()
+
+
 
 
 # a rigid-body mode is an eigenvector of K with an eigenvalue below this share of the largest
