@@ -1,6 +1,7 @@
-"""This engine against the first one (commit d461800, DESIGN section 5), side by side in one run.
+"""This engine against the first one (commit d461800, DESIGN section 5) and against the paper
+models' own kernels before the general path (75f1ceb, issue 10), side by side in one run.
 
-The first engine's tree is extracted from git (``git archive``, no network) into a temporary
+Each baseline's tree is extracted from git (``git archive``, no network) into a temporary
 folder, and the same timing script runs once under each tree in a fresh interpreter of this
 Python, one after the other (never at the same time: the machine has 2 cores). Measured per
 model (the Fig. 4 one-DOF grid, the Fig. 11 tunable grid): median seconds per point from rest,
@@ -20,6 +21,9 @@ import numpy as np
 from .common import write
 
 FIRST_ENGINE = "d461800"
+# the last engine with the paper models' own kernels, before the general n-DOF, k-contact path
+# (issue 10: the paper models through the general path no slower than through their own)
+OWN_KERNELS = "75f1ceb"
 ROOT = Path(__file__).resolve().parents[1]
 
 # the script each engine runs: prints one JSON line (it must work on both APIs)
@@ -108,8 +112,11 @@ def run(quick=False):
     repeats = 3 if quick else 7
     with tempfile.TemporaryDirectory() as tmp:
         first = measure(extract(FIRST_ENGINE, tmp), repeats)
+    with tempfile.TemporaryDirectory() as tmp:
+        own = measure(extract(OWN_KERNELS, tmp), repeats)
     now = measure(ROOT, repeats)
     result = {"first_engine": FIRST_ENGINE, "repeats": repeats, "models": compare(first, now),
+              "own_kernels": OWN_KERNELS, "against_own_kernels": compare(own, now),
               "breakdown": breakdown()}
     return write("first_engine", result), result
 
@@ -137,17 +144,34 @@ def summary(result):
             f"| from rest {amp['rest']['max_amp_rel_diff']:.1e} ({amp['rest']['points_both_ok']}/"
             f"{amp['rest']['points']}), sweeps {amp['sweep']['max_amp_rel_diff']:.1e} "
             f"({amp['sweep']['points_both_ok']}/{amp['sweep']['points']}) |")
+    if "against_own_kernels" in result:
+        lines += ["", f"Against the paper models' own kernels ({result['own_kernels']}, before the "
+                  "general n-DOF, k-contact path), same run; target: no slower (DESIGN 5):", "",
+                  "| model | own kernels: from rest / along a sweep | general path now | ratio | "
+                  "no slower | amp: max rel. diff where both ok |", "|---|---|---|---|---|---|"]
+        for name, r in result["against_own_kernels"].items():
+            f, n, amp = r["first"], r["now"], r["amp"]
+            slower = min(r["speedup_rest"], r["speedup_sweep"]) < 1.0
+            lines.append(
+                f"| {name} | {f['rest_seconds'] * 1e6:.0f} us ({f['rest_periods_median']:.0f} "
+                f"periods) / {f['sweep_seconds'] * 1e6:.0f} us ({f['sweep_periods_median']:.0f}) "
+                f"| {n['rest_seconds'] * 1e6:.0f} us / {n['sweep_seconds'] * 1e6:.0f} us "
+                f"| {r['speedup_rest']:.2f}x / {r['speedup_sweep']:.2f}x "
+                f"| {'not met' if slower else 'met'} "
+                f"| from rest {amp['rest']['max_amp_rel_diff']:.1e}, sweeps "
+                f"{amp['sweep']['max_amp_rel_diff']:.1e} |")
     b = result["breakdown"]
-    per = b["period_256_slipping_s"]
-    quiet = 256 * b["quiet_step_s"]
+    per = b["period_slipping_s"]
+    steps = b["steps_per_period"]
+    quiet = steps * b["quiet_step_s"]
     lines += ["", "Where a one-DOF point's time goes (Fig. 4, omega 0.98, mu_n0 1; this engine):", "",
               "| part | measured |", "|---|---|",
               f"| set-up of one point (step-matrix table, phase tables, work arrays) | {b['solver_setup_s'] * 1e6:.1f} us |",
               f"| one step matrix (a contact-state combination first met; 3 per point here) | {b['step_matrix_miss_s'] * 1e6:.1f} us |",
               f"| one quiet step (no transition near) | {b['quiet_step_s'] * 1e9:.0f} ns, {b['quiet_step_with_jacobian_s'] * 1e9:.0f} ns with the Jacobian |",
-              f"| one period, 256 steps, contact open (no transition) | {b['period_256_open_s'] * 1e6:.1f} us |",
-              f"| one period, 256 steps, 4 transitions | {per * 1e6:.1f} us, {b['period_256_slipping_with_jacobian_s'] * 1e6:.1f} us with the Jacobian |",
-              f"| of which the 4 split steps (period less 256 quiet steps) | {(per - quiet) * 1e6:.1f} us, {(per - quiet) / 4 * 1e6:.1f} us each |"]
+              f"| one period, {steps} steps (the default), contact open (no transition) | {b['period_open_s'] * 1e6:.1f} us |",
+              f"| one period, {steps} steps, {b['transitions_per_period']} transitions | {per * 1e6:.1f} us, {b['period_slipping_with_jacobian_s'] * 1e6:.1f} us with the Jacobian |",
+              f"| of which the split steps (period less {steps} quiet steps) | {(per - quiet) * 1e6:.1f} us, {(per - quiet) / b['transitions_per_period'] * 1e6:.1f} us each |"]
     return "\n".join(lines)
 
 
@@ -158,22 +182,23 @@ from numba import njit
 import tfd_fast as tfd
 from tfd_fast.steady import _pack
 from tfd_fast._kernels import shooting as sh, stepper as st
-from tfd_fast._kernels.tangent import tangent_workspace
+from tfd_fast.schema import DEFAULT_SOLVER
 
+N = DEFAULT_SOLVER["steps_per_period"]
 FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_gamma=0.1)
 
 @njit
 def parts(ks, z, modes, slots, omega, n_steps, reps, which, J):
     sv = sh.Solver_for(ks, n_steps, slots, 0, 12)
     h = 2 * math.pi / omega / n_steps
-    slot = st.lookup(modes, sv.cache, ks, omega, h, sv.ws[0], sv.ws[1])
+    slot = st.lookup(modes, sv.cache, ks, omega, h)
     tg = sv.no_tg if J.shape[0] == 0 else sv.tg
     for _ in range(reps):
         if which == 0:
             sh.Solver_for(ks, n_steps, slots, 0, 12)
         elif which == 1:
             sv.cache[0][:] = -1     # forget the table: every lookup a miss
-            st.lookup(modes, sv.cache, ks, omega, h, sv.ws[0], sv.ws[1])
+            st.lookup(modes, sv.cache, ks, omega, h)
         else:
             zz = z.copy()
             mm = modes.copy()
@@ -193,21 +218,34 @@ def per_call(which, model, z, modes, omega, n_steps, J, reps=3000):
 none, J3 = np.zeros((0, 0)), np.zeros((3, 3))
 slipping = tfd.OneDof(**FIG4, mu_n0=1.0)
 r = tfd.steady_state(slipping, 0.98)
-z = np.zeros(6); z[:3] = r.state
+PHASE_0 = [1.0, 1.0, 0.0]   # the augmented state's ONE, COS, SIN at phase 0
+z = np.concatenate([r.state, PHASE_0])
 stick = np.array([0])
 open_ = tfd.OneDof(**FIG4, mu_n0=-0.2)
-zo = np.zeros(6); zo[:3] = tfd.steady_state(open_, 0.98).state
+zo = np.concatenate([tfd.steady_state(open_, 0.98).state, PHASE_0])
+
+
+@njit
+def transitions(ks, z, modes, slots, omega, n_steps):
+    sv = sh.Solver_for(ks, n_steps, slots, 0, 12)
+    st.period(z.copy(), modes.copy(), ks, 0, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc,
+              sv.no_rec, sv.no_tg)
+    return int(sv.acc[st.A_NTRANS])
+
+
 out = {
-    "solver_setup_s": per_call(0, slipping, z, stick, 0.98, 256, none),
-    "step_matrix_miss_s": per_call(1, slipping, z, stick, 0.98, 256, none),
+    "steps_per_period": N,
+    "solver_setup_s": per_call(0, slipping, z, stick, 0.98, N, none),
+    "step_matrix_miss_s": per_call(1, slipping, z, stick, 0.98, N, none),
     "quiet_step_s": (per_call(2, open_, zo, np.array([3]), 0.98, 4096, none) -
                      per_call(2, open_, zo, np.array([3]), 0.98, 1024, none)) / 3072,
     "quiet_step_with_jacobian_s": (per_call(2, open_, zo, np.array([3]), 0.98, 4096, J3) -
                                    per_call(2, open_, zo, np.array([3]), 0.98, 1024, J3)) / 3072,
-    "period_256_slipping_s": per_call(2, slipping, z, stick, 0.98, 256, none),
-    "period_256_slipping_with_jacobian_s": per_call(2, slipping, z, stick, 0.98, 256, J3),
-    "period_256_open_s": per_call(2, open_, zo, np.array([3]), 0.98, 256, none),
-    "transitions_per_period": 4,
+    "period_slipping_s": per_call(2, slipping, z, stick, 0.98, N, none),
+    "period_slipping_with_jacobian_s": per_call(2, slipping, z, stick, 0.98, N, J3),
+    "period_open_s": per_call(2, open_, zo, np.array([3]), 0.98, N, none),
+    "transitions_per_period": transitions(_pack(slipping).ks, z, stick, _pack(slipping).slots,
+                                          0.98, N),
 }
 print(json.dumps(out))
 '''

@@ -42,12 +42,10 @@ def test_step_matrices_are_exact_and_cached_least_recently_used():
     omega, n_steps = 1.3, 64
     h = 2 * math.pi / omega / n_steps
     cache = stepper.new_cache(pk.ks, 2)
-    codes, stamps, Phi, Av, WAv, LC, meta = cache
-    D = 2 * 3 + 3 + 3
-    coef, vecs = np.zeros((stepper.TAYLOR_MAX, D)), np.zeros((4, D))
+    codes, stamps, Phi, Av, WAv, LC, meta = cache[:7]
 
     def look(modes):
-        return stepper.lookup(np.array(modes, np.int64), cache, pk.ks, omega, h, coef, vecs)
+        return stepper.lookup(np.array(modes, np.int64), cache, pk.ks, omega, h)
 
     a = look([0, 0, 0])
     b = look([1, 3, 2])

@@ -22,13 +22,16 @@ def copy_into(dst, src):
 
 @njit(cache=True, _nrt=False, inline="always")
 def matmul_into(out, A, B, m):
-    """out = A[:m, :m] B[:m, :m]."""
+    """out = A[:m, :m] B[:m, :m], row by row: the inner loop runs along contiguous rows of B (and
+    skips the zeros of A), each entry summed in the order of l as a dot product would."""
     for r in range(m):
         for c in range(m):
-            acc = 0.0
-            for l in range(m):
-                acc += A[r, l] * B[l, c]
-            out[r, c] = acc
+            out[r, c] = 0.0
+        for l in range(m):
+            a = A[r, l]
+            if a != 0.0:
+                for c in range(m):
+                    out[r, c] += a * B[l, c]
 
 
 @njit(cache=True, _nrt=False, inline="always")

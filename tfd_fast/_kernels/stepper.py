@@ -180,13 +180,15 @@ def taylor_eval(coef, n_terms, tau, out):
 
 @njit(cache=True)
 def new_cache(ks, slots):
-    """The table of step matrices: (codes, stamps, Phi, Av, WAv, LC, meta); LC the joint law's
-    coefficients per contact (law_row), meta = clock, misses."""
+    """The table of step matrices: (codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs); LC the
+    joint law's coefficients per contact (law_row), meta = clock, misses; coef and vecs the
+    scratch of a miss (Taylor coefficients, two state vectors)."""
     n, k, nd, D = sizes(ks)
     codes = np.full(slots, -1, np.int64)
     stamps = np.zeros(slots, np.int64)
     return (codes, stamps, np.zeros((slots, nd, D)), np.zeros((slots, n, D)),
-            np.zeros((slots, k, D)), np.zeros((slots, k, N_LAW)), np.zeros(2, np.int64))
+            np.zeros((slots, k, D)), np.zeros((slots, k, N_LAW)), np.zeros(2, np.int64),
+            np.zeros((TAYLOR_MAX, D)), np.zeros((2, D)))
 
 
 def cache_slots(n, k):
@@ -197,11 +199,10 @@ def cache_slots(n, k):
 
 
 @njit(cache=True, _nrt=False)
-def lookup(modes, cache, ks, omega, h, coef, vecs):
+def lookup(modes, cache, ks, omega, h):
     """Slot of the combination ``modes`` in the table; computes Phi = exp(A h) on a miss,
-    evicting the least recently used combination when the table is full (vecs: the state
-    vectors of workspace(), rows 2 and 3 used)."""
-    codes, stamps, Phi, Av, WAv, LC, meta = cache
+    evicting the least recently used combination when the table is full."""
+    codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs = cache
     code = combination_code(modes)
     meta[0] += 1
     victim = 0
@@ -219,9 +220,11 @@ def lookup(modes, cache, ks, omega, h, coef, vecs):
     for j in range(modes.shape[0]):
         law_row(modes[j], cp[j], LC[victim, j])
     n, k, nd, D = sizes(ks)
-    work, unit = vecs[2], vecs[3]
+    unit, work = vecs[0], vecs[1]
     for c in range(D):
-        unit[:] = 0.0
+        # column c: the Taylor series of exp(A h) e_c
+        for r in range(D):
+            unit[r] = 0.0
         unit[c] = 1.0
         nt = taylor(Av[victim], modes, ks, omega, unit, h, coef)
         taylor_eval(coef, nt, h, work)
@@ -560,8 +563,8 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
     returns the slot of the final combination. If tg[0] is not empty, the tangent J = tg[0]
     follows the step (tangent.py)."""
     n, k, nd, D = sizes(ks)
-    codes, stamps, Phi, Av, WAv, LC, meta = cache
-    coef, vecs, bufs, ints, a = ws[0], ws[1], ws[2], ws[4], ws[5]
+    Av, LC = cache[3], cache[5]
+    coef, vecs, bufs, ints = ws[0], ws[1], ws[2], ws[4]
     znew, zs, work = vecs[0], vecs[1], vecs[2]
     W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
     qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
@@ -598,7 +601,7 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
         switch_contact(Z, modes, ev_j, ev_e, ks)
         acc[A_NTRANS] += 1.0
         acc[ntrans + ev_j] += 1.0
-        slot = lookup(modes, cache, ks, omega, h, coef, vecs)
+        slot = lookup(modes, cache, ks, omega, h)
         if tangent:
             saltation(tg[0], modes[ev_j], ev_j, ks)
         if left <= 0.0:
@@ -687,7 +690,7 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     record = rec.shape[0] > n_steps
     if record:
         record_row(rec, 0, Z, modes, ks)
-    slot = lookup(modes, cache, ks, omega, h, ws[0], ws[1])
+    slot = lookup(modes, cache, ks, omega, h)
     J, Jt = tg[0], tg[1]
     tangent = J.shape[0] > 0
     swapped = False  # J is tg[1] after an odd number of whole steps

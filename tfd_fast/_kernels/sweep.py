@@ -16,11 +16,14 @@ def sweep_rows(ks, resp, omegas, rate, n_min, tol, max_periods, warmup, z0, mode
     """Points first .. stop - 1 of the sweep over ``omegas`` (in visit order) by
     shooting.steady_state, written into row i of its outputs out, z_out, modes_out, acc_out.
 
-    Point 0 starts from the augmented state z0 in contact states modes0 (from_rest0: from the
-    linear stuck response, shooting.linear_seed) after warmup0 plain periods. A later point starts from the final state of the point before, without warm-up;
-    after a diverged point from rest (the linear seed) with ``warmup`` periods; from a
-    non-finite final state, from rest without warm-up. rate, n_min: the step count at each omega is
-    stepper.steps_per_period(rate, omega, n_min); the other arguments as steady_state's.
+    Seeds (the rules of steady._seed for a single point, applied along the sweep):
+    - point 0: the augmented state z0 in contact states modes0 (from_rest0: from the linear
+      stuck response instead, shooting.linear_seed), after warmup0 plain periods;
+    - a later point: the final state of the point before, without warm-up;
+    - after a diverged point: from rest (the linear seed) with ``warmup`` plain periods;
+    - after a non-finite final state: from rest without warm-up.
+    rate, n_min: the step count at each omega is stepper.steps_per_period(rate, omega, n_min);
+    the other arguments as steady_state's.
     """
     nd = z0.shape[0] - 3
     z = np.zeros(z0.shape[0])
