@@ -38,10 +38,10 @@ COARSE_POINTS = {"hbm": 21, "ti": 81}
 # Brent stops when the bracket is this small relative to omega: the amplitude is flat at a peak,
 # so 1e-10 in omega puts omega within about 1e-8 and amp within rounding of the maximum
 OMEGA_XTOL = 1e-10
-# steady states while refining (TI period-map residual, HBM residual relative to f0): TI
-# tighter than its default 1e-8, so that amp is flat to rounding at the peak; HBM at its default
-# 1e-10 already is (tighter, Newton stalls on some points and restarts from the linear guesses)
-REFINE_TOL = {"ti": 1e-11, "hbm": 1e-10}
+# steady states while refining (tol: the estimated relative state error): TI tighter than its
+# default 1e-8, so that amp is flat to rounding at the peak; HBM at its default 1e-8 already is
+# (its last Newton step leaves an error of about the square of that)
+REFINE_TOL = {"ti": 1e-11, "hbm": 1e-8}
 
 
 def _refine(solver, method):
@@ -361,9 +361,10 @@ class _Arc:
     tfd_fast.hbm, for any model hbm takes)."""
 
     def __init__(self, model, seg, H, tol, count):
-        self.structure, self.sa, self.load, _ = _hbm._packed(model)
+        self.structure, self.sa, _, _ = _hbm._packed(model)
         self.k, self.model, self.H, self.tol, self.count = _hbm._k, model, H, tol, count
-        n, kc = self.structure.ndof, len(self.structure.contacts)
+        self.n = n = self.structure.ndof
+        kc = len(self.structure.contacts)
         self.N = N = n * (2 * H + 1)
         z = [np.append(r.state[:N], r.omega) for r in seg]
         Q = max(float(np.max(np.abs(z[1][:N]))), 1e-12)
@@ -395,22 +396,30 @@ class _Arc:
         self.zc, self.t = zc, t / np.linalg.norm(t)
 
     def solve(self, s):
-        """The branch point on the hyperplane s; a SteadyState (converged or not) and z."""
+        """The branch point on the hyperplane s; a SteadyState (converged or not) and z.
+        Converged when a Newton step's estimated relative state error (the Fourier
+        coefficients' step relative to the response amplitude, omega's relative to omega) is
+        at most tol; the step is taken."""
         z = self.zc + s * self.t
-        ok, res, it = False, math.inf, 0
-        for it in range(ARC_NEWTON_ITER):
-            A = self.jacobian(z)
-            res = float(np.max(np.abs(self.R))) / self.load
-            if res <= self.tol:
-                ok = True
-                break
+        ok, size, it = False, math.inf, 0
+        A = self.jacobian(z)
+        for it in range(1, ARC_NEWTON_ITER + 1):
             A[self.N, :] = self.t
             try:
-                z = z - np.linalg.solve(A, np.append(self.R, self.t @ (z - self.zc) - s))
+                dz = np.linalg.solve(A, np.append(self.R, self.t @ (z - self.zc) - s))
             except np.linalg.LinAlgError:
                 break
+            w = abs(z[self.N] * self.scale[-1])
+            size = max(self.k.step_size(dz[:self.N] * self.scale[0], z[:self.N] * self.scale[0],
+                                        self.n, self.H),
+                       abs(dz[self.N] * self.scale[-1]) / max(w, 1e-300))
+            z = z - dz
+            A = self.jacobian(z)
+            if size <= self.tol:
+                ok = bool(np.all(np.isfinite(z)))
+                break
         r = _hbm._result(self.model, self.structure, self.sa, z[self.N] * self.scale[-1],
-                         self.H, z[:self.N] * self.scale[0], np.array([it, res]),
+                         self.H, z[:self.N] * self.scale[0], np.array([it, size]),
                          self.out_c.copy(), ok, sweep="branch")
         return self.count(r), z
 

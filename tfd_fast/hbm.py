@@ -73,7 +73,7 @@ def _condensed(sa, condense):
     return bool(condense) and k > 0
 
 
-def _solve(sa, scale, omega, H, init, s):
+def _solve(sa, omega, H, init, s):
     """Newton from the seed (if any), then from the linear solutions with every contact stuck,
     open and sliding (spring kd |mu_gamma|); the first that converges, else the best."""
     n, k = sa[5].shape[1], sa[5].shape[0]
@@ -93,7 +93,7 @@ def _solve(sa, scale, omega, H, init, s):
         if q.shape != (N,) or np.shape(s0) != (k,):
             continue
         ok = _k.newton(sa, omega, H, q, np.array(s0, dtype=float), s.tol, s.max_iter,
-                       scale, condensed, out_c, info)
+                       condensed, out_c, info)
         if ok:
             return q, info.copy(), out_c.copy(), True
         if best is None or info[1] < best[1][1]:
@@ -158,8 +158,8 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
 
 
 def _point(model, omega, H, seed, s, sweep="none"):
-    structure, sa, scale, _ = _packed(model)
-    q, info, out_c, ok = _solve(sa, scale, omega, H, seed, s)
+    structure, sa, _, _ = _packed(model)
+    q, info, out_c, ok = _solve(sa, omega, H, seed, s)
     return _result(model, structure, sa, omega, H, q, info, out_c, ok, sweep)
 
 
@@ -258,8 +258,6 @@ class Branch:
 # hbm_branch: Newton iterations of the bordered corrector from one predictor before the step is
 # halved
 CORRECTOR_ITERATIONS = 12
-# the arc-length condition t . (z - z_pred) = 0 holds to this (z is scaled to O(1))
-ARC_TOL = 1e-12
 # a corrector that converged in at most FAST_CORRECTOR iterations lets the step grow by
 # STEP_GROWTH (up to MAX_DS); a failed one halves it (down to MIN_DS)
 FAST_CORRECTOR = 4
@@ -308,20 +306,37 @@ class _Bordered:
         t = np.linalg.solve(self.matrix(prev), rhs)
         return t / np.linalg.norm(t)
 
-    def correct(self, z_pred, t, tol, scale):
-        """Newton on (R = 0, t . (z - z_pred) = 0) from the predictor: (z, iterations, ok)."""
+    def state_error(self, dz, zc):
+        """The estimated relative state error of the corrector's Newton step dz to zc: the
+        Fourier coefficients' step relative to the response amplitude (_kernels.hbm.step_size),
+        omega's relative to omega."""
+        N = self.N
+        n = N // (2 * self.H + 1)
+        dq = dz[:N] * self.Q
+        size = _k.step_size(dq, zc[:N] * self.Q, n, self.H)
+        return max(size, abs(dz[N] * self.W) / max(abs(zc[N] * self.W), 1e-300))
+
+    def correct(self, z_pred, t, tol):
+        """Newton on (R = 0, t . (z - z_pred) = 0) from the predictor: (z, iterations, state
+        error, ok). Converged when a step's state_error is <= tol (the step is taken: R and
+        out_c are those of the returned z); the arc condition is linear, so every step meets it
+        to rounding."""
         N = self.N
         zc = z_pred.copy()
-        for it in range(CORRECTOR_ITERATIONS):
-            self.evaluate(zc[:N] * self.Q, zc[N] * self.W)
+        size = math.inf
+        self.evaluate(zc[:N] * self.Q, zc[N] * self.W)
+        for it in range(1, CORRECTOR_ITERATIONS + 1):
             F = np.append(self.R, t @ (zc - z_pred))
-            if np.max(np.abs(self.R)) / scale <= tol and abs(F[-1]) <= ARC_TOL:
-                return zc, it, bool(np.all(np.isfinite(zc)))
             try:
-                zc = zc - np.linalg.solve(self.matrix(t), F)
+                dz = np.linalg.solve(self.matrix(t), F)
             except np.linalg.LinAlgError:
                 break
-        return zc, it, False
+            size = self.state_error(dz, zc)
+            zc = zc - dz
+            self.evaluate(zc[:N] * self.Q, zc[N] * self.W)
+            if size <= tol:
+                return zc, it, size, bool(np.all(np.isfinite(zc)))
+        return zc, it, size, False
 
 
 def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_points=5000,
@@ -335,7 +350,7 @@ def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_poin
     """
     H = _check_harmonics(harmonics)
     s = _settings(solver, settings)
-    structure, sa, scale, _ = _check_structure(model)
+    structure, sa, _, _ = _check_structure(model)
     w0, w1 = _check_omega(omega_start), _check_omega(omega_stop)
     if w0 == w1:
         raise ValueError(f"omega_start and omega_stop are both {w0!r}: an empty interval has no "
@@ -354,7 +369,7 @@ def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_poin
     ds = ds or DEFAULT_DS
     message = f"stopped after max_points = {max_points} points"
     while len(points) < max_points:
-        zc, it, ok = b.correct(z + ds * t, t, s.tol, scale)
+        zc, it, size, ok = b.correct(z + ds * t, t, s.tol)
         if not ok:
             ds *= 0.5
             if ds < MIN_DS:
@@ -364,7 +379,7 @@ def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_poin
             continue
         qc, wc = zc[:N] * Q, zc[N] * b.W
         b.s0 = b.out_c[:, 3].copy()
-        info = np.array([it, np.max(np.abs(b.R)) / scale])
+        info = np.array([it, size])
         points.append(_result(model, structure, sa, wc, H, qc, info, b.out_c.copy(), True,
                               sweep="branch"))
         t_new = b.tangent(qc, wc, t)

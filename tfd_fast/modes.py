@@ -123,16 +123,12 @@ class _Problem:
         self.ia = self.resp * self.nh + 1
         self.tol, self.max_iter = tol, max_iter
         self.ws = _k.workspace(self.n, self.k, H)
-        K_rest = rest_stiffness(s)
-        self.stiffness = max(float(np.max(np.abs(K_rest))), 1e-300)
 
     def solve(self, amp, z, s0):
-        """Newton at ``amp`` from z (changed in place); returns (ok, iterations, residual,
-        contact outputs)."""
+        """Newton at ``amp`` from z (changed in place); returns (ok, iterations, residual: the
+        estimated relative state error, contact outputs)."""
         c_out = np.zeros((self.k, 4))
-        omega = abs(z[self.ia])
-        scale = amp * max(self.stiffness, omega**2 * float(np.max(np.abs(self.M))))
-        ok, it, res = _k.newton(self.sa, self.H, self.resp, float(amp), z, s0, scale, self.tol,
+        ok, it, res = _k.newton(self.sa, self.H, self.resp, float(amp), z, s0, self.tol,
                                 self.max_iter, c_out, self.ws)
         ok = bool(ok) and bool(np.all(np.isfinite(z))) and z[self.ia] > 0
         return ok, int(it), float(res), c_out
@@ -351,9 +347,11 @@ def nonlinear_mode(model, amps, *, harmonics=1, mode=1, response=None, settings=
     given). harmonics: H. mode: the linear mode at rest it starts from, by number (1-based, in
     ascending frequency; a Tunable has 2) or {"near": frequency}. response: the DOF (index or
     name) whose amplitude is prescribed (default: the structure's response DOF; for the paper's
-    models the blade). Settings (settings.ModeSettings, or as keywords): tol (the balance
-    residual relative to the stiffness force, default 1e-11), max_iter (Newton iterations per
-    step).
+    models the blade). Settings (settings.ModeSettings, or as keywords): tol (the estimated
+    state error, as for hbm: Newton stops when its step is at most tol, the harmonics relative
+    to the response amplitude, omega relative to omega, xi relative to |xi| (at least 1e-6
+    omega); default 1e-8), max_iter (Newton iterations per step). ``residual`` reports the
+    last step's relative size per amplitude.
 
     Amplitudes are continued in ascending order. Where Newton fails (the branch turns back in
     the response amplitude, or ends) that amplitude and all larger ones are reported

@@ -30,7 +30,7 @@ from .design import PeakError, peak
 from .hbm import hbm_branch, hbm_sweep
 from .model import OneDof, Tunable
 from ._table import MANIFEST, table_metadata
-from .schema import PARAM_COLUMNS
+from .schema import DEFAULT_HBM, PARAM_COLUMNS
 from .steady import sweep
 
 # a re-computed grid point must reproduce the table's amp to this (relative) to be its branch
@@ -120,7 +120,7 @@ def locate_ti(model, omegas, amps, direction="up", **solver):
     return out + _edge_or_none(omegas, amps, out)
 
 
-def locate_hbm(model, omegas, amps, harmonics=1, tol=1e-10):
+def locate_hbm(model, omegas, amps, harmonics=1, tol=DEFAULT_HBM["tol"]):
     """Located peaks of a harmonic-balance curve (grid ``omegas``, ``amps`` from the table):
     tfd.peak along the continuation branch over the grid's range."""
     omegas, amps = np.asarray(omegas, float), np.asarray(amps, float)
@@ -141,7 +141,7 @@ class Curve:
     n_branch: int
 
 
-def hbm_curve(model, omega_start, omega_stop, harmonics=1, tol=1e-10):
+def hbm_curve(model, omega_start, omega_stop, harmonics=1, tol=DEFAULT_HBM["tol"]):
     """The response curve from omega_start to omega_stop: hbm_branch through its folds; where
     the continuation stops early (a kink, e.g. a stuck joint starting to slip), the rest by
     hbm_sweep from its last point on steps of 1/FINE_STEPS of the range."""
@@ -208,7 +208,7 @@ def _compute(table):
     df = pd.read_parquet(table)
     meta = table_metadata(table)
     solver = {k: meta["solver"][k] for k in ("steps_per_period", "tol", "max_periods", "warmup")}
-    hbm_tol = meta.get("hbm", {}).get("tol", 1e-10)
+    hbm_tol = meta.get("hbm", {}).get("tol", DEFAULT_HBM["tol"])
     peak_rows, branch_rows = [], []
     for g in _curves(df):
         first = g.iloc[0]

@@ -40,21 +40,22 @@ JOINT_STATES = ("stick", "slip_pos", "slip_neg", "open")
 DEFAULT_SOLVER = {"steps_per_period": 64, "tol": 1e-8, "max_periods": 2000, "warmup": 0}
 
 # --- harmonic balance ---------------------------------------------------------------------------
-DEFAULT_HBM = {"tol": 1e-10, "max_iter": 50, "condense": None}
+DEFAULT_HBM = {"tol": 1e-8, "max_iter": 50, "condense": None}
 # The most harmonics accepted. The dense Newton system grows as harmonics^3; measured per point
 # (2-core Xeon, warm, one-DOF / tunable): 50 harmonics 0.03 s, 100: 0.56 / 0.70 s, 400: 3.9 /
 # 8.5 s. Beyond 15 harmonics amp changes by < 3e-7 on the paper's systems (benchmarks hbm).
 MAX_HARMONICS = 100
 HBM_MESSAGES = {
-    "ok": "converged: harmonic balance residual below tol (relative to the largest load "
-          "amplitude)",
+    "ok": "converged: the last Newton step (the estimated state error) is below tol, relative "
+          "to the response amplitude",
     "not_converged": "Newton on the harmonic balance did not converge from any start",
 }
 
 # --- nonlinear modes ----------------------------------------------------------------------------
-DEFAULT_MODE = {"tol": 1e-11, "max_iter": 40}
+DEFAULT_MODE = {"tol": 1e-8, "max_iter": 40}
 MODE_MESSAGES = {
-    "ok": "converged: harmonic balance residual below tol (relative to the stiffness force)",
+    "ok": "converged: the last Newton step (the estimated state error) is below tol, relative "
+          "to the response amplitude (omega, xi: to their size)",
     "not_converged": "Newton did not converge at this amplitude (the curve may end or fold "
                      "here, or the step from the last converged amplitude was too large)",
     "diverged": "the harmonic balance became non-finite",

@@ -8,13 +8,17 @@ the CLI (a StudyError naming the file and ``solver.<key>``, one line, exit 2). D
 from schema.DEFAULT_SOLVER, DEFAULT_HBM and DEFAULT_MODE. Like schema.py this module imports
 neither numba nor the kernels (the input layer reads it).
 
-``tol`` keeps the name the solvers always had, but not one meaning, because each method stops
-on the residual of the equation it solves (see each class): time integration on the period map
-z(T) - z(0) (a state, relative to the response amplitude), harmonic balance on the balance of
-forces per harmonic (relative to the largest load amplitude), a nonlinear mode on the same
-balance relative to the stiffness force. One common meaning would move the stopping point of
-the HBM Newton iteration, and so its iteration counts and the last digits of the paper's HBM
-tables.
+``tol`` has one meaning in every solver: the estimated error of the solution's state, relative
+to the response amplitude (the largest amplitude over the DOFs), and each result's ``residual``
+reports that estimate, so the column means the same in time-integration and HBM rows. Time
+integration estimates it by the period map's mismatch z(T) - z(0) over the state (velocities
+relative to omega times the amplitude). Harmonic balance and nonlinear modes solve by Newton and
+estimate it by the Newton step: they stop when a step, max |step| over the Fourier coefficients
+relative to the largest DOF's sum_h |(a_h, b_h)| (a nonlinear mode's omega relative to omega,
+xi to |xi|, at least 1e-6 omega), is at most tol; the step is taken, which leaves an error of
+about its square (quadratic convergence), so the default 1e-8 gives states at rounding. The
+line search still decides on the force balance residual; a residual that is exactly zero
+converges at once.
 """
 from __future__ import annotations
 
@@ -119,9 +123,10 @@ class TISettings(_Settings):
 class HBMSettings(_Settings):
     """Settings of harmonic balance (hbm, hbm_sweep, hbm_branch).
 
-    tol: the harmonic-balance residual that ends Newton: the largest |R| over the Fourier
-    coefficients of the balance of forces, relative to the largest load amplitude, in (0, 1).
-    max_iter: Newton iterations from each start (>= 1). condense: solve each Newton step through
+    tol: the estimated relative state error that ends Newton: the last Newton step, max |step|
+    over the Fourier coefficients relative to the response amplitude (the largest over the DOFs
+    of sum_h |(a_h, b_h)|), in (0, 1); the step is taken, so the error left is about its square
+    (module docstring). max_iter: Newton iterations from each start (>= 1). condense: solve each Newton step through
     the contact coordinates (True), densely (False), or choose by size (None).
     """
 
@@ -145,8 +150,9 @@ class HBMSettings(_Settings):
 class ModeSettings(_Settings):
     """Settings of nonlinear modes (nonlinear_mode).
 
-    tol: the harmonic-balance residual of the autonomous system that ends Newton, relative to
-    the stiffness force of the prescribed amplitude, in (0, 1). max_iter: Newton iterations per
+    tol: the estimated relative state error that ends Newton: the last Newton step, the
+    harmonics relative to the response amplitude, omega relative to omega, xi relative to |xi|
+    (at least 1e-6 omega, so an undamped mode has one too), in (0, 1). max_iter: Newton iterations per
     amplitude step (>= 1).
     """
 

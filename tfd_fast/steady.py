@@ -46,7 +46,8 @@ class SteadyState:
     including the Jacobian's (for hbm: Newton iterations). state, joint_state: the state
     (x, v, s[, y, w]) and joint state at phase 0 of the final period, to seed a neighbouring
     point (``init=``; joint_state None without contacts, and for hbm). residual: the final
-    period-map residual (for hbm: the harmonic-balance residual, see settings.py); floquet: the
+    period-map residual (for hbm: the last Newton step; both estimate the state error relative
+    to the response amplitude, see settings.py); floquet: the
     largest |Floquet multiplier| of the period map (< 1 for an attracting steady state; NaN
     where it applies but the solver converged without a Jacobian; None for hbm, which has no
     period map). steps_per_period: the steps of the final period (None for hbm).

@@ -17,7 +17,7 @@ A study (DESIGN section 4)::
       - {name: "kd1 = 1 %", kd1: 0.009, md: {tune: omega_b}}
     solver: {steps_per_period: 256, tol: 1.0e-8, max_periods: 2000, warmup: 0, sweep: both,
              chunk_points: 1024,   # least points per chunk (one task, one file)
-             harmonics: 1, hbm_tol: 1.0e-10}   # method hbm
+             harmonics: 1, hbm_tol: 1.0e-8}   # method hbm
     plot: {...}                   # optional, read by the plotting layer only
     history: {periods: 200, every: 4}   # optional: time histories from rest instead of steady
                                         # states (t, x, y, fn, joint state; every 4th step)

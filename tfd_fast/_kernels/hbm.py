@@ -21,7 +21,8 @@ and a zero force):
     damping_action(D, omega, H, Q, out)                  the term of a damping matrix D in R
     workspace(n, k, H)                                   ws for residual
     factor(sa, omega, H, cws) / condensed_solve(...)     J^-1 b through the contact coordinates
-    newton(sa, omega, H, Q, s0, tol, max_iter, scale, condensed, out_c, info)
+    newton(sa, omega, H, Q, s0, tol, max_iter, condensed, out_c, info)
+    step_size(step, Q, n, H)                             the estimated relative state error
 """
 import math
 
@@ -394,12 +395,44 @@ def _step(sa, omega, H, jacs, R, step, J, cws, condensed):
 
 
 @njit(cache=True, nogil=True)
-def newton(sa, omega, H, Q, s0, tol, max_iter, scale, condensed, out_c, info):
-    """Newton with backtracking on R(Q) = 0, in place on Q; each contact's loop starts from
-    s0[j]. condensed: solve each step through the contact coordinates (condensed_solve)
-    instead of the dense Jacobian. info receives (iterations, max |R| / scale); out_c the
-    contacts' (work, stick share, slipped, s start) at the final Q. Returns True when
-    converged: max |R| / scale <= tol (scale: the largest load amplitude)."""
+def amplitude_scale(Q, n, H):
+    """The response amplitude the state error is measured against: the largest over the DOFs
+    of sum_h |(a_h, b_h)|, the amplitude bound of the DOF's trigonometric polynomial (its
+    amplitude exactly at one harmonic; the offset is left out, as time integration leaves it
+    out of its response amplitude)."""
+    nb = 2 * H + 1
+    big = 0.0
+    for i in range(n):
+        acc = 0.0
+        for h in range(1, H + 1):
+            acc += math.hypot(Q[i * nb + 2 * h - 1], Q[i * nb + 2 * h])
+        big = max(big, acc)
+    return big
+
+
+@njit(cache=True, nogil=True)
+def step_size(step, Q, n, H):
+    """The estimated relative state error of Q given its Newton step: max |step| over the
+    Fourier coefficients relative to the response amplitude (amplitude_scale of Q, or of the
+    step where Q is smaller: a start at rest). 0 for a zero step."""
+    big = 0.0
+    for i in range(step.shape[0]):
+        big = max(big, abs(step[i]))
+    if big == 0.0:
+        return 0.0
+    return big / max(amplitude_scale(Q, n, H), amplitude_scale(step, n, H), 1e-300)
+
+
+@njit(cache=True, nogil=True)
+def newton(sa, omega, H, Q, s0, tol, max_iter, condensed, out_c, info):
+    """Newton with backtracking (Armijo on max |R|) on R(Q) = 0, in place on Q; each contact's
+    loop starts from s0[j]. condensed: solve each step through the contact coordinates
+    (condensed_solve) instead of the dense Jacobian. Converged when the Newton step from the
+    current Q has step_size <= tol: that size estimates the relative error of Q, and the step
+    (taken where the line search accepts it, whole near the solution) leaves a quadratically
+    smaller one; a zero residual converges at once. info receives (Newton steps computed, the
+    last step_size: the estimated relative state error, inf when none was computed); out_c the
+    contacts' (work, stick share, slipped, s start) at the final Q. Returns converged."""
     W = sa[5]
     k, n = W.shape[0], W.shape[1]
     nb = 2 * H + 1
@@ -412,35 +445,39 @@ def newton(sa, omega, H, Q, s0, tol, max_iter, scale, condensed, out_c, info):
     # the condensation's receptances, empty for the dense solve
     cws = condensed_workspace(n if condensed else 0, k if condensed else 0, H)
     residual(sa, omega, H, Q, s0, R, jacs, out_c, ws)
-    norm = np.max(np.abs(R)) / scale
+    norm = np.max(np.abs(R))
     it = 0
-    converged = norm <= tol
+    size = 0.0 if norm == 0.0 else math.inf
+    converged = norm == 0.0
     if condensed and not converged and not factor(sa, omega, H, cws):
         max_iter = 0
     while not converged and it < max_iter:
         it += 1
         if not _step(sa, omega, H, jacs, R, step, J, cws, condensed):
             break
+        size = step_size(step, Q, n, H)
         lam = 1.0
         accepted = False
         for _ in range(30):
             Q_try[:] = Q + lam * step
             residual(sa, omega, H, Q_try, s0, R_try, jacs_try, out_try, ws)
-            norm_try = np.max(np.abs(R_try)) / scale
+            norm_try = np.max(np.abs(R_try))
             if math.isfinite(norm_try) and norm_try < (1.0 - 1e-4 * lam) * norm:
                 accepted = True
                 break
             lam *= 0.5
+        if accepted:
+            Q[:] = Q_try
+            R[:] = R_try
+            jacs[:, :, :] = jacs_try
+            out_c[:, :] = out_try
+            norm = norm_try
+        # a step within tol: Q is that close (at rounding the line search may find no decrease)
+        converged = size <= tol
         if not accepted:
             break
-        Q[:] = Q_try
-        R[:] = R_try
-        jacs[:, :, :] = jacs_try
-        out_c[:, :] = out_try
-        norm = norm_try
-        converged = norm <= tol
     info[0] = it
-    info[1] = norm
+    info[1] = size
     return converged
 
 

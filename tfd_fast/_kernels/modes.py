@@ -62,13 +62,35 @@ def workspace(n, k, H):
             _hbm.workspace(n, k, H))
 
 
-@njit(cache=True, nogil=True)
-def newton(sa, H, resp, amp, z, s0, scale, tol, max_iter, c_out, ws):
-    """Newton with backtracking on R(z) = 0, in place on z, the joint slips s0 fixed.
+# xi is measured against at least this share of omega (a damping ratio of 5e-7, below any
+# structure's), so that an undamped mode (xi = 0) has a relative error too
+XI_FLOOR = 1e-6
 
-    Converged when max |R| <= tol * scale (scale: a force, the structure's stiffness times the
-    amplitude). c_out receives the contacts' outputs at the final z. Returns (converged,
-    iterations, max |R| / scale); a singular Jacobian or a failed line search ends early.
+
+@njit(cache=True)
+def step_size(step, z, H, resp, Q):
+    """The estimated relative state error of z given its Newton step: the harmonics' step
+    relative to the response amplitude (_hbm.step_size on Q, z unpacked), omega's relative to
+    omega, xi's relative to max(|xi|, XI_FLOOR omega)."""
+    ia = resp * (2 * H + 1) + 1
+    d_omega, d_xi = step[ia], step[ia + 1]
+    step[ia], step[ia + 1] = 0.0, 0.0
+    size = _hbm.step_size(step, Q, Q.shape[0] // (2 * H + 1), H)
+    step[ia], step[ia + 1] = d_omega, d_xi
+    omega = max(abs(z[ia]), 1e-300)
+    return max(size, abs(d_omega) / omega, abs(d_xi) / max(abs(z[ia + 1]), XI_FLOOR * omega))
+
+
+@njit(cache=True, nogil=True)
+def newton(sa, H, resp, amp, z, s0, tol, max_iter, c_out, ws):
+    """Newton with backtracking (Armijo on max |R|) on R(z) = 0, in place on z, the joint slips
+    s0 fixed.
+
+    Converged when the Newton step from the current z has step_size <= tol (the step is taken
+    where the line search accepts it, leaving a quadratically smaller error); a zero residual
+    converges at once. c_out receives the contacts' outputs at the final z. Returns (converged,
+    iterations, the last step_size: the estimated relative state error, inf when no step was
+    computed); a singular Jacobian or a failed line search ends early.
     """
     N = z.shape[0]
     R = np.zeros(N)
@@ -78,24 +100,28 @@ def newton(sa, H, resp, amp, z, s0, scale, tol, max_iter, c_out, ws):
     step = np.zeros(N)
     out_try = np.zeros_like(c_out)
     residual(sa, H, resp, amp, z, s0, R, J, c_out, ws)
-    norm = np.max(np.abs(R)) / scale
+    norm = np.max(np.abs(R))
     it = 0
-    converged = norm <= tol
+    size = 0.0 if norm == 0.0 else math.inf
+    converged = norm == 0.0
     while not converged and it < max_iter and math.isfinite(norm):
         it += 1
         step[:] = -R
         if not solve_small(J.copy(), step):
             break
+        size = step_size(step, z, H, resp, ws[0])
         lam = 1.0
         accepted = False
         for _ in range(30):
             z_try[:] = z + lam * step
             residual(sa, H, resp, amp, z_try, s0, R_try, J, out_try, ws)
-            norm_try = np.max(np.abs(R_try)) / scale
+            norm_try = np.max(np.abs(R_try))
             if math.isfinite(norm_try) and norm_try < (1.0 - 1e-4 * lam) * norm:
                 accepted = True
                 break
             lam *= 0.5
+        # a step within tol: z is that close (at rounding the line search may find no decrease)
+        converged = size <= tol
         if not accepted:
             residual(sa, H, resp, amp, z, s0, R, J, c_out, ws)
             break
@@ -103,5 +129,4 @@ def newton(sa, H, resp, amp, z, s0, scale, tol, max_iter, c_out, ws):
         R[:] = R_try
         c_out[:, :] = out_try
         norm = norm_try
-        converged = norm <= tol
-    return converged, it, norm
+    return converged, it, size
