@@ -157,5 +157,5 @@ def test_parse_steps():
     assert "omega" not in axes
     solver, sweeps, chunk, hbm = st._parse_solver(f, {"sweep": "both", "harmonics": 3},
                                                   ["ti", "hbm"])
-    assert sweeps == ("up", "down") and hbm == {"harmonics": 3, "tol": 1e-10}
+    assert sweeps == ("up", "down") and hbm == {"harmonics": 3, "tol": 1e-8}
     assert solver == st.DEFAULT_SOLVER and chunk == st.DEFAULT_CHUNK_POINTS
