@@ -465,6 +465,11 @@ def newton(sa, omega, H, Q, s0, tol, max_iter, condensed, out_c, info):
             if math.isfinite(norm_try) and norm_try < (1.0 - 1e-4 * lam) * norm:
                 accepted = True
                 break
+            if size <= tol:
+                # within tol no halving: at rounding no step decreases R (30 halvings would cost
+                # 30 residuals); the whole step is kept where it does not increase R
+                accepted = math.isfinite(norm_try) and norm_try <= norm
+                break
             lam *= 0.5
         if accepted:
             Q[:] = Q_try
@@ -472,7 +477,7 @@ def newton(sa, omega, H, Q, s0, tol, max_iter, condensed, out_c, info):
             jacs[:, :, :] = jacs_try
             out_c[:, :] = out_try
             norm = norm_try
-        # a step within tol: Q is that close (at rounding the line search may find no decrease)
+        # a step within tol: Q is that close, whether or not the step was kept
         converged = size <= tol
         if not accepted:
             break

@@ -119,8 +119,13 @@ def newton(sa, H, resp, amp, z, s0, tol, max_iter, c_out, ws):
             if math.isfinite(norm_try) and norm_try < (1.0 - 1e-4 * lam) * norm:
                 accepted = True
                 break
+            if size <= tol:
+                # within tol no halving: at rounding no step decreases R (30 halvings would cost
+                # 30 residuals); the whole step is kept where it does not increase R
+                accepted = math.isfinite(norm_try) and norm_try <= norm
+                break
             lam *= 0.5
-        # a step within tol: z is that close (at rounding the line search may find no decrease)
+        # a step within tol: z is that close, whether or not the step was kept
         converged = size <= tol
         if not accepted:
             residual(sa, H, resp, amp, z, s0, R, J, c_out, ws)
