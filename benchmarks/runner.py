@@ -163,7 +163,8 @@ def run(quick=False):
 
 
 def run_big(quick=False):
-    result = {"targets": {"peak_rss_bytes": 1e9, "seconds_1e6": 600},
+    # DESIGN section 5: a 1e6-point grid in <= 30 s on 2 cores, memory flat in the grid size
+    result = {"targets": {"peak_rss_bytes": 1e9, "seconds_1e6": 30},
               "grid_1e5": big_run(250, 100), "grid_1e6": big_run(2500, 100)}
     return write("runner_big", result), result
 
@@ -184,7 +185,9 @@ def summary(result):
         cpu1, cpu2 = sc["threads_jobs_1_cpu"]["median"], sc["threads_jobs_2_cpu"]["median"]
         rows.append(f"\nCPU time of the threaded runs (median): {cpu1:.2f} s with 1 job, "
                     f"{cpu2:.2f} s with 2, in {sc['threads_jobs_2']['median']:.2f} s of wall "
-                    f"time: {cpu2 / sc['threads_jobs_2']['median']:.2f} cores busy of 2. Load "
+                    f"time: {cpu2 / sc['threads_jobs_2']['median']:.2f} cores busy of 2; the same "
+                    f"points cost {100 * (cpu2 / cpu1 - 1):.0f}% more CPU time on two cores than "
+                    f"on one, which alone bounds the speed-up at {2 * cpu1 / cpu2:.2f}x. Load "
                     f"average of the machine (1 min) before and after: "
                     f"{sc['load_average'][0]:.1f}, {sc['load_average'][1]:.1f} (2 cores).")
     g = sc["gil"]
@@ -216,7 +219,10 @@ def summary_big(result):
         rows.append(f"| {g['points']:,} points | {g['seconds']:.0f} s | "
                     f"{g['peak_rss_bytes'] / 2**20:.0f} MiB | {g['table_bytes'] / 2**20:.0f} MiB |")
     g = result["grid_1e6"]
-    rows.append(f"\nTargets: 1e6 points in <= 600 s ({'met' if g['seconds'] <= 600 else 'not met'}), "
+    limit = result["targets"]["seconds_1e6"]
+    rows.append(f"\nTargets (DESIGN 5): 1e6 points in <= {limit:.0f} s "
+                f"({'met' if g['seconds'] <= limit else 'not met'}: "
+                f"{g['seconds'] / g['points'] * 2e6:.0f} us of CPU a point on 2 cores), "
                 f"memory flat and under 1 GB ({'met' if g['peak_rss_bytes'] < 1e9 else 'not met'}).")
     return "\n".join(rows)
 
