@@ -130,7 +130,7 @@ def build_rates(modes, ks, Av, WAv):
 @njit(cache=True, _nrt=False)
 def taylor(Av, modes, ks, omega, Z, dt, coef):
     """Fill coef[m] = A^m Z / m! (A the combination whose v' rows are Av); returns how many
-    terms matter over an interval dt. Rows by index: no array views, no reference counts."""
+    terms matter over an interval dt."""
     W, cp = ks[5], ks[6]
     n = Av.shape[0]
     k = W.shape[0]
@@ -328,8 +328,7 @@ def law_row(mode, cp, row):
 @njit(cache=True, _nrt=False, inline="always")
 def leave_state(z, LC, W, WAv, n, k, h, gm, ig, im):
     """Leave conditions gm[ig, 2j + e] and their rates times h, gm[im, 2j + e], at z for every
-    contact (LC: the law rows of the current combination). Rows by index, not views: a view
-    costs two atomic reference counts, which dominate a step."""
+    contact (LC: the law rows of the current combination)."""
     D = z.shape[0]
     for j in range(k):
         u, ud = contact_motion(W, z, n, j)
