@@ -409,10 +409,9 @@ class _Arc:
                 dz = np.linalg.solve(A, np.append(self.R, self.t @ (z - self.zc) - s))
             except np.linalg.LinAlgError:
                 break
-            w = abs(z[self.N] * self.scale[-1])
-            size = max(self.k.step_size(dz[:self.N] * self.scale[0], z[:self.N] * self.scale[0],
-                                        self.n, self.H),
-                       abs(dz[self.N] * self.scale[-1]) / max(w, 1e-300))
+            size = _hbm.bordered_error(dz[:self.N] * self.scale[0], z[:self.N] * self.scale[0],
+                                       dz[self.N] * self.scale[-1], z[self.N] * self.scale[-1],
+                                       self.n, self.H)
             z = z - dz
             A = self.jacobian(z)
             if size <= self.tol:

@@ -268,6 +268,13 @@ DEFAULT_DS, MAX_DS, MIN_DS = 1.0 / 200, 1.0 / 20, 1.0 / 20000
 MIN_SCALE = 1e-12
 
 
+def bordered_error(dq, q, d_omega, omega, n, H):
+    """The estimated relative state error of a Newton step (dq, d_omega) of the bordered system
+    (Fourier coefficients and omega) at (q, omega): the coefficients' step relative to the
+    response amplitude (_kernels.hbm.step_size), omega's relative to omega."""
+    return max(_k.step_size(dq, q, n, H), abs(d_omega) / max(abs(omega), 1e-300))
+
+
 class _Bordered:
     """The bordered harmonic-balance system of hbm_branch on z = (q / Q, omega / W): its
     residual R(q, omega), Jacobian and d R / d omega (kernels' buffers), the tangent and the
@@ -307,14 +314,10 @@ class _Bordered:
         return t / np.linalg.norm(t)
 
     def state_error(self, dz, zc):
-        """The estimated relative state error of the corrector's Newton step dz to zc: the
-        Fourier coefficients' step relative to the response amplitude (_kernels.hbm.step_size),
-        omega's relative to omega."""
+        """bordered_error of the corrector's Newton step dz (scaled unknowns) to zc."""
         N = self.N
-        n = N // (2 * self.H + 1)
-        dq = dz[:N] * self.Q
-        size = _k.step_size(dq, zc[:N] * self.Q, n, self.H)
-        return max(size, abs(dz[N] * self.W) / max(abs(zc[N] * self.W), 1e-300))
+        return bordered_error(dz[:N] * self.Q, zc[:N] * self.Q, dz[N] * self.W, zc[N] * self.W,
+                              N // (2 * self.H + 1), self.H)
 
     def correct(self, z_pred, t, tol):
         """Newton on (R = 0, t . (z - z_pred) = 0) from the predictor: (z, iterations, state

@@ -408,7 +408,7 @@ def workspace(ks):
     the switch of the exact corrections (EXACT_INTEGRALS: 1 on, 0 off)."""
     n, k, nd, D = sizes(ks)
     ni = N_FIXED_INT + k
-    return (np.zeros((TAYLOR_MAX, D)), np.zeros((4, D)), np.zeros((6, TAYLOR_MAX)),
+    return (np.zeros((TAYLOR_MAX, D)), np.zeros((3, D)), np.zeros((6, TAYLOR_MAX)),
             np.zeros((4, 2 * k)), np.zeros((4, ni)), np.zeros(max(n, 1)),
             integral_table(n, k, TAYLOR_MAX), np.zeros(D), np.ones(1))
 
@@ -690,19 +690,21 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     if record:
         record_row(rec, 0, Z, modes, ks)
     slot = lookup(modes, cache, ks, omega, h)
+    # the current combination's arrays, taken again only where a split step changed it
+    P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
     J, Jt = tg[0], tg[1]
     tangent = J.shape[0] > 0
     swapped = False  # J is tg[1] after an odd number of whole steps
     ia = 0          # row of the step's start in gm and ints; 1 - ia its end
-    start_stretch(Z, modes, ks, resp, Av[slot], WAv[slot], LC[slot], omega, h, ws, ia)
+    start_stretch(Z, modes, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
     for i in range(n_steps):
         ib = 1 - ia
-        propagate(Phi[slot], Z, znew, nd, i, cos_tab, sin_tab)
-        if stays_quiet(znew, LC[slot], W, WAv[slot], n, k, h, gm, ia, ib):
-            quiet_step(Z, znew, modes, ks, resp, Av[slot], LC[slot], omega, h, ws, acc, ia, ib)
+        propagate(P, Z, znew, nd, i, cos_tab, sin_tab)
+        if stays_quiet(znew, LCs, W, WA, n, k, h, gm, ia, ib):
+            quiet_step(Z, znew, modes, ks, resp, Ac, LCs, omega, h, ws, acc, ia, ib)
             if tangent:
                 # J and Jt swap roles rather than copy
-                step_tangent(Phi[slot], J, Jt, nd)
+                step_tangent(P, J, Jt, nd)
                 J, Jt = Jt, J
                 swapped = not swapped
             ia = ib
@@ -713,12 +715,13 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
                 J, Jt = tg[0], tg[1]
                 swapped = False
             slot = split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg)
+            P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
             # back on the grid, where the forcing phase is known exactly
             set_phase(Z, nd, i + 1, cos_tab, sin_tab)
             ia = 0
-            start_stretch(Z, modes, ks, resp, Av[slot], WAv[slot], LC[slot], omega, h, ws, ia)
+            start_stretch(Z, modes, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
         if record:
             record_row(rec, i + 1, Z, modes, ks)
-    close_stretch(Z, modes, ks, resp, Av[slot], omega, h, ws, acc, efric)
+    close_stretch(Z, modes, ks, resp, Ac, omega, h, ws, acc, efric)
     if swapped:
         copy_into(tg[0], J)

@@ -37,42 +37,35 @@ def tangent_workspace(nd, D, want):
             np.zeros((m, m)))
 
 
-@njit(cache=True, _nrt=False)
-def a_times(term, nxt, Av, W, cp, modes, n, nd, f, omega):
-    """nxt = f A term for the combination ``modes`` (q' = v, v' = Av, s_j' = r_j w_j . v; and,
-    where term has all D = nd + 3 rows, ONE' = 0, COS' = -omega SIN, SIN' = omega COS), row by
-    row so that the inner loops run along contiguous rows and skip the zeros of a sparse
-    structure. term may have nd rows (the dynamic block, the tangent's) or D (exp(A h))."""
-    rows, cols = term.shape[0], term.shape[1]
+@njit(cache=True, _nrt=False, inline="always")
+def a_times(term, nxt, Av, W, cp, modes, n, nd, f):
+    """nxt = f A term for the dynamic block of the combination ``modes`` (q' = v, v' = Av,
+    s_j' = r_j w_j . v; term and nxt nd x nd), row by row so that the inner loops run along
+    contiguous rows and skip the zeros of a sparse structure."""
     for i in range(n):
-        for c in range(cols):
+        for c in range(nd):
             nxt[i, c] = f * term[n + i, c]
             nxt[n + i, c] = 0.0
-        for l in range(rows):
+        for l in range(nd):
             a = Av[i, l]
             if a != 0.0:
-                for c in range(cols):
+                for c in range(nd):
                     nxt[n + i, c] += a * term[l, c]
-        for c in range(cols):
+        for c in range(nd):
             nxt[n + i, c] = f * nxt[n + i, c]
     for j in range(nd - 2 * n):
         r = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
-        for c in range(cols):
+        for c in range(nd):
             nxt[2 * n + j, c] = 0.0
         if r == 0.0:
             continue
         for l in range(n):
             w = W[j, l]
             if w != 0.0:
-                for c in range(cols):
+                for c in range(nd):
                     nxt[2 * n + j, c] += w * term[n + l, c]
-        for c in range(cols):
+        for c in range(nd):
             nxt[2 * n + j, c] = f * r * nxt[2 * n + j, c]
-    if rows > nd:
-        for c in range(cols):
-            nxt[nd, c] = 0.0
-            nxt[nd + 1, c] = -omega * f * term[nd + 2, c]
-            nxt[nd + 2, c] = omega * f * term[nd + 1, c]
 
 
 @njit(cache=True, _nrt=False)
@@ -87,7 +80,7 @@ def piece_tangent(tg, Av, modes, ks, tau):
     set_identity(term)
     set_identity(phi)
     for m in range(1, SERIES_MAX):
-        a_times(term, nxt, Av, W, cp, modes, n, nd, tau / m, 0.0)
+        a_times(term, nxt, Av, W, cp, modes, n, nd, tau / m)
         big = 0.0
         for i in range(nd):
             for c in range(nd):
