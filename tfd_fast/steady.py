@@ -145,7 +145,8 @@ SWEEP_BLOCK = 32
 class _Packed:
     """A model as the kernels read it: ks (the structure's arrays, see _kernel_arrays), the
     response DOF, the rigid-body directions, the fastest rate (1/time) of any contact-state
-    combination and the size of the step-matrix table."""
+    combination, the size of the step-matrix table and the accumulator layout
+    (stepper.acc_layout: qmax, qmin, efric, tstick, ntrans, size), taken once."""
 
     structure: Structure
     ks: tuple
@@ -154,6 +155,7 @@ class _Packed:
     rate: float
     slots: int
     tuner: bool
+    layout: tuple
 
     @property
     def n(self):
@@ -207,7 +209,8 @@ def _pack(model) -> _Packed:
                              f"contacts, got {k}")
     a = structure.arrays()
     return _Packed(structure, _kernel_arrays(a), structure.response, _rigid_directions(a),
-                   _fastest_rate(a), cache_slots(structure.ndof, k), isinstance(model, Tunable))
+                   _fastest_rate(a), cache_slots(structure.ndof, k), isinstance(model, Tunable),
+                   tuple(int(i) for i in acc_layout(structure.ndof, k)))
 
 
 def _packed(model) -> _Packed:
@@ -283,7 +286,7 @@ def _sweep_raw(pk, omegas, init, s, stop=None):
     threading.Event; once it is set, the remaining points are not computed (None returned)."""
     n, k, m = pk.n, pk.k, len(omegas)
     raw = _Raw(list(omegas), np.zeros((m, _shooting.N_RESULT)), np.zeros((m, 2 * n + k + 3)),
-               np.zeros((m, k), np.int64), np.zeros((m, acc_layout(n, k)[5])))
+               np.zeros((m, k), np.int64), np.zeros((m, pk.layout[5])))
     z0, modes0 = _seed(pk, init)
     # from rest the kernel starts from the linear stuck response (shooting.linear_seed); a seed
     # from a neighbouring steady state is already on the branch: no plain warm-up
@@ -326,26 +329,32 @@ _MESSAGE_TABLE = np.array([_message(status, stuck, neutral) for status in TI_STA
 
 
 def _result(pk, omega, out, z_out, modes_out, acc_out, sweep="none"):
+    # read as Python numbers once: numpy's per-call cost on such short arrays is most of this
+    # function's time, which every single-point call pays
     R = _shooting
     n, k = pk.n, pk.k
-    qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
-    amps = 0.5 * (acc_out[qmax:qmax + n] - acc_out[qmin:qmin + n])
-    offsets = 0.5 * (acc_out[qmax:qmax + n] + acc_out[qmin:qmin + n])
-    status = STATUS[int(out[R.R_STATUS])]
-    always_stuck = bool(out[R.R_ALWAYS_STUCK])
-    states = tuple(JOINT_STATES[int(m)] for m in modes_out)
+    qmax, qmin, efric, tstick, ntrans, _ = pk.layout
+    o = out.tolist()
+    acc = acc_out.tolist()
+    hi, lo = acc[qmax:qmax + n], acc[qmin:qmin + n]
+    amps = [0.5 * (a - b) for a, b in zip(hi, lo)]
+    offsets = [0.5 * (a + b) for a, b in zip(hi, lo)]
+    period_ = 2.0 * math.pi / omega
+    status = STATUS[int(o[R.R_STATUS])]
+    always_stuck = o[R.R_ALWAYS_STUCK] != 0.0
+    states = tuple(JOINT_STATES[m] for m in modes_out.tolist())
     return SteadyState(
-        omega=omega, **{name: float(out[i]) for name, i in _FLOAT_FIELDS},
-        amp_tuner=float(amps[1]) if pk.tuner else None,     # only a Tunable has the tuner
-        offset_tuner=float(offsets[1]) if pk.tuner else None,
+        omega=omega, **{name: o[i] for name, i in _FLOAT_FIELDS},
+        amp_tuner=amps[1] if pk.tuner else None,     # only a Tunable has the tuner (DOF 1)
+        offset_tuner=offsets[1] if pk.tuner else None,
         always_stuck=always_stuck,
-        periods=int(out[R.R_PERIODS]), converged=status == "ok", status=status,
-        message=_message(status, always_stuck, out[R.R_FLOQUET] >= NEUTRAL_FLOQUET),
-        residual=float(out[R.R_RESIDUAL]), floquet=float(out[R.R_FLOQUET]),
-        steps_per_period=int(out[R.R_STEPS]),
+        periods=int(o[R.R_PERIODS]), converged=status == "ok", status=status,
+        message=_message(status, always_stuck, o[R.R_FLOQUET] >= NEUTRAL_FLOQUET),
+        residual=o[R.R_RESIDUAL], floquet=o[R.R_FLOQUET], steps_per_period=int(o[R.R_STEPS]),
         joint_state=states[0] if k else None, state=z_out[:2 * n + k].copy(), sweep=sweep,
-        amps=amps, offsets=offsets, e_frictions=acc_out[efric:efric + k].copy(),
-        stick_fractions=acc_out[tstick:tstick + k] / (2.0 * math.pi / omega),
+        amps=np.array(amps), offsets=np.array(offsets),
+        e_frictions=np.array(acc[efric:efric + k]),
+        stick_fractions=np.array([t / period_ for t in acc[tstick:tstick + k]]),
         joint_states=states)
 
 
@@ -401,7 +410,7 @@ def sweep_columns(model, omegas, *, direction="up", stop=None, settings=None, **
     if raw is None:
         return None
     R, out = _shooting, raw.out
-    qmax, qmin = acc_layout(pk.n, pk.k)[:2]
+    qmax, qmin = pk.layout[:2]
     cols = {"omega": np.array(raw.omegas), **{name: out[:, i].copy() for name, i in _RESULT_COLUMNS}}
     if pk.tuner:   # the tuner is DOF 1
         hi, lo = raw.acc[:, qmax + 1], raw.acc[:, qmin + 1]
