@@ -65,10 +65,10 @@ MAX_STEP = 1e6
 # stored energy over it (exact for any trajectory, converged or not), may miss by this share of
 # the energies: the period integrals are exact (integrals.py), so a miss is an integration fault
 ENERGY_TOL = 1e-9
-# the period integrals' exact corrections are taken in periods that follow one with a residual
-# below this many tol (a Newton step from there usually converges); a converged period without
-# them is integrated again with them
-EXACT_FROM = 1e4
+# the period integrals are taken in periods that are likely the last: after a residual r below
+# tol, or below sqrt(POLISH tol), where a Newton step (converging quadratically, r -> about r^2 along the
+# paper's grids) leaves a residual below POLISH tol; a converged period without them is
+# integrated again with them (a replay costs more than integrals taken in vain)
 # a closed period map whose stored energy still changes by more than this share of the energies
 # per period is no steady state (the change follows the residual: 3e-5 measured at tol 1e-3)
 BALANCE_TOL = 1e-3
@@ -76,11 +76,20 @@ BALANCE_TOL = 1e-3
 RIGID_TOUCH = 1e-12
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def largest_abs(B):
+    big = 0.0
+    for i in range(B.shape[0]):
+        for c in range(B.shape[1]):
+            big = max(big, abs(B[i, c]))
+    return big
+
+
 @njit(cache=True)
 def spectral_radius(B):
     """Largest |eigenvalue| of B (overwritten), by repeated squaring."""
     n = B.shape[0]
-    nb = np.max(np.abs(B))
+    nb = largest_abs(B)
     if nb == 0.0:
         return 0.0
     log_norm = math.log(nb)
@@ -89,11 +98,13 @@ def spectral_radius(B):
     C = np.zeros((n, n))
     for _ in range(40):
         matmul_into(C, B, B, n)
-        copy_into(B, C)
-        nb = np.max(np.abs(B))
+        nb = largest_abs(C)
         if nb == 0.0:
             return 0.0
-        B /= nb
+        # B = C / nb, no temporary
+        for i in range(n):
+            for c in range(n):
+                B[i, c] = C[i, c] / nb
         log_norm = 2.0 * log_norm + math.log(nb)
         power *= 2.0
     return math.exp(log_norm / power)
@@ -334,8 +345,14 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
     sv.ws[EXACT_INTEGRALS][0] = 0.0   # exact integrals near convergence only (iterate)
     zb = z0.copy()
     modes_b = modes0.copy()
+    # the seed may be the orbit itself (then its first period is the last, and is integrated
+    # with exact integrals rather than twice): the linear response with every contact stuck
+    # within its limit, no plain periods before it
+    seed_may_close = False
     if from_rest:
-        linear_seed(ks, omega, zb, modes_b)
+        seed_may_close = linear_seed(ks, omega, zb, modes_b) and warmup == 0
+        for j in range(modes_b.shape[0]):
+            seed_may_close = seed_may_close and modes_b[j] != SLIP_POS and modes_b[j] != SLIP_NEG
     set_from(zb, modes_b, zb, modes_b, ks)
     for _ in range(warmup):
         plain_period(zb, modes_b, ks, resp, omega, n_steps, sv)
@@ -344,7 +361,7 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
     modes1 = modes_b.copy()
     status, periods, res, floquet, scale = iterate(ks, resp, omega, n_steps, tol,
                                                    max_periods - warmup, zb, modes_b, z1,
-                                                   modes1, rigid, sv)
+                                                   modes1, rigid, sv, seed_may_close)
     # a run that moved along a rigid-body direction by more than the response amplitude runs
     # away: no periodic steady state, whether it did not settle or Newton found an orbit out
     # there (a free tuner parked where its contact opened, or stuck with the offset it walked
@@ -360,6 +377,9 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
         z1[:] = zb
         modes1[:] = modes_b
         plain_period(z1, modes1, ks, resp, omega, n_steps, sv)
+        if not finite(sv.acc):
+            # the integrals overflow where the state did not (the iterations do not take them)
+            status = DIVERGED
     if status == OK:
         status = energy_check(sv.acc, ks, scale, zb, z1)
     results(sv.acc, ks, resp, omega, tol, modes_b, status, warmup + periods, res, floquet,
@@ -370,12 +390,14 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
 
 
 @njit(cache=True)
-def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1, rigid, sv):
+def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1, rigid, sv,
+            exact_first):
     """Newton on P(z) - z = 0 from zb, with the exact Jacobian of the period map carried along
     the same period (tangent.py): one period per iteration. A step that does not pay is halved
     (down to MIN_DAMPING), then falls back to a burst of plain periods, longer each time, so
     that a stubborn point ends as plain integration (which settles on any attractor). z1,
-    modes1 end as the last image. Returns (status, periods, residual, floquet, scale)."""
+    modes1 end as the last image; exact_first: the first period has its integrals exact (it
+    may be the last). Returns (status, periods, residual, floquet, scale)."""
     n, k, nd, D = sizes(ks)
     z_good = zb.copy()   # the image of the last iterate before a Newton step
     z_prev = zb.copy()   # ... and that iterate
@@ -387,11 +409,12 @@ def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1,
     stepped = False      # the last update of zb was a Newton step (or a share of one)
     polished = False
     periods = 0
-    res = math.inf
+    res = 0.0 if exact_first else math.inf
     while True:
         with_jac = plain_left == 0
-        # exact integrals where this period may be the last (else the final one is replayed)
-        sv.ws[EXACT_INTEGRALS][0] = 1.0 if res <= EXACT_FROM * tol else 0.0
+        # the integrals where this period may be the last (else the final one is replayed)
+        likely_last = res <= max(tol, math.sqrt(POLISH * tol))
+        sv.ws[EXACT_INTEGRALS][0] = 1.0 if likely_last else 0.0
         ok, res, scale, all_stuck = take_period(ks, resp, omega, n_steps, zb, modes_b, z1,
                                                 modes1, with_jac, rigid, sv)
         periods += 1

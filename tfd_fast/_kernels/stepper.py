@@ -51,8 +51,9 @@ CACHE_BYTES = 32 * 2**20
 L_R, L_FU, L_FS, L_F1 = 8, 9, 10, 11
 N_LAW = 12
 
-# the element of workspace() that switches the period integrals' exact corrections on (1) or
-# off (0: the integrals are then the bare trapezoid, for periods whose integrals are not read)
+# the element of workspace() that switches the period integrals and the time stuck on (1) or
+# off (0: for periods whose integrals are not read, Newton's iterations; the state, the extrema
+# and the transition counts are the same bit for bit either way)
 EXACT_INTEGRALS = 8
 
 # period accumulators: fixed part, then per DOF (max, min) and per contact (friction work,
@@ -405,7 +406,7 @@ def widen(acc, i_max, i_min, v):
 def workspace(ks):
     """Scratch arrays for period(): Taylor coefficients, state vectors, per-contact values,
     the factor table of the period integrals (integrals.py), the start of the current stretch,
-    the switch of the exact corrections (EXACT_INTEGRALS: 1 on, 0 off)."""
+    the switch of the period integrals (EXACT_INTEGRALS: 1 on, 0 off)."""
     n, k, nd, D = sizes(ks)
     ni = N_FIXED_INT + k
     return (np.zeros((TAYLOR_MAX, D)), np.zeros((3, D)), np.zeros((6, TAYLOR_MAX)),
@@ -444,12 +445,15 @@ def phase_tables(n_steps):
 
 @njit(cache=True, _nrt=False)
 def start_stretch(z, modes, ks, resp, Av, WAv, LC, omega, h, ws, ia):
-    """At the start of a smooth stretch: leave conditions (rows ia, 2 + ia of ws[3]),
-    integrands (row ia of ws[4]); z is kept (ws[7]) for close_stretch."""
+    """At the start of a smooth stretch: leave conditions (rows ia, 2 + ia of ws[3]), and where
+    the integrals are taken (ws[EXACT_INTEGRALS]) the integrands (row ia of ws[4]); z is kept
+    (ws[7]) for close_stretch."""
     gm, ints, z_start = ws[3], ws[4], ws[7]
     n, k, nd, D = sizes(ks)
     W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
     leave_state(z, LC, W, WAv, n, k, h, gm, ia, 2 + ia)
+    if ws[EXACT_INTEGRALS][0] == 0.0:
+        return   # a period whose integrals are not read: only the state and the extrema
     integrands(z, LC, W, C, f_re, f_im, n, k, resp, ints, ia)
     for c in range(D):
         z_start[c] = z[c]
@@ -587,7 +591,7 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
         if ws[EXACT_INTEGRALS][0] != 0.0:
             piece_integrals(coef, nt, tau, modes, ks, resp, ws[6], ints, 0)
             add_row(acc, efric, ints, 0)
-        stick_time(acc, tstick, modes, tau)
+            stick_time(acc, tstick, modes, tau)
         for c in range(D):
             Z[c] = zs[c]
         widen_all(acc, qmax, qmin, Z, n)
@@ -632,17 +636,19 @@ def stays_quiet(znew, LCs, W, WA, n, k, h, gm, ia, ib):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def quiet_step(Z, znew, modes, ks, resp, Ac, LCs, omega, h, ws, acc, ia, ib):
-    """Z = znew at the end of a step without transitions: the trapezoid of the period integrals
-    (integrands at znew into row ib of ws[4]; the stretch's end correction comes in
-    close_stretch), time stuck, and the extrema (turning points inside the step located)."""
+def quiet_step(Z, znew, modes, ks, resp, Ac, LCs, omega, h, ws, acc, ia, ib, exact):
+    """Z = znew at the end of a step without transitions: the extrema (turning points inside
+    the step located) and, if ``exact`` (the period's integrals are read), the trapezoid of the
+    period integrals (integrands at znew into row ib of ws[4]; the stretch's end correction
+    comes in close_stretch) and the time stuck."""
     n, k, nd, D = sizes(ks)
     W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
     ints = ws[4]
     qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
-    integrands(znew, LCs, W, C, f_re, f_im, n, k, resp, ints, ib)
-    add_trapezoid(acc, efric, ints, ia, ib, h)
-    stick_time(acc, tstick, modes, h)
+    if exact:
+        integrands(znew, LCs, W, C, f_re, f_im, n, k, resp, ints, ib)
+        add_trapezoid(acc, efric, ints, ia, ib, h)
+        stick_time(acc, tstick, modes, h)
     for q in range(n):
         if Z[n + q] * znew[n + q] < 0.0:
             nt = taylor(Ac, modes, ks, omega, Z, h, ws[0])
@@ -685,6 +691,8 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     cos_tab, sin_tab = tabs
     W, gm, znew = ks[5], ws[3], ws[1][0]
     efric = acc_layout(n, k)[2]
+    # where the integrals are not read (Newton's iterations), only the state and the extrema
+    exact = ws[EXACT_INTEGRALS][0] != 0.0
     start_period(Z, n, k, acc)
     record = rec.shape[0] > n_steps
     if record:
@@ -701,7 +709,7 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
         ib = 1 - ia
         propagate(P, Z, znew, nd, i, cos_tab, sin_tab)
         if stays_quiet(znew, LCs, W, WA, n, k, h, gm, ia, ib):
-            quiet_step(Z, znew, modes, ks, resp, Ac, LCs, omega, h, ws, acc, ia, ib)
+            quiet_step(Z, znew, modes, ks, resp, Ac, LCs, omega, h, ws, acc, ia, ib, exact)
             if tangent:
                 # J and Jt swap roles rather than copy
                 step_tangent(P, J, Jt, nd)
