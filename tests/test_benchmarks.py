@@ -13,6 +13,10 @@ ROOT = Path(__file__).resolve().parents[1]
 # the compile benchmark compiles every kernel in a fresh process with an empty cache (about
 # 150 s on this machine): it runs with the slow tests
 QUICK = ["engine", "hbm", "runner", "paper", "accuracy", "modes"]
+# the default run checks the suite's mechanics on its three cheapest benchmarks (about 17 s);
+# the whole quick suite (about 70 s: the paper benchmark reruns every study) runs with the slow
+# tests
+DEFAULT = ["engine", "hbm", "accuracy"]
 
 
 @pytest.mark.slow
@@ -24,12 +28,14 @@ def test_compile_benchmark_writes_valid_results(tmp_path):
     assert data["benchmark"] == "compile"
 
 
-def test_quick_suite_writes_valid_results(tmp_path):
+@pytest.mark.parametrize("benchmarks", [pytest.param(QUICK, marks=pytest.mark.slow), DEFAULT],
+                         ids=["whole", "default"])
+def test_quick_suite_writes_valid_results(tmp_path, benchmarks):
     p = subprocess.run([sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path),
-                        *QUICK], cwd=ROOT, capture_output=True, text=True, timeout=600)
+                        *benchmarks], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-2000:]
     names = {f.stem for f in tmp_path.glob("*.json")}
-    assert names >= set(QUICK)
+    assert names >= set(benchmarks)
     for f in tmp_path.glob("*.json"):
         data = json.loads(f.read_text())
         assert data["benchmark"] == f.stem and data["command"].startswith("python -m benchmarks")
