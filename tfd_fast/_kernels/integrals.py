@@ -9,18 +9,20 @@ Every integrand is a sum of products of two linear functionals of the augmented 
 
 Inside one combination of contact states Z(t0 + t) = sum_m coef[m] t^m (stepper.taylor), so each
 factor is a polynomial a(t) = sum_m a_m t^m and a product a(t) b(t) has the coefficients
-c_p = sum_{i+l=p} a_i b_l. Both uses are one weighted sum, sum_{i,l} a_i b_l w[i + l]:
+c_p = sum_{i+l=p} a_i b_l.
 
-- a piece [0, tau] of a step split at transitions: w[p] = tau^(p+1) / (p+1), the exact integral;
-- a stretch of whole steps h between transitions, summed by the composite trapezoidal rule: the
+- A piece [0, tau] of a step split at transitions: the Gauss-Legendre rule of stepper.py
+  (piece_integrals), exact to rounding for such integrands.
+- A stretch of whole steps h between transitions, summed by the composite trapezoidal rule: the
   Euler-Maclaurin end sum S = sum_q B_2q / (2q) h^2q c_(2q-1) at each end, so that
-  int = trapezoid + S(start) - S(end) (f^(2q-1) = (2q-1)! c_(2q-1)). The integrand is a sum of
+  int = trapezoid + S(start) - S(end) (f^(2q-1) = (2q-1)! c_(2q-1)), computed here as the
+  weighted sum sum_{i,l} a_i b_l w[i + l] over the factors' coefficients. The integrand is a sum of
   exponentials e^(mu t) with |mu h| <= 2 RHO_MAX = 1 < 2 pi (stepper.steps_per_period), where the
   series converges by a factor (|mu h| / 2 pi)^2 <= 0.026 per term; END_TERMS terms leave
   < 1e-16 of one step's integral. A stretch costs two end sums, not work per step.
 
-The factors are held in a table P (integral_table), row m their coefficient m scaled by dt^m
-(dt = tau or h), so that nothing overflows whatever the time unit; the weights absorb the rest.
+The factors are held in a table P (integral_table), row m their coefficient m scaled by h^m, so
+that nothing overflows whatever the time unit; the weights absorb the rest.
 """
 import numpy as np
 from numba import njit
@@ -62,8 +64,8 @@ def stretch_moved(z, z_start):
 
 @njit(cache=True, _nrt=False, inline="always")
 def factors(coef, nt, dt, modes, ks, resp, P):
-    """Rows m < nt of P: the factors of the integrands as polynomials in t / dt, from the Taylor
-    coefficients coef[:nt] of Z (ks: the kernel arrays of stepper.py)."""
+    """Rows m < nt of P: the factors of the integrands as polynomials in t / dt, from the
+    Taylor coefficients coef[:nt] of Z (ks: the kernel arrays of stepper.py)."""
     W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
     n = f_re.shape[0]
     k = W.shape[0]
@@ -101,10 +103,10 @@ def factors(coef, nt, dt, modes, ks, resp, P):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def weighted_sums(P, nt, n_w, stride, n, k, out, io):
-    """out[io, integrand] = sum over i, l < nt with i + l < n_w of a_i b_l w[i + l] for each
-    integrand's factors (a, b) in P, weights w in column P_W (stride 2: only odd i + l, where
-    the others weigh 0). One pass over the pairs (i, l) for every integrand."""
+def weighted_sums(P, nt, n_w, n, k, out, io):
+    """out[io, integrand] = sum over i, l < nt with i + l < n_w odd of a_i b_l w[i + l] for
+    each integrand's factors (a, b) in P, weights w in column P_W (the even i + l weigh 0).
+    One pass over the pairs (i, l) for every integrand."""
     iv, icv = P_CONTACTS + 2 * k, P_CONTACTS + 2 * k + n
     ein = 0.0
     hc = 0.0
@@ -114,7 +116,7 @@ def weighted_sums(P, nt, n_w, stride, n, k, out, io):
         out[io, N_FIXED_INT + j] = 0.0
     for i in range(min(nt, n_w)):
         fre, fim, x = P[i, P_FRE], P[i, P_FIM], P[i, P_X]
-        for l in range((i + 1) % 2 if stride == 2 else 0, min(nt, n_w - i), stride):
+        for l in range((i + 1) % 2, min(nt, n_w - i), 2):
             w = P[i + l, P_W]
             cs, sn = w * P[l, P_COS], w * P[l, P_SIN]
             ein += fre * cs - fim * sn
@@ -134,19 +136,6 @@ def weighted_sums(P, nt, n_w, stride, n, k, out, io):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def piece_integrals(coef, nt, tau, modes, ks, resp, P, out, io):
-    """out[io]: the integrals over [0, tau] of every integrand along the polynomial coef[:nt]
-    (exact: the integrand is the product polynomial, integrated term by term)."""
-    n = ks[0].shape[0]
-    k = ks[5].shape[0]
-    factors(coef, nt, tau, modes, ks, resp, P)
-    n_w = 2 * nt - 1
-    for p in range(n_w):
-        P[p, P_W] = tau / (p + 1)
-    weighted_sums(P, nt, n_w, 1, n, k, out, io)
-
-
-@njit(cache=True, _nrt=False, inline="always")
 def end_sums(coef, nt, h, modes, ks, resp, P, out, io):
     """out[io]: the Euler-Maclaurin end sum S = sum_q B_2q / (2q) h^2q f^(2q-1) / (2q-1)! of every
     integrand at the point whose Taylor coefficients are coef[:nt] (trapezoid + S(start) - S(end)
@@ -158,4 +147,4 @@ def end_sums(coef, nt, h, modes, ks, resp, P, out, io):
     for q in range(END_TERMS):
         P[2 * q, P_W] = 0.0
         P[2 * q + 1, P_W] = END_WEIGHTS[q] * h
-    weighted_sums(P, nt, n_w, 2, n, k, out, io)
+    weighted_sums(P, nt, n_w, n, k, out, io)

@@ -327,21 +327,33 @@ def Solver_for(ks, n_steps, slots, nr, n_acc):
                   np.zeros(k, np.int64))
 
 
+@njit(cache=True, _nrt=False)
+def clear_steps(cache):
+    """Empty the step-matrix table (new_cache) for another omega: its matrices hold one h."""
+    codes, stamps, meta = cache[0], cache[1], cache[6]
+    for i in range(codes.shape[0]):
+        codes[i] = -1
+        stamps[i] = 0
+    meta[0] = 0
+    meta[1] = 0
+
+
 @njit(cache=True, nogil=True)
 def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, z0, modes0,
-                 rigid, slots, out, z_out, modes_out, acc_out):
+                 rigid, sv, out, z_out, modes_out, acc_out):
     """Converged steady state at ``omega`` from the seed ``z0`` (length D) in the contact states
     ``modes0`` (from_rest: from the linear stuck response instead, linear_seed).
 
     ks: the structure's kernel arrays (steady.py); resp: the response DOF; rigid: orthonormal
-    rigid-body directions in the unknowns (rows of length 2n + k); slots: size of the step
-    matrix table. Writes the result vector (R_* layout) to ``out``, the final state at phase 0
+    rigid-body directions in the unknowns (rows of length 2n + k); sv: the Solver workspace
+    (Solver_for, for n_steps; the points of a sweep share it, the step matrices are cleared
+    here). Writes the result vector (R_* layout) to ``out``, the final state at phase 0
     to ``z_out``, its contact states to ``modes_out`` and the final period's accumulators
     (stepper.acc_layout) to ``acc_out``. ``tol`` bounds the period-map residual
     |z(T) - z(0)|, scaled by the response amplitude (velocities by omega times it).
     ``max_periods`` counts every integrated period.
     """
-    sv = Solver_for(ks, n_steps, slots, rigid.shape[0], acc_out.shape[0])
+    clear_steps(sv.cache)
     sv.ws[EXACT_INTEGRALS][0] = 0.0   # exact integrals near convergence only (iterate)
     zb = z0.copy()
     modes_b = modes0.copy()

@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit
 
 from .integrals import (I_EIN, I_EVISC, I_HC, I_HS, N_FIXED_INT, end_sums, integral_table,
-                        piece_integrals, stretch_moved)
+                        stretch_moved)
 from .joint import (C_MU_GAMMA, STICK, entered_slip, force_coeffs, joint_force, leave_coeffs,
                     next_mode, slip_rate_factor)
 from .dense import copy_into, copy_vector
@@ -46,6 +46,14 @@ MAX_EVENTS_PER_STEP = 16
 EVENTS_PER_CONTACT = 4
 # memory allowed to the table of step matrices (bytes): bounds the cached combinations
 CACHE_BYTES = 32 * 2**20
+
+# Gauss-Legendre rule on [0, 1] for the integrals over a piece of a split step. The integrand is
+# a sum of exponentials e^(mu t) with |mu tau| <= 2 RHO_MAX = 1 (a product of two factors of the
+# trajectory, steps_per_period), where the 7-point rule's error, tau^15 (7!)^4 / (15 (14!)^3)
+# max |f^(14)|, is below 1e-19 of the piece's integral: exact to rounding
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(7)
+GL_NODES = 0.5 * (1.0 + _GL_X)
+GL_WEIGHTS = 0.5 * _GL_W
 
 # the law row of a contact (law_row): leave conditions 0..3 and 4..7, then these
 L_R, L_FU, L_FS, L_F1 = 8, 9, 10, 11
@@ -377,6 +385,23 @@ def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
 
 
 @njit(cache=True, _nrt=False)
+def piece_integrals(coef, nt, tau, LC, ks, resp, zg, ints, io, it):
+    """ints[io]: the integrals over [0, tau] of every integrand along the Taylor polynomial
+    coef[:nt] in the combination whose law rows are LC, by the Gauss-Legendre rule (GL_NODES;
+    zg a state vector and ints[it] scratch)."""
+    n, k = ks[0].shape[0], ks[5].shape[0]
+    W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
+    for c in range(ints.shape[1]):
+        ints[io, c] = 0.0
+    for g in range(GL_NODES.shape[0]):
+        taylor_eval(coef, nt, GL_NODES[g] * tau, zg)
+        integrands(zg, LC, W, C, f_re, f_im, n, k, resp, ints, it)
+        w = GL_WEIGHTS[g] * tau
+        for c in range(ints.shape[1]):
+            ints[io, c] += w * ints[it, c]
+
+
+@njit(cache=True, _nrt=False)
 def extrema_inside(coef, n_terms, a_buf, za, zb, dt, n, work, acc, qmax, qmin):
     """Widen the DOF ranges by each turning point inside [0, dt] (where q_i' changes sign)."""
     found = False
@@ -589,7 +614,7 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
         LCs, Ac = LC[slot], Av[slot]
         extrema_inside(coef, nt, bufs[0], Z, zs, tau, n, work, acc, qmax, qmin)
         if ws[EXACT_INTEGRALS][0] != 0.0:
-            piece_integrals(coef, nt, tau, modes, ks, resp, ws[6], ints, 0)
+            piece_integrals(coef, nt, tau, LCs, ks, resp, work, ints, 0, 1)
             add_row(acc, efric, ints, 0)
             stick_time(acc, tstick, modes, tau)
         for c in range(D):

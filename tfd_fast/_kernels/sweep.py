@@ -6,7 +6,7 @@ import numpy as np
 from numba import njit
 
 from .joint import rest_modes
-from .shooting import DIVERGED, R_STATUS, finite, steady_state
+from .shooting import DIVERGED, R_STATUS, Solver_for, finite, steady_state
 from .stepper import steps_per_period
 
 
@@ -27,6 +27,9 @@ def sweep_rows(ks, resp, omegas, rate, n_min, tol, max_periods, warmup, z0, mode
     """
     nd = z0.shape[0] - 3
     z = np.zeros(z0.shape[0])
+    # one workspace for the points of the block, made again only where the step count changes
+    sv_steps = steps_per_period(rate, omegas[first], n_min)
+    sv = Solver_for(ks, sv_steps, slots, rigid.shape[0], acc_out.shape[1])
     for i in range(first, stop):
         z[:] = 0.0
         from_rest = True
@@ -47,5 +50,8 @@ def sweep_rows(ks, resp, omegas, rate, n_min, tol, max_periods, warmup, z0, mode
             modes = rest_modes(ks[6])
             periods0 = 0
         n_steps = steps_per_period(rate, omegas[i], n_min)
+        if n_steps != sv_steps:
+            sv_steps = n_steps
+            sv = Solver_for(ks, sv_steps, slots, rigid.shape[0], acc_out.shape[1])
         steady_state(ks, resp, omegas[i], n_steps, tol, max_periods, periods0, from_rest, z,
-                     modes, rigid, slots, out[i], z_out[i], modes_out[i], acc_out[i])
+                     modes, rigid, sv, out[i], z_out[i], modes_out[i], acc_out[i])
