@@ -35,8 +35,8 @@ from .integrals import (I_EIN, I_EVISC, I_HC, I_HS, N_FIXED_INT, end_sums, integ
                         stretch_moved)
 from .joint import (C_MU_GAMMA, STICK, entered_slip, force_coeffs, joint_force, leave_coeffs,
                     next_mode, slip_rate_factor)
-from .dense import copy_into, copy_vector
-from .tangent import piece_tangent, saltation, step_tangent
+from .dense import copy_vector
+from .tangent import piece_tangent, saltation, stretch_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
 RHO_MAX = 0.5
@@ -725,9 +725,8 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     slot = lookup(modes, cache, ks, omega, h)
     # the current combination's arrays, taken again only where a split step changed it
     P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
-    J, Jt = tg[0], tg[1]
-    tangent = J.shape[0] > 0
-    swapped = False  # J is tg[1] after an odd number of whole steps
+    tangent = tg[0].shape[0] > 0
+    pending = 0     # whole steps of the current stretch not yet applied to the tangent
     ia = 0          # row of the step's start in gm and ints; 1 - ia its end
     start_stretch(Z, modes, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
     for i in range(n_steps):
@@ -735,18 +734,12 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
         propagate(P, Z, znew, nd, i, cos_tab, sin_tab)
         if stays_quiet(znew, LCs, W, WA, n, k, h, gm, ia, ib):
             quiet_step(Z, znew, modes, ks, resp, Ac, LCs, omega, h, ws, acc, ia, ib, exact)
-            if tangent:
-                # J and Jt swap roles rather than copy
-                step_tangent(P, J, Jt, nd)
-                J, Jt = Jt, J
-                swapped = not swapped
+            pending += 1
             ia = ib
         else:
-            if swapped:
-                # split_step carries the tangent in tg[0]
-                copy_into(tg[0], J)
-                J, Jt = tg[0], tg[1]
-                swapped = False
+            if tangent and pending > 0:
+                stretch_tangent(P, pending, tg)
+            pending = 0
             slot = split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg)
             P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
             # back on the grid, where the forcing phase is known exactly
@@ -756,5 +749,5 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
         if record:
             record_row(rec, i + 1, Z, modes, ks)
     close_stretch(Z, modes, ks, resp, Ac, omega, h, ws, acc, efric)
-    if swapped:
-        copy_into(tg[0], J)
+    if tangent and pending > 0:
+        stretch_tangent(P, pending, tg)

@@ -2,8 +2,8 @@
 
 Along one period the tangent matrix J = dz(t)/dz_b (z the dynamic state q, v, s; z_b the
 unknowns at phase 0) is carried with the state:
-- on a whole step in one combination of contact states, J <- Phi J (Phi the dynamic block of
-  the cached step matrix, stepper.py);
+- on a stretch of m whole steps in one combination of contact states, J <- Phi^m J (Phi the
+  dynamic block of the cached step matrix, stepper.py), by repeated squaring;
 - on a piece of a step of length tau, J <- exp(A tau) J, each column by the same Taylor series
   that carries the state (the forcing entries of a column are zero: a perturbation of the
   unknowns does not move the forcing);
@@ -23,15 +23,15 @@ from .dense import copy_into, matmul_into, set_identity
 from .joint import C_MU_GAMMA, STICK, slip_rate_factor
 
 
-# terms of the matrix series exp(A tau) below this size (relative to 1, the identity's entries)
-# are dropped; tau * rate <= stepper.RHO_MAX keeps the series short
+# terms of the series exp(A tau) J below this size (relative to the largest entry of J) are
+# dropped; tau * rate <= stepper.RHO_MAX keeps the series short
 SERIES_TOL = 1e-18
 SERIES_MAX = 60
 
 @njit(cache=True)
 def tangent_workspace(nd, D, want):
-    """(J, Jt, term, next term, exp(A tau)): nd x nd each, for a period with its Jacobian; or
-    empty arrays (want False: a period without one)."""
+    """(J, and four nd x nd scratch matrices): for a period with its Jacobian; or empty arrays
+    (want False: a period without one)."""
     m = nd if want else 0
     return (np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)),
             np.zeros((m, m)))
@@ -71,26 +71,27 @@ def a_times(term, nxt, Av, W, cp, modes, n, nd, f):
 @njit(cache=True, _nrt=False)
 def piece_tangent(tg, Av, modes, ks, tau):
     """J <- exp(A tau) J over a piece of a step in the combination ``modes`` (Av: its v' rows),
-    exp(A tau) summed as a matrix series of the dynamic block of A (q' = v, v' = Av,
-    s_j' = r_j w_j . v)."""
-    J, Jt, term, nxt, phi = tg
+    as the series sum_m (A tau)^m J / m! of the dynamic block of A (q' = v, v' = Av,
+    s_j' = r_j w_j . v), each term from the one before."""
+    J, term, nxt = tg[0], tg[1], tg[2]
     W, cp = ks[5], ks[6]
     n = Av.shape[0]
     nd = J.shape[0]
-    set_identity(term)
-    set_identity(phi)
+    copy_into(term, J)
+    size = 1e-300
+    for i in range(nd):
+        for c in range(nd):
+            size = max(size, abs(J[i, c]))
     for m in range(1, SERIES_MAX):
         a_times(term, nxt, Av, W, cp, modes, n, nd, tau / m)
         big = 0.0
         for i in range(nd):
             for c in range(nd):
-                phi[i, c] += nxt[i, c]
+                J[i, c] += nxt[i, c]
                 big = max(big, abs(nxt[i, c]))
         term, nxt = nxt, term
-        if big <= SERIES_TOL:
+        if big <= SERIES_TOL * size:
             break
-    matmul_into(Jt, phi, J, nd)
-    copy_into(J, Jt)
 
 
 @njit(cache=True, _nrt=False)
@@ -111,10 +112,24 @@ def consistent_jacobian(modes, ks, J):
             J[r, c] = slope * W[j, c]
 
 
-@njit(cache=True, _nrt=False, inline="always")
-def step_tangent(P, J, Jt, nd):
-    """Jt = P[:nd, :nd] J (a whole step in one combination)."""
-    matmul_into(Jt, P, J, nd)
+@njit(cache=True, _nrt=False)
+def stretch_tangent(P, m, tg):
+    """J <- P^m J for a stretch of m whole steps in one combination (P: its step matrix, the
+    dynamic block used), by repeated squaring: about 2 log2(m) products instead of m."""
+    J, Jt, R, R2 = tg[0], tg[1], tg[2], tg[3]
+    nd = J.shape[0]
+    for r in range(nd):
+        for c in range(nd):
+            R[r, c] = P[r, c]
+    while True:
+        if m & 1:
+            matmul_into(Jt, R, J, nd)
+            copy_into(J, Jt)
+        m >>= 1
+        if m == 0:
+            return
+        matmul_into(R2, R, R, nd)
+        copy_into(R, R2)
 
 
 @njit(cache=True, _nrt=False)
