@@ -170,8 +170,10 @@ def summary(result):
               f"| one step matrix (a contact-state combination first met; 3 per point here) | {b['step_matrix_miss_s'] * 1e6:.1f} us |",
               f"| one quiet step (no transition near) | {b['quiet_step_s'] * 1e9:.0f} ns, {b['quiet_step_with_jacobian_s'] * 1e9:.0f} ns with the Jacobian |",
               f"| one period, {steps} steps (the default), contact open (no transition) | {b['period_open_s'] * 1e6:.1f} us |",
-              f"| one period, {steps} steps, {b['transitions_per_period']} transitions | {per * 1e6:.1f} us, {b['period_slipping_with_jacobian_s'] * 1e6:.1f} us with the Jacobian |",
+              f"| one period, {steps} steps, {b['transitions_per_period']} transitions, integrals taken (a point's final period) | {per * 1e6:.1f} us, {b['period_slipping_with_jacobian_s'] * 1e6:.1f} us with the Jacobian |",
               f"| of which the split steps (period less {steps} quiet steps) | {(per - quiet) * 1e6:.1f} us, {(per - quiet) / b['transitions_per_period'] * 1e6:.1f} us each |"]
+    if "period_slipping_iteration_s" in b:
+        lines.append(f"| one Newton iteration's period (the Jacobian, no integrals) | {b['period_slipping_iteration_s'] * 1e6:.1f} us |")
     return "\n".join(lines)
 
 
@@ -188,30 +190,43 @@ N = DEFAULT_SOLVER["steps_per_period"]
 FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_gamma=0.1)
 
 @njit
-def parts(ks, z, modes, slots, omega, n_steps, reps, which, J):
-    sv = sh.Solver_for(ks, n_steps, slots, 0, 12)
-    h = 2 * math.pi / omega / n_steps
-    slot = st.lookup(modes, sv.cache, ks, omega, h)
-    tg = sv.no_tg if J.shape[0] == 0 else sv.tg
+def setup(ks, n_steps, slots, reps):
     for _ in range(reps):
-        if which == 0:
-            sh.Solver_for(ks, n_steps, slots, 0, 12)
-        elif which == 1:
-            sv.cache[0][:] = -1     # forget the table: every lookup a miss
+        sh.Solver_for(ks, n_steps, slots, 0, 12)
+
+# the parts as the kernels run them: without numba's runtime (no reference counts, _nrt=False)
+@njit(_nrt=False)
+def parts(ks, z, modes, zz, mm, sv, omega, n_steps, reps, which, exact, tg):
+    h = 2 * math.pi / omega / n_steps
+    sv.ws[st.EXACT_INTEGRALS][0] = exact
+    for _ in range(reps):
+        if which == 1:
+            sh.clear_steps(sv.cache)     # forget the table: every lookup a miss
             st.lookup(modes, sv.cache, ks, omega, h)
         else:
-            zz = z.copy()
-            mm = modes.copy()
+            for c in range(z.shape[0]):
+                zz[c] = z[c]
+            for c in range(modes.shape[0]):
+                mm[c] = modes[c]
             st.period(zz, mm, ks, 0, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc,
                       sv.no_rec, tg)
 
-def per_call(which, model, z, modes, omega, n_steps, J, reps=3000):
+def per_call(which, model, z, modes, omega, n_steps, J, exact=1.0, reps=3000):
+    """Median seconds of one call of part ``which`` (0 set-up, 1 step-matrix miss, 2 period;
+    exact: the period's integrals taken (the final period) or not (Newton's iterations))."""
     pk = _pack(model)
-    parts(pk.ks, z, modes, pk.slots, omega, n_steps, 1, which, J)
+    sv = sh.Solver_for(pk.ks, n_steps, pk.slots, 0, 12)
+    tg = sv.no_tg if J.shape[0] == 0 else sv.tg
+    if which == 0:
+        run = lambda n: setup(pk.ks, n_steps, pk.slots, n)
+    else:
+        zz, mm = z.copy(), modes.copy()
+        run = lambda n: parts(pk.ks, z, modes, zz, mm, sv, omega, n_steps, n, which, exact, tg)
+    run(1)
     ts = []
     for _ in range(5):
         t0 = time.perf_counter()
-        parts(pk.ks, z, modes, pk.slots, omega, n_steps, reps, which, J)
+        run(reps)
         ts.append((time.perf_counter() - t0) / reps)
     return float(np.median(ts))
 
@@ -243,6 +258,7 @@ out = {
                                    per_call(2, open_, zo, np.array([3]), 0.98, 1024, J3)) / 3072,
     "period_slipping_s": per_call(2, slipping, z, stick, 0.98, N, none),
     "period_slipping_with_jacobian_s": per_call(2, slipping, z, stick, 0.98, N, J3),
+    "period_slipping_iteration_s": per_call(2, slipping, z, stick, 0.98, N, J3, exact=0.0),
     "period_open_s": per_call(2, open_, zo, np.array([3]), 0.98, N, none),
     "transitions_per_period": transitions(_pack(slipping).ks, z, stick, _pack(slipping).slots,
                                           0.98, N),

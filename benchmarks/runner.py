@@ -45,6 +45,39 @@ def _study(d, n_mu, n_omega):
     return path
 
 
+# one fixed piece of kernel work (a tunable up-sweep, repeated), timed in a fresh interpreter
+PAIR_WORK = r"""
+import time, numpy as np, tfd_fast as tfd
+model = tfd.Tunable(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_n0=2.0,
+                    mu_gamma=0.01)
+omegas = np.linspace(0.6, 1.4, 200)
+tfd.sweep(model, omegas)
+t0 = time.perf_counter()
+for _ in range(40):
+    tfd.sweep(model, omegas)
+print(time.perf_counter() - t0)
+"""
+
+
+def platform_pair(repeats):
+    """The machine's own ceiling for two jobs: the same kernel work in one process alone, and
+    in two independent processes at once (no shared Python, no GIL), interleaved round by
+    round. Two jobs can at best be 2 t_alone / t_pair times faster than one."""
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+
+    def start():
+        return subprocess.Popen([sys.executable, "-c", PAIR_WORK], env=env, text=True,
+                                stdout=subprocess.PIPE)
+
+    alone, pair = [], []
+    for _ in range(repeats):
+        alone.append(float(start().communicate()[0]))
+        procs = [start(), start()]
+        pair.append(max(float(p.communicate()[0]) for p in procs))
+    return {"alone": stats(alone), "pair": stats(pair),
+            "ceiling": 2 * stats(alone)["median"] / stats(pair)["median"]}
+
+
 def scaling(repeats):
     """Median wall time of the same 10,000-point run for each of CONFIGS (warm JIT cache; one
     untimed run of each first, which also starts loky's worker processes that later runs
@@ -73,6 +106,7 @@ def scaling(repeats):
         # 1-minute load average of the machine before and after (the other work on it)
         out["load_average"] = load
         out["gil"] = gil_held(s)
+    out["platform"] = platform_pair(max(repeats, 2))
     out["points"] = 10_000
     for backend in ("threads", "loky"):
         out[f"{backend}_speedup"] = (out[f"{backend}_jobs_1"]["median"]
@@ -190,6 +224,13 @@ def summary(result):
                     f"on one, which alone bounds the speed-up at {2 * cpu1 / cpu2:.2f}x. Load "
                     f"average of the machine (1 min) before and after: "
                     f"{sc['load_average'][0]:.1f}, {sc['load_average'][1]:.1f} (2 cores).")
+    if "platform" in sc:
+        pf = sc["platform"]
+        rows.append(f"\nThe machine's own ceiling: the same kernel work (a tunable sweep) took "
+                    f"{pf['alone']['median']:.2f} s in one process alone and "
+                    f"{pf['pair']['median']:.2f} s in each of two independent processes at once "
+                    f"(medians of {pf['alone']['repeats']}, interleaved), so two jobs can be at "
+                    f"most {pf['ceiling']:.2f}x faster than one here, whatever the runner does.")
     g = sc["gil"]
     rows.append(f"\nPer point of the time-integration lines (thread CPU time, {g['points']} "
                 f"points): {g['cpu_us']:.0f} us in all, of which {g['gil_us']:.1f} us hold the "

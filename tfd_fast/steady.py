@@ -263,7 +263,7 @@ def steady_state(model, omega, *, init=None, settings=None, **solver) -> SteadyS
 
 def _solve(pk, omega, init, s, sweep_label):
     """One point, inputs already checked."""
-    return _result_of(pk, _sweep_raw(pk, [omega], init, s), 0, sweep_label)
+    return _results(pk, _sweep_raw(pk, [omega], init, s), sweep_label)[0]
 
 
 @dataclass(frozen=True)
@@ -302,11 +302,6 @@ def _sweep_raw(pk, omegas, init, s, stop=None):
     return raw
 
 
-def _result_of(pk, raw, i, sweep="none"):
-    """Point i of a _Raw as a SteadyState."""
-    return _result(pk, raw.omegas[i], raw.out[i], raw.z[i], raw.modes[i], raw.acc[i], sweep)
-
-
 _FLOAT_FIELDS = [(name, getattr(_shooting, "R_" + name.upper())) for name in (
     "amp", "offset", "amp_h1", "phase", "e_input", "e_viscous", "e_friction", "stick_fraction")]
 
@@ -328,34 +323,39 @@ _MESSAGE_TABLE = np.array([_message(status, stuck, neutral) for status in TI_STA
                            for stuck in (False, True) for neutral in (False, True)], dtype=object)
 
 
-def _result(pk, omega, out, z_out, modes_out, acc_out, sweep="none"):
-    # read as Python numbers once: numpy's per-call cost on such short arrays is most of this
-    # function's time, which every single-point call pays
+def _results(pk, raw, sweep="none"):
+    """Every point of a _Raw as a SteadyState. The per-DOF and per-contact arrays are taken for
+    the whole block at once and the scalars read as Python numbers: numpy's per-call cost on
+    short arrays would be most of the time of a point."""
     R = _shooting
     n, k = pk.n, pk.k
     qmax, qmin, efric, tstick, ntrans, _ = pk.layout
-    o = out.tolist()
-    acc = acc_out.tolist()
-    hi, lo = acc[qmax:qmax + n], acc[qmin:qmin + n]
-    amps = [0.5 * (a - b) for a, b in zip(hi, lo)]
-    offsets = [0.5 * (a + b) for a, b in zip(hi, lo)]
-    period_ = 2.0 * math.pi / omega
-    status = STATUS[int(o[R.R_STATUS])]
-    always_stuck = o[R.R_ALWAYS_STUCK] != 0.0
-    states = tuple(JOINT_STATES[m] for m in modes_out.tolist())
-    return SteadyState(
-        omega=omega, **{name: o[i] for name, i in _FLOAT_FIELDS},
-        amp_tuner=amps[1] if pk.tuner else None,     # only a Tunable has the tuner (DOF 1)
-        offset_tuner=offsets[1] if pk.tuner else None,
-        always_stuck=always_stuck,
-        periods=int(o[R.R_PERIODS]), converged=status == "ok", status=status,
-        message=_message(status, always_stuck, o[R.R_FLOQUET] >= NEUTRAL_FLOQUET),
-        residual=o[R.R_RESIDUAL], floquet=o[R.R_FLOQUET], steps_per_period=int(o[R.R_STEPS]),
-        joint_state=states[0] if k else None, state=z_out[:2 * n + k].copy(), sweep=sweep,
-        amps=np.array(amps), offsets=np.array(offsets),
-        e_frictions=np.array(acc[efric:efric + k]),
-        stick_fractions=np.array([t / period_ for t in acc[tstick:tstick + k]]),
-        joint_states=states)
+    hi, lo = raw.acc[:, qmax:qmax + n], raw.acc[:, qmin:qmin + n]
+    amps, offsets = 0.5 * (hi - lo), 0.5 * (hi + lo)
+    periods_ = 2.0 * math.pi / np.array(raw.omegas, dtype=np.float64)
+    stick_fractions = raw.acc[:, tstick:tstick + k] / periods_[:, None]
+    e_frictions = raw.acc[:, efric:efric + k].copy()
+    states = raw.z[:, :2 * n + k].copy()
+    tuner = amps[:, 1].tolist() if pk.tuner else None     # only a Tunable has the tuner (DOF 1)
+    tuner_offsets = offsets[:, 1].tolist() if pk.tuner else None
+    points = []
+    for i, (o, modes) in enumerate(zip(raw.out.tolist(), raw.modes.tolist())):
+        status = STATUS[int(o[R.R_STATUS])]
+        always_stuck = o[R.R_ALWAYS_STUCK] != 0.0
+        joint_states = tuple(JOINT_STATES[m] for m in modes)
+        points.append(SteadyState(
+            omega=raw.omegas[i], **{name: o[j] for name, j in _FLOAT_FIELDS},
+            amp_tuner=tuner[i] if pk.tuner else None,
+            offset_tuner=tuner_offsets[i] if pk.tuner else None,
+            always_stuck=always_stuck,
+            periods=int(o[R.R_PERIODS]), converged=status == "ok", status=status,
+            message=_message(status, always_stuck, o[R.R_FLOQUET] >= NEUTRAL_FLOQUET),
+            residual=o[R.R_RESIDUAL], floquet=o[R.R_FLOQUET],
+            steps_per_period=int(o[R.R_STEPS]),
+            joint_state=joint_states[0] if k else None, state=states[i], sweep=sweep,
+            amps=amps[i], offsets=offsets[i], e_frictions=e_frictions[i],
+            stick_fractions=stick_fractions[i], joint_states=joint_states))
+    return points
 
 
 def _sweep_setup(model, omegas, direction, solver, settings):
@@ -391,7 +391,7 @@ def sweep(model, omegas, *, direction="up", init=None, settings=None,
     """
     pk, s, omegas = _sweep_setup(model, omegas, direction, solver, settings)
     raw = _sweep_raw(pk, omegas, init, s)
-    return [_result_of(pk, raw, i, direction) for i in range(len(omegas))]
+    return _results(pk, raw, direction)
 
 
 # (column, result index) of the table columns read straight from the kernel's result vector

@@ -102,9 +102,10 @@ def spectral_radius(B):
         if nb == 0.0:
             return 0.0
         # B = C / nb, no temporary
+        inv = 1.0 / nb
         for i in range(n):
             for c in range(n):
-                B[i, c] = C[i, c] / nb
+                B[i, c] = C[i, c] * inv
         log_norm = 2.0 * log_norm + math.log(nb)
         power *= 2.0
     return math.exp(log_norm / power)

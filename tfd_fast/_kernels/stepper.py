@@ -20,9 +20,9 @@ split at the earliest root, that contact changes state, and the step continues i
 combination (several contacts may change in one step). Extrema of every DOF are located the
 same way (roots of q_i'), so the amplitudes are exact to rounding.
 
-The period integrals (energies, first harmonic of the response DOF) are exact (integrals.py): on
-a piece of a step split at transitions, the integrand is a polynomial (a product of two Taylor
-polynomials), integrated term by term; on a stretch of whole steps between transitions, the
+The period integrals (energies, first harmonic of the response DOF) are exact to rounding: on a
+piece of a step split at transitions, a Gauss-Legendre rule on the piece's Taylor polynomial
+(piece_integrals, GL_NODES); on a stretch of whole steps between transitions (integrals.py), the
 trapezoidal rule with the Euler-Maclaurin end corrections summed to convergence from the Taylor
 coefficients at the two ends, a cost per stretch, not per step.
 """
