@@ -487,15 +487,18 @@ def start_stretch(z, modes, ks, resp, Av, WAv, LC, omega, h, ws, ia):
 @njit(cache=True, _nrt=False)
 def close_stretch(z, modes, ks, resp, Av, omega, h, ws, acc, efric):
     """End correction S(start) - S(end) of the stretch of whole steps that ends at z, if it has
-    any steps (integrals.end_sums: its trapezoid plus this is the exact integral)."""
+    any steps (integrals.end_sums: its trapezoid plus this is the exact integral). Returns the
+    number of terms of the Taylor series of z over h left in ws[0] (split_step starts from it),
+    0 if none was computed."""
     coef, ints, P, z_start = ws[0], ws[4], ws[6], ws[7]
     if ws[EXACT_INTEGRALS][0] == 0.0 or not stretch_moved(z, z_start):
-        return
+        return 0
     nt = taylor(Av, modes, ks, omega, z_start, h, coef)
     end_sums(coef, nt, h, modes, ks, resp, P, ints, 2)
     nt = taylor(Av, modes, ks, omega, z, h, coef)
     end_sums(coef, nt, h, modes, ks, resp, P, ints, 3)
     add_integrals(acc, efric, ints, 2, 3, 1.0)
+    return nt
 
 
 @njit(cache=True, _nrt=False)
@@ -596,11 +599,12 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
     znew, zs, work = vecs[0], vecs[1], vecs[2]
     W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
     qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
-    close_stretch(Z, modes, ks, resp, Av[slot], omega, h, ws, acc, efric)
+    nt_z = close_stretch(Z, modes, ks, resp, Av[slot], omega, h, ws, acc, efric)
     left = h
     max_events = MAX_EVENTS_PER_STEP + EVENTS_PER_CONTACT * k
     for n_ev in range(max_events + 1):
-        nt = taylor(Av[slot], modes, ks, omega, Z, left, coef)
+        # the first piece's series (Z over h) where close_stretch left it, else computed
+        nt = nt_z if n_ev == 0 and nt_z > 0 else taylor(Av[slot], modes, ks, omega, Z, left, coef)
         taylor_eval(coef, nt, left, znew)
         tau, ev_j, ev_e = left, -1, -1
         if n_ev < max_events:
