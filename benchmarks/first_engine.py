@@ -2,8 +2,9 @@
 models' own kernels before the general path (75f1ceb, issue 10), side by side in one run.
 
 Each baseline's tree is extracted from git (``git archive``, no network) into a temporary
-folder, and the same timing script runs once under each tree in a fresh interpreter of this
-Python, one after the other (never at the same time: the machine has 2 cores). Measured per
+folder, and the same timing script runs under each tree in a fresh interpreter of this Python,
+one after the other (never at the same time: the machine has 2 cores), in ROUNDS interleaved
+rounds whose medians are reported (the shared machine's load changes by 2x within minutes). Measured per
 model (the Fig. 4 one-DOF grid, the Fig. 11 tunable grid): median seconds per point from rest,
 per point along up-sweeps, periods per point, and how far the amplitudes of the two engines
 are apart where both converged (the same branches: from rest, and up-sweeps).
@@ -104,18 +105,45 @@ def compare(first, now):
                     "sweep_periods_median": float(np.median(b["sweep_periods"]))},
             "speedup_rest": a["rest_seconds"] / b["rest_seconds"],
             "speedup_sweep": a["sweep_seconds"] / b["sweep_seconds"],
+            # the same ratios round by round (each round times both engines minutes apart)
+            "speedup_rest_rounds": [x / y for x, y in zip(a.get("rest_seconds_rounds", []),
+                                                          b.get("rest_seconds_rounds", []))],
+            "speedup_sweep_rounds": [x / y for x, y in zip(a.get("sweep_seconds_rounds", []),
+                                                           b.get("sweep_seconds_rounds", []))],
             "amp": diffs}
     return rows
 
 
+# the trees are timed in this many rounds, interleaved (first, own kernels, now, first, ...),
+# so that a change of the shared machine's load falls on all three alike; each figure is the
+# median over the rounds
+ROUNDS = 3
+
+
+def merge(rounds):
+    """One engine's measurements over the rounds: the median seconds, the rest from the first
+    round (periods and amplitudes are the same in every round)."""
+    out = {}
+    for name, first in rounds[0].items():
+        out[name] = dict(first)
+        for key in ("rest_seconds", "sweep_seconds"):
+            values = [r[name][key] for r in rounds]
+            out[name][key] = float(np.median(values))
+            out[name][key + "_rounds"] = values
+    return out
+
+
 def run(quick=False):
-    repeats = 3 if quick else 7
-    with tempfile.TemporaryDirectory() as tmp:
-        first = measure(extract(FIRST_ENGINE, tmp), repeats)
-    with tempfile.TemporaryDirectory() as tmp:
-        own = measure(extract(OWN_KERNELS, tmp), repeats)
-    now = measure(ROOT, repeats)
-    result = {"first_engine": FIRST_ENGINE, "repeats": repeats, "models": compare(first, now),
+    repeats, rounds = (3, 1) if quick else (5, ROUNDS)
+    with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
+        trees = {"first": extract(FIRST_ENGINE, a), "own": extract(OWN_KERNELS, b), "now": ROOT}
+        runs = {name: [] for name in trees}
+        for _ in range(rounds):
+            for name, tree in trees.items():
+                runs[name].append(measure(tree, repeats))
+    first, own, now = (merge(runs[name]) for name in ("first", "own", "now"))
+    result = {"first_engine": FIRST_ENGINE, "repeats": repeats, "rounds": rounds,
+              "models": compare(first, now),
               "own_kernels": OWN_KERNELS, "against_own_kernels": compare(own, now),
               "breakdown": breakdown()}
     return write("first_engine", result), result
@@ -160,6 +188,13 @@ def summary(result):
                 f"| {'not met' if slower else 'met'} "
                 f"| from rest {amp['rest']['max_amp_rel_diff']:.1e}, sweeps "
                 f"{amp['sweep']['max_amp_rel_diff']:.1e} |")
+    if result.get("rounds", 1) > 1:
+        rounds = "; ".join(
+            f"{name} from rest " + ", ".join(f"{x:.2f}x" for x in r["speedup_rest_rounds"]) +
+            ", along a sweep " + ", ".join(f"{x:.2f}x" for x in r["speedup_sweep_rounds"])
+            for name, r in result["models"].items())
+        lines += ["", f"Medians of {result['rounds']} interleaved rounds (each engine timed in "
+                  f"every round). Speed-up over the first engine round by round: {rounds}."]
     b = result["breakdown"]
     per = b["period_slipping_s"]
     steps = b["steps_per_period"]
