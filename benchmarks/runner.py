@@ -220,8 +220,9 @@ def summary(result):
         rows.append(f"\nCPU time of the threaded runs (median): {cpu1:.2f} s with 1 job, "
                     f"{cpu2:.2f} s with 2, in {sc['threads_jobs_2']['median']:.2f} s of wall "
                     f"time: {cpu2 / sc['threads_jobs_2']['median']:.2f} cores busy of 2; the same "
-                    f"points cost {100 * (cpu2 / cpu1 - 1):.0f}% more CPU time on two cores than "
-                    f"on one, which alone bounds the speed-up at {2 * cpu1 / cpu2:.2f}x. Load "
+                    f"points cost {abs(100 * (cpu2 / cpu1 - 1)):.0f}% "
+                    f"{'more' if cpu2 >= cpu1 else 'less'} CPU time on two cores than on one "
+                    f"(which alone bounds the speed-up at {2 * cpu1 / cpu2:.2f}x). Load "
                     f"average of the machine (1 min) before and after: "
                     f"{sc['load_average'][0]:.1f}, {sc['load_average'][1]:.1f} (2 cores).")
     if "platform" in sc:
