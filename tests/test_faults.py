@@ -73,10 +73,10 @@ def reference(tmp_path_factory):
 # 1. two runs of one study into one folder at the same time
 
 
-# long enough (several seconds of kernel work, 6144 points at 8192 steps a period) that the
+# long enough (several seconds of kernel work, 3072 points at 8192 steps a period) that the
 # first run is still going when the second has started its interpreter and looked
 SLOW = STUDY.replace("mu_n0: [0.5, 2.0]", "mu_n0: [0.3, 0.5, 1.0, 2.0, 3.0, 5.0]").replace(
-    "num: 16", "num: 512").replace("chunk_points: 16", "chunk_points: 64, steps_per_period: 8192")
+    "num: 16", "num: 256").replace("chunk_points: 16", "chunk_points: 64, steps_per_period: 8192")
 
 
 def test_a_second_run_stops_at_once_naming_the_first_and_a_killed_run_blocks_nobody(tmp_path):
@@ -105,7 +105,7 @@ def test_a_second_run_stops_at_once_naming_the_first_and_a_killed_run_blocks_nob
     third = tfd_run(path, "--out", out, "--jobs", 2, "--quiet", cwd=tmp_path)
     assert third.returncode == 0, third.stderr
     df = pd.read_parquet(out / "grid.parquet")
-    assert len(df) == 6 * 512 * 2 and not df.duplicated(KEYS).any()
+    assert len(df) == 6 * 256 * 2 and not df.duplicated(KEYS).any()
 
 
 # 2. a truncated or zero-byte part (a crash of the disk, not of tfd)
