@@ -102,7 +102,7 @@ class TISettings(_Settings):
     shooting iteration: the largest |z(T) - z(0)| over the state (displacements and slips
     relative to the response amplitude, velocities to omega times it), in (0, 1). max_periods:
     the most periods integrated, the Jacobian's included (>= 1). warmup: plain periods before
-    Newton when starting from rest, from the linear stuck response (>= 0).
+    Newton when starting from rest, from the describing-function seed (>= 0).
     """
 
     WHAT = "solver"

@@ -249,7 +249,8 @@ def steady_state(model, omega, *, init=None, settings=None, **solver) -> SteadyS
     """Steady periodic response of ``model`` (a Structure, OneDof or Tunable) to its harmonic
     force at ``omega``.
 
-    From rest (init=None: the first guess is the linear response with every contact stuck) or
+    From rest (init=None: the first guess is the one-term balance with each contact's describing
+    function, shooting.linear_seed) or
     from the final state of a previous result (continuation); Newton on the period map with its
     exact Jacobian. Solver settings (settings.TISettings, or as keywords on top of it):
     steps_per_period (minimum; raised where the model is stiff), tol (the largest
@@ -288,8 +289,8 @@ def _sweep_raw(pk, omegas, init, s, stop=None):
     raw = _Raw(list(omegas), np.zeros((m, _shooting.N_RESULT)), np.zeros((m, 2 * n + k + 3)),
                np.zeros((m, k), np.int64), np.zeros((m, pk.layout[5])))
     z0, modes0 = _seed(pk, init)
-    # from rest the kernel starts from the linear stuck response (shooting.linear_seed); a seed
-    # from a neighbouring steady state is already on the branch: no plain warm-up
+    # from rest the kernel starts from the describing-function balance (shooting.linear_seed);
+    # a seed from a neighbouring steady state is already on the branch: no plain warm-up
     warmup0 = s["warmup"] if init is None else 0
     w = np.array(raw.omegas, dtype=np.float64)
     for first in range(0, m, SWEEP_BLOCK):

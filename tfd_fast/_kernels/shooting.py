@@ -74,6 +74,12 @@ ENERGY_TOL = 1e-9
 BALANCE_TOL = 1e-3
 # a weight of a rigid-body mode on a contact below this is no coupling
 RIGID_TOUCH = 1e-12
+# the seed from rest (linear_seed): at most this many fixed-point iterations of the describing
+# functions, each moving the stiffnesses this share of the way, until no contact amplitude moves
+# by more than DF_TOL of itself
+DF_ITERATIONS = 30
+DF_RELAX = 0.5
+DF_TOL = 1e-3
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -343,7 +349,7 @@ def clear_steps(cache):
 def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, z0, modes0,
                  rigid, sv, out, z_out, modes_out, acc_out):
     """Converged steady state at ``omega`` from the seed ``z0`` (length D) in the contact states
-    ``modes0`` (from_rest: from the linear stuck response instead, linear_seed).
+    ``modes0`` (from_rest: from the describing-function balance instead, linear_seed).
 
     ks: the structure's kernel arrays (steady.py); resp: the response DOF; rigid: orthonormal
     rigid-body directions in the unknowns (rows of length 2n + k); sv: the Solver workspace
@@ -359,13 +365,12 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
     zb = z0.copy()
     modes_b = modes0.copy()
     # the seed may be the orbit itself (then its first period is the last, and is integrated
-    # with exact integrals rather than twice): the linear response with every contact stuck
+    # with its integrals rather than twice): the linear response with every contact stuck
     # within its limit, no plain periods before it
     seed_may_close = False
     if from_rest:
-        seed_may_close = linear_seed(ks, omega, zb, modes_b) and warmup == 0
-        for j in range(modes_b.shape[0]):
-            seed_may_close = seed_may_close and modes_b[j] != SLIP_POS and modes_b[j] != SLIP_NEG
+        solved, stuck = linear_seed(ks, omega, zb, modes_b)
+        seed_may_close = solved and stuck and warmup == 0
     set_from(zb, modes_b, zb, modes_b, ks)
     for _ in range(warmup):
         plain_period(zb, modes_b, ks, resp, omega, n_steps, sv)
@@ -646,65 +651,126 @@ def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n
 
 @njit(cache=True)
 def linear_seed(ks, omega, z, modes):
-    """z (at phase 0) = the steady response of the linear system with every contact that is
-    closed at rest stuck (its spring kd in series, s = 0), or, where that response would pull
-    a contact beyond its friction limit mu_n0, with those contacts open (no spring): the joint
-    states are unknown before the first period, and a seed on the stuck resonance of a damper
-    that slips is far from the orbit (and can settle on a stuck orbit with a drifted offset).
-    Those contacts are given a slip state in ``modes`` (by the sign of u'), so that the first
-    period starts at their friction limit rather than stuck at s = 0."""
+    """z (at phase 0) and the joint states ``modes`` of a first guess from rest: one-term
+    harmonic balance with each contact that is closed at rest replaced by its describing
+    function (jenkins_df: stuck, the spring kd; slipping, the stiffness and damping of its
+    hysteresis loop at its amplitude), found by a few relaxed fixed-point iterations from every
+    contact stuck. Each contact's state and slip at phase 0 are read off its loop
+    (loop_state). Returns (solved, stuck): solved False if the linear system is singular
+    (undamped resonance); stuck: every closed contact sticks, so that the seed is the orbit
+    itself.
+
+    A seed on the stuck resonance of a damper that slips would be far from the orbit (and can
+    settle on a stuck orbit with a drifted offset); the describing function starts Newton near
+    the stick-slip orbit. mu_gamma is left out of the describing function (a seed needs no
+    more)."""
     W, cp = ks[5], ks[6]
     n, k, nd, D = sizes(ks)
-    stuck = np.zeros(k, np.bool_)
+    k_re = np.zeros(k)
+    k_im = np.zeros(k)
+    amp = np.zeros(k)
     for j in range(k):
-        stuck[j] = cp[j, 1] > 0.0
+        if cp[j, 1] > 0.0:
+            k_re[j] = cp[j, 0]
     X = np.zeros(2 * n)
-    if not linear_response(ks, omega, stuck, X):
-        return False
-    pulled = False
-    for j in range(k):
-        if stuck[j]:
-            u_re, u_im = 0.0, 0.0
-            for c in range(n):
-                u_re += W[j, c] * X[c]
-                u_im += W[j, c] * X[n + c]
-            if cp[j, 0] * math.hypot(u_re, u_im) > cp[j, 1]:
-                stuck[j] = False
-                pulled = True
-    if pulled and not linear_response(ks, omega, stuck, X):
-        return False
+    for it in range(DF_ITERATIONS):
+        if not linear_response(ks, omega, k_re, k_im, X):
+            return False, False
+        moved = 0.0
+        for j in range(k):
+            if cp[j, 1] <= 0.0:
+                continue
+            a = contact_amplitude(W, X, n, j)
+            moved = max(moved, abs(a - amp[j]) / max(a, 1e-300))
+            amp[j] = a
+            kr, ki = jenkins_df(cp[j, 0], cp[j, 1], a)
+            # relaxed: near a resonance the plain iteration overshoots back and forth
+            w = 1.0 if it == 0 else DF_RELAX
+            k_re[j] = (1.0 - w) * k_re[j] + w * kr
+            k_im[j] = (1.0 - w) * k_im[j] + w * ki
+        if moved <= DF_TOL:
+            break
     z[:] = 0.0
     # q(t) = Re(X e^{i omega t}): q(0) = Re X, v(0) = -omega Im X
     for i in range(n):
         z[i] = X[i]
         z[n + i] = -omega * X[n + i]
+    stuck = True
     for j in range(k):
-        if cp[j, 1] > 0.0 and not stuck[j]:
-            ud = 0.0
-            for c in range(n):
-                ud += W[j, c] * z[n + c]
-            modes[j] = SLIP_POS if ud > 0.0 else SLIP_NEG
-    return True
+        if cp[j, 1] > 0.0:
+            modes[j], z[2 * n + j] = loop_state(W, X, n, j, cp[j, 0], cp[j, 1])
+            stuck = stuck and cp[j, 0] * contact_amplitude(W, X, n, j) <= cp[j, 1]
+    return True, stuck
+
+
+@njit(cache=True, _nrt=False)
+def contact_amplitude(W, X, n, j):
+    """|U| of the contact's complex displacement U = w_j . X (X: Re, Im of the DOFs)."""
+    u_re, u_im = 0.0, 0.0
+    for c in range(n):
+        u_re += W[j, c] * X[c]
+        u_im += W[j, c] * X[n + c]
+    return math.hypot(u_re, u_im)
+
+
+@njit(cache=True, _nrt=False)
+def jenkins_df(kd, limit, a):
+    """(k_re, k_im): the first-harmonic stiffness of a Jenkins joint (spring kd, slip force
+    ``limit``) driven at amplitude a, u = a cos(theta): kd while it sticks (kd a <= limit), else
+    k_re = kd (beta - sin(2 beta) / 2) / pi and k_im = 4 limit (1 - limit / (kd a)) / (pi a),
+    cos(beta) = 1 - 2 limit / (kd a), beta the share of a half period stuck after each
+    reversal (k_im a^2 pi is the work of one loop, 4 limit (a - limit / kd))."""
+    if kd * a <= limit:
+        return kd, 0.0
+    beta = math.acos(1.0 - 2.0 * limit / (kd * a))
+    return (kd * (beta - 0.5 * math.sin(2.0 * beta)) / math.pi,
+            4.0 * limit * (1.0 - limit / (kd * a)) / (math.pi * a))
+
+
+@njit(cache=True, _nrt=False)
+def loop_state(W, X, n, j, kd, limit):
+    """(joint state, slip) at phase 0 on the hysteresis loop of the contact's harmonic motion
+    u = |U| cos(omega t + phi): theta = phi from u's maximum, stuck for beta after each
+    reversal (the slip s = +-(|U| - limit / kd) that holds the force at the limit it left),
+    then slipping towards the next one."""
+    u_re, u_im = 0.0, 0.0
+    for c in range(n):
+        u_re += W[j, c] * X[c]
+        u_im += W[j, c] * X[n + c]
+    a = math.hypot(u_re, u_im)
+    if kd * a <= limit:
+        return STICK, 0.0
+    beta = math.acos(1.0 - 2.0 * limit / (kd * a))
+    theta = math.atan2(u_im, u_re) % (2.0 * math.pi)
+    if theta < beta:
+        return STICK, a - limit / kd
+    if theta < math.pi:
+        return SLIP_NEG, 0.0
+    if theta < math.pi + beta:
+        return STICK, -a + limit / kd
+    return SLIP_POS, 0.0
 
 
 @njit(cache=True)
-def linear_response(ks, omega, stuck, X):
-    """X = (Re, Im) of the complex amplitude of the linear system with the contacts ``stuck``
-    as springs kd and the others open: (M^-1 K_stuck - omega^2 I + i omega M^-1 C) X =
-    M^-1 (f_re + i f_im), as a real 2n system. False if singular (undamped resonance)."""
+def linear_response(ks, omega, k_re, k_im, X):
+    """X = (Re, Im) of the complex amplitude of the linear system with a complex spring
+    k_re + i k_im per contact (0 for an open one): (M^-1 K' - omega^2 I + i (omega M^-1 C +
+    M^-1 K'')) X = M^-1 (f_re + i f_im), K' and K'' the springs summed over the contacts, as a
+    real 2n system. False if singular (undamped resonance)."""
     MinvK, MinvC, MinvWT, mfre, mfim, W, cp = ks[0], ks[1], ks[2], ks[3], ks[4], ks[5], ks[6]
     n, k, nd, D = sizes(ks)
     A = np.zeros((2 * n, 2 * n))
     for r in range(n):
         for c in range(n):
             kst = MinvK[r, c]
+            kim = omega * MinvC[r, c]
             for j in range(k):
-                if stuck[j]:
-                    kst += MinvWT[r, j] * cp[j, 0] * W[j, c]
+                kst += MinvWT[r, j] * k_re[j] * W[j, c]
+                kim += MinvWT[r, j] * k_im[j] * W[j, c]
             A[r, c] = kst
             A[n + r, n + c] = kst
-            A[r, n + c] = -omega * MinvC[r, c]
-            A[n + r, c] = omega * MinvC[r, c]
+            A[r, n + c] = -kim
+            A[n + r, c] = kim
         A[r, r] -= omega * omega
         A[n + r, n + r] -= omega * omega
         X[r] = mfre[r]

@@ -17,10 +17,10 @@ def sweep_rows(ks, resp, omegas, rate, n_min, tol, max_periods, warmup, z0, mode
     shooting.steady_state, written into row i of its outputs out, z_out, modes_out, acc_out.
 
     Seeds (the rules of steady._seed for a single point, applied along the sweep):
-    - point 0: the augmented state z0 in contact states modes0 (from_rest0: from the linear
-      stuck response instead, shooting.linear_seed), after warmup0 plain periods;
+    - point 0: the augmented state z0 in contact states modes0 (from_rest0: from the
+      describing-function balance instead, shooting.linear_seed), after warmup0 plain periods;
     - a later point: the final state of the point before, without warm-up;
-    - after a diverged point: from rest (the linear seed) with ``warmup`` plain periods;
+    - after a diverged point: from rest (the describing-function seed) with ``warmup`` plain periods;
     - after a non-finite final state: from rest without warm-up.
     rate, n_min: the step count at each omega is stepper.steps_per_period(rate, omega, n_min);
     the other arguments as steady_state's.
