@@ -236,7 +236,7 @@ def parts(ks, z, modes, zz, mm, sv, omega, n_steps, reps, which, exact, tg):
     sv.ws[st.EXACT_INTEGRALS][0] = exact
     for _ in range(reps):
         if which == 1:
-            sh.clear_steps(sv.cache)     # forget the table: every lookup a miss
+            st.clear_cache(sv.cache)     # forget the table: every lookup a miss
             st.lookup(modes, sv.cache, ks, omega, h)
         else:
             for c in range(z.shape[0]):

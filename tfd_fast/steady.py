@@ -128,8 +128,6 @@ def _checked_keywords(key):
     return TISettings.resolve(None, {name: v for name, _, v in key}).as_dict()
 
 
-
-
 # a rigid-body mode is an eigenvector of K with an eigenvalue below this share of the largest
 RIGID_RTOL = 1e-12
 # contact-state combinations are coded in an int64 as sum_j mode_j 4^j
@@ -324,34 +322,48 @@ _MESSAGE_TABLE = np.array([_message(status, stuck, neutral) for status in TI_STA
                            for stuck in (False, True) for neutral in (False, True)], dtype=object)
 
 
+def _ranges(pk, raw):
+    """(amps, offsets): per row of a _Raw and DOF, half the peak-to-peak and the mid-point."""
+    qmax, qmin = pk.layout[:2]
+    hi, lo = raw.acc[:, qmax:qmax + pk.n], raw.acc[:, qmin:qmin + pk.n]
+    return 0.5 * (hi - lo), 0.5 * (hi + lo)
+
+
+def _statuses(out):
+    """(status codes, always stuck, messages) of the rows of the kernel's result vectors."""
+    R = _shooting
+    codes = out[:, R.R_STATUS].astype(np.int64)
+    stuck = out[:, R.R_ALWAYS_STUCK] != 0.0
+    kinds = codes * 4 + stuck * 2 + (out[:, R.R_FLOQUET] >= NEUTRAL_FLOQUET)
+    return codes, stuck, _MESSAGE_TABLE[kinds]
+
+
 def _results(pk, raw, sweep="none"):
     """Every point of a _Raw as a SteadyState. The per-DOF and per-contact arrays are taken for
     the whole block at once and the scalars read as Python numbers: numpy's per-call cost on
     short arrays would be most of the time of a point."""
     R = _shooting
     n, k = pk.n, pk.k
-    qmax, qmin, efric, tstick, ntrans, _ = pk.layout
-    hi, lo = raw.acc[:, qmax:qmax + n], raw.acc[:, qmin:qmin + n]
-    amps, offsets = 0.5 * (hi - lo), 0.5 * (hi + lo)
+    efric, tstick = pk.layout[2:4]
+    amps, offsets = _ranges(pk, raw)
     periods_ = 2.0 * math.pi / np.array(raw.omegas, dtype=np.float64)
     stick_fractions = raw.acc[:, tstick:tstick + k] / periods_[:, None]
     e_frictions = raw.acc[:, efric:efric + k].copy()
     states = raw.z[:, :2 * n + k].copy()
     tuner = amps[:, 1].tolist() if pk.tuner else None     # only a Tunable has the tuner (DOF 1)
     tuner_offsets = offsets[:, 1].tolist() if pk.tuner else None
+    codes, stuck, messages = _statuses(raw.out)
     points = []
     for i, (o, modes) in enumerate(zip(raw.out.tolist(), raw.modes.tolist())):
-        status = STATUS[int(o[R.R_STATUS])]
-        always_stuck = o[R.R_ALWAYS_STUCK] != 0.0
+        status = STATUS[int(codes[i])]
         joint_states = tuple(JOINT_STATES[m] for m in modes)
         points.append(SteadyState(
             omega=raw.omegas[i], **{name: o[j] for name, j in _FLOAT_FIELDS},
             amp_tuner=tuner[i] if pk.tuner else None,
             offset_tuner=tuner_offsets[i] if pk.tuner else None,
-            always_stuck=always_stuck,
+            always_stuck=bool(stuck[i]),
             periods=int(o[R.R_PERIODS]), converged=status == "ok", status=status,
-            message=_message(status, always_stuck, o[R.R_FLOQUET] >= NEUTRAL_FLOQUET),
-            residual=o[R.R_RESIDUAL], floquet=o[R.R_FLOQUET],
+            message=messages[i], residual=o[R.R_RESIDUAL], floquet=o[R.R_FLOQUET],
             steps_per_period=int(o[R.R_STEPS]),
             joint_state=joint_states[0] if k else None, state=states[i], sweep=sweep,
             amps=amps[i], offsets=offsets[i], e_frictions=e_frictions[i],
@@ -411,21 +423,18 @@ def sweep_columns(model, omegas, *, direction="up", stop=None, settings=None, **
     if raw is None:
         return None
     R, out = _shooting, raw.out
-    qmax, qmin = pk.layout[:2]
     cols = {"omega": np.array(raw.omegas), **{name: out[:, i].copy() for name, i in _RESULT_COLUMNS}}
     if pk.tuner:   # the tuner is DOF 1
-        hi, lo = raw.acc[:, qmax + 1], raw.acc[:, qmin + 1]
-        cols["amp_tuner"], cols["offset_tuner"] = 0.5 * (hi - lo), 0.5 * (hi + lo)
+        amps, offsets = _ranges(pk, raw)
+        cols["amp_tuner"], cols["offset_tuner"] = amps[:, 1].copy(), offsets[:, 1].copy()
     else:   # no tuner: null, not a measured 0 (as SteadyState's None)
         cols["amp_tuner"] = cols["offset_tuner"] = [None] * len(omegas)
-    codes = out[:, R.R_STATUS].astype(np.int64)
-    stuck = out[:, R.R_ALWAYS_STUCK] != 0.0
-    kinds = codes * 4 + stuck * 2 + (out[:, R.R_FLOQUET] >= NEUTRAL_FLOQUET)
+    codes, stuck, messages = _statuses(out)
     cols.update(always_stuck=stuck, converged=codes == R.OK,
                 periods=out[:, R.R_PERIODS].astype(np.int64),
                 steps_per_period=out[:, R.R_STEPS].astype(np.int64),
                 harmonics=[None] * len(omegas),    # not a harmonic balance
-                status=_STATUS_NAMES[codes].tolist(), message=_MESSAGE_TABLE[kinds].tolist())
+                status=_STATUS_NAMES[codes].tolist(), message=messages.tolist())
     return cols
 
 

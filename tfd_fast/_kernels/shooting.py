@@ -17,8 +17,8 @@ from numba import njit
 
 from ..schema import TI_RESULT, TI_STATUSES
 from .joint import C_MU_GAMMA, SLIP_NEG, SLIP_POS, STICK, consistent_mode
-from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, EXACT_INTEGRALS, acc_layout, contact_motion,
-                      new_cache, period, phase_tables, sizes, workspace)
+from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, EXACT_INTEGRALS, acc_layout, clear_cache,
+                      contact_motion, new_cache, period, phase_tables, sizes, workspace)
 from .dense import copy_into, copy_vector, matmul_into
 from .tangent import consistent_jacobian, tangent_workspace
 
@@ -65,10 +65,6 @@ MAX_STEP = 1e6
 # stored energy over it (exact for any trajectory, converged or not), may miss by this share of
 # the energies: the period integrals are exact (integrals.py), so a miss is an integration fault
 ENERGY_TOL = 1e-9
-# the period integrals are taken in periods that are likely the last: after a residual r below
-# tol, or below sqrt(POLISH tol), where a Newton step (converging quadratically, r -> about r^2 along the
-# paper's grids) leaves a residual below POLISH tol; a converged period without them is
-# integrated again with them (a replay costs more than integrals taken in vain)
 # a closed period map whose stored energy still changes by more than this share of the energies
 # per period is no steady state (the change follows the residual: 3e-5 measured at tol 1e-3)
 BALANCE_TOL = 1e-3
@@ -334,17 +330,6 @@ def Solver_for(ks, n_steps, slots, nr, n_acc):
                   np.zeros(k, np.int64))
 
 
-@njit(cache=True, _nrt=False)
-def clear_steps(cache):
-    """Empty the step-matrix table (new_cache) for another omega: its matrices hold one h."""
-    codes, stamps, meta = cache[0], cache[1], cache[6]
-    for i in range(codes.shape[0]):
-        codes[i] = -1
-        stamps[i] = 0
-    meta[0] = 0
-    meta[1] = 0
-
-
 @njit(cache=True, nogil=True)
 def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, z0, modes0,
                  rigid, sv, out, z_out, modes_out, acc_out):
@@ -360,7 +345,7 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
     |z(T) - z(0)|, scaled by the response amplitude (velocities by omega times it).
     ``max_periods`` counts every integrated period.
     """
-    clear_steps(sv.cache)
+    clear_cache(sv.cache)
     sv.ws[EXACT_INTEGRALS][0] = 0.0   # exact integrals near convergence only (iterate)
     zb = z0.copy()
     modes_b = modes0.copy()
@@ -427,11 +412,15 @@ def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1,
     stepped = False      # the last update of zb was a Newton step (or a share of one)
     polished = False
     periods = 0
-    res = 0.0 if exact_first else math.inf
+    res = math.inf
     while True:
         with_jac = plain_left == 0
-        # the integrals where this period may be the last (else the final one is replayed)
-        likely_last = res <= max(tol, math.sqrt(POLISH * tol))
+        # the integrals only in a period likely to be the last (a converged period without them
+        # is integrated again with them, which costs more than integrals taken in vain): after
+        # a residual r below tol, or below sqrt(POLISH tol), where a Newton step (converging
+        # quadratically, r -> about r^2 along the paper's grids) leaves one below POLISH tol
+        likely_last = (exact_first if periods == 0 else
+                       res <= max(tol, math.sqrt(POLISH * tol)))
         sv.ws[EXACT_INTEGRALS][0] = 1.0 if likely_last else 0.0
         ok, res, scale, all_stuck = take_period(ks, resp, omega, n_steps, zb, modes_b, z1,
                                                 modes1, with_jac, rigid, sv)
@@ -680,7 +669,8 @@ def linear_seed(ks, omega, z, modes):
         for j in range(k):
             if cp[j, 1] <= 0.0:
                 continue
-            a = contact_amplitude(W, X, n, j)
+            u_re, u_im = contact_phasor(W, X, n, j)
+            a = math.hypot(u_re, u_im)
             moved = max(moved, abs(a - amp[j]) / max(a, 1e-300))
             amp[j] = a
             kr, ki = jenkins_df(cp[j, 0], cp[j, 1], a)
@@ -698,49 +688,58 @@ def linear_seed(ks, omega, z, modes):
     stuck = True
     for j in range(k):
         if cp[j, 1] > 0.0:
-            modes[j], z[2 * n + j] = loop_state(W, X, n, j, cp[j, 0], cp[j, 1])
-            stuck = stuck and cp[j, 0] * contact_amplitude(W, X, n, j) <= cp[j, 1]
+            u_re, u_im = contact_phasor(W, X, n, j)
+            modes[j], z[2 * n + j] = loop_state(u_re, u_im, cp[j, 0], cp[j, 1])
+            stuck = stuck and sticks(cp[j, 0], cp[j, 1], math.hypot(u_re, u_im))
     return True, stuck
 
 
 @njit(cache=True, _nrt=False)
-def contact_amplitude(W, X, n, j):
-    """|U| of the contact's complex displacement U = w_j . X (X: Re, Im of the DOFs)."""
+def contact_phasor(W, X, n, j):
+    """(Re, Im) of the contact's complex displacement U = w_j . X (X: Re, Im of the DOFs)."""
     u_re, u_im = 0.0, 0.0
     for c in range(n):
         u_re += W[j, c] * X[c]
         u_im += W[j, c] * X[n + c]
-    return math.hypot(u_re, u_im)
+    return u_re, u_im
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def sticks(kd, limit, a):
+    """A Jenkins joint (spring kd, slip force ``limit``) driven at amplitude a never slips."""
+    return kd * a <= limit
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def stuck_angle(kd, limit, a):
+    """beta, the share of a half period (in rad) that a slipping Jenkins joint sticks after each
+    reversal of u = a cos(theta): cos(beta) = 1 - 2 limit / (kd a)."""
+    return math.acos(1.0 - 2.0 * limit / (kd * a))
 
 
 @njit(cache=True, _nrt=False)
 def jenkins_df(kd, limit, a):
-    """(k_re, k_im): the first-harmonic stiffness of a Jenkins joint (spring kd, slip force
-    ``limit``) driven at amplitude a, u = a cos(theta): kd while it sticks (kd a <= limit), else
-    k_re = kd (beta - sin(2 beta) / 2) / pi and k_im = 4 limit (1 - limit / (kd a)) / (pi a),
-    cos(beta) = 1 - 2 limit / (kd a), beta the share of a half period stuck after each
-    reversal (k_im a^2 pi is the work of one loop, 4 limit (a - limit / kd))."""
-    if kd * a <= limit:
+    """(k_re, k_im): the first-harmonic stiffness of a Jenkins joint driven at amplitude a:
+    kd while it sticks, else k_re = kd (beta - sin(2 beta) / 2) / pi and
+    k_im = 4 limit (1 - limit / (kd a)) / (pi a) (k_im a^2 pi is the work of one loop,
+    4 limit (a - limit / kd)), beta = stuck_angle."""
+    if sticks(kd, limit, a):
         return kd, 0.0
-    beta = math.acos(1.0 - 2.0 * limit / (kd * a))
+    beta = stuck_angle(kd, limit, a)
     return (kd * (beta - 0.5 * math.sin(2.0 * beta)) / math.pi,
             4.0 * limit * (1.0 - limit / (kd * a)) / (math.pi * a))
 
 
 @njit(cache=True, _nrt=False)
-def loop_state(W, X, n, j, kd, limit):
+def loop_state(u_re, u_im, kd, limit):
     """(joint state, slip) at phase 0 on the hysteresis loop of the contact's harmonic motion
-    u = |U| cos(omega t + phi): theta = phi from u's maximum, stuck for beta after each
-    reversal (the slip s = +-(|U| - limit / kd) that holds the force at the limit it left),
-    then slipping towards the next one."""
-    u_re, u_im = 0.0, 0.0
-    for c in range(n):
-        u_re += W[j, c] * X[c]
-        u_im += W[j, c] * X[n + c]
+    u = |U| cos(omega t + phi), U = u_re + i u_im: theta = phi from u's maximum, stuck for beta
+    after each reversal (the slip s = +-(|U| - limit / kd) that holds the force at the limit it
+    left), then slipping towards the next one."""
     a = math.hypot(u_re, u_im)
-    if kd * a <= limit:
+    if sticks(kd, limit, a):
         return STICK, 0.0
-    beta = math.acos(1.0 - 2.0 * limit / (kd * a))
+    beta = stuck_angle(kd, limit, a)
     theta = math.atan2(u_im, u_re) % (2.0 * math.pi)
     if theta < beta:
         return STICK, a - limit / kd
@@ -790,7 +789,7 @@ def period_map(ks, resp, omega, n_steps, slots, z, modes, J):
     consistent(z, modes, ks)
     tg = sv.no_tg
     if J.shape[0] == nd:
-        tg = (J, sv.tg[1], sv.tg[2], sv.tg[3], sv.tg[4])
+        tg = (J, sv.tg[1], sv.tg[2], sv.tg[3])
         consistent_jacobian(modes, ks, J)
     period(z, modes, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec, tg)
     phase_zero(z, nd)

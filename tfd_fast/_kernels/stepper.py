@@ -200,6 +200,17 @@ def new_cache(ks, slots):
             np.zeros((TAYLOR_MAX, D)), np.zeros((2, D)))
 
 
+@njit(cache=True, _nrt=False)
+def clear_cache(cache):
+    """Empty the step-matrix table (new_cache) for another omega: its matrices hold one h."""
+    codes, stamps, meta = cache[0], cache[1], cache[6]
+    for i in range(codes.shape[0]):
+        codes[i] = -1
+        stamps[i] = 0
+    meta[0] = 0
+    meta[1] = 0
+
+
 def cache_slots(n, k):
     """How many combinations the table holds: all 4^k where they fit in CACHE_BYTES."""
     nd, D = 2 * n + k, 2 * n + k + 3

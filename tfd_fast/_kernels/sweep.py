@@ -27,9 +27,10 @@ def sweep_rows(ks, resp, omegas, rate, n_min, tol, max_periods, warmup, z0, mode
     """
     nd = z0.shape[0] - 3
     z = np.zeros(z0.shape[0])
-    # one workspace for the points of the block, made again only where the step count changes
-    sv_steps = steps_per_period(rate, omegas[first], n_min)
-    sv = Solver_for(ks, sv_steps, slots, rigid.shape[0], acc_out.shape[1])
+    # one workspace for the points of the block, made again only where the step count (that of
+    # its phase tables) changes
+    sv = Solver_for(ks, steps_per_period(rate, omegas[first], n_min), slots, rigid.shape[0],
+                    acc_out.shape[1])
     for i in range(first, stop):
         z[:] = 0.0
         from_rest = True
@@ -50,8 +51,7 @@ def sweep_rows(ks, resp, omegas, rate, n_min, tol, max_periods, warmup, z0, mode
             modes = rest_modes(ks[6])
             periods0 = 0
         n_steps = steps_per_period(rate, omegas[i], n_min)
-        if n_steps != sv_steps:
-            sv_steps = n_steps
-            sv = Solver_for(ks, sv_steps, slots, rigid.shape[0], acc_out.shape[1])
+        if n_steps != sv.tabs[0].shape[0] - 1:
+            sv = Solver_for(ks, n_steps, slots, rigid.shape[0], acc_out.shape[1])
         steady_state(ks, resp, omegas[i], n_steps, tol, max_periods, periods0, from_rest, z,
                      modes, rigid, sv, out[i], z_out[i], modes_out[i], acc_out[i])

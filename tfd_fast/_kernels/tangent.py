@@ -30,11 +30,10 @@ SERIES_MAX = 60
 
 @njit(cache=True)
 def tangent_workspace(nd, D, want):
-    """(J, and four nd x nd scratch matrices): for a period with its Jacobian; or empty arrays
+    """(J, and three nd x nd scratch matrices): for a period with its Jacobian; or empty arrays
     (want False: a period without one)."""
     m = nd if want else 0
-    return (np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)),
-            np.zeros((m, m)))
+    return (np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)))
 
 
 @njit(cache=True, _nrt=False, inline="always")
