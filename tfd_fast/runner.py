@@ -104,8 +104,11 @@ def chunks(study):
     return Chunks(study.n_lines, max(1, math.ceil(study.chunk_points / len(study.omega))))
 
 
+@functools.lru_cache(maxsize=1)
 def code_hash():
-    """sha256 of tfd-fast's own source files: results of other code are never mixed in."""
+    """sha256 of tfd-fast's own source files: results of other code are never mixed in. Taken
+    once a process (it reads every source file; a run asks for it four times), as the process
+    runs the code it imported at its start."""
     h = hashlib.sha256()
     root = Path(__file__).parent
     for path in sorted(root.rglob("*.py")):
@@ -664,8 +667,12 @@ def _compute_threads(study, todo, jobs):
 
 def _write_part(table, index, rows, meta, kept):
     rows = rows.replace_schema_metadata(meta)
+    # dictionary encoding only where values repeat (the string columns): tried on the float
+    # columns too, it is work the main thread does while the workers compute
+    strings = [f.name for f in rows.schema if pa.types.is_string(f.type)]
     try:
-        _write_atomic(table / _part_name(index), lambda p: pq.write_table(rows, p))
+        _write_atomic(table / _part_name(index),
+                      lambda p: pq.write_table(rows, p, use_dictionary=strings))
     except EnvironmentFault as e:
         if kept:
             raise EnvironmentFault(f"{e}; the {kept} chunks finished before are kept: run the "
