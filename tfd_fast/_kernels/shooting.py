@@ -16,9 +16,10 @@ import numpy as np
 from numba import njit
 
 from ..schema import TI_RESULT, TI_STATUSES
-from .joint import C_MU_GAMMA, SLIP_NEG, SLIP_POS, STICK, consistent_mode
-from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, EXACT_INTEGRALS, acc_layout, clear_cache,
-                      contact_motion, new_cache, period, phase_tables, sizes, workspace)
+from .joint import (C_MU_GAMMA, C_MU_N0, OPEN, SLIP_NEG, SLIP_POS, STICK, consistent_mode,
+                    rest_modes)
+from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, EXACT_INTEGRALS, acc_layout,
+                      clear_cache, contact_motion, new_cache, period, phase_tables, sizes, workspace)
 from .dense import copy_into, copy_vector, matmul_into
 from .tangent import consistent_jacobian, tangent_workspace
 
@@ -331,10 +332,12 @@ def Solver_for(ks, n_steps, slots, nr, n_acc):
 
 
 @njit(cache=True, nogil=True)
-def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, z0, modes0,
+def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, seed_closes, z0, modes0,
                  rigid, sv, out, z_out, modes_out, acc_out):
     """Converged steady state at ``omega`` from the seed ``z0`` (length D) in the contact states
-    ``modes0`` (from_rest: from the describing-function balance instead, linear_seed).
+    ``modes0`` (sweep.py chooses it), after ``warmup`` plain periods. seed_closes: the seed may
+    be the orbit itself (the describing-function balance where it is linear, rest_seed), so
+    that its first period is integrated with its integrals rather than twice.
 
     ks: the structure's kernel arrays (steady.py); resp: the response DOF; rigid: orthonormal
     rigid-body directions in the unknowns (rows of length 2n + k); sv: the Solver workspace
@@ -349,13 +352,6 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
     sv.ws[EXACT_INTEGRALS][0] = 0.0   # exact integrals near convergence only (iterate)
     zb = z0.copy()
     modes_b = modes0.copy()
-    # the seed may be the orbit itself (then its first period is the last, and is integrated
-    # with its integrals rather than twice): the linear response with every contact stuck
-    # within its limit, no plain periods before it
-    seed_may_close = False
-    if from_rest:
-        solved, stuck = linear_seed(ks, omega, zb, modes_b)
-        seed_may_close = solved and stuck and warmup == 0
     set_from(zb, modes_b, zb, modes_b, ks)
     for _ in range(warmup):
         plain_period(zb, modes_b, ks, resp, omega, n_steps, sv)
@@ -364,7 +360,8 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, from_rest, 
     modes1 = modes_b.copy()
     status, periods, res, floquet, scale = iterate(ks, resp, omega, n_steps, tol,
                                                    max_periods - warmup, zb, modes_b, z1,
-                                                   modes1, rigid, sv, seed_may_close)
+                                                   modes1, rigid, sv,
+                                                   seed_closes and warmup == 0)
     # a run that moved along a rigid-body direction by more than the response amplitude runs
     # away: no periodic steady state, whether it did not settle or Newton found an orbit out
     # there (a free tuner parked where its contact opened, or stuck with the offset it walked
@@ -636,6 +633,38 @@ def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n
     out[R_FLOQUET] = floquet
     out[R_CACHE_MISSES] = cache[6][1]
     out[R_CACHE_LOOKUPS] = cache[6][0]
+
+
+@njit(cache=True)
+def rest_seed(ks, omega, z):
+    """(contact states, may close) of the seed from rest into z: the describing-function
+    balance (linear_seed); it may close where it is linear (every closed contact stuck within
+    its limit)."""
+    z[:] = 0.0
+    modes = rest_modes(ks[6])
+    solved, stuck = linear_seed(ks, omega, z, modes)
+    return modes, solved and stuck
+
+
+@njit(cache=True, _nrt=False)
+def linear_orbit(ks, status, amp, e_frictions, z, modes, tol):
+    """A converged orbit (status code, response amplitude, friction work per contact, state z
+    at phase 0 in ``modes``) that is one rest_seed gives where it is linear: every contact in
+    its state at rest, none slipped (no friction work: a slip of any length does some), and
+    every stuck one without an offset (its slip within tol of the response amplitude of 0,
+    the seed's; a stuck orbit's offset is history). Continuation from such an orbit reaches
+    the seed's orbit wherever that is linear too."""
+    if status != OK:
+        return False
+    W, cp = ks[5], ks[6]
+    n = W.shape[1]
+    for j in range(modes.shape[0]):
+        closed = cp[j, C_MU_N0] > 0.0
+        if modes[j] != (STICK if closed else OPEN) or e_frictions[j] != 0.0:
+            return False
+        if closed and not abs(z[2 * n + j]) <= tol * amp:
+            return False
+    return True
 
 
 @njit(cache=True)

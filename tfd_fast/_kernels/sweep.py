@@ -5,53 +5,66 @@ GIL is free while the block runs."""
 import numpy as np
 from numba import njit
 
-from .joint import rest_modes
-from .shooting import DIVERGED, R_STATUS, Solver_for, finite, steady_state
-from .stepper import steps_per_period
+from .shooting import (DIVERGED, R_AMP, R_STATUS, Solver_for, finite, linear_orbit, rest_seed,
+                       steady_state)
+from .stepper import acc_layout, sizes, steps_per_period
 
 
 @njit(cache=True, nogil=True)
 def sweep_rows(ks, resp, omegas, rate, n_min, tol, max_periods, warmup, z0, modes0, warmup0,
-               from_rest0, rigid, slots, first, stop, out, z_out, modes_out, acc_out):
+               from_rest0, linear0, rigid, slots, first, stop, out, z_out, modes_out, acc_out):
     """Points first .. stop - 1 of the sweep over ``omegas`` (in visit order) by
     shooting.steady_state, written into row i of its outputs out, z_out, modes_out, acc_out.
 
     Seeds (the rules of steady._seed for a single point, applied along the sweep):
     - point 0: the augmented state z0 in contact states modes0 (from_rest0: from the
-      describing-function balance instead, shooting.linear_seed), after warmup0 plain periods;
-    - a later point: the final state of the point before, without warm-up;
-    - after a diverged point: from rest (the describing-function seed) with ``warmup`` plain periods;
+      describing-function balance instead, shooting.rest_seed), after warmup0 plain periods;
+      linear0: z0 is a linear orbit (as below);
+    - a later point: the final state of the point before, without warm-up; but where that
+      orbit is linear without an offset (shooting.linear_orbit) and the balance at this omega
+      is linear too, the balance: it is the orbit continuation reaches, a period sooner;
+    - after a diverged point: from rest with ``warmup`` plain periods;
     - after a non-finite final state: from rest without warm-up.
     rate, n_min: the step count at each omega is stepper.steps_per_period(rate, omega, n_min);
     the other arguments as steady_state's.
     """
-    nd = z0.shape[0] - 3
-    z = np.zeros(z0.shape[0])
+    n, k, nd, D = sizes(ks)
+    efric = acc_layout(n, k)[2]
+    z = np.zeros(D)
+    z_rest = np.zeros(D)
     # one workspace for the points of the block, made again only where the step count (that of
     # its phase tables) changes
     sv = Solver_for(ks, steps_per_period(rate, omegas[first], n_min), slots, rigid.shape[0],
                     acc_out.shape[1])
     for i in range(first, stop):
-        z[:] = 0.0
-        from_rest = True
+        continued, linear = False, False
         if i == 0:
-            z[:] = z0
-            modes = modes0.copy()
             periods0 = warmup0
-            from_rest = from_rest0
-        elif out[i - 1, R_STATUS] == DIVERGED:
-            modes = rest_modes(ks[6])
-            periods0 = warmup
-        elif finite(z_out[i - 1, :nd]):
-            z[:nd] = z_out[i - 1, :nd]
-            modes = modes_out[i - 1].copy()
-            periods0 = 0
-            from_rest = False
+            if not from_rest0:
+                z[:] = z0
+                modes = modes0.copy()
+                continued, linear = True, linear0
         else:
-            modes = rest_modes(ks[6])
-            periods0 = 0
+            diverged = out[i - 1, R_STATUS] == DIVERGED
+            periods0 = warmup if diverged else 0
+            if not diverged and finite(z_out[i - 1, :nd]):
+                z[:] = 0.0
+                z[:nd] = z_out[i - 1, :nd]
+                modes = modes_out[i - 1].copy()
+                linear = linear_orbit(ks, out[i - 1, R_STATUS], out[i - 1, R_AMP],
+                                      acc_out[i - 1, efric:efric + k], z, modes, tol)
+                continued = True
+        if not continued:
+            modes, closes = rest_seed(ks, omegas[i], z)
+        else:
+            closes = False
+            if linear and periods0 == 0:
+                modes_rest, closes = rest_seed(ks, omegas[i], z_rest)
+                if closes:
+                    z[:] = z_rest
+                    modes = modes_rest
         n_steps = steps_per_period(rate, omegas[i], n_min)
         if n_steps != sv.tabs[0].shape[0] - 1:
             sv = Solver_for(ks, n_steps, slots, rigid.shape[0], acc_out.shape[1])
-        steady_state(ks, resp, omegas[i], n_steps, tol, max_periods, periods0, from_rest, z,
-                     modes, rigid, sv, out[i], z_out[i], modes_out[i], acc_out[i])
+        steady_state(ks, resp, omegas[i], n_steps, tol, max_periods, periods0, closes, z, modes,
+                     rigid, sv, out[i], z_out[i], modes_out[i], acc_out[i])
