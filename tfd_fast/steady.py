@@ -338,19 +338,24 @@ def _ranges(pk, raw):
     return 0.5 * (hi - lo), 0.5 * (hi + lo)
 
 
+def _message_index(code, stuck, floquet):
+    """Index of a point's message in _MESSAGE_TABLE (elementwise for arrays of status codes,
+    always-stuck flags and Floquet radii, or for one point's Python numbers)."""
+    return code * 4 + stuck * 2 + (floquet >= NEUTRAL_FLOQUET)
+
+
 def _statuses(out):
     """(status codes, always stuck, messages) of the rows of the kernel's result vectors."""
     R = _shooting
     codes = out[:, R.R_STATUS].astype(np.int64)
     stuck = out[:, R.R_ALWAYS_STUCK] != 0.0
-    kinds = codes * 4 + stuck * 2 + (out[:, R.R_FLOQUET] >= NEUTRAL_FLOQUET)
-    return codes, stuck, _MESSAGE_TABLE[kinds]
+    return codes, stuck, _MESSAGE_TABLE[_message_index(codes, stuck, out[:, R.R_FLOQUET])]
 
 
 def _results(pk, raw, sweep="none"):
     """Every point of a _Raw as a SteadyState. The per-DOF and per-contact arrays are taken for
-    the whole block at once and the scalars read as Python numbers: numpy's per-call cost on
-    short arrays would be most of the time of a point."""
+    the whole block at once and each point's scalars read as Python numbers: numpy's per-call
+    cost on short arrays would be most of the time of a point (and of a single point's)."""
     R = _shooting
     n, k = pk.n, pk.k
     efric, tstick = pk.layout[2:4]
@@ -361,18 +366,19 @@ def _results(pk, raw, sweep="none"):
     states = raw.z[:, :2 * n + k].copy()
     tuner = amps[:, 1].tolist() if pk.tuner else None     # only a Tunable has the tuner (DOF 1)
     tuner_offsets = offsets[:, 1].tolist() if pk.tuner else None
-    codes, stuck, messages = _statuses(raw.out)
     points = []
     for i, (o, modes) in enumerate(zip(raw.out.tolist(), raw.modes.tolist())):
-        status = STATUS[int(codes[i])]
+        code, stuck = int(o[R.R_STATUS]), o[R.R_ALWAYS_STUCK] != 0.0
+        status = STATUS[code]
         joint_states = tuple(JOINT_STATES[m] for m in modes)
         points.append(SteadyState(
             omega=raw.omegas[i], **{name: o[j] for name, j in _FLOAT_FIELDS},
             amp_tuner=tuner[i] if pk.tuner else None,
             offset_tuner=tuner_offsets[i] if pk.tuner else None,
-            always_stuck=bool(stuck[i]),
+            always_stuck=stuck,
             periods=int(o[R.R_PERIODS]), converged=status == "ok", status=status,
-            message=messages[i], residual=o[R.R_RESIDUAL], floquet=o[R.R_FLOQUET],
+            message=_MESSAGE_TABLE[_message_index(code, stuck, o[R.R_FLOQUET])],
+            residual=o[R.R_RESIDUAL], floquet=o[R.R_FLOQUET],
             steps_per_period=int(o[R.R_STEPS]),
             joint_state=joint_states[0] if k else None, state=states[i], sweep=sweep,
             amps=amps[i], offsets=offsets[i], e_frictions=e_frictions[i],
