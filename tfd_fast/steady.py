@@ -9,7 +9,7 @@ table columns straight from the kernel's arrays.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import lru_cache
 
 import numpy as np
@@ -90,6 +90,21 @@ class SteadyState:
     e_frictions: np.ndarray | None = field(default=None, repr=False)
     stick_fractions: np.ndarray | None = field(default=None, repr=False)
     joint_states: tuple | None = None
+
+
+_STEADY_STATE_FIELDS = frozenset(f.name for f in fields(SteadyState))
+
+
+def _steady_state_of(values):
+    """The SteadyState with these field values (a dict with every field, checked), made without
+    the frozen dataclass's __init__: that sets each of its 29 fields through object.__setattr__,
+    which was a third of a one-period point's Python time (9 of 30 us). Still frozen: it is
+    the same class."""
+    if values.keys() != _STEADY_STATE_FIELDS:
+        raise TypeError(f"SteadyState fields: {sorted(values.keys() ^ _STEADY_STATE_FIELDS)}")
+    r = object.__new__(SteadyState)
+    r.__dict__.update(values)
+    return r
 
 
 def _check_model(model):
@@ -371,7 +386,7 @@ def _results(pk, raw, sweep="none"):
         code, stuck = int(o[R.R_STATUS]), o[R.R_ALWAYS_STUCK] != 0.0
         status = STATUS[code]
         joint_states = tuple(JOINT_STATES[m] for m in modes)
-        points.append(SteadyState(
+        points.append(_steady_state_of(dict(
             omega=raw.omegas[i], **{name: o[j] for name, j in _FLOAT_FIELDS},
             amp_tuner=tuner[i] if pk.tuner else None,
             offset_tuner=tuner_offsets[i] if pk.tuner else None,
@@ -380,9 +395,10 @@ def _results(pk, raw, sweep="none"):
             message=_MESSAGE_TABLE[_message_index(code, stuck, o[R.R_FLOQUET])],
             residual=o[R.R_RESIDUAL], floquet=o[R.R_FLOQUET],
             steps_per_period=int(o[R.R_STEPS]),
-            joint_state=joint_states[0] if k else None, state=states[i], sweep=sweep,
-            amps=amps[i], offsets=offsets[i], e_frictions=e_frictions[i],
-            stick_fractions=stick_fractions[i], joint_states=joint_states))
+            joint_state=joint_states[0] if k else None, state=states[i], method="ti",
+            sweep=sweep, harmonics=None, amps=amps[i], offsets=offsets[i],
+            e_frictions=e_frictions[i], stick_fractions=stick_fractions[i],
+            joint_states=joint_states)))
     return points
 
 
