@@ -8,7 +8,7 @@ from conftest import one_dof, tunable
 
 
 def test_not_converged_when_out_of_periods():
-    r = tfd.steady_state(one_dof(mu_n0=0.5), 0.98, max_periods=3, warmup=0)
+    r = tfd.steady_state(one_dof(mu_n0=0.5), 0.98, max_periods=2, warmup=0)
     assert r.status == "not_converged" and not r.converged
     assert r.residual > 1e-8 and "max_periods" in r.message
 

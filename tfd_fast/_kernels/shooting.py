@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from ..schema import TI_RESULT, TI_STATUSES
-from .joint import (C_MU_GAMMA, C_MU_N0, OPEN, SLIP_NEG, SLIP_POS, STICK, consistent_mode,
+from .joint import (C_KD, C_MU_GAMMA, C_MU_N0, OPEN, SLIP_NEG, SLIP_POS, STICK, consistent_mode,
                     rest_modes)
 from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, EXACT_INTEGRALS, acc_layout,
                       clear_cache, contact_motion, new_cache, period, phase_tables, sizes, workspace)
@@ -672,54 +672,66 @@ def linear_seed(ks, omega, z, modes):
     """z (at phase 0) and the joint states ``modes`` of a first guess from rest: one-term
     harmonic balance with each contact that is closed at rest replaced by its describing
     function (jenkins_df: stuck, the spring kd; slipping, the stiffness and damping of its
-    hysteresis loop at its amplitude), found by a few relaxed fixed-point iterations from every
-    contact stuck. Each contact's state and slip at phase 0 are read off its loop
-    (loop_state). Returns (solved, stuck): solved False if the linear system is singular
-    (undamped resonance); stuck: every closed contact sticks, so that the seed is the orbit
-    itself.
+    hysteresis loop at its amplitude and mean, mu_gamma included, and the loop's mean force),
+    with the mean displacement from the static balance of those mean forces (mean_response);
+    found by a few relaxed fixed-point iterations from every contact stuck. Each contact's
+    state and slip at phase 0 are read off its loop (loop_state). Returns (solved, stuck):
+    solved False if the linear system is singular (undamped resonance); stuck: every closed
+    contact sticks, so that the seed is the orbit itself.
 
     A seed on the stuck resonance of a damper that slips would be far from the orbit (and can
     settle on a stuck orbit with a drifted offset); the describing function starts Newton near
-    the stick-slip orbit. mu_gamma is left out of the describing function (a seed needs no
-    more)."""
+    the stick-slip orbit."""
     W, cp = ks[5], ks[6]
     n, k, nd, D = sizes(ks)
-    k_re = np.zeros(k)
-    k_im = np.zeros(k)
-    amp = np.zeros(k)
+    # per contact: first-harmonic stiffness, the stiffness and force of the mean, amplitude, mean
+    df = np.zeros((5, k))
+    k_re, k_im, k_mean, f_mean, amp = df[0], df[1], df[2], df[3], df[4]
+    u0 = np.zeros(k)
     for j in range(k):
-        if cp[j, 1] > 0.0:
-            k_re[j] = cp[j, 0]
+        if cp[j, C_MU_N0] > 0.0:
+            k_re[j] = k_mean[j] = cp[j, C_KD]
     X = np.zeros(2 * n)
+    x0 = np.zeros(n)
+    P = np.zeros((4, 5))
+    # a structure that is free without its contacts (a tuner without kd1) has no mean in the
+    # seed: the drift check measures the walk along its rigid-body directions from the seed
+    anchored = mean_response(ks, np.zeros(k), np.zeros(k), x0)
     for it in range(DF_ITERATIONS):
         if not linear_response(ks, omega, k_re, k_im, X):
             return False, False
+        if not (anchored and mean_response(ks, k_mean, f_mean, x0)):
+            x0[:] = 0.0
         moved = 0.0
+        # relaxed: near a resonance the plain iteration overshoots back and forth
+        w = 1.0 if it == 0 else DF_RELAX
         for j in range(k):
-            if cp[j, 1] <= 0.0:
+            if cp[j, C_MU_N0] <= 0.0:
                 continue
             u_re, u_im = contact_phasor(W, X, n, j)
             a = math.hypot(u_re, u_im)
-            moved = max(moved, abs(a - amp[j]) / max(a, 1e-300))
-            amp[j] = a
-            kr, ki = jenkins_df(cp[j, 0], cp[j, 1], a)
-            # relaxed: near a resonance the plain iteration overshoots back and forth
-            w = 1.0 if it == 0 else DF_RELAX
+            mean = contact_mean(W, x0, j)
+            moved = max(moved, (abs(a - amp[j]) + abs(mean - u0[j])) / max(a, 1e-300))
+            amp[j], u0[j] = a, mean
+            kr, ki, km, fm = jenkins_df(cp[j], a, mean, P)
             k_re[j] = (1.0 - w) * k_re[j] + w * kr
             k_im[j] = (1.0 - w) * k_im[j] + w * ki
+            k_mean[j] = (1.0 - w) * k_mean[j] + w * km
+            f_mean[j] = (1.0 - w) * f_mean[j] + w * fm
         if moved <= DF_TOL:
             break
     z[:] = 0.0
-    # q(t) = Re(X e^{i omega t}): q(0) = Re X, v(0) = -omega Im X
+    # q(t) = x0 + Re(X e^{i omega t}): q(0) = x0 + Re X, v(0) = -omega Im X
     for i in range(n):
-        z[i] = X[i]
+        z[i] = x0[i] + X[i]
         z[n + i] = -omega * X[n + i]
     stuck = True
     for j in range(k):
-        if cp[j, 1] > 0.0:
+        if cp[j, C_MU_N0] > 0.0:
             u_re, u_im = contact_phasor(W, X, n, j)
-            modes[j], z[2 * n + j] = loop_state(u_re, u_im, cp[j, 0], cp[j, 1])
-            stuck = stuck and sticks(cp[j, 0], cp[j, 1], math.hypot(u_re, u_im))
+            mean = contact_mean(W, x0, j)
+            modes[j], z[2 * n + j] = loop_state(u_re, u_im, mean, cp[j], P)
+            stuck = stuck and sticks(cp[j], math.hypot(u_re, u_im), mean)
     return True, stuck
 
 
@@ -734,49 +746,132 @@ def contact_phasor(W, X, n, j):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def sticks(kd, limit, a):
-    """A Jenkins joint (spring kd, slip force ``limit``) driven at amplitude a never slips."""
-    return kd * a <= limit
+def contact_mean(W, x0, j):
+    """The contact's mean displacement w_j . x0."""
+    u0 = 0.0
+    for c in range(x0.shape[0]):
+        u0 += W[j, c] * x0[c]
+    return u0
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def stuck_angle(kd, limit, a):
-    """beta, the share of a half period (in rad) that a slipping Jenkins joint sticks after each
-    reversal of u = a cos(theta): cos(beta) = 1 - 2 limit / (kd a)."""
-    return math.acos(1.0 - 2.0 * limit / (kd * a))
+def loop_limit(cp, u0):
+    """(kd, mu, g) of a Jenkins joint cp about its mean displacement u0: its slip limit there,
+    mu = mu_n0 + g u0, and its slope g = mu_gamma kd (the limit is mu + g (u - u0))."""
+    g = cp[C_MU_GAMMA] * cp[C_KD]
+    return cp[C_KD], cp[C_MU_N0] + g * u0, g
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def sticks(cp, a, u0):
+    """A Jenkins joint driven at amplitude a about u0 from rest (slip 0) never slips: its force
+    kd (u - u0) stays within the limit at both ends of the motion."""
+    kd, mu, g = loop_limit(cp, u0)
+    return kd * a <= mu - abs(g) * a
 
 
 @njit(cache=True, _nrt=False)
-def jenkins_df(kd, limit, a):
-    """(k_re, k_im): the first-harmonic stiffness of a Jenkins joint driven at amplitude a:
-    kd while it sticks, else k_re = kd (beta - sin(2 beta) / 2) / pi and
-    k_im = 4 limit (1 - limit / (kd a)) / (pi a) (k_im a^2 pi is the work of one loop,
-    4 limit (a - limit / kd)), beta = stuck_angle."""
-    if sticks(kd, limit, a):
-        return kd, 0.0
-    beta = stuck_angle(kd, limit, a)
-    return (kd * (beta - 0.5 * math.sin(2.0 * beta)) / math.pi,
-            4.0 * limit * (1.0 - limit / (kd * a)) / (math.pi * a))
+def loop_pieces(kd, mu, g, a, P):
+    """The shaken-down hysteresis loop of a Jenkins joint (spring kd, slip limit mu + g u with
+    mu > 0, g >= 0) under u = a cos(theta), theta from u's maximum, as pieces of its joint
+    force alpha + beta cos(theta): rows (theta_a, theta_b, state, alpha, beta) of P in order
+    over [0, 2 pi); returns their count, 0 if it never slips (kd a <= mu: after at most one
+    slip it sticks for good). From the top it sticks (the force falls from the limit it slipped
+    at) until the force meets minus the limit, slips down to the bottom (or until the limit
+    vanishes, then is open until the limit comes back, and slips up from there), sticks again
+    and slips up to the top. The force is continuous at every change (kd >= g: a stuck force
+    stays below the limit it left)."""
+    if not kd * a > mu:
+        return 0
+    two_pi = 2.0 * math.pi
+    ga = g * a
+    t1 = math.acos(((kd - g) * a - 2.0 * mu) / ((kd + g) * a))
+    P[0, 0], P[0, 1], P[0, 2], P[0, 3], P[0, 4] = 0.0, t1, STICK, mu + ga - kd * a, kd * a
+    if mu > ga:   # closed at the bottom
+        t2 = two_pi - math.acos((2.0 * mu - (kd + g) * a) / ((kd - g) * a))
+        P[1, 0], P[1, 1], P[1, 2], P[1, 3], P[1, 4] = t1, math.pi, SLIP_NEG, -mu, -ga
+        P[2, 0], P[2, 1], P[2, 2], P[2, 3], P[2, 4] = math.pi, t2, STICK, kd * a - mu + ga, kd * a
+        P[3, 0], P[3, 1], P[3, 2], P[3, 3], P[3, 4] = t2, two_pi, SLIP_POS, mu, ga
+    else:         # open where the limit mu + g u is not positive
+        t_open = math.acos(-mu / ga)
+        P[1, 0], P[1, 1], P[1, 2], P[1, 3], P[1, 4] = t1, t_open, SLIP_NEG, -mu, -ga
+        P[2, 0], P[2, 1], P[2, 2], P[2, 3], P[2, 4] = t_open, two_pi - t_open, OPEN, 0.0, 0.0
+        P[3, 0], P[3, 1], P[3, 2], P[3, 3], P[3, 4] = two_pi - t_open, two_pi, SLIP_POS, mu, ga
+    return 4
 
 
 @njit(cache=True, _nrt=False)
-def loop_state(u_re, u_im, kd, limit):
-    """(joint state, slip) at phase 0 on the hysteresis loop of the contact's harmonic motion
-    u = |U| cos(omega t + phi), U = u_re + i u_im: theta = phi from u's maximum, stuck for beta
-    after each reversal (the slip s = +-(|U| - limit / kd) that holds the force at the limit it
-    left), then slipping towards the next one."""
-    a = math.hypot(u_re, u_im)
-    if sticks(kd, limit, a):
+def jenkins_df(cp, a, u0, P):
+    """(k_re, k_im, k_mean, f_mean): the describing function of the Jenkins joint cp driven at
+    u = u0 + a cos(theta): the complex stiffness of its force's first harmonic, and its mean
+    force as k_mean u0 + f_mean. Stuck: the spring kd (k_mean kd, f_mean 0); open at u0: 0;
+    slipping: the exact integrals of the pieces of its loop (loop_pieces; P its scratch), the
+    mean as f_mean. A negative g is the mirror image (u -> -u) of a positive one: the same
+    first harmonic, the mean reversed."""
+    kd, mu, g = loop_limit(cp, u0)
+    if mu <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    m = loop_pieces(kd, mu, abs(g), a, P)
+    if m == 0:
+        return kd, 0.0, kd, 0.0
+    f_0, f_cos, f_sin = 0.0, 0.0, 0.0
+    for p in range(m):
+        ta, tb, alpha, beta = P[p, 0], P[p, 1], P[p, 3], P[p, 4]
+        sa, sb, ca, cb = math.sin(ta), math.sin(tb), math.cos(ta), math.cos(tb)
+        f_0 += alpha * (tb - ta) + beta * (sb - sa)
+        f_cos += alpha * (sb - sa) + 0.5 * beta * (tb - ta + sb * cb - sa * ca)
+        f_sin += alpha * (ca - cb) + 0.5 * beta * (sb * sb - sa * sa)
+    f_mean = f_0 / (2.0 * math.pi)
+    return f_cos / (math.pi * a), -f_sin / (math.pi * a), 0.0, f_mean if g >= 0.0 else -f_mean
+
+
+@njit(cache=True, _nrt=False)
+def loop_state(u_re, u_im, u0, cp, P):
+    """(joint state, slip) at phase 0 on the loop (loop_pieces) of the contact's motion
+    u = u0 + |U| cos(omega t + phi), U = u_re + i u_im: theta = phi from u's maximum. A stuck
+    piece holds the slip that makes its force kd (u - s) (that of a slipping or open one is
+    set by consistent())."""
+    kd, mu, g = loop_limit(cp, u0)
+    if mu <= 0.0:
+        return OPEN, 0.0
+    m = loop_pieces(kd, mu, abs(g), math.hypot(u_re, u_im), P)
+    if m == 0:
         return STICK, 0.0
-    beta = stuck_angle(kd, limit, a)
-    theta = math.atan2(u_im, u_re) % (2.0 * math.pi)
-    if theta < beta:
-        return STICK, a - limit / kd
-    if theta < math.pi:
-        return SLIP_NEG, 0.0
-    if theta < math.pi + beta:
-        return STICK, -a + limit / kd
-    return SLIP_POS, 0.0
+    theta = math.atan2(u_im, u_re)
+    if g < 0.0:
+        theta += math.pi   # the mirror image: u -> -u is theta -> theta + pi
+    theta %= 2.0 * math.pi
+    p = 0
+    while p < m - 1 and theta >= P[p, 1]:
+        p += 1
+    mode = int(P[p, 2])
+    if mode != STICK:
+        if g < 0.0 and mode != OPEN:
+            mode = SLIP_NEG if mode == SLIP_POS else SLIP_POS
+        return mode, 0.0
+    # alpha + beta cos(theta) = kd (a cos(theta) - s') for the slip s' about u0
+    s_rel = -P[p, 3] / kd
+    return STICK, u0 + (-s_rel if g < 0.0 else s_rel)
+
+
+@njit(cache=True)
+def mean_response(ks, k_mean, f_mean, x0):
+    """x0, the static displacement under the contacts' mean forces k_mean_j u0_j + f_mean_j:
+    (M^-1 K + sum_j M^-1 w_j k_mean_j w_j^T) x0 = -sum_j M^-1 w_j f_mean_j. False if
+    singular (a free body)."""
+    MinvK, MinvWT, W = ks[0], ks[2], ks[5]
+    n, k = MinvK.shape[0], W.shape[0]
+    A = np.zeros((n, n))
+    for r in range(n):
+        x0[r] = 0.0
+        for c in range(n):
+            acc = MinvK[r, c]
+            for j in range(k):
+                acc += MinvWT[r, j] * k_mean[j] * W[j, c]
+            A[r, c] = acc
+        for j in range(k):
+            x0[r] -= MinvWT[r, j] * f_mean[j]
+    return solve_small(A, x0)
 
 
 @njit(cache=True)
