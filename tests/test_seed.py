@@ -104,3 +104,23 @@ def test_the_seed_starts_newton_near_the_stick_slip_orbit(mu_n0, omega):
     shooting.period_map(pk.ks, pk.resp, omega, 64, pk.slots, z1, modes1, np.zeros((0, 0)))
     amp = tfd.steady_state(model, omega).amp
     assert np.max(np.abs(z1[:3] - z[:3])) / amp < 5e-3
+
+
+def test_a_sweep_takes_the_balance_only_on_the_previous_orbits_branch():
+    """branch_seed: the balance at the next omega seeds a slipping point only where, at the
+    previous omega, it is the previous orbit's first harmonic (within BRANCH_TOL)."""
+    model = one_dof(mu_n0=0.5, mu_gamma=0.1)
+    pk = _pack(model)
+    prev = tfd.steady_state(model, 0.96)
+    assert prev.status == "ok" and not prev.always_stuck
+    z = np.zeros(2 * pk.n + pk.k + 3)
+    modes = np.zeros(pk.k, np.int64)
+    took = shooting.branch_seed(pk.ks, pk.resp, 0.96, prev.amp_h1, prev.phase, 0.97, z, modes)
+    assert took
+    # the balance at 0.97 is the seed from rest there
+    z_rest = np.zeros_like(z)
+    modes_rest, _ = shooting.rest_seed(pk.ks, 0.97, z_rest)
+    assert np.array_equal(z, z_rest) and np.array_equal(modes, modes_rest)
+    # an orbit of another branch (twice the amplitude, or another phase): continuation instead
+    for amp_h1, phase in ((2.0 * prev.amp_h1, prev.phase), (prev.amp_h1, prev.phase + 0.1)):
+        assert not shooting.branch_seed(pk.ks, pk.resp, 0.96, amp_h1, phase, 0.97, z, modes)

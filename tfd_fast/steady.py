@@ -258,12 +258,18 @@ def _seed(pk, init):
     return z, np.array([JOINT_STATES.index(s) for s in states], np.int64)
 
 
-def _is_linear_orbit(pk, init, z0, modes0, tol):
-    """The seed (z0, modes0) from ``init`` is a linear orbit (_shooting.linear_orbit: then the
-    kernel seeds from the balance where it is linear at the new omega, as along a sweep)."""
-    return init is not None and bool(_shooting.linear_orbit(
-        pk.ks, TI_STATUSES.index(init.status), init.amp,
-        np.asarray(init.e_frictions, dtype=np.float64), z0, modes0, tol))
+def _init_orbit(pk, init):
+    """(result vector, friction work per contact, omega) of the orbit ``init`` for the kernel's
+    continuation rules (_kernels.sweep.continued_seed: status, amplitude and first harmonic
+    read); zeros without one."""
+    R = _shooting
+    out0, efric0 = np.zeros(R.N_RESULT), np.zeros(pk.k)
+    if init is None:
+        return out0, efric0, 0.0
+    out0[R.R_STATUS] = TI_STATUSES.index(init.status)
+    out0[R.R_AMP], out0[R.R_AMP_H1], out0[R.R_PHASE] = init.amp, init.amp_h1, init.phase
+    efric0[:] = init.e_frictions
+    return out0, efric0, float(init.omega)
 
 
 def steady_state(model, omega, *, init=None, settings=None, **solver) -> SteadyState:
@@ -310,7 +316,7 @@ def _sweep_raw(pk, omegas, init, s, stop=None):
     raw = _Raw(list(omegas), np.zeros((m, _shooting.N_RESULT)), np.zeros((m, 2 * n + k + 3)),
                np.zeros((m, k), np.int64), np.zeros((m, pk.layout[5])))
     z0, modes0 = _seed(pk, init)
-    linear0 = _is_linear_orbit(pk, init, z0, modes0, s["tol"])
+    out0, efric0, omega0 = _init_orbit(pk, init)
     # from rest the kernel starts from the describing-function balance (shooting.linear_seed);
     # a seed from a neighbouring steady state is already on the branch: no plain warm-up
     warmup0 = s["warmup"] if init is None else 0
@@ -320,7 +326,7 @@ def _sweep_raw(pk, omegas, init, s, stop=None):
             return None
         _sweep.sweep_rows(pk.ks, pk.resp, w, pk.rate, s["steps_per_period"], s["tol"],
                           s["max_periods"], s["warmup"], z0, modes0, warmup0, init is None,
-                          linear0, pk.rigid, pk.slots, first, min(first + SWEEP_BLOCK, m), raw.out,
+                          out0, efric0, omega0, pk.rigid, pk.slots, first, min(first + SWEEP_BLOCK, m), raw.out,
                           raw.z, raw.modes, raw.acc)
     return raw
 

@@ -77,6 +77,13 @@ RIGID_TOUCH = 1e-12
 DF_ITERATIONS = 30
 DF_RELAX = 0.5
 DF_TOL = 1e-3
+# along a sweep, a slipping point's seed is the balance where it follows the previous orbit's
+# branch (branch_seed): at the previous omega within this share of its first harmonic (the
+# one-term balance is within 1e-3 to 2e-2 of it on the paper's grids, another branch tens of
+# percent away), moving by less than this share to the next omega (the lightly damped Fig. 4
+# resonance moves by up to 1.5 between its grid points)
+BRANCH_TOL = 0.05
+BRANCH_JUMP = 2.0
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -667,39 +674,62 @@ def linear_orbit(ks, status, amp, e_frictions, z, modes, tol):
     return True
 
 
+@njit(cache=True, _nrt=False)
+def slipping_orbit(ks, status, e_frictions):
+    """A converged orbit (status code, friction work per contact) in which every contact that
+    is closed at rest slipped: a slipping loop forgets where it started, so the orbit carries
+    no offset of history."""
+    if status != OK:
+        return False
+    cp = ks[6]
+    for j in range(e_frictions.shape[0]):
+        if cp[j, C_MU_N0] > 0.0 and not e_frictions[j] > 0.0:
+            return False
+    return True
+
+
 @njit(cache=True)
 def linear_seed(ks, omega, z, modes):
-    """z (at phase 0) and the joint states ``modes`` of a first guess from rest: one-term
-    harmonic balance with each contact that is closed at rest replaced by its describing
-    function (jenkins_df: stuck, the spring kd; slipping, the stiffness and damping of its
-    hysteresis loop at its amplitude and mean, mu_gamma included, and the loop's mean force),
-    with the mean displacement from the static balance of those mean forces (mean_response);
-    found by a few relaxed fixed-point iterations from every contact stuck. Each contact's
-    state and slip at phase 0 are read off its loop (loop_state). Returns (solved, stuck):
-    solved False if the linear system is singular (undamped resonance); stuck: every closed
-    contact sticks, so that the seed is the orbit itself.
+    """z (at phase 0) and the joint states ``modes`` of a first guess from rest: the one-term
+    balance (describing_balance), each contact's state and slip at phase 0 read off its loop
+    (loop_state). Returns (solved, stuck): solved False if the linear system is singular
+    (undamped resonance); stuck: every closed contact sticks, so that the seed is the orbit
+    itself.
 
     A seed on the stuck resonance of a damper that slips would be far from the orbit (and can
     settle on a stuck orbit with a drifted offset); the describing function starts Newton near
     the stick-slip orbit."""
+    n = ks[0].shape[0]
+    X, x0 = np.zeros(2 * n), np.zeros(n)
+    P = np.zeros((4, 5))
+    if not describing_balance(ks, omega, X, x0, P):
+        return False, False
+    return True, balance_state(ks, omega, X, x0, z, modes, P)
+
+
+@njit(cache=True)
+def describing_balance(ks, omega, X, x0, P):
+    """X (Re, Im of every DOF's first harmonic) and x0 (their means) of the one-term harmonic
+    balance with each contact that is closed at rest replaced by its describing function
+    (jenkins_df: stuck, the spring kd; slipping, the stiffness and damping of its hysteresis
+    loop at its amplitude and mean, mu_gamma included, and the loop's mean force), the mean
+    from the static balance of those mean forces (mean_response); a few relaxed fixed-point
+    iterations from every contact stuck. False if the linear system is singular."""
     W, cp = ks[5], ks[6]
     n, k, nd, D = sizes(ks)
     # per contact: first-harmonic stiffness, the stiffness and force of the mean, amplitude, mean
-    df = np.zeros((5, k))
-    k_re, k_im, k_mean, f_mean, amp = df[0], df[1], df[2], df[3], df[4]
-    u0 = np.zeros(k)
+    df = np.zeros((6, k))
+    k_re, k_im, k_mean, f_mean, amp, u0 = df[0], df[1], df[2], df[3], df[4], df[5]
     for j in range(k):
         if cp[j, C_MU_N0] > 0.0:
             k_re[j] = k_mean[j] = cp[j, C_KD]
-    X = np.zeros(2 * n)
-    x0 = np.zeros(n)
-    P = np.zeros((4, 5))
     # a structure that is free without its contacts (a tuner without kd1) has no mean in the
     # seed: the drift check measures the walk along its rigid-body directions from the seed
     anchored = mean_response(ks, np.zeros(k), np.zeros(k), x0)
+    x0[:] = 0.0
     for it in range(DF_ITERATIONS):
         if not linear_response(ks, omega, k_re, k_im, X):
-            return False, False
+            return False
         if not (anchored and mean_response(ks, k_mean, f_mean, x0)):
             x0[:] = 0.0
         moved = 0.0
@@ -720,8 +750,18 @@ def linear_seed(ks, omega, z, modes):
             f_mean[j] = (1.0 - w) * f_mean[j] + w * fm
         if moved <= DF_TOL:
             break
-    z[:] = 0.0
-    # q(t) = x0 + Re(X e^{i omega t}): q(0) = x0 + Re X, v(0) = -omega Im X
+    return True
+
+
+@njit(cache=True, _nrt=False)
+def balance_state(ks, omega, X, x0, z, modes, P):
+    """z (at phase 0) and ``modes`` of the balance (X, x0): q(t) = x0 + Re(X e^{i omega t}),
+    each closed contact's state and slip off its loop (loop_state). Returns whether every
+    closed contact sticks (from rest, never slipping)."""
+    W, cp = ks[5], ks[6]
+    n, k, nd, D = sizes(ks)
+    for c in range(D):
+        z[c] = 0.0
     for i in range(n):
         z[i] = x0[i] + X[i]
         z[n + i] = -omega * X[n + i]
@@ -732,7 +772,43 @@ def linear_seed(ks, omega, z, modes):
             mean = contact_mean(W, x0, j)
             modes[j], z[2 * n + j] = loop_state(u_re, u_im, mean, cp[j], P)
             stuck = stuck and sticks(cp[j], math.hypot(u_re, u_im), mean)
-    return True, stuck
+    return stuck
+
+
+@njit(cache=True)
+def branch_seed(ks, resp, omega_prev, amp_h1, phase, omega, z, modes):
+    """The balance at omega as the seed (z, modes) of a point continued from a slipping orbit
+    at omega_prev whose response's first harmonic is amp_h1 cos(omega t - phase), where it
+    follows that orbit's branch and is the closer seed; returns whether it is taken: at
+    omega_prev the balance is that harmonic to within BRANCH_TOL (its own error), it moves by
+    more than that error from omega_prev to omega (the orbit moves about as far: the previous
+    orbit would be the farther seed) and by less than BRANCH_JUMP (no fold of its own
+    between), and every closed contact slips in it at omega (a stuck contact's offset would be
+    history, which the balance does not know)."""
+    W, cp = ks[5], ks[6]
+    n, k, nd, D = sizes(ks)
+    X, x0 = np.zeros(2 * n), np.zeros(n)
+    P = np.zeros((4, 5))
+    if not describing_balance(ks, omega_prev, X, x0, P):
+        return False
+    # x ~ a1 cos + b1 sin = Re((a1 - i b1) e^{i omega t})
+    re_prev, im_prev = X[resp], X[n + resp]
+    off = math.hypot(re_prev - amp_h1 * math.cos(phase), im_prev + amp_h1 * math.sin(phase))
+    if not off <= BRANCH_TOL * amp_h1:
+        return False
+    if not describing_balance(ks, omega, X, x0, P):
+        return False
+    moves = math.hypot(X[resp] - re_prev, X[n + resp] - im_prev) / math.hypot(re_prev, im_prev)
+    if not off / amp_h1 < moves <= BRANCH_JUMP:
+        return False
+    for j in range(k):
+        if cp[j, C_MU_N0] > 0.0:
+            u_re, u_im = contact_phasor(W, X, n, j)
+            kd, mu, g = loop_limit(cp[j], contact_mean(W, x0, j))
+            if not (mu > 0.0 and kd * math.hypot(u_re, u_im) > mu):
+                return False
+    balance_state(ks, omega, X, x0, z, modes, P)
+    return True
 
 
 @njit(cache=True, _nrt=False)
