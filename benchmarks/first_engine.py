@@ -116,8 +116,10 @@ def compare(first, now):
 
 # the trees are timed in this many rounds, interleaved (first, own kernels, now, first, ...),
 # so that a change of the shared machine's load falls on all three alike; each figure is the
-# median over the rounds
-ROUNDS = 3
+# median over the rounds (5 short rounds rather than 3 longer ones: the host's speed changes by
+# 2x within a minute, and a round's ratio is only as good as its engines' neighbouring runs)
+ROUNDS = 5
+REPEATS = 3
 
 
 def merge(rounds):
@@ -134,7 +136,7 @@ def merge(rounds):
 
 
 def run(quick=False):
-    repeats, rounds = (3, 1) if quick else (5, ROUNDS)
+    repeats, rounds = (3, 1) if quick else (REPEATS, ROUNDS)
     with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
         trees = {"first": extract(FIRST_ENGINE, a), "own": extract(OWN_KERNELS, b), "now": ROOT}
         runs = {name: [] for name in trees}
