@@ -17,16 +17,18 @@ from tfd_fast.steady import _pack
 
 def loops(count, seed):
     """(kd, mu_n0, mu_gamma, a, u0) of loops that slip: closed at both ends, opening at one,
-    mu_gamma of either sign, about a mean displacement."""
+    open at rest and closing at one (mu_n0 < 0), mu_gamma of either sign, about a mean
+    displacement."""
     rng = np.random.default_rng(seed)
     for _ in range(count):
-        kd, mu_n0 = rng.uniform(0.05, 2.0), rng.uniform(0.05, 2.0)
+        kd, mu_n0 = rng.uniform(0.05, 2.0), rng.uniform(-1.0, 2.0)
         mu_gamma = rng.uniform(-0.6, 0.6)
-        u0 = rng.uniform(-0.5, 0.5) * mu_n0 / kd
+        u0 = rng.uniform(-0.5, 0.5) * abs(mu_n0) / kd
         limit = mu_n0 + mu_gamma * kd * u0
-        if limit <= 0.0:
-            continue
-        a = rng.uniform(1.05, 12.0) * limit / kd       # kd a > limit: it slips
+        if limit > 0.0:
+            a = rng.uniform(1.05, 12.0) * limit / kd       # kd a > limit: it slips
+        else:   # closes where the limit's growth over the motion outweighs it
+            a = rng.uniform(1.05, 12.0) * -limit / (abs(mu_gamma) * kd)
         yield kd, mu_n0, mu_gamma, a, u0
 
 

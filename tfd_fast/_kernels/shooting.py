@@ -693,8 +693,8 @@ def linear_seed(ks, omega, z, modes):
     """z (at phase 0) and the joint states ``modes`` of a first guess from rest: the one-term
     balance (describing_balance), each contact's state and slip at phase 0 read off its loop
     (loop_state). Returns (solved, stuck): solved False if the linear system is singular
-    (undamped resonance); stuck: every closed contact sticks, so that the seed is the orbit
-    itself.
+    (undamped resonance); stuck: every contact closed at rest sticks and every open one stays
+    open, so that the seed is the orbit itself.
 
     A seed on the stuck resonance of a damper that slips would be far from the orbit (and can
     settle on a stuck orbit with a drifted offset); the describing function starts Newton near
@@ -736,7 +736,7 @@ def describing_balance(ks, omega, X, x0, P):
         # relaxed: near a resonance the plain iteration overshoots back and forth
         w = 1.0 if it == 0 else DF_RELAX
         for j in range(k):
-            if cp[j, C_MU_N0] <= 0.0:
+            if not may_close(cp[j]):
                 continue
             u_re, u_im = contact_phasor(W, X, n, j)
             a = math.hypot(u_re, u_im)
@@ -756,8 +756,9 @@ def describing_balance(ks, omega, X, x0, P):
 @njit(cache=True, _nrt=False)
 def balance_state(ks, omega, X, x0, z, modes, P):
     """z (at phase 0) and ``modes`` of the balance (X, x0): q(t) = x0 + Re(X e^{i omega t}),
-    each closed contact's state and slip off its loop (loop_state). Returns whether every
-    closed contact sticks (from rest, never slipping)."""
+    the state and slip of each contact that may close off its loop (loop_state). Returns
+    whether it is linear: every contact closed at rest sticks (from rest, never slipping) and
+    every open one stays open (sticks)."""
     W, cp = ks[5], ks[6]
     n, k, nd, D = sizes(ks)
     for c in range(D):
@@ -765,14 +766,14 @@ def balance_state(ks, omega, X, x0, z, modes, P):
     for i in range(n):
         z[i] = x0[i] + X[i]
         z[n + i] = -omega * X[n + i]
-    stuck = True
+    linear = True
     for j in range(k):
-        if cp[j, C_MU_N0] > 0.0:
+        if may_close(cp[j]):
             u_re, u_im = contact_phasor(W, X, n, j)
             mean = contact_mean(W, x0, j)
             modes[j], z[2 * n + j] = loop_state(u_re, u_im, mean, cp[j], P)
-            stuck = stuck and sticks(cp[j], math.hypot(u_re, u_im), mean)
-    return stuck
+            linear = linear and sticks(cp[j], math.hypot(u_re, u_im), mean)
+    return linear
 
 
 @njit(cache=True)
@@ -839,20 +840,30 @@ def loop_limit(cp, u0):
 
 
 @njit(cache=True, _nrt=False, inline="always")
+def may_close(cp):
+    """The contact is closed at rest, or its limit grows with its displacement (mu_gamma), so
+    that a large enough motion closes it."""
+    return cp[C_MU_N0] > 0.0 or cp[C_MU_GAMMA] != 0.0
+
+
+@njit(cache=True, _nrt=False, inline="always")
 def sticks(cp, a, u0):
-    """A Jenkins joint driven at amplitude a about u0 from rest (slip 0) never slips: its force
-    kd (u - u0) stays within the limit at both ends of the motion."""
+    """A Jenkins joint driven at amplitude a about u0 from rest (slip 0) keeps its state: closed
+    at rest, its force kd (u - u0) stays within the limit at both ends of the motion; open at
+    rest, its limit stays below 0 over the motion."""
     kd, mu, g = loop_limit(cp, u0)
+    if cp[C_MU_N0] <= 0.0:
+        return mu + abs(g) * a <= 0.0
     return kd * a <= mu - abs(g) * a
 
 
 @njit(cache=True, _nrt=False)
 def loop_pieces(kd, mu, g, a, P):
     """The shaken-down hysteresis loop of a Jenkins joint (spring kd, slip limit mu + g u with
-    mu > 0, g >= 0) under u = a cos(theta), theta from u's maximum, as pieces of its joint
-    force alpha + beta cos(theta): rows (theta_a, theta_b, state, alpha, beta) of P in order
-    over [0, 2 pi); returns their count, 0 if it never slips (kd a <= mu: after at most one
-    slip it sticks for good). From the top it sticks (the force falls from the limit it slipped
+    g >= 0 and mu + g a > 0: closed at the top) under u = a cos(theta), theta from u's maximum,
+    as pieces of its joint force alpha + beta cos(theta): rows (theta_a, theta_b, state,
+    alpha, beta) of P in order over [0, 2 pi); returns their count, 0 if it never slips
+    (kd a <= mu: after at most one slip it sticks for good). From the top it sticks (the force falls from the limit it slipped
     at) until the force meets minus the limit, slips down to the bottom (or until the limit
     vanishes, then is open until the limit comes back, and slips up from there), sticks again
     and slips up to the top. The force is continuous at every change (kd >= g: a stuck force
@@ -880,13 +891,14 @@ def loop_pieces(kd, mu, g, a, P):
 def jenkins_df(cp, a, u0, P):
     """(k_re, k_im, k_mean, f_mean): the describing function of the Jenkins joint cp driven at
     u = u0 + a cos(theta): the complex stiffness of its force's first harmonic, and its mean
-    force as k_mean u0 + f_mean. Stuck: the spring kd (k_mean kd, f_mean 0); open at u0: 0;
+    force as k_mean u0 + f_mean. Stuck: the spring kd (k_mean kd, f_mean 0); open all the
+    motion: 0;
     slipping: the exact integrals of the pieces of its loop (loop_pieces; P its scratch), the
     mean as f_mean. A negative g is the mirror image (u -> -u) of a positive one: the same
     first harmonic, the mean reversed."""
     kd, mu, g = loop_limit(cp, u0)
-    if mu <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0
+    if mu + abs(g) * a <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0   # open all the motion
     m = loop_pieces(kd, mu, abs(g), a, P)
     if m == 0:
         return kd, 0.0, kd, 0.0
@@ -908,9 +920,10 @@ def loop_state(u_re, u_im, u0, cp, P):
     piece holds the slip that makes its force kd (u - s) (that of a slipping or open one is
     set by consistent())."""
     kd, mu, g = loop_limit(cp, u0)
-    if mu <= 0.0:
+    a = math.hypot(u_re, u_im)
+    if mu + abs(g) * a <= 0.0:
         return OPEN, 0.0
-    m = loop_pieces(kd, mu, abs(g), math.hypot(u_re, u_im), P)
+    m = loop_pieces(kd, mu, abs(g), a, P)
     if m == 0:
         return STICK, 0.0
     theta = math.atan2(u_im, u_re)
