@@ -117,7 +117,7 @@ def scaling(repeats):
 @njit(nogil=True)
 def _no_sweep(ks, resp, omegas, rate, n_min, tol, max_periods, warmup, z0, modes0, warmup0,
               from_rest0, out0, efric0, omega0, rigid, slots, first, stop, out, z_out,
-              modes_out, acc_out):
+              modes_out, acc_out, dof_out):
     """_kernels.sweep.sweep_rows that computes nothing (every point 'ok', all zeros)."""
     for i in range(first, stop):
         out[i, 10] = 0.0

@@ -298,13 +298,15 @@ def _solve(pk, omega, init, s, sweep_label):
 class _Raw:
     """What the kernel wrote along a sweep, one row per visited omega (in visit order): the
     result vectors (_shooting.R_* layout), the final states at phase 0 (augmented, length
-    2n + k + 3) and their contact states, the final periods' accumulators (acc_layout)."""
+    2n + k + 3) and their contact states, the final periods' accumulators (acc_layout), and
+    per DOF and contact (_sweep.per_dof) the amplitudes, offsets and stick fractions."""
 
     omegas: list
     out: np.ndarray
     z: np.ndarray
     modes: np.ndarray
     acc: np.ndarray
+    dof: np.ndarray
 
 
 def _sweep_raw(pk, omegas, init, s, stop=None):
@@ -314,7 +316,7 @@ def _sweep_raw(pk, omegas, init, s, stop=None):
     threading.Event; once it is set, the remaining points are not computed (None returned)."""
     n, k, m = pk.n, pk.k, len(omegas)
     raw = _Raw(list(omegas), np.zeros((m, _shooting.N_RESULT)), np.zeros((m, 2 * n + k + 3)),
-               np.zeros((m, k), np.int64), np.zeros((m, pk.layout[5])))
+               np.zeros((m, k), np.int64), np.zeros((m, pk.layout[5])), np.zeros((m, 2 * n + k)))
     z0, modes0 = _seed(pk, init)
     out0, efric0, omega0 = _init_orbit(pk, init)
     # from rest the kernel starts from the describing-function balance (shooting.linear_seed);
@@ -326,8 +328,8 @@ def _sweep_raw(pk, omegas, init, s, stop=None):
             return None
         _sweep.sweep_rows(pk.ks, pk.resp, w, pk.rate, s["steps_per_period"], s["tol"],
                           s["max_periods"], s["warmup"], z0, modes0, warmup0, init is None,
-                          out0, efric0, omega0, pk.rigid, pk.slots, first, min(first + SWEEP_BLOCK, m), raw.out,
-                          raw.z, raw.modes, raw.acc)
+                          out0, efric0, omega0, pk.rigid, pk.slots, first,
+                          min(first + SWEEP_BLOCK, m), raw.out, raw.z, raw.modes, raw.acc, raw.dof)
     return raw
 
 
@@ -354,9 +356,7 @@ _MESSAGE_TABLE = np.array([_message(status, stuck, neutral) for status in TI_STA
 
 def _ranges(pk, raw):
     """(amps, offsets): per row of a _Raw and DOF, half the peak-to-peak and the mid-point."""
-    qmax, qmin = pk.layout[:2]
-    hi, lo = raw.acc[:, qmax:qmax + pk.n], raw.acc[:, qmin:qmin + pk.n]
-    return 0.5 * (hi - lo), 0.5 * (hi + lo)
+    return raw.dof[:, :pk.n], raw.dof[:, pk.n:2 * pk.n]
 
 
 def _message_index(code, stuck, floquet):
@@ -379,12 +379,12 @@ def _results(pk, raw, sweep="none"):
     cost on short arrays would be most of the time of a point (and of a single point's)."""
     R = _shooting
     n, k = pk.n, pk.k
-    efric, tstick = pk.layout[2:4]
+    efric = pk.layout[2]
+    # rows of the block's arrays (views: the block is this call's own)
     amps, offsets = _ranges(pk, raw)
-    periods_ = 2.0 * math.pi / np.array(raw.omegas, dtype=np.float64)
-    stick_fractions = raw.acc[:, tstick:tstick + k] / periods_[:, None]
-    e_frictions = raw.acc[:, efric:efric + k].copy()
-    states = raw.z[:, :2 * n + k].copy()
+    stick_fractions = raw.dof[:, 2 * n:]
+    e_frictions = raw.acc[:, efric:efric + k]
+    states = raw.z[:, :2 * n + k]
     tuner = amps[:, 1].tolist() if pk.tuner else None     # only a Tunable has the tuner (DOF 1)
     tuner_offsets = offsets[:, 1].tolist() if pk.tuner else None
     points = []

@@ -2,6 +2,8 @@
 before (continuation) in nopython code, so that a point costs the Python driver nothing and the
 GIL is free while the block runs."""
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -13,9 +15,10 @@ from .stepper import acc_layout, sizes, steps_per_period
 @njit(cache=True, nogil=True)
 def sweep_rows(ks, resp, omegas, rate, n_min, tol, max_periods, warmup, z0, modes0, warmup0,
                from_rest0, out0, efric0, omega0, rigid, slots, first, stop, out, z_out,
-               modes_out, acc_out):
+               modes_out, acc_out, dof_out):
     """Points first .. stop - 1 of the sweep over ``omegas`` (in visit order) by
-    shooting.steady_state, written into row i of its outputs out, z_out, modes_out, acc_out.
+    shooting.steady_state, written into row i of its outputs out, z_out, modes_out, acc_out,
+    and dof_out (per_dof: each DOF's amplitude and offset, each contact's stick fraction).
 
     Seeds (the rules of steady._seed for a single point, applied along the sweep):
     - point 0: from rest (from_rest0: the describing-function balance, shooting.rest_seed),
@@ -57,6 +60,20 @@ def sweep_rows(ks, resp, omegas, rate, n_min, tol, max_periods, warmup, z0, mode
             sv = Solver_for(ks, n_steps, slots, rigid.shape[0], acc_out.shape[1])
         steady_state(ks, resp, omegas[i], n_steps, tol, max_periods, periods0, closes, z, modes,
                      rigid, sv, out[i], z_out[i], modes_out[i], acc_out[i])
+        per_dof(acc_out[i], n, k, omegas[i], dof_out[i])
+
+
+@njit(cache=True, _nrt=False)
+def per_dof(acc, n, k, omega, row):
+    """row = each DOF's amplitude (half its peak-to-peak) and offset (the mid-point), then each
+    contact's stick fraction, from a final period's accumulators acc (stepper.acc_layout)."""
+    qmax, qmin, efric, tstick = acc_layout(n, k)[:4]
+    for i in range(n):
+        row[i] = 0.5 * (acc[qmax + i] - acc[qmin + i])
+        row[n + i] = 0.5 * (acc[qmax + i] + acc[qmin + i])
+    period_ = 2.0 * math.pi / omega
+    for j in range(k):
+        row[2 * n + j] = acc[tstick + j] / period_
 
 
 @njit(cache=True)
