@@ -733,6 +733,7 @@ def describing_balance(ks, omega, X, x0, P):
         if not (anchored and mean_response(ks, k_mean, f_mean, x0)):
             x0[:] = 0.0
         moved = 0.0
+        same = True   # no describing function changed: the next solve would repeat this one
         # relaxed: near a resonance the plain iteration overshoots back and forth
         w = 1.0 if it == 0 else DF_RELAX
         for j in range(k):
@@ -744,11 +745,13 @@ def describing_balance(ks, omega, X, x0, P):
             moved = max(moved, (abs(a - amp[j]) + abs(mean - u0[j])) / max(a, 1e-300))
             amp[j], u0[j] = a, mean
             kr, ki, km, fm = jenkins_df(cp[j], a, mean, P)
+            same = same and kr == k_re[j] and ki == k_im[j] and km == k_mean[j] and \
+                fm == f_mean[j]
             k_re[j] = (1.0 - w) * k_re[j] + w * kr
             k_im[j] = (1.0 - w) * k_im[j] + w * ki
             k_mean[j] = (1.0 - w) * k_mean[j] + w * km
             f_mean[j] = (1.0 - w) * f_mean[j] + w * fm
-        if moved <= DF_TOL:
+        if moved <= DF_TOL or same:
             break
     return True
 
