@@ -1,4 +1,4 @@
-"""The seed from rest (shooting.linear_seed): the describing function of a Jenkins joint with a
+"""The seed from rest (shooting.rest_seed): the describing function of a Jenkins joint with a
 normal load that varies with its displacement (mu_gamma), and the state on its loop at phase 0,
 against the exact alternating frequency-time walk of the harmonic balance (_kernels/aft.py: the
 joint law followed along the motion, a separate implementation); and how close the seed starts

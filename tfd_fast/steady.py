@@ -277,7 +277,7 @@ def steady_state(model, omega, *, init=None, settings=None, **solver) -> SteadyS
     force at ``omega``.
 
     From rest (init=None: the first guess is the one-term balance with each contact's describing
-    function, shooting.linear_seed) or
+    function, shooting.rest_seed) or
     from the final state of a previous result (continuation); Newton on the period map with its
     exact Jacobian. Solver settings (settings.TISettings, or as keywords on top of it):
     steps_per_period (minimum; raised where the model is stiff), tol (the largest
@@ -299,7 +299,7 @@ class _Raw:
     """What the kernel wrote along a sweep, one row per visited omega (in visit order): the
     result vectors (_shooting.R_* layout), the final states at phase 0 (augmented, length
     2n + k + 3) and their contact states, the final periods' accumulators (acc_layout), and
-    per DOF and contact (_sweep.per_dof) the amplitudes, offsets and stick fractions."""
+    per DOF and contact (_shooting.per_dof) the amplitudes, offsets and stick fractions."""
 
     omegas: list
     out: np.ndarray
@@ -319,7 +319,7 @@ def _sweep_raw(pk, omegas, init, s, stop=None):
                np.zeros((m, k), np.int64), np.zeros((m, pk.layout[5])), np.zeros((m, 2 * n + k)))
     z0, modes0 = _seed(pk, init)
     out0, efric0, omega0 = _init_orbit(pk, init)
-    # from rest the kernel starts from the describing-function balance (shooting.linear_seed);
+    # from rest the kernel starts from the describing-function balance (shooting.rest_seed);
     # a seed from a neighbouring steady state is already on the branch: no plain warm-up
     warmup0 = s["warmup"] if init is None else 0
     w = np.array(raw.omegas, dtype=np.float64)

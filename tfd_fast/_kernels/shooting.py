@@ -71,7 +71,7 @@ ENERGY_TOL = 1e-9
 BALANCE_TOL = 1e-3
 # a weight of a rigid-body mode on a contact below this is no coupling
 RIGID_TOUCH = 1e-12
-# the seed from rest (linear_seed): at most this many fixed-point iterations of the describing
+# the seed from rest (rest_seed): at most this many fixed-point iterations of the describing
 # functions, each moving the stiffnesses this share of the way, until no contact amplitude moves
 # by more than DF_TOL of itself
 DF_ITERATIONS = 30
@@ -340,7 +340,7 @@ def Solver_for(ks, n_steps, slots, nr, n_acc):
 
 @njit(cache=True, nogil=True)
 def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, seed_closes, z0, modes0,
-                 rigid, sv, out, z_out, modes_out, acc_out):
+                 rigid, sv, out, z_out, modes_out, acc_out, dof_out):
     """Converged steady state at ``omega`` from the seed ``z0`` (length D) in the contact states
     ``modes0`` (sweep.py chooses it), after ``warmup`` plain periods. seed_closes: the seed may
     be the orbit itself (the describing-function balance where it is linear, rest_seed), so
@@ -390,7 +390,7 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, seed_closes
     if status == OK:
         status = energy_check(sv.acc, ks, scale, zb, z1)
     results(sv.acc, ks, resp, omega, tol, modes_b, status, warmup + periods, res, floquet,
-            n_steps, sv.cache, out)
+            n_steps, sv.cache, out, dof_out)
     z_out[:] = z1
     modes_out[:] = modes1
     acc_out[:] = sv.acc
@@ -603,13 +603,15 @@ def energy_check(acc, ks, scale, z_start, z_end):
 
 @njit(cache=True, _nrt=False)
 def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n_steps, cache,
-            out):
-    """The result vector of the final period (the per-DOF and per-contact values stay in acc)."""
+            out, dof):
+    """The result vector of the final period, and its per-DOF and per-contact row dof
+    (per_dof); the friction work per contact stays in acc."""
     n, k, nd, D = sizes(ks)
     qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
     T = 2.0 * math.pi / omega
-    out[R_AMP] = 0.5 * (acc[qmax + resp] - acc[qmin + resp])
-    out[R_OFFSET] = 0.5 * (acc[qmax + resp] + acc[qmin + resp])
+    per_dof(acc, n, k, omega, dof)
+    out[R_AMP] = dof[resp]
+    out[R_OFFSET] = dof[n + resp]
     a1 = 2.0 / T * acc[A_HC]
     b1 = 2.0 / T * acc[A_HS]
     out[R_AMP_H1] = math.hypot(a1, b1)
@@ -642,15 +644,38 @@ def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n
     out[R_CACHE_LOOKUPS] = cache[6][0]
 
 
+@njit(cache=True, _nrt=False)
+def per_dof(acc, n, k, omega, row):
+    """row = each DOF's amplitude (half its peak-to-peak) and offset (the mid-point), then each
+    contact's stick fraction, from a final period's accumulators acc (stepper.acc_layout)."""
+    qmax, qmin, efric, tstick = acc_layout(n, k)[:4]
+    for i in range(n):
+        row[i] = 0.5 * (acc[qmax + i] - acc[qmin + i])
+        row[n + i] = 0.5 * (acc[qmax + i] + acc[qmin + i])
+    period_ = 2.0 * math.pi / omega
+    for j in range(k):
+        row[2 * n + j] = acc[tstick + j] / period_
+
+
 @njit(cache=True)
 def rest_seed(ks, omega, z):
-    """(contact states, may close) of the seed from rest into z: the describing-function
-    balance (linear_seed); it may close where it is linear (every closed contact stuck within
-    its limit)."""
+    """(joint states, may close) of the first guess from rest, its state (at phase 0) into z:
+    the one-term balance (describing_balance), each contact's state and slip at phase 0 read
+    off its loop (loop_state). It may close where it is linear (every contact closed at rest
+    sticks and every open one stays open: the seed is the orbit itself); not where the linear
+    system is singular (undamped resonance: z stays at rest).
+
+    A seed on the stuck resonance of a damper that slips would be far from the orbit (and can
+    settle on a stuck orbit with a drifted offset); the describing function starts Newton near
+    the stick-slip orbit."""
+    n = ks[0].shape[0]
     z[:] = 0.0
     modes = rest_modes(ks[6])
-    solved, stuck = linear_seed(ks, omega, z, modes)
-    return modes, solved and stuck
+    X, x0 = np.zeros(2 * n), np.zeros(n)
+    P = np.zeros((4, 5))
+    if not describing_balance(ks, omega, X, x0, P):
+        return modes, False
+    return modes, balance_state(ks, omega, X, x0, z, modes, P)
 
 
 @njit(cache=True, _nrt=False)
@@ -686,25 +711,6 @@ def slipping_orbit(ks, status, e_frictions):
         if cp[j, C_MU_N0] > 0.0 and not e_frictions[j] > 0.0:
             return False
     return True
-
-
-@njit(cache=True)
-def linear_seed(ks, omega, z, modes):
-    """z (at phase 0) and the joint states ``modes`` of a first guess from rest: the one-term
-    balance (describing_balance), each contact's state and slip at phase 0 read off its loop
-    (loop_state). Returns (solved, stuck): solved False if the linear system is singular
-    (undamped resonance); stuck: every contact closed at rest sticks and every open one stays
-    open, so that the seed is the orbit itself.
-
-    A seed on the stuck resonance of a damper that slips would be far from the orbit (and can
-    settle on a stuck orbit with a drifted offset); the describing function starts Newton near
-    the stick-slip orbit."""
-    n = ks[0].shape[0]
-    X, x0 = np.zeros(2 * n), np.zeros(n)
-    P = np.zeros((4, 5))
-    if not describing_balance(ks, omega, X, x0, P):
-        return False, False
-    return True, balance_state(ks, omega, X, x0, z, modes, P)
 
 
 @njit(cache=True)

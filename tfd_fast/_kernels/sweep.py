@@ -2,8 +2,6 @@
 before (continuation) in nopython code, so that a point costs the Python driver nothing and the
 GIL is free while the block runs."""
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -18,7 +16,8 @@ def sweep_rows(ks, resp, omegas, rate, n_min, tol, max_periods, warmup, z0, mode
                modes_out, acc_out, dof_out):
     """Points first .. stop - 1 of the sweep over ``omegas`` (in visit order) by
     shooting.steady_state, written into row i of its outputs out, z_out, modes_out, acc_out,
-    and dof_out (per_dof: each DOF's amplitude and offset, each contact's stick fraction).
+    and dof_out (shooting.per_dof: each DOF's amplitude and offset, each contact's stick
+    fraction).
 
     Seeds (the rules of steady._seed for a single point, applied along the sweep):
     - point 0: from rest (from_rest0: the describing-function balance, shooting.rest_seed),
@@ -59,21 +58,7 @@ def sweep_rows(ks, resp, omegas, rate, n_min, tol, max_periods, warmup, z0, mode
         if n_steps != sv.tabs[0].shape[0] - 1:
             sv = Solver_for(ks, n_steps, slots, rigid.shape[0], acc_out.shape[1])
         steady_state(ks, resp, omegas[i], n_steps, tol, max_periods, periods0, closes, z, modes,
-                     rigid, sv, out[i], z_out[i], modes_out[i], acc_out[i])
-        per_dof(acc_out[i], n, k, omegas[i], dof_out[i])
-
-
-@njit(cache=True, _nrt=False)
-def per_dof(acc, n, k, omega, row):
-    """row = each DOF's amplitude (half its peak-to-peak) and offset (the mid-point), then each
-    contact's stick fraction, from a final period's accumulators acc (stepper.acc_layout)."""
-    qmax, qmin, efric, tstick = acc_layout(n, k)[:4]
-    for i in range(n):
-        row[i] = 0.5 * (acc[qmax + i] - acc[qmin + i])
-        row[n + i] = 0.5 * (acc[qmax + i] + acc[qmin + i])
-    period_ = 2.0 * math.pi / omega
-    for j in range(k):
-        row[2 * n + j] = acc[tstick + j] / period_
+                     rigid, sv, out[i], z_out[i], modes_out[i], acc_out[i], dof_out[i])
 
 
 @njit(cache=True)
@@ -95,10 +80,9 @@ def continued_seed(ks, resp, tol, rigid, prev_out, prev_efric, prev_omega, omega
             z[:] = z_rest
             return modes_rest, True
         return modes, False
-    if rigid.shape[0] == 0 and slipping_orbit(ks, prev_out[R_STATUS], prev_efric):
-        modes_branch = modes.copy()
-        if branch_seed(ks, resp, prev_omega, prev_out[R_AMP_H1], prev_out[R_PHASE], omega,
-                       z_rest, modes_branch):
-            z[:] = z_rest
-            return modes_branch, False
+    # branch_seed writes modes only where it takes the balance
+    if rigid.shape[0] == 0 and slipping_orbit(ks, prev_out[R_STATUS], prev_efric) and \
+            branch_seed(ks, resp, prev_omega, prev_out[R_AMP_H1], prev_out[R_PHASE], omega,
+                        z_rest, modes):
+        z[:] = z_rest
     return modes, False
