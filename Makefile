@@ -21,7 +21,7 @@ test-slow: $(STAMP)
 
 # every study of the paper -> results/<study>.parquet, results/figures/, results/REPORT.md
 paper: $(STAMP)
-	$(PY) -m tfd_fast.paper --studies studies --out results
+	$(PY) -m tfd_fast.report.paper --studies studies --out results
 
 # the notebooks executed against results/ (make paper first) -> results/notebooks/*.html
 notebooks: $(STAMP)

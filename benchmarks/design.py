@@ -17,7 +17,7 @@ import tfd_fast as tfd
 
 from .common import stats, timings, write
 
-opt = importlib.import_module("tfd_fast.optimize")  # the package's ``optimize`` is the function
+opt = importlib.import_module("tfd_fast.design.optimize")  # the package's ``optimize`` is the function
 
 FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1)
 FIG11 = dict(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.09, kd1=0.01, md=0.111, mu_gamma=0.01)

@@ -5,7 +5,7 @@ import numpy as np
 import tfd_fast as tfd
 from tfd_fast._kernels import history
 from tfd_fast._kernels.joint import rest_modes
-from tfd_fast.steady import _pack
+from tfd_fast.solvers.packing import packed
 
 from .common import stats, timings, write
 
@@ -26,7 +26,7 @@ THROUGHPUT = {
 def free_run_args(model):
     """The general kernel's inputs for a model (a Structure, or a paper model through
     to_structure()): kernel arrays, response DOF, rest state and contact states, table size."""
-    pk = _pack(model)
+    pk = packed(model).ti
     z = np.zeros(2 * pk.n + pk.k + 3)
     return pk.ks, pk.resp, z, rest_modes(pk.ks[6]), pk.slots
 

@@ -219,7 +219,7 @@ import json, math, time
 import numpy as np
 from numba import njit
 import tfd_fast as tfd
-from tfd_fast.steady import _pack
+from tfd_fast.solvers.packing import packed
 from tfd_fast._kernels import shooting as sh, stepper as st
 from tfd_fast.schema import DEFAULT_SOLVER
 
@@ -251,7 +251,7 @@ def parts(ks, z, modes, zz, mm, sv, omega, n_steps, reps, which, exact, tg):
 def per_call(which, model, z, modes, omega, n_steps, J, exact=1.0, reps=3000):
     """Median seconds of one call of part ``which`` (0 set-up, 1 step-matrix miss, 2 period;
     exact: the period's integrals taken (the final period) or not (Newton's iterations))."""
-    pk = _pack(model)
+    pk = packed(model).ti
     sv = sh.Solver_for(pk.ks, n_steps, pk.slots, 0, 12)
     tg = sv.no_tg if J.shape[0] == 0 else sv.tg
     if which == 0:
@@ -297,7 +297,7 @@ out = {
     "period_slipping_with_jacobian_s": per_call(2, slipping, z, stick, 0.98, N, J3),
     "period_slipping_iteration_s": per_call(2, slipping, z, stick, 0.98, N, J3, exact=0.0),
     "period_open_s": per_call(2, open_, zo, np.array([3]), 0.98, N, none),
-    "transitions_per_period": transitions(_pack(slipping).ks, z, stick, _pack(slipping).slots,
+    "transitions_per_period": transitions(packed(slipping).ti.ks, z, stick, packed(slipping).ti.slots,
                                           0.98, N),
 }
 print(json.dumps(out))

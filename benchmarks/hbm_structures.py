@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 import tfd_fast as tfd
-from tfd_fast.examples import bladed_disk, cantilever_blade
+from tfd_fast.system.examples import bladed_disk, cantilever_blade
 
 from . import peer_pyharm as peer
 from .common import timings, write

@@ -12,7 +12,7 @@ from .common import ROOT, write
 
 def run(quick=False):
     with tempfile.TemporaryDirectory() as d:
-        cmd = [sys.executable, "-m", "tfd_fast.paper", "--studies", str(ROOT / "studies"),
+        cmd = [sys.executable, "-m", "tfd_fast.report.paper", "--studies", str(ROOT / "studies"),
                "--out", d, "--fresh", "--no-design"]   # the design studies: benchmarks design
         if not quick:   # quick: one pass only, whatever state the JIT cache is in
             subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT)   # warm the cache

@@ -12,7 +12,9 @@ from pathlib import Path
 
 from numba import njit
 
-from tfd_fast import runner, steady, study as st
+from tfd_fast.run import runner
+from tfd_fast.solvers import ti as steady
+from tfd_fast.studies import study as st
 
 from .common import stats, write
 

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 
 import tfd_fast as tfd
-from tfd_fast.examples import bladed_disk, cantilever_blade
+from tfd_fast.system.examples import bladed_disk, cantilever_blade
 
-from .common import stats, timings, write
+from .common import timings, write
 
 CASES = {
     "blade_tip": (lambda: cantilever_blade(), 1.0),

@@ -29,7 +29,7 @@ def test_direction_and_harmonics_are_keyword_only(call):
 
 def test_the_same_names_mean_the_same_thing():
     """direction and harmonics are keyword-only wherever they appear in the public API."""
-    from tfd_fast.optimize import design_chart
+    from tfd_fast.design.optimize import design_chart
     for f in (tfd.sweep, tfd.hbm, tfd.hbm_sweep, tfd.hbm_branch, tfd.nonlinear_mode, tfd.peak,
               tfd.optimize, design_chart):
         params = inspect.signature(f).parameters

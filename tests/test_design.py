@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import tfd_fast as tfd
-from tfd_fast.design import PeakError, peak
+from tfd_fast.design.peak import PeakError, peak
 
 from conftest import one_dof, tunable
 
@@ -129,7 +129,7 @@ def stuck_frf_peak(structure, lo, hi, levels=5):
 
 @pytest.mark.parametrize("method", ["hbm", "ti"])
 def test_peak_of_a_stuck_structure_matches_its_frequency_response(method):
-    from tfd_fast.examples import cantilever_blade
+    from tfd_fast.system.examples import cantilever_blade
     s = cantilever_blade(dampers=("tip",), mu_n0=200.0)  # never slips: a spring kd at the tip
     w, a = stuck_frf_peak(s, 0.8, 1.3)
     r = peak(s, (0.8, 1.3), method=method)
@@ -139,7 +139,7 @@ def test_peak_of_a_stuck_structure_matches_its_frequency_response(method):
 
 
 def test_peaks_of_a_structure_with_a_tunable_damper_match_a_dense_grid():
-    from tfd_fast.examples import cantilever_blade
+    from tfd_fast.system.examples import cantilever_blade
     s = cantilever_blade(tuner=True)
     r = peak(s, (0.7, 1.3), method="hbm")
     assert len(r.peaks) == 2 and r.converged

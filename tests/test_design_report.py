@@ -3,8 +3,8 @@ import json
 import re
 from pathlib import Path
 
-from tfd_fast import paper
-from tfd_fast.design_report import DESIGN_STUDIES, run_design_studies, write_design_report
+from tfd_fast.report import paper
+from tfd_fast.report.design_report import DESIGN_STUDIES, run_design_studies, write_design_report
 
 ROBUST = "  robust: {spread: {mu: [uniform, 0.2]}, statistic: worst, sampler: corners}\n"
 

@@ -8,8 +8,9 @@ import pandas as pd
 import pytest
 
 import tfd_fast as tfd
-from tfd_fast.design_study import load, parse, run_design
-from tfd_fast.study import StudyError
+from tfd_fast.report.design_report import run_design_study as run_design
+from tfd_fast.studies.design import load, parse
+from tfd_fast.studies.study import StudyError
 
 STUDY = """\
 study: opt
@@ -139,7 +140,7 @@ def test_the_design_chart_of_a_structure_from_yaml_locates_its_peaks(tmp_path):
     (mu_n0 = 200: the contact never slips)."""
     from test_design import dense_peak, stuck_frf_peak
 
-    from tfd_fast.examples import cantilever_blade
+    from tfd_fast.system.examples import cantilever_blade
     path = tmp_path / "blade.yaml"
     path.write_text(STRUCTURE_STUDY)
     p = tfd_cli("optimize", path, "--out", tmp_path / "out", cwd=tmp_path)
@@ -172,8 +173,8 @@ def test_a_structure_design_optimises_contact_parameters_and_the_force_scale(tmp
     assert two.peak_amp == pytest.approx(2 * one.peak_amp, rel=1e-6)
     from test_design import stuck_frf_peak
 
-    from tfd_fast.examples import cantilever_blade
-    from tfd_fast.optimize import design_chart
+    from tfd_fast.system.examples import cantilever_blade
+    from tfd_fast.design.optimize import design_chart
     stuck = cantilever_blade(damping_ratio=0.02, mu_n0=200.0)   # linear: the peak scales with f
     chart = design_chart(stuck, "force_scale", [0.5, 2.0], (0.8, 1.3))
     _, a = stuck_frf_peak(stuck, 0.8, 1.3)

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from tfd_fast.examples import (bladed_disk, blade_matrices, cantilever_blade, mistuning_pattern)
-from tfd_fast.model import ParameterError
+from tfd_fast.system.examples import (bladed_disk, blade_matrices, cantilever_blade, mistuning_pattern)
+from tfd_fast.system.model import ParameterError
 
 
 def frequencies(M, K):

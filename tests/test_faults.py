@@ -18,7 +18,9 @@ import pytest
 
 import tfd_fast as tfd
 from conftest import one_dof, table, TABLE_KEYS, write
-from tfd_fast import cli, runner, study as st
+from tfd_fast import cli
+from tfd_fast.run import runner
+from tfd_fast.studies import study as st
 
 STUDY = """\
 study: grid
@@ -326,7 +328,7 @@ def test_a_run_tells_its_size_and_time_before_it_starts(tmp_path):
                                   (1e-3, 7.0, None, 99991)])
 def test_range_values_are_those_of_the_whole_array(spec):
     """The lazy axis against numpy building the whole axis (as the study always did)."""
-    from tfd_fast.grid import Range
+    from tfd_fast.studies.grid import Range
     start, stop, step, num = spec
     if step is not None:
         n = int(np.floor((stop - start) / step * (1 + 1e-12) + 1e-9)) + 1
@@ -431,7 +433,7 @@ def test_hbm_branch_refuses_an_empty_interval():
 
 
 def test_hbm_refuses_more_harmonics_than_its_limit():
-    from tfd_fast.hbm import MAX_HARMONICS
+    from tfd_fast.solvers.hbm import MAX_HARMONICS
     assert MAX_HARMONICS == 100
     with pytest.raises(ValueError, match="at most 100 = MAX_HARMONICS"):
         tfd.hbm(one_dof(), 0.98, harmonics=MAX_HARMONICS + 1)

@@ -1,6 +1,5 @@
 """Harmonic balance: the exact AFT against closed forms, the one-term method against an
 independent check, convergence to time integration with harmonics, and folds."""
-import importlib
 import math
 
 import numpy as np
@@ -181,10 +180,11 @@ def test_branch_corrector_steps():
     """hbm_branch's named steps: the tangent is a unit vector, the corrector started on a
     converged point of the curve accepts it after one step of rounding size, and one started
     off the curve converges back onto it (the last step within tol, the arc condition held)."""
-    h = importlib.import_module("tfd_fast.hbm")   # tfd_fast.hbm is the function
+    from tfd_fast.solvers import hbm as h
+    from tfd_fast.solvers.packing import packed
     model = tunable()
     first = tfd.hbm(model, 0.75, harmonics=3)
-    structure, sa, _, _ = h._packed(model)
+    structure, sa = packed(model).structure, packed(model).arrays
     N = structure.ndof * 7
     q = first.state[:N].copy()
     Q = float(np.max(np.abs(q)))

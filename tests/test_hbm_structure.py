@@ -2,7 +2,6 @@
 and a phased force against closed forms (never slipping, always open) and against an
 independent sampled-AFT balance; the condensed solve against the dense one; a DOF without a
 spring to ground; the paper's models through to_structure()."""
-import math
 
 import numpy as np
 import pytest
@@ -221,7 +220,7 @@ def test_hbm_refuses_other_models():
 def test_more_harmonics_converge_to_time_integration_on_structures(case, omega):
     """HBM with 15 harmonics against the time integration (struct-ti's exact stepper and
     shooting) on the example structures: every DOF's amplitude."""
-    from tfd_fast.examples import bladed_disk, cantilever_blade
+    from tfd_fast.system.examples import bladed_disk, cantilever_blade
     s = {"blade_tip": lambda: cantilever_blade(),
          "blade_tip_mid": lambda: cantilever_blade(dampers=("tip", "mid")),
          "blade_tuner": lambda: cantilever_blade(tuner=True),

@@ -16,8 +16,9 @@ from conftest import one_dof, tunable
 from reference import STATE_NAMES, reference_steady_state, reference_structure_steady_state
 from tfd_fast._kernels import shooting, stepper
 from tfd_fast._kernels.tangent import tangent_workspace
-from tfd_fast.examples import cantilever_blade
-from tfd_fast.steady import _pack, steps_per_period_for
+from tfd_fast.system.examples import cantilever_blade
+from tfd_fast.solvers.packing import packed
+from tfd_fast.solvers.ti import steps_per_period_for
 
 # one period from the same state: the integrals to this share of e_input (the reference's
 # quadratures are good to about 1e-12)
@@ -35,7 +36,7 @@ def params_of(model):
 def one_period(model, omega, z0, modes0, n_min=256):
     """Integrate one period from phase 0 at z0 (q, v, s) in the joint states modes0: (period
     integrals, z at the start, z at the end, ks) from the kernel itself."""
-    pk = _pack(model)
+    pk = packed(model).ti
     n, k = pk.n, pk.k
     nd = 2 * n + k
     n_steps = steps_per_period_for(pk.rate, omega, n_min)
@@ -206,7 +207,7 @@ def test_energy_check_catches_a_wrong_integral():
     energy over any period, converged or not (here a transient from rest), to rounding; a
     viscous work off by 1e-7 is flagged."""
     model = one_dof(mu_n0=0.5, mu_gamma=0.1)
-    pk = _pack(model)
+    pk = packed(model).ti
     got, start, end, ks = one_period(model, 0.98, [0.0, 0.0, 0.0], [0])
     acc = np.zeros(stepper.acc_layout(1, 1)[5])
     efric = stepper.acc_layout(1, 1)[2]

@@ -123,18 +123,18 @@ def _hbm_peak(model):
 def test_synthesised_peak_is_the_forced_hbm_peak_at_one_harmonic(mu_n0, mu_gamma):
     model = one_dof(mu_n0=mu_n0, mu_gamma=mu_gamma)
     nm = tfd.nonlinear_mode(model, np.logspace(-1, 3, 41), harmonics=1)
-    pk = nm.peak()
+    pk = tfd.mode_peak(nm)
     amp, omega = _hbm_peak(model)
     assert pk.status == "ok"
     assert pk.amp == pytest.approx(amp, rel=1e-9)
     assert pk.omega == pytest.approx(omega, abs=1e-6)
-    rough = nm.peak(refine=False)
+    rough = tfd.mode_peak(nm, refine=False)
     assert rough.amp == pytest.approx(amp, rel=3e-2)
     # doubling the force: the peak follows without a new curve
-    pk2 = nm.peak(force=[2.0])
+    pk2 = tfd.mode_peak(nm, [2.0])
     assert pk2.amp == pytest.approx(_hbm_peak(one_dof(mu_n0=mu_n0, mu_gamma=mu_gamma,
                                                       f0=2.0))[0], rel=1e-9)
-    assert nm.peak(force=[1e-9]).status == "out_of_range"
+    assert tfd.mode_peak(nm, [1e-9]).status == "out_of_range"
 
 
 def test_weights_and_split_contacts_chain_through_W():
@@ -211,7 +211,7 @@ def test_bad_modes_and_settings():
         tfd.nonlinear_mode(one_dof(), [1.0], harmonics=0)
     with pytest.raises(TypeError, match="unknown nonlinear_mode setting"):
         tfd.nonlinear_mode(one_dof(), [1.0], tolerance=1e-8)
-    with pytest.raises(TypeError, match="OneDof, Tunable or Structure"):
+    with pytest.raises(TypeError, match="Structure, OneDof or Tunable"):
         tfd.nonlinear_mode("blade", [1.0])
 
 
@@ -227,8 +227,8 @@ plot: {x: amp, panels: [omega, damping_ratio], curves: mu_n0, split: mode, logx:
 
 def test_mode_study_to_parquet(tmp_path):
     import pandas as pd
-    from tfd_fast.runner import run
-    from tfd_fast.study import parse
+    from tfd_fast.run.runner import run
+    from tfd_fast.studies.study import parse
     study = parse(__import__("yaml").safe_load(MODE_STUDY), text=MODE_STUDY)
     assert study.omega == pytest.approx(np.logspace(-1, 2, 7), rel=1e-12)
     summary = run(study, tmp_path, jobs=1)
@@ -244,7 +244,7 @@ def test_mode_study_to_parquet(tmp_path):
     np.testing.assert_allclose(line.omega, direct.omega, rtol=1e-12)
     np.testing.assert_allclose(line.damping_ratio, direct.damping_ratio, rtol=1e-12)
     assert (line.status == "ok").all()
-    from tfd_fast.plots import plot_table
+    from tfd_fast.report.plots import plot_table
     assert plot_table(summary.table, tmp_path / "f.png")[0].stat().st_size > 5000
 
 
@@ -256,7 +256,7 @@ def test_mode_study_to_parquet(tmp_path):
     (("start: 0.1", "start: -0.1"), "params.amp", "0 < start"),
 ])
 def test_bad_mode_study(change, key, reason):
-    from tfd_fast.study import StudyError, parse
+    from tfd_fast.studies.study import StudyError, parse
     text = MODE_STUDY.replace(*change)
     with pytest.raises(StudyError, match=reason) as e:
         parse(__import__("yaml").safe_load(text), text=text)

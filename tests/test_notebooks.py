@@ -6,7 +6,8 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from tfd_fast import runner, study as st
+from tfd_fast.run import runner
+from tfd_fast.studies import study as st
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))

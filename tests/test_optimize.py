@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 import tfd_fast as tfd
-from tfd_fast.design import PeakError
-from tfd_fast.optimize import DesignError, Robust, optimize, robust_statistic
+from tfd_fast.design.peak import PeakError
+from tfd_fast.design.optimize import DesignError, Robust, optimize, robust_statistic
 
 from conftest import one_dof, tunable
 
@@ -125,7 +125,7 @@ def test_a_band_with_no_peak_anywhere_is_a_clear_error():
 
 
 def test_contact_parameters_of_a_structure_as_design_variables():
-    from tfd_fast.examples import cantilever_blade
+    from tfd_fast.system.examples import cantilever_blade
     s = cantilever_blade(dampers=("tip",))
     band = (0.8, 1.2)
     o = optimize(s, {"tip.mu_n0": (0.05, 2.0)}, omega=band, grid=7)
@@ -144,8 +144,8 @@ def test_contact_parameters_of_a_structure_as_design_variables():
 
 
 def test_design_chart_of_a_structure_is_the_located_peak_per_value():
-    from tfd_fast.examples import cantilever_blade
-    from tfd_fast.optimize import design_chart
+    from tfd_fast.system.examples import cantilever_blade
+    from tfd_fast.design.optimize import design_chart
     s = cantilever_blade(dampers=("tip",))
     chart = design_chart(s, "tip.mu_n0", [0.2, 0.7, 2.0], (0.8, 1.2))
     assert list(chart["tip.mu_n0"]) == [0.2, 0.7, 2.0] and (chart.status == "ok").all()

@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from tfd_fast import paper
-from tfd_fast.report import CONFIRMED, PARTLY, REFUTED
-from tfd_fast.report import verdict as verdict_of
+from tfd_fast.report import paper
+from tfd_fast.report.claims import CONFIRMED, PARTLY, REFUTED
+from tfd_fast.report.claims import verdict as verdict_of
 
 
 def coarse(text):
@@ -96,7 +96,9 @@ def test_plot_without_a_plot_section_gives_each_line_of_the_table_its_own_line(t
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from tfd_fast import plots, runner, study as st
+    from tfd_fast.report import plots
+    from tfd_fast.run import runner
+    from tfd_fast.studies import study as st
     path = tmp_path / "s.yaml"
     path.write_text(NO_PLOT_SECTION)
     table = runner.run(st.load(path), tmp_path / "out", jobs=1).table

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import tfd_fast as tfd
-from tfd_fast.peaks import hbm_curve, locate_hbm, locate_ti
+from tfd_fast.report.peaks import hbm_curve, locate_hbm, locate_ti
 
 from conftest import one_dof
 

@@ -2,8 +2,8 @@
 "partly" (some parts hold) or "refuted" (none), never "confirmed"."""
 import pytest
 
-from tfd_fast import report
-from tfd_fast.report import CONFIRMED, PARTLY, REFUTED
+from tfd_fast.report import claims as report
+from tfd_fast.report.claims import CONFIRMED, PARTLY, REFUTED
 
 # Fig. 5 as the paper's 0.01 grid reads it (issue 15): the peak rises from 0.5 to 1 and the
 # lowest is at 2; the located peaks fall from 0.1 to 1

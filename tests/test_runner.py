@@ -11,7 +11,8 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from tfd_fast import runner, study as st
+from tfd_fast.run import runner
+from tfd_fast.studies import study as st
 from tfd_fast.schema import DEFAULT_SOLVER
 
 from conftest import table, TABLE_KEYS, write

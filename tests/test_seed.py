@@ -12,7 +12,7 @@ import tfd_fast as tfd
 from conftest import one_dof
 from tfd_fast._kernels import aft, shooting
 from tfd_fast._kernels.joint import STICK
-from tfd_fast.steady import _pack
+from tfd_fast.solvers.packing import packed
 
 
 def loops(count, seed):
@@ -97,7 +97,7 @@ def test_the_seed_starts_newton_near_the_stick_slip_orbit(mu_n0, omega):
     response amplitude (without mu_gamma and the mean in the describing function, 6e-3 to
     0.1 on these points)."""
     model = one_dof(mu_n0=mu_n0, mu_gamma=0.1)
-    pk = _pack(model)
+    pk = packed(model).ti
     z = np.zeros(2 * pk.n + pk.k + 3)
     modes, _ = shooting.rest_seed(pk.ks, omega, z)
     z1, modes1 = z.copy(), modes.copy()
@@ -112,7 +112,7 @@ def test_a_sweep_takes_the_balance_only_on_the_previous_orbits_branch():
     """branch_seed: the balance at the next omega seeds a slipping point only where, at the
     previous omega, it is the previous orbit's first harmonic (within BRANCH_TOL)."""
     model = one_dof(mu_n0=0.5, mu_gamma=0.1)
-    pk = _pack(model)
+    pk = packed(model).ti
     prev = tfd.steady_state(model, 0.96)
     assert prev.status == "ok" and not prev.always_stuck
     z = np.zeros(2 * pk.n + pk.k + 3)

@@ -1,4 +1,4 @@
-"""Solver settings (issue 16): frozen dataclasses checked in one place (tfd_fast.settings), taken
+"""Solver settings (issue 16): frozen dataclasses checked in one place (tfd_fast.solvers.settings), taken
 as settings= or keywords by the solvers, and built by the study parsers, so that a bad value
 gives the same reason in Python and (one line, exit 2) from the CLI."""
 import dataclasses
@@ -11,9 +11,10 @@ import pytest
 
 import tfd_fast as tfd
 from conftest import one_dof
-from tfd_fast import design_study, study as st
+from tfd_fast.studies import design as design_study
+from tfd_fast.studies import study as st
 from tfd_fast.schema import DEFAULT_HBM, DEFAULT_MODE, DEFAULT_SOLVER, MAX_HARMONICS
-from tfd_fast.settings import (HBMSettings, ModeSettings, SettingError, TISettings,
+from tfd_fast.solvers.settings import (HBMSettings, ModeSettings, SettingError, TISettings,
                                check_harmonics)
 
 TI_STUDY = """\
@@ -169,7 +170,7 @@ def test_design_study_passes_only_its_method_settings(tmp_path):
 def test_peak_refinement_reads_tol_from_settings_too():
     """peak tightens tol to REFINE_TOL for its refinement, but keeps a tighter tol of the
     caller's, given as a keyword or inside settings=."""
-    from tfd_fast.design import REFINE_TOL, _refine
+    from tfd_fast.design.peak import REFINE_TOL, _refine
     assert _refine({}, "ti")["tol"] == REFINE_TOL["ti"]
     assert _refine({"tol": 1e-13}, "ti")["tol"] == 1e-13
     assert _refine({"settings": TISettings(tol=1e-13)}, "ti")["tol"] == 1e-13

@@ -4,7 +4,7 @@ import pytest
 import scipy.io
 
 import tfd_fast as tfd
-from tfd_fast.model import ParameterError
+from tfd_fast.system.model import ParameterError
 
 FIG11 = dict(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.05, mu_n0=1.0, mu_gamma=0.01, md=0.111, kd1=0.05)
 

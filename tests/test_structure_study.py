@@ -6,9 +6,11 @@ import pytest
 import scipy.io
 import scipy.sparse
 
-from tfd_fast import cli, runner, study as st
-from tfd_fast.examples import bladed_disk, cantilever_blade
-from tfd_fast.steady import SteadyState
+from tfd_fast import cli
+from tfd_fast.run import runner
+from tfd_fast.studies import study as st
+from tfd_fast.system.examples import bladed_disk, cantilever_blade
+from tfd_fast.solvers.ti import SteadyState
 
 from conftest import write
 

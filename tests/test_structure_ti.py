@@ -10,7 +10,7 @@ import pytest
 import tfd_fast as tfd
 from conftest import tunable
 from reference import reference_steady_state, reference_structure_steady_state
-from tfd_fast.examples import bladed_disk, cantilever_blade
+from tfd_fast.system.examples import bladed_disk, cantilever_blade
 
 AMP_RTOL = 1e-6
 

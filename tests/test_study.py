@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from tfd_fast import study as st
+from tfd_fast.studies import study as st
 from tfd_fast.schema import MAX_HARMONICS
 
 from conftest import write

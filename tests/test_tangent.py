@@ -9,9 +9,9 @@ import pytest
 import tfd_fast as tfd
 from tfd_fast._kernels import shooting
 from tfd_fast._kernels.stepper import steps_per_period
-from tfd_fast.examples import cantilever_blade
+from tfd_fast.system.examples import cantilever_blade
 from tfd_fast.schema import JOINT_STATES
-from tfd_fast.steady import _pack
+from tfd_fast.solvers.packing import packed
 
 FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_gamma=0.1)
 FIG11 = dict(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_gamma=0.01)
@@ -22,7 +22,7 @@ EPS = 1e-4
 
 def map_and_jacobian(model, omega, result):
     """(J exact, J by central differences) of the period map at a converged state."""
-    pk = _pack(model)
+    pk = packed(model).ti
     n_steps = steps_per_period(pk.rate, omega, 256)
     nd = 2 * pk.n + pk.k
     z = np.zeros(nd + 3)

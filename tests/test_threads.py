@@ -15,7 +15,8 @@ import pytest
 
 import tfd_fast as tfd
 from conftest import one_dof, TABLE_KEYS, tunable, write
-from tfd_fast import runner, study as st
+from tfd_fast.run import runner
+from tfd_fast.studies import study as st
 from tfd_fast.schema import OUTPUT_FLOATS
 
 STUDY = """\

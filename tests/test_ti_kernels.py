@@ -10,7 +10,7 @@ from scipy.linalg import expm
 import tfd_fast as tfd
 from reference import _Structure, reference_structure_steady_state
 from tfd_fast._kernels import stepper
-from tfd_fast.steady import _pack
+from tfd_fast.solvers.packing import packed
 
 
 def three_contacts():
@@ -38,7 +38,7 @@ def augmented_matrix(structure, modes, omega):
 
 def test_step_matrices_are_exact_and_cached_least_recently_used():
     s = three_contacts()
-    pk = _pack(s)
+    pk = packed(s).ti
     omega, n_steps = 1.3, 64
     h = 2 * math.pi / omega / n_steps
     cache = stepper.new_cache(pk.ks, 2)

@@ -15,7 +15,7 @@ import argparse
 import os
 import sys
 
-from . import __version__
+from tfd_fast import __version__
 
 EXIT_BAD_INPUT = 2
 EXIT_ENVIRONMENT = 3
@@ -78,16 +78,17 @@ def _parser():
 
 
 def _optimize(args):
-    from .design_study import load, run_design
-    from .runner import RunError
-    from .study import StudyError
+    from tfd_fast.report.design_report import run_design_study
+    from tfd_fast.studies.design import load
+    from tfd_fast.run.runner import RunError
+    from tfd_fast.studies.study import StudyError
     if args.jobs < 1:
         return _fail(f"--jobs must be >= 1, got {args.jobs}")
     if args.scheduler and args.backend != "dask":
         return _fail("--scheduler needs --backend dask")
     try:
         study = load(args.study)
-        runs = run_design(study, args.out, jobs=args.jobs, backend=args.backend,
+        runs = run_design_study(study, args.out, jobs=args.jobs, backend=args.backend,
                           scheduler=args.scheduler,
                           log=lambda line: print(f"tfd: {line}", file=sys.stderr))
     except (StudyError, RunError) as e:
@@ -113,8 +114,8 @@ def _fail(message, status=EXIT_BAD_INPUT):
 
 
 def _run(args):
-    from .runner import DEFAULT_MAX_POINTS, EnvironmentFault, TableError, run
-    from .study import StudyError, load
+    from tfd_fast.run.runner import DEFAULT_MAX_POINTS, EnvironmentFault, TableError, run
+    from tfd_fast.studies.study import StudyError, load
     try:
         study = load(args.study)
     except StudyError as e:
@@ -157,7 +158,7 @@ def _run(args):
 
 def _run_failed(e):
     """The one line and the exit status of a run that stopped."""
-    from .runner import EnvironmentFault, TableBusy
+    from tfd_fast.run.runner import EnvironmentFault, TableBusy
     if isinstance(e, KeyboardInterrupt):
         print("tfd: interrupted; finished chunks are kept: run the same command to resume",
               file=sys.stderr)
@@ -176,7 +177,7 @@ def _run_failed(e):
 def _show(args):
     import pandas as pd
 
-    from ._table import table_metadata
+    from tfd_fast.run.table import table_metadata
     path = args.table
     if not os.path.exists(path):
         return _fail(f"{path}: no such table")
@@ -210,7 +211,7 @@ def _show(args):
 
 
 def _plot(args):
-    from .plots import PlotError, plot_table
+    from tfd_fast.report.plots import PlotError, plot_table
     if not os.path.exists(args.table):
         return _fail(f"{args.table}: no such table")
     try:
@@ -222,7 +223,7 @@ def _plot(args):
 
 
 def _report(args):
-    from .report import write_report
+    from tfd_fast.report.claims import write_report
     try:
         path, rows = write_report(args.results)
     except FileNotFoundError as e:

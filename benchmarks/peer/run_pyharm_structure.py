@@ -18,7 +18,6 @@ joints open. Time of a point = Maestro construction + operate(), all attempts.
 """
 import json
 import logging
-import math
 import os
 import platform
 import shutil
@@ -27,7 +26,7 @@ import time
 import traceback
 import warnings
 
-from run_pyharm import _index, _isolate_pyharm_files, _release
+from run_pyharm import _isolate_pyharm_files, _release
 
 
 def _input(np, data, omega, harmonics, samples):

@@ -20,7 +20,7 @@ from .joint import (C_KD, C_MU_GAMMA, C_MU_N0, OPEN, SLIP_NEG, SLIP_POS, STICK, 
                     rest_modes)
 from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, EXACT_INTEGRALS, acc_layout,
                       clear_cache, contact_motion, new_cache, period, phase_tables, sizes, workspace)
-from .dense import copy_into, copy_vector, matmul_into
+from .dense import copy_vector, matmul_into
 from .tangent import consistent_jacobian, tangent_workspace
 
 # result vector layout (steady.py turns it into a SteadyState): the index of each name in

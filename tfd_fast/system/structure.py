@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .model import ParameterError, ParameterTypeError
+from tfd_fast.errors import ParameterError, ParameterTypeError
 
 # relative tolerance of the symmetry and semi-definiteness checks: a reduced FE model written to
 # a file in single precision is symmetric to about 1e-7 of its largest entry
@@ -100,6 +100,16 @@ class Contact:
         return w
 
 
+class Packable:
+    """A model that a solver may attach its packed arrays to (solvers.packing, attribute
+    ``_packed``): pickled without them, so a worker packs anew instead of receiving them."""
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state.pop("_packed", None)
+        return state
+
+
 class StructureArrays(NamedTuple):
     """What the kernels read (float64, C-contiguous): n DOFs, k contacts.
 
@@ -148,7 +158,7 @@ def _check_definite(name, a, strict):
 
 
 @dataclass(frozen=True, eq=False)
-class Structure:
+class Structure(Packable):
     """A linear structure with friction contacts (DESIGN section 7).
 
     M, K, C : n x n mass, stiffness and viscous damping matrices (M symmetric positive definite;

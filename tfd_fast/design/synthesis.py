@@ -113,7 +113,7 @@ def mode_peak(nm, force=None, *, refine=True) -> ModePeak:
 
 def _refined(nm, lo, hi, F):
     from scipy.optimize import brentq
-    from .modes import mode_point
+    from tfd_fast.solvers.modes import mode_point
     cache = {}
 
     def gap(a):

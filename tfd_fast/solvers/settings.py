@@ -22,22 +22,14 @@ converges at once.
 """
 from __future__ import annotations
 
-import math
 import numbers
 from dataclasses import dataclass, fields, replace
 
-from .schema import DEFAULT_HBM, DEFAULT_MODE, DEFAULT_SOLVER, MAX_HARMONICS
+from tfd_fast.schema import DEFAULT_HBM, DEFAULT_MODE, DEFAULT_SOLVER, MAX_HARMONICS
+from tfd_fast.errors import SettingError  # noqa: F401 (re-export)
 
 # the stepper needs at least this many steps per period (h omega <= pi / 4)
 MIN_STEPS_PER_PERIOD = 8
-
-
-class SettingError(ValueError):
-    """A solver setting that cannot be used: ``key`` names it, ``reason`` says why."""
-
-    def __init__(self, key, reason):
-        self.key, self.reason = key, reason
-        super().__init__(f"{key}: {reason}")
 
 
 def integer(key, value, low, high=None, why=""):

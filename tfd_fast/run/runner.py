@@ -32,15 +32,16 @@ import pyarrow as pa
 import pyarrow.compute  # noqa: F401  (pa.compute)
 import pyarrow.parquet as pq
 
-from . import __version__
-from . import _table
-from ._table import MANIFEST, EnvironmentFault, TableBusy, TableError  # noqa: F401 (re-export)
-from ._table import load_table, table_metadata  # noqa: F401 (re-export)
-from .hbm import hbm_sweep
-from .schema import (HISTORY_SCHEMA, MODE_FLOATS, MODE_SCHEMA, OUTPUT_FLOATS,  # noqa: F401
+from tfd_fast import __version__
+from tfd_fast.run import table as _table
+from tfd_fast.run.table import MANIFEST, EnvironmentFault, TableBusy, TableError  # noqa: F401 (re-export)
+from tfd_fast.run.table import load_table, table_metadata  # noqa: F401 (re-export)
+from tfd_fast.solvers.hbm import hbm_sweep
+from tfd_fast.schema import (HISTORY_SCHEMA, MODE_FLOATS, MODE_SCHEMA, OUTPUT_FLOATS,  # noqa: F401
                      PARAM_COLUMNS, SCHEMA, schema_for)
-from .steady import sweep, sweep_columns, time_history
-from .study import canonical
+from tfd_fast.solvers.ti import sweep, sweep_columns, time_history
+from tfd_fast.studies.study import canonical
+from tfd_fast.errors import RunError  # noqa: F401 (re-export)
 
 # the largest grid run() starts unless told otherwise (tfd run --max-points)
 DEFAULT_MAX_POINTS = 10**8
@@ -56,10 +57,6 @@ WATCHDOG_SECONDS = 0.5
 # stay small
 LINES_PER_THREAD = 4
 BACKENDS = ("threads", "loky", "dask")
-
-
-class RunError(TableError):
-    """A run that cannot start or go on (one line for the user)."""
 
 
 @dataclass(frozen=True)
@@ -168,7 +165,8 @@ def _history_line(study, index):
 def _mode_line(model, amps, H, mode):
     """The MODE_FLOATS and status columns of one line; a mode that cannot be started (it does
     not move the blade, say) gives rows of NaN with status no_mode and the reason."""
-    from .modes import nonlinear_mode
+    from tfd_fast.design.synthesis import mode_peak
+    from tfd_fast.solvers.modes import nonlinear_mode
     n = len(amps)
     try:
         nm = nonlinear_mode(model, amps, harmonics=H, mode=mode)
@@ -178,7 +176,7 @@ def _mode_line(model, amps, H, mode):
                    iterations=[0] * n, status=["no_mode"] * n, message=[str(e)] * n)
         return out
     try:
-        pk = nm.peak()
+        pk = mode_peak(nm)
         peak = (pk.amp, pk.omega)
     except (RuntimeError, ValueError):   # no force, or the refinement left the curve
         peak = (math.nan, math.nan)

@@ -13,18 +13,15 @@ from dataclasses import dataclass, field, fields
 from functools import lru_cache
 
 import numpy as np
-import scipy.linalg
 
-from ._kernels import history as _history
-from ._kernels import shooting as _shooting
-from ._kernels import sweep as _sweep
-from ._kernels.joint import rest_modes
-from ._kernels.stepper import acc_layout, cache_slots
-from ._kernels.stepper import steps_per_period as steps_per_period_for
-from .model import OneDof, ParameterError, Tunable
-from .schema import JOINT_STATES, TI_MESSAGES, TI_STATUSES
-from .settings import TISettings
-from .structure import Structure
+from tfd_fast._kernels import history as _history
+from tfd_fast._kernels import shooting as _shooting
+from tfd_fast._kernels import sweep as _sweep
+from tfd_fast._kernels.joint import rest_modes
+from tfd_fast._kernels.stepper import steps_per_period as steps_per_period_for
+from tfd_fast.schema import JOINT_STATES, TI_MESSAGES, TI_STATUSES
+from tfd_fast.solvers.packing import TIArrays, packed
+from tfd_fast.solvers.settings import TISettings
 
 # kernel status code -> status name (the code is the index in TI_STATUSES)
 STATUS = dict(enumerate(TI_STATUSES))
@@ -107,12 +104,6 @@ def _steady_state_of(values):
     return r
 
 
-def _check_model(model):
-    if not isinstance(model, (OneDof, Tunable)):
-        raise TypeError(f"model must be OneDof or Tunable, got {type(model).__name__}")
-    return model.to_array(), (8 if isinstance(model, Tunable) else 6)
-
-
 def _check_omega(omega):
     if isinstance(omega, bool) or not isinstance(omega, (int, float, np.floating, np.integer)):
         raise TypeError(f"omega must be a number, got {omega!r}")
@@ -143,10 +134,6 @@ def _checked_keywords(key):
     return TISettings.resolve(None, {name: v for name, _, v in key}).as_dict()
 
 
-# a rigid-body mode is an eigenvector of K with an eigenvalue below this share of the largest
-RIGID_RTOL = 1e-12
-# contact-state combinations are coded in an int64 as sum_j mode_j 4^j
-MAX_CONTACTS = 31
 # a converged point with its largest |Floquet multiplier| at least this is neutrally stable
 NEUTRAL_FLOQUET = 1.0 - 1e-6
 # points of a sweep per kernel call (_kernels.sweep): between calls the runner's stop request
@@ -154,83 +141,8 @@ NEUTRAL_FLOQUET = 1.0 - 1e-6
 SWEEP_BLOCK = 32
 
 
-@dataclass(frozen=True)
-class _Packed:
-    """A model as the kernels read it: ks (the structure's arrays, see _kernel_arrays), the
-    response DOF, the rigid-body directions, the fastest rate (1/time) of any contact-state
-    combination, the size of the step-matrix table and the accumulator layout
-    (stepper.acc_layout: qmax, qmin, efric, tstick, ntrans, size), taken once."""
-
-    structure: Structure
-    ks: tuple
-    resp: int
-    rigid: np.ndarray
-    rate: float
-    slots: int
-    tuner: bool
-    layout: tuple
-
-    @property
-    def n(self):
-        return self.structure.ndof
-
-    @property
-    def k(self):
-        return len(self.structure.contacts)
-
-
-def _kernel_arrays(a):
-    """(M^-1 K, M^-1 C, M^-1 W^T, M^-1 force_re, M^-1 force_im, W, contact_params, C,
-    force_re, force_im, M, K): what stepper.py reads (M and K: the stored energy of
-    shooting.energy_check), all float64 and C-contiguous."""
-    Minv = np.linalg.inv(a.M)
-    arrays = (Minv @ a.K, Minv @ a.C, Minv @ a.W.T, Minv @ a.force_re, Minv @ a.force_im, a.W,
-              a.contact_params, a.C, a.force_re, a.force_im, a.M, a.K)
-    # fresh writable copies: a read-only array would be another numba type (another compile)
-    return tuple(np.array(x, dtype=np.float64, order="C") for x in arrays)
-
-
-def _rigid_directions(a):
-    """Orthonormal rigid-body directions of K in the unknowns (q, v, s): (phi, 0, W phi)."""
-    n, k = a.M.shape[0], a.W.shape[0]
-    lam, vec = np.linalg.eigh(a.K)
-    null = vec[:, lam <= RIGID_RTOL * max(abs(lam).max(), 1e-300)]
-    dirs = np.zeros((null.shape[1], 2 * n + k))
-    dirs[:, :n] = null.T
-    dirs[:, 2 * n:] = (a.W @ null).T
-    if len(dirs):
-        dirs = np.linalg.qr(dirs.T)[0].T
-    return np.ascontiguousarray(dirs)
-
-
-def _fastest_rate(a):
-    """An upper bound of the fastest rate in any contact-state combination: the highest
-    frequency with every contact stuck (the stiffest case) or the fastest viscous decay."""
-    kd = a.contact_params[:, 0]
-    K_stuck = a.K + (a.W.T * kd) @ a.W
-    lam_k = scipy.linalg.eigh(K_stuck, a.M, eigvals_only=True)[-1]
-    lam_c = scipy.linalg.eigh(a.C, a.M, eigvals_only=True)[-1]
-    return float(max(math.sqrt(max(lam_k, 0.0)), lam_c))
-
-
-@lru_cache(maxsize=64)
-def _pack(model) -> _Packed:
-    structure = model if isinstance(model, Structure) else model.to_structure()
-    k = len(structure.contacts)
-    if k > MAX_CONTACTS:
-        raise ParameterError("contacts", f"time integration handles up to {MAX_CONTACTS} "
-                             f"contacts, got {k}")
-    a = structure.arrays()
-    return _Packed(structure, _kernel_arrays(a), structure.response, _rigid_directions(a),
-                   _fastest_rate(a), cache_slots(structure.ndof, k), isinstance(model, Tunable),
-                   tuple(int(i) for i in acc_layout(structure.ndof, k)))
-
-
-def _packed(model) -> _Packed:
-    if not isinstance(model, (OneDof, Tunable, Structure)):
-        raise TypeError(f"model must be a Structure, OneDof or Tunable, "
-                        f"got {type(model).__name__}")
-    return _pack(model)
+def _packed(model) -> TIArrays:
+    return packed(model).ti
 
 
 def _seed(pk, init):

@@ -1,6 +1,6 @@
 """``make paper``: every study of the paper, its tables and figures, and the claims report.
 
-    python -m tfd_fast.paper [--studies studies] [--out results] [--jobs N] [--fresh]
+    python -m tfd_fast.report.paper [--studies studies] [--out results] [--jobs N] [--fresh]
 
 One process runs all studies (so the JIT cache is loaded once and loky's workers are reused),
 then, in the same workers, locates the peaks the report reads (<out>/<study>.peaks.parquet) and
@@ -29,8 +29,8 @@ LOCATED = ("fig04", "fig05", "fig11", "fig16", "conventional")
 
 def _finish(out, name, fresh):
     """Locate the peaks of one table (if the report reads them) and draw its figure."""
-    from .peaks import peaks_table
-    from .plots import plot_table
+    from tfd_fast.report.peaks import peaks_table
+    from tfd_fast.report.plots import plot_table
     table = Path(out) / f"{name}.parquet"
     if name in LOCATED:
         peaks_table(table, fresh=fresh)
@@ -44,9 +44,9 @@ def run_paper(studies="studies", out="results", jobs=None, fresh=False, names=PA
     also run the design studies and write DESIGN.md (None: where ``studies`` holds them)."""
     import joblib
 
-    from .report import write_report
-    from .runner import RunError, run
-    from .study import load
+    from tfd_fast.report.claims import write_report
+    from tfd_fast.run.runner import RunError, run
+    from tfd_fast.studies.study import load
     timings = {}
     for name in names:
         t0 = time.perf_counter()
@@ -75,7 +75,7 @@ def run_paper(studies="studies", out="results", jobs=None, fresh=False, names=PA
     log(f"located peaks and figures {timings['(figures)']:.1f} s -> "
         f"{Path(out) / 'figures'}; report {timings['(report)']:.1f} s -> {path}")
     if design is None:
-        from .design_report import DESIGN_STUDIES
+        from tfd_fast.report.design_report import DESIGN_STUDIES
         design = all((Path(studies) / f"{n}.yaml").exists() for n in DESIGN_STUDIES)
     if design:
         timings["(design)"] = _design(studies, out, jobs, log)
@@ -84,7 +84,7 @@ def run_paper(studies="studies", out="results", jobs=None, fresh=False, names=PA
 
 def _design(studies, out, jobs, log):
     """The design studies (tfd optimize) and results/DESIGN.md; their seconds in all."""
-    from .design_report import run_design_studies, write_design_report
+    from tfd_fast.report.design_report import run_design_studies, write_design_report
     t0 = time.perf_counter()
     per_study = run_design_studies(studies, out, jobs=jobs or os.cpu_count(), log=log)
     path = write_design_report(out, per_study)
@@ -94,7 +94,7 @@ def _design(studies, out, jobs, log):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(prog="python -m tfd_fast.paper", description=__doc__)
+    p = argparse.ArgumentParser(prog="python -m tfd_fast.report.paper", description=__doc__)
     p.add_argument("--studies", default="studies")
     p.add_argument("--out", default="results")
     p.add_argument("--jobs", type=int, default=None)

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .peaks import peaks_table
+from tfd_fast.report.peaks import peaks_table
 
 CONFIRMED, REFUTED, PARTLY = "confirmed", "refuted", "partly"
 # the paper's omega grid step: the resolution at which it reads where a peak is

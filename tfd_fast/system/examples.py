@@ -18,8 +18,8 @@ import math
 
 import numpy as np
 
-from .model import ParameterError, ParameterTypeError
-from .structure import Contact, Structure
+from tfd_fast.errors import ParameterError, ParameterTypeError
+from tfd_fast.system.structure import Contact, Structure
 
 # the cantilever's nodes at x/L = 1/3, 2/3, 1; a uniform beam lumped onto them puts a third of
 # its mass on each inner node and a sixth on the tip (the root's sixth sits on the clamp)

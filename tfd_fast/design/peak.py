@@ -17,16 +17,17 @@ omega, so that amp and omega hold to 1e-6 (tests/test_design.py: closed forms, n
 """
 from __future__ import annotations
 
-import importlib
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .steady import SteadyState, steady_state, sweep
+from tfd_fast.solvers.ti import SteadyState, steady_state, sweep
+from tfd_fast.errors import PeakError, PeakSolverError  # noqa: F401 (re-export)
 
-# the module (the package's name ``hbm`` is the function)
-_hbm = importlib.import_module("tfd_fast.hbm")
+
+from tfd_fast.solvers import hbm as _hbm
+from tfd_fast.solvers.packing import packed
 
 METHODS = ("hbm", "ti")
 TRACES = ("branch", "auto")
@@ -54,15 +55,6 @@ def _refine(solver, method):
 # a local maximum must stand out of the curve by this share of its largest amplitude (rounding
 # wiggles do not; a resonance stands out by far more)
 PEAK_PROMINENCE = 1e-7
-
-
-class PeakError(ValueError):
-    """No resonance peak can be located in the band (the reason says why)."""
-
-
-class PeakSolverError(PeakError):
-    """No peak was located because the solver failed (no converged start, a continuation that
-    stopped), not because the band holds none: a design evaluation records it as failed."""
 
 
 @dataclass(frozen=True)
@@ -358,10 +350,11 @@ ARC_RECENTRE = 8
 class _Arc:
     """The bordered system R(q, omega) = 0, t . (z - z_c) = s around a centre z_c of the branch,
     z = (q / Q, omega / W) and t the branch's tangent at z_c (the harmonic-balance kernels of
-    tfd_fast.hbm, for any model hbm takes)."""
+    tfd_fast.solvers.hbm, for any model hbm takes)."""
 
     def __init__(self, model, seg, H, tol, count):
-        self.structure, self.sa, _, _ = _hbm._packed(model)
+        pk = packed(model)
+        self.structure, self.sa = pk.structure, pk.arrays
         self.k, self.model, self.H, self.tol, self.count = _hbm._k, model, H, tol, count
         self.n = n = self.structure.ndof
         kc = len(self.structure.contacts)

@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import pyarrow.parquet as pq
+from tfd_fast.errors import EnvironmentFault, TableBusy, TableError  # noqa: F401 (re-export)
 
 MANIFEST = "_tfd_manifest.json"
 LOCK = "_tfd.lock"
@@ -27,19 +28,6 @@ MANIFEST_FORMAT = 2
 PART = re.compile(r"part-(\d{6})\.parquet")
 # every name tfd writes into a table folder: parts, their temporary files, manifest, lock
 TFD_FILE = re.compile(r"\.?part-\d{6}\.parquet(\.tmp)?|\.?_tfd_manifest\.json(\.tmp)?|_tfd\.lock")
-
-
-class TableError(RuntimeError):
-    """A table that cannot be used as asked (bad input: exit status 2)."""
-
-
-class TableBusy(TableError):
-    """Another run holds the table's lock."""
-
-
-class EnvironmentFault(RuntimeError):
-    """The machine, not the input: a folder that cannot be written, a full disk, a scheduler
-    out of reach. One line for the user."""
 
 
 def fault(action, path, err):

@@ -30,9 +30,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from ._table import table_metadata
-from .plot_spec import PLOT_KEYS, PlotError, _as_list, check_spec  # noqa: F401 (re-export)
-from .schema import PARAM_COLUMNS
+from tfd_fast.run.table import table_metadata
+from tfd_fast.studies.plot_spec import PLOT_KEYS, PlotError, _as_list, check_spec  # noqa: F401 (re-export)
+from tfd_fast.schema import PARAM_COLUMNS
 
 # the paper's markers, in its order: diamond, square, triangle, circle, star, cross, ...
 MARKERS = ["D", "s", "v", "o", "*", "x", "^", "<", ">", "P"]
@@ -210,7 +210,7 @@ def _curves_figure(table, df, spec):
     groups = _groups(df, spec.get("curves"))
     fine = None
     if spec.get("fine"):
-        from .peaks import branch_table
+        from tfd_fast.report.peaks import branch_table
         fine = _filter(branch_table(table), spec.get("where"))
     for ax, (col, kind) in zip(axes[:, 0], rows):
         if kind == "difference":

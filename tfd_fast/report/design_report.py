@@ -10,19 +10,89 @@ from pathlib import Path
 
 import pandas as pd
 
+from tfd_fast.run.design import format_params, run_design, summary
+
 # run by make paper after the paper's studies (see paper.py), in this order
 DESIGN_STUDIES = ("design_load", "design_split", "design_size")
+
+
+def markdown(study, data):
+    """The summary as markdown."""
+    lines = [f"# {study.name}", ""]
+    if study.description:
+        lines += [study.description, ""]
+    how = f"{study.method}" + (f", {study.harmonics} harmonic(s)" if study.method == "hbm" else "")
+    lines += [f"Model {study.model}, {how}; the highest peak in omega = {study.omega[0]:g} .. "
+              f"{study.omega[1]:g} minimised over "
+              + (", ".join(f"{k} in [{lo:g}, {hi:g}]" for k, (lo, hi) in study.vary.items())
+                 or "(chart only)") + ".", ""]
+    if study.robust is not None:
+        r = study.robust
+        lines += ["Robust design: " + ", ".join(f"{k} {d} +-{100 * s:g} %" for k, (d, s) in
+                                                r.spread.items())
+                  + f"; statistic {r.statistic} over "
+                  + ("the ends of the spread" if r.sampler == "corners" else
+                     f"{r.sampler} samples (seed {r.seed})") + " and the nominal point.", ""]
+    if study.vary:
+        head = "| run | optimum | peak (nominal) | at omega |"
+        sep = "|---|---|---|---|"
+        if study.robust is not None:
+            head += f" {study.robust.statistic} under scatter | nominal optimum | its peak | its {study.robust.statistic} under scatter | robust costs at nominal | robust saves under scatter |"
+            sep += "---|---|---|---|---|---|"
+        lines += [head, sep]
+        for e in data["runs"]:
+            o = e.get("optimum")
+            if o is None:
+                continue
+            row = (f"| {e['run']} | {format_params(o['params'])} | {o['peak_amp']:.6g} | "
+                   f"{o['peak_omega']:.6g} |")
+            if "nominal_optimum" in e:
+                n = e["nominal_optimum"]
+                row += (f" {o['cost']:.6g} | {format_params(n['params'])} | {n['peak_amp']:.6g} | "
+                        f"{e['nominal_under_scatter']:.6g} | {e['cost_at_nominal']:+.4g} | "
+                        f"{e['saving_under_scatter']:+.4g} |")
+            lines.append(row)
+        lines.append("")
+    if study.chart:
+        key = study.chart[0]
+        lines += [f"Design chart: the highest peak against {key} "
+                  f"({len(study.chart[1])} values, {min(study.chart[1]):g} .. "
+                  f"{max(study.chart[1]):g}); the lowest per run:", ""]
+        for e in data["runs"]:
+            if "chart_best" in e:
+                b = e["chart_best"]
+                lines.append(f"- {e['run']}: {b['peak_amp']:.6g} at {key} = {b[key]:.6g}")
+        lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+
+
+def write_design(study, results, out):
+    """``<out>/<study>.md`` and the figures of a design study's results; the files written."""
+    from tfd_fast.report.design_plots import plot_design
+    out = Path(out)
+    (out / f"{study.name}.md").write_text(markdown(study, summary(study, results)))
+    return [out / f"{study.name}.md"] + plot_design(study, results, out / "figures")
+
+
+def run_design_study(study, out="results", **run):
+    """Run a design study (run.design.run_design: tables and JSON summary) and write its
+    markdown and figures; the list of DesignRun."""
+    results = run_design(study, out, **run)
+    write_design(study, results, out)
+    return results
 
 
 def run_design_studies(studies="studies", out="results", jobs=None, names=DESIGN_STUDIES,
                        log=print):
     """Run the design studies into ``out``; {study: seconds}."""
-    from .design_study import load, run_design
+    from tfd_fast.studies.design import load
     timings = {}
     for name in names:
         t0 = time.perf_counter()
         study = load(Path(studies) / f"{name}.yaml")
-        runs = run_design(study, out, jobs=jobs or 1)
+        runs = run_design_study(study, out, jobs=jobs or 1)
         timings[name] = time.perf_counter() - t0
         log(f"{name:<13} {len(runs):>6} runs, {sum(r.optimum.n_evaluations for r in runs if r.optimum):>5} "
             f"evaluations, {timings[name]:6.1f} s")

@@ -22,7 +22,6 @@ over the samples: "worst", "mean" or "mean+<k>std".
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import itertools
 import math
 import re
@@ -31,9 +30,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .design import PeakError, PeakSolverError, peak
-from .model import OneDof, ParameterError, ParameterTypeError, Tunable
-from .structure import Structure
+from tfd_fast.design.peak import PeakError, PeakSolverError, peak
+from tfd_fast.system.model import OneDof, ParameterError, ParameterTypeError, Tunable
+from tfd_fast.system.structure import Structure
+from tfd_fast.errors import suggest as _suggest
+from tfd_fast.errors import DesignError  # noqa: F401 (re-export)
 
 PAPER_PARAMS = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1")
 DERIVED = ("kd_split", "kd_total", "omega_d")
@@ -56,19 +57,6 @@ DE_POPSIZE = 5
 # Nelder-Mead polish: relative tolerances and evaluations
 POLISH_TOL = 1e-6
 POLISH_MAXFEV = 60
-
-
-class DesignError(ValueError):
-    """A design problem that cannot run: names the parameter (``key``) and the reason."""
-
-    def __init__(self, key, reason):
-        self.key, self.reason = key, reason
-        super().__init__(f"{key}: {reason}" if key else reason)
-
-
-def _suggest(word, choices):
-    near = difflib.get_close_matches(str(word), list(choices), n=1)
-    return f" (did you mean '{near[0]}'?)" if near else ""
 
 
 # ------------------------------------------------------------------------------ the models
@@ -504,7 +492,7 @@ def optimize(model, params, omega, method="hbm", *, harmonics=1, robust=None, tu
     the coarse grid).
     """
     t0 = time.perf_counter()
-    from .design import _check_band
+    from tfd_fast.design.peak import _check_band
     band = _check_band(omega)
     if isinstance(robust, dict):
         robust = Robust(**robust)
@@ -643,7 +631,7 @@ def design_chart(model, param, values, omega, method="hbm", *, harmonics=1, tune
     the design parameter ``param`` at ``values`` (e.g. the normal load mu_n0), every other
     parameter as in ``model``. A DataFrame, one row per value (columns as optimize's
     evaluations); a value whose peak could not be located says so in status."""
-    from .design import _check_band
+    from tfd_fast.design.peak import _check_band
     band = _check_band(omega)
     values = sorted(float(v) for v in values)
     if len(values) < 2:

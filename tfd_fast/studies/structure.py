@@ -7,7 +7,7 @@
       file: blade.npz           #   a .npz / .mat file or a folder of Matrix Market files
                                 #   (relative to the study file), optional names: {M: Mr, ...}
       # M: [[...]], K: ..., C: ..., force: [...], force_im: [...]   inline matrices, or
-      # example: bladed_disk    a generator of tfd_fast.examples, with its arguments beside it
+      # example: bladed_disk    a generator of tfd_fast.system.examples, with its arguments beside it
       dof_names: [inner, mid, tip]   # file and inline: names for columns and contacts
       response: tip                  # the DOF whose response is amp (default the first)
     contacts:                   # file and inline: the Jenkins contacts, each with a name and
@@ -41,11 +41,13 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from . import examples
-from .model import ParameterError, ParameterTypeError
-from .schema import SCHEMA
-from .structure import Contact, Structure, read_matrices
-from .study import StudyError, _axis, _suggest
+from tfd_fast.system import examples
+from tfd_fast.errors import ParameterError, ParameterTypeError
+from tfd_fast.schema import SCHEMA
+from tfd_fast.system.structure import Contact, Structure, read_matrices
+from tfd_fast.errors import StudyError
+from tfd_fast.errors import suggest as _suggest
+from tfd_fast.studies.values import axis
 
 STRUCTURE = "structure"
 CONTACT_FIELDS = ("kd", "mu_n0", "mu_gamma")
@@ -127,7 +129,7 @@ class Source:
         if self.kind == "example" and key in _generator_params(self.example) \
                 and (isinstance(value, (bool, str, list)) or value is None):
             return (tuple(value) if isinstance(value, list) else value,)
-        return _axis(f, where, value)
+        return axis(f, where, value)
 
     def check_axes(self, f, axes):
         for key, values in axes.items():
@@ -506,7 +508,7 @@ def _contacts(raw, dof_names, f):
                 raise StudyError(f, f"{where}.w", "expected a list of numbers") from None
         for p in CONTACT_FIELDS:
             if p in spec:
-                spec[p] = _axis(f, f"{where}.{p}", spec[p])[0] if not isinstance(
+                spec[p] = axis(f, f"{where}.{p}", spec[p])[0] if not isinstance(
                     spec[p], (list, dict)) else _no_axis(f, f"{where}.{p}", name, p)
         out.append((name, spec, where))
     return tuple(out)

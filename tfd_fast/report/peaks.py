@@ -26,12 +26,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .design import PeakError, peak
-from .hbm import hbm_branch, hbm_sweep
-from .model import OneDof, Tunable
-from ._table import MANIFEST, table_metadata
-from .schema import DEFAULT_HBM, PARAM_COLUMNS
-from .steady import sweep
+from tfd_fast.design.peak import PeakError, peak
+from tfd_fast.solvers.hbm import hbm_branch, hbm_sweep
+from tfd_fast.system.model import OneDof, Tunable
+from tfd_fast.run.table import MANIFEST, table_metadata
+from tfd_fast.schema import DEFAULT_HBM, PARAM_COLUMNS
+from tfd_fast.solvers.ti import sweep
 
 # a re-computed grid point must reproduce the table's amp to this (relative) to be its branch
 SAME_BRANCH_RTOL = 1e-6

@@ -5,13 +5,11 @@ imports the other, and this module imports nothing of tfd-fast's physics.
 """
 from __future__ import annotations
 
+from tfd_fast.errors import PlotError  # noqa: F401 (re-export)
+
 # the keys a plot: section may hold (README "Plots")
 PLOT_KEYS = {"title", "x", "panels", "curves", "split", "where", "logy", "overlay", "sharey",
              "label", "difference", "fine", "units", "envelope", "cycles", "logx", "labels"}
-
-
-class PlotError(ValueError):
-    """A plot section that cannot be drawn (names the key)."""
 
 
 def _as_list(cols):

@@ -15,18 +15,17 @@ gives the same steps as the dense solve (``condense`` setting: None chooses by s
 """
 from __future__ import annotations
 
-import functools
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
-from ._kernels import hbm as _k
-from .model import OneDof, Tunable
-from .schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS  # noqa: F401 (re-export)
-from .settings import HBMSettings, check_harmonics
-from .steady import SteadyState, _check_omega
-from .structure import Structure
+from tfd_fast._kernels import hbm as _k
+from tfd_fast.system.model import Tunable
+from tfd_fast.schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS  # noqa: F401 (re-export)
+from tfd_fast.solvers.packing import NEUTRAL_RTOL, packed, structure_of
+from tfd_fast.solvers.settings import HBMSettings, check_harmonics
+from tfd_fast.solvers.ti import SteadyState, _check_omega
 
 
 def _settings(solver, settings=None):
@@ -44,28 +43,6 @@ _check_harmonics = check_harmonics
 # one- and two-DOF models keep the dense solve
 CONDENSE_DOFS_PER_CONTACT = 2
 CONDENSE_MIN_DOFS = 3
-# a static stiffness eigenvalue below this fraction of the largest is a neutral direction
-NEUTRAL_RTOL = 1e-9
-
-
-@functools.lru_cache(maxsize=256)
-def _packed(model):
-    """(Structure, the kernels' array tuple, load scale, K singular) of a model (the paper's models through
-    to_structure()); cached, since a sweep asks for the same model at every point."""
-    structure = model if isinstance(model, Structure) else model.to_structure()
-    sa = tuple(np.ascontiguousarray(a, dtype=float) for a in structure.arrays())
-    scale = float(np.max(np.abs(structure.force), initial=0.0)) + 1e-300
-    eig = np.linalg.eigvalsh(sa[2])
-    free = bool(eig[0] <= NEUTRAL_RTOL * max(eig[-1], 1e-300))   # a DOF without spring
-    return structure, sa, scale, free
-
-
-def _check_structure(model):
-    if not isinstance(model, (OneDof, Tunable, Structure)):
-        raise TypeError(f"model must be OneDof, Tunable or Structure, got {type(model).__name__}")
-    return _packed(model)
-
-
 def _condensed(sa, condense):
     n, k = sa[5].shape[1], sa[5].shape[0]
     if condense is None:
@@ -129,7 +106,7 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
     e_viscous = omega * math.pi * float(np.sum(h**2 * (np.einsum("ih,ij,jh->h", a, C, a)
                                                        + np.einsum("ih,ij,jh->h", b, C, b))))
     r = structure.response
-    free = _packed(model)[3]
+    free = packed(model).free
     finite = bool(np.all(np.isfinite(q)))
     status = "ok" if converged and finite else ("diverged" if not finite else "not_converged")
     always_stuck = k > 0 and not bool(np.any(out_c[:, 2]))
@@ -158,7 +135,8 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
 
 
 def _point(model, omega, H, seed, s, sweep="none"):
-    structure, sa, _, _ = _packed(model)
+    pk = packed(model)
+    structure, sa = pk.structure, pk.arrays
     q, info, out_c, ok = _solve(sa, omega, H, seed, s)
     return _result(model, structure, sa, omega, H, q, info, out_c, ok, sweep)
 
@@ -197,7 +175,7 @@ def hbm(model, omega, *, harmonics=1, init=None, settings=None, **solver) -> Ste
     True, False to choose). ``periods`` reports the Newton iterations. Per DOF: amps,
     offsets; per contact: e_frictions, stick_fractions (stick_fraction is their mean).
     """
-    structure = _check_structure(model)[0]
+    structure = structure_of(model)
     omega = _check_omega(omega)
     H = _check_harmonics(harmonics)
     s = _settings(solver, settings)
@@ -211,7 +189,7 @@ def hbm_sweep(model, omegas, *, harmonics=1, direction="up", init=None, settings
     For curves with folds, hbm_branch traces through the turning points."""
     if direction not in ("up", "down"):
         raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
-    structure = _check_structure(model)[0]
+    structure = structure_of(model)
     H = _check_harmonics(harmonics)
     s = _settings(solver, settings)
     n, k = structure.ndof, len(structure.contacts)
@@ -353,7 +331,8 @@ def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_poin
     """
     H = _check_harmonics(harmonics)
     s = _settings(solver, settings)
-    structure, sa, _, _ = _check_structure(model)
+    pk = packed(model)
+    structure, sa = pk.structure, pk.arrays
     w0, w1 = _check_omega(omega_start), _check_omega(omega_stop)
     if w0 == w1:
         raise ValueError(f"omega_start and omega_stop are both {w0!r}: an empty interval has no "

@@ -33,25 +33,17 @@ the run's labels; the same ``tfd_fast`` provenance metadata as a study's table),
 """
 from __future__ import annotations
 
-import hashlib
 import itertools
-import json
-import math
-import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-import yaml
 
-from . import __version__
-from .design import PeakError
-from .optimize import (DesignError, Robust, _check_bounds, _check_scatter, _Maker, design_chart,
-                       optimize)
-from .settings import HBMSettings, SettingError, TISettings, check_harmonics
-from .study import (MODELS, PARAMS, StudyError, _axis, _checked, _number, _range, _resolve,
-                    _suggest)
+from tfd_fast.design.optimize import (DesignError, Robust, _check_bounds, _check_scatter, _Maker)
+from tfd_fast.solvers.settings import HBMSettings, SettingError, TISettings, check_harmonics
+from tfd_fast.errors import StudyError
+from tfd_fast.errors import suggest as _suggest
+from tfd_fast.studies.study import MODELS, PARAMS, _checked, _resolve
+from tfd_fast.studies.values import axis, number, read_yaml, value_range
 
 TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "optimize",
             "structure", "contacts")
@@ -99,24 +91,15 @@ class DesignStudy:
 
 
 def load(path) -> DesignStudy:
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError:
-        raise StudyError(path, None, "no such file") from None
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark else ""
-        raise StudyError(path, None, f"YAML syntax error{where}") from None
-    return parse(doc, text=text, path=path)
+    """Read and validate a design study file; StudyError (file, key, reason) on any problem."""
+    doc, text = read_yaml(path)
+    return parse(doc, text=text, path=Path(path))
 
 
 def _pair(f, key, value):
     if not isinstance(value, list) or len(value) != 2:
         raise StudyError(f, key, f"expected [lo, hi], got {value!r}")
-    lo, hi = (_number(f, f"{key}[{i}]", v) for i, v in enumerate(value))
+    lo, hi = (number(f, f"{key}[{i}]", v) for i, v in enumerate(value))
     return lo, hi
 
 
@@ -170,7 +153,7 @@ def parse(doc, *, text="", path="<design study>") -> DesignStudy:
         vary[key] = _pair(f, f"optimize.vary.{key}", value)
     tune = opt.get("tune")
     if tune is not None and tune != "omega_b":
-        tune = _number(f, "optimize.tune", tune)
+        tune = number(f, "optimize.tune", tune)
         if tune <= 0:
             raise StudyError(f, "optimize.tune", f"a tuning frequency must be > 0, got {tune!r}")
     if tune is not None and model != "tunable":
@@ -210,7 +193,7 @@ def _runs(f, doc, model):
             extra = " (a design study has no omega axis: the band is optimize.omega)" \
                 if key == "omega" else ""
             raise StudyError(f, f"params.{key}", "unknown parameter" + extra + _suggest(key, allowed))
-        axes[key] = _axis(f, f"params.{key}", value)
+        axes[key] = axis(f, f"params.{key}", value)
     cases = [(None, {})]
     if doc.get("cases") is not None:
         raw = doc["cases"]
@@ -226,7 +209,7 @@ def _runs(f, doc, model):
                     continue
                 if p not in allowed:
                     raise StudyError(f, f"cases[{i}].{p}", "unknown case parameter" + _suggest(p, allowed))
-                vals = _axis(f, f"cases[{i}].{p}", v)
+                vals = axis(f, f"cases[{i}].{p}", v)
                 if len(vals) != 1:
                     raise StudyError(f, f"cases[{i}].{p}", "a case holds single values, not axes")
                 over[p] = vals[0]
@@ -247,8 +230,8 @@ def _runs(f, doc, model):
 def _structure_runs(f, doc):
     """model structure: the Source (structure_study's parser) and one Run per combination of
     the params axes and the cases, as a structure study's lines without the omega axis."""
-    from .structure_study import parse_source
-    from .study import _parse_cases, _parse_params
+    from tfd_fast.studies.structure import parse_source
+    from tfd_fast.studies.study import _parse_cases, _parse_params
     source = parse_source(doc, f)
     allowed = source.params
     if "omega" in (doc.get("params") or {}):
@@ -288,7 +271,7 @@ def _solver(f, raw, method):
             if value not in ("branch", "auto"):
                 raise StudyError(f, "solver.trace", f"expected branch or auto, got {value!r}")
         elif key in ("hbm_tol", "tol"):
-            (hbm if key == "hbm_tol" else ti)["tol"] = _number(f, f"solver.{key}", value)
+            (hbm if key == "hbm_tol" else ti)["tol"] = number(f, f"solver.{key}", value)
         else:
             ti[key] = value
     _checked(f, TISettings, ti, {})
@@ -325,8 +308,8 @@ def _chart(f, raw):
         raise StudyError(f, "optimize.chart", "expected one parameter and its values, "
                          "e.g. {mu_n0: {start: 0.1, stop: 5, num: 50}}")
     (key, spec), = raw.items()
-    values = _range(f, f"optimize.chart.{key}", spec) if isinstance(spec, dict) else \
-        _axis(f, f"optimize.chart.{key}", spec)
+    values = value_range(f, f"optimize.chart.{key}", spec) if isinstance(spec, dict) else \
+        axis(f, f"optimize.chart.{key}", spec)
     if len(set(values)) < 2:
         raise StudyError(f, f"optimize.chart.{key}", "a chart needs at least two values")
     return key, tuple(sorted(set(values)))
@@ -357,210 +340,3 @@ def _check(study, f):
 
 
 # ------------------------------------------------------------------------------ running
-
-
-@dataclass(frozen=True)
-class DesignRun:
-    """What one run of a design study found: the Optimum (or None: chart only) and the chart."""
-
-    run: Run
-    optimum: object
-    chart: object
-
-
-def metadata(study):
-    """Schema metadata as a study table's (runner.metadata): how the table was made."""
-    import numba
-    import pyarrow as pa
-
-    from .runner import code_hash
-    h = hashlib.sha256()
-    h.update(study.text.encode())
-    structure = study.source.fingerprint() if study.source is not None else None
-    h.update(json.dumps({"tfd_fast": __version__, "code": code_hash(),
-                         "structure": structure}).encode())
-    return {"tfd_fast": json.dumps({
-        "study": study.name, "model": study.model, "methods": [study.method], "sweeps": [],
-        "solver": study.solver, "hbm": {"harmonics": study.harmonics}, "history": None,
-        "kind": "design", "study_text": study.text, "study_file": study.path,
-        "structure": structure,
-        "fingerprint": h.hexdigest(),
-        "versions": {"tfd_fast": __version__, "code": code_hash(), "numba": numba.__version__,
-                     "numpy": np.__version__, "pyarrow": pa.__version__,
-                     "python": sys.version.split()[0]}})}
-
-
-def run_design(study, out="results", *, jobs=1, backend="loky", scheduler=None, log=None):
-    """Run every run of ``study`` (optimisation and chart), write the tables, the summary and
-    the figures into ``out``; returns the list of DesignRun. API errors (a band with no peak)
-    come back as StudyError naming the run."""
-    from .runner import _dask_client
-    out = Path(out)
-    (out / "figures").mkdir(parents=True, exist_ok=True)
-    client = _dask_client(jobs, backend, scheduler)
-    kw = dict(method=study.method, harmonics=study.harmonics, tune=study.tune, jobs=jobs,
-              backend=backend, **study.solver)
-    results = []
-    try:
-        for run in study.runs:
-            t0 = time.perf_counter()
-            model = study.model_for(run.params)
-            try:
-                opt = optimize(model, study.vary, study.omega, robust=study.robust,
-                               grid=study.grid, search=study.search, seed=study.seed, **kw) \
-                    if study.vary else None
-                chart = design_chart(model, *study.chart, study.omega, **kw) \
-                    if study.chart else None
-            except (DesignError, PeakError) as e:
-                raise StudyError(study.path, f"run '{run.label}'", str(e)) from None
-            results.append(DesignRun(run, opt, chart))
-            if log:
-                found = (f"peak {opt.peak_amp:.6g} at {_fmt_params(opt.params)} "
-                         f"({opt.n_evaluations} evaluations)") if opt else "chart"
-                log(f"{study.name} [{run.label}]: {found}, {time.perf_counter() - t0:.1f} s")
-    finally:
-        if client is not None:
-            client.close()
-    write_outputs(study, results, out)
-    return results
-
-
-def _fmt_params(params):
-    return ", ".join(f"{k} = {v:.6g}" for k, v in params.items())
-
-
-def _labelled(study, results, attr):
-    import pandas as pd
-    frames = []
-    for r in results:
-        df = getattr(r, attr) if attr == "chart" else (r.optimum.evaluations if r.optimum else None)
-        if df is None:
-            continue
-        df = df.copy()
-        df.insert(0, "run", r.run.label)
-        df.insert(0, "study", study.name)
-        frames.append(df)
-    return pd.concat(frames, ignore_index=True) if frames else None
-
-
-def _write_table(df, path, meta):
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-    table = pa.Table.from_pandas(df, preserve_index=False)
-    table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
-    tmp = path.with_name("." + path.name + ".tmp")
-    pq.write_table(table, tmp)
-    tmp.replace(path)
-
-
-def summary(study, results):
-    """The summary as a JSON-ready dict: per run the optimum, its peaks and, for a robust
-    design, the nominal optimum beside it."""
-    runs = []
-    for r in results:
-        entry = {"run": r.run.label, "params": r.run.params}
-        o = r.optimum
-        if o is not None:
-            entry["optimum"] = _optimum_entry(o)
-            if o.nominal is not None:
-                entry["nominal_optimum"] = _optimum_entry(o.nominal)
-                c = o.comparison
-                entry["nominal_under_scatter"] = float(c.loc["nominal optimum", "under_scatter"])
-                entry["cost_at_nominal"] = float(c.attrs["cost_at_nominal"])
-                entry["saving_under_scatter"] = float(c.attrs["saving_under_scatter"])
-        if r.chart is not None:
-            key = study.chart[0]
-            ch = r.chart[r.chart.status == "ok"]
-            if len(ch):
-                best = ch.loc[ch.peak_amp.idxmin()]
-                entry["chart_best"] = {key: float(best[key]), "peak_amp": float(best.peak_amp)}
-        runs.append(entry)
-    return {"study": study.name, "model": study.model, "method": study.method,
-            "harmonics": study.harmonics if study.method == "hbm" else None,
-            "band": list(study.omega), "vary": {k: list(v) for k, v in study.vary.items()},
-            "robust": None if study.robust is None else {
-                "spread": {k: list(v) for k, v in study.robust.spread.items()},
-                "statistic": study.robust.statistic, "samples": study.robust.samples,
-                "sampler": study.robust.sampler, "seed": study.robust.seed},
-            "runs": runs}
-
-
-def _optimum_entry(o):
-    ev = o.evaluations
-    row = ev[(ev["sample"] == 0) & np.isclose(ev["cost"], o.cost, rtol=0, atol=0)]
-    peaks = [] if not len(row) else [{"omega": float(w), "amp": float(a)} for w, a in
-                                      zip(row.iloc[0].peak_omegas, row.iloc[0].peak_amps)]
-    return {"params": o.params, "peak_amp": o.peak_amp, "peak_omega": o.peak_omega,
-            "cost": o.cost, "statistic": o.statistic, "peaks": peaks,
-            "evaluations": o.n_evaluations, "steady_states": o.steady_states,
-            "seconds": round(o.seconds, 3)}
-
-
-def markdown(study, data):
-    """The summary as markdown."""
-    lines = [f"# {study.name}", ""]
-    if study.description:
-        lines += [study.description, ""]
-    how = f"{study.method}" + (f", {study.harmonics} harmonic(s)" if study.method == "hbm" else "")
-    lines += [f"Model {study.model}, {how}; the highest peak in omega = {study.omega[0]:g} .. "
-              f"{study.omega[1]:g} minimised over "
-              + (", ".join(f"{k} in [{lo:g}, {hi:g}]" for k, (lo, hi) in study.vary.items())
-                 or "(chart only)") + ".", ""]
-    if study.robust is not None:
-        r = study.robust
-        lines += ["Robust design: " + ", ".join(f"{k} {d} +-{100 * s:g} %" for k, (d, s) in
-                                                r.spread.items())
-                  + f"; statistic {r.statistic} over "
-                  + ("the ends of the spread" if r.sampler == "corners" else
-                     f"{r.sampler} samples (seed {r.seed})") + " and the nominal point.", ""]
-    if study.vary:
-        head = "| run | optimum | peak (nominal) | at omega |"
-        sep = "|---|---|---|---|"
-        if study.robust is not None:
-            head += f" {study.robust.statistic} under scatter | nominal optimum | its peak | its {study.robust.statistic} under scatter | robust costs at nominal | robust saves under scatter |"
-            sep += "---|---|---|---|---|---|"
-        lines += [head, sep]
-        for e in data["runs"]:
-            o = e.get("optimum")
-            if o is None:
-                continue
-            row = (f"| {e['run']} | {_fmt_params(o['params'])} | {o['peak_amp']:.6g} | "
-                   f"{o['peak_omega']:.6g} |")
-            if "nominal_optimum" in e:
-                n = e["nominal_optimum"]
-                row += (f" {o['cost']:.6g} | {_fmt_params(n['params'])} | {n['peak_amp']:.6g} | "
-                        f"{e['nominal_under_scatter']:.6g} | {e['cost_at_nominal']:+.4g} | "
-                        f"{e['saving_under_scatter']:+.4g} |")
-            lines.append(row)
-        lines.append("")
-    if study.chart:
-        key = study.chart[0]
-        lines += [f"Design chart: the highest peak against {key} "
-                  f"({len(study.chart[1])} values, {min(study.chart[1]):g} .. "
-                  f"{max(study.chart[1]):g}); the lowest per run:", ""]
-        for e in data["runs"]:
-            if "chart_best" in e:
-                b = e["chart_best"]
-                lines.append(f"- {e['run']}: {b['peak_amp']:.6g} at {key} = {b[key]:.6g}")
-        lines.append("")
-    return "\n".join(lines) + "\n"
-
-
-def write_outputs(study, results, out):
-    out = Path(out)
-    meta = metadata(study)
-    paths = []
-    ev = _labelled(study, results, "evaluations")
-    if ev is not None:
-        _write_table(ev, out / f"{study.name}.parquet", meta)
-        paths.append(out / f"{study.name}.parquet")
-    ch = _labelled(study, results, "chart")
-    if ch is not None:
-        _write_table(ch, out / f"{study.name}_chart.parquet", meta)
-        paths.append(out / f"{study.name}_chart.parquet")
-    data = summary(study, results)
-    (out / f"{study.name}.json").write_text(json.dumps(data, indent=1, default=float))
-    (out / f"{study.name}.md").write_text(markdown(study, data))
-    from .design_plots import plot_design
-    paths += plot_design(study, results, out / "figures")
-    return paths

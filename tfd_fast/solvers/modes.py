@@ -26,13 +26,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ._kernels import hbm as _hbm_k
-from ._kernels import modes as _k
-from .hbm import _check_harmonics
-from .model import OneDof, Tunable
-from .schema import MODE_MESSAGES
-from .settings import ModeSettings
-from .structure import Structure
+from tfd_fast._kernels import hbm as _hbm_k
+from tfd_fast._kernels import modes as _k
+from tfd_fast.solvers.hbm import _check_harmonics
+from tfd_fast.schema import MODE_MESSAGES
+from tfd_fast.solvers.packing import structure_of
+from tfd_fast.solvers.settings import ModeSettings
+from tfd_fast.system.structure import Structure
 
 # continuation in log(amplitude): the largest step (a factor 2), and the smallest a failed step
 # is halved to before the amplitude is reported not converged
@@ -46,14 +46,6 @@ JUMP_SHAPE = 0.25
 LINEAR_MARGIN = 0.5
 # a mode whose response-DOF component is below this share of its largest is not constrainable
 MIN_RESPONSE_SHARE = 1e-8
-
-
-def _structure(model):
-    if isinstance(model, (OneDof, Tunable)):
-        return model.to_structure()
-    if isinstance(model, Structure):
-        return model
-    raise TypeError(f"model must be OneDof, Tunable or Structure, got {type(model).__name__}")
 
 
 def _check_amps(amps):
@@ -84,7 +76,7 @@ def linear_modes(model):
     """Natural frequencies (ascending) and mass-normalised shapes (columns) of the
     linearisation about rest (``rest_stiffness``)."""
     from scipy.linalg import eigh
-    s = _structure(model)
+    s = structure_of(model)
     lam, phi = eigh(rest_stiffness(s), s.M)
     return np.sqrt(np.maximum(lam, 0.0)), phi
 
@@ -292,12 +284,6 @@ class NonlinearMode:
                     message=list(self.message), residual=self.residual)
         return pd.DataFrame(cols)
 
-    def peak(self, force=None, *, refine=True):
-        """The forced resonance peak synthesised from this mode (single-nonlinear-mode method);
-        see ``mode_peak``."""
-        from .mode_synthesis import mode_peak
-        return mode_peak(self, force, refine=refine)
-
 
 def _point(prob, amp, z, c_out):
     """Outputs at one converged (or last-iterate) point."""
@@ -357,7 +343,7 @@ def nonlinear_mode(model, amps, *, harmonics=1, mode=1, response=None, settings=
     the response amplitude, or ends) that amplitude and all larger ones are reported
     'not_converged' with NaN values and a message that says where the continuation stopped.
     """
-    s = _structure(model)
+    s = structure_of(model)
     if response is not None:
         s = replace(s, response=response)
     a = _check_amps(amps)

@@ -10,25 +10,11 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
+from tfd_fast.errors import ParameterError, ParameterTypeError  # noqa: F401 (re-export)
+from tfd_fast.system.structure import Contact, Packable, Structure
 
 # Positions in the packed parameter vector the kernels read (see _kernels/joint.py).
 PARAM_NAMES = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1")
-
-
-class ParameterError(ValueError):
-    """A parameter value the model cannot take; ``name`` is the parameter."""
-
-    def __init__(self, name, message):
-        self.name = name
-        super().__init__(message)
-
-
-class ParameterTypeError(TypeError):
-    """A parameter that is not a number; ``name`` is the parameter."""
-
-    def __init__(self, name, message):
-        self.name = name
-        super().__init__(message)
 
 
 def _check(obj, positive=(), non_negative=()):
@@ -51,7 +37,7 @@ def _check(obj, positive=(), non_negative=()):
 
 
 @dataclass(frozen=True, kw_only=True)
-class _Blade:
+class _Blade(Packable):
     """What both models share: the blade, the forcing and the friction joint."""
 
     m: float
@@ -93,7 +79,6 @@ class OneDof(_Blade):
 
     def to_structure(self):
         """This model as a ``Structure``: DOF 0 the blade, the joint to ground (w = e_0)."""
-        from .structure import Contact, Structure
         return Structure([[self.m]], [[self.k]], [[self.c]], [self.f0],
                          contacts=(Contact(self.kd, self.mu_n0, self.mu_gamma, dof=0,
                                            name="joint"),),
@@ -120,7 +105,6 @@ class Tunable(_Blade):
     def to_structure(self):
         """This model as a ``Structure``: DOF 0 the blade, DOF 1 the tuner (md, kd1 to ground),
         the joint between them (w = e_0 - e_1, u = x - y)."""
-        from .structure import Contact, Structure
         return Structure(np.diag([self.m, self.md]), np.diag([self.k, self.kd1]),
                          np.diag([self.c, 0.0]), [self.f0, 0.0],
                          contacts=(Contact(self.kd, self.mu_n0, self.mu_gamma, dofs=(0, 1),

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .plots import LABELS, MARKERS
+from tfd_fast.report.plots import LABELS, MARKERS
 
 FORMATS = ("png", "svg")
 LABELS_DESIGN = {**LABELS, "peak_amp": r"highest peak of $A$ in the band",
