@@ -180,7 +180,7 @@ def test_branch_corrector_steps():
     """hbm_branch's named steps: the tangent is a unit vector, the corrector started on a
     converged point of the curve accepts it after one step of rounding size, and one started
     off the curve converges back onto it (the last step within tol, the arc condition held)."""
-    from tfd_fast.solvers import hbm as h
+    from tfd_fast.solvers.continuation import Bordered
     from tfd_fast.solvers.packing import packed
     model = tunable()
     first = tfd.hbm(model, 0.75, harmonics=3)
@@ -188,14 +188,14 @@ def test_branch_corrector_steps():
     N = structure.ndof * 7
     q = first.state[:N].copy()
     Q = float(np.max(np.abs(q)))
-    b = h._Bordered(structure, sa, 3, first.state[N:].copy(), Q, 0.2)
+    b = Bordered(structure, sa, 3, first.state[N:].copy(), Q, 0.2)
     t = b.tangent(q, 0.75, np.append(np.zeros(N), 1.0))
     assert np.linalg.norm(t) == pytest.approx(1.0) and t[N] != 0.0
     z = np.append(q, 0.75) / b.scale_z
-    zc, it, size, ok = b.correct(z, t, 1e-8)
+    zc, it, size, ok = b.correct(z, t, 1e-8, 12)
     assert ok and it == 1 and size < 1e-12
-    zc, it, size, ok = b.correct(z + 0.01 * t, t, 1e-8)
-    assert ok and 1 < it < h.CORRECTOR_ITERATIONS and size <= 1e-8
+    zc, it, size, ok = b.correct(z + 0.01 * t, t, 1e-8, 12)
+    assert ok and 1 < it < 12 and size <= 1e-8
     assert abs(t @ (zc - (z + 0.01 * t))) <= 1e-12
     again = tfd.hbm(model, zc[N] * b.W, harmonics=3, init=first)
     assert np.allclose(again.state[:N], zc[:N] * Q, rtol=1e-6, atol=1e-9 * Q)

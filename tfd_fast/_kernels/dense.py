@@ -1,7 +1,13 @@
-"""Small dense linear algebra by hand, for kernels compiled without the numba runtime
-(_nrt=False: no reference counts, no allocation): numba's matmul would need scipy's BLAS, and a
+"""Small dense linear algebra by hand: solve_small (Gaussian elimination, for the Newton steps
+of every solver) and, for kernels compiled without the numba runtime (_nrt=False: no reference
+counts, no allocation), copies and products: numba's matmul would need scipy's BLAS, and a
 slice assignment the runtime's allocator (for its overlap check)."""
+import numpy as np
 from numba import njit
+
+# pivots below this share of the largest entry make the Newton matrix singular (resonance at
+# c = 0; a neutral direction not bordered)
+SINGULAR = 1e-8
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -39,3 +45,32 @@ def copy_vector(dst, src):
     """dst = src (1-D), element by element."""
     for i in range(dst.shape[0]):
         dst[i] = src[i]
+
+
+@njit(cache=True)
+def solve_small(A, b):
+    """Solve A x = b in place (Gaussian elimination, partial pivoting); False if singular."""
+    n = b.shape[0]
+    big = np.max(np.abs(A)) + 1e-300
+    for col in range(n):
+        piv = col
+        for r in range(col + 1, n):
+            if abs(A[r, col]) > abs(A[piv, col]):
+                piv = r
+        if abs(A[piv, col]) <= SINGULAR * big:
+            return False
+        if piv != col:
+            for c in range(n):
+                A[col, c], A[piv, c] = A[piv, c], A[col, c]
+            b[col], b[piv] = b[piv], b[col]
+        for r in range(col + 1, n):
+            f = A[r, col] / A[col, col]
+            for c in range(col, n):
+                A[r, c] -= f * A[col, c]
+            b[r] -= f * b[col]
+    for r in range(n - 1, -1, -1):
+        acc = b[r]
+        for c in range(r + 1, n):
+            acc -= A[r, c] * b[c]
+        b[r] = acc / A[r, r]
+    return True

@@ -30,7 +30,8 @@ import numpy as np
 from numba import njit
 
 from .aft import C_KD, MAX_PIECES, contact_force, trig
-from .shooting import solve_small
+from .dense import solve_small
+from .newton import next_trial
 
 # the Gauss-Jordan pivot below this fraction of the largest entry: the matrix is singular
 SINGULAR_PIVOT = 1e-14
@@ -39,28 +40,37 @@ LSTSQ_RCOND = 1e-10
 
 
 @njit(cache=True)
-def linear_forces(sa, omega, H, Q, R):
-    """R = the linear dynamic stiffness applied to Q: K at h = 0; per harmonic h the cos and sin
-    rows (K - (h omega)^2 M) a + h omega C b and -h omega C a + (K - (h omega)^2 M) b."""
-    M, C, K = sa[0], sa[1], sa[2]
-    n = M.shape[0]
+def harmonic_rows(K, M, C, k_w, m_w, c_w, H, Q, out):
+    """out = a linear operator of the form k_w K + m_w M d^2/dtheta^2 + c_w C d/dtheta applied
+    to Q: k_w K at h = 0; per harmonic h the cos and sin rows kk a + ch b and -ch a + kk b with
+    kk = k_w K - m_w h^2 M and ch = c_w h C. One kernel serves the linear dynamic stiffness
+    (linear_forces), its omega derivative (omega_derivative) and a damping matrix's term
+    (damping_action)."""
+    n = K.shape[0]
     nb = 2 * H + 1
     for i in range(n):
         acc = 0.0
         for m in range(n):
             acc += K[i, m] * Q[m * nb]
-        R[i * nb] = acc
+        out[i * nb] = k_w * acc
         for h in range(1, H + 1):
             rc = 0.0
             rs = 0.0
             for m in range(n):
-                kk = K[i, m] - M[i, m] * (h * omega) ** 2
-                ch = C[i, m] * h * omega
+                kk = k_w * K[i, m] - m_w * h * h * M[i, m]
+                ch = c_w * h * C[i, m]
                 a, b = Q[m * nb + 2 * h - 1], Q[m * nb + 2 * h]
                 rc += kk * a + ch * b
                 rs += -ch * a + kk * b
-            R[i * nb + 2 * h - 1] = rc
-            R[i * nb + 2 * h] = rs
+            out[i * nb + 2 * h - 1] = rc
+            out[i * nb + 2 * h] = rs
+
+
+@njit(cache=True)
+def linear_forces(sa, omega, H, Q, R):
+    """R = the linear dynamic stiffness applied to Q: K at h = 0; per harmonic h the cos and sin
+    rows (K - (h omega)^2 M) a + h omega C b and -h omega C a + (K - (h omega)^2 M) b."""
+    harmonic_rows(sa[2], sa[0], sa[1], 1.0, omega * omega, omega, H, Q, R)
 
 
 @njit(cache=True)
@@ -68,19 +78,7 @@ def damping_action(D, omega, H, Q, out):
     """out = the term of a damping matrix D (n x n) in the residual: per harmonic the cos and
     sin rows h omega D b and -h omega D a (d R / d xi = -damping_action(M, ...) for the
     self-excitation -xi M q' of the extended periodic motion concept)."""
-    n = D.shape[0]
-    nb = 2 * H + 1
-    for i in range(n):
-        out[i * nb] = 0.0
-        for h in range(1, H + 1):
-            rc = 0.0
-            rs = 0.0
-            for m in range(n):
-                dh = D[i, m] * h * omega
-                rc += dh * Q[m * nb + 2 * h]
-                rs -= dh * Q[m * nb + 2 * h - 1]
-            out[i * nb + 2 * h - 1] = rc
-            out[i * nb + 2 * h] = rs
+    harmonic_rows(D, D, D, 0.0, 0.0, omega, H, Q, out)
 
 
 @njit(cache=True, nogil=True)
@@ -147,21 +145,9 @@ def jacobian(sa, omega, H, jacs, J):
 
 @njit(cache=True, nogil=True)
 def omega_derivative(sa, omega, H, Q, out):
-    """dR/domega at fixed Q (only the linear dynamic stiffness depends on omega)."""
-    M, C = sa[0], sa[1]
-    n = M.shape[0]
-    nb = 2 * H + 1
-    for i in range(n):
-        out[i * nb] = 0.0
-        for h in range(1, H + 1):
-            rc = 0.0
-            rs = 0.0
-            for m in range(n):
-                a, b = Q[m * nb + 2 * h - 1], Q[m * nb + 2 * h]
-                rc += -2.0 * M[i, m] * h * h * omega * a + C[i, m] * h * b
-                rs += -2.0 * M[i, m] * h * h * omega * b - C[i, m] * h * a
-            out[i * nb + 2 * h - 1] = rc
-            out[i * nb + 2 * h] = rs
+    """dR/domega at fixed Q (only the linear dynamic stiffness depends on omega):
+    -2 h^2 omega M and h C per harmonic."""
+    harmonic_rows(sa[2], sa[0], sa[1], 0.0, 2.0 * omega, 1.0, H, Q, out)
 
 
 @njit(cache=True)
@@ -456,21 +442,11 @@ def newton(sa, omega, H, Q, s0, tol, max_iter, condensed, out_c, info):
         if not _step(sa, omega, H, jacs, R, step, J, cws, condensed):
             break
         size = step_size(step, Q, n, H)
-        lam = 1.0
-        accepted = False
-        for _ in range(30):
+        lam, accepted = 1.0, False
+        while lam > 0.0:
             Q_try[:] = Q + lam * step
             residual(sa, omega, H, Q_try, s0, R_try, jacs_try, out_try, ws)
-            norm_try = np.max(np.abs(R_try))
-            if math.isfinite(norm_try) and norm_try < (1.0 - 1e-4 * lam) * norm:
-                accepted = True
-                break
-            if size <= tol:
-                # within tol no halving: at rounding no step decreases R (30 halvings would cost
-                # 30 residuals); the whole step is kept where it does not increase R
-                accepted = math.isfinite(norm_try) and norm_try <= norm
-                break
-            lam *= 0.5
+            lam, accepted, norm_try = next_trial(R_try, norm, lam, size, tol)
         if accepted:
             Q[:] = Q_try
             R[:] = R_try

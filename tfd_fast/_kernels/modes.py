@@ -17,7 +17,8 @@ import numpy as np
 from numba import njit
 
 from . import hbm as _hbm
-from .shooting import solve_small
+from .dense import solve_small
+from .newton import next_trial
 
 
 @njit(cache=True)
@@ -110,21 +111,11 @@ def newton(sa, H, resp, amp, z, s0, tol, max_iter, c_out, ws):
         if not solve_small(J.copy(), step):
             break
         size = step_size(step, z, H, resp, ws[0])
-        lam = 1.0
-        accepted = False
-        for _ in range(30):
+        lam, accepted = 1.0, False
+        while lam > 0.0:
             z_try[:] = z + lam * step
             residual(sa, H, resp, amp, z_try, s0, R_try, J, out_try, ws)
-            norm_try = np.max(np.abs(R_try))
-            if math.isfinite(norm_try) and norm_try < (1.0 - 1e-4 * lam) * norm:
-                accepted = True
-                break
-            if size <= tol:
-                # within tol no halving: at rounding no step decreases R (30 halvings would cost
-                # 30 residuals); the whole step is kept where it does not increase R
-                accepted = math.isfinite(norm_try) and norm_try <= norm
-                break
-            lam *= 0.5
+            lam, accepted, norm_try = next_trial(R_try, norm, lam, size, tol)
         # a step within tol: z is that close, whether or not the step was kept
         converged = size <= tol
         if not accepted:

@@ -20,7 +20,7 @@ from .joint import (C_KD, C_MU_GAMMA, C_MU_N0, OPEN, SLIP_NEG, SLIP_POS, STICK, 
                     rest_modes)
 from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, EXACT_INTEGRALS, acc_layout,
                       clear_cache, contact_motion, new_cache, period, phase_tables, sizes, workspace)
-from .dense import copy_vector, matmul_into
+from .dense import copy_vector, matmul_into, solve_small
 from .tangent import consistent_jacobian, tangent_workspace
 
 # result vector layout (steady.py turns it into a SteadyState): the index of each name in
@@ -57,9 +57,6 @@ CONFIRM_PERIODS = 40
 # ... and grows means past this many kicks: along a neutral direction (a family of orbits: the
 # slip of a stuck contact, a free tuner) a kick moves to a neighbour and stays of its own size
 CONFIRM_GROWTH = 4.0
-# pivots below this share of the largest entry make the Newton matrix singular (resonance at
-# c = 0; a neutral direction not bordered)
-SINGULAR = 1e-8
 # largest Newton step, relative to the current response amplitude
 MAX_STEP = 1e6
 # the energy balance of the final period, e_input - e_viscous - e_friction = the change of the
@@ -148,35 +145,6 @@ def floquet_radius(Jac, held, neutral, rigid):
             for c in range(nq):
                 B[i, c] -= Bn[i] * rigid[r, c]
     return spectral_radius(B)
-
-
-@njit(cache=True)
-def solve_small(A, b):
-    """Solve A x = b in place (Gaussian elimination, partial pivoting); False if singular."""
-    n = b.shape[0]
-    big = np.max(np.abs(A)) + 1e-300
-    for col in range(n):
-        piv = col
-        for r in range(col + 1, n):
-            if abs(A[r, col]) > abs(A[piv, col]):
-                piv = r
-        if abs(A[piv, col]) <= SINGULAR * big:
-            return False
-        if piv != col:
-            for c in range(n):
-                A[col, c], A[piv, c] = A[piv, c], A[col, c]
-            b[col], b[piv] = b[piv], b[col]
-        for r in range(col + 1, n):
-            f = A[r, col] / A[col, col]
-            for c in range(col, n):
-                A[r, c] -= f * A[col, c]
-            b[r] -= f * b[col]
-    for r in range(n - 1, -1, -1):
-        acc = b[r]
-        for c in range(r + 1, n):
-            acc -= A[r, c] * b[c]
-        b[r] = acc / A[r, r]
-    return True
 
 
 @njit(cache=True, _nrt=False)

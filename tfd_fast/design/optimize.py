@@ -32,13 +32,12 @@ import numpy as np
 
 from tfd_fast.design.peak import PeakError, PeakSolverError, peak
 from tfd_fast.system.model import OneDof, ParameterError, ParameterTypeError, Tunable
-from tfd_fast.system.structure import Structure
+from tfd_fast.system.structure import CONTACT_FIELDS, Structure, contact_changes
 from tfd_fast.errors import suggest as _suggest
 from tfd_fast.errors import DesignError  # noqa: F401 (re-export)
 
 PAPER_PARAMS = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1")
 DERIVED = ("kd_split", "kd_total", "omega_d")
-CONTACT_PARAMS = ("kd", "mu_n0", "mu_gamma")
 FORCE_SCALE = "force_scale"   # a Structure's design parameter: a factor on its force vector
 SAMPLERS = ("sobol", "halton", "gauss", "corners")
 SEARCHES = ("evolution", "polish")
@@ -73,9 +72,9 @@ class _Maker:
         if callable(self.base) and not isinstance(self.base, (OneDof, Tunable, Structure)):
             return None  # a user function: its keywords are its business
         if isinstance(self.base, Structure):
-            names = set(CONTACT_PARAMS) | {FORCE_SCALE}
+            names = set(CONTACT_FIELDS) | {FORCE_SCALE}
             for c in self.base.contact_names:
-                names |= {f"{c}.{p}" for p in CONTACT_PARAMS}
+                names |= {f"{c}.{p}" for p in CONTACT_FIELDS}
             return names
         if isinstance(self.base, Tunable):
             return set(PAPER_PARAMS) | set(DERIVED)
@@ -109,16 +108,8 @@ def _paper_with(base, values, tune):
 
 
 def _structure_with(base, values):
-    s = base
-    for key, v in values.items():
-        if key == FORCE_SCALE:
-            s = _scaled_force(s, v)
-            continue
-        contact, _, name = key.rpartition(".")
-        targets = [contact] if contact else list(s.contact_names)
-        for c in targets:
-            s = s.with_contact(c, **{name: v})
-    return s
+    s = base.with_contacts(values)
+    return _scaled_force(s, values[FORCE_SCALE]) if FORCE_SCALE in values else s
 
 
 def _scaled_force(structure, scale):
@@ -140,23 +131,20 @@ def _scatter(model, factors):
         factors["mu_n0"] = factors.get("mu_n0", 1.0) * f
         factors["mu_gamma"] = factors.get("mu_gamma", 1.0) * f
     if isinstance(model, Structure):
+        changed = contact_changes(model.contact_names, factors)
         s = model
-        for key, f in factors.items():
-            if key == FORCE_SCALE:
-                s = _scaled_force(s, f)
-                continue
-            contact, _, name = key.rpartition(".")
-            for c in ([contact] if contact else list(s.contact_names)):
-                j = s.contact_names.index(c)
-                s = s.with_contact(c, **{name: getattr(s.contacts[j], name) * f})
-        return s
+        for j, (name, fields) in enumerate(changed.items()):
+            if fields:
+                s = s.with_contact(j, **{f: getattr(model.contacts[j], f) * factors[key]
+                                         for f, key in fields.items()})
+        return _scaled_force(s, factors[FORCE_SCALE]) if FORCE_SCALE in factors else s
     return dataclasses.replace(model, **{k: getattr(model, k) * f for k, f in factors.items()})
 
 
 def _model_params(model):
     """The parameters of an evaluated model, as columns."""
     if isinstance(model, Structure):
-        return {f"{c.name}.{p}": getattr(c, p) for c in model.contacts for p in CONTACT_PARAMS}
+        return {f"{c.name}.{p}": getattr(c, p) for c in model.contacts for p in CONTACT_FIELDS}
     return {f.name: getattr(model, f.name) for f in dataclasses.fields(model)}
 
 

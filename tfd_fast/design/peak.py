@@ -27,6 +27,7 @@ from tfd_fast.errors import PeakError, PeakSolverError  # noqa: F401 (re-export)
 
 
 from tfd_fast.solvers import hbm as _hbm
+from tfd_fast.solvers.continuation import Bordered
 from tfd_fast.solvers.packing import packed
 
 METHODS = ("hbm", "ti")
@@ -348,71 +349,38 @@ ARC_RECENTRE = 8
 
 
 class _Arc:
-    """The bordered system R(q, omega) = 0, t . (z - z_c) = s around a centre z_c of the branch,
-    z = (q / Q, omega / W) and t the branch's tangent at z_c (the harmonic-balance kernels of
-    tfd_fast.solvers.hbm, for any model hbm takes)."""
+    """The branch around a centre z_c (scaled z = (q / Q, omega / W), continuation.Bordered)
+    cut by hyperplanes t . (z - z_c) = s across its tangent t at z_c: each cut is one corrector
+    solve from the predictor z_c + s t."""
 
     def __init__(self, model, seg, H, tol, count):
         pk = packed(model)
         self.structure, self.sa = pk.structure, pk.arrays
-        self.k, self.model, self.H, self.tol, self.count = _hbm._k, model, H, tol, count
-        self.n = n = self.structure.ndof
-        kc = len(self.structure.contacts)
-        self.N = N = n * (2 * H + 1)
+        self.model, self.H, self.tol, self.count = model, H, tol, count
+        N = self.N = self.structure.ndof * (2 * H + 1)
         z = [np.append(r.state[:N], r.omega) for r in seg]
         Q = max(float(np.max(np.abs(z[1][:N]))), 1e-12)
         W = max(abs(seg[2].omega - seg[0].omega), abs(seg[1].omega - seg[0].omega),
                 1e-9 * seg[1].omega)
-        self.scale = np.append(np.full(N, Q), W)
-        self.s0 = np.array(seg[1].state[N:], dtype=float)
-        self.ws = self.k.workspace(n, kc, H)
-        self.R, self.J, self.Rw = np.zeros(N), np.zeros((N, N)), np.zeros(N)
-        self.jacs = np.zeros((kc, 2 * H + 1, 2 * H + 1))
-        self.out_c = np.zeros((kc, 4))
+        self.system = Bordered(self.structure, self.sa, H, np.array(seg[1].state[N:], dtype=float),
+                               Q, W)
+        self.scale = self.system.scale_z
         self.ends = tuple(zi / self.scale for zi in (z[0], z[2]))
-
-    def jacobian(self, z):
-        q, w = z[:self.N] * self.scale[0], z[self.N] * self.scale[-1]
-        self.k.residual(self.sa, w, self.H, q, self.s0, self.R, self.jacs, self.out_c, self.ws)
-        self.k.jacobian(self.sa, w, self.H, self.jacs, self.J)
-        self.k.omega_derivative(self.sa, w, self.H, q, self.Rw)
-        A = np.zeros((self.N + 1, self.N + 1))
-        A[:self.N, :self.N] = self.J * self.scale[0]
-        A[:self.N, self.N] = self.Rw * self.scale[-1]
-        return A
 
     def centre(self, zc, direction):
         """Put the centre at zc with the branch's tangent there, oriented along direction."""
-        A = self.jacobian(zc)
-        A[self.N, :] = direction
-        t = np.linalg.solve(A, np.eye(self.N + 1)[self.N])
-        self.zc, self.t = zc, t / np.linalg.norm(t)
+        self.zc, self.t = zc, self.system.tangent(*self.system.unscaled(zc), direction)
 
     def solve(self, s):
         """The branch point on the hyperplane s; a SteadyState (converged or not) and z.
         Converged when a Newton step's estimated relative state error (the Fourier
         coefficients' step relative to the response amplitude, omega's relative to omega) is
         at most tol; the step is taken."""
-        z = self.zc + s * self.t
-        ok, size, it = False, math.inf, 0
-        A = self.jacobian(z)
-        for it in range(1, ARC_NEWTON_ITER + 1):
-            A[self.N, :] = self.t
-            try:
-                dz = np.linalg.solve(A, np.append(self.R, self.t @ (z - self.zc) - s))
-            except np.linalg.LinAlgError:
-                break
-            size = _hbm.bordered_error(dz[:self.N] * self.scale[0], z[:self.N] * self.scale[0],
-                                       dz[self.N] * self.scale[-1], z[self.N] * self.scale[-1],
-                                       self.n, self.H)
-            z = z - dz
-            A = self.jacobian(z)
-            if size <= self.tol:
-                ok = bool(np.all(np.isfinite(z)))
-                break
-        r = _hbm._result(self.model, self.structure, self.sa, z[self.N] * self.scale[-1],
-                         self.H, z[:self.N] * self.scale[0], np.array([it, size]),
-                         self.out_c.copy(), ok, sweep="branch")
+        z, it, size, ok = self.system.correct(self.zc + s * self.t, self.t, self.tol,
+                                              ARC_NEWTON_ITER)
+        q, w = self.system.unscaled(z)
+        r = _hbm._result(self.model, self.structure, self.sa, w, self.H, q, np.array([it, size]),
+                         self.system.out_c.copy(), ok, sweep="branch")
         return self.count(r), z
 
 

@@ -43,7 +43,7 @@ FINE_STEPS = 400
 
 
 @dataclass(frozen=True)
-class Peak:
+class PeakRow:
     """A local maximum of amp(omega) on one response curve.
 
     omega, amp: the located peak; grid_omega, grid_amp: the largest grid point next to it
@@ -70,7 +70,7 @@ def _edge_or_none(omegas, amps, found):
     """An "edge" peak when the curve's largest grid value is at an end of the range."""
     j = int(np.argmax(amps))
     if j in (0, len(amps) - 1) and not any(p.amp >= amps[j] for p in found):
-        return [Peak(omega=omegas[j], amp=amps[j], grid_omega=omegas[j], grid_amp=amps[j],
+        return [PeakRow(omega=omegas[j], amp=amps[j], grid_omega=omegas[j], grid_amp=amps[j],
                      status="edge")]
     return []
 
@@ -82,7 +82,7 @@ def _from_result(result, omegas, amps):
         g = int(np.argmin(np.abs(omegas - p.omega)))
         window = slice(max(g - 1, 0), g + 2)
         k = window.start + int(np.argmax(amps[window]))
-        out.append(Peak(omega=p.omega, amp=p.amp, grid_omega=omegas[k], grid_amp=amps[k],
+        out.append(PeakRow(omega=p.omega, amp=p.amp, grid_omega=omegas[k], grid_amp=amps[k],
                         status=p.status, evaluations=result.steady_states))
     return out
 

@@ -23,6 +23,7 @@ import numpy as np
 from tfd_fast._kernels import hbm as _k
 from tfd_fast.system.model import Tunable
 from tfd_fast.schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS  # noqa: F401 (re-export)
+from tfd_fast.solvers.continuation import Bordered
 from tfd_fast.solvers.packing import NEUTRAL_RTOL, packed, structure_of
 from tfd_fast.solvers.settings import HBMSettings, check_harmonics
 from tfd_fast.solvers.ti import SteadyState, _check_omega
@@ -246,80 +247,6 @@ DEFAULT_DS, MAX_DS, MIN_DS = 1.0 / 200, 1.0 / 20, 1.0 / 20000
 MIN_SCALE = 1e-12
 
 
-def bordered_error(dq, q, d_omega, omega, n, H):
-    """The estimated relative state error of a Newton step (dq, d_omega) of the bordered system
-    (Fourier coefficients and omega) at (q, omega): the coefficients' step relative to the
-    response amplitude (_kernels.hbm.step_size), omega's relative to omega."""
-    return max(_k.step_size(dq, q, n, H), abs(d_omega) / max(abs(omega), 1e-300))
-
-
-class _Bordered:
-    """The bordered harmonic-balance system of hbm_branch on z = (q / Q, omega / W): its
-    residual R(q, omega), Jacobian and d R / d omega (kernels' buffers), the tangent and the
-    corrector."""
-
-    def __init__(self, structure, sa, H, s0, Q, W):
-        n, k = structure.ndof, len(structure.contacts)
-        self.sa, self.H, self.s0, self.Q, self.W = sa, H, s0, Q, W
-        self.N = N = n * (2 * H + 1)
-        self.ws = _k.workspace(n, k, H)
-        self.R, self.J, self.Rw = np.zeros(N), np.zeros((N, N)), np.zeros(N)
-        self.jacs = np.zeros((k, 2 * H + 1, 2 * H + 1))
-        self.out_c = np.zeros((k, 4))
-        self.scale_z = np.append(np.full(N, Q), W)
-
-    def evaluate(self, q, w):
-        """R, J and d R / d omega at (q, w)."""
-        _k.residual(self.sa, w, self.H, q, self.s0, self.R, self.jacs, self.out_c, self.ws)
-        _k.jacobian(self.sa, w, self.H, self.jacs, self.J)
-        _k.omega_derivative(self.sa, w, self.H, q, self.Rw)
-
-    def matrix(self, t):
-        """[J Q, R_omega W; t]: regular at a fold, where J alone is singular."""
-        N = self.N
-        A = np.zeros((N + 1, N + 1))
-        A[:N, :N] = self.J * self.Q
-        A[:N, N] = self.Rw * self.W
-        A[N, :] = t
-        return A
-
-    def tangent(self, q, w, prev):
-        """The unit tangent of the curve at (q, w), oriented along ``prev``."""
-        self.evaluate(q, w)
-        rhs = np.zeros(self.N + 1)
-        rhs[self.N] = 1.0
-        t = np.linalg.solve(self.matrix(prev), rhs)
-        return t / np.linalg.norm(t)
-
-    def state_error(self, dz, zc):
-        """bordered_error of the corrector's Newton step dz (scaled unknowns) to zc."""
-        N = self.N
-        return bordered_error(dz[:N] * self.Q, zc[:N] * self.Q, dz[N] * self.W, zc[N] * self.W,
-                              N // (2 * self.H + 1), self.H)
-
-    def correct(self, z_pred, t, tol):
-        """Newton on (R = 0, t . (z - z_pred) = 0) from the predictor: (z, iterations, state
-        error, ok). Converged when a step's state_error is <= tol (the step is taken: R and
-        out_c are those of the returned z); the arc condition is linear, so every step meets it
-        to rounding."""
-        N = self.N
-        zc = z_pred.copy()
-        size = math.inf
-        self.evaluate(zc[:N] * self.Q, zc[N] * self.W)
-        for it in range(1, CORRECTOR_ITERATIONS + 1):
-            F = np.append(self.R, t @ (zc - z_pred))
-            try:
-                dz = np.linalg.solve(self.matrix(t), F)
-            except np.linalg.LinAlgError:
-                break
-            size = self.state_error(dz, zc)
-            zc = zc - dz
-            self.evaluate(zc[:N] * self.Q, zc[N] * self.W)
-            if size <= tol:
-                return zc, it, size, bool(np.all(np.isfinite(zc)))
-        return zc, it, size, False
-
-
 def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_points=5000,
                settings=None, **solver) -> Branch:
     """Trace the response curve from omega_start to omega_stop through its turning points.
@@ -343,7 +270,7 @@ def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_poin
     N = structure.ndof * (2 * H + 1)
     q = first.state[:N].copy()
     Q = max(float(np.max(np.abs(q))), MIN_SCALE)
-    b = _Bordered(structure, sa, H, first.state[N:].copy(), Q, abs(w1 - w0))
+    b = Bordered(structure, sa, H, first.state[N:].copy(), Q, abs(w1 - w0))
     direction = math.copysign(1.0, w1 - w0)
     z = np.append(q, w0) / b.scale_z
     t = b.tangent(q, w0, np.append(np.zeros(N), direction))
@@ -351,7 +278,7 @@ def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_poin
     ds = ds or DEFAULT_DS
     message = f"stopped after max_points = {max_points} points"
     while len(points) < max_points:
-        zc, it, size, ok = b.correct(z + ds * t, t, s.tol)
+        zc, it, size, ok = b.correct(z + ds * t, t, s.tol, CORRECTOR_ITERATIONS)
         if not ok:
             ds *= 0.5
             if ds < MIN_DS:

@@ -44,14 +44,13 @@ import pyarrow as pa
 from tfd_fast.system import examples
 from tfd_fast.errors import ParameterError, ParameterTypeError
 from tfd_fast.schema import SCHEMA
-from tfd_fast.system.structure import Contact, Structure, read_matrices
+from tfd_fast.system.structure import (ALL_CONTACTS, CONTACT_FIELDS, Contact, Structure,
+                                       contact_changes, read_matrices)
 from tfd_fast.errors import StudyError
 from tfd_fast.errors import suggest as _suggest
 from tfd_fast.studies.values import axis
 
 STRUCTURE = "structure"
-CONTACT_FIELDS = ("kd", "mu_n0", "mu_gamma")
-ALL_CONTACTS = "all"          # params key all.<field>: every contact
 FORCE_SCALE = "force_scale"
 EXAMPLES = {"cantilever_blade": examples.cantilever_blade, "bladed_disk": examples.bladed_disk}
 MATRIX_KEYS = ("M", "K", "C", "force", "force_im")
@@ -208,14 +207,15 @@ class Source:
         f, a = self.path, self.arrays
         n = a["M"].shape[0] if np.ndim(a["M"]) == 2 else 1
         contacts = []
+        try:
+            changes = contact_changes([c[0] for c in self.contacts], params)
+        except ParameterError as e:
+            raise StudyError(f, origin(e.name), str(e)) from None
         for i, (name, spec, _) in enumerate(self.contacts):
             values = {p: spec.get(p) for p in ("dof", "dofs", "w", "kd", "mu_n0", "mu_gamma")}
             given = {}
-            for p in CONTACT_FIELDS:
-                for key in (f"{name}.{p}", f"{ALL_CONTACTS}.{p}"):
-                    if key in params:
-                        values[p], given[p] = params[key], origin(key)
-                        break
+            for p, key in changes[name].items():
+                values[p], given[p] = params[key], origin(key)
             for p in ("kd", "mu_n0"):
                 if values[p] is None:
                     raise StudyError(f, f"contacts[{i}].{p}", "missing (give it here or as "
@@ -242,24 +242,18 @@ class Source:
         inline contacts took theirs when built)."""
         if self.kind != "example":
             return structure
-        names = structure.contact_names
-        for key in params:
-            cname, dot, field = key.partition(".")
-            if dot and cname != ALL_CONTACTS and cname not in names:
-                raise StudyError(self.path, origin(key), f"no contact named {cname!r}; the "
-                                 "contacts are " + ", ".join(names) + _suggest(cname, names))
-        for j, cname in enumerate(names):
-            changes, where = {}, {}
-            for p in CONTACT_FIELDS:
-                for key in (f"{cname}.{p}", f"{ALL_CONTACTS}.{p}"):
-                    if key in params:
-                        changes[p], where[p] = params[key], origin(key)
-                        break
-            if changes:
+        try:
+            changes = contact_changes(structure.contact_names, params)
+        except ParameterError as e:
+            raise StudyError(self.path, origin(e.name), str(e)) from None
+        for j, fields in enumerate(changes.values()):
+            if fields:
                 try:
-                    structure = structure.with_contact(j, **changes)
+                    structure = structure.with_contact(j, **{p: params[key]
+                                                             for p, key in fields.items()})
                 except (ParameterError, ParameterTypeError) as e:
-                    raise StudyError(self.path, where.get(e.name, "contacts"), str(e)) from None
+                    where = origin(fields[e.name]) if e.name in fields else "contacts"
+                    raise StudyError(self.path, where, str(e)) from None
         return structure
 
     # -- rows ----------------------------------------------------------------------------------

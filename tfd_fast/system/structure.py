@@ -17,12 +17,38 @@ from typing import NamedTuple
 
 import numpy as np
 
-from tfd_fast.errors import ParameterError, ParameterTypeError
+from tfd_fast.errors import ParameterError, ParameterTypeError, suggest
 
 # relative tolerance of the symmetry and semi-definiteness checks: a reduced FE model written to
 # a file in single precision is symmetric to about 1e-7 of its largest entry
 SYMMETRY_RTOL = 1e-6
 MATRIX_NAMES = ("M", "K", "C", "force")
+# a contact's parameters, each settable per contact as "<contact>.<field>"
+CONTACT_FIELDS = ("kd", "mu_n0", "mu_gamma")
+# "all.<field>" (or the bare "<field>") sets the field of every contact
+ALL_CONTACTS = "all"
+
+
+def contact_changes(contact_names, values):
+    """The one ``<contact>.<field>`` rule of studies, design parameters and scatter: each key
+    of ``values`` is ``<contact>.<field>`` (that contact), ``all.<field>`` or a bare
+    ``<field>`` (every contact); a named contact wins over ``all`` and the bare field, whatever
+    the order. Keys that are no contact field are left out. Returns {contact: {field: key}},
+    the key that sets each field; ParameterError naming the known contacts for an unknown one."""
+    names = tuple(contact_names)
+    changes = {name: {} for name in names}
+    for key in values:
+        contact, _, field = key.rpartition(".")
+        if field not in CONTACT_FIELDS:
+            continue
+        if contact and contact != ALL_CONTACTS and contact not in names:
+            raise ParameterError(key, f"no contact named {contact!r}; the contacts are "
+                                 + ", ".join(names) + suggest(contact, names))
+        for name in ([contact] if contact and contact != ALL_CONTACTS else names):
+            named = changes[name].get(field, "").startswith(f"{name}.")
+            if not named:   # a named contact's own key is never overwritten by all or bare
+                changes[name][field] = key
+    return changes
 
 
 def _number(name, value):
@@ -253,6 +279,15 @@ class Structure(Packable):
         contacts = list(self.contacts)
         contacts[j] = replace(contacts[j], **changes)
         return replace(self, contacts=tuple(contacts))
+
+    def with_contacts(self, values) -> "Structure":
+        """A copy with contact parameters changed by ``values`` ({key: value}, keys as in
+        contact_changes: ``<contact>.<field>``, ``all.<field>`` or a bare field)."""
+        s = self
+        for name, fields in contact_changes(self.contact_names, values).items():
+            if fields:
+                s = s.with_contact(name, **{f: values[key] for f, key in fields.items()})
+        return s
 
     def with_force(self, scale: float) -> "Structure":
         """A copy with the force multiplied by ``scale``."""
