@@ -28,7 +28,7 @@ def free_run_args(model):
     to_structure()): kernel arrays, response DOF, rest state and contact states, table size."""
     pk = packed(model).ti
     z = np.zeros(2 * pk.n + pk.k + 3)
-    return pk.ks, pk.resp, z, rest_modes(pk.ks[6]), pk.slots
+    return pk.ks, pk.resp, z, rest_modes(pk.ks.cp), pk.slots
 
 
 def throughput(periods, repeats):

@@ -944,7 +944,7 @@ class _Structure:
         key = tuple(modes)
         if key in self._cache:
             return self._cache[key]
-        n, k, N = self.n, self.k, self.N
+        n, N = self.n, self.N
         A = np.zeros((N, N))
         b0 = np.zeros(N)
         A[:n, n:2 * n] = np.eye(n)
@@ -1110,7 +1110,7 @@ class _Structure:
 
 def _struct_outputs(model, z0, modes0):
     """Outputs of one period from phase 0: amps, offsets per DOF; energies; stick fractions."""
-    T, N, n = model.T, model.N, model.n
+    T, N = model.T, model.N
     z, modes, t_stick, ext = model.run(z0, modes0, 0.0, T, quad=True, extrema=True)
     hi = np.array([max(e) for e in ext])
     lo = np.array([min(e) for e in ext])

@@ -8,6 +8,9 @@ numba nor the kernels, so the input and output layers can use it without loading
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
+import numpy as np
 import pyarrow as pa
 
 # --- parameters: the paper's symbols (DESIGN section 1); omega is the line axis ------------------
@@ -96,3 +99,42 @@ def schema_for(study):
     if study.source is None:
         return SCHEMA
     return pa.schema(list(SCHEMA) + [pa.field(n, t) for n, t in study.source.layout.fields()])
+
+
+# ------------------------------------------------------------- the kernels' arrays, by name
+
+class StructureArrays(NamedTuple):
+    """What the kernels read (float64, C-contiguous): n DOFs, k contacts.
+
+    M, C, K: n x n; force_re, force_im: the real and imaginary parts of ``force``
+    (Re(force e^{i omega t}) = force_re cos(omega t) - force_im sin(omega t));
+    W: k x n contact weights (u = W q); contact_params: k x 3, columns kd, mu_n0, mu_gamma.
+    """
+
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    force_re: np.ndarray
+    force_im: np.ndarray
+    W: np.ndarray
+    contact_params: np.ndarray
+
+
+class StepArrays(NamedTuple):
+    """What the time-integration kernels read (float64, C-contiguous; solvers.packing makes
+    it): M^-1 K, M^-1 C (n x n), M^-1 W^T (n x k), M^-1 force_re and M^-1 force_im (mfre,
+    mfim), W (k x n), the contact parameters cp (k x 3: kd, mu_n0, mu_gamma), C, force_re and
+    force_im (f_re, f_im), M and K (the stored energy of the energy check)."""
+
+    MinvK: np.ndarray
+    MinvC: np.ndarray
+    MinvWT: np.ndarray
+    mfre: np.ndarray
+    mfim: np.ndarray
+    W: np.ndarray
+    cp: np.ndarray
+    C: np.ndarray
+    f_re: np.ndarray
+    f_im: np.ndarray
+    M: np.ndarray
+    K: np.ndarray

@@ -30,7 +30,6 @@ from run_pyharm import _isolate_pyharm_files, _release
 
 
 def _input(np, data, omega, harmonics, samples):
-    n = data["M"].shape[0]
     connectors = {}
     for i, f in enumerate(data["force"]):
         if abs(f) > 0:

@@ -16,6 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .dense import safeguarded_newton
 from .joint import OPEN, P_KD, P_MU_GAMMA, P_MU_N0, SLIP_NEG, SLIP_POS, STICK
 
 SAMPLES_PER_HARMONIC = 32
@@ -57,9 +58,7 @@ def _root(U, H, kind, level, ta, tb, ga):
             lo = t
         else:
             hi = t
-        new = t - g / dg if dg != 0.0 else 0.5 * (lo + hi)
-        if not (lo < new < hi):
-            new = 0.5 * (lo + hi)
+        new = safeguarded_newton(t, g, dg, lo, hi)
         if abs(new - t) <= 1e-15 * (1.0 + abs(t)) or hi - lo <= 1e-15 * (1.0 + abs(t)):
             return new
         t = new

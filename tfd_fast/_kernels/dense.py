@@ -74,3 +74,13 @@ def solve_small(A, b):
             acc -= A[r, c] * b[c]
         b[r] = acc / A[r, r]
     return True
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def safeguarded_newton(x, f, df, lo, hi):
+    """The Newton step from x for a root bracketed in (lo, hi), f and df its value and slope
+    there; the bracket's midpoint where the step leaves the bracket or the slope is 0."""
+    new = x - f / df if df != 0.0 else 0.5 * (lo + hi)
+    if not (lo < new < hi):
+        new = 0.5 * (lo + hi)
+    return new

@@ -70,7 +70,7 @@ def harmonic_rows(K, M, C, k_w, m_w, c_w, H, Q, out):
 def linear_forces(sa, omega, H, Q, R):
     """R = the linear dynamic stiffness applied to Q: K at h = 0; per harmonic h the cos and sin
     rows (K - (h omega)^2 M) a + h omega C b and -h omega C a + (K - (h omega)^2 M) b."""
-    harmonic_rows(sa[2], sa[0], sa[1], 1.0, omega * omega, omega, H, Q, R)
+    harmonic_rows(sa.K, sa.M, sa.C, 1.0, omega * omega, omega, H, Q, R)
 
 
 @njit(cache=True)
@@ -81,24 +81,32 @@ def damping_action(D, omega, H, Q, out):
     harmonic_rows(D, D, D, 0.0, 0.0, omega, H, Q, out)
 
 
+@njit(cache=True)
+def contact_motion(W, j, X, nb, out, at):
+    """out[at:at + nb] = the coefficients of contact j's motion w_j . X (X DOF-major, nb
+    coefficients a DOF), skipping the DOFs the contact does not touch."""
+    n = W.shape[1]
+    for r in range(nb):
+        acc = 0.0
+        for i in range(n):
+            if W[j, i] != 0.0:
+                acc += W[j, i] * X[i * nb + r]
+        out[at + r] = acc
+
+
 @njit(cache=True, nogil=True)
 def residual(sa, omega, H, Q, s0, R, jacs, out_c, ws):
     """The harmonic balance residual R(Q) (module docstring), jacs[j] = d coef_j / d U_j of
     every contact j (k x (2H+1) x (2H+1)), out_c[j] its (work, stick share, slipped, s start).
     s0: each contact's slip to start its loop from (length k). ws: workspace(n, k, H)."""
-    W, cp = sa[5], sa[6]
-    force_re, force_im = sa[3], sa[4]
+    W, cp = sa.W, sa.contact_params
+    force_re, force_im = sa.force_re, sa.force_im
     n, k = W.shape[1], W.shape[0]
     nb = 2 * H + 1
     U, coef, pieces, table = ws
     linear_forces(sa, omega, H, Q, R)
     for j in range(k):
-        for r in range(nb):
-            acc = 0.0
-            for i in range(n):
-                if W[j, i] != 0.0:
-                    acc += W[j, i] * Q[i * nb + r]
-            U[r] = acc
+        contact_motion(W, j, Q, nb, U, 0)
         work, stick, slipped, s_start = contact_force(cp[j], U, H, s0[j], coef, jacs[j],
                                                       pieces, table)
         out_c[j, 0], out_c[j, 1] = work, stick
@@ -115,7 +123,7 @@ def residual(sa, omega, H, Q, s0, R, jacs, out_c, ws):
 @njit(cache=True, nogil=True)
 def jacobian(sa, omega, H, jacs, J):
     """Dense dR/dQ: the linear dynamic stiffness plus, per contact j, (w_j w_j^T) (x) jacs[j]."""
-    M, C, K, W = sa[0], sa[1], sa[2], sa[5]
+    M, C, K, W = sa.M, sa.C, sa.K, sa.W
     n, k = W.shape[1], W.shape[0]
     nb = 2 * H + 1
     J[:, :] = 0.0
@@ -147,7 +155,7 @@ def jacobian(sa, omega, H, jacs, J):
 def omega_derivative(sa, omega, H, Q, out):
     """dR/domega at fixed Q (only the linear dynamic stiffness depends on omega):
     -2 h^2 omega M and h C per harmonic."""
-    harmonic_rows(sa[2], sa[0], sa[1], 0.0, 2.0 * omega, 1.0, H, Q, out)
+    harmonic_rows(sa.K, sa.M, sa.C, 0.0, 2.0 * omega, 1.0, H, Q, out)
 
 
 @njit(cache=True)
@@ -196,7 +204,7 @@ def _invert(A, out):
 def _dynamic_stiffness(sa, omega, h, shift, Z):
     """Z = K - (h omega)^2 M + i h omega C (n x n complex), plus, where shift, the stuck joint
     springs sum_j kd_j w_j w_j^T (used at h = 0, where K alone may be singular)."""
-    M, C, K, W, cp = sa[0], sa[1], sa[2], sa[5], sa[6]
+    M, C, K, W, cp = sa.M, sa.C, sa.K, sa.W, sa.contact_params
     n = M.shape[0]
     for i in range(n):
         for m in range(n):
@@ -225,7 +233,7 @@ def factor(sa, omega, H, cws):
     out of the contact part in condensed_solve, so the solve is exact); P_h = Zinv_h W^T and
     the contact receptance G_h = W P_h, written as the real map Gr of contact coefficients.
     False when some Z_h is singular (an undamped resonance hit exactly)."""
-    W = sa[5]
+    W = sa.W
     k, n = W.shape[0], W.shape[1]
     nb = 2 * H + 1
     Zinv, P, Gr, _, Z = cws
@@ -278,7 +286,7 @@ def condensed_solve(sa, H, jacs, cws, b, x):
     J = A' + W^T D' W (A' the linear part with the h = 0 joint springs, D' = jacs less those
     springs), so by the Woodbury identity x = y - A'^-1 W^T D' z, y = A'^-1 b,
     (I + G D') z = W y. Needs factor(sa, omega, H, cws) at this omega. False if singular."""
-    W, cp = sa[5], sa[6]
+    W, cp = sa.W, sa.contact_params
     k, n = W.shape[0], W.shape[1]
     nb = 2 * H + 1
     Zinv, P, Gr, T, _ = cws
@@ -287,12 +295,7 @@ def condensed_solve(sa, H, jacs, cws, b, x):
         return True
     z = np.zeros(k * nb)
     for j in range(k):
-        for r in range(nb):
-            acc = 0.0
-            for i in range(n):
-                if W[j, i] != 0.0:
-                    acc += W[j, i] * x[i * nb + r]
-            z[j * nb + r] = acc
+        contact_motion(W, j, x, nb, z, j * nb)
     for j in range(k):
         for r in range(nb):
             h = (r + 1) // 2
@@ -332,7 +335,7 @@ def condensed_solve(sa, H, jacs, cws, b, x):
 def linear_guess(sa, omega, H, stiffness, Q):
     """Q of the linear steady state with contact j replaced by a spring stiffness[j] (kd_j:
     stuck, 0: open): only the first harmonic is loaded. False when that system is singular."""
-    W, force_re, force_im = sa[5], sa[3], sa[4]
+    W, force_re, force_im = sa.W, sa.force_re, sa.force_im
     k, n = W.shape[0], W.shape[1]
     nb = 2 * H + 1
     Z = np.zeros((n, n), np.complex128)
@@ -419,7 +422,7 @@ def newton(sa, omega, H, Q, s0, tol, max_iter, condensed, out_c, info):
     smaller one; a zero residual converges at once. info receives (Newton steps computed, the
     last step_size: the estimated relative state error, inf when none was computed); out_c the
     contacts' (work, stick share, slipped, s start) at the final Q. Returns converged."""
-    W = sa[5]
+    W = sa.W
     k, n = W.shape[0], W.shape[1]
     nb = 2 * H + 1
     N = n * nb

@@ -66,7 +66,7 @@ def stretch_moved(z, z_start):
 def factors(coef, nt, dt, modes, ks, resp, P):
     """Rows m < nt of P: the factors of the integrands as polynomials in t / dt, from the
     Taylor coefficients coef[:nt] of Z (ks: the kernel arrays of stepper.py)."""
-    W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
+    W, cp, C, f_re, f_im = ks.W, ks.cp, ks.C, ks.f_re, ks.f_im
     n = f_re.shape[0]
     k = W.shape[0]
     nd = 2 * n + k
@@ -140,8 +140,8 @@ def end_sums(coef, nt, h, modes, ks, resp, P, out, io):
     """out[io]: the Euler-Maclaurin end sum S = sum_q B_2q / (2q) h^2q f^(2q-1) / (2q-1)! of every
     integrand at the point whose Taylor coefficients are coef[:nt] (trapezoid + S(start) - S(end)
     is the exact integral over a stretch of whole steps h)."""
-    n = ks[0].shape[0]
-    k = ks[5].shape[0]
+    n = ks.MinvK.shape[0]
+    k = ks.W.shape[0]
     factors(coef, nt, h, modes, ks, resp, P)
     n_w = 2 * END_TERMS
     for q in range(END_TERMS):

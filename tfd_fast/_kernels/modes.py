@@ -16,6 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..schema import StructureArrays
 from . import hbm as _hbm
 from .dense import solve_small
 from .newton import next_trial
@@ -37,13 +38,13 @@ def residual(sa, H, resp, amp, z, s0, R, J, c_out, ws):
     forced structure HBM (_kernels/hbm.py) with the damping C - xi M; dR/dxi = -(the action of
     M as a damping matrix)."""
     Q, d_omega, d_xi, C_eff, jacs, hws = ws
-    M, C = sa[0], sa[1]
+    M, C = sa.M, sa.C
     omega, xi = unpack(z, H, resp, amp, Q)
     n = M.shape[0]
     for i in range(n):
         for l in range(n):
             C_eff[i, l] = C[i, l] - xi * M[i, l]
-    se = (M, C_eff, sa[2], sa[3], sa[4], sa[5], sa[6])
+    se = StructureArrays(M, C_eff, sa.K, sa.force_re, sa.force_im, sa.W, sa.contact_params)
     _hbm.residual(se, omega, H, Q, s0, R, jacs, c_out, hws)
     _hbm.jacobian(se, omega, H, jacs, J)
     _hbm.omega_derivative(se, omega, H, Q, d_omega)

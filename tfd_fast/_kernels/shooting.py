@@ -157,8 +157,8 @@ def phase_zero(Z, nd):
 @njit(cache=True, _nrt=False)
 def consistent(Z, modes, ks):
     """Make every contact's state and slip consistent with Z (joint.consistent_mode)."""
-    W, cp = ks[5], ks[6]
-    n = ks[0].shape[0]
+    W, cp = ks.W, ks.cp
+    n = ks.MinvK.shape[0]
     for j in range(modes.shape[0]):
         u, ud = contact_motion(W, Z, n, j)
         modes[j], Z[2 * n + j] = consistent_mode(modes[j], cp[j], u, ud, Z[2 * n + j])
@@ -202,7 +202,7 @@ def neutral_directions(acc, modes_b, ks, rigid, held, neutral):
     """Which slips are held (contact stuck all period) and which rigid-body directions are
     neutral (they move only contacts that slip or stay open with a constant limit)."""
     n, k, nd, D = sizes(ks)
-    cp = ks[6]
+    cp = ks.cp
     ntrans = acc_layout(n, k)[4]
     for i in range(held.shape[0]):
         held[i] = False
@@ -533,7 +533,7 @@ def stored_energy(z, ks):
     """Kinetic, strain and joint-spring energy at z: v M v / 2 + q K q / 2 + sum_j kd_j (u_j -
     s_j)^2 / 2 (the joint force is kd (u - s) in every joint state)."""
     n, k, nd, D = sizes(ks)
-    W, cp, M, K = ks[5], ks[6], ks[10], ks[11]
+    W, cp, M, K = ks.W, ks.cp, ks.M, ks.K
     e = 0.0
     for i in range(n):
         for c in range(n):
@@ -556,7 +556,7 @@ def energy_check(acc, ks, scale, z_start, z_end):
     e_fric = 0.0
     for j in range(k):
         e_fric += acc[efric + j]
-    f_re, f_im = ks[8], ks[9]
+    f_re, f_im = ks.f_re, ks.f_im
     force = 0.0
     for i in range(n):
         force += f_re[i] ** 2 + f_im[i] ** 2
@@ -636,9 +636,9 @@ def rest_seed(ks, omega, z):
     A seed on the stuck resonance of a damper that slips would be far from the orbit (and can
     settle on a stuck orbit with a drifted offset); the describing function starts Newton near
     the stick-slip orbit."""
-    n = ks[0].shape[0]
+    n = ks.MinvK.shape[0]
     z[:] = 0.0
-    modes = rest_modes(ks[6])
+    modes = rest_modes(ks.cp)
     X, x0 = np.zeros(2 * n), np.zeros(n)
     P = np.zeros((4, 5))
     if not describing_balance(ks, omega, X, x0, P):
@@ -656,7 +656,7 @@ def linear_orbit(ks, status, amp, e_frictions, z, modes, tol):
     the seed's orbit wherever that is linear too."""
     if status != OK:
         return False
-    W, cp = ks[5], ks[6]
+    W, cp = ks.W, ks.cp
     n = W.shape[1]
     for j in range(modes.shape[0]):
         closed = cp[j, C_MU_N0] > 0.0
@@ -674,7 +674,7 @@ def slipping_orbit(ks, status, e_frictions):
     no offset of history."""
     if status != OK:
         return False
-    cp = ks[6]
+    cp = ks.cp
     for j in range(e_frictions.shape[0]):
         if cp[j, C_MU_N0] > 0.0 and not e_frictions[j] > 0.0:
             return False
@@ -689,7 +689,7 @@ def describing_balance(ks, omega, X, x0, P):
     loop at its amplitude and mean, mu_gamma included, and the loop's mean force), the mean
     from the static balance of those mean forces (mean_response); a few relaxed fixed-point
     iterations from every contact stuck. False if the linear system is singular."""
-    W, cp = ks[5], ks[6]
+    W, cp = ks.W, ks.cp
     n, k, nd, D = sizes(ks)
     # per contact: first-harmonic stiffness, the stiffness and force of the mean, amplitude, mean
     df = np.zeros((6, k))
@@ -736,7 +736,7 @@ def balance_state(ks, omega, X, x0, z, modes, P):
     the state and slip of each contact that may close off its loop (loop_state). Returns
     whether it is linear: every contact closed at rest sticks (from rest, never slipping) and
     every open one stays open (sticks)."""
-    W, cp = ks[5], ks[6]
+    W, cp = ks.W, ks.cp
     n, k, nd, D = sizes(ks)
     for c in range(D):
         z[c] = 0.0
@@ -763,7 +763,7 @@ def branch_seed(ks, resp, omega_prev, amp_h1, phase, omega, z, modes):
     orbit would be the farther seed) and by less than BRANCH_JUMP (no fold of its own
     between), and every closed contact slips in it at omega (a stuck contact's offset would be
     history, which the balance does not know)."""
-    W, cp = ks[5], ks[6]
+    W, cp = ks.W, ks.cp
     n, k, nd, D = sizes(ks)
     X, x0 = np.zeros(2 * n), np.zeros(n)
     P = np.zeros((4, 5))
@@ -925,7 +925,7 @@ def mean_response(ks, k_mean, f_mean, x0):
     """x0, the static displacement under the contacts' mean forces k_mean_j u0_j + f_mean_j:
     (M^-1 K + sum_j M^-1 w_j k_mean_j w_j^T) x0 = -sum_j M^-1 w_j f_mean_j. False if
     singular (a free body)."""
-    MinvK, MinvWT, W = ks[0], ks[2], ks[5]
+    MinvK, MinvWT, W = ks.MinvK, ks.MinvWT, ks.W
     n, k = MinvK.shape[0], W.shape[0]
     A = np.zeros((n, n))
     for r in range(n):
@@ -946,7 +946,7 @@ def linear_response(ks, omega, k_re, k_im, X):
     k_re + i k_im per contact (0 for an open one): (M^-1 K' - omega^2 I + i (omega M^-1 C +
     M^-1 K'')) X = M^-1 (f_re + i f_im), K' and K'' the springs summed over the contacts, as a
     real 2n system. False if singular (undamped resonance)."""
-    MinvK, MinvC, MinvWT, mfre, mfim, W, cp = ks[0], ks[1], ks[2], ks[3], ks[4], ks[5], ks[6]
+    MinvK, MinvC, MinvWT, mfre, mfim, W = ks.MinvK, ks.MinvC, ks.MinvWT, ks.mfre, ks.mfim, ks.W
     n, k, nd, D = sizes(ks)
     A = np.zeros((2 * n, 2 * n))
     for r in range(n):

@@ -35,7 +35,7 @@ from .integrals import (I_EIN, I_EVISC, I_HC, I_HS, N_FIXED_INT, end_sums, integ
                         stretch_moved)
 from .joint import (C_MU_GAMMA, STICK, entered_slip, force_coeffs, joint_force, leave_coeffs,
                     next_mode, slip_rate_factor)
-from .dense import copy_vector
+from .dense import copy_vector, safeguarded_newton
 from .tangent import piece_tangent, saltation, stretch_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
@@ -92,8 +92,8 @@ def steps_per_period(rate, omega, n_min):
 @njit(cache=True, _nrt=False)
 def sizes(ks):
     """(n, k, nd, D): DOFs, contacts, dynamic and augmented state sizes."""
-    n = ks[0].shape[0]
-    k = ks[5].shape[0]
+    n = ks.MinvK.shape[0]
+    k = ks.W.shape[0]
     return n, k, 2 * n + k, 2 * n + k + 3
 
 
@@ -108,7 +108,7 @@ def combination_code(modes):
 @njit(cache=True, _nrt=False)
 def build_rates(modes, ks, Av, WAv):
     """Av: the v' rows of A (n x D) for the contact states ``modes``; WAv = W Av (u'' rows)."""
-    MinvK, MinvC, MinvWT, mfre, mfim, W, cp = ks[0], ks[1], ks[2], ks[3], ks[4], ks[5], ks[6]
+    MinvK, MinvC, MinvWT, mfre, mfim, W, cp = ks.MinvK, ks.MinvC, ks.MinvWT, ks.mfre, ks.mfim, ks.W, ks.cp
     n, k, nd, D = sizes(ks)
     Av[:, :] = 0.0
     for r in range(n):
@@ -140,7 +140,7 @@ def build_rates(modes, ks, Av, WAv):
 def taylor(Av, modes, ks, omega, Z, dt, coef):
     """Fill coef[m] = A^m Z / m! (A the combination whose v' rows are Av); returns how many
     terms matter over an interval dt."""
-    W, cp = ks[5], ks[6]
+    W, cp = ks.W, ks.cp
     n = Av.shape[0]
     k = W.shape[0]
     nd = 2 * n + k
@@ -236,7 +236,7 @@ def lookup(modes, cache, ks, omega, h):
     codes[victim] = code
     stamps[victim] = meta[0]
     build_rates(modes, ks, Av[victim], WAv[victim])
-    cp = ks[6]
+    cp = ks.cp
     for j in range(modes.shape[0]):
         law_row(modes[j], cp[j], LC[victim, j])
     n, k, nd, D = sizes(ks)
@@ -273,9 +273,7 @@ def poly_root(a, n_terms, dt):
             hi = tau
         else:
             lo = tau
-        new = tau - p / dp if dp != 0.0 else 0.5 * (lo + hi)
-        if not (lo < new < hi):
-            new = 0.5 * (lo + hi)
+        new = safeguarded_newton(tau, p, dp, lo, hi)
         if abs(new - tau) <= 1e-16 * dt or hi - lo <= 1e-15 * dt:
             return new
         tau = new
@@ -400,8 +398,8 @@ def piece_integrals(coef, nt, tau, LC, ks, resp, zg, ints, io, it):
     """ints[io]: the integrals over [0, tau] of every integrand along the Taylor polynomial
     coef[:nt] in the combination whose law rows are LC, by the Gauss-Legendre rule (GL_NODES;
     zg a state vector and ints[it] scratch)."""
-    n, k = ks[0].shape[0], ks[5].shape[0]
-    W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
+    n, k = ks.MinvK.shape[0], ks.W.shape[0]
+    W, C, f_re, f_im = ks.W, ks.C, ks.f_re, ks.f_im
     for c in range(ints.shape[1]):
         ints[io, c] = 0.0
     for g in range(GL_NODES.shape[0]):
@@ -453,7 +451,7 @@ def workspace(ks):
 @njit(cache=True, _nrt=False)
 def record_row(rec, row, z, modes, ks):
     """rec row: q (n), fn (k), joint state (k)."""
-    W, cp = ks[5], ks[6]
+    W, cp = ks.W, ks.cp
     n, k, nd, D = sizes(ks)
     for i in range(n):
         rec[row, i] = z[i]
@@ -486,7 +484,7 @@ def start_stretch(z, modes, ks, resp, Av, WAv, LC, omega, h, ws, ia):
     (ws[7]) for close_stretch."""
     gm, ints, z_start = ws[3], ws[4], ws[7]
     n, k, nd, D = sizes(ks)
-    W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
+    W, C, f_re, f_im = ks.W, ks.C, ks.f_re, ks.f_im
     leave_state(z, LC, W, WAv, n, k, h, gm, ia, 2 + ia)
     if ws[EXACT_INTEGRALS][0] == 0.0:
         return   # a period whose integrals are not read: only the state and the extrema
@@ -579,8 +577,8 @@ def earliest_event(coef, nt, left, z_end, modes, W, cp, n, k, bufs):
 @njit(cache=True, _nrt=False)
 def switch_contact(z, modes, j, e, ks):
     """Contact j leaves its state by event e at z: new state, fn kept continuous."""
-    W, cp = ks[5], ks[6]
-    n = ks[0].shape[0]
+    W, cp = ks.W, ks.cp
+    n = ks.MinvK.shape[0]
     u, ud = contact_motion(W, z, n, j)
     modes[j] = next_mode(modes[j], e, ud)
     z[2 * n + j] = entered_slip(modes[j], cp[j], u, z[2 * n + j])
@@ -608,7 +606,7 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
     Av, LC = cache[3], cache[5]
     coef, vecs, bufs, ints = ws[0], ws[1], ws[2], ws[4]
     znew, zs, work = vecs[0], vecs[1], vecs[2]
-    W, cp, C, f_re, f_im = ks[5], ks[6], ks[7], ks[8], ks[9]
+    W, cp = ks.W, ks.cp
     qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
     nt_z = close_stretch(Z, modes, ks, resp, Av[slot], omega, h, ws, acc, efric)
     left = h
@@ -682,7 +680,7 @@ def quiet_step(Z, znew, modes, ks, resp, Ac, LCs, omega, h, ws, acc, ia, ib, exa
     period integrals (integrands at znew into row ib of ws[4]; the stretch's end correction
     comes in close_stretch) and the time stuck."""
     n, k, nd, D = sizes(ks)
-    W, C, f_re, f_im = ks[5], ks[7], ks[8], ks[9]
+    W, C, f_re, f_im = ks.W, ks.C, ks.f_re, ks.f_im
     ints = ws[4]
     qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
     if exact:
@@ -729,7 +727,7 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     h = 2.0 * math.pi / omega / n_steps
     Phi, Av, WAv, LC = cache[2], cache[3], cache[4], cache[5]
     cos_tab, sin_tab = tabs
-    W, gm, znew = ks[5], ws[3], ws[1][0]
+    W, gm, znew = ks.W, ws[3], ws[1][0]
     efric = acc_layout(n, k)[2]
     # where the integrals are not read (Newton's iterations), only the state and the extrema
     exact = ws[EXACT_INTEGRALS][0] != 0.0

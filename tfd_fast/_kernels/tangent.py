@@ -73,7 +73,7 @@ def piece_tangent(tg, Av, modes, ks, tau):
     as the series sum_m (A tau)^m J / m! of the dynamic block of A (q' = v, v' = Av,
     s_j' = r_j w_j . v), each term from the one before."""
     J, term, nxt = tg[0], tg[1], tg[2]
-    W, cp = ks[5], ks[6]
+    W, cp = ks.W, ks.cp
     n = Av.shape[0]
     nd = J.shape[0]
     copy_into(term, J)
@@ -97,9 +97,8 @@ def piece_tangent(tg, Av, modes, ks, tau):
 def consistent_jacobian(modes, ks, J):
     """J = the Jacobian of shooting.consistent at the unknowns, for the states it settled on:
     the identity, except that a contact that is not stuck has s_j = (ds/du) w_j . q."""
-    W, cp = ks[5], ks[6]
+    W, cp = ks.W, ks.cp
     n = W.shape[1]
-    nd = J.shape[0]
     set_identity(J)
     for j in range(modes.shape[0]):
         if modes[j] == STICK:
@@ -137,7 +136,7 @@ def saltation(J, new_mode, j, ks):
     reset of s_j (joint.entered_slip; the identity where the contact sticks)."""
     if new_mode == STICK:
         return
-    W, cp = ks[5], ks[6]
+    W, cp = ks.W, ks.cp
     n = W.shape[1]
     r = 2 * n + j
     slope = slip_rate_factor(new_mode, cp[j, C_MU_GAMMA])

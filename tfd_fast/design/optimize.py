@@ -541,7 +541,7 @@ def _search(ev, bounds, grid, seed, search):
         first = next(r for r in ev.rows if r["status"] != "ok")
         raise PeakError(f"no design of the coarse grid has a located peak: {first['message']}")
     order = np.argsort([c if math.isfinite(c) else math.inf for c in costs])
-    names, lims = list(bounds), list(bounds.values())
+    lims = list(bounds.values())
     if len(bounds) == 1:
         axis = np.array([p[0] for p in pts])
         i = int(order[0])

@@ -259,17 +259,26 @@ def _peaks_ti(model, band, grid, direction, solver):
     count = _Counter()
     curve = [count(r) for r in sweep(model, grid, direction=direction, **solver)]
     curve.sort(key=lambda r: r.omega)
+    refine = _refine(solver, "ti")
+
+    def refine_one(seg):
+        return _brent_on_curve(lambda w, seed: steady_state(model, w, init=seed, **refine),
+                               seg, count)
+
+    return _refined_peaks(model, band, curve, count, refine_one), count.n
+
+
+def _refined_peaks(model, band, curve, count, refine_one):
+    """The Peak of each interior maximum of ``curve``, refined by ``refine_one`` from the
+    maximum and its two neighbours; PeakError where the curve has none."""
     maxima = _local_maxima([r.amp for r in curve])
     if not maxima:
         raise _no_peak(model, band, curve)
-    refine = _refine(solver, "ti")
     peaks = []
     for i in maxima:
         before = len(count.failed)
-        best = _brent_on_curve(lambda w, seed: steady_state(model, w, init=seed, **refine),
-                               curve[i - 1:i + 2], count)
-        peaks.append(_peak_from(best, count, before))
-    return peaks, count.n
+        peaks.append(_peak_from(refine_one(curve[i - 1:i + 2]), count, before))
+    return peaks
 
 
 # ---------------------------------------------------------------------------- harmonic balance
@@ -298,21 +307,15 @@ def _peaks_hbm(model, band, grid, H, solver, trace):
     if curve is None:
         start = max(ok, key=lambda r: r.amp).omega
         curve = _ordered_curve(model, start, band, H, solver, count)
-    maxima = _local_maxima([r.amp for r in curve])
-    if not maxima:
-        raise _no_peak(model, band, curve)
     refine = _refine(solver, "hbm")
-    peaks = []
-    for i in maxima:
-        before = len(count.failed)
-        seg = curve[i - 1:i + 2]
+
+    def refine_one(seg):
         w = [r.omega for r in seg]
         if (w[1] - w[0]) * (w[2] - w[1]) > 0:  # single-valued in omega around the maximum
-            best = _refine_omega(model, seg, H, refine, count)
-        else:
-            best = _refine_arc(model, seg, H, refine, count)
-        peaks.append(_peak_from(best, count, before))
-    return peaks, count.n
+            return _refine_omega(model, seg, H, refine, count)
+        return _refine_arc(model, seg, H, refine, count)
+
+    return _refined_peaks(model, band, curve, count, refine_one), count.n
 
 
 def _ordered_curve(model, start, band, H, solver, count):

@@ -81,7 +81,6 @@ class Bordered:
         error, ok). Converged when a step's state_error is <= tol (the step is taken: R and
         out_c are those of the returned z); the arc condition is linear, so every step meets it
         to rounding."""
-        N = self.N
         zc = z_pred.copy()
         size, it = math.inf, 0
         self.evaluate(*self.unscaled(zc))

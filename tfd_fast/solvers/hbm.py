@@ -45,7 +45,7 @@ _check_harmonics = check_harmonics
 CONDENSE_DOFS_PER_CONTACT = 2
 CONDENSE_MIN_DOFS = 3
 def _condensed(sa, condense):
-    n, k = sa[5].shape[1], sa[5].shape[0]
+    n, k = sa.W.shape[1], sa.W.shape[0]
     if condense is None:
         return k > 0 and n >= CONDENSE_DOFS_PER_CONTACT * k and n >= CONDENSE_MIN_DOFS
     return bool(condense) and k > 0
@@ -54,9 +54,9 @@ def _condensed(sa, condense):
 def _solve(sa, omega, H, init, s):
     """Newton from the seed (if any), then from the linear solutions with every contact stuck,
     open and sliding (spring kd |mu_gamma|); the first that converges, else the best."""
-    n, k = sa[5].shape[1], sa[5].shape[0]
+    n, k = sa.W.shape[1], sa.W.shape[0]
     N = n * (2 * H + 1)
-    cp = sa[6]
+    cp = sa.contact_params
     starts = [] if init is None else [init]
     for stiffness in (cp[:, 0], np.zeros(k), cp[:, 0] * np.abs(cp[:, 2])):
         q = np.zeros(N)
@@ -83,11 +83,11 @@ def _neutral(sa, omega, H, q, out_c):
     """Whether the static stiffness at the solution, K + sum_j (d f0_j / d u0_j) w_j w_j^T, is
     singular: a DOF without a spring to ground feels no restoring mean force (its contacts
     slip with mu_gamma = 0, or are open), so its offset is neutral."""
-    n, k = sa[5].shape[1], sa[5].shape[0]
+    n, k = sa.W.shape[1], sa.W.shape[0]
     jacs = np.zeros((k, 2 * H + 1, 2 * H + 1))
     _k.residual(sa, omega, H, q.copy(), out_c[:, 3].copy(), np.zeros(q.size), jacs,
                 np.zeros((k, 4)), _k.workspace(n, k, H))
-    Ks = sa[2] + (sa[5].T * jacs[:, 0, 0]) @ sa[5]
+    Ks = sa.K + (sa.W.T * jacs[:, 0, 0]) @ sa.W
     eig = np.abs(np.linalg.eigvals(Ks))
     return bool(eig.min() <= NEUTRAL_RTOL * eig.max())
 
@@ -102,8 +102,8 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
     a, b = blocks[:, 1::2], blocks[:, 2::2]          # n x H cos and sin coefficients
     h = np.arange(1, H + 1)
     # work of the load Re(force e^{i theta}) along q: pi (force_re . b_1 + force_im . a_1)
-    e_input = math.pi * float(sa[3] @ b[:, 0] + sa[4] @ a[:, 0])
-    C = sa[1]
+    e_input = math.pi * float(sa.force_re @ b[:, 0] + sa.force_im @ a[:, 0])
+    C = sa.C
     e_viscous = omega * math.pi * float(np.sum(h**2 * (np.einsum("ih,ij,jh->h", a, C, a)
                                                        + np.einsum("ih,ij,jh->h", b, C, b))))
     r = structure.response

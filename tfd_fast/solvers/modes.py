@@ -30,7 +30,7 @@ from tfd_fast._kernels import hbm as _hbm_k
 from tfd_fast._kernels import modes as _k
 from tfd_fast.solvers.hbm import _check_harmonics
 from tfd_fast.schema import MODE_MESSAGES
-from tfd_fast.solvers.packing import structure_of
+from tfd_fast.solvers.packing import packed, structure_of
 from tfd_fast.solvers.settings import ModeSettings
 from tfd_fast.system.structure import Structure
 
@@ -64,7 +64,7 @@ def _check_amps(amps):
 def rest_stiffness(structure):
     """K plus the joint springs of the contacts closed at rest (mu_n0 > 0): the linearisation of
     the structure about rest, whose modes the nonlinear modes start from."""
-    arr = structure.arrays()
+    arr = packed(structure).arrays
     K = arr.K.copy()
     for j, (kd, mu_n0, _) in enumerate(arr.contact_params):
         if mu_n0 > 0:
@@ -105,11 +105,11 @@ class _Problem:
     """The packed arrays and settings of one nonlinear-mode computation."""
 
     def __init__(self, s, H, tol, max_iter):
-        arr = s.arrays()
+        arr = packed(s).arrays
         self.M, self.C, self.K = arr.M, arr.C, arr.K
         self.W, self.cp = arr.W, arr.contact_params
         zero = np.zeros(s.ndof)   # unforced
-        self.sa = (arr.M, arr.C, arr.K, zero, zero.copy(), arr.W, arr.contact_params)
+        self.sa = arr._replace(force_re=zero, force_im=zero.copy())
         self.n, self.k, self.H, self.resp = s.ndof, len(s.contacts), H, s.response
         self.nh = 2 * H + 1
         self.ia = self.resp * self.nh + 1

@@ -17,6 +17,7 @@ import scipy.linalg
 
 from tfd_fast._kernels.stepper import acc_layout, cache_slots
 from tfd_fast.errors import ParameterError
+from tfd_fast.schema import StepArrays, StructureArrays
 from tfd_fast.system.model import OneDof, Tunable
 from tfd_fast.system.structure import Structure
 
@@ -69,7 +70,8 @@ class Packed:
 
     @cached_property
     def arrays(self):
-        return tuple(np.ascontiguousarray(a, dtype=float) for a in self.structure.arrays())
+        return StructureArrays(*(np.ascontiguousarray(a, dtype=float)
+                                 for a in self.structure.arrays()))
 
     @cached_property
     def load_scale(self):
@@ -113,14 +115,13 @@ def structure_of(model) -> Structure:
 
 
 def _kernel_arrays(a):
-    """(M^-1 K, M^-1 C, M^-1 W^T, M^-1 force_re, M^-1 force_im, W, contact_params, C,
-    force_re, force_im, M, K): what stepper.py reads (M and K: the stored energy of
-    shooting.energy_check), all float64 and C-contiguous."""
+    """schema.StepArrays: what the time-integration kernels read, all float64 and
+    C-contiguous."""
     Minv = np.linalg.inv(a.M)
     arrays = (Minv @ a.K, Minv @ a.C, Minv @ a.W.T, Minv @ a.force_re, Minv @ a.force_im, a.W,
               a.contact_params, a.C, a.force_re, a.force_im, a.M, a.K)
     # fresh writable copies: a read-only array would be another numba type (another compile)
-    return tuple(np.array(x, dtype=np.float64, order="C") for x in arrays)
+    return StepArrays(*(np.array(x, dtype=np.float64, order="C") for x in arrays))
 
 
 def _rigid_directions(a):

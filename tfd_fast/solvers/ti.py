@@ -150,7 +150,7 @@ def _seed(pk, init):
     same model (an HBM result or another model's raises; a non-finite state starts from rest)."""
     n, k = pk.n, pk.k
     z = np.zeros(2 * n + k + 3)
-    rest = rest_modes(pk.ks[6])
+    rest = rest_modes(pk.ks.cp)
     if init is None:
         return z, rest
     if not isinstance(init, SteadyState):

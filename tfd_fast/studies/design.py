@@ -43,7 +43,7 @@ from tfd_fast.solvers.settings import HBMSettings, SettingError, TISettings, che
 from tfd_fast.errors import StudyError
 from tfd_fast.errors import suggest as _suggest
 from tfd_fast.studies.study import MODELS, PARAMS, _checked, _resolve
-from tfd_fast.studies.values import axis, number, read_yaml, value_range
+from tfd_fast.studies.values import axis, number, parse_top, read_yaml, value_range
 
 TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "optimize",
             "structure", "contacts")
@@ -105,21 +105,8 @@ def _pair(f, key, value):
 
 def parse(doc, *, text="", path="<design study>") -> DesignStudy:
     f = path
-    if not isinstance(doc, dict):
-        raise StudyError(f, None, "a design study is a mapping with keys " + ", ".join(TOP_KEYS))
-    for key in doc:
-        if key not in TOP_KEYS:
-            raise StudyError(f, key, "unknown key" + _suggest(key, TOP_KEYS))
-    for key in ("study", "model", "params", "optimize"):
-        if key not in doc:
-            raise StudyError(f, key, "missing")
-    name = doc["study"]
-    if not isinstance(name, str) or not name or any(c in name for c in "/\\:") or name.startswith("."):
-        raise StudyError(f, "study", f"must be a plain name for the table file, got {name!r}")
-    model = doc["model"]
-    if model not in MODELS and model != STRUCTURE:
-        raise StudyError(f, "model", f"unknown model {model!r}, expected one_dof, tunable or "
-                         "structure" + _suggest(model, list(MODELS) + [STRUCTURE]))
+    name, model = parse_top(f, doc, TOP_KEYS, ("study", "model", "params", "optimize"),
+                            "design study", MODELS, (STRUCTURE,))
     for key in ("structure", "contacts"):
         if key in doc and model != STRUCTURE:
             raise StudyError(f, key, "only for model: structure")

@@ -48,7 +48,7 @@ from tfd_fast.system.structure import (ALL_CONTACTS, CONTACT_FIELDS, Contact, St
                                        contact_changes, read_matrices)
 from tfd_fast.errors import StudyError
 from tfd_fast.errors import suggest as _suggest
-from tfd_fast.studies.values import axis
+from tfd_fast.studies.values import axis, named_entries
 
 STRUCTURE = "structure"
 FORCE_SCALE = "force_scale"
@@ -467,26 +467,17 @@ def _inline(spec, f):
 
 def _contacts(raw, dof_names, f):
     """(name, spec, where) per contact; DOF names in dof/dofs resolved to indices."""
-    if raw is None:
+    if raw is None or raw == []:
         return ()
-    if not isinstance(raw, list):
-        raise StudyError(f, "contacts", "expected a list of contacts")
-    out, seen = [], set()
-    for i, c in enumerate(raw):
-        where = f"contacts[{i}]"
-        if not isinstance(c, dict) or "name" not in c:
-            raise StudyError(f, where, "each contact is a mapping with a 'name'")
+    out = []
+    for i, where, c, name in named_entries(f, "contacts", raw, "contact"):
         for key in c:
             if key not in CONTACT_KEYS:
                 raise StudyError(f, f"{where}.{key}", "unknown contact key"
                                  + _suggest(key, CONTACT_KEYS))
-        name = c["name"]
         if not isinstance(name, str) or not NAME.match(name) or name == ALL_CONTACTS:
             raise StudyError(f, f"{where}.name", f"a contact name is an identifier (letters, "
                              f"digits, _) other than {ALL_CONTACTS!r}, got {name!r}")
-        if name in seen:
-            raise StudyError(f, f"{where}.name", f"contact name {name!r} is used twice")
-        seen.add(name)
         spec = {k: v for k, v in c.items() if k != "name"}
         if "dof" in spec:
             spec["dof"] = _dof_index(spec["dof"], dof_names, f, f"{where}.dof")

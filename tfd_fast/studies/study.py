@@ -34,7 +34,8 @@ from pathlib import Path
 
 
 from tfd_fast.studies.grid import Range
-from tfd_fast.studies.values import MIN_STEP, axis, number, read_yaml, value_range  # noqa: F401
+from tfd_fast.studies.values import (MIN_STEP, axis, named_entries, number, parse_top,  # noqa: F401
+                                    read_yaml, value_range)
 from tfd_fast.system.model import OneDof, ParameterError, ParameterTypeError, Tunable
 from tfd_fast.studies.plot_spec import PlotError, check_spec
 from tfd_fast.schema import DEFAULT_SOLVER, HISTORY_SCHEMA, MODE_SCHEMA, PARAMS, SCHEMA
@@ -199,22 +200,10 @@ def parse(doc, *, text="", path="<study>") -> Study:
 
 def _parse_top(f, doc):
     """The top-level keys: known, the required ones present; (study name, model name)."""
-    if not isinstance(doc, dict):
-        raise StudyError(f, None, "a study is a mapping with keys " + ", ".join(TOP_KEYS))
-    for key in doc:
-        if key not in TOP_KEYS:
-            raise StudyError(f, key, "unknown key" + _suggest(key, TOP_KEYS))
-    for key in ("study", "model", "params"):
-        if key not in doc:
-            raise StudyError(f, key, "missing")
-    name = doc["study"]
-    if not isinstance(name, str) or not name or any(c in name for c in "/\\:") or name.startswith("."):
-        raise StudyError(f, "study", f"must be a plain name for the table file, got {name!r}")
-    model = doc["model"]
-    if model not in MODELS and model != STRUCTURE:
-        raise StudyError(f, "model", f"unknown model {model!r}, expected one_dof, tunable or "
-                         "structure" + _suggest(model, list(MODELS) + [STRUCTURE]))
-    return name, model
+    if isinstance(doc, dict) and "optimize" in doc:
+        raise StudyError(f, "optimize", "a design study: run it with `tfd optimize "
+                         f"{f}` (tfd run runs grids)")
+    return parse_top(f, doc, TOP_KEYS, ("study", "model", "params"), "study", MODELS, (STRUCTURE,))
 
 
 def _parse_methods(f, doc, source):
@@ -254,18 +243,9 @@ def _parse_cases(f, raw_cases, allowed, axes, source):
     """cases: a list of named parameter sets -> [(name, {parameter: value})]."""
     if raw_cases is None:
         return []
-    if not isinstance(raw_cases, list) or not raw_cases:
-        raise StudyError(f, "cases", "expected a non-empty list of parameter sets")
-    cases, names = [], set()
-    for i, case in enumerate(raw_cases):
-        key = f"cases[{i}]"
-        if not isinstance(case, dict) or "name" not in case:
-            raise StudyError(f, key, "each case is a mapping with a 'name'")
-        cname = str(case["name"])
-        if cname in names:
-            raise StudyError(f, f"{key}.name", f"case name {cname!r} is used twice")
-        names.add(cname)
-        cases.append((cname, _case_overrides(f, key, case, allowed, axes, source)))
+    cases = []
+    for _, key, case, cname in named_entries(f, "cases", raw_cases, "case"):
+        cases.append((str(cname), _case_overrides(f, key, case, allowed, axes, source)))
     case_keys = set(cases[0][1])
     for i, (cname, overrides) in enumerate(cases):
         # a structure's generator has defaults: its cases may set different arguments

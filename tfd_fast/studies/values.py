@@ -171,3 +171,43 @@ def axis(file, key, value):
     return (number(file, key, value),)
 
 
+
+
+def parse_top(f, doc, top_keys, required, kind="study", models=(), other=()):
+    """The top-level keys of a study file: a mapping, every key known, the required ones
+    present, a plain study name and a known model; (study name, model name)."""
+    if not isinstance(doc, dict):
+        raise StudyError(f, None, f"a {kind} is a mapping with keys " + ", ".join(top_keys))
+    for key in doc:
+        if key not in top_keys:
+            raise StudyError(f, key, "unknown key" + _suggest(key, top_keys))
+    for key in required:
+        if key not in doc:
+            raise StudyError(f, key, "missing")
+    name = doc["study"]
+    if not isinstance(name, str) or not name or any(c in name for c in "/\\:") or name.startswith("."):
+        raise StudyError(f, "study", f"must be a plain name for the table file, got {name!r}")
+    model = doc["model"]
+    if model not in models and model not in other:
+        known = list(models) + list(other)
+        raise StudyError(f, "model", f"unknown model {model!r}, expected "
+                         + ", ".join(known[:-1]) + f" or {known[-1]}" + _suggest(model, known))
+    return name, model
+
+
+def named_entries(f, key, raw, what):
+    """The entries of a list section of named mappings (cases, contacts): (index, where,
+    entry, name) each; StudyError for a list that is empty or not one, an entry without a
+    name, or a name given twice."""
+    if not isinstance(raw, list) or not raw:
+        raise StudyError(f, key, f"expected a non-empty list of {what}s")
+    seen = set()
+    for i, entry in enumerate(raw):
+        where = f"{key}[{i}]"
+        if not isinstance(entry, dict) or "name" not in entry:
+            raise StudyError(f, where, f"each {what} is a mapping with a 'name'")
+        name = entry["name"]
+        if name in seen:
+            raise StudyError(f, f"{where}.name", f"{what} name {name!r} is used twice")
+        seen.add(name)
+        yield i, where, entry, name

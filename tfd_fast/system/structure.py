@@ -13,11 +13,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 
 from tfd_fast.errors import ParameterError, ParameterTypeError, suggest
+from tfd_fast.schema import StructureArrays
 
 # relative tolerance of the symmetry and semi-definiteness checks: a reduced FE model written to
 # a file in single precision is symmetric to about 1e-7 of its largest entry
@@ -134,23 +134,6 @@ class Packable:
         state = dict(self.__dict__)
         state.pop("_packed", None)
         return state
-
-
-class StructureArrays(NamedTuple):
-    """What the kernels read (float64, C-contiguous): n DOFs, k contacts.
-
-    M, C, K: n x n; force_re, force_im: the real and imaginary parts of ``force``
-    (Re(force e^{i omega t}) = force_re cos(omega t) - force_im sin(omega t));
-    W: k x n contact weights (u = W q); contact_params: k x 3, columns kd, mu_n0, mu_gamma.
-    """
-
-    M: np.ndarray
-    C: np.ndarray
-    K: np.ndarray
-    force_re: np.ndarray
-    force_im: np.ndarray
-    W: np.ndarray
-    contact_params: np.ndarray
 
 
 def _square(name, a, n=None):
