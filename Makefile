@@ -12,7 +12,10 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test,dask,notebooks]'
 	touch $(STAMP)
 
+# lint and format checks first (seconds), then the default test suite
 test: $(STAMP)
+	$(VENV)/bin/ruff check tfd_fast tests benchmarks
+	$(VENV)/bin/ruff format --check tfd_fast tests benchmarks
 	$(PY) -m pytest -q
 
 # the full event-driven reference comparison (minutes)

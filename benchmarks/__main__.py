@@ -2,33 +2,64 @@
 
 Writes benchmarks/results/<name>.json and benchmarks/results/SUMMARY.md.
 """
+
 import argparse
 import json
-import tempfile
-from pathlib import Path
 import sys
+import tempfile
 import time
+from pathlib import Path
 
-from . import (accuracy, common, compile_time, design, engine, first_engine, hbm, hbm_structures,
-               modes, paper, runner, structures)
+from . import (
+    accuracy,
+    common,
+    compile_time,
+    design,
+    engine,
+    first_engine,
+    hbm,
+    hbm_structures,
+    modes,
+    paper,
+    runner,
+    structures,
+)
 from .common import machine
 
-SUITE = {"engine": engine, "hbm": hbm, "runner": runner, "paper": paper,
-         "accuracy": accuracy, "compile": compile_time, "modes": modes}
-ON_REQUEST = {"runner_big": runner.big, "structures": structures,
-              "hbm_structures": hbm_structures, "design": design, "first_engine": first_engine,
-              "accuracy_energies": accuracy.energies}
+SUITE = {
+    "engine": engine,
+    "hbm": hbm,
+    "runner": runner,
+    "paper": paper,
+    "accuracy": accuracy,
+    "compile": compile_time,
+    "modes": modes,
+}
+ON_REQUEST = {
+    "runner_big": runner.big,
+    "structures": structures,
+    "hbm_structures": hbm_structures,
+    "design": design,
+    "first_engine": first_engine,
+    "accuracy_energies": accuracy.energies,
+}
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m benchmarks")
     parser.add_argument("--quick", action="store_true", help="few repeats: checks the suite runs")
-    parser.add_argument("--results", default=None,
-                        help="folder for the JSON and SUMMARY.md (default: benchmarks/results; "
-                             "with --quick a temporary folder, so recorded figures stay)")
-    parser.add_argument("names", nargs="*", default=[],
-                        help=f"benchmarks to run (default: {', '.join(SUITE)}; on request: "
-                             f"{', '.join(ON_REQUEST)})")
+    parser.add_argument(
+        "--results",
+        default=None,
+        help="folder for the JSON and SUMMARY.md (default: benchmarks/results; "
+        "with --quick a temporary folder, so recorded figures stay)",
+    )
+    parser.add_argument(
+        "names",
+        nargs="*",
+        default=[],
+        help=f"benchmarks to run (default: {', '.join(SUITE)}; on request: {', '.join(ON_REQUEST)})",
+    )
     args = parser.parse_args(argv)
     if args.results:
         common.RESULTS = Path(args.results)
@@ -50,15 +81,19 @@ def main(argv=None):
         path = RESULTS / f"{name}.json"
         if path.exists():
             result = json.loads(path.read_text())
-            sections.append(f"## {name}\n\n{known[name].summary(result)}\n\n"
-                            f"Recorded {result['machine']['date']} at {result['machine']['commit']} "
-                            f"by `{result.get('command', 'python -m benchmarks')}`.\n")
+            sections.append(
+                f"## {name}\n\n{known[name].summary(result)}\n\n"
+                f"Recorded {result['machine']['date']} at {result['machine']['commit']} "
+                f"by `{result.get('command', 'python -m benchmarks')}`.\n"
+            )
     m = machine()
-    head = (f"# Benchmark summary\n\nMachine: {m['cpu']}, {m['cores']} cores; Python {m['python']}, "
-            f"numpy {m['numpy']}, numba {m['numba']}; tfd-fast {m['tfd_fast']} at {m['commit']}; "
-            f"{m['date']}.\nCommand: `python -m benchmarks{' --quick' if args.quick else ''}"
-            f"{' ' + ' '.join(args.names) if args.names else ''}`"
-            f"{' (quick mode: timings are indicative only)' if args.quick else ''}.\n\n")
+    head = (
+        f"# Benchmark summary\n\nMachine: {m['cpu']}, {m['cores']} cores; Python {m['python']}, "
+        f"numpy {m['numpy']}, numba {m['numba']}; tfd-fast {m['tfd_fast']} at {m['commit']}; "
+        f"{m['date']}.\nCommand: `python -m benchmarks{' --quick' if args.quick else ''}"
+        f"{' ' + ' '.join(args.names) if args.names else ''}`"
+        f"{' (quick mode: timings are indicative only)' if args.quick else ''}.\n\n"
+    )
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "SUMMARY.md").write_text(head + "\n".join(sections))
     print(f"[bench] summary -> {RESULTS / 'SUMMARY.md'}", file=sys.stderr)

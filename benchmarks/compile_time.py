@@ -1,5 +1,6 @@
 """Compile time: the first steady state (and the first HBM) of a fresh process with an empty JIT
 cache, and the same with the cache that run left behind (numba's cache=True)."""
+
 import json
 import os
 import subprocess
@@ -27,8 +28,9 @@ print(json.dumps({"import": t1 - t0, "first_steady_state": t2 - t1, "first_hbm":
 
 def _once(cache):
     env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-    p = subprocess.run([sys.executable, "-c", SCRIPT], env=env, cwd=ROOT, capture_output=True,
-                       text=True, check=True)
+    p = subprocess.run(
+        [sys.executable, "-c", SCRIPT], env=env, cwd=ROOT, capture_output=True, text=True, check=True
+    )
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
@@ -42,10 +44,12 @@ def run(quick=False):
 
 def summary(result):
     c, w = result["cold_cache"], result["warm_cache"]
-    rows = ["| first call in a fresh process | empty JIT cache | warm cache (cache=True) |",
-            "|---|---|---|"]
-    for key, label in (("import", "import tfd_fast"), ("first_steady_state", "first steady_state"),
-                       ("first_hbm", "first hbm (3 harmonics)"),
-                       ("second_steady_state", "a second steady_state")):
+    rows = ["| first call in a fresh process | empty JIT cache | warm cache (cache=True) |", "|---|---|---|"]
+    for key, label in (
+        ("import", "import tfd_fast"),
+        ("first_steady_state", "first steady_state"),
+        ("first_hbm", "first hbm (3 harmonics)"),
+        ("second_steady_state", "a second steady_state"),
+    ):
         rows.append(f"| {label} | {c[key]:.2f} s | {w[key]:.3f} s |")
     return "\n".join(rows)

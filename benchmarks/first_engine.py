@@ -9,6 +9,7 @@ model (the Fig. 4 one-DOF grid, the Fig. 11 tunable grid): median seconds per po
 per point along up-sweeps, periods per point, and how far the amplitudes of the two engines
 are apart where both converged (the same branches: from rest, and up-sweeps).
 """
+
 import json
 import subprocess
 import sys
@@ -28,7 +29,7 @@ OWN_KERNELS = "75f1ceb"
 ROOT = Path(__file__).resolve().parents[1]
 
 # the script each engine runs: prints one JSON line (it must work on both APIs)
-SCRIPT = r'''
+SCRIPT = r"""
 import json, sys, time
 import numpy as np
 import tfd_fast as tfd
@@ -68,12 +69,11 @@ for name, (model_of, mus, omegas) in GRIDS.items():
                  "sweep_seconds": float(np.median(sweep_t)), "sweep_periods": sweep_p,
                  "sweep_amp": sweep_amp, "sweep_ok": sweep_ok}
 print(json.dumps(out))
-'''
+"""
 
 
 def extract(commit, into):
-    data = subprocess.run(["git", "-C", str(ROOT), "archive", commit], check=True,
-                          capture_output=True).stdout
+    data = subprocess.run(["git", "-C", str(ROOT), "archive", commit], check=True, capture_output=True).stdout
     with tarfile.open(fileobj=BytesIO(data)) as tar:
         tar.extractall(into, filter="data")
     return Path(into)
@@ -81,8 +81,14 @@ def extract(commit, into):
 
 def measure(tree, repeats):
     env = {"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin"}
-    done = subprocess.run([sys.executable, "-c", SCRIPT, str(repeats)], check=True, env=env,
-                          capture_output=True, text=True, cwd=tree)
+    done = subprocess.run(
+        [sys.executable, "-c", SCRIPT, str(repeats)],
+        check=True,
+        env=env,
+        capture_output=True,
+        text=True,
+        cwd=tree,
+    )
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
@@ -94,23 +100,35 @@ def compare(first, now):
         for kind in ("rest", "sweep"):
             ok = np.array(a[kind + "_ok"]) & np.array(b[kind + "_ok"])
             x, y = np.array(a[kind + "_amp"])[ok], np.array(b[kind + "_amp"])[ok]
-            diffs[kind] = {"points_both_ok": int(ok.sum()), "points": len(ok),
-                           "max_amp_rel_diff": float(np.max(np.abs(x - y) / np.abs(x)))}
+            diffs[kind] = {
+                "points_both_ok": int(ok.sum()),
+                "points": len(ok),
+                "max_amp_rel_diff": float(np.max(np.abs(x - y) / np.abs(x))),
+            }
         rows[name] = {
-            "first": {"rest_seconds": a["rest_seconds"], "sweep_seconds": a["sweep_seconds"],
-                      "rest_periods_median": float(np.median(a["rest_periods"])),
-                      "sweep_periods_median": float(np.median(a["sweep_periods"]))},
-            "now": {"rest_seconds": b["rest_seconds"], "sweep_seconds": b["sweep_seconds"],
-                    "rest_periods_median": float(np.median(b["rest_periods"])),
-                    "sweep_periods_median": float(np.median(b["sweep_periods"]))},
+            "first": {
+                "rest_seconds": a["rest_seconds"],
+                "sweep_seconds": a["sweep_seconds"],
+                "rest_periods_median": float(np.median(a["rest_periods"])),
+                "sweep_periods_median": float(np.median(a["sweep_periods"])),
+            },
+            "now": {
+                "rest_seconds": b["rest_seconds"],
+                "sweep_seconds": b["sweep_seconds"],
+                "rest_periods_median": float(np.median(b["rest_periods"])),
+                "sweep_periods_median": float(np.median(b["sweep_periods"])),
+            },
             "speedup_rest": a["rest_seconds"] / b["rest_seconds"],
             "speedup_sweep": a["sweep_seconds"] / b["sweep_seconds"],
             # the same ratios round by round (each round times both engines minutes apart)
-            "speedup_rest_rounds": [x / y for x, y in zip(a.get("rest_seconds_rounds", []),
-                                                          b.get("rest_seconds_rounds", []))],
-            "speedup_sweep_rounds": [x / y for x, y in zip(a.get("sweep_seconds_rounds", []),
-                                                           b.get("sweep_seconds_rounds", []))],
-            "amp": diffs}
+            "speedup_rest_rounds": [
+                x / y for x, y in zip(a.get("rest_seconds_rounds", []), b.get("rest_seconds_rounds", []))
+            ],
+            "speedup_sweep_rounds": [
+                x / y for x, y in zip(a.get("sweep_seconds_rounds", []), b.get("sweep_seconds_rounds", []))
+            ],
+            "amp": diffs,
+        }
     return rows
 
 
@@ -144,10 +162,15 @@ def run(quick=False):
             for name, tree in trees.items():
                 runs[name].append(measure(tree, repeats))
     first, own, now = (merge(runs[name]) for name in ("first", "own", "now"))
-    result = {"first_engine": FIRST_ENGINE, "repeats": repeats, "rounds": rounds,
-              "models": compare(first, now),
-              "own_kernels": OWN_KERNELS, "against_own_kernels": compare(own, now),
-              "breakdown": breakdown()}
+    result = {
+        "first_engine": FIRST_ENGINE,
+        "repeats": repeats,
+        "rounds": rounds,
+        "models": compare(first, now),
+        "own_kernels": OWN_KERNELS,
+        "against_own_kernels": compare(own, now),
+        "breakdown": breakdown(),
+    }
     return write("first_engine", result), result
 
 
@@ -155,14 +178,21 @@ TARGETS = {"one_dof": (50e-6, 20e-6), "tunable": (100e-6, 40e-6)}
 
 
 def summary(result):
-    lines = ["| model | first engine (d461800): per point from rest / along a sweep | now | "
-             "speed-up | target (DESIGN 5) | amp: max rel. diff where both ok |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "| model | first engine (d461800): per point from rest / along a sweep | now | "
+        "speed-up | target (DESIGN 5) | amp: max rel. diff where both ok |",
+        "|---|---|---|---|---|---|",
+    ]
     for name, r in result["models"].items():
         f, n = r["first"], r["now"]
         t_rest, t_sweep = TARGETS[name]
-        met = "met" if n["rest_seconds"] <= t_rest and n["sweep_seconds"] <= t_sweep and \
-            min(r["speedup_rest"], r["speedup_sweep"]) >= 4 else "not met"
+        met = (
+            "met"
+            if n["rest_seconds"] <= t_rest
+            and n["sweep_seconds"] <= t_sweep
+            and min(r["speedup_rest"], r["speedup_sweep"]) >= 4
+            else "not met"
+        )
         amp = r["amp"]
         lines.append(
             f"| {name} | {f['rest_seconds'] * 1e6:.0f} us ({f['rest_periods_median']:.0f} periods)"
@@ -173,12 +203,18 @@ def summary(result):
             f"| {t_rest * 1e6:.0f} / {t_sweep * 1e6:.0f} us, >= 4x: {met} "
             f"| from rest {amp['rest']['max_amp_rel_diff']:.1e} ({amp['rest']['points_both_ok']}/"
             f"{amp['rest']['points']}), sweeps {amp['sweep']['max_amp_rel_diff']:.1e} "
-            f"({amp['sweep']['points_both_ok']}/{amp['sweep']['points']}) |")
+            f"({amp['sweep']['points_both_ok']}/{amp['sweep']['points']}) |"
+        )
     if "against_own_kernels" in result:
-        lines += ["", f"Against the paper models' own kernels ({result['own_kernels']}, before the "
-                  "general n-DOF, k-contact path), same run; target: no slower (DESIGN 5):", "",
-                  "| model | own kernels: from rest / along a sweep | general path now | ratio | "
-                  "no slower | amp: max rel. diff where both ok |", "|---|---|---|---|---|---|"]
+        lines += [
+            "",
+            f"Against the paper models' own kernels ({result['own_kernels']}, before the "
+            "general n-DOF, k-contact path), same run; target: no slower (DESIGN 5):",
+            "",
+            "| model | own kernels: from rest / along a sweep | general path now | ratio | "
+            "no slower | amp: max rel. diff where both ok |",
+            "|---|---|---|---|---|---|",
+        ]
         for name, r in result["against_own_kernels"].items():
             f, n, amp = r["first"], r["now"], r["amp"]
             slower = min(r["speedup_rest"], r["speedup_sweep"]) < 1.0
@@ -189,28 +225,42 @@ def summary(result):
                 f"| {r['speedup_rest']:.2f}x / {r['speedup_sweep']:.2f}x "
                 f"| {'not met' if slower else 'met'} "
                 f"| from rest {amp['rest']['max_amp_rel_diff']:.1e}, sweeps "
-                f"{amp['sweep']['max_amp_rel_diff']:.1e} |")
+                f"{amp['sweep']['max_amp_rel_diff']:.1e} |"
+            )
     if result.get("rounds", 1) > 1:
         rounds = "; ".join(
-            f"{name} from rest " + ", ".join(f"{x:.2f}x" for x in r["speedup_rest_rounds"]) +
-            ", along a sweep " + ", ".join(f"{x:.2f}x" for x in r["speedup_sweep_rounds"])
-            for name, r in result["models"].items())
-        lines += ["", f"Medians of {result['rounds']} interleaved rounds (each engine timed in "
-                  f"every round). Speed-up over the first engine round by round: {rounds}."]
+            f"{name} from rest "
+            + ", ".join(f"{x:.2f}x" for x in r["speedup_rest_rounds"])
+            + ", along a sweep "
+            + ", ".join(f"{x:.2f}x" for x in r["speedup_sweep_rounds"])
+            for name, r in result["models"].items()
+        )
+        lines += [
+            "",
+            f"Medians of {result['rounds']} interleaved rounds (each engine timed in "
+            f"every round). Speed-up over the first engine round by round: {rounds}.",
+        ]
     b = result["breakdown"]
     per = b["period_slipping_s"]
     steps = b["steps_per_period"]
     quiet = steps * b["quiet_step_s"]
-    lines += ["", "Where a one-DOF point's time goes (Fig. 4, omega 0.98, mu_n0 1; this engine):", "",
-              "| part | measured |", "|---|---|",
-              f"| set-up of one point (step-matrix table, phase tables, work arrays) | {b['solver_setup_s'] * 1e6:.1f} us |",
-              f"| one step matrix (a contact-state combination first met; 3 per point here) | {b['step_matrix_miss_s'] * 1e6:.1f} us |",
-              f"| one quiet step (no transition near) | {b['quiet_step_s'] * 1e9:.0f} ns, {b['quiet_step_with_jacobian_s'] * 1e9:.0f} ns with the Jacobian |",
-              f"| one period, {steps} steps (the default), contact open (no transition) | {b['period_open_s'] * 1e6:.1f} us |",
-              f"| one period, {steps} steps, {b['transitions_per_period']} transitions, integrals taken (a point's final period) | {per * 1e6:.1f} us, {b['period_slipping_with_jacobian_s'] * 1e6:.1f} us with the Jacobian |",
-              f"| of which the split steps (period less {steps} quiet steps) | {(per - quiet) * 1e6:.1f} us, {(per - quiet) / b['transitions_per_period'] * 1e6:.1f} us each |"]
+    lines += [
+        "",
+        "Where a one-DOF point's time goes (Fig. 4, omega 0.98, mu_n0 1; this engine):",
+        "",
+        "| part | measured |",
+        "|---|---|",
+        f"| set-up of one point (step-matrix table, phase tables, work arrays) | {b['solver_setup_s'] * 1e6:.1f} us |",
+        f"| one step matrix (a contact-state combination first met; 3 per point here) | {b['step_matrix_miss_s'] * 1e6:.1f} us |",
+        f"| one quiet step (no transition near) | {b['quiet_step_s'] * 1e9:.0f} ns, {b['quiet_step_with_jacobian_s'] * 1e9:.0f} ns with the Jacobian |",
+        f"| one period, {steps} steps (the default), contact open (no transition) | {b['period_open_s'] * 1e6:.1f} us |",
+        f"| one period, {steps} steps, {b['transitions_per_period']} transitions, integrals taken (a point's final period) | {per * 1e6:.1f} us, {b['period_slipping_with_jacobian_s'] * 1e6:.1f} us with the Jacobian |",
+        f"| of which the split steps (period less {steps} quiet steps) | {(per - quiet) * 1e6:.1f} us, {(per - quiet) / b['transitions_per_period'] * 1e6:.1f} us each |",
+    ]
     if "period_slipping_iteration_s" in b:
-        lines.append(f"| one Newton iteration's period (the Jacobian, no integrals) | {b['period_slipping_iteration_s'] * 1e6:.1f} us |")
+        lines.append(
+            f"| one Newton iteration's period (the Jacobian, no integrals) | {b['period_slipping_iteration_s'] * 1e6:.1f} us |"
+        )
     return "\n".join(lines)
 
 
@@ -306,6 +356,12 @@ print(json.dumps(out))
 
 def breakdown():
     """Where a one-DOF point's time goes (this engine, Fig. 4 at omega 0.98, mu_n0 1)."""
-    done = subprocess.run([sys.executable, "-c", BREAKDOWN], check=True, capture_output=True,
-                          text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    done = subprocess.run(
+        [sys.executable, "-c", BREAKDOWN],
+        check=True,
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+    )
     return json.loads(done.stdout.strip().splitlines()[-1])

@@ -7,6 +7,7 @@
 ``dump`` imports whichever tfd_fast is first on the path, so one function serves both engines
 (the keyword calls it makes are accepted by the engine at 75f1ceb too).
 """
+
 import math
 import pickle
 import sys
@@ -18,8 +19,10 @@ import numpy as np
 def dump(path):
     import tfd_fast as tfd
 
-    FIELDS = ("omega amp offset amp_h1 phase amp_tuner offset_tuner e_input e_viscous e_friction "
-              "stick_fraction always_stuck status residual periods").split()
+    FIELDS = (
+        "omega amp offset amp_h1 phase amp_tuner offset_tuner e_input e_viscous e_friction "
+        "stick_fraction always_stuck status residual periods"
+    ).split()
     FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1)
     MU = (-0.2, 0.1, 0.5, 1.0, 2.0, 5.0)
     lines = []
@@ -29,13 +32,29 @@ def dump(path):
             lines.append((f"one g={g} mu={mu} step={step}", tfd.OneDof(**FIG4, mu_n0=mu, mu_gamma=g), om, 1))
     for c in (0.01, 0.1):
         om = np.round(np.arange(0.4, 1.6 + 1e-9, 0.0025), 6)
-        lines.append((f"bare c={c}", tfd.OneDof(m=1.0, c=c, k=0.9, f0=1.0, kd=0.1, mu_n0=-1.0, mu_gamma=0.0), om, 1))
+        lines.append(
+            (f"bare c={c}", tfd.OneDof(m=1.0, c=c, k=0.9, f0=1.0, kd=0.1, mu_n0=-1.0, mu_gamma=0.0), om, 1)
+        )
     FIG11 = dict(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_gamma=0.01)
     for mu in (0.5, 1.0, 2.0):
         for H in (1, 3, 7):
-            lines.append((f"tun mu={mu} H={H}", tfd.Tunable(**FIG11, mu_n0=mu), np.round(np.arange(0.6, 1.4001, 0.01), 2), H))
+            lines.append(
+                (
+                    f"tun mu={mu} H={H}",
+                    tfd.Tunable(**FIG11, mu_n0=mu),
+                    np.round(np.arange(0.6, 1.4001, 0.01), 2),
+                    H,
+                )
+            )
     for H in (3, 7, 15):
-        lines.append((f"one strong H={H}", tfd.OneDof(**FIG4, mu_n0=0.5, mu_gamma=0.6), np.round(np.arange(0.92, 1.04001, 0.01), 2), H))
+        lines.append(
+            (
+                f"one strong H={H}",
+                tfd.OneDof(**FIG4, mu_n0=0.5, mu_gamma=0.6),
+                np.round(np.arange(0.92, 1.04001, 0.01), 2),
+                H,
+            )
+        )
     out = {}
     t0 = time.perf_counter()
     for name, model, om, H in lines:
@@ -43,8 +62,10 @@ def dump(path):
             rs = tfd.hbm_sweep(model, om, harmonics=H, direction=d)
             out[(name, d)] = [{f: getattr(r, f) for f in FIELDS} | {"state": r.state} for r in rs]
         # independent points (no seed)
-        out[(name, "points")] = [{f: getattr(r, f) for f in FIELDS} | {"state": r.state}
-                                 for r in (tfd.hbm(model, w, harmonics=H) for w in om[::4])]
+        out[(name, "points")] = [
+            {f: getattr(r, f) for f in FIELDS} | {"state": r.state}
+            for r in (tfd.hbm(model, w, harmonics=H) for w in om[::4])
+        ]
     FOLD = tfd.Tunable(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_n0=0.3, mu_gamma=0.6)
     b = tfd.hbm_branch(FOLD, 0.7, 0.9, harmonics=7)
     out[("fold", "branch")] = [{f: getattr(r, f) for f in FIELDS} | {"state": r.state} for r in b.points]
@@ -54,13 +75,21 @@ def dump(path):
 
 
 def compare(path_old, path_new):
-    old = pickle.load(open(path_old, "rb")); new = pickle.load(open(path_new, "rb"))
-    worst = {}; bad = 0; npts = 0
+    old = pickle.load(open(path_old, "rb"))
+    new = pickle.load(open(path_new, "rb"))
+    worst = {}
+    bad = 0
+    npts = 0
     for key in old:
         if key[1] == "turning":
-            if old[key] != new[key]: print("turning differ", old[key], new[key]); bad += 1
+            if old[key] != new[key]:
+                print("turning differ", old[key], new[key])
+                bad += 1
             continue
-        if len(old[key]) != len(new[key]): print("len differ", key, len(old[key]), len(new[key])); bad += 1; continue
+        if len(old[key]) != len(new[key]):
+            print("len differ", key, len(old[key]), len(new[key]))
+            bad += 1
+            continue
         for a, b in zip(old[key], new[key]):
             npts += 1
             for f, va in a.items():
@@ -71,15 +100,19 @@ def compare(path_old, path_new):
                     e = float(np.max(np.abs(va - vb)) / sc) if va.shape == vb.shape else math.inf
                 elif isinstance(va, (str, bool, np.bool_)) or f in ("periods",):
                     e = 0.0 if va == vb else math.inf
-                    if f == "periods": e = abs(va - vb)
+                    if f == "periods":
+                        e = abs(va - vb)
                 elif f == "residual":
                     e = 0.0 if (va <= 1e-10) == (vb <= 1e-10) else math.inf
                 else:
                     e = abs(va - vb) / max(abs(va), 1.0) if not (math.isnan(va) and math.isnan(vb)) else 0.0
-                if e > worst.get(f, (0,))[0]: worst[f] = (e, key, a["omega"], va, vb)
-                if f not in ("periods",) and e > 1e-9: bad += 1
+                if e > worst.get(f, (0,))[0]:
+                    worst[f] = (e, key, a["omega"], va, vb)
+                if f not in ("periods",) and e > 1e-9:
+                    bad += 1
     print("points", npts, "bad", bad)
-    for f, w in worst.items(): print(f"{f:15s} {w[0]:.2e} {w[1]} {w[2]} {w[3]!r} {w[4]!r}")
+    for f, w in worst.items():
+        print(f"{f:15s} {w[0]:.2e} {w[1]} {w[2]} {w[3]!r} {w[4]!r}")
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ and swept down: 3 x (78 + 205) = 849 steady states by time integration. A refact
 claims "results do not move" dumps before and after and compares: floats bit for bit (NaN equal
 to NaN), strings and booleans equal. Run with the package to test on the path (PYTHONPATH).
 """
+
 import dataclasses
 import sys
 
@@ -24,6 +25,7 @@ FIG11_OMEGAS = np.round(np.arange(0.6, 1.4 + 1e-9, 0.02), 10)
 
 def _models():
     import tfd_fast as tfd
+
     for mu_n0 in FIG04_LOADS:
         yield f"fig04 mu_n0={mu_n0}", tfd.OneDof(mu_n0=mu_n0, **FIG04), FIG04_OMEGAS
     for mu_n0 in FIG11_LOADS:
@@ -33,6 +35,7 @@ def _models():
 def points():
     """(label, SteadyState) for each of the 849 points, in a fixed order."""
     import tfd_fast as tfd
+
     for name, model, omegas in _models():
         for omega in omegas:
             yield f"{name} rest omega={omega}", tfd.steady_state(model, float(omega))
@@ -83,8 +86,10 @@ def compare(a_path, b_path):
         if diff.size:
             bad += 1
             print(f"field {name}: {diff.size} points differ, first {a['labels'][diff[0]]}")
-    print(f"{len(a['labels'])} points: " + ("every field bit for bit the same" if not bad
-                                           else f"{bad} fields differ"))
+    print(
+        f"{len(a['labels'])} points: "
+        + ("every field bit for bit the same" if not bad else f"{bad} fields differ")
+    )
     return 1 if bad else 0
 
 

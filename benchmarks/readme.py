@@ -3,6 +3,7 @@
 
     python -m benchmarks.readme
 """
+
 import re
 import sys
 from pathlib import Path
@@ -23,8 +24,7 @@ def main():
     readme = (ROOT / "README.md").read_text()
 
     def fill(m):
-        body = summary[m.group(1)].replace("](accuracy_cost.png)",
-                                           "](benchmarks/results/accuracy_cost.png)")
+        body = summary[m.group(1)].replace("](accuracy_cost.png)", "](benchmarks/results/accuracy_cost.png)")
         return f"<!-- bench:{m.group(1)} -->\n{body}\n<!-- /bench:{m.group(1)} -->"
 
     new, count = re.subn(r"<!-- bench:(\w+) -->.*?<!-- /bench:\1 -->", fill, readme, flags=re.S)

@@ -10,6 +10,7 @@
 Both handle the one-DOF and the tunable model (y = w = 0 for one-DOF). Slow by design: they are
 the baseline.
 """
+
 import math
 
 import numpy as np
@@ -20,8 +21,18 @@ STICK, SLIP_POS, SLIP_NEG, OPEN = range(4)
 
 def _parts(p):
     tunable = "md" in p
-    return (p["m"], p["c"], p["k"], p["f0"], p["kd"], p["mu_n0"], p["mu_gamma"],
-            p.get("md", 1.0), p.get("kd1", 0.0), tunable)
+    return (
+        p["m"],
+        p["c"],
+        p["k"],
+        p["f0"],
+        p["kd"],
+        p["mu_n0"],
+        p["mu_gamma"],
+        p.get("md", 1.0),
+        p.get("kd1", 0.0),
+        tunable,
+    )
 
 
 def _rhs(p, omega, state):
@@ -40,15 +51,21 @@ def _rhs(p, omega, state):
         a = (f0 * math.cos(omega * t) - c * v - k * x - fn) / m
         ay = (fn - kd1 * y) / md if tunable else 0.0
         return [v, a, sd, w if tunable else 0.0, ay]
+
     return f
 
 
 def _events(p, state):
     m, c, k, f0, kd, mu_n0, g, md, kd1, tunable = _parts(p)
-    limit = lambda z: mu_n0 + g * kd * (z[0] - z[3])
+
+    def limit(z):
+        return mu_n0 + g * kd * (z[0] - z[3])
+
     if state == STICK:
-        evs = [lambda t, z: kd * (z[0] - z[3] - z[2]) - limit(z),
-               lambda t, z: -kd * (z[0] - z[3] - z[2]) - limit(z)]
+        evs = [
+            lambda t, z: kd * (z[0] - z[3] - z[2]) - limit(z),
+            lambda t, z: -kd * (z[0] - z[3] - z[2]) - limit(z),
+        ]
         nxt = [SLIP_POS, SLIP_NEG]
         dirs = [1, 1]
     elif state in (SLIP_POS, SLIP_NEG):
@@ -90,9 +107,17 @@ def events_steady(p, omega, periods, method="DOP853", rtol=1e-8, samples=256):
         evs, nxt = _events(p, state)
         grid = t_end - T + T * np.arange(samples + 1) / samples
         t_eval = grid[grid >= t]
-        t_eval = t_eval if t_eval.size else None   # only the last period is sampled
-        sol = solve_ivp(_rhs(p, omega, state), (t, t_end), z, method=method, rtol=rtol,
-                        atol=atol, events=evs, t_eval=t_eval)
+        t_eval = t_eval if t_eval.size else None  # only the last period is sampled
+        sol = solve_ivp(
+            _rhs(p, omega, state),
+            (t, t_end),
+            z,
+            method=method,
+            rtol=rtol,
+            atol=atol,
+            events=evs,
+            t_eval=t_eval,
+        )
         if t_eval is not None and np.size(sol.t):
             ys = np.asarray(sol.y)
             last_t.append(np.asarray(sol.t))
@@ -137,7 +162,8 @@ def tanh_steady(p, omega, periods, eps=1e-2, method="LSODA", rtol=1e-8, samples=
 
     T = 2 * math.pi / omega
     grid = (periods - 1) * T + T * np.arange(samples + 1) / samples
-    sol = solve_ivp(f, (0.0, periods * T), np.zeros(5), method=method, rtol=rtol,
-                    atol=rtol * 1e-2, t_eval=grid)
+    sol = solve_ivp(
+        f, (0.0, periods * T), np.zeros(5), method=method, rtol=rtol, atol=rtol * 1e-2, t_eval=grid
+    )
     x, y = sol.y[0], sol.y[3]
     return {"amp": 0.5 * (x.max() - x.min()), "amp_tuner": 0.5 * (y.max() - y.min())}

@@ -6,6 +6,7 @@ graze check and Newton on the period map; both agree to about 1e-10 in the ampli
 
 On request (it takes minutes): ``python -m benchmarks structures``.
 """
+
 import sys
 import time
 from pathlib import Path
@@ -36,24 +37,38 @@ def per_point(structure, omega, repeats):
     t0 = time.perf_counter()
     rs = tfd.sweep(structure, omegas, direction="up")
     sweep_s = (time.perf_counter() - t0) / SWEEP_POINTS
-    return {"ndof": structure.ndof, "contacts": len(structure.contacts), "omega": omega,
-            "status": r.status, "periods": r.periods, "steps_per_period": r.steps_per_period,
-            "from_rest": t, "sweep_seconds_per_point": sweep_s,
-            "sweep_periods": [x.periods for x in rs], "sweep_status": [x.status for x in rs]}
+    return {
+        "ndof": structure.ndof,
+        "contacts": len(structure.contacts),
+        "omega": omega,
+        "status": r.status,
+        "periods": r.periods,
+        "steps_per_period": r.steps_per_period,
+        "from_rest": t,
+        "sweep_seconds_per_point": sweep_s,
+        "sweep_periods": [x.periods for x in rs],
+        "sweep_status": [x.status for x in rs],
+    }
 
 
 def against_reference(structure, omega):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
     from reference import reference_structure_steady_state
+
     a = structure.arrays()
     t0 = time.perf_counter()
-    ref = reference_structure_steady_state(a.M, a.K, a.C, a.force_re + 1j * a.force_im, a.W,
-                                           a.contact_params, omega)
+    ref = reference_structure_steady_state(
+        a.M, a.K, a.C, a.force_re + 1j * a.force_im, a.W, a.contact_params, omega
+    )
     t_ref = time.perf_counter() - t0
     t_tfd = timings(lambda: tfd.steady_state(structure, omega), 3)["median"]
     r = tfd.steady_state(structure, omega)
-    return {"scipy_seconds": t_ref, "tfd_seconds": t_tfd, "ratio": t_ref / t_tfd,
-            "amp_rel_diff": float(np.max(np.abs(r.amps - ref["amps"]) / ref["amps"]))}
+    return {
+        "scipy_seconds": t_ref,
+        "tfd_seconds": t_tfd,
+        "ratio": t_ref / t_tfd,
+        "amp_rel_diff": float(np.max(np.abs(r.amps - ref["amps"]) / ref["amps"])),
+    }
 
 
 def run(quick=False):
@@ -70,15 +85,22 @@ def run(quick=False):
 
 
 def summary(result):
-    lines = ["| structure | DOFs | contacts | s per point from rest (periods) | "
-             "s per point along an up-sweep | scipy events reference / tfd-fast |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "| structure | DOFs | contacts | s per point from rest (periods) | "
+        "s per point along an up-sweep | scipy events reference / tfd-fast |",
+        "|---|---|---|---|---|---|",
+    ]
     for name, c in result["cases"].items():
         sc = result["scipy"].get(name)
-        ratio = (f"{sc['ratio']:.0f}x ({sc['scipy_seconds']:.1f} s vs "
-                 f"{sc['tfd_seconds'] * 1e3:.1f} ms; amps agree to {sc['amp_rel_diff']:.0e})"
-                 if sc else "")
-        lines.append(f"| {name} | {c['ndof']} | {c['contacts']} | "
-                     f"{c['from_rest']['median']:.3g} ({c['periods']}, {c['status']}) | "
-                     f"{c['sweep_seconds_per_point']:.3g} | {ratio} |")
+        ratio = (
+            f"{sc['ratio']:.0f}x ({sc['scipy_seconds']:.1f} s vs "
+            f"{sc['tfd_seconds'] * 1e3:.1f} ms; amps agree to {sc['amp_rel_diff']:.0e})"
+            if sc
+            else ""
+        )
+        lines.append(
+            f"| {name} | {c['ndof']} | {c['contacts']} | "
+            f"{c['from_rest']['median']:.3g} ({c['periods']}, {c['status']}) | "
+            f"{c['sweep_seconds_per_point']:.3g} | {ratio} |"
+        )
     return "\n".join(lines)

@@ -1,4 +1,5 @@
 """Shared models (the paper's systems: Figs. 4-7 one-DOF, Fig. 11 tunable) and study helpers."""
+
 import textwrap
 
 import pandas as pd

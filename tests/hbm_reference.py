@@ -2,6 +2,7 @@
 x = B + A cos(phi) by brute force (the elastic-predictor-and-clip rule on a fine sample grid,
 two periods, the second kept), and the amplitude as a scalar root of the balance equation with
 B from the static equation. Shares no code with tfd_fast."""
+
 import math
 
 import numpy as np
@@ -40,8 +41,11 @@ def sampled_force(A, B, kd, mu_n0, mu_gamma, n):
 def one_term(m, c, k, f0, kd, mu_n0, mu_gamma, omega, A_guess):
     """The one-term amplitude A near A_guess (and B): A is a root of
     ((k - m w^2) A + a_f)^2 + (c w A - b_f)^2 = f0^2, B of k B + F0(A, B) = 0."""
+
     def offset(A):
-        g = lambda B: k * B + sampled_force(A, B, kd, mu_n0, mu_gamma, SAMPLES)[0]
+        def g(B):
+            return k * B + sampled_force(A, B, kd, mu_n0, mu_gamma, SAMPLES)[0]
+
         lo, hi = -A - 10.0, A + 10.0
         return brentq(g, lo, hi, xtol=1e-13) if g(lo) * g(hi) < 0 else 0.0
 
@@ -94,7 +98,7 @@ def sampled_balance(M, C, K, force, W, params, omega, H, Q, samples=SAMPLES):
     R = np.zeros_like(Q)
     R[:, 0] = K @ Q[:, 0]
     for h in range(1, H + 1):
-        z = Q[:, 2 * h - 1] - 1j * Q[:, 2 * h]          # q_h = Re(z e^{i h theta})
+        z = Q[:, 2 * h - 1] - 1j * Q[:, 2 * h]  # q_h = Re(z e^{i h theta})
         f = (K - (h * omega) ** 2 * M + 1j * h * omega * C) @ z
         R[:, 2 * h - 1], R[:, 2 * h] = f.real, -f.imag
     R[:, 1] -= np.real(force)

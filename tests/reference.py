@@ -340,8 +340,7 @@ class _Model:
                 sol = _LazyDense(solver)
                 best = None
                 for j, (hv, h0, _) in enumerate(H):
-                    te = _first_upcrossing(sol, fun, hv, h0, n, ta, tb, za, zb, fa, fb,
-                                           first, htol[j])
+                    te = _first_upcrossing(sol, fun, hv, h0, n, ta, tb, za, zb, fa, fb, first, htol[j])
                     if te is not None and (best is None or te < best[0]):
                         best = (te, j)
                 if best is None:
@@ -612,8 +611,9 @@ def _newton(sec: _Section, xi0, *, max_iter=30, ftol=1e-13, xtol=1e-11):
 
 
 def _scipy_root(sec: _Section, xi0):
-    res = root(sec.G, np.array(xi0, dtype=float), jac=lambda x: sec.jac(x), method="hybr",
-               options={"xtol": 1e-13})
+    res = root(
+        sec.G, np.array(xi0, dtype=float), jac=lambda x: sec.jac(x), method="hybr", options={"xtol": 1e-13}
+    )
     F = sec.G(res.x)
     nF = float(np.max(np.abs(F)))
     return res.x, nF, nF < 1e-9
@@ -726,8 +726,11 @@ def _march_stuck(model: _Model, z, st, zstar, margin, max_periods=5000):
     """
     n, w = model.n, model.omega
     # lowest free frequency of the stuck system (displacement amplitude ~ velocity / w_lo)
-    K = np.diag([model.k + model.kd]) if not model.tunable else np.array(
-        [[model.k + model.kd, -model.kd], [-model.kd, model.kd + model.kd1]])
+    K = (
+        np.diag([model.k + model.kd])
+        if not model.tunable
+        else np.array([[model.k + model.kd, -model.kd], [-model.kd, model.kd + model.kd1]])
+    )
     Mm = np.diag([model.m] if not model.tunable else [model.m, model.md])
     w_lo = min(w, float(np.sqrt(np.min(np.linalg.eigvals(np.linalg.solve(Mm, K)).real))))
     dis = [0, 2] if model.tunable else [0]
@@ -751,8 +754,9 @@ def _march_stuck(model: _Model, z, st, zstar, margin, max_periods=5000):
     return False, z, st, segs
 
 
-def reference_steady_state(params: dict, omega: float, *, warmup_periods: int = 30,
-                           rtol: float = 1e-12) -> dict:
+def reference_steady_state(
+    params: dict, omega: float, *, warmup_periods: int = 30, rtol: float = 1e-12
+) -> dict:
     """Exact (event-driven) periodic steady state of the friction damper model.
 
     Parameters
@@ -838,8 +842,9 @@ def reference_steady_state(params: dict, omega: float, *, warmup_periods: int = 
     return out
 
 
-def reference_time_history(params: dict, omega: float, periods: float, *,
-                           samples_per_period: int = 256, rtol: float = 1e-12):
+def reference_time_history(
+    params: dict, omega: float, periods: float, *, samples_per_period: int = 256, rtol: float = 1e-12
+):
     """Time history from rest (x = x' = y = y' = 0, s = 0), exact event-driven.
 
     Returns ``(t, x, y, fn)`` numpy arrays sampled uniformly with
@@ -918,7 +923,7 @@ class _Structure:
     # --------------------------------------------------------------- joint law
     def limit(self, j, z):
         kd, mu_n0, mu_g = self.cp[j]
-        return mu_n0 + mu_g * kd * float(self.W[j] @ z[:self.n])
+        return mu_n0 + mu_g * kd * float(self.W[j] @ z[: self.n])
 
     def fn_vec(self, j, st):
         """(a, a0): fn_j = a . z + a0 in state st."""
@@ -947,20 +952,20 @@ class _Structure:
         n, N = self.n, self.N
         A = np.zeros((N, N))
         b0 = np.zeros(N)
-        A[:n, n:2 * n] = np.eye(n)
+        A[:n, n : 2 * n] = np.eye(n)
         rows = np.zeros((n, N))
         rows[:, :n] = -self.K
-        rows[:, n:2 * n] = -self.C
+        rows[:, n : 2 * n] = -self.C
         for j, st in enumerate(modes):
             a, a0 = self.fn_vec(j, st)
             rows -= np.outer(self.W[j], a)
-            b0[n:2 * n] -= self.Minv @ (self.W[j] * a0)
-            A[2 * n + j, n:2 * n] = self.slip_rate(j, st) * self.W[j]
-        A[n:2 * n] = self.Minv @ rows
+            b0[n : 2 * n] -= self.Minv @ (self.W[j] * a0)
+            A[2 * n + j, n : 2 * n] = self.slip_rate(j, st) * self.W[j]
+        A[n : 2 * n] = self.Minv @ rows
         bc = np.zeros(N)
         bs = np.zeros(N)
-        bc[n:2 * n] = self.Minv @ self.f_re
-        bs[n:2 * n] = -self.Minv @ self.f_im
+        bc[n : 2 * n] = self.Minv @ self.f_re
+        bs[n : 2 * n] = -self.Minv @ self.f_im
         self._cache[key] = (A, b0, bc, bs)
         return self._cache[key]
 
@@ -969,9 +974,9 @@ class _Structure:
         n, N = self.n, self.N
         kd, mu_n0, mu_g = self.cp[j]
         lv = np.zeros(N)
-        lv[:n] = mu_g * kd * self.W[j]           # L = lv . z + mu_n0
+        lv[:n] = mu_g * kd * self.W[j]  # L = lv . z + mu_n0
         vel = np.zeros(N)
-        vel[n:2 * n] = self.W[j]                 # u' = vel . z
+        vel[n : 2 * n] = self.W[j]  # u' = vel . z
         out = []
         if st == STICK:
             f, _ = self.fn_vec(j, STICK)
@@ -1003,7 +1008,7 @@ class _Structure:
         n = self.n
         for j in range(self.k):
             L = self.limit(j, z)
-            up = float(self.W[j] @ z[n:2 * n])
+            up = float(self.W[j] @ z[n : 2 * n])
             st = modes[j]
             if L <= 0.0:
                 st = OPEN
@@ -1029,7 +1034,7 @@ class _Structure:
             z = zz[:N]
             cw, sw = math.cos(w * t), math.sin(w * t)
             dz = A @ z + b0 + bc * cw + bs * sw
-            v = z[n:2 * n]
+            v = z[n : 2 * n]
             out = np.empty(N + 2 + self.k)
             out[:N] = dz
             out[N] = float((f_re * cw - f_im * sw) @ v)
@@ -1037,6 +1042,7 @@ class _Structure:
             for j, (a, a0) in enumerate(fns):
                 out[N + 2 + j] = (float(a @ z) + a0) * dz[2 * n + j]
             return out
+
         return fq
 
     def run(self, z, modes, t0, t1, *, quad=False, extrema=False):
@@ -1056,10 +1062,8 @@ class _Structure:
         switches = 0
         while t1 - t > tiny:
             fun = self.rhs(modes, quad)
-            H = [(hv, h0, j, new) for j, st in enumerate(modes) for hv, h0, new in
-                 self.leave(j, st)]
-            htol = [1e-9 * (float(np.abs(hv[:N]) @ np.abs(z[:N])) + abs(h0) + 1e-300)
-                    for hv, h0, _, _ in H]
+            H = [(hv, h0, j, new) for j, st in enumerate(modes) for hv, h0, new in self.leave(j, st)]
+            htol = [1e-9 * (float(np.abs(hv[:N]) @ np.abs(z[:N])) + abs(h0) + 1e-300) for hv, h0, _, _ in H]
             solver = DOP853(fun, t, z, t1, rtol=self.rtol, atol=atol, max_step=max_step)
             ta, za, fa = t, z, fun(t, z)
             first = True
@@ -1073,8 +1077,7 @@ class _Structure:
                 best = None
                 for i, (hv, h0, _, _) in enumerate(H):
                     hvp = np.concatenate([hv, np.zeros(zb.size - N)])
-                    te = _first_upcrossing(sol, fun, hvp, h0, zb.size, ta, tb, za, zb, fa, fb,
-                                           first, htol[i])
+                    te = _first_upcrossing(sol, fun, hvp, h0, zb.size, ta, tb, za, zb, fa, fb, first, htol[i])
                     if te is not None and (best is None or te < best[0]):
                         best = (te, i)
                 if best is None:
@@ -1098,7 +1101,7 @@ class _Structure:
             if fired is not None:
                 _, _, j, new = H[fired]
                 if new is None:
-                    new = SLIP_POS if float(self.W[j] @ z[n:2 * n]) > 0.0 else SLIP_NEG
+                    new = SLIP_POS if float(self.W[j] @ z[n : 2 * n]) > 0.0 else SLIP_NEG
                 if new != STICK:
                     self.enter(z, j, new)
                 modes[j] = new
@@ -1115,14 +1118,33 @@ def _struct_outputs(model, z0, modes0):
     hi = np.array([max(e) for e in ext])
     lo = np.array([min(e) for e in ext])
     q = z[N:]
-    return {"amps": 0.5 * (hi - lo), "offsets": 0.5 * (hi + lo), "e_input": float(q[0]),
-            "e_viscous": float(q[1]), "e_frictions": q[2:].copy(),
-            "stick_fractions": t_stick / T, "z0": np.array(z0[:N]), "modes0": list(modes0)}
+    return {
+        "amps": 0.5 * (hi - lo),
+        "offsets": 0.5 * (hi + lo),
+        "e_input": float(q[0]),
+        "e_viscous": float(q[1]),
+        "e_frictions": q[2:].copy(),
+        "stick_fractions": t_stick / T,
+        "z0": np.array(z0[:N]),
+        "modes0": list(modes0),
+    }
 
 
-def reference_structure_steady_state(M, K, C, force, W, contact_params, omega, *,
-                                     warmup_periods=20, rtol=1e-11, settle_tol=1e-10,
-                                     settle_periods=3, max_periods=4000) -> dict:
+def reference_structure_steady_state(
+    M,
+    K,
+    C,
+    force,
+    W,
+    contact_params,
+    omega,
+    *,
+    warmup_periods=20,
+    rtol=1e-11,
+    settle_tol=1e-10,
+    settle_periods=3,
+    max_periods=4000,
+) -> dict:
     """Event-driven periodic steady state of a structure with k Jenkins contacts.
 
     M, K, C: n x n; force: length-n complex amplitude (load Re(force e^{i omega t}));
@@ -1163,8 +1185,12 @@ def reference_structure_steady_state(M, K, C, force, W, contact_params, omega, *
         if periods > max_periods:
             raise RuntimeError(f"reference did not settle (last change {change:.2e})")
     out = _struct_outputs(model, z, modes)
-    out.update(change=max(changes[-settle_periods:]), method=method, periods=periods,
-               seconds=time.perf_counter() - t_start)
+    out.update(
+        change=max(changes[-settle_periods:]),
+        method=method,
+        periods=periods,
+        seconds=time.perf_counter() - t_start,
+    )
     return out
 
 
@@ -1179,10 +1205,10 @@ def _struct_scale(model, z, modes):
     Z = np.abs(np.array(zs)).max(axis=0)
     D = max(Z[:n].max(), 1e-300)
     sc = np.maximum(Z, 1e-6 * D)
-    sc[n:2 * n] = np.maximum(sc[n:2 * n], 1e-6 * model.omega * D)
+    sc[n : 2 * n] = np.maximum(sc[n : 2 * n], 1e-6 * model.omega * D)
     sc[:n] = np.maximum(sc[:n], 1e-3 * D)
-    sc[n:2 * n] = np.maximum(sc[n:2 * n], 1e-3 * model.omega * D)
-    sc[2 * n:] = np.maximum(sc[2 * n:], 1e-3 * D)
+    sc[n : 2 * n] = np.maximum(sc[n : 2 * n], 1e-3 * model.omega * D)
+    sc[2 * n :] = np.maximum(sc[2 * n :], 1e-3 * D)
     return sc
 
 

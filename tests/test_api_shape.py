@@ -1,27 +1,39 @@
 """One shape of API (issue 16): direction, harmonics and the solver settings are keyword-only
 with the same names across sweep, hbm, hbm_sweep, hbm_branch, nonlinear_mode, peak; fields
 that do not apply are None; a seed of the wrong kind raises instead of restarting from rest."""
+
 import inspect
 
 import numpy as np
 import pytest
+from conftest import one_dof, tunable
 
 import tfd_fast as tfd
-from conftest import one_dof, tunable
 
 OMEGAS = [0.95, 0.97, 0.99]
 
 
-@pytest.mark.parametrize("call", [
-    lambda: tfd.hbm_sweep(one_dof(), OMEGAS, "down"),     # "down" is not harmonics
-    lambda: tfd.hbm_sweep(one_dof(), OMEGAS, 3),
-    lambda: tfd.hbm(one_dof(), 0.97, 3),
-    lambda: tfd.hbm_branch(one_dof(), 0.9, 1.0, 3),
-    lambda: tfd.sweep(one_dof(), OMEGAS, "down"),
-    lambda: tfd.nonlinear_mode(one_dof(), [1.0, 2.0], 3),
-    lambda: tfd.peak(one_dof(), (0.9, 1.1), "hbm", 3),
-], ids=["hbm_sweep_direction", "hbm_sweep_harmonics", "hbm", "hbm_branch", "sweep",
-        "nonlinear_mode", "peak"])
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: tfd.hbm_sweep(one_dof(), OMEGAS, "down"),  # "down" is not harmonics
+        lambda: tfd.hbm_sweep(one_dof(), OMEGAS, 3),
+        lambda: tfd.hbm(one_dof(), 0.97, 3),
+        lambda: tfd.hbm_branch(one_dof(), 0.9, 1.0, 3),
+        lambda: tfd.sweep(one_dof(), OMEGAS, "down"),
+        lambda: tfd.nonlinear_mode(one_dof(), [1.0, 2.0], 3),
+        lambda: tfd.peak(one_dof(), (0.9, 1.1), "hbm", 3),
+    ],
+    ids=[
+        "hbm_sweep_direction",
+        "hbm_sweep_harmonics",
+        "hbm",
+        "hbm_branch",
+        "sweep",
+        "nonlinear_mode",
+        "peak",
+    ],
+)
 def test_direction_and_harmonics_are_keyword_only(call):
     with pytest.raises(TypeError, match="positional argument"):
         call()
@@ -30,8 +42,17 @@ def test_direction_and_harmonics_are_keyword_only(call):
 def test_the_same_names_mean_the_same_thing():
     """direction and harmonics are keyword-only wherever they appear in the public API."""
     from tfd_fast.design.optimize import design_chart
-    for f in (tfd.sweep, tfd.hbm, tfd.hbm_sweep, tfd.hbm_branch, tfd.nonlinear_mode, tfd.peak,
-              tfd.optimize, design_chart):
+
+    for f in (
+        tfd.sweep,
+        tfd.hbm,
+        tfd.hbm_sweep,
+        tfd.hbm_branch,
+        tfd.nonlinear_mode,
+        tfd.peak,
+        tfd.optimize,
+        design_chart,
+    ):
         params = inspect.signature(f).parameters
         for key in ("direction", "harmonics", "init", "mode"):
             if key in params:
@@ -108,8 +129,10 @@ def test_fields_that_do_not_apply_are_none():
 def test_time_integration_seed_to_hbm_raises():
     """A TI result (or anything but an HBM result) as init to hbm or hbm_sweep: TypeError."""
     ti = tfd.steady_state(one_dof(), 0.97, steps_per_period=64)
-    for call in (lambda s: tfd.hbm(one_dof(), 0.97, harmonics=3, init=s),
-                 lambda s: tfd.hbm_sweep(one_dof(), OMEGAS, harmonics=3, init=s)):
+    for call in (
+        lambda s: tfd.hbm(one_dof(), 0.97, harmonics=3, init=s),
+        lambda s: tfd.hbm_sweep(one_dof(), OMEGAS, harmonics=3, init=s),
+    ):
         with pytest.raises(TypeError, match="got a ti result"):
             call(ti)
         with pytest.raises(TypeError, match="got ndarray"):

@@ -1,5 +1,6 @@
 """The benchmark suite runs in --quick mode and writes valid JSON and a summary. Timings are not
 checked here (speed is shown by the suite, not by tests)."""
+
 import json
 import subprocess
 import sys
@@ -21,18 +22,29 @@ DEFAULT = ["engine", "hbm", "accuracy"]
 
 @pytest.mark.slow
 def test_compile_benchmark_writes_valid_results(tmp_path):
-    p = subprocess.run([sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path),
-                        "compile"], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    p = subprocess.run(
+        [sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path), "compile"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert p.returncode == 0, p.stderr[-2000:]
     data = json.loads((tmp_path / "compile.json").read_text())
     assert data["benchmark"] == "compile"
 
 
-@pytest.mark.parametrize("benchmarks", [pytest.param(QUICK, marks=pytest.mark.slow), DEFAULT],
-                         ids=["whole", "default"])
+@pytest.mark.parametrize(
+    "benchmarks", [pytest.param(QUICK, marks=pytest.mark.slow), DEFAULT], ids=["whole", "default"]
+)
 def test_quick_suite_writes_valid_results(tmp_path, benchmarks):
-    p = subprocess.run([sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path),
-                        *benchmarks], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    p = subprocess.run(
+        [sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path), *benchmarks],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert p.returncode == 0, p.stderr[-2000:]
     names = {f.stem for f in tmp_path.glob("*.json")}
     assert names >= set(benchmarks)
@@ -47,5 +59,7 @@ def test_quick_suite_writes_valid_results(tmp_path, benchmarks):
         assert f"## {name}" in summary
     assert (tmp_path / "accuracy_cost.png").stat().st_size > 10_000
     # the recorded results are never overwritten by a quick run
-    assert not any("--quick" in json.loads(f.read_text()).get("command", "")
-                   for f in (ROOT / "benchmarks" / "results").glob("*.json"))
+    assert not any(
+        "--quick" in json.loads(f.read_text()).get("command", "")
+        for f in (ROOT / "benchmarks" / "results").glob("*.json")
+    )

@@ -1,9 +1,10 @@
 """Linear limits against closed forms: contact always open, joint always stuck."""
+
 import numpy as np
 import pytest
+from conftest import one_dof, tunable
 
 import tfd_fast as tfd
-from conftest import one_dof, tunable
 
 OMEGAS = [0.8, 0.92, 0.949, 0.97, 1.0, 1.04, 1.3]
 
@@ -13,8 +14,7 @@ def linear_one_dof(m, c, k, f0, omega):
 
 
 def linear_tunable(m, c, k, f0, kd, md, kd1, omega):
-    a = np.array([[k + kd - m * omega**2 + 1j * c * omega, -kd],
-                  [-kd, kd + kd1 - md * omega**2]])
+    a = np.array([[k + kd - m * omega**2 + 1j * c * omega, -kd], [-kd, kd + kd1 - md * omega**2]])
     return np.linalg.solve(a, np.array([f0, 0.0]))
 
 
@@ -25,7 +25,7 @@ def assert_linear(r, X, Y, c, omega):
     assert abs(r.offset) <= 1e-9 * abs(X)
     # x ~ |X| cos(omega t + arg X) = amp_h1 cos(omega t - phase)
     assert np.angle(np.exp(1j * (r.phase + np.angle(X)))) == pytest.approx(0.0, abs=1e-9)
-    if Y is None:      # a one-DOF model has no tuner: None, not a measured 0
+    if Y is None:  # a one-DOF model has no tuner: None, not a measured 0
         assert r.amp_tuner is None and r.offset_tuner is None
     else:
         assert r.amp_tuner == pytest.approx(abs(Y), rel=1e-9, abs=1e-12)

@@ -1,18 +1,19 @@
 """Design studies (DESIGN 8): located peaks against dense grids and closed forms; optimise."""
+
 import math
 
 import numpy as np
 import pytest
+from conftest import one_dof, tunable
 
 import tfd_fast as tfd
 from tfd_fast.design.peak import PeakError, peak
-
-from conftest import one_dof, tunable
 
 
 def dense_peak(model, lo, hi, method, harmonics=1, levels=4):
     """The maximum of amp over omega by nested grids (no optimiser): each level a grid of 201
     points across four steps of the level above, centred on its largest point."""
+
     def curve(grid, init):
         if method == "hbm":
             rs = tfd.hbm_sweep(model, grid, harmonics=harmonics, init=init, tol=1e-12)
@@ -21,6 +22,7 @@ def dense_peak(model, lo, hi, method, harmonics=1, levels=4):
         ok = [r for r in rs if r.converged]
         assert len(ok) >= 0.98 * len(rs)  # hbm's Newton misses a rare grid point at tol 1e-12
         return ok
+
     grid = np.linspace(lo, hi, 201)
     best = None
     for _ in range(levels):
@@ -77,8 +79,7 @@ def test_the_tunable_damper_has_two_peaks_each_located(method):
 def test_peak_through_a_fold():
     # the tunable model's fold (README: turns at omega = 0.812 and 0.790 with 7 harmonics): the
     # peak sits next to the upper turning point, where omega is no parameter of the curve
-    model = tfd.Tunable(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_n0=0.3,
-                        mu_gamma=0.6)
+    model = tfd.Tunable(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_n0=0.3, mu_gamma=0.6)
     r = peak(model, (0.7, 0.9), method="hbm", harmonics=7)
     br = tfd.hbm_branch(model, 0.7, 0.85, harmonics=7)
     assert br.turning_points and br.complete
@@ -118,6 +119,7 @@ def stuck_frf_peak(structure, lo, hi, levels=5):
 
     def amp(w):
         return abs(np.linalg.solve(K - w**2 * sa.M + 1j * w * sa.C, f)[r])
+
     grid = np.linspace(lo, hi, 401)
     for _ in range(levels):
         a = [amp(w) for w in grid]
@@ -130,6 +132,7 @@ def stuck_frf_peak(structure, lo, hi, levels=5):
 @pytest.mark.parametrize("method", ["hbm", "ti"])
 def test_peak_of_a_stuck_structure_matches_its_frequency_response(method):
     from tfd_fast.system.examples import cantilever_blade
+
     s = cantilever_blade(dampers=("tip",), mu_n0=200.0)  # never slips: a spring kd at the tip
     w, a = stuck_frf_peak(s, 0.8, 1.3)
     r = peak(s, (0.8, 1.3), method=method)
@@ -140,6 +143,7 @@ def test_peak_of_a_stuck_structure_matches_its_frequency_response(method):
 
 def test_peaks_of_a_structure_with_a_tunable_damper_match_a_dense_grid():
     from tfd_fast.system.examples import cantilever_blade
+
     s = cantilever_blade(tuner=True)
     r = peak(s, (0.7, 1.3), method="hbm")
     assert len(r.peaks) == 2 and r.converged

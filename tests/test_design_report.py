@@ -1,4 +1,5 @@
 """results/DESIGN.md from reduced design studies: the same path as make paper."""
+
 import json
 import re
 from pathlib import Path
@@ -12,7 +13,7 @@ ROBUST = "  robust: {spread: {mu: [uniform, 0.2]}, statistic: worst, sampler: co
 def reduced(name, text):
     text = re.sub(r"num: 25}", "num: 4}", text)
     if name != "design_load":
-        text = text.replace(ROBUST, "")   # the scatter on the cheap study only
+        text = text.replace(ROBUST, "")  # the scatter on the cheap study only
     if name == "design_size":
         text = re.sub(r"  - \{name: \" ?(6|11|16|21|26) %\".*\n", "", text)
     if name == "design_split":
@@ -30,8 +31,12 @@ def test_design_report_answers_the_papers_questions(tmp_path):
     timings = run_design_studies(studies, out, jobs=1, log=lambda line: None)
     path = write_design_report(out, timings)
     text = path.read_text()
-    for head in ("## 1. The best normal load", "## 2. The tunable damper at Kd1 + Kd2 = 0.1",
-                 "## 3. The tuner's size", "## 4. The same under a +-20 % friction scatter"):
+    for head in (
+        "## 1. The best normal load",
+        "## 2. The tunable damper at Kd1 + Kd2 = 0.1",
+        "## 3. The tuner's size",
+        "## 4. The same under a +-20 % friction scatter",
+    ):
         assert head in text
     load = json.loads((out / "design_load.json").read_text())
     for run in load["runs"]:

@@ -1,11 +1,12 @@
 """The example structures: their matrices against closed forms and symmetry arguments."""
+
 import math
 
 import numpy as np
 import pytest
 import scipy.linalg
 
-from tfd_fast.system.examples import (bladed_disk, blade_matrices, cantilever_blade, mistuning_pattern)
+from tfd_fast.system.examples import blade_matrices, bladed_disk, cantilever_blade, mistuning_pattern
 from tfd_fast.system.model import ParameterError
 
 
@@ -83,7 +84,7 @@ def test_tuned_disk_modes_come_in_nodal_diameter_pairs(n):
     for name in ("M", "K", "C"):
         np.testing.assert_array_equal(getattr(a, name), getattr(a, name).T)
     counts = mode_multiplicities(frequencies(a.M, a.K))
-    singles = 2 * (1 + (n % 2 == 0))   # nodal diameters 0 and (n even) n/2, two families
+    singles = 2 * (1 + (n % 2 == 0))  # nodal diameters 0 and (n even) n/2, two families
     assert counts.count(1) == singles and counts.count(2) == (2 * n - singles) // 2
     # the closed form per nodal diameter h: the sector's 2 x 2 problem with the disk spring
     # k_g + 2 k_c (1 - cos(2 pi h / n))
@@ -111,9 +112,9 @@ def test_disk_contacts():
     s = bladed_disk(4)
     W = s.arrays().W
     assert s.contact_names == ("upd0", "upd1", "upd2", "upd3")
-    np.testing.assert_array_equal(W[3], [0, -1, 0, 0, 0, 0, 0, 1])   # blade3 - blade0
+    np.testing.assert_array_equal(W[3], [0, -1, 0, 0, 0, 0, 0, 1])  # blade3 - blade0
     W = bladed_disk(4, damper="disk").arrays().W
-    np.testing.assert_array_equal(W[1], [0, 0, -1, 1, 0, 0, 0, 0])   # blade1 - disk1
+    np.testing.assert_array_equal(W[1], [0, 0, -1, 1, 0, 0, 0, 0])  # blade1 - disk1
     assert bladed_disk(4).ndof == 8 and bladed_disk(24).arrays().W.shape == (24, 48)
 
 

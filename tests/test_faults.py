@@ -2,6 +2,7 @@
 beside a user's file, edits that change no number, environment faults, huge grids, duplicate
 keys, orphaned workers, hbm's empty interval and harmonic limit. Every failure is one line and
 a documented exit status; nothing finished is lost, nothing tfd did not write is deleted."""
+
 import errno
 import json
 import os
@@ -15,9 +16,9 @@ import tracemalloc
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import TABLE_KEYS, one_dof, table, write
 
 import tfd_fast as tfd
-from conftest import one_dof, table, TABLE_KEYS, write
 from tfd_fast import cli
 from tfd_fast.run import runner
 from tfd_fast.studies import study as st
@@ -43,9 +44,14 @@ ROWS = 2 * 16 * 2
 
 
 def tfd_run(*args, cwd, env=None, timeout=300):
-    return subprocess.run([sys.executable, "-m", "tfd_fast.cli", "run", *map(str, args)],
-                          cwd=cwd, capture_output=True, text=True, timeout=timeout,
-                          env={**os.environ, **(env or {})})
+    return subprocess.run(
+        [sys.executable, "-m", "tfd_fast.cli", "run", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env={**os.environ, **(env or {})},
+    )
 
 
 def one_line(p):
@@ -77,20 +83,29 @@ def reference(tmp_path_factory):
 
 # long enough (several seconds of kernel work, 3072 points at 8192 steps a period) that the
 # first run is still going when the second has started its interpreter and looked
-SLOW = STUDY.replace("mu_n0: [0.5, 2.0]", "mu_n0: [0.3, 0.5, 1.0, 2.0, 3.0, 5.0]").replace(
-    "num: 16", "num: 256").replace("chunk_points: 16", "chunk_points: 64, steps_per_period: 8192")
+SLOW = (
+    STUDY.replace("mu_n0: [0.5, 2.0]", "mu_n0: [0.3, 0.5, 1.0, 2.0, 3.0, 5.0]")
+    .replace("num: 16", "num: 256")
+    .replace("chunk_points: 16", "chunk_points: 64, steps_per_period: 8192")
+)
 
 
 def test_a_second_run_stops_at_once_naming_the_first_and_a_killed_run_blocks_nobody(tmp_path):
     path = write(tmp_path / "grid.yaml", SLOW)
     out = tmp_path / "out"
-    first = subprocess.Popen([sys.executable, "-m", "tfd_fast.cli", "run", str(path), "--out",
-                              str(out), "--jobs", "1", "--quiet"], cwd=tmp_path,
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    first = subprocess.Popen(
+        [sys.executable, "-m", "tfd_fast.cli", "run", str(path), "--out", str(out), "--jobs", "1", "--quiet"],
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     lock = out / "grid.parquet" / "_tfd.lock"
     deadline = time.time() + 120
-    while (time.time() < deadline and first.poll() is None
-           and not list((out / "grid.parquet").glob("part-*.parquet"))):
+    while (
+        time.time() < deadline
+        and first.poll() is None
+        and not list((out / "grid.parquet").glob("part-*.parquet"))
+    ):
         time.sleep(0.02)
     try:
         second = tfd_run(path, "--out", out, "--jobs", 1, "--quiet", cwd=tmp_path)
@@ -98,7 +113,7 @@ def test_a_second_run_stops_at_once_naming_the_first_and_a_killed_run_blocks_nob
     finally:
         first.send_signal(signal.SIGKILL)
         first.wait()
-    assert second.returncode == 4, second.stderr     # cli.EXIT_BUSY
+    assert second.returncode == 4, second.stderr  # cli.EXIT_BUSY
     assert first_running, "the first run ended too soon to test"
     line = one_line(second)
     assert "in use by another tfd run" in line and f"pid {first.pid}" in line
@@ -120,8 +135,8 @@ def test_damaged_parts_are_recomputed_and_the_run_says_so(reference, tmp_path):
     parts = sorted((out / "grid.parquet").glob("part-*.parquet"))
     assert len(parts) == 4
     data = parts[1].read_bytes()
-    parts[1].write_bytes(data[: len(data) // 2])       # truncated
-    parts[2].write_bytes(b"")                          # zero bytes
+    parts[1].write_bytes(data[: len(data) // 2])  # truncated
+    parts[2].write_bytes(b"")  # zero bytes
     p = tfd_run(path, "--out", out, "--jobs", 1, "--quiet", cwd=tmp_path)
     assert p.returncode == 0 and "Traceback" not in p.stderr, p.stderr
     damaged = [line for line in p.stderr.splitlines() if "is damaged" in line]
@@ -188,23 +203,26 @@ def test_comment_and_layout_edits_resume_and_the_text_stays_in_the_metadata(tmp_
 def test_the_fingerprint_follows_what_changes_the_numbers(tmp_path):
     def fp(text):
         return runner.fingerprint(st.load(write(tmp_path / "s.yaml", text)))
+
     base = fp(STUDY)
     assert fp(EDITED) == base
-    assert fp(STUDY.replace("0.01\n", "0.02\n")) != base                  # a parameter
-    assert fp(STUDY.replace("sweep: both", "sweep: up")) != base          # a solver setting
-    assert fp(STUDY.replace("chunk_points: 16", "chunk_points: 32")) != base   # the cut
+    assert fp(STUDY.replace("0.01\n", "0.02\n")) != base  # a parameter
+    assert fp(STUDY.replace("sweep: both", "sweep: up")) != base  # a solver setting
+    assert fp(STUDY.replace("chunk_points: 16", "chunk_points: 32")) != base  # the cut
     two_axes = STUDY.replace("mu_gamma: 0.01", "mu_gamma: [0.01, 0.1]")
-    swapped = two_axes.replace("  mu_n0: [0.5, 2.0]\n  mu_gamma: [0.01, 0.1]\n",
-                               "  mu_gamma: [0.01, 0.1]\n  mu_n0: [0.5, 2.0]\n")
-    assert fp(swapped) != fp(two_axes)    # the order of two axes orders the lines and chunks
+    swapped = two_axes.replace(
+        "  mu_n0: [0.5, 2.0]\n  mu_gamma: [0.01, 0.1]\n", "  mu_gamma: [0.01, 0.1]\n  mu_n0: [0.5, 2.0]\n"
+    )
+    assert fp(swapped) != fp(two_axes)  # the order of two axes orders the lines and chunks
 
 
 def test_a_table_of_the_old_text_fingerprint_is_refused_in_one_line(tmp_path):
     path = write(tmp_path / "grid.yaml", STUDY)
     old = tmp_path / "out" / "grid.parquet"
     old.mkdir(parents=True)
-    (old / "_tfd_manifest.json").write_text(json.dumps(
-        {"fingerprint": "0" * 64, "study": "grid", "tfd_fast": "0.1.0"}))
+    (old / "_tfd_manifest.json").write_text(
+        json.dumps({"fingerprint": "0" * 64, "study": "grid", "tfd_fast": "0.1.0"})
+    )
     p = tfd_run(path, "--out", tmp_path / "out", "--quiet", cwd=tmp_path)
     assert p.returncode == cli.EXIT_BAD_INPUT and "older tfd-fast" in one_line(p)
 
@@ -224,6 +242,7 @@ def test_a_read_only_output_folder(tmp_path, monkeypatch, capsys):
 
     def read_only(self, *args, **kwargs):
         raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(self))
+
     monkeypatch.setattr("pathlib.Path.mkdir", read_only)
     status, lines = main(capsys, "run", path, "--out", tmp_path / "out", "--jobs", 1, "--quiet")
     assert status == cli.EXIT_ENVIRONMENT and len(lines) == 1
@@ -243,6 +262,7 @@ def test_a_full_disk_keeps_the_chunks_written_before(reference, tmp_path, monkey
                 f.write(b"PAR1 half a part")
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         return real(rows, where, **kwargs)
+
     monkeypatch.setattr(runner.pq, "write_table", fills_up)
     status, lines = main(capsys, "run", path, "--out", out, "--jobs", 1, "--quiet")
     assert status == cli.EXIT_ENVIRONMENT
@@ -260,12 +280,21 @@ def test_a_full_disk_keeps_the_chunks_written_before(reference, tmp_path, monkey
 def test_an_unreachable_scheduler(tmp_path):
     pytest.importorskip("distributed")
     path = write(tmp_path / "grid.yaml", STUDY)
-    with socket.socket() as s:           # a port nobody listens on
+    with socket.socket() as s:  # a port nobody listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    p = tfd_run(path, "--out", tmp_path / "out", "--backend", "dask", "--scheduler",
-                f"tcp://127.0.0.1:{port}", "--quiet", cwd=tmp_path,
-                env={"DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "1s"})
+    p = tfd_run(
+        path,
+        "--out",
+        tmp_path / "out",
+        "--backend",
+        "dask",
+        "--scheduler",
+        f"tcp://127.0.0.1:{port}",
+        "--quiet",
+        cwd=tmp_path,
+        env={"DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "1s"},
+    )
     assert p.returncode == cli.EXIT_ENVIRONMENT, p.stderr
     assert "Traceback" not in p.stderr
     errors = [line for line in p.stderr.splitlines() if line.startswith("tfd: error")]
@@ -278,13 +307,14 @@ def test_an_unreachable_scheduler(tmp_path):
 
 HUGE_AXIS = STUDY.replace("num: 16", "num: 1000000000")
 HUGE_GRID = STUDY.replace("mu_n0: [0.5, 2.0]", "mu_n0: {start: 0.1, stop: 5.0, num: 100000}").replace(
-    "num: 16}", "num: 10000}")
+    "num: 16}", "num: 10000}"
+)
 
 
-@pytest.mark.parametrize("text,points", [(HUGE_AXIS, 2 * 2 * 10**9), (HUGE_GRID, 2 * 10**9)],
-                         ids=["1e9_axis", "1e5_x_1e4_grid"])
-def test_a_huge_grid_costs_no_memory_and_is_refused_with_the_way_to_raise_the_limit(
-        tmp_path, text, points):
+@pytest.mark.parametrize(
+    "text,points", [(HUGE_AXIS, 2 * 2 * 10**9), (HUGE_GRID, 2 * 10**9)], ids=["1e9_axis", "1e5_x_1e4_grid"]
+)
+def test_a_huge_grid_costs_no_memory_and_is_refused_with_the_way_to_raise_the_limit(tmp_path, text, points):
     path = write(tmp_path / "grid.yaml", text)
     tracemalloc.start()
     try:
@@ -322,13 +352,23 @@ def test_a_run_tells_its_size_and_time_before_it_starts(tmp_path):
     assert p.returncode == cli.EXIT_BAD_INPUT and "--max-points 64" in one_line(p)
 
 
-@pytest.mark.parametrize("spec", [(0.7, 1.3, 0.005, None), (0.92, 1.0, 0.01, None),
-                                  (0.6, 1.4, 0.005, None), (-0.2, 10.0, 0.1, None),
-                                  (0.8, 1.1, None, 16), (0.6, 1.4, None, 161), (1.0, 1.0, None, 1),
-                                  (1e-3, 7.0, None, 99991)])
+@pytest.mark.parametrize(
+    "spec",
+    [
+        (0.7, 1.3, 0.005, None),
+        (0.92, 1.0, 0.01, None),
+        (0.6, 1.4, 0.005, None),
+        (-0.2, 10.0, 0.1, None),
+        (0.8, 1.1, None, 16),
+        (0.6, 1.4, None, 161),
+        (1.0, 1.0, None, 1),
+        (1e-3, 7.0, None, 99991),
+    ],
+)
 def test_range_values_are_those_of_the_whole_array(spec):
     """The lazy axis against numpy building the whole axis (as the study always did)."""
     from tfd_fast.studies.grid import Range
+
     start, stop, step, num = spec
     if step is not None:
         n = int(np.floor((stop - start) / step * (1 + 1e-12) + 1e-9)) + 1
@@ -344,19 +384,41 @@ def test_range_values_are_those_of_the_whole_array(spec):
 # 7. duplicate keys; solver keys the method ignores
 
 
-@pytest.mark.parametrize("text,key,reason", [
-    (STUDY.replace("  c: 0.1\n", "  c: 0.1\n  m: 2.0\n"), "params.m", "at line 4 and line 6"),
-    (STUDY + "model: one_dof\n", "model", "at line 2 and line 15"),
-    (STUDY + "solver: {harmonics: 3}\n", "solver", "at line 14 and line 15"),
-    (STUDY.replace("chunk_points: 16", "chunk_points: 16, harmonics: 3"), "solver.harmonics",
-     "only method hbm or mode reads it"),
-    (STUDY.replace("model: tunable", "model: tunable\nmethod: hbm").replace(
-        "chunk_points: 16", "chunk_points: 16, steps_per_period: 512"), "solver.steps_per_period",
-     "only method ti reads it"),
-    (STUDY.replace("model: tunable", "model: tunable\nmethod: hbm").replace(
-        "chunk_points: 16", "harmonics: 101"), "solver.harmonics", "at most 100")],
-    ids=["duplicate_param", "duplicate_top_key", "duplicate_section", "harmonics_with_ti",
-         "steps_with_hbm", "too_many_harmonics"])
+@pytest.mark.parametrize(
+    "text,key,reason",
+    [
+        (STUDY.replace("  c: 0.1\n", "  c: 0.1\n  m: 2.0\n"), "params.m", "at line 4 and line 6"),
+        (STUDY + "model: one_dof\n", "model", "at line 2 and line 15"),
+        (STUDY + "solver: {harmonics: 3}\n", "solver", "at line 14 and line 15"),
+        (
+            STUDY.replace("chunk_points: 16", "chunk_points: 16, harmonics: 3"),
+            "solver.harmonics",
+            "only method hbm or mode reads it",
+        ),
+        (
+            STUDY.replace("model: tunable", "model: tunable\nmethod: hbm").replace(
+                "chunk_points: 16", "chunk_points: 16, steps_per_period: 512"
+            ),
+            "solver.steps_per_period",
+            "only method ti reads it",
+        ),
+        (
+            STUDY.replace("model: tunable", "model: tunable\nmethod: hbm").replace(
+                "chunk_points: 16", "harmonics: 101"
+            ),
+            "solver.harmonics",
+            "at most 100",
+        ),
+    ],
+    ids=[
+        "duplicate_param",
+        "duplicate_top_key",
+        "duplicate_section",
+        "harmonics_with_ti",
+        "steps_with_hbm",
+        "too_many_harmonics",
+    ],
+)
 def test_duplicate_and_ignored_keys_are_refused_in_one_line(tmp_path, text, key, reason):
     path = write(tmp_path / "s.yaml", text)
     with pytest.raises(st.StudyError) as err:
@@ -402,10 +464,25 @@ def test_workers_die_within_seconds_of_a_kill_9_of_the_run(tmp_path):
     """loky's worker processes (the threads backend, the default, has none to orphan)."""
     path = write(tmp_path / "grid.yaml", SLOW)
     out = tmp_path / "out" / "grid.parquet"
-    proc = subprocess.Popen([sys.executable, "-m", "tfd_fast.cli", "run", str(path), "--out",
-                             str(tmp_path / "out"), "--jobs", "2", "--backend", "loky",
-                             "--quiet"], cwd=tmp_path,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "tfd_fast.cli",
+            "run",
+            str(path),
+            "--out",
+            str(tmp_path / "out"),
+            "--jobs",
+            "2",
+            "--backend",
+            "loky",
+            "--quiet",
+        ],
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         deadline = time.time() + 120
         while time.time() < deadline and proc.poll() is None and not list(out.glob("part-*")):
@@ -434,6 +511,7 @@ def test_hbm_branch_refuses_an_empty_interval():
 
 def test_hbm_refuses_more_harmonics_than_its_limit():
     from tfd_fast.solvers.hbm import MAX_HARMONICS
+
     assert MAX_HARMONICS == 100
     with pytest.raises(ValueError, match="at most 100 = MAX_HARMONICS"):
         tfd.hbm(one_dof(), 0.98, harmonics=MAX_HARMONICS + 1)

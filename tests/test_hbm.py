@@ -1,13 +1,14 @@
 """Harmonic balance: the exact AFT against closed forms, the one-term method against an
 independent check, convergence to time integration with harmonics, and folds."""
+
 import math
 
 import numpy as np
 import pytest
-
-import tfd_fast as tfd
 from conftest import one_dof, tunable
 from hbm_reference import one_term
+
+import tfd_fast as tfd
 from tfd_fast._kernels import aft
 
 KD, MU = 0.1, 0.5
@@ -45,7 +46,7 @@ def test_jenkins_describing_function(A):
 
 @pytest.mark.parametrize("mu_n0,mu_gamma,A", [(1.0, 0.3, 20.0), (1.0, 0.6, 15.0), (2.0, -0.4, 40.0)])
 def test_energy_per_cycle_with_coupling(mu_n0, mu_gamma, A):
-    assert mu_n0 - abs(mu_gamma) * KD * A > 0   # no separation
+    assert mu_n0 - abs(mu_gamma) * KD * A > 0  # no separation
     _, _, work, _, slipped = joint_force(A, mu_n0=mu_n0, mu_gamma=mu_gamma)
     W = 4 * (KD * A - mu_n0) * (mu_n0 - mu_gamma**2 * KD * A) / (KD * (1 - mu_gamma**2))
     assert slipped and work == pytest.approx(W, rel=1e-9)
@@ -67,8 +68,9 @@ def test_aft_jacobian_matches_finite_differences():
         assert np.allclose(jac[:, j], (cp - cm) / 2e-6, rtol=1e-5, atol=1e-8)
 
 
-FIG45 = [(mu_n0, g, w) for g in (0.1, 0.6) for mu_n0 in (-0.2, 0.1, 0.5, 1.0, 2.0, 5.0)
-         for w in (0.92, 0.97, 1.04)]
+FIG45 = [
+    (mu_n0, g, w) for g in (0.1, 0.6) for mu_n0 in (-0.2, 0.1, 0.5, 1.0, 2.0, 5.0) for w in (0.92, 0.97, 1.04)
+]
 
 
 @pytest.mark.parametrize("mu_n0,mu_gamma,omega", FIG45)
@@ -87,9 +89,14 @@ def harmonics_errors(model, omega, harmonics):
     return [abs(tfd.hbm(model, omega, harmonics=H).amp - ti.amp) / ti.amp for H in harmonics]
 
 
-@pytest.mark.parametrize("model,omega", [(one_dof(mu_n0=1.0, mu_gamma=0.1), 0.98),
-                                         (one_dof(mu_n0=0.5, mu_gamma=0.6), 0.97),
-                                         (tunable(mu_n0=1.0), 0.9)])
+@pytest.mark.parametrize(
+    "model,omega",
+    [
+        (one_dof(mu_n0=1.0, mu_gamma=0.1), 0.98),
+        (one_dof(mu_n0=0.5, mu_gamma=0.6), 0.97),
+        (tunable(mu_n0=1.0), 0.9),
+    ],
+)
 def test_more_harmonics_converge_to_time_integration(model, omega):
     errs = harmonics_errors(model, omega, [1, 3, 7, 15])
     assert errs[-1] < 1e-4 and errs[-1] < errs[0] / 10, errs
@@ -97,9 +104,11 @@ def test_more_harmonics_converge_to_time_integration(model, omega):
 
 def test_one_term_error_grows_with_coupling():
     """The paper's remark on Figs. 6 and 7: HBM and time integration part as mu_gamma grows."""
+
     def worst(mu_gamma):
         model = one_dof(mu_n0=1.0, mu_gamma=mu_gamma)
         return max(harmonics_errors(model, w, [1])[0] for w in (0.94, 0.97, 1.0, 1.03))
+
     weak, strong = worst(0.01), worst(0.6)
     assert strong > 3 * weak, (weak, strong)
 
@@ -138,8 +147,7 @@ def test_continuation_passes_a_fold_and_finds_coexisting_solutions():
     assert len(match_up) == 1 and len(match_down) == 1 and match_up != match_down
     # natural continuation (hbm_sweep) lands on one of the branch's solutions at each omega
     for r in tfd.hbm_sweep(model, [0.78, 0.79, 0.8], harmonics=7, direction="up"):
-        assert r.converged and any(abs(r.amp - b.amp) <= 1e-6 * b.amp
-                                   for b in branch.solutions_at(r.omega))
+        assert r.converged and any(abs(r.amp - b.amp) <= 1e-6 * b.amp for b in branch.solutions_at(r.omega))
 
 
 def test_hbm_refuses_bad_input():
@@ -153,6 +161,7 @@ def test_time_integration_finds_the_middle_branch_unstable():
     """Seeded with the HBM's middle solution of the fold, the shooting solver converges onto it
     and calls it unstable (a disturbance grows), while the outer two are attracting."""
     import dataclasses
+
     model = tunable(**FOLD)
     branch = tfd.hbm_branch(model, 0.7, 0.9, harmonics=7)
     sols = sorted(branch.solutions_at(0.8), key=lambda r: r.amp)
@@ -160,16 +169,17 @@ def test_time_integration_finds_the_middle_branch_unstable():
     found = {}
     for hb in sols:
         H, n = 7, 15
-        X, Y = hb.state[:n], hb.state[n:2 * n]
+        X, Y = hb.state[:n], hb.state[n : 2 * n]
         x0, y0 = X[0] + X[1::2].sum(), Y[0] + Y[1::2].sum()
         v0 = 0.8 * sum(h * X[2 * h] for h in range(1, H + 1))
         w0 = 0.8 * sum(h * Y[2 * h] for h in range(1, H + 1))
         # the TI state of a Structure is (q, v, s) at phase 0: (x, y, x', y', s)
-        init = dataclasses.replace(template, state=np.array([x0, y0, v0, w0, x0 - y0]),
-                                   joint_state="stick", joint_states=("stick",))
+        init = dataclasses.replace(
+            template, state=np.array([x0, y0, v0, w0, x0 - y0]), joint_state="stick", joint_states=("stick",)
+        )
         r = tfd.steady_state(model, 0.8, init=init)
         found[round(hb.amp, 2)] = (r.status, r.amp, r.floquet)
-    middle = sorted(sols, key=lambda r: r.amp)[-1].amp   # the unstable one is the largest here
+    middle = sorted(sols, key=lambda r: r.amp)[-1].amp  # the unstable one is the largest here
     status, amp, floquet = found[round(middle, 2)]
     assert status == "unstable" and floquet > 1.05
     assert amp == pytest.approx(middle, rel=1e-3)
@@ -182,6 +192,7 @@ def test_branch_corrector_steps():
     off the curve converges back onto it (the last step within tol, the arc condition held)."""
     from tfd_fast.solvers.continuation import Bordered
     from tfd_fast.solvers.packing import packed
+
     model = tunable()
     first = tfd.hbm(model, 0.75, harmonics=3)
     structure, sa = packed(model).structure, packed(model).arrays

@@ -5,11 +5,11 @@ spring to ground; the paper's models through to_structure()."""
 
 import numpy as np
 import pytest
+from conftest import one_dof, tunable
+from hbm_reference import sampled_balance
 from scipy.optimize import fsolve
 
 import tfd_fast as tfd
-from conftest import one_dof, tunable
-from hbm_reference import sampled_balance
 
 # a chain ground - 0 - 1 - 2 - 3 (springs k_i), Rayleigh damping, a force with a phase per DOF
 MASSES = (1.0, 0.8, 1.2, 0.5)
@@ -34,9 +34,11 @@ def chain(mu_n0=(0.3, 0.2, 0.15), mu_gamma=(0.0, 0.0, 0.2)):
     """Three contacts: DOF 0 to ground, between DOFs 1 and 2, and a weighted one on 3 and 1."""
     M, K, C = chain_matrices()
     w = np.array([0.0, -0.5, 0.0, 1.0])
-    contacts = [tfd.Contact(0.3, mu_n0[0], mu_gamma[0], dof=0, name="root"),
-                tfd.Contact(0.2, mu_n0[1], mu_gamma[1], dofs=(1, 2), name="mid"),
-                tfd.Contact(0.25, mu_n0[2], mu_gamma[2], w=w, name="tip")]
+    contacts = [
+        tfd.Contact(0.3, mu_n0[0], mu_gamma[0], dof=0, name="root"),
+        tfd.Contact(0.2, mu_n0[1], mu_gamma[1], dofs=(1, 2), name="mid"),
+        tfd.Contact(0.25, mu_n0[2], mu_gamma[2], w=w, name="tip"),
+    ]
     return tfd.Structure(M, K, C, FORCE, contacts=contacts, response=3)
 
 
@@ -62,8 +64,7 @@ def check_linear(r, z, H):
 @pytest.mark.parametrize("condense", [False, True])
 @pytest.mark.parametrize("H", [1, 3])
 @pytest.mark.parametrize("omega", [0.35, 0.8, 1.6])
-def test_never_slipping_contacts_give_the_linear_response_with_the_joint_springs(omega, H,
-                                                                                 condense):
+def test_never_slipping_contacts_give_the_linear_response_with_the_joint_springs(omega, H, condense):
     s = chain(mu_n0=(1e4, 1e4, 1e4))
     r = tfd.hbm(s, omega, harmonics=H, condense=condense)
     check_linear(r, linear_response(s, omega, [c.kd for c in s.contacts]), H)
@@ -107,8 +108,12 @@ def test_energy_balance_with_every_contact(omega, H):
 
 def solve_sampled(s, omega, H, Q0):
     sa = s.arrays()
-    f = lambda q: sampled_balance(sa.M, sa.C, sa.K, s.force, sa.W, sa.contact_params, omega,
-                                  H, q, samples=40_000)
+
+    def f(q):
+        return sampled_balance(
+            sa.M, sa.C, sa.K, s.force, sa.W, sa.contact_params, omega, H, q, samples=40_000
+        )
+
     q, info, ier, msg = fsolve(f, Q0, full_output=True, xtol=1e-12)
     assert np.max(np.abs(f(q))) <= 1e-9 * np.max(np.abs(s.force)), msg
     return q
@@ -129,8 +134,7 @@ def free_damper(mu_n0, mu_gamma):
     """The chain with a fifth DOF, a damper mass on no spring, held only by its contact to
     DOF 3: K is singular (the static position of DOF 4 is set by the contact alone)."""
     M, K, C = chain_matrices(MASSES + (0.1,), SPRINGS + (0.0,))
-    contacts = [tfd.Contact(0.3, 0.3, 0.0, dof=0),
-                tfd.Contact(0.2, mu_n0, mu_gamma, dofs=(3, 4))]
+    contacts = [tfd.Contact(0.3, 0.3, 0.0, dof=0), tfd.Contact(0.2, mu_n0, mu_gamma, dofs=(3, 4))]
     return tfd.Structure(M, K, C, np.append(FORCE, 0.0), contacts=contacts, response=3)
 
 
@@ -176,8 +180,7 @@ def test_tuner_without_spring():
 
 def test_paper_models_through_structures_match():
     """hbm of the paper's models and of their to_structure() give the same numbers."""
-    for model, omega, H in ((one_dof(mu_n0=0.5, mu_gamma=0.6), 0.97, 3),
-                            (tunable(mu_n0=1.0), 0.9, 5)):
+    for model, omega, H in ((one_dof(mu_n0=0.5, mu_gamma=0.6), 0.97, 3), (tunable(mu_n0=1.0), 0.9, 5)):
         a, b = tfd.hbm(model, omega, harmonics=H), tfd.hbm(model.to_structure(), omega, harmonics=H)
         assert a.status == b.status == "ok"
         assert np.array_equal(a.state, b.state) and a.amp == b.amp
@@ -215,20 +218,23 @@ def test_hbm_refuses_other_models():
         tfd.hbm(chain(), 1.0, harmonics=1, condense="yes")
 
 
-@pytest.mark.parametrize("case,omega", [("blade_tip", 1.0), ("blade_tip_mid", 1.05),
-                                        ("blade_tuner", 1.0), ("disk_4", 1.0)])
+@pytest.mark.parametrize(
+    "case,omega", [("blade_tip", 1.0), ("blade_tip_mid", 1.05), ("blade_tuner", 1.0), ("disk_4", 1.0)]
+)
 def test_more_harmonics_converge_to_time_integration_on_structures(case, omega):
     """HBM with 15 harmonics against the time integration (struct-ti's exact stepper and
     shooting) on the example structures: every DOF's amplitude."""
     from tfd_fast.system.examples import bladed_disk, cantilever_blade
-    s = {"blade_tip": lambda: cantilever_blade(),
-         "blade_tip_mid": lambda: cantilever_blade(dampers=("tip", "mid")),
-         "blade_tuner": lambda: cantilever_blade(tuner=True),
-         "disk_4": lambda: bladed_disk(4, engine_order=1)}[case]()
+
+    s = {
+        "blade_tip": lambda: cantilever_blade(),
+        "blade_tip_mid": lambda: cantilever_blade(dampers=("tip", "mid")),
+        "blade_tuner": lambda: cantilever_blade(tuner=True),
+        "disk_4": lambda: bladed_disk(4, engine_order=1),
+    }[case]()
     ti = tfd.steady_state(s, omega)
     assert ti.status == "ok" and not ti.always_stuck
-    errs = [np.max(np.abs(tfd.hbm(s, omega, harmonics=H).amps - ti.amps) / ti.amps)
-            for H in (1, 15)]
+    errs = [np.max(np.abs(tfd.hbm(s, omega, harmonics=H).amps - ti.amps) / ti.amps) for H in (1, 15)]
     assert errs[1] < 2e-5 and errs[1] < errs[0] / 10, errs
 
 
@@ -247,10 +253,12 @@ def test_structure_kernels_run_without_jit():
     import os
     import subprocess
     import sys
+
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    out = subprocess.run([sys.executable, "-c", NOJIT], env=env, cwd=root, capture_output=True,
-                         text=True, timeout=600)
+    out = subprocess.run(
+        [sys.executable, "-c", NOJIT], env=env, cwd=root, capture_output=True, text=True, timeout=600
+    )
     assert out.returncode == 0, out.stderr
     dense, cond = json.loads(out.stdout.strip().splitlines()[-1])
     r = tfd.hbm(chain(), 0.9, harmonics=2)

@@ -6,19 +6,20 @@ balance including the change of the stored energy (the integrity check of shooti
 Two kinds of comparison: one period integrated from the reference's own phase-0 state (the
 integrals alone, whatever the solver's convergence) and the steady state at default settings
 (integrals and convergence together, the DESIGN section 5 target of 1e-8)."""
+
 import math
 
 import numpy as np
 import pytest
-
-import tfd_fast as tfd
 from conftest import one_dof, tunable
 from reference import STATE_NAMES, reference_steady_state, reference_structure_steady_state
+
+import tfd_fast as tfd
 from tfd_fast._kernels import shooting, stepper
 from tfd_fast._kernels.tangent import tangent_workspace
-from tfd_fast.system.examples import cantilever_blade
 from tfd_fast.solvers.packing import packed
 from tfd_fast.solvers.ti import steps_per_period_for
+from tfd_fast.system.examples import cantilever_blade
 
 # one period from the same state: the integrals to this share of e_input (the reference's
 # quadratures are good to about 1e-12)
@@ -48,22 +49,37 @@ def one_period(model, omega, z0, modes0, n_min=256):
     shooting.phase_zero(Z, nd)
     shooting.consistent(Z, modes, pk.ks)
     start = Z.copy()
-    stepper.period(Z, modes, pk.ks, pk.resp, omega, n_steps, cache,
-                   stepper.phase_tables(n_steps), stepper.workspace(pk.ks), acc, np.zeros((0, 1)),
-                   tangent_workspace(nd, nd + 3, False))
+    stepper.period(
+        Z,
+        modes,
+        pk.ks,
+        pk.resp,
+        omega,
+        n_steps,
+        cache,
+        stepper.phase_tables(n_steps),
+        stepper.workspace(pk.ks),
+        acc,
+        np.zeros((0, 1)),
+        tangent_workspace(nd, nd + 3, False),
+    )
     efric = stepper.acc_layout(n, k)[2]
     T = 2 * math.pi / omega
     a1, b1 = 2 / T * acc[stepper.A_HC], 2 / T * acc[stepper.A_HS]
-    out = {"e_input": acc[stepper.A_EIN], "e_viscous": acc[stepper.A_EVISC],
-           "e_frictions": acc[efric:efric + k].copy(), "amp_h1": math.hypot(a1, b1),
-           "phase": math.atan2(b1, a1)}
+    out = {
+        "e_input": acc[stepper.A_EIN],
+        "e_viscous": acc[stepper.A_EVISC],
+        "e_frictions": acc[efric : efric + k].copy(),
+        "amp_h1": math.hypot(a1, b1),
+        "phase": math.atan2(b1, a1),
+    }
     return out, start, Z, pk.ks
 
 
 def paper_state(model, ref):
     """The reference's phase-0 state in the kernel's order (q, v, s) and joint states."""
     z = list(ref["z0"])
-    if isinstance(model, tfd.Tunable):   # reference (x, x', y, y', s)
+    if isinstance(model, tfd.Tunable):  # reference (x, x', y, y', s)
         z = [z[0], z[2], z[1], z[3], z[4]]
     return z, [{v: k for k, v in STATE_NAMES.items()}[ref["joint_state0"]]]
 
@@ -83,7 +99,7 @@ def test_one_period_integrals_match_the_reference(model, omega, n_min):
     """Exact at any step count: the old trapezoid was off by 1e-5 (16 steps) and 2e-8 (256
     steps, kd = 100 at omega 3) on these periods."""
     ref = reference_steady_state(params_of(model), omega)
-    assert ref["n_switches"] >= 2          # the joint slips: pieces and stretches both used
+    assert ref["n_switches"] >= 2  # the joint slips: pieces and stretches both used
     z0, modes0 = paper_state(model, ref)
     got = one_period(model, omega, z0, modes0, n_min)[0]
     tol = PERIOD_RTOL * abs(ref["e_input"])
@@ -95,8 +111,9 @@ def test_one_period_integrals_match_the_reference(model, omega, n_min):
 
 def structure_reference(structure, omega):
     a = structure.arrays()
-    return reference_structure_steady_state(a.M, a.K, a.C, a.force_re + 1j * a.force_im, a.W,
-                                            a.contact_params, omega)
+    return reference_structure_steady_state(
+        a.M, a.K, a.C, a.force_re + 1j * a.force_im, a.W, a.contact_params, omega
+    )
 
 
 def test_one_period_of_a_two_contact_blade_matches_the_reference():
@@ -112,7 +129,8 @@ def test_one_period_of_a_two_contact_blade_matches_the_reference():
 
 STEADY_POINTS = [
     pytest.param(one_dof(mu_n0=mu_n0), omega, id=f"fig4-{mu_n0}-{omega}")
-    for mu_n0 in (0.5, 1.0, 2.0) for omega in (0.96, 1.04)
+    for mu_n0 in (0.5, 1.0, 2.0)
+    for omega in (0.96, 1.04)
 ] + [
     pytest.param(tunable(mu_n0=0.3), 0.9, id="tunable-0.3-0.9"),
     pytest.param(tunable(mu_n0=1.0), 0.9, id="tunable-1.0-0.9"),
@@ -144,10 +162,16 @@ def test_steady_energies_of_a_blade_with_three_contacts_match_the_reference():
     np.testing.assert_allclose(r.e_frictions, ref["e_frictions"], rtol=0, atol=tol)
 
 
-@pytest.mark.parametrize("model,omega", [
-    (one_dof(mu_n0=0.5, mu_gamma=0.1), 0.98), (one_dof(mu_n0=2.0, mu_gamma=0.6), 1.0),
-    (tunable(mu_n0=0.3), 1.1), (tfd.OneDof(**STIFF, mu_n0=0.1, mu_gamma=0.0), 0.98),
-    (cantilever_blade(dampers=("tip", "mid"), mu_n0=0.1, mu_gamma=0.2), 0.95)])
+@pytest.mark.parametrize(
+    "model,omega",
+    [
+        (one_dof(mu_n0=0.5, mu_gamma=0.1), 0.98),
+        (one_dof(mu_n0=2.0, mu_gamma=0.6), 1.0),
+        (tunable(mu_n0=0.3), 1.1),
+        (tfd.OneDof(**STIFF, mu_n0=0.1, mu_gamma=0.0), 0.98),
+        (cantilever_blade(dampers=("tip", "mid"), mu_n0=0.1, mu_gamma=0.2), 0.95),
+    ],
+)
 def test_energy_balance_per_point_to_rounding(model, omega):
     """Converged to rounding (tol 1e-12), e_input = e_viscous + e_friction to 1e-10."""
     r = tfd.steady_state(model, omega, tol=1e-12)
@@ -193,7 +217,7 @@ def test_linear_transient_closed_form(n_min):
     T = 2 * math.pi / omega
     t = np.linspace(0.0, T, 200001)
     v = (1j * omega * H * np.exp(1j * omega * t)).real + 2 * (lam * a * np.exp(lam * t)).real
-    w = np.full(t.size, 2.0)          # Simpson weights on a fine grid: a check of the algebra
+    w = np.full(t.size, 2.0)  # Simpson weights on a fine grid: a check of the algebra
     w[0] = w[-1] = 1.0
     w[1:-1:2] = 4.0
     simpson = lambda f: float(np.dot(w, f)) * (t[1] - t[0]) / 3.0  # noqa: E731
@@ -216,8 +240,8 @@ def test_energy_check_catches_a_wrong_integral():
     stored = shooting.stored_energy(end, ks) - shooting.stored_energy(start, ks)
     balance = got["e_input"] - got["e_viscous"] - got["e_frictions"][0]
     assert abs(balance - stored) <= 1e-12 * got["e_input"]
-    assert abs(balance) > 1e-2 * got["e_input"]      # far from periodic: a transient
-    scale = 1e-300     # measured against the energies alone
+    assert abs(balance) > 1e-2 * got["e_input"]  # far from periodic: a transient
+    scale = 1e-300  # measured against the energies alone
     # from rest the stored energy grows: no steady state, whatever the integrals
     assert shooting.energy_check(acc, pk.ks, scale, start, end) == shooting.ENERGY_MISMATCH
     # the same period with the start taken as its end's image: balance = stored change = 0

@@ -1,17 +1,19 @@
 """Physics invariants and the integrator's order: energy balance, friction dissipates, the joint
 force respects its limit, accuracy independent of the step."""
+
 import numpy as np
 import pytest
-
-import tfd_fast as tfd
 from conftest import one_dof, tunable
 from reference import reference_steady_state
 
-SLIPPING = (
-    [(one_dof(mu_n0=mu_n0, mu_gamma=g), w)
-     for g in (0.0, 0.1, 0.6) for mu_n0 in (0.5, 1.0, 2.0) for w in (0.92, 0.97, 1.0, 1.04)]
-    + [(tunable(mu_n0=mu_n0), w) for mu_n0 in (0.3, 1.0, 2.0) for w in (0.8, 0.9, 0.949, 1.0, 1.1)]
-)
+import tfd_fast as tfd
+
+SLIPPING = [
+    (one_dof(mu_n0=mu_n0, mu_gamma=g), w)
+    for g in (0.0, 0.1, 0.6)
+    for mu_n0 in (0.5, 1.0, 2.0)
+    for w in (0.92, 0.97, 1.0, 1.04)
+] + [(tunable(mu_n0=mu_n0), w) for mu_n0 in (0.3, 1.0, 2.0) for w in (0.8, 0.9, 0.949, 1.0, 1.1)]
 
 
 @pytest.mark.parametrize("model,omega", SLIPPING)
@@ -24,8 +26,7 @@ def test_energy_balance(model, omega):
         assert 0.0 <= r.stick_fraction < 1.0
 
 
-@pytest.mark.parametrize("model,omega", [(one_dof(mu_n0=0.5, mu_gamma=0.1), 0.98),
-                                         (tunable(mu_n0=1.0), 0.9)])
+@pytest.mark.parametrize("model,omega", [(one_dof(mu_n0=0.5, mu_gamma=0.1), 0.98), (tunable(mu_n0=1.0), 0.9)])
 def test_accuracy_does_not_depend_on_the_step(model, omega):
     """The steps are exact and so are the period integrals (integrals.py): e_friction, amp_h1
     and amp agree with the event-driven reference at every step count, 16 steps included (the

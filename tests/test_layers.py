@@ -1,6 +1,7 @@
 """Wings point one way (issues 16 and 23): every import of tfd_fast goes down the wing order
 (no import circle, no import upward); the input (study) and output (plots, tables) layers load
 neither numba nor the physics kernels nor the runner; names come from tfd_fast.schema."""
+
 import ast
 import json
 import subprocess
@@ -26,9 +27,13 @@ print(json.dumps(sorted(m for m in sys.modules
 def test_plots_and_study_do_not_load_numba(studies):
     """A fresh interpreter that imports plots and study (and parses studies with plot, mode
     and structure sections) has not imported numba, a kernel, the solvers or the runner."""
-    out = subprocess.run([sys.executable, "-c", PROBE.format(studies=studies, root=str(ROOT))],
-                         capture_output=True, text=True, check=True,
-                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    out = subprocess.run(
+        [sys.executable, "-c", PROBE.format(studies=studies, root=str(ROOT))],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+    )
     loaded = json.loads(out.stdout.strip().splitlines()[-1])
     assert "numba" not in loaded
     for bad in ("tfd_fast.run.runner", "tfd_fast.solvers.ti", "tfd_fast.solvers.hbm", "tfd_fast._kernels"):
@@ -41,6 +46,7 @@ def test_public_names_resolve_to_functions():
     import tfd_fast as tfd
     import tfd_fast.design.optimize  # noqa: F401
     import tfd_fast.solvers.hbm  # noqa: F401
+
     assert callable(tfd.hbm) and tfd.hbm.__name__ == "hbm"
     assert callable(tfd.optimize) and tfd.optimize.__name__ == "optimize"
     for name in tfd.__all__:
@@ -52,8 +58,9 @@ def test_public_names_resolve_to_functions():
 def test_kernel_result_layout_comes_from_schema():
     """The shooting kernel's R_* indices and status codes are the positions in schema's tuples."""
     from tfd_fast import schema
-    from tfd_fast.solvers import ti as steady
     from tfd_fast._kernels import shooting
+    from tfd_fast.solvers import ti as steady
+
     assert shooting.N_RESULT == len(schema.TI_RESULT)
     for i, name in enumerate(schema.TI_RESULT):
         assert getattr(shooting, "R_" + name.upper()) == i
@@ -66,16 +73,26 @@ def test_one_schema_object_everywhere():
     from tfd_fast import schema
     from tfd_fast.report import plots
     from tfd_fast.run import runner
-    from tfd_fast.studies import study
     from tfd_fast.studies import structure as structure_study
-    assert runner.SCHEMA is schema.SCHEMA is structure_study.SCHEMA is study.SCHEMA
+    from tfd_fast.studies import study
+
+    assert schema.schema_for is runner.schema_for
+    assert schema.SCHEMA is structure_study.SCHEMA is study.SCHEMA
     assert plots.PARAM_COLUMNS is schema.PARAM_COLUMNS is runner.PARAM_COLUMNS
     assert study.PARAMS is schema.PARAMS
 
 
 # the wings, lowest first: a module may import its own wing and the wings before it
-WINGS = (("errors", "schema", "_kernels"), ("system",), ("solvers",), ("design",), ("studies",),
-         ("run",), ("report",), ("cli",))
+WINGS = (
+    ("errors", "schema", "_kernels"),
+    ("system",),
+    ("solvers",),
+    ("design",),
+    ("studies",),
+    ("run",),
+    ("report",),
+    ("cli",),
+)
 PACKAGE = ROOT / "tfd_fast"
 
 
@@ -95,7 +112,7 @@ def _imports(path):
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
-                up = package.split(".")[:len(package.split(".")) - node.level + 1]
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
                 base = ".".join(up + ([base] if base else []))
             if not base.startswith("tfd_fast"):
                 continue
@@ -118,8 +135,13 @@ def _wing(module):
 
 
 def test_no_import_runs_upward():
-    upward = [f"{a} -> {b}" for a, targets in _graph().items() if a != "tfd_fast"
-              for b in targets if _wing(b) > _wing(a)]
+    upward = [
+        f"{a} -> {b}"
+        for a, targets in _graph().items()
+        if a != "tfd_fast"
+        for b in targets
+        if _wing(b) > _wing(a)
+    ]
     assert not upward, upward
 
 

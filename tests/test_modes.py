@@ -1,13 +1,14 @@
 """Nonlinear modes (extended periodic motion concept) against closed forms, independent linear
 references, the forced harmonic balance (single-mode synthesis), and their contracts."""
+
 import math
 
 import numpy as np
 import pytest
+from conftest import one_dof, tunable
 from scipy.optimize import brentq, minimize_scalar
 
 import tfd_fast as tfd
-from conftest import one_dof, tunable
 
 M, C, K, KD, MU = 1.0, 0.01, 0.9, 0.1, 1.0
 # from fully stuck (A < mu/kd = 10) through the slip onset to deep gross slip
@@ -49,8 +50,9 @@ def _imaginary_axis_mode(Mm, Cm, Km, omega_guess):
     n = Mm.shape[0]
 
     def eig(xi):
-        A = np.block([[np.zeros((n, n)), np.eye(n)],
-                      [-np.linalg.solve(Mm, Km), -np.linalg.solve(Mm, Cm - xi * Mm)]])
+        A = np.block(
+            [[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(Mm, Km), -np.linalg.solve(Mm, Cm - xi * Mm)]]
+        )
         lam = np.linalg.eigvals(A)
         lam = lam[lam.imag > 0]
         return lam[np.argmin(abs(lam.imag - omega_guess))]
@@ -79,16 +81,15 @@ def test_linear_limits_tunable(H):
     open: the blade mode of K alone (the tuner's own mode does not move the blade)."""
     model = tunable(mu_n0=1e6, mu_gamma=0.0, kd=0.09, kd1=0.01)
     s = model.to_structure()
-    w_stuck = np.sqrt(np.linalg.eigvals(np.linalg.solve(s.M, s.K + 0.09 * np.array(
-        [[1, -1], [-1, 1]]))).real)
+    w_stuck = np.sqrt(np.linalg.eigvals(np.linalg.solve(s.M, s.K + 0.09 * np.array([[1, -1], [-1, 1]]))).real)
     for mode in (1, 2):
         r = tfd.nonlinear_mode(model, [0.01, 1.0], harmonics=H, mode=mode)
-        ref_w, ref_zeta = _imaginary_axis_mode(s.M, s.C, s.K + 0.09 * np.array(
-            [[1, -1], [-1, 1]]), np.sort(w_stuck)[mode - 1])
+        ref_w, ref_zeta = _imaginary_axis_mode(
+            s.M, s.C, s.K + 0.09 * np.array([[1, -1], [-1, 1]]), np.sort(w_stuck)[mode - 1]
+        )
         np.testing.assert_allclose(r.omega, ref_w, rtol=1e-10)
         np.testing.assert_allclose(r.damping_ratio, ref_zeta, rtol=1e-8)
-    r = tfd.nonlinear_mode(tunable(mu_n0=-1.0, mu_gamma=0.0), [0.01, 100.0], harmonics=H,
-                           mode=2)
+    r = tfd.nonlinear_mode(tunable(mu_n0=-1.0, mu_gamma=0.0), [0.01, 100.0], harmonics=H, mode=2)
     w = math.sqrt(0.9)
     np.testing.assert_allclose(r.omega, w, rtol=1e-12)
     np.testing.assert_allclose(r.damping_ratio, 0.1 / (2 * w), rtol=1e-10)
@@ -103,8 +104,11 @@ def test_convergence_with_harmonics():
         errs = []
         for H in (1, 3, 7):
             r = tfd.nonlinear_mode(model, amps, harmonics=H)
-            errs.append(max(np.max(abs(r.omega / ref.omega - 1)),
-                            np.max(abs(r.damping_ratio / ref.damping_ratio - 1))))
+            errs.append(
+                max(
+                    np.max(abs(r.omega / ref.omega - 1)), np.max(abs(r.damping_ratio / ref.damping_ratio - 1))
+                )
+            )
         assert errs[0] > errs[1] > errs[2]
         assert errs[2] < 2e-4 and errs[0] > 10 * errs[2]
 
@@ -113,9 +117,11 @@ def _hbm_peak(model):
     """The forced one-term HBM peak, located by a bounded maximisation over omega."""
     grid = tfd.hbm_sweep(model, np.arange(0.9, 1.06, 0.004), harmonics=1)
     i = int(np.argmax([h.amp_h1 for h in grid]))
-    res = minimize_scalar(lambda w: -tfd.hbm(model, w, harmonics=1, init=grid[i], tol=1e-13).amp_h1,
-                          bracket=(grid[i - 1].omega, grid[i].omega, grid[i + 1].omega),
-                          tol=1e-12)
+    res = minimize_scalar(
+        lambda w: -tfd.hbm(model, w, harmonics=1, init=grid[i], tol=1e-13).amp_h1,
+        bracket=(grid[i - 1].omega, grid[i].omega, grid[i + 1].omega),
+        tol=1e-12,
+    )
     return -res.fun, res.x
 
 
@@ -132,8 +138,7 @@ def test_synthesised_peak_is_the_forced_hbm_peak_at_one_harmonic(mu_n0, mu_gamma
     assert rough.amp == pytest.approx(amp, rel=3e-2)
     # doubling the force: the peak follows without a new curve
     pk2 = tfd.mode_peak(nm, [2.0])
-    assert pk2.amp == pytest.approx(_hbm_peak(one_dof(mu_n0=mu_n0, mu_gamma=mu_gamma,
-                                                      f0=2.0))[0], rel=1e-9)
+    assert pk2.amp == pytest.approx(_hbm_peak(one_dof(mu_n0=mu_n0, mu_gamma=mu_gamma, f0=2.0))[0], rel=1e-9)
     assert tfd.mode_peak(nm, [1e-9]).status == "out_of_range"
 
 
@@ -146,8 +151,9 @@ def test_weights_and_split_contacts_chain_through_W():
     r = tfd.nonlinear_mode(weighted, amps, harmonics=3)
     np.testing.assert_allclose(r.omega, ref.omega, rtol=1e-10)
     np.testing.assert_allclose(r.damping_ratio, ref.damping_ratio, rtol=1e-9)
-    halves = tfd.Structure([[M]], [[K]], [[C]], contacts=[tfd.Contact(0.2, 1.0, 0.1, dof=0),
-                                                          tfd.Contact(0.2, 1.0, 0.1, dof=0)])
+    halves = tfd.Structure(
+        [[M]], [[K]], [[C]], contacts=[tfd.Contact(0.2, 1.0, 0.1, dof=0), tfd.Contact(0.2, 1.0, 0.1, dof=0)]
+    )
     r = tfd.nonlinear_mode(halves, amps, harmonics=3)
     np.testing.assert_allclose(r.omega, ref.omega, rtol=1e-10)
     np.testing.assert_allclose(r.e_frictions.sum(axis=1), ref.e_friction, rtol=1e-9)
@@ -159,7 +165,7 @@ def test_energy_balance_and_shapes():
     assert all(s == "ok" for s in r.status)
     np.testing.assert_allclose(r.e_input, r.e_viscous + r.e_friction, rtol=1e-8)
     assert np.all(r.e_friction >= 0)
-    np.testing.assert_allclose(r.shapes[:, 1, 0], r.amps, rtol=1e-14)   # phase and amplitude
+    np.testing.assert_allclose(r.shapes[:, 1, 0], r.amps, rtol=1e-14)  # phase and amplitude
     assert r.shapes.shape == (13, 6, 2)
     df = r.to_frame()
     assert {"amp", "omega", "damping_ratio", "e_friction_joint", "amp_tuner", "status"} <= set(df)
@@ -227,8 +233,10 @@ plot: {x: amp, panels: [omega, damping_ratio], curves: mu_n0, split: mode, logx:
 
 def test_mode_study_to_parquet(tmp_path):
     import pandas as pd
+
     from tfd_fast.run.runner import run
     from tfd_fast.studies.study import parse
+
     study = parse(__import__("yaml").safe_load(MODE_STUDY), text=MODE_STUDY)
     assert study.omega == pytest.approx(np.logspace(-1, 2, 7), rel=1e-12)
     summary = run(study, tmp_path, jobs=1)
@@ -239,24 +247,30 @@ def test_mode_study_to_parquet(tmp_path):
     none = df[(df.mu_n0 == -0.2) & (df["mode"] == 1)]
     assert (none.status == "no_mode").all() and none.omega.isna().all()
     line = df[(df.mu_n0 == 1.0) & (df["mode"] == 2)].sort_values("amp")
-    direct = tfd.nonlinear_mode(tunable(kd=0.09, kd1=0.01, mu_n0=1.0), line.amp.to_numpy(),
-                                harmonics=3, mode=2)
+    direct = tfd.nonlinear_mode(
+        tunable(kd=0.09, kd1=0.01, mu_n0=1.0), line.amp.to_numpy(), harmonics=3, mode=2
+    )
     np.testing.assert_allclose(line.omega, direct.omega, rtol=1e-12)
     np.testing.assert_allclose(line.damping_ratio, direct.damping_ratio, rtol=1e-12)
     assert (line.status == "ok").all()
     from tfd_fast.report.plots import plot_table
+
     assert plot_table(summary.table, tmp_path / "f.png")[0].stat().st_size > 5000
 
 
-@pytest.mark.parametrize("change, key, reason", [
-    (("mode: [1, 2]", "mode: [1, 3]"), "params.mode", "1..2"),
-    (("method: mode", "method: [mode, hbm]"), "method", "cannot share"),
-    (("amp: {", "omega: {"), "params.omega", "unknown parameter"),
-    (("num: 7, log: true", "num: 7, log: yes, step: 1"), "params.amp", "log range"),
-    (("start: 0.1", "start: -0.1"), "params.amp", "0 < start"),
-])
+@pytest.mark.parametrize(
+    "change, key, reason",
+    [
+        (("mode: [1, 2]", "mode: [1, 3]"), "params.mode", "1..2"),
+        (("method: mode", "method: [mode, hbm]"), "method", "cannot share"),
+        (("amp: {", "omega: {"), "params.omega", "unknown parameter"),
+        (("num: 7, log: true", "num: 7, log: yes, step: 1"), "params.amp", "log range"),
+        (("start: 0.1", "start: -0.1"), "params.amp", "0 < start"),
+    ],
+)
 def test_bad_mode_study(change, key, reason):
     from tfd_fast.studies.study import StudyError, parse
+
     text = MODE_STUDY.replace(*change)
     with pytest.raises(StudyError, match=reason) as e:
         parse(__import__("yaml").safe_load(text), text=text)
@@ -268,19 +282,26 @@ def test_mode_kernels_run_without_jit():
     import os
     import subprocess
     import sys
-    script = ("import json, tfd_fast as tfd\n"
-              "m = tfd.Tunable(m=1, c=0.1, k=0.9, f0=1, kd=0.09, kd1=0.01, md=0.111, mu_n0=1.0,"
-              " mu_gamma=0.01)\n"
-              "r = tfd.nonlinear_mode(m, [0.5, 8.0, 20.0], harmonics=2, mode=2)\n"
-              "print(json.dumps([list(r.status), r.omega.tolist(), r.damping_ratio.tolist()]))\n")
+
+    script = (
+        "import json, tfd_fast as tfd\n"
+        "m = tfd.Tunable(m=1, c=0.1, k=0.9, f0=1, kd=0.09, kd1=0.01, md=0.111, mu_n0=1.0,"
+        " mu_gamma=0.01)\n"
+        "r = tfd.nonlinear_mode(m, [0.5, 8.0, 20.0], harmonics=2, mode=2)\n"
+        "print(json.dumps([list(r.status), r.omega.tolist(), r.damping_ratio.tolist()]))\n"
+    )
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    out = subprocess.run([sys.executable, "-c", script], env={**os.environ,
-                         "NUMBA_DISABLE_JIT": "1"}, cwd=root, capture_output=True, text=True,
-                         timeout=600)
+    out = subprocess.run(
+        [sys.executable, "-c", script],
+        env={**os.environ, "NUMBA_DISABLE_JIT": "1"},
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert out.returncode == 0, out.stderr
     status, omega, zeta = json.loads(out.stdout.strip().splitlines()[-1])
-    r = tfd.nonlinear_mode(tunable(kd=0.09, kd1=0.01, mu_n0=1.0), [0.5, 8.0, 20.0],
-                           harmonics=2, mode=2)
+    r = tfd.nonlinear_mode(tunable(kd=0.09, kd1=0.01, mu_n0=1.0), [0.5, 8.0, 20.0], harmonics=2, mode=2)
     assert status == list(r.status) == ["ok"] * 3
     np.testing.assert_allclose(omega, r.omega, rtol=1e-10)
     np.testing.assert_allclose(zeta, r.damping_ratio, rtol=1e-8)
@@ -296,7 +317,7 @@ def test_curves_are_self_similar_in_the_load():
     np.testing.assert_allclose(b.omega, a.omega, rtol=1e-10)
     np.testing.assert_allclose(b.damping_ratio, a.damping_ratio, rtol=1e-8)
     np.testing.assert_allclose(b.e_friction, 4 * a.e_friction, rtol=1e-8)
-    assert np.any(a.stick_fractions[:, 0] < 0.2)    # deep slip reached
+    assert np.any(a.stick_fractions[:, 0] < 0.2)  # deep slip reached
 
 
 def _chain(mu_n0):
@@ -305,10 +326,11 @@ def _chain(mu_n0):
     Mm = np.diag([1.0, 0.8, 0.5])
     Km = np.array([[3.0, -1.5, 0.0], [-1.5, 2.5, -1.0], [0.0, -1.0, 1.0]])
     Cm = np.diag([0.02, 0.0, 0.01])
-    contacts = [tfd.Contact(0.3, mu_n0, 0.1, dof=2, name="tip"),
-                tfd.Contact(0.2, 2 * mu_n0, 0.0, dofs=(1, 2), name="mid")]
-    return tfd.Structure(Mm, Km, Cm, contacts=contacts, dof_names=("root", "mid", "tip"),
-                         response="tip")
+    contacts = [
+        tfd.Contact(0.3, mu_n0, 0.1, dof=2, name="tip"),
+        tfd.Contact(0.2, 2 * mu_n0, 0.0, dofs=(1, 2), name="mid"),
+    ]
+    return tfd.Structure(Mm, Km, Cm, contacts=contacts, dof_names=("root", "mid", "tip"), response="tip")
 
 
 @pytest.mark.parametrize("mode", [1, 2, 3])

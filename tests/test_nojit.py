@@ -1,13 +1,14 @@
 """The kernels are plain Python too: same numbers with NUMBA_DISABLE_JIT=1."""
+
 import json
 import os
 import subprocess
 import sys
 
 import pytest
+from conftest import one_dof
 
 import tfd_fast as tfd
-from conftest import one_dof
 
 SCRIPT = """
 import json, sys
@@ -22,8 +23,9 @@ print(json.dumps([r.status, r.amp, r.e_friction]))
 def test_kernels_run_without_jit():
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    out = subprocess.run([sys.executable, "-c", SCRIPT], env=env, cwd=root, capture_output=True,
-                         text=True, timeout=600)
+    out = subprocess.run(
+        [sys.executable, "-c", SCRIPT], env=env, cwd=root, capture_output=True, text=True, timeout=600
+    )
     assert out.returncode == 0, out.stderr
     status, amp, e_friction = json.loads(out.stdout.strip().splitlines()[-1])
     r = tfd.steady_state(one_dof(mu_n0=0.5, mu_gamma=0.1), 0.98, steps_per_period=16)

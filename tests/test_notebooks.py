@@ -1,5 +1,6 @@
 """The notebooks run top to bottom on small tables made here by reduced studies, and are
 committed without outputs."""
+
 import re
 from pathlib import Path
 
@@ -11,8 +12,18 @@ from tfd_fast.studies import study as st
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
-NEEDED = ("fig04", "fig05", "fig06", "fig07", "fig12", "conventional", "bare_blade", "design_space",
-          "blade_tip_damper", "bladed_disk")
+NEEDED = (
+    "fig04",
+    "fig05",
+    "fig06",
+    "fig07",
+    "fig12",
+    "conventional",
+    "bare_blade",
+    "design_space",
+    "blade_tip_damper",
+    "bladed_disk",
+)
 
 
 def coarse(text):
@@ -31,9 +42,12 @@ def small_results(tmp_path_factory):
 
 
 def test_there_are_notebooks():
-    assert [p.name for p in NOTEBOOKS] == ["01-paper-results.ipynb", "02-design-space.ipynb",
-                                           "03-joint-behaviour.ipynb",
-                                           "04-your-own-structure.ipynb"]
+    assert [p.name for p in NOTEBOOKS] == [
+        "01-paper-results.ipynb",
+        "02-design-space.ipynb",
+        "03-joint-behaviour.ipynb",
+        "04-your-own-structure.ipynb",
+    ]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
@@ -47,15 +61,18 @@ def test_committed_without_outputs(path):
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs(path, small_results, monkeypatch):
     from nbclient import NotebookClient
+
     monkeypatch.setenv("TFD_RESULTS", str(small_results))
     nb = nbformat.read(path, as_version=4)
-    NotebookClient(nb, timeout=600, kernel_name="python3",
-                   resources={"metadata": {"path": str(ROOT)}}).execute()
+    NotebookClient(
+        nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(ROOT)}}
+    ).execute()
     errors = [o for c in nb.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert not errors
 
 
 def test_missing_table_says_which_study_to_run(tmp_path):
     import tfd_fast as tfd
+
     with pytest.raises(FileNotFoundError, match=r"run `tfd run studies/fig11.yaml"):
         tfd.load_table(tmp_path, "fig11")

@@ -1,12 +1,12 @@
 """tfd.optimize: the optimum against a fine scan, robust statistics, parallel runs, bad input."""
+
 import numpy as np
 import pytest
+from conftest import one_dof, tunable
 
 import tfd_fast as tfd
-from tfd_fast.design.peak import PeakError
 from tfd_fast.design.optimize import DesignError, Robust, optimize, robust_statistic
-
-from conftest import one_dof, tunable
+from tfd_fast.design.peak import PeakError
 
 FIG4_BAND = (0.85, 1.15)
 
@@ -30,8 +30,9 @@ def test_optimum_load_of_fig4_matches_a_fine_scan():
 
 def test_two_parameters_by_differential_evolution_seeded_from_a_grid():
     model = tunable(kd=0.09, kd1=0.01, mu_n0=1.0)
-    o = optimize(model, {"mu_n0": (0.2, 3.0), "kd_split": (0.05, 0.5)}, omega=(0.6, 1.4),
-                 method="ti", tune="omega_b")
+    o = optimize(
+        model, {"mu_n0": (0.2, 3.0), "kd_split": (0.05, 0.5)}, omega=(0.6, 1.4), method="ti", tune="omega_b"
+    )
     ev = o.evaluations
     assert {"grid", "evolution", "polish"} <= set(ev.stage)
     assert o.cost <= ev[ev.stage == "grid"].cost.min()
@@ -39,9 +40,14 @@ def test_two_parameters_by_differential_evolution_seeded_from_a_grid():
     # kd1 + kd held at 0.1 and the tuner tuned to omega_b at every evaluation
     assert best["model.kd1"] + best["model.kd"] == pytest.approx(0.1)
     assert best["model.md"] == pytest.approx(0.1 / 0.9)
-    assert o.peak_amp == pytest.approx(tfd.peak(tfd.Tunable(
-        **{k[6:]: best[k] for k in ev.columns if k.startswith("model.")}), (0.6, 1.4),
-        method="ti").amp, rel=1e-9)
+    assert o.peak_amp == pytest.approx(
+        tfd.peak(
+            tfd.Tunable(**{k[6:]: best[k] for k in ev.columns if k.startswith("model.")}),
+            (0.6, 1.4),
+            method="ti",
+        ).amp,
+        rel=1e-9,
+    )
 
 
 def test_robust_statistics_are_reproducible_and_the_worst_case_is_no_better_than_nominal():
@@ -63,7 +69,9 @@ def test_robust_statistics_are_reproducible_and_the_worst_case_is_no_better_than
     assert list(cmp.index) == ["nominal optimum", "robust optimum"]
     assert cmp.loc["nominal optimum", "under_scatter"] >= cmp.loc["nominal optimum", "peak_at_nominal"]
     assert cmp.loc["robust optimum", "peak_at_nominal"] >= a.nominal.peak_amp * (1 - 1e-6)
-    assert cmp.loc["robust optimum", "under_scatter"] <= cmp.loc["nominal optimum", "under_scatter"] * (1 + 1e-6)
+    assert cmp.loc["robust optimum", "under_scatter"] <= cmp.loc["nominal optimum", "under_scatter"] * (
+        1 + 1e-6
+    )
     # the scattered models: mu scales mu_n0 and mu_gamma together
     row = ev[ev["sample"] == 1].iloc[0]
     assert row["model.mu_gamma"] == pytest.approx(0.1 * row["scatter.mu"])
@@ -95,15 +103,18 @@ def test_parallel_evaluations_give_the_same_optimum():
     assert a.params == b.params and a.peak_amp == b.peak_amp
 
 
-@pytest.mark.parametrize("params, match", [
-    ({"mu_n": (0.1, 5.0)}, "mu_n: unknown design parameter.*did you mean 'mu_n0'"),
-    ({"mu_n0": (5.0, 0.1)}, "mu_n0: bounds reversed"),
-    ({"mu_gamma": (0.5, 1.2)}, "mu_gamma: the bounds leave the physical range"),
-    ({"kd": (-0.1, 0.1)}, "kd: the bounds leave the physical range"),
-    ({"kd_split": (0.1, 0.5)}, "kd_split: unknown design parameter"),   # one_dof has no tuner
-    ({"mu_n0": (0.1,)}, "mu_n0: bounds must be a pair"),
-    ({}, "params"),
-])
+@pytest.mark.parametrize(
+    "params, match",
+    [
+        ({"mu_n": (0.1, 5.0)}, "mu_n: unknown design parameter.*did you mean 'mu_n0'"),
+        ({"mu_n0": (5.0, 0.1)}, "mu_n0: bounds reversed"),
+        ({"mu_gamma": (0.5, 1.2)}, "mu_gamma: the bounds leave the physical range"),
+        ({"kd": (-0.1, 0.1)}, "kd: the bounds leave the physical range"),
+        ({"kd_split": (0.1, 0.5)}, "kd_split: unknown design parameter"),  # one_dof has no tuner
+        ({"mu_n0": (0.1,)}, "mu_n0: bounds must be a pair"),
+        ({}, "params"),
+    ],
+)
 def test_bad_design_parameters_are_clear_errors(params, match):
     with pytest.raises(DesignError, match=match):
         optimize(one_dof(), params, omega=FIG4_BAND)
@@ -113,8 +124,9 @@ def test_bad_tunable_bounds_and_scatter_are_clear_errors():
     with pytest.raises(DesignError, match="kd_split: kd1's share"):
         optimize(tunable(), {"kd_split": (0.0, 1.5)}, omega=(0.6, 1.4))
     with pytest.raises(DesignError, match="robust.spread.mu: the scatter leaves"):
-        optimize(one_dof(), {"mu_gamma": (0.5, 0.9)}, omega=FIG4_BAND,
-                 robust={"spread": {"mu": ("uniform", 0.2)}})
+        optimize(
+            one_dof(), {"mu_gamma": (0.5, 0.9)}, omega=FIG4_BAND, robust={"spread": {"mu": ("uniform", 0.2)}}
+        )
     with pytest.raises(DesignError, match="robust.statistic"):
         Robust(spread={"mu": 0.2}, statistic="median")
 
@@ -126,6 +138,7 @@ def test_a_band_with_no_peak_anywhere_is_a_clear_error():
 
 def test_contact_parameters_of_a_structure_as_design_variables():
     from tfd_fast.system.examples import cantilever_blade
+
     s = cantilever_blade(dampers=("tip",))
     band = (0.8, 1.2)
     o = optimize(s, {"tip.mu_n0": (0.05, 2.0)}, omega=band, grid=7)
@@ -144,8 +157,9 @@ def test_contact_parameters_of_a_structure_as_design_variables():
 
 
 def test_design_chart_of_a_structure_is_the_located_peak_per_value():
-    from tfd_fast.system.examples import cantilever_blade
     from tfd_fast.design.optimize import design_chart
+    from tfd_fast.system.examples import cantilever_blade
+
     s = cantilever_blade(dampers=("tip",))
     chart = design_chart(s, "tip.mu_n0", [0.2, 0.7, 2.0], (0.8, 1.2))
     assert list(chart["tip.mu_n0"]) == [0.2, 0.7, 2.0] and (chart.status == "ok").all()

@@ -1,12 +1,13 @@
 """One packing path from a model to the kernels' arrays, held by the model (issue 23)."""
+
 import gc
 import pickle
 import weakref
 
 import pytest
+from conftest import one_dof
 
 import tfd_fast as tfd
-from conftest import one_dof
 from tfd_fast.solvers.packing import packed
 
 
@@ -33,7 +34,7 @@ def test_every_solver_shares_one_pack_and_pickles_without_it():
     tfd.steady_state(model, 0.98)
     pk = packed(model)
     tfd.hbm(model, 0.98)
-    assert packed(model) is pk and pk.ti is pk.ti   # computed once, on first use
+    assert packed(model) is pk and pk.ti is pk.ti  # computed once, on first use
     again = pickle.loads(pickle.dumps(model))
     assert again == model and "_packed" not in vars(again)
     assert tfd.steady_state(again, 0.98).amp == tfd.steady_state(model, 0.98).amp

@@ -1,5 +1,6 @@
 """The paper end to end on reduced studies (coarse omega): YAML -> runner -> Parquet -> figures
 -> claims report, the same path as `make paper`."""
+
 import re
 from pathlib import Path
 
@@ -44,9 +45,11 @@ def test_paper_end_to_end_on_coarse_studies(tmp_path):
     for name in paper.LOCATED:
         peaks = pd.read_parquet(out / f"{name}.peaks.parquet")
         assert len(peaks) and (peaks.amp >= peaks.grid_amp * (1 - 1e-8)).all()
+
     # the claims that hold on any grid: the stuck absorber and the tuner's large motion
     def verdict(start):
         return next(r["verdict"] for r in rows if r["claim"].startswith(start))
+
     assert verdict("mu N0 = 5 and 10 are almost identical") == CONFIRMED
     assert verdict("The tuner moves with much higher amplitude") == CONFIRMED
 
@@ -54,15 +57,24 @@ def test_paper_end_to_end_on_coarse_studies(tmp_path):
 def test_tfd_plot_command(tmp_path):
     import subprocess
     import sys
+
     study = tmp_path / "s.yaml"
     study.write_text(
         "study: s\nmodel: one_dof\nmethod: [ti, hbm]\n"
         "params: {m: 1, c: 0.01, k: 0.9, f0: 1, kd: 0.1, mu_n0: [0.5, 2], mu_gamma: 0.1,\n"
         "         omega: {start: 0.9, stop: 1.1, num: 9}}\n"
-        "plot: {x: omega, panels: [amp, e_friction], curves: mu_n0, split: method}\n")
+        "plot: {x: omega, panels: [amp, e_friction], curves: mu_n0, split: method}\n"
+    )
+
     def tfd(*args):
-        return subprocess.run([sys.executable, "-m", "tfd_fast.cli", *map(str, args)],
-                              capture_output=True, text=True, cwd=tmp_path, timeout=300)
+        return subprocess.run(
+            [sys.executable, "-m", "tfd_fast.cli", *map(str, args)],
+            capture_output=True,
+            text=True,
+            cwd=tmp_path,
+            timeout=300,
+        )
+
     assert tfd("run", study, "--out", tmp_path / "out", "--quiet").returncode == 0
     p = tfd("plot", tmp_path / "out" / "s.parquet", "--out", tmp_path / "fig.svg")
     assert p.returncode == 0, p.stderr
@@ -99,15 +111,16 @@ def test_plot_without_a_plot_section_gives_each_line_of_the_table_its_own_line(t
     from tfd_fast.report import plots
     from tfd_fast.run import runner
     from tfd_fast.studies import study as st
+
     path = tmp_path / "s.yaml"
     path.write_text(NO_PLOT_SECTION)
     table = runner.run(st.load(path), tmp_path / "out", jobs=1).table
     fig = plots.figure(table)
     lines = _drawn(fig.axes[0])
-    assert len(lines) == 2 * 2 * 2          # cases x methods x sweep directions
+    assert len(lines) == 2 * 2 * 2  # cases x methods x sweep directions
     labels = {line.get_label() for line in lines}
     assert len(labels) == 8 and all("sweep = " in lab and "method = " in lab for lab in labels)
-    for line in lines:                      # no zig-zag: each line runs once along omega
+    for line in lines:  # no zig-zag: each line runs once along omega
         assert np.all(np.diff(line.get_xdata()) > 0)
     plt.close(fig)
     # a plot section that names fewer curves than the table has lines: still no zig-zag
@@ -116,6 +129,5 @@ def test_plot_without_a_plot_section_gives_each_line_of_the_table_its_own_line(t
     fig = plots.figure(table)
     lines = _drawn(fig.axes[0])
     assert len(lines) == 8 and all(np.all(np.diff(line.get_xdata()) > 0) for line in lines)
-    assert {line.get_label() for line in lines if not line.get_label().startswith("_")} \
-        == {"light", "heavy"}
+    assert {line.get_label() for line in lines if not line.get_label().startswith("_")} == {"light", "heavy"}
     plt.close(fig)

@@ -1,12 +1,12 @@
 """Located peaks of a table's curves (tfd_fast/peaks.py, by tfd.peak) against a dense grid around
 them: the peak of a curve, not the largest value of a coarse grid."""
+
 import numpy as np
 import pytest
+from conftest import one_dof
 
 import tfd_fast as tfd
 from tfd_fast.report.peaks import hbm_curve, locate_hbm, locate_ti
-
-from conftest import one_dof
 
 PAPER_GRID = np.round(np.arange(0.92, 1.04 + 1e-9, 0.01), 10)
 
@@ -24,12 +24,12 @@ def test_hbm_peak_of_fig5_is_the_dense_grid_peak_not_the_paper_grid_value():
     peaks = locate_hbm(blade, PAPER_GRID, amps, harmonics=1)
     (p,) = [p for p in peaks if p.status == "ok"]
     assert p.grid_amp == pytest.approx(amps.max()) and p.amp > p.grid_amp + 5
-    dense_w = np.linspace(p.omega - 1e-3, p.omega + 1e-3, 1001)   # step 2e-6
+    dense_w = np.linspace(p.omega - 1e-3, p.omega + 1e-3, 1001)  # step 2e-6
     w, a = dense_max(tfd.hbm_sweep(blade, dense_w, harmonics=1, init=grid[4]))
     assert abs(p.omega - w) <= 2e-6
     assert p.amp >= a * (1 - 1e-12) and p.amp - a <= 1e-7 * a
     branch = hbm_curve(blade, PAPER_GRID[0], PAPER_GRID[-1], harmonics=1)
-    assert branch.n_branch == len(branch.points) > 4 * len(PAPER_GRID)   # no fold, no kink
+    assert branch.n_branch == len(branch.points) > 4 * len(PAPER_GRID)  # no fold, no kink
 
 
 def test_ti_peaks_of_a_two_peak_curve_match_a_dense_sweep(fig11):
@@ -61,8 +61,7 @@ def test_ti_peaks_follow_each_sweep_to_its_fold():
     """Where three steady states coexist (the fold of README 'Folds'), the up sweep's peak is
     the upper fold and the down sweep's the lower one, as the 7-harmonic continuation puts
     them; from rest the refinement would land on the other branch, so it follows the sweep."""
-    model = tfd.Tunable(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_n0=0.3,
-                        mu_gamma=0.6)
+    model = tfd.Tunable(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_n0=0.3, mu_gamma=0.6)
     branch = tfd.hbm_branch(model, 0.75, 0.85, harmonics=7)
     folds = sorted(branch.points[i].omega for i in branch.turning_points)
     assert len(folds) == 2

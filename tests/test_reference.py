@@ -4,27 +4,34 @@ At default settings: amp and amp_tuner to 1e-6 relative and, where the joint sli
 1e-6 of amp (an always-stuck point's offset depends on history). The default set (63 points)
 spans the issue's grid; `make test-slow` adds finer omega lines.
 """
+
 import numpy as np
 import pytest
-
-import tfd_fast as tfd
 from conftest import one_dof, tunable
 from reference import reference_steady_state
 
-ONE_DOF_POINTS = [(one_dof(mu_n0=mu_n0, mu_gamma=g), w)
-                  for g in (0.0, 0.1, 0.6) for mu_n0 in (0.5, 1.0, 2.0)
-                  for w in (0.92, 0.96, 0.98, 1.0, 1.04)]
+import tfd_fast as tfd
+
+ONE_DOF_POINTS = [
+    (one_dof(mu_n0=mu_n0, mu_gamma=g), w)
+    for g in (0.0, 0.1, 0.6)
+    for mu_n0 in (0.5, 1.0, 2.0)
+    for w in (0.92, 0.96, 0.98, 1.0, 1.04)
+]
 # the tunable system of Fig. 11 with kd = kd1 = 0.05, md = 0.111: omega_b = 0.9487 is the blade's
 # anti-resonance (the tuner absorbs the forcing); 0.949 sits on it
-TUNABLE_POINTS = [(tunable(mu_n0=mu_n0), w) for mu_n0 in (0.3, 1.0, 2.0)
-                  for w in (0.8, 0.9, 0.949, 0.95, 1.0, 1.1)]
+TUNABLE_POINTS = [
+    (tunable(mu_n0=mu_n0), w) for mu_n0 in (0.3, 1.0, 2.0) for w in (0.8, 0.9, 0.949, 0.95, 1.0, 1.1)
+]
 # slip phases shorter than one step of the default grid (256 per period): missed unless the
 # integrator looks for a crossing and return inside a step
 GRAZING_POINTS = [(tunable(mu_n0=mu_n0), 0.95) for mu_n0 in (1.00022, 1.00024, 1.00026)]
-SLOW_POINTS = ([(one_dof(mu_n0=mu_n0, mu_gamma=g), float(w)) for g in (0.0, 0.3, 0.6)
-                for mu_n0 in (0.1, 0.5, 1.0, 2.0, 5.0) for w in np.arange(0.9, 1.0801, 0.015)]
-               + [(tunable(mu_n0=mu_n0), float(w)) for mu_n0 in (0.3, 1.0, 2.0, 5.0)
-                  for w in np.arange(0.6, 1.401, 0.04)])
+SLOW_POINTS = [
+    (one_dof(mu_n0=mu_n0, mu_gamma=g), float(w))
+    for g in (0.0, 0.3, 0.6)
+    for mu_n0 in (0.1, 0.5, 1.0, 2.0, 5.0)
+    for w in np.arange(0.9, 1.0801, 0.015)
+] + [(tunable(mu_n0=mu_n0), float(w)) for mu_n0 in (0.3, 1.0, 2.0, 5.0) for w in np.arange(0.6, 1.401, 0.04)]
 
 
 def params_of(model):

@@ -36,8 +36,10 @@ AMP_RTOL = 1e-9
 
 
 def _report(name, w, r):
-    print(f"\n  {name} omega={w}: {r['seconds']:.3f} s, method={r['method']}, "
-          f"residual={r['residual']:.1e}, amp={r['amp']:.12g}")
+    print(
+        f"\n  {name} omega={w}: {r['seconds']:.3f} s, method={r['method']}, "
+        f"residual={r['residual']:.1e}, amp={r['amp']:.12g}"
+    )
 
 
 def _rel(a, b):
@@ -57,8 +59,12 @@ def _stuck_one(p, w):
 
 
 def _stuck_tun(p, w):
-    Z = np.array([[complex(p["k"] + p["kd"] - p["m"] * w * w, p["c"] * w), -p["kd"]],
-                  [-p["kd"], p["kd"] + p["kd1"] - p["md"] * w * w]])
+    Z = np.array(
+        [
+            [complex(p["k"] + p["kd"] - p["m"] * w * w, p["c"] * w), -p["kd"]],
+            [-p["kd"], p["kd"] + p["kd1"] - p["md"] * w * w],
+        ]
+    )
     X, Y = np.linalg.solve(Z, np.array([p["f0"], 0.0]))
     return X, Y
 
@@ -127,10 +133,10 @@ def _jenkins_loop_energy(p, u_max, u_min):
     def intL(a, b):
         return n0 * (b - a) + 0.5 * g * kd * (b * b - a * a)
 
-    s1 = u_max - L(u_max) / kd          # slip at the top (SLIP_POS end)
-    u_b = (s1 - n0 / kd) / (1.0 + g)    # stick until fn = -L(u)
-    s2 = u_min + L(u_min) / kd          # slip at the bottom (SLIP_NEG end)
-    u_a = (s2 + n0 / kd) / (1.0 - g)    # stick until fn = +L(u)
+    s1 = u_max - L(u_max) / kd  # slip at the top (SLIP_POS end)
+    u_b = (s1 - n0 / kd) / (1.0 + g)  # stick until fn = -L(u)
+    s2 = u_min + L(u_min) / kd  # slip at the bottom (SLIP_NEG end)
+    u_a = (s2 + n0 / kd) / (1.0 - g)  # stick until fn = +L(u)
     return (1.0 + g) * intL(u_min, u_b) + (1.0 - g) * intL(u_a, u_max)
 
 
@@ -204,8 +210,10 @@ def test_time_history_stuck_tunable_closed_form():
     """Linear 2-DOF from rest: z(t) = zp(t) + expm(A t) (z(0) - zp(0))."""
     p, w = STUCK_TUN, 0.8
     m, c, k, kd, kd1, md = (p[q] for q in ("m", "c", "k", "kd", "kd1", "md"))
-    A = np.array([[0, 1, 0, 0], [-(k + kd) / m, -c / m, kd / m, 0],
-                  [0, 0, 0, 1], [kd / md, 0, -(kd + kd1) / md, 0]], dtype=float)
+    A = np.array(
+        [[0, 1, 0, 0], [-(k + kd) / m, -c / m, kd / m, 0], [0, 0, 0, 1], [kd / md, 0, -(kd + kd1) / md, 0]],
+        dtype=float,
+    )
     b = np.array([0, p["f0"] / m, 0, 0], dtype=complex)
     Zp = np.linalg.solve(1j * w * np.eye(4) - A, b)
     t, x, y, fn = reference_time_history(p, w, 4, samples_per_period=64)

@@ -1,5 +1,6 @@
 """The claims report's verdicts follow from the numbers they show: a claim with a failing part is
 "partly" (some parts hold) or "refuted" (none), never "confirmed"."""
+
 import pytest
 
 from tfd_fast.report import claims as report
@@ -48,10 +49,9 @@ def test_size_and_cycle_claims_with_one_failing_part_are_partly():
 
 
 def test_fig11_claims_check_every_peak():
-    two = {1.0: ((6.3, 4.3), (6.4, 4.4)), 2.0: ((10.1, 7.0), (10.2, 9.5)),
-           5.0: ((12.2, 9.1), (12.2, 9.1))}
+    two = {1.0: ((6.3, 4.3), (6.4, 4.4)), 2.0: ((10.1, 7.0), (10.2, 9.5)), 5.0: ((12.2, 9.1), (12.2, 9.1))}
     row = report.slip_lowers_claim(two)
-    assert row["verdict"] == PARTLY      # mu N0 = 2's upper peak is above mu N0 = 5's
+    assert row["verdict"] == PARTLY  # mu N0 = 2's upper peak is above mu N0 = 5's
     assert "mu N0 = 2, upper peak below mu N0 = 5's: no" in row["numbers"]
     assert report.below_bare_claim(two, (10.0, 10.15))["verdict"] == PARTLY
     assert report.best_load_claim({0.5: (5.0, 5.0), 2.0: (10.1, 10.2)})["verdict"] == REFUTED
@@ -61,6 +61,7 @@ def test_fig11_claims_check_every_peak():
 
 def test_bare_blade_peak_closed_form_against_a_dense_scan():
     import numpy as np
+
     w = np.linspace(0.9, 1.0, 200001)
     a = 1.0 / np.sqrt((0.9 - w**2) ** 2 + (0.01 * w) ** 2)
     assert report.bare_peak(1.0, 0.01, 0.9, 1.0) == pytest.approx(a.max(), rel=1e-9)

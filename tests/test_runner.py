@@ -1,5 +1,6 @@
 """The runner: tables with the contract's columns, identical for any --jobs and for the Dask
 backend, resumable after kill -9, and never mixed with another study's results."""
+
 import json
 import os
 import signal
@@ -10,12 +11,11 @@ import time
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
+from conftest import TABLE_KEYS, table, write
 
 from tfd_fast.run import runner
-from tfd_fast.studies import study as st
 from tfd_fast.schema import DEFAULT_SOLVER
-
-from conftest import table, TABLE_KEYS, write
+from tfd_fast.studies import study as st
 
 STUDY = """\
 study: grid
@@ -37,8 +37,14 @@ KEYS = TABLE_KEYS
 
 
 def tfd(*args, cwd, **kw):
-    return subprocess.run([sys.executable, "-m", "tfd_fast.cli", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=600, **kw)
+    return subprocess.run(
+        [sys.executable, "-m", "tfd_fast.cli", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        **kw,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -56,9 +62,28 @@ def test_columns_types_and_metadata(reference_table):
     df = pd.read_parquet(reference_table)
     assert len(df) == 3 * 2 * 16 * 2
     assert not df.duplicated(KEYS).any()
-    for col in ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega", "amp",
-                "offset", "amp_h1", "phase", "amp_tuner", "offset_tuner", "e_input", "e_viscous",
-                "e_friction", "stick_fraction"):
+    for col in (
+        "m",
+        "c",
+        "k",
+        "f0",
+        "kd",
+        "mu_n0",
+        "mu_gamma",
+        "md",
+        "kd1",
+        "omega",
+        "amp",
+        "offset",
+        "amp_h1",
+        "phase",
+        "amp_tuner",
+        "offset_tuner",
+        "e_input",
+        "e_viscous",
+        "e_friction",
+        "stick_fraction",
+    ):
         assert df[col].dtype == "float64", col
     assert df["converged"].dtype == bool and df["always_stuck"].dtype == bool
     assert df["periods"].dtype.kind == "i"
@@ -73,7 +98,8 @@ def test_columns_types_and_metadata(reference_table):
 
 def test_one_dof_table_has_null_tuner(tmp_path):
     text = STUDY.replace("model: tunable", "model: one_dof").replace(
-        "  kd1: 0.05\n  md: {tune: omega_b}\n", "")
+        "  kd1: 0.05\n  md: {tune: omega_b}\n", ""
+    )
     s = st.load(write(tmp_path / "g.yaml", text))
     summary = runner.run(s, tmp_path / "out", jobs=1)
     df = pd.read_parquet(summary.table)
@@ -93,14 +119,16 @@ def test_two_jobs_give_the_identical_table(reference_table, tmp_path):
 def test_kill_9_then_resume_gives_the_same_table(reference_table, tmp_path):
     path = write(tmp_path / "grid.yaml", STUDY)
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "tfd_fast.cli", "run", str(path), "--out",
-                             str(out), "--jobs", "1", "--quiet"], cwd=tmp_path,
-                            start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tfd_fast.cli", "run", str(path), "--out", str(out), "--jobs", "1", "--quiet"],
+        cwd=tmp_path,
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     parts = out / "grid.parquet"
     deadline = time.time() + 300
-    while (time.time() < deadline and proc.poll() is None
-           and len(list(parts.glob("part-*.parquet"))) < 2):
+    while time.time() < deadline and proc.poll() is None and len(list(parts.glob("part-*.parquet"))) < 2:
         time.sleep(0.01)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
@@ -127,11 +155,11 @@ def test_a_changed_study_is_refused_in_an_old_folder(reference_table, tmp_path):
 
 def test_dask_backend_gives_the_same_table(reference_table, tmp_path):
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
         s = st.load(write(tmp_path / "grid.yaml", STUDY))
-        summary = runner.run(s, tmp_path / "out", backend="dask",
-                             scheduler=cluster.scheduler_address)
+        summary = runner.run(s, tmp_path / "out", backend="dask", scheduler=cluster.scheduler_address)
         # the chunks really ran on the cluster
         assert any("_compute_indexed" in name for name in cluster.scheduler.task_prefixes)
     assert summary.points == 192
@@ -153,7 +181,8 @@ def test_version():
 
 def test_hbm_and_ti_in_one_table(tmp_path):
     text = STUDY.replace("params:", "method: [ti, hbm]\nparams:").replace(
-        "solver: {sweep: both, chunk_points: 40}", "solver: {harmonics: 5}")
+        "solver: {sweep: both, chunk_points: 40}", "solver: {harmonics: 5}"
+    )
     s = st.load(write(tmp_path / "g.yaml", text))
     table = runner.run(s, tmp_path / "out", jobs=1).table
     df = pd.read_parquet(table)
@@ -161,15 +190,24 @@ def test_hbm_and_ti_in_one_table(tmp_path):
     assert set(df[df.method == "hbm"]["harmonics"]) == {5}
     # what does not apply is null, in the column's own type (int64, float64), not 0
     arrow = pq.read_table(table)
-    types = {name: str(arrow.schema.field(name).type) for name in
-             ("harmonics", "steps_per_period", "floquet", "periods")}
-    assert types == {"harmonics": "int64", "steps_per_period": "int64", "floquet": "double",
-                     "periods": "int64"}
+    types = {
+        name: str(arrow.schema.field(name).type)
+        for name in ("harmonics", "steps_per_period", "floquet", "periods")
+    }
+    assert types == {
+        "harmonics": "int64",
+        "steps_per_period": "int64",
+        "floquet": "double",
+        "periods": "int64",
+    }
     ti, hb = df.method == "ti", df.method == "hbm"
     assert df[ti]["harmonics"].isna().all() and df[hb]["steps_per_period"].isna().all()
-    assert df[hb]["floquet"].isna().all() and (df[ti]["steps_per_period"] >= DEFAULT_SOLVER["steps_per_period"]).all()
+    assert (
+        df[hb]["floquet"].isna().all()
+        and (df[ti]["steps_per_period"] >= DEFAULT_SOLVER["steps_per_period"]).all()
+    )
     method = arrow.column("method").to_pylist()
     floquet = arrow.column("floquet").to_pylist()
-    assert all(f is None for f, m in zip(floquet, method) if m == "hbm")   # null, not NaN
+    assert all(f is None for f, m in zip(floquet, method) if m == "hbm")  # null, not NaN
     both = df.pivot_table(index=["mu_n0", "mu_gamma", "omega"], columns="method", values="amp")
     assert ((both["hbm"] - both["ti"]).abs() / both["ti"]).max() < 0.05

@@ -1,10 +1,11 @@
 """Results are never silently wrong: every failure mode has its own status and message."""
+
 import math
 
 import pytest
+from conftest import one_dof, tunable
 
 import tfd_fast as tfd
-from conftest import one_dof, tunable
 
 
 def test_not_converged_when_out_of_periods():
@@ -38,16 +39,19 @@ def test_attracting_steady_state_reports_its_floquet_multiplier():
     assert 0.0 < r.floquet < 1.0 or math.isnan(r.floquet)
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    ({"m": -1.0}, "m must be > 0"),
-    ({"k": 0.0}, "k must be > 0"),
-    ({"kd": 0.0}, "kd must be > 0"),
-    ({"c": -0.1}, "c must be >= 0"),
-    ({"mu_gamma": 1.0}, "mu_gamma"),
-    ({"mu_gamma": -1.5}, "mu_gamma"),
-    ({"f0": float("nan")}, "f0 must be finite"),
-    ({"mu_n0": float("inf")}, "mu_n0 must be finite"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"m": -1.0}, "m must be > 0"),
+        ({"k": 0.0}, "k must be > 0"),
+        ({"kd": 0.0}, "kd must be > 0"),
+        ({"c": -0.1}, "c must be >= 0"),
+        ({"mu_gamma": 1.0}, "mu_gamma"),
+        ({"mu_gamma": -1.5}, "mu_gamma"),
+        ({"f0": float("nan")}, "f0 must be finite"),
+        ({"mu_n0": float("inf")}, "mu_n0 must be finite"),
+    ],
+)
 def test_models_refuse_bad_parameters(kwargs, match):
     with pytest.raises(ValueError, match=match):
         one_dof(**kwargs)
@@ -80,9 +84,15 @@ def test_bad_omega(omega):
         tfd.steady_state(one_dof(), omega)
 
 
-@pytest.mark.parametrize("solver,match", [({"tol": 0.0}, "tol"), ({"steps_per_period": 4}, "steps"),
-                                          ({"max_periods": -1}, "max_periods"),
-                                          ({"tolerance": 1e-9}, "unknown solver")])
+@pytest.mark.parametrize(
+    "solver,match",
+    [
+        ({"tol": 0.0}, "tol"),
+        ({"steps_per_period": 4}, "steps"),
+        ({"max_periods": -1}, "max_periods"),
+        ({"tolerance": 1e-9}, "unknown solver"),
+    ],
+)
 def test_bad_solver_settings(solver, match):
     with pytest.raises((ValueError, TypeError), match=match):
         tfd.steady_state(one_dof(), 1.0, **solver)

@@ -1,4 +1,5 @@
 """Structure and Contact: validation, the paper's models as Structures, reading files."""
+
 import numpy as np
 import pytest
 import scipy.io
@@ -22,7 +23,7 @@ def test_tunable_to_structure_holds_the_paper_equations():
     np.testing.assert_array_equal(a.M, np.diag([1.0, 0.111]))
     np.testing.assert_array_equal(a.K, np.diag([0.9, 0.05]))
     np.testing.assert_array_equal(a.C, np.diag([0.1, 0.0]))
-    np.testing.assert_array_equal(a.W, [[1.0, -1.0]])           # u = x - y
+    np.testing.assert_array_equal(a.W, [[1.0, -1.0]])  # u = x - y
     np.testing.assert_array_equal(a.contact_params, [[0.05, 1.0, 0.01]])
     np.testing.assert_array_equal(a.force_re, [1.0, 0.0])
     assert s.dof_names == ("blade", "tuner") and s.contact_names == ("joint",)
@@ -36,9 +37,16 @@ def test_one_dof_to_structure():
 
 def test_contact_forms_and_complex_force():
     M, K = chain()
-    s = tfd.Structure(M, K, force=[0, 0, 1j], contacts=[
-        tfd.Contact(1.0, 0.5, dof=2, name="tip"), tfd.Contact(2.0, 0.1, dofs=(1, 2)),
-        tfd.Contact(1.0, 0.2, w=[0.5, 0.0, 0.5])])
+    s = tfd.Structure(
+        M,
+        K,
+        force=[0, 0, 1j],
+        contacts=[
+            tfd.Contact(1.0, 0.5, dof=2, name="tip"),
+            tfd.Contact(2.0, 0.1, dofs=(1, 2)),
+            tfd.Contact(1.0, 0.2, w=[0.5, 0.0, 0.5]),
+        ],
+    )
     a = s.arrays()
     np.testing.assert_array_equal(a.W, [[0, 0, 1], [0, 1, -1], [0.5, 0, 0.5]])
     assert s.contact_names == ("tip", "c1", "c2")
@@ -47,19 +55,22 @@ def test_contact_forms_and_complex_force():
     assert s.contacts[0].mu_n0 == 0.5
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(M=np.ones((2, 3))), "M"),
-    (dict(M=[[1.0, 0.1], [0.0, 1.0]]), "M"),                    # not symmetric
-    (dict(M=np.diag([1.0, -1.0])), "M"),                       # not positive definite
-    (dict(K=np.diag([1.0, -1.0])), "K"),
-    (dict(K=np.eye(3)), "K"),                                  # wrong size
-    (dict(force=[1.0, 2.0, 3.0]), "force"),
-    (dict(contacts=[tfd.Contact(1.0, 1.0, w=[1.0])]), "w"),     # wrong length
-    (dict(contacts=[tfd.Contact(1.0, 1.0, w=[0.0, 0.0])]), "w"),
-    (dict(contacts=[tfd.Contact(1.0, 1.0, dof=5)]), "dof"),
-    (dict(response=2), "response"),
-    (dict(dof_names=("a", "a")), "dof_names"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(M=np.ones((2, 3))), "M"),
+        (dict(M=[[1.0, 0.1], [0.0, 1.0]]), "M"),  # not symmetric
+        (dict(M=np.diag([1.0, -1.0])), "M"),  # not positive definite
+        (dict(K=np.diag([1.0, -1.0])), "K"),
+        (dict(K=np.eye(3)), "K"),  # wrong size
+        (dict(force=[1.0, 2.0, 3.0]), "force"),
+        (dict(contacts=[tfd.Contact(1.0, 1.0, w=[1.0])]), "w"),  # wrong length
+        (dict(contacts=[tfd.Contact(1.0, 1.0, w=[0.0, 0.0])]), "w"),
+        (dict(contacts=[tfd.Contact(1.0, 1.0, dof=5)]), "dof"),
+        (dict(response=2), "response"),
+        (dict(dof_names=("a", "a")), "dof_names"),
+    ],
+)
 def test_bad_structures_name_the_culprit(kwargs, name):
     args = dict(M=np.eye(2), K=np.eye(2), force=[1.0, 0.0]) | kwargs
     with pytest.raises(ParameterError) as e:
@@ -73,7 +84,7 @@ def test_bad_contacts():
     with pytest.raises(ParameterError):
         tfd.Contact(1.0, 1.0, mu_gamma=1.0, dof=0)
     with pytest.raises(ParameterError):
-        tfd.Contact(1.0, 1.0)                                   # nowhere
+        tfd.Contact(1.0, 1.0)  # nowhere
     with pytest.raises(ParameterError):
         tfd.Contact(1.0, 1.0, dof=0, dofs=(0, 1))
 

@@ -5,14 +5,13 @@ import numpy as np
 import pytest
 import scipy.io
 import scipy.sparse
+from conftest import write
 
 from tfd_fast import cli
 from tfd_fast.run import runner
+from tfd_fast.solvers.ti import SteadyState
 from tfd_fast.studies import study as st
 from tfd_fast.system.examples import bladed_disk, cantilever_blade
-from tfd_fast.solvers.ti import SteadyState
-
-from conftest import write
 
 INLINE = """\
 study: inline
@@ -84,8 +83,9 @@ def blade_file(tmp_path, name="blade.npz", **changes):
         path.mkdir()
         for key, a in arrays.items():
             a = np.asarray(a)
-            scipy.io.mmwrite(path / f"{key}.mtx", scipy.sparse.coo_matrix(a) if a.ndim == 2
-                             else a.reshape(-1, 1))
+            scipy.io.mmwrite(
+                path / f"{key}.mtx", scipy.sparse.coo_matrix(a) if a.ndim == 2 else a.reshape(-1, 1)
+            )
     return s
 
 
@@ -151,13 +151,35 @@ def fake_sweep(model, omegas, direction="up", **kw):
     out = []
     for w in omegas:
         amps = w + np.arange(n)
-        out.append(SteadyState(
-            omega=w, amp=amps[model.response], offset=0.0, amp_h1=0.0, phase=0.0,
-            amp_tuner=-1.0, offset_tuner=-1.0, e_input=0.0, e_viscous=0.0, e_friction=0.0,
-            stick_fraction=0.0, always_stuck=False, periods=1, converged=True, status="ok",
-            message="", residual=0.0, floquet=0.0, steps_per_period=8, joint_state="stick",
-            state=np.zeros(1), amps=amps, offsets=-amps, e_frictions=10 + np.arange(k),
-            stick_fractions=np.full(k, 0.25)))
+        out.append(
+            SteadyState(
+                omega=w,
+                amp=amps[model.response],
+                offset=0.0,
+                amp_h1=0.0,
+                phase=0.0,
+                amp_tuner=-1.0,
+                offset_tuner=-1.0,
+                e_input=0.0,
+                e_viscous=0.0,
+                e_friction=0.0,
+                stick_fraction=0.0,
+                always_stuck=False,
+                periods=1,
+                converged=True,
+                status="ok",
+                message="",
+                residual=0.0,
+                floquet=0.0,
+                steps_per_period=8,
+                joint_state="stick",
+                state=np.zeros(1),
+                amps=amps,
+                offsets=-amps,
+                e_frictions=10 + np.arange(k),
+                stick_fractions=np.full(k, 0.25),
+            )
+        )
     return out
 
 
@@ -167,9 +189,20 @@ def test_columns_per_dof_and_contact(tmp_path, monkeypatch):
     s = st.load(write(tmp_path, BLADE))
     df = runner.compute_chunk(s, runner.chunks(s)[0]).to_pandas()
     assert len(df) == s.n_points
-    for col in ("force_scale", "damping_ratio", "tuner", "kd_tip", "mu_n0_tip", "mu_gamma_tip",
-                "amp_inner", "amp_mid", "amp_tip", "offset_tip", "e_friction_tip",
-                "stick_fraction_tip"):
+    for col in (
+        "force_scale",
+        "damping_ratio",
+        "tuner",
+        "kd_tip",
+        "mu_n0_tip",
+        "mu_gamma_tip",
+        "amp_inner",
+        "amp_mid",
+        "amp_tip",
+        "offset_tip",
+        "e_friction_tip",
+        "stick_fraction_tip",
+    ):
         assert col in df, col
     assert "amp_tuner" in df and df.columns.tolist().count("amp_tuner") == 1
     np.testing.assert_array_equal(df.amp_inner, df.omega)
@@ -182,7 +215,7 @@ def test_columns_per_dof_and_contact(tmp_path, monkeypatch):
     np.testing.assert_array_equal(tuned.amp_tuner, tuned.omega + 3)
     assert (tuned.kd1 == 0.003).all() and (tuned.damping_ratio == 0.05).all()
     assert set(df.tuner) == {False, True} and set(df.method) == {"ti", "hbm"}
-    np.testing.assert_array_equal(df.mu_n0, df.mu_n0_tip)     # one contact: shared
+    np.testing.assert_array_equal(df.mu_n0, df.mu_n0_tip)  # one contact: shared
     assert df.m.isna().all() and (df.kd == 0.03).all()
     assert df.dtypes["mu_n0_tip"] == "float64" and df.dtypes["amp_tip"] == "float64"
 
@@ -204,54 +237,140 @@ def no_reason(text, old, new):
 
 
 BAD = [
-    ("wrong_shape", no_reason(INLINE, "K: [[0.9, 0.0], [0.0, 0.01]]",
-                              "K: [[0.9, 0, 0], [0, 0.01, 0], [0, 0, 1]]"),
-     "structure.K", "must be 2 x 2 like M"),
-    ("not_symmetric", no_reason(INLINE, "M: [[1.0, 0.0], [0.0, 0.111]]",
-                                "M: [[1.0, 0.1], [0.0, 0.111]]"), "structure.M", "not symmetric"),
-    ("M_not_definite", no_reason(INLINE, "M: [[1.0, 0.0], [0.0, 0.111]]",
-                                 "M: [[1.0, 0.0], [0.0, 0.0]]"),
-     "structure.M", "M is not positive definite"),
-    ("K_indefinite", no_reason(INLINE, "[0.0, 0.01]]\n", "[0.0, -0.01]]\n"),
-     "structure.K", "K is not positive semi-definite"),
-    ("C_not_symmetric", no_reason(INLINE, "C: [[0.1, 0.0], [0.0, 0.0]]",
-                                  "C: [[0.1, 0.05], [0.0, 0.0]]"), "structure.C", "not symmetric"),
-    ("force_length", no_reason(INLINE, "force: [1.0, 0.0]", "force: [1.0, 0.0, 2.0]"),
-     "structure.force", "length 2"),
-    ("matrix_text", no_reason(INLINE, "M: [[1.0, 0.0], [0.0, 0.111]]", "M: heavy"),
-     "structure.M", "expected numbers"),
-    ("w_length", no_reason(INLINE, "dofs: [blade, tuner]", "w: [1.0, -1.0, 0.0]"),
-     "contacts[0].w", "length 2"),
-    ("w_all_zero", no_reason(INLINE, "dofs: [blade, tuner]", "w: [0.0, 0.0]"),
-     "contacts[0].w", "not all zero"),
-    ("unknown_dof", no_reason(INLINE, "dofs: [blade, tuner]", "dofs: [blade, tunr]"),
-     "contacts[0].dofs", "did you mean 'tuner'"),
+    (
+        "wrong_shape",
+        no_reason(INLINE, "K: [[0.9, 0.0], [0.0, 0.01]]", "K: [[0.9, 0, 0], [0, 0.01, 0], [0, 0, 1]]"),
+        "structure.K",
+        "must be 2 x 2 like M",
+    ),
+    (
+        "not_symmetric",
+        no_reason(INLINE, "M: [[1.0, 0.0], [0.0, 0.111]]", "M: [[1.0, 0.1], [0.0, 0.111]]"),
+        "structure.M",
+        "not symmetric",
+    ),
+    (
+        "M_not_definite",
+        no_reason(INLINE, "M: [[1.0, 0.0], [0.0, 0.111]]", "M: [[1.0, 0.0], [0.0, 0.0]]"),
+        "structure.M",
+        "M is not positive definite",
+    ),
+    (
+        "K_indefinite",
+        no_reason(INLINE, "[0.0, 0.01]]\n", "[0.0, -0.01]]\n"),
+        "structure.K",
+        "K is not positive semi-definite",
+    ),
+    (
+        "C_not_symmetric",
+        no_reason(INLINE, "C: [[0.1, 0.0], [0.0, 0.0]]", "C: [[0.1, 0.05], [0.0, 0.0]]"),
+        "structure.C",
+        "not symmetric",
+    ),
+    (
+        "force_length",
+        no_reason(INLINE, "force: [1.0, 0.0]", "force: [1.0, 0.0, 2.0]"),
+        "structure.force",
+        "length 2",
+    ),
+    (
+        "matrix_text",
+        no_reason(INLINE, "M: [[1.0, 0.0], [0.0, 0.111]]", "M: heavy"),
+        "structure.M",
+        "expected numbers",
+    ),
+    (
+        "w_length",
+        no_reason(INLINE, "dofs: [blade, tuner]", "w: [1.0, -1.0, 0.0]"),
+        "contacts[0].w",
+        "length 2",
+    ),
+    (
+        "w_all_zero",
+        no_reason(INLINE, "dofs: [blade, tuner]", "w: [0.0, 0.0]"),
+        "contacts[0].w",
+        "not all zero",
+    ),
+    (
+        "unknown_dof",
+        no_reason(INLINE, "dofs: [blade, tuner]", "dofs: [blade, tunr]"),
+        "contacts[0].dofs",
+        "did you mean 'tuner'",
+    ),
     ("contact_kd_missing", no_reason(INLINE, "kd: 0.09, ", ""), "contacts[0].kd", "missing"),
-    ("contact_unknown_key", no_reason(INLINE, "kd: 0.09", "kd: 0.09, friction: 0.3"),
-     "contacts[0].friction", "unknown contact key"),
-    ("contact_axis_value", no_reason(INLINE, "  force_scale:", "  joint.kd: [0.1, -0.1]\n  force_scale:"),
-     "params.joint.kd", "kd must be > 0"),
-    ("no_such_contact", no_reason(DISK, "upd0.kd: 0.2", "upd9.kd: 0.2"),
-     "params.upd9.kd", "no contact named 'upd9'"),
-    ("unknown_param", no_reason(INLINE, "force_scale:", "forcescale:"),
-     "params.forcescale", "did you mean 'force_scale'"),
-    ("contacts_for_example", DISK + "contacts: [{name: x, dof: 0, kd: 1, mu_n0: 1}]\n",
-     "contacts", "places its own contacts"),
-    ("unknown_example", no_reason(DISK, "example: bladed_disk", "example: bladed_disc"),
-     "structure.example", "did you mean 'bladed_disk'"),
-    ("unknown_argument", no_reason(DISK, "n_sectors: 4", "n_sector: 4"),
-     "structure.n_sector", "did you mean 'n_sectors'"),
-    ("bad_argument", no_reason(DISK, "n_sectors: 4", "n_sectors: 2"),
-     "structure.n_sectors", "n_sectors must be an integer >= 3"),
-    ("bad_argument_axis", no_reason(DISK, "[0.0, 0.05]", "[0.0, 1.5]"),
-     "params.mistuning", "blade stiffness <= 0"),
+    (
+        "contact_unknown_key",
+        no_reason(INLINE, "kd: 0.09", "kd: 0.09, friction: 0.3"),
+        "contacts[0].friction",
+        "unknown contact key",
+    ),
+    (
+        "contact_axis_value",
+        no_reason(INLINE, "  force_scale:", "  joint.kd: [0.1, -0.1]\n  force_scale:"),
+        "params.joint.kd",
+        "kd must be > 0",
+    ),
+    (
+        "no_such_contact",
+        no_reason(DISK, "upd0.kd: 0.2", "upd9.kd: 0.2"),
+        "params.upd9.kd",
+        "no contact named 'upd9'",
+    ),
+    (
+        "unknown_param",
+        no_reason(INLINE, "force_scale:", "forcescale:"),
+        "params.forcescale",
+        "did you mean 'force_scale'",
+    ),
+    (
+        "contacts_for_example",
+        DISK + "contacts: [{name: x, dof: 0, kd: 1, mu_n0: 1}]\n",
+        "contacts",
+        "places its own contacts",
+    ),
+    (
+        "unknown_example",
+        no_reason(DISK, "example: bladed_disk", "example: bladed_disc"),
+        "structure.example",
+        "did you mean 'bladed_disk'",
+    ),
+    (
+        "unknown_argument",
+        no_reason(DISK, "n_sectors: 4", "n_sector: 4"),
+        "structure.n_sector",
+        "did you mean 'n_sectors'",
+    ),
+    (
+        "bad_argument",
+        no_reason(DISK, "n_sectors: 4", "n_sectors: 2"),
+        "structure.n_sectors",
+        "n_sectors must be an integer >= 3",
+    ),
+    (
+        "bad_argument_axis",
+        no_reason(DISK, "[0.0, 0.05]", "[0.0, 1.5]"),
+        "params.mistuning",
+        "blade stiffness <= 0",
+    ),
     ("bad_argument_case", BLADE.replace("kd1: 0.003", "kd1: -1.0"), "cases[1].kd1", "kd1 must be >= 0"),
-    ("tune_rule", no_reason(BLADE, "tip.mu_n0: [0.2, 0.5]", "md: {tune: omega_b}"),
-     "params.md", "model tunable"),
-    ("no_structure", no_reason(DISK, "structure: {example: bladed_disk, n_sectors: 4, "
-                               "engine_order: 1, seed: 3}\n", ""), "structure", "needs a structure"),
-    ("two_sources", no_reason(FILE, "{file: blade.npz,", "{file: blade.npz, example: bladed_disk,"),
-     "structure", "exactly one of"),
+    (
+        "tune_rule",
+        no_reason(BLADE, "tip.mu_n0: [0.2, 0.5]", "md: {tune: omega_b}"),
+        "params.md",
+        "model tunable",
+    ),
+    (
+        "no_structure",
+        no_reason(DISK, "structure: {example: bladed_disk, n_sectors: 4, engine_order: 1, seed: 3}\n", ""),
+        "structure",
+        "needs a structure",
+    ),
+    (
+        "two_sources",
+        no_reason(FILE, "{file: blade.npz,", "{file: blade.npz, example: bladed_disk,"),
+        "structure",
+        "exactly one of",
+    ),
     ("structure_for_tunable", TUNABLE + "contacts: []\n", "contacts", "only for model: structure"),
     ("missing_file", no_reason(FILE, "blade.npz", "nothere.npz"), "structure.file", "no such file"),
     ("history", BLADE + "history: {periods: 10}\n", "history", "not written to tables"),
@@ -277,11 +396,14 @@ def refused(tmp_path, capsys, path, key, reason):
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("file,arrays,key,reason", [
-    ("blade.npz", {"K": np.triu(np.ones((3, 3)))}, "structure.file", "blade.npz: K is not symmetric"),
-    ("blade.mat", {"M": -np.eye(3)}, "structure.file", "blade.mat: M is not positive definite"),
-    ("blade_mtx", {"force": np.ones(4)}, "structure.file", "force must be a finite vector of length 3"),
-])
+@pytest.mark.parametrize(
+    "file,arrays,key,reason",
+    [
+        ("blade.npz", {"K": np.triu(np.ones((3, 3)))}, "structure.file", "blade.npz: K is not symmetric"),
+        ("blade.mat", {"M": -np.eye(3)}, "structure.file", "blade.mat: M is not positive definite"),
+        ("blade_mtx", {"force": np.ones(4)}, "structure.file", "force must be a finite vector of length 3"),
+    ],
+)
 def test_bad_matrices_in_a_file(tmp_path, capsys, file, arrays, key, reason):
     blade_file(tmp_path, file, **arrays)
     refused(tmp_path, capsys, write(tmp_path, FILE.replace("blade.npz", file)), key, reason)
@@ -293,8 +415,13 @@ def test_a_mat_file_without_the_named_arrays(tmp_path, capsys):
     refused(tmp_path, capsys, write(tmp_path, text), "structure.names.M", "no array named 'Mr'")
     s = cantilever_blade()
     scipy.io.savemat(tmp_path / "other.mat", {"Mass": s.M, "K": s.K})
-    refused(tmp_path, capsys, write(tmp_path, FILE.replace("blade.npz", "other.mat"), "o.yaml"),
-            "structure.file", "no array named 'M'")
+    refused(
+        tmp_path,
+        capsys,
+        write(tmp_path, FILE.replace("blade.npz", "other.mat"), "o.yaml"),
+        "structure.file",
+        "no array named 'M'",
+    )
 
 
 # -- end to end: the example studies through the solvers ------------------------------------------
@@ -320,7 +447,7 @@ def linear_amps(structure, omega, stuck):
 def test_blade_study_end_to_end(tmp_path):
     df = example_table(tmp_path, "blade_tip_damper", [("step: 0.01}", "step: 0.05}")])
     assert set(df.status) == {"ok"} and len(df) == 2 * 3 * 11
-    np.testing.assert_array_equal(df.amp, df.amp_tip)                  # the response DOF
+    np.testing.assert_array_equal(df.amp, df.amp_tip)  # the response DOF
     np.testing.assert_allclose(df.e_friction, df.e_friction_tip, rtol=1e-12)
     # mu_n0 = 5 never slips on the plain tip damper: the linear response of K + kd e_tip e_tip^T
     stuck = df[(df.case == "tip damper") & (df.mu_n0_tip == 5.0)]
@@ -328,8 +455,7 @@ def test_blade_study_end_to_end(tmp_path):
     blade = cantilever_blade(damping_ratio=0.02)
     for _, row in stuck.iterrows():
         ref = linear_amps(blade, row.omega, stuck=True)
-        np.testing.assert_allclose(row[["amp_inner", "amp_mid", "amp_tip"]].to_numpy(float), ref,
-                                   rtol=1e-6)
+        np.testing.assert_allclose(row[["amp_inner", "amp_mid", "amp_tip"]].to_numpy(float), ref, rtol=1e-6)
     # the stuck tuner is an absorber at the first bending mode: the tip stands still there
     tuned = df[(df.case == "tunable damper") & (df.mu_n0_tip == 5.0) & (df.omega == 1.0)]
     assert len(tuned) == 1 and tuned.amp_tip.iloc[0] < 1e-6 * stuck.amp_tip.max()
@@ -337,38 +463,54 @@ def test_blade_study_end_to_end(tmp_path):
 
 
 def test_disk_study_end_to_end_ti_and_hbm(tmp_path):
-    df = example_table(tmp_path, "bladed_disk", [
-        ("n_sectors: 24, engine_order: 3", "n_sectors: 4, engine_order: 1"),
-        ("method: hbm", "method: [ti, hbm]"), ("harmonics: 3", "harmonics: 9"),
-        ("step: 0.005}", "step: 0.02}")])
+    df = example_table(
+        tmp_path,
+        "bladed_disk",
+        [
+            ("n_sectors: 24, engine_order: 3", "n_sectors: 4, engine_order: 1"),
+            ("method: hbm", "method: [ti, hbm]"),
+            ("harmonics: 3", "harmonics: 9"),
+            ("step: 0.005}", "step: 0.02}"),
+        ],
+    )
     assert set(df.status) == {"ok"} and set(df.method) == {"ti", "hbm"}
     blades = [f"amp_blade{i}" for i in range(4)]
     # a travelling wave on the tuned disk: every blade moves alike (cyclic symmetry)
     tuned = df[df.mistuning == 0.0][blades].to_numpy()
     np.testing.assert_allclose(tuned, tuned[:, :1].repeat(4, axis=1), rtol=1e-6)
     spread = df[df.mistuning == 0.05][blades].to_numpy()
-    assert (spread.max(axis=1) / spread.min(axis=1)).max() > 1.01       # mistuning localises
-    np.testing.assert_allclose(df.amp_max, df[blades + [f"amp_disk{i}" for i in range(4)]]
-                               .max(axis=1), rtol=1e-12)
+    assert (spread.max(axis=1) / spread.min(axis=1)).max() > 1.01  # mistuning localises
+    np.testing.assert_allclose(
+        df.amp_max, df[blades + [f"amp_disk{i}" for i in range(4)]].max(axis=1), rtol=1e-12
+    )
     e_sum = df[[f"e_friction_upd{i}" for i in range(4)]].sum(axis=1)
     np.testing.assert_allclose(df.e_friction, e_sum, rtol=1e-9, atol=1e-12)
     both = df.pivot_table(index=["mistuning", "omega"], columns="method", values="amp_max")
-    assert ((both.hbm - both.ti).abs() / both.ti).max() < 1e-2          # HBM (H = 9) ~ TI
+    assert ((both.hbm - both.ti).abs() / both.ti).max() < 1e-2  # HBM (H = 9) ~ TI
 
 
 def test_the_paper_model_as_inline_matrices_gives_the_tunable_table(tmp_path):
     # the paper's Fig. 11 model written out as M, K, C and a contact, against model: tunable
-    paper = write(tmp_path, """\
+    paper = write(
+        tmp_path,
+        """\
         study: paper
         model: tunable
         method: [ti, hbm]
         params: {m: 1.0, c: 0.1, k: 0.9, f0: 1.0, kd: 0.09, kd1: 0.01, md: 0.111,
                  mu_n0: [0.5, 2.0], mu_gamma: 0.01, omega: {start: 0.8, stop: 1.0, num: 7}}
-        """, "paper.yaml")
-    inline = write(tmp_path, INLINE.replace("inline", "mine").replace(
-        "  force_scale: [1.0, 2.0]\n", "").replace("[1.0, 2.0]", "[0.5, 2.0]").replace(
-        "num: 3", "num: 7").replace("model: structure", "model: structure\nmethod: [ti, hbm]"),
-        "mine.yaml")
+        """,
+        "paper.yaml",
+    )
+    inline = write(
+        tmp_path,
+        INLINE.replace("inline", "mine")
+        .replace("  force_scale: [1.0, 2.0]\n", "")
+        .replace("[1.0, 2.0]", "[0.5, 2.0]")
+        .replace("num: 3", "num: 7")
+        .replace("model: structure", "model: structure\nmethod: [ti, hbm]"),
+        "mine.yaml",
+    )
     a = runner.load_table(runner.run(st.load(paper), tmp_path, jobs=1).table.parent, "paper")
     b = runner.load_table(runner.run(st.load(inline), tmp_path, jobs=1).table.parent, "mine")
     keys = ["method", "mu_n0", "omega"]

@@ -4,12 +4,13 @@ Against the independent event-driven n-DOF reference (tests/reference.py), close
 linear limits on a chain with several contacts and a phased force, the energy balance per point
 with every contact, and the neutral directions of a DOF without spring to ground.
 """
+
 import numpy as np
 import pytest
-
-import tfd_fast as tfd
 from conftest import tunable
 from reference import reference_steady_state, reference_structure_steady_state
+
+import tfd_fast as tfd
 from tfd_fast.system.examples import bladed_disk, cantilever_blade
 
 AMP_RTOL = 1e-6
@@ -17,8 +18,9 @@ AMP_RTOL = 1e-6
 
 def reference_of(structure, omega):
     a = structure.arrays()
-    return reference_structure_steady_state(a.M, a.K, a.C, a.force_re + 1j * a.force_im, a.W,
-                                            a.contact_params, omega)
+    return reference_structure_steady_state(
+        a.M, a.K, a.C, a.force_re + 1j * a.force_im, a.W, a.contact_params, omega
+    )
 
 
 def check_against_reference(structure, omega):
@@ -29,10 +31,9 @@ def check_against_reference(structure, omega):
     np.testing.assert_allclose(r.amps, ref["amps"], rtol=AMP_RTOL)
     scale = np.max(ref["amps"])
     slips = ref["stick_fractions"] < 1.0
-    if np.all(slips):   # a stuck contact's offsets depend on history
+    if np.all(slips):  # a stuck contact's offsets depend on history
         np.testing.assert_allclose(r.offsets, ref["offsets"], atol=AMP_RTOL * scale)
-    np.testing.assert_allclose(r.e_frictions, ref["e_frictions"], rtol=1e-5,
-                               atol=1e-8 * ref["e_input"])
+    np.testing.assert_allclose(r.e_frictions, ref["e_frictions"], rtol=1e-5, atol=1e-8 * ref["e_input"])
     np.testing.assert_allclose(r.stick_fractions, ref["stick_fractions"], atol=1e-6)
     assert r.amp == r.amps[structure.response]
     assert r.e_friction == pytest.approx(np.sum(r.e_frictions), rel=1e-12)
@@ -48,8 +49,9 @@ BLADE_CASES = [
     # both contacts slip: a contact that never slips holds any constant slip, and with
     # mu_gamma != 0 the offset that slip sets changes the other limits, so amplitudes would
     # depend on history
-    pytest.param(cantilever_blade(dampers=("tip", "mid"), mu_n0=0.1, mu_gamma=0.2), 0.95,
-                 id="blade-two-coupled"),
+    pytest.param(
+        cantilever_blade(dampers=("tip", "mid"), mu_n0=0.1, mu_gamma=0.2), 0.95, id="blade-two-coupled"
+    ),
 ]
 
 
@@ -63,14 +65,19 @@ def test_bladed_disk_matches_event_driven_reference():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("structure,omega", [
-    (cantilever_blade(), 0.9), (cantilever_blade(), 1.1),
-    (cantilever_blade(tuner=True), 1.0), (cantilever_blade(tuner=True, mu_gamma=0.1), 0.97),
-    (cantilever_blade(dampers=("tip", "mid", "inner"), mu_n0=0.4), 1.05),
-    (bladed_disk(4, engine_order=1, mistuning=0.05), 1.0),
-    (bladed_disk(4, engine_order=2, mu_gamma=0.1, damper="disk"), 0.95),
-    (bladed_disk(4, engine_order=1, mistuning=0.05), 1.1),
-])
+@pytest.mark.parametrize(
+    "structure,omega",
+    [
+        (cantilever_blade(), 0.9),
+        (cantilever_blade(), 1.1),
+        (cantilever_blade(tuner=True), 1.0),
+        (cantilever_blade(tuner=True, mu_gamma=0.1), 0.97),
+        (cantilever_blade(dampers=("tip", "mid", "inner"), mu_n0=0.4), 1.05),
+        (bladed_disk(4, engine_order=1, mistuning=0.05), 1.0),
+        (bladed_disk(4, engine_order=2, mu_gamma=0.1, damper="disk"), 0.95),
+        (bladed_disk(4, engine_order=1, mistuning=0.05), 1.1),
+    ],
+)
 def test_more_structures_match_event_driven_reference(structure, omega):
     check_against_reference(structure, omega)
 
@@ -84,12 +91,14 @@ def chain(mu_n0, mu_gamma=0.0):
     K = np.zeros((4, 4))
     K[0, 0] = k[0]
     for i in range(1, 4):
-        K[i - 1:i + 1, i - 1:i + 1] += k[i] * np.array([[1, -1], [-1, 1]])
+        K[i - 1 : i + 1, i - 1 : i + 1] += k[i] * np.array([[1, -1], [-1, 1]])
     C = 0.02 * K + 0.01 * M
     force = np.array([1.0, 0.5j, 0.0, -0.3 + 0.4j])
-    contacts = [tfd.Contact(0.3, mu_n0, mu_gamma, dof=1, name="a"),
-                tfd.Contact(0.2, mu_n0, mu_gamma, dofs=(2, 0), name="b"),
-                tfd.Contact(0.4, mu_n0, mu_gamma, w=[0.0, 0.0, 0.5, 1.0], name="c")]
+    contacts = [
+        tfd.Contact(0.3, mu_n0, mu_gamma, dof=1, name="a"),
+        tfd.Contact(0.2, mu_n0, mu_gamma, dofs=(2, 0), name="b"),
+        tfd.Contact(0.4, mu_n0, mu_gamma, w=[0.0, 0.0, 0.5, 1.0], name="c"),
+    ]
     return tfd.Structure(M, K, C, force, contacts=contacts, response=3)
 
 
@@ -109,7 +118,7 @@ def test_chain_linear_limits(stuck, omega):
     assert r.status == "ok", r.message
     np.testing.assert_allclose(r.amps, np.abs(X), rtol=1e-9)
     np.testing.assert_allclose(r.offsets, 0.0, atol=1e-9 * np.abs(X).max())
-    x = X[structure.response]   # q ~ Re(X e^{i omega t}) = |X| cos(omega t + arg X)
+    x = X[structure.response]  # q ~ Re(X e^{i omega t}) = |X| cos(omega t + arg X)
     assert r.amp_h1 == pytest.approx(abs(x), rel=1e-9)
     assert np.angle(np.exp(1j * (r.phase + np.angle(x)))) == pytest.approx(0.0, abs=1e-9)
     e_visc = np.pi * omega**2 * np.real(np.conj(X) @ a.C @ X) / omega
@@ -125,8 +134,7 @@ def test_chain_linear_limits(stuck, omega):
 
 # ----------------------------------------------------------------- the paper's models, DOF 0
 def test_paper_models_fill_the_per_dof_and_per_contact_fields():
-    one = tfd.steady_state(tfd.OneDof(m=1, c=0.01, k=0.9, f0=1, kd=0.1, mu_n0=0.5,
-                                      mu_gamma=0.1), 0.98)
+    one = tfd.steady_state(tfd.OneDof(m=1, c=0.01, k=0.9, f0=1, kd=0.1, mu_n0=0.5, mu_gamma=0.1), 0.98)
     assert one.amps.shape == (1,) and one.amps[0] == one.amp and one.offsets[0] == one.offset
     assert one.e_frictions[0] == one.e_friction and one.stick_fractions[0] == one.stick_fraction
     tun = tfd.steady_state(tunable(mu_n0=1.0), 0.95)
@@ -150,7 +158,7 @@ def test_tuner_without_spring_stuck_is_ok(mu_n0, omega):
     r = tfd.steady_state(model, omega)
     ref = reference_steady_state(params_of(model), omega)
     assert r.status == "ok", r.message
-    assert r.always_stuck and r.periods < 50      # Newton, not hundreds of plain periods
+    assert r.always_stuck and r.periods < 50  # Newton, not hundreds of plain periods
     assert r.amp == pytest.approx(ref["amp"], rel=AMP_RTOL)
     assert r.amp_tuner == pytest.approx(ref["amp_tuner"], rel=AMP_RTOL)
 
@@ -171,8 +179,7 @@ def test_tuner_without_spring_slipping_with_constant_limit_is_ok():
 
 def test_free_runaway_is_drift():
     """kd1 = 0 with mu_gamma != 0: the limit is asymmetric, the tuner walks: drift, not ok."""
-    r = tfd.steady_state(tunable(kd=0.1, kd1=0.0, mu_n0=0.5, mu_gamma=0.3), 1.2,
-                         max_periods=400)
+    r = tfd.steady_state(tunable(kd=0.1, kd1=0.0, mu_n0=0.5, mu_gamma=0.3), 1.2, max_periods=400)
     assert r.status == "drift"
 
 
@@ -180,7 +187,7 @@ def test_time_history_of_a_structure_records_every_dof_and_contact():
     s = cantilever_blade(dampers=("tip", "mid"))
     th = tfd.time_history(s, 1.0, 3, steps_per_period=64)
     rows = len(th.t)
-    assert (rows - 1) % 3 == 0 and rows > 3 * 64   # raised: the blade's higher modes are fast
+    assert (rows - 1) % 3 == 0 and rows > 3 * 64  # raised: the blade's higher modes are fast
     assert th.q.shape == (rows, 3) and th.fns.shape == (rows, 2)
     assert th.joint_states.shape == (rows, 2)
     np.testing.assert_array_equal(th.x, th.q[:, 2])

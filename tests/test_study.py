@@ -1,5 +1,6 @@
 """Study files: the grid they describe, and every kind of bad input refused by `tfd run` before
 any work, with one line naming the file and the key, exit status 2, no traceback, no table."""
+
 import math
 import subprocess
 import sys
@@ -8,11 +9,10 @@ from pathlib import Path
 
 import pytest
 import yaml
-
-from tfd_fast.studies import study as st
-from tfd_fast.schema import MAX_HARMONICS
-
 from conftest import write
+
+from tfd_fast.schema import MAX_HARMONICS
+from tfd_fast.studies import study as st
 
 GOOD = """\
 study: s
@@ -34,7 +34,7 @@ params:
 
 def test_grid_is_the_product_of_the_axes(tmp_path):
     s = st.load(write(tmp_path, GOOD))
-    assert s.omega == (0.9, 0.95, 1.0)            # stop included when on the grid
+    assert s.omega == (0.9, 0.95, 1.0)  # stop included when on the grid
     assert s.n_lines == 2 and s.n_points == 6
     assert [s.line(i).params["mu_n0"] for i in range(2)] == [0.5, 2.0]
 
@@ -86,7 +86,12 @@ BAD = [
     ("empty_range", GOOD.replace("start: 0.9, stop: 1.0", "start: 1.2, stop: 1.0"), "params.omega", "empty"),
     ("tunable_without_md", GOOD.replace("  md: 0.111\n", ""), "params.md", "missing"),
     ("tunable_without_kd1", GOOD.replace("  kd1: 0.05\n", ""), "params.kd1", "missing"),
-    ("one_dof_with_tuner", GOOD.replace("model: tunable", "model: one_dof"), "params.kd1", "one_dof has no tuner"),
+    (
+        "one_dof_with_tuner",
+        GOOD.replace("model: tunable", "model: one_dof"),
+        "params.kd1",
+        "one_dof has no tuner",
+    ),
     ("bad_sweep", GOOD + "solver: {sweep: sideways}\n", "solver.sweep", "up, down or both"),
     ("unknown_solver", GOOD + "solver: {tolerance: 1.0e-9}\n", "solver.tolerance", "did you mean 'tol'"),
     ("negative_omega", GOOD.replace("start: 0.9", "start: -0.1"), "params.omega", "> 0"),
@@ -96,8 +101,13 @@ BAD = [
 
 
 def run_tfd(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "tfd_fast.cli", *map(str, args)],
-                          capture_output=True, text=True, cwd=cwd, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "tfd_fast.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
+    )
 
 
 @pytest.mark.parametrize("name,text,key,reason", BAD, ids=[b[0] for b in BAD])
@@ -115,8 +125,9 @@ def test_bad_study_is_refused_before_any_work(tmp_path, name, text, key, reason)
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("text,reason", [(None, "no such file"),
-                                         ("study: [unclosed\n", "YAML syntax error at line")])
+@pytest.mark.parametrize(
+    "text,reason", [(None, "no such file"), ("study: [unclosed\n", "YAML syntax error at line")]
+)
 def test_unreadable_study(tmp_path, text, reason):
     path = tmp_path / "broken.yaml"
     if text is not None:
@@ -128,11 +139,18 @@ def test_unreadable_study(tmp_path, text, reason):
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("path", sorted(p.name for p in (Path(__file__).resolve().parents[1] / "studies").glob("*.yaml")
-                                        if "optimize" not in yaml.safe_load(p.read_text())))
+@pytest.mark.parametrize(
+    "path",
+    sorted(
+        p.name
+        for p in (Path(__file__).resolve().parents[1] / "studies").glob("*.yaml")
+        if "optimize" not in yaml.safe_load(p.read_text())
+    ),
+)
 def test_every_shipped_study_parses(path):
-    """Each study in studies/ (the design studies, with an optimize: section, have their own parser) loads: a merge that
-    makes a shipped study invalid (fig04_modes, fig11_modes with solver.harmonics) fails here."""
+    """Each study in studies/ (the design studies, with an optimize: section, have their own
+    parser) loads: a merge that makes a shipped study invalid (fig04_modes, fig11_modes with
+    solver.harmonics) fails here."""
     st.load(Path(__file__).resolve().parents[1] / "studies" / path)
 
 
@@ -141,9 +159,15 @@ def test_parse_steps():
     defaults, the line axis taken out of the axes."""
     f = "s.yaml"
     assert st._solver_integer(f, "harmonics", 5) == 5
-    for key, bad in (("harmonics", 0), ("harmonics", MAX_HARMONICS + 1),
-                     ("steps_per_period", 7), ("max_periods", True), ("warmup", 1.5),
-                     ("chunk_points", 0), ("tol", 1.0)):
+    for key, bad in (
+        ("harmonics", 0),
+        ("harmonics", MAX_HARMONICS + 1),
+        ("steps_per_period", 7),
+        ("max_periods", True),
+        ("warmup", 1.5),
+        ("chunk_points", 0),
+        ("tol", 1.0),
+    ):
         with pytest.raises(st.StudyError) as e:
             st._parse_solver(f, {key: bad}, ["ti", "hbm"])
         assert e.value.key == f"solver.{key}"
@@ -155,7 +179,6 @@ def test_parse_steps():
     allowed = ("m", "omega")
     assert st._line_values(f, axes, [], allowed, None, False) == (0.8, 0.9)
     assert "omega" not in axes
-    solver, sweeps, chunk, hbm = st._parse_solver(f, {"sweep": "both", "harmonics": 3},
-                                                  ["ti", "hbm"])
+    solver, sweeps, chunk, hbm = st._parse_solver(f, {"sweep": "both", "harmonics": 3}, ["ti", "hbm"])
     assert sweeps == ("up", "down") and hbm == {"harmonics": 3, "tol": 1e-8}
     assert solver == st.DEFAULT_SOLVER and chunk == st.DEFAULT_CHUNK_POINTS

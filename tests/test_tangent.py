@@ -1,6 +1,7 @@
 """The exact Jacobian of the period map (_kernels/tangent.py): against central differences of
 the map itself, on orbits that stick, slip and switch inside the period, and the Floquet
 multiplier of a stuck (linear) orbit against its closed form."""
+
 import math
 
 import numpy as np
@@ -9,9 +10,9 @@ import pytest
 import tfd_fast as tfd
 from tfd_fast._kernels import shooting
 from tfd_fast._kernels.stepper import steps_per_period
-from tfd_fast.system.examples import cantilever_blade
 from tfd_fast.schema import JOINT_STATES
 from tfd_fast.solvers.packing import packed
+from tfd_fast.system.examples import cantilever_blade
 
 FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_gamma=0.1)
 FIG11 = dict(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_gamma=0.01)
@@ -76,7 +77,7 @@ def test_floquet_multiplier_of_a_stuck_orbit_is_exp_of_its_decay():
 
 
 def test_floquet_multiplier_of_an_open_orbit_is_that_of_the_bare_system():
-    model = tfd.Tunable(**FIG11, mu_n0=-0.2)   # the contact is open: tuner and blade decouple
+    model = tfd.Tunable(**FIG11, mu_n0=-0.2)  # the contact is open: tuner and blade decouple
     omega = 1.1
     r = tfd.steady_state(model, omega)
     assert r.status == "ok"
@@ -94,6 +95,7 @@ def test_from_rest_a_stiff_slipping_damper_finds_the_orbit_rest_leads_to(mu_n0, 
     opens a contact the stuck response would pull past its limit, and the solver lands on the
     orbit that integration from rest (the event-driven reference) reaches."""
     from reference import reference_steady_state
+
     params = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=100.0, mu_n0=mu_n0, mu_gamma=0.1)
     r = tfd.steady_state(tfd.OneDof(**params), omega)
     ref = reference_steady_state(params, omega)

@@ -3,6 +3,7 @@ for any job count and as loky's; Ctrl-C ends a threaded run with exit status 130
 finished chunks. And the paths it rests on: the sweep kernel seeds each point as a chain of
 steady_state calls does, and the runner's columns from the kernel's arrays are the sweep's
 results."""
+
 import signal
 import subprocess
 import sys
@@ -12,12 +13,12 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import TABLE_KEYS, one_dof, tunable, write
 
 import tfd_fast as tfd
-from conftest import one_dof, TABLE_KEYS, tunable, write
 from tfd_fast.run import runner
-from tfd_fast.studies import study as st
 from tfd_fast.schema import OUTPUT_FLOATS
+from tfd_fast.studies import study as st
 
 STUDY = """\
 study: grid
@@ -52,7 +53,7 @@ def test_any_job_count_and_loky_give_the_same_parts_byte_for_byte(tmp_path):
         assert summary.points == 3 * 2 * 16 * 2 * 2 and summary.not_converged == 0
         got[backend, jobs] = parts(summary.table)
     reference = got["threads", 1]
-    assert len(reference) == len(runner.chunks(s)) == 8   # 24 lines, 3 a chunk
+    assert len(reference) == len(runner.chunks(s)) == 8  # 24 lines, 3 a chunk
     for key, value in got.items():
         assert value == reference, key
 
@@ -62,27 +63,42 @@ def _bits(x):
 
 
 def _same_result(a, b):
-    for name in ("omega", "amp", "offset", "amp_h1", "phase", "amp_tuner", "offset_tuner",
-                 "e_input", "e_viscous", "e_friction", "stick_fraction", "residual", "floquet"):
+    for name in (
+        "omega",
+        "amp",
+        "offset",
+        "amp_h1",
+        "phase",
+        "amp_tuner",
+        "offset_tuner",
+        "e_input",
+        "e_viscous",
+        "e_friction",
+        "stick_fraction",
+        "residual",
+        "floquet",
+    ):
         assert _bits(getattr(a, name)) == _bits(getattr(b, name)), name
     for name in ("state", "amps", "offsets", "e_frictions", "stick_fractions"):
         assert np.array_equal(_bits(getattr(a, name)), _bits(getattr(b, name))), name
-    for name in ("status", "message", "periods", "steps_per_period", "joint_states",
-                 "always_stuck", "sweep"):
+    for name in ("status", "message", "periods", "steps_per_period", "joint_states", "always_stuck", "sweep"):
         assert getattr(a, name) == getattr(b, name), name
 
 
 def three_contacts():
     M = np.diag([1.0, 0.8, 1.2])
     K = np.array([[1.7, -0.7, 0.0], [-0.7, 1.6, -0.9], [0.0, -0.9, 0.9]])
-    contacts = [tfd.Contact(0.3, 0.4, 0.1, dof=1), tfd.Contact(0.2, 0.3, 0.05, dofs=(2, 0)),
-                tfd.Contact(0.4, 0.5, 0.0, w=[0.0, 0.5, 1.0])]
-    return tfd.Structure(M, K, 0.02 * K + 0.01 * M, np.array([1.0, 0.5j, 0.0]),
-                         contacts=contacts, response=2)
+    contacts = [
+        tfd.Contact(0.3, 0.4, 0.1, dof=1),
+        tfd.Contact(0.2, 0.3, 0.05, dofs=(2, 0)),
+        tfd.Contact(0.4, 0.5, 0.0, w=[0.0, 0.5, 1.0]),
+    ]
+    return tfd.Structure(M, K, 0.02 * K + 0.01 * M, np.array([1.0, 0.5j, 0.0]), contacts=contacts, response=2)
 
 
-@pytest.mark.parametrize("model", [one_dof(mu_n0=0.5), tunable(), three_contacts()],
-                         ids=["one_dof", "tunable", "three_contacts"])
+@pytest.mark.parametrize(
+    "model", [one_dof(mu_n0=0.5), tunable(), three_contacts()], ids=["one_dof", "tunable", "three_contacts"]
+)
 @pytest.mark.parametrize("direction", ["up", "down"])
 def test_the_sweep_kernel_seeds_each_point_as_a_chain_of_steady_states(model, direction):
     """sweep() seeds in nopython code (_kernels.sweep); steady_state(init=) in Python."""
@@ -98,28 +114,40 @@ def test_the_sweep_kernel_seeds_each_point_as_a_chain_of_steady_states(model, di
 
 def test_the_runners_columns_are_the_sweeps_results(tmp_path):
     """One line through the runner's column path (steady.sweep_columns) against sweep()."""
-    s = st.load(write(tmp_path / "grid.yaml", STUDY.replace("method: [ti, hbm]", "method: ti")
-                      .replace(", harmonics: 3", "")))
-    for index in (0, s.n_lines - 1):   # an up and a down sweep
+    s = st.load(
+        write(
+            tmp_path / "grid.yaml",
+            STUDY.replace("method: [ti, hbm]", "method: ti").replace(", harmonics: 3", ""),
+        )
+    )
+    for index in (0, s.n_lines - 1):  # an up and a down sweep
         line = s.line(index)
         df = runner.compute_chunk(s, runner.Chunk(0, index, index + 1)).to_pandas()
-        results = tfd.sweep(s.model_for(line.params), s.omega, direction=line.sweep,
-                            **s.solver)
+        results = tfd.sweep(s.model_for(line.params), s.omega, direction=line.sweep, **s.solver)
         assert len(df) == len(results) == 16
         for name in ("omega",) + OUTPUT_FLOATS:
             assert np.array_equal(_bits(df[name]), _bits([getattr(r, name) for r in results])), name
-        for name in ("always_stuck", "converged", "periods", "steps_per_period", "harmonics",
-                     "status", "message"):
+        for name in (
+            "always_stuck",
+            "converged",
+            "periods",
+            "steps_per_period",
+            "harmonics",
+            "status",
+            "message",
+        ):
             # a null cell (TI's harmonics) reads back from pandas as NaN
             got = [None if isinstance(x, float) and x != x else x for x in df[name].tolist()]
             assert got == [getattr(r, name) for r in results], name
         assert set(df["sweep"]) == {line.sweep} and set(df["mu_n0"]) == {line.params["mu_n0"]}
 
 
-SLOW = STUDY.replace("method: [ti, hbm]", "method: ti").replace(
-    "mu_n0: [0.5, 1.0, 2.0]", "mu_n0: [0.3, 0.5, 1.0, 2.0, 3.0, 5.0]").replace(
-    "num: 16", "num: 64").replace("chunk_points: 40, harmonics: 3",
-                                  "chunk_points: 64, steps_per_period: 2048")
+SLOW = (
+    STUDY.replace("method: [ti, hbm]", "method: ti")
+    .replace("mu_n0: [0.5, 1.0, 2.0]", "mu_n0: [0.3, 0.5, 1.0, 2.0, 3.0, 5.0]")
+    .replace("num: 16", "num: 64")
+    .replace("chunk_points: 40, harmonics: 3", "chunk_points: 64, steps_per_period: 2048")
+)
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="SIGINT as Ctrl-C")
@@ -127,16 +155,25 @@ def test_ctrl_c_stops_a_threaded_run_with_130_and_the_rerun_completes_it(tmp_pat
     path = write(tmp_path / "grid.yaml", SLOW)
     out = tmp_path / "out"
     table = out / "grid.parquet"
-    cmd = [sys.executable, "-m", "tfd_fast.cli", "run", str(path), "--out", str(out),
-           "--jobs", "2", "--quiet"]
-    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+    cmd = [
+        sys.executable,
+        "-m",
+        "tfd_fast.cli",
+        "run",
+        str(path),
+        "--out",
+        str(out),
+        "--jobs",
+        "2",
+        "--quiet",
+    ]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 300
     while time.time() < deadline and proc.poll() is None and not list(table.glob("part-*")):
         time.sleep(0.02)
     proc.send_signal(signal.SIGINT)
     try:
-        _, err = proc.communicate(timeout=120)   # a hang guard, not a timing
+        _, err = proc.communicate(timeout=120)  # a hang guard, not a timing
     finally:
         proc.kill()
     kept = parts(table)

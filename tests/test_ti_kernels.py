@@ -1,14 +1,15 @@
 """Kernel unit tests of the general time integrator: the table of step matrices (computed when a
 combination is first met, least recently used evicted), the per-contact transition location
 (a graze inside a step, two contacts changing in one step)."""
+
 import math
 
 import numpy as np
 import pytest
+from reference import _Structure, reference_structure_steady_state
 from scipy.linalg import expm
 
 import tfd_fast as tfd
-from reference import _Structure, reference_structure_steady_state
 from tfd_fast._kernels import stepper
 from tfd_fast.solvers.packing import packed
 
@@ -16,16 +17,18 @@ from tfd_fast.solvers.packing import packed
 def three_contacts():
     M = np.diag([1.0, 0.8, 1.2])
     K = np.array([[2.0, -1.0, 0.0], [-1.0, 2.0, -1.0], [0.0, -1.0, 1.0]])
-    contacts = [tfd.Contact(0.3, 0.5, 0.1, dof=0), tfd.Contact(0.2, 0.4, -0.2, dofs=(2, 1)),
-                tfd.Contact(0.4, 0.3, 0.0, w=[0.5, 0.0, 1.0])]
+    contacts = [
+        tfd.Contact(0.3, 0.5, 0.1, dof=0),
+        tfd.Contact(0.2, 0.4, -0.2, dofs=(2, 1)),
+        tfd.Contact(0.4, 0.3, 0.0, w=[0.5, 0.0, 1.0]),
+    ]
     return tfd.Structure(M, K, 0.02 * K, [1.0, 0.5j, -0.2], contacts=contacts)
 
 
 def augmented_matrix(structure, modes, omega):
     """A of Z' = A Z for (q, v, s, ONE, COS, SIN), from the reference's own assembly."""
     a = structure.arrays()
-    ref = _Structure(a.M, a.K, a.C, a.force_re + 1j * a.force_im, a.W, a.contact_params,
-                     omega, 1e-12)
+    ref = _Structure(a.M, a.K, a.C, a.force_re + 1j * a.force_im, a.W, a.contact_params, omega, 1e-12)
     A, b0, bc, bs = ref.system(list(modes))
     N = A.shape[0]
     full = np.zeros((N + 3, N + 3))
@@ -50,20 +53,20 @@ def test_step_matrices_are_exact_and_cached_least_recently_used():
     a = look([0, 0, 0])
     b = look([1, 3, 2])
     assert meta[1] == 2 and a != b
-    assert look([0, 0, 0]) == a and meta[1] == 2         # a hit: nothing computed
-    c = look([2, 1, 0])                                   # full: evicts [1, 3, 2], the LRU
+    assert look([0, 0, 0]) == a and meta[1] == 2  # a hit: nothing computed
+    c = look([2, 1, 0])  # full: evicts [1, 3, 2], the LRU
     assert c == b and meta[1] == 3
     assert look([0, 0, 0]) == a and meta[1] == 3
-    assert look([1, 3, 2]) == c and meta[1] == 4          # evicted, so computed again
+    assert look([1, 3, 2]) == c and meta[1] == 4  # evicted, so computed again
     for modes in ([0, 0, 0], [1, 3, 2]):
         slot = look(modes)
         exact = expm(augmented_matrix(s, modes, omega) * h)
-        np.testing.assert_allclose(Phi[slot], exact[:2 * 3 + 3], rtol=0, atol=1e-13)
+        np.testing.assert_allclose(Phi[slot], exact[: 2 * 3 + 3], rtol=0, atol=1e-13)
     assert meta[1] == 4
 
 
 def test_cache_size_bounds_memory_for_many_contacts():
-    assert stepper.cache_slots(2, 1) == 4                 # every combination of one contact
+    assert stepper.cache_slots(2, 1) == 4  # every combination of one contact
     slots = stepper.cache_slots(48, 24)
     assert 2 <= slots < 4**24
     per_slot = 8 * (2 * 48 + 24 + 3) * (2 * 48 + 24 + 48 + 24)
@@ -79,8 +82,7 @@ def test_first_crossing_finds_a_graze_inside_the_step():
     # g = -0.3 + t - t^2 peaks at -0.05: no crossing
     assert stepper.first_crossing(np.array([-0.3, 1.0, -1.0]), 3, 1.0, -0.3, d_buf) == math.inf
     # an ordinary crossing: g = -0.5 + t
-    assert stepper.first_crossing(np.array([-0.5, 1.0]), 2, 1.0, 0.5, d_buf) == \
-        pytest.approx(0.5, rel=1e-15)
+    assert stepper.first_crossing(np.array([-0.5, 1.0]), 2, 1.0, 0.5, d_buf) == pytest.approx(0.5, rel=1e-15)
 
 
 def twin_dampers():
@@ -102,7 +104,6 @@ def test_two_contacts_changing_in_one_step():
     assert coarse.status == fine.status == "ok"
     np.testing.assert_allclose(coarse.amps, fine.amps, rtol=1e-10)
     a = s.arrays()
-    ref = reference_structure_steady_state(a.M, a.K, a.C, a.force_re + 0j, a.W,
-                                           a.contact_params, 0.98)
+    ref = reference_structure_steady_state(a.M, a.K, a.C, a.force_re + 0j, a.W, a.contact_params, 0.98)
     np.testing.assert_allclose(coarse.amps, ref["amps"], rtol=1e-6)
     np.testing.assert_allclose(coarse.stick_fractions, ref["stick_fractions"], atol=1e-6)

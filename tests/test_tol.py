@@ -2,20 +2,23 @@
 response amplitude, in time integration and harmonic balance alike. The converged state is
 checked against the same method re-solved to rounding (tol 1e-13), so that the truncation of
 the harmonics does not enter."""
+
 import numpy as np
 import pytest
-
-import tfd_fast as tfd
 from conftest import one_dof, tunable
 from test_hbm_structure import chain
+
+import tfd_fast as tfd
 
 TIGHT = 1e-13
 # (model, omega, harmonics): one-DOF at one and five harmonics (gross slip near resonance), the
 # tunable system at seven, a four-DOF chain with three contacts at three
-CASES = {"one-DOF H1": (one_dof(), 0.98, 1),
-         "one-DOF H5": (one_dof(mu_n0=0.5, mu_gamma=0.6), 0.97, 5),
-         "tunable H7": (tunable(), 0.9, 7),
-         "chain H3": (chain(), 1.0, 3)}
+CASES = {
+    "one-DOF H1": (one_dof(), 0.98, 1),
+    "one-DOF H5": (one_dof(mu_n0=0.5, mu_gamma=0.6), 0.97, 5),
+    "tunable H7": (tunable(), 0.9, 7),
+    "chain H3": (chain(), 1.0, 3),
+}
 
 
 def coefficient_error(r, ref):
@@ -23,7 +26,7 @@ def coefficient_error(r, ref):
     amplitude of ref (the largest over the DOFs of sum_h |(a_h, b_h)|, an independent numpy
     form of the solver's scale)."""
     n, H = ref.amps.size, ref.harmonics
-    q, q_ref = (x.state[:n * (2 * H + 1)].reshape(n, 2 * H + 1) for x in (r, ref))
+    q, q_ref = (x.state[: n * (2 * H + 1)].reshape(n, 2 * H + 1) for x in (r, ref))
     scale = np.max(np.hypot(q_ref[:, 1::2], q_ref[:, 2::2]).sum(axis=1))
     return float(np.max(np.abs(q - q_ref))) / scale
 
@@ -31,8 +34,9 @@ def coefficient_error(r, ref):
 def output_error(r, ref):
     """The response's amplitudes and offsets of every DOF against ref, relative to its largest
     amplitude: a state error both methods report alike."""
-    return float(max(np.max(np.abs(r.amps - ref.amps)), np.max(np.abs(r.offsets - ref.offsets)))
-                 / np.max(ref.amps))
+    return float(
+        max(np.max(np.abs(r.amps - ref.amps)), np.max(np.abs(r.offsets - ref.offsets))) / np.max(ref.amps)
+    )
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
@@ -59,8 +63,10 @@ def test_same_tol_same_meaning_in_ti_and_hbm(name, tol):
     below tol, and a residual column that bounds the same quantity."""
     model, omega, H = CASES[name]
     errors = {}
-    for method, solve in (("ti", lambda **kw: tfd.steady_state(model, omega, **kw)),
-                          ("hbm", lambda **kw: tfd.hbm(model, omega, harmonics=H, **kw))):
+    for method, solve in (
+        ("ti", lambda **kw: tfd.steady_state(model, omega, **kw)),
+        ("hbm", lambda **kw: tfd.hbm(model, omega, harmonics=H, **kw)),
+    ):
         ref, r = solve(tol=TIGHT if method == "hbm" else 1e-12), solve(tol=tol)
         assert ref.converged and r.converged and r.residual <= tol
         errors[method] = output_error(r, ref)

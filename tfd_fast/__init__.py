@@ -3,6 +3,7 @@
 The public names are imported on first use (PEP 562), so ``import tfd_fast.report.plots`` or
 ``tfd_fast.studies.study`` does not load numba and the physics kernels; ``tfd.sweep`` etc. work as before.
 """
+
 import importlib
 
 __version__ = "0.1.0"
@@ -23,13 +24,46 @@ _PUBLIC = {
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}
 
-__all__ = ["OneDof", "Tunable", "Structure", "Contact", "tuned_md", "SteadyState", "TimeHistory", "steady_state",
-           "sweep", "time_history", "hbm", "hbm_sweep", "hbm_branch", "Branch",
-           "table_metadata", "load_table", "__version__",
-           "nonlinear_mode", "NonlinearMode", "linear_modes", "mode_peak", "ModePeak",
-           "peak", "Peak", "PeakResult", "PeakError", "optimize", "design_chart", "Optimum", "Robust",
-           "DesignError", "TISettings", "HBMSettings", "ModeSettings", "SettingError", "ParameterError",
-           "StudyError", "examples"]
+__all__ = [
+    "OneDof",
+    "Tunable",
+    "Structure",
+    "Contact",
+    "tuned_md",
+    "SteadyState",
+    "TimeHistory",
+    "steady_state",
+    "sweep",
+    "time_history",
+    "hbm",
+    "hbm_sweep",
+    "hbm_branch",
+    "Branch",
+    "table_metadata",
+    "load_table",
+    "__version__",
+    "nonlinear_mode",
+    "NonlinearMode",
+    "linear_modes",
+    "mode_peak",
+    "ModePeak",
+    "peak",
+    "Peak",
+    "PeakResult",
+    "PeakError",
+    "optimize",
+    "design_chart",
+    "Optimum",
+    "Robust",
+    "DesignError",
+    "TISettings",
+    "HBMSettings",
+    "ModeSettings",
+    "SettingError",
+    "ParameterError",
+    "StudyError",
+    "examples",
+]
 
 
 def __getattr__(name):

@@ -11,6 +11,7 @@
 Every failure is one line on stderr and an exit status (EXIT_STATUS, the README's "When things go
 wrong"): bad input stops before any work with status 2.
 """
+
 import argparse
 import os
 import sys
@@ -24,9 +25,9 @@ EXIT_INTERRUPTED = 130
 EXIT_STATUS = {
     0: "done (points that did not converge say so in their status column)",
     EXIT_BAD_INPUT: "bad input: the study, an option, a grid above --max-points, a table folder "
-                    "of another study or holding files tfd did not write; nothing was changed",
+    "of another study or holding files tfd did not write; nothing was changed",
     EXIT_ENVIRONMENT: "the machine: --out is a file, a folder that cannot be written, a full "
-                      "disk, a Dask scheduler out of reach; finished chunks are kept",
+    "disk, a Dask scheduler out of reach; finished chunks are kept",
     EXIT_BUSY: "another tfd run holds the table's lock; nothing was changed",
     EXIT_INTERRUPTED: "interrupted (Ctrl-C); finished chunks are kept",
 }
@@ -46,51 +47,65 @@ def _parser():
     r = sub.add_parser("run", help="run a YAML study into <out>/<study>.parquet")
     r.add_argument("study", help="the study file (YAML)")
     r.add_argument("--out", default="results", help="output folder (default: results/)")
-    r.add_argument("--jobs", type=int, default=None,
-                   help="threads or worker processes (default: cores)")
-    r.add_argument("--backend", choices=["threads", "loky", "dask"], default="threads",
-                   help="threads: this process (default); loky: worker processes; dask: a "
-                        "cluster (--scheduler) or local worker processes")
-    r.add_argument("--scheduler", default=None,
-                   help="Dask scheduler address, tcp://HOST:PORT (with --backend dask)")
-    r.add_argument("--fresh", action="store_true",
-                   help="discard an existing table of this study instead of resuming it")
+    r.add_argument("--jobs", type=int, default=None, help="threads or worker processes (default: cores)")
+    r.add_argument(
+        "--backend",
+        choices=["threads", "loky", "dask"],
+        default="threads",
+        help="threads: this process (default); loky: worker processes; dask: a "
+        "cluster (--scheduler) or local worker processes",
+    )
+    r.add_argument(
+        "--scheduler", default=None, help="Dask scheduler address, tcp://HOST:PORT (with --backend dask)"
+    )
+    r.add_argument(
+        "--fresh", action="store_true", help="discard an existing table of this study instead of resuming it"
+    )
     r.add_argument("--quiet", action="store_true", help="no progress bar")
-    r.add_argument("--max-points", type=_count, default=None, metavar="N",
-                   help="refuse a larger grid (default 1e8)")
+    r.add_argument(
+        "--max-points", type=_count, default=None, metavar="N", help="refuse a larger grid (default 1e8)"
+    )
     s = sub.add_parser("show", help="print a short summary of a result table")
     s.add_argument("table")
     pl = sub.add_parser("plot", help="draw a table's figure from its study's plot section")
     pl.add_argument("table")
-    pl.add_argument("--out", default=None,
-                    help="figure file (.png or .svg; default <table folder>/figures/<study>.png/.svg)")
+    pl.add_argument(
+        "--out",
+        default=None,
+        help="figure file (.png or .svg; default <table folder>/figures/<study>.png/.svg)",
+    )
     rp = sub.add_parser("report", help="write REPORT.md: the paper's claims against the tables")
     rp.add_argument("results", nargs="?", default="results", help="folder of the paper's tables")
-    o = sub.add_parser("optimize", help="run a design study (an optimize: section): the best "
-                       "damper, its evaluations, summary and figures")
+    o = sub.add_parser(
+        "optimize",
+        help="run a design study (an optimize: section): the best "
+        "damper, its evaluations, summary and figures",
+    )
     o.add_argument("study", help="the design study file (YAML)")
     o.add_argument("--out", default="results", help="output folder (default: results/)")
     o.add_argument("--jobs", type=int, default=1, help="worker processes (default: 1)")
     o.add_argument("--backend", choices=["loky", "dask"], default="loky")
-    o.add_argument("--scheduler", default=None,
-                   help="Dask scheduler address, tcp://HOST:PORT (with --backend dask)")
+    o.add_argument(
+        "--scheduler", default=None, help="Dask scheduler address, tcp://HOST:PORT (with --backend dask)"
+    )
     return p
 
 
 def _optimize(args):
     from tfd_fast.report.design_report import run_design_study
-    from tfd_fast.studies.design import load
     from tfd_fast.run.runner import RunError
+    from tfd_fast.studies.design import load
     from tfd_fast.studies.study import StudyError
+
     if args.jobs < 1:
         return _fail(f"--jobs must be >= 1, got {args.jobs}")
     if args.scheduler and args.backend != "dask":
         return _fail("--scheduler needs --backend dask")
     try:
         study = load(args.study)
-        runs = run_design_study(study, args.out, jobs=args.jobs, backend=args.backend,
-                          scheduler=args.scheduler,
-                          log=lambda line: print(f"tfd: {line}", file=sys.stderr))
+        runs = run_design_study(
+            study, args.out, **_workers(args), log=lambda line: print(f"tfd: {line}", file=sys.stderr)
+        )
     except (StudyError, RunError) as e:
         return _fail(str(e))
     print(f"tfd: {study.name}: {len(runs)} run(s) -> {args.out}/{study.name}.md", file=sys.stderr)
@@ -108,6 +123,11 @@ def _count(text):
     return int(value)
 
 
+def _workers(args):
+    """Where a run computes: the --jobs, --backend and --scheduler options."""
+    return dict(jobs=args.jobs, backend=args.backend, scheduler=args.scheduler)
+
+
 def _fail(message, status=EXIT_BAD_INPUT):
     print(f"tfd: error: {message}", file=sys.stderr)
     return status
@@ -116,6 +136,7 @@ def _fail(message, status=EXIT_BAD_INPUT):
 def _run(args):
     from tfd_fast.run.runner import DEFAULT_MAX_POINTS, EnvironmentFault, TableError, run
     from tfd_fast.studies.study import StudyError, load
+
     try:
         study = load(args.study)
     except StudyError as e:
@@ -130,8 +151,10 @@ def _run(args):
         nonlocal bar
         if bar is None and not args.quiet:
             from tqdm import tqdm
-            bar = tqdm(total=total, unit="pt", file=sys.stderr, desc=study.name,
-                       mininterval=0.5, dynamic_ncols=True)
+
+            bar = tqdm(
+                total=total, unit="pt", file=sys.stderr, desc=study.name, mininterval=0.5, dynamic_ncols=True
+            )
         if bar is not None:
             bar.n = done
             bar.refresh()
@@ -140,9 +163,15 @@ def _run(args):
         (bar.write if bar is not None else print)(f"tfd: {line}", file=sys.stderr)
 
     try:
-        summary = run(study, args.out, jobs=args.jobs, backend=args.backend,
-                      scheduler=args.scheduler, fresh=args.fresh, progress=progress, log=log,
-                      max_points=args.max_points or DEFAULT_MAX_POINTS)
+        summary = run(
+            study,
+            args.out,
+            **_workers(args),
+            fresh=args.fresh,
+            progress=progress,
+            log=log,
+            max_points=args.max_points or DEFAULT_MAX_POINTS,
+        )
     except (TableError, EnvironmentFault, OSError, KeyboardInterrupt) as e:
         if bar is not None:
             bar.close()
@@ -151,17 +180,20 @@ def _run(args):
         bar.close()
     reused = f", {summary.chunks_reused} chunks reused" if summary.chunks_reused else ""
     repaired = f", {summary.chunks_repaired} damaged parts recomputed" if summary.chunks_repaired else ""
-    print(f"tfd: {study.name}: {summary.points} points, {summary.not_converged} not converged, "
-          f"{summary.seconds:.1f} s{reused}{repaired} -> {summary.table}", file=sys.stderr)
+    print(
+        f"tfd: {study.name}: {summary.points} points, {summary.not_converged} not converged, "
+        f"{summary.seconds:.1f} s{reused}{repaired} -> {summary.table}",
+        file=sys.stderr,
+    )
     return 0
 
 
 def _run_failed(e):
     """The one line and the exit status of a run that stopped."""
     from tfd_fast.run.runner import EnvironmentFault, TableBusy
+
     if isinstance(e, KeyboardInterrupt):
-        print("tfd: interrupted; finished chunks are kept: run the same command to resume",
-              file=sys.stderr)
+        print("tfd: interrupted; finished chunks are kept: run the same command to resume", file=sys.stderr)
         return EXIT_INTERRUPTED
     if isinstance(e, TableBusy):
         return _fail(str(e), EXIT_BUSY)
@@ -169,8 +201,7 @@ def _run_failed(e):
         return _fail(str(e), EXIT_ENVIRONMENT)
     if isinstance(e, OSError):
         where = f" {e.filename}" if e.filename else ""
-        return _fail(f"cannot use{where}: {e.strerror or e}; finished chunks are kept",
-                     EXIT_ENVIRONMENT)
+        return _fail(f"cannot use{where}: {e.strerror or e}; finished chunks are kept", EXIT_ENVIRONMENT)
     return _fail(str(e))
 
 
@@ -178,6 +209,7 @@ def _show(args):
     import pandas as pd
 
     from tfd_fast.run.table import table_metadata
+
     path = args.table
     if not os.path.exists(path):
         return _fail(f"{path}: no such table")
@@ -189,9 +221,11 @@ def _show(args):
     print(f"table  {path}: {len(df)} rows")
     if info:
         v = info.get("versions", {})
-        print(f"study  {info.get('study')} ({info.get('model')}), methods "
-              f"{', '.join(info.get('methods', []))}, sweeps {', '.join(info.get('sweeps', []))}; "
-              f"tfd-fast {v.get('tfd_fast')}, numba {v.get('numba')}, numpy {v.get('numpy')}")
+        print(
+            f"study  {info.get('study')} ({info.get('model')}), methods "
+            f"{', '.join(info.get('methods', []))}, sweeps {', '.join(info.get('sweeps', []))}; "
+            f"tfd-fast {v.get('tfd_fast')}, numba {v.get('numba')}, numpy {v.get('numpy')}"
+        )
     if "status" in df:
         counts = ", ".join(f"{k} {n}" for k, n in df["status"].value_counts().items())
         print(f"status {counts}")
@@ -199,19 +233,24 @@ def _show(args):
         if col in df and df[col].notna().any():
             vals = df[col].dropna()
             print(f"{col:<9} {vals.min():.6g} .. {vals.max():.6g} ({vals.nunique()} values)")
-    if "damping_ratio" in df and df["damping_ratio"].notna().any():   # a nonlinear-mode table
+    if "damping_ratio" in df and df["damping_ratio"].notna().any():  # a nonlinear-mode table
         row = df.loc[df["damping_ratio"].idxmax()]
-        print(f"most damping: damping_ratio {row['damping_ratio']:.6g} at amp {row['amp']:.6g}, "
-              f"omega {row['omega']:.6g}, mu_n0 {row['mu_n0']:.6g}, mode {row['mode']}")
+        print(
+            f"most damping: damping_ratio {row['damping_ratio']:.6g} at amp {row['amp']:.6g}, "
+            f"omega {row['omega']:.6g}, mu_n0 {row['mu_n0']:.6g}, mode {row['mode']}"
+        )
     elif "amp" in df and len(df):
         row = df.loc[df["amp"].idxmax()]
-        print(f"peak   amp {row['amp']:.6g} at omega {row['omega']:.6g}"
-              + (f", mu_n0 {row['mu_n0']:.6g}" if "mu_n0" in row else ""))
+        print(
+            f"peak   amp {row['amp']:.6g} at omega {row['omega']:.6g}"
+            + (f", mu_n0 {row['mu_n0']:.6g}" if "mu_n0" in row else "")
+        )
     return 0
 
 
 def _plot(args):
     from tfd_fast.report.plots import PlotError, plot_table
+
     if not os.path.exists(args.table):
         return _fail(f"{args.table}: no such table")
     try:
@@ -224,6 +263,7 @@ def _plot(args):
 
 def _report(args):
     from tfd_fast.report.claims import write_report
+
     try:
         path, rows = write_report(args.results)
     except FileNotFoundError as e:
@@ -234,8 +274,9 @@ def _report(args):
 
 def main(argv=None):
     args = _parser().parse_args(argv)
-    return {"run": _run, "show": _show, "plot": _plot, "report": _report,
-            "optimize": _optimize}[args.command](args)
+    return {"run": _run, "show": _show, "plot": _plot, "report": _report, "optimize": _optimize}[
+        args.command
+    ](args)
 
 
 if __name__ == "__main__":

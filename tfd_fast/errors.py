@@ -3,6 +3,7 @@
 Nothing here imports the rest of the package, so any module may raise these. Each error names
 what is wrong (a parameter, a key, a file) so that the CLI can print it in one line.
 """
+
 import difflib
 import numbers
 

@@ -6,6 +6,7 @@ output layers (runner.py, report.py, plots.py) all read these; adding an output 
 edit here (and in the code that computes it), not in five lists. This module imports neither
 numba nor the kernels, so the input and output layers can use it without loading the physics.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -14,28 +15,44 @@ import numpy as np
 import pyarrow as pa
 
 # --- parameters: the paper's symbols (DESIGN section 1); omega is the line axis ------------------
-PARAMS = {"one_dof": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "omega"),
-          "tunable": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega")}
+PARAMS = {
+    "one_dof": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "omega"),
+    "tunable": ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1", "omega"),
+}
 # every parameter column of a table (the tunable model's: a one-DOF row has null md, kd1)
 PARAM_COLUMNS = PARAMS["tunable"]
 
 # --- time integration (shooting): the kernel's result vector, in this order ----------------------
 # _kernels/shooting.py takes its R_* indices from this tuple; steady.py reads them back
-TI_RESULT = ("amp", "offset", "amp_h1", "phase", "e_input", "e_viscous", "e_friction",
-             "stick_fraction", "always_stuck", "periods", "status", "residual", "steps",
-             "floquet", "cache_misses", "cache_lookups")
+TI_RESULT = (
+    "amp",
+    "offset",
+    "amp_h1",
+    "phase",
+    "e_input",
+    "e_viscous",
+    "e_friction",
+    "stick_fraction",
+    "always_stuck",
+    "periods",
+    "status",
+    "residual",
+    "steps",
+    "floquet",
+    "cache_misses",
+    "cache_lookups",
+)
 # TI statuses, in the order of the kernel's status codes (code = index)
 TI_STATUSES = ("ok", "not_converged", "diverged", "drift", "unstable", "energy_mismatch")
 TI_MESSAGES = {
     "ok": "converged: period-map residual below tol",
     "not_converged": "period-map residual still above tol after max_periods periods",
     "diverged": "the response became non-finite",
-    "drift": "a DOF without spring to ground (a tuner with kd1 = 0) runs away: no periodic "
-             "steady state",
+    "drift": "a DOF without spring to ground (a tuner with kd1 = 0) runs away: no periodic steady state",
     "unstable": "a periodic solution, but it repels (largest |Floquet multiplier| > 1): "
-                "a run from rest would not settle on it",
+    "a run from rest would not settle on it",
     "energy_mismatch": "the period map closes, but the work of the forcing does not match the "
-                       "dissipation: no genuine steady state (resonance without damping?)",
+    "dissipation: no genuine steady state (resonance without damping?)",
 }
 # a contact's state in a time history, in the order of the kernel's codes (_kernels/joint.py)
 JOINT_STATES = ("stick", "slip_pos", "slip_neg", "open")
@@ -50,7 +67,7 @@ DEFAULT_HBM = {"tol": 1e-8, "max_iter": 50, "condense": None}
 MAX_HARMONICS = 100
 HBM_MESSAGES = {
     "ok": "converged: the last Newton step (the estimated state error) is below tol, relative "
-          "to the response amplitude",
+    "to the response amplitude",
     "not_converged": "Newton on the harmonic balance did not converge from any start",
 }
 
@@ -58,39 +75,79 @@ HBM_MESSAGES = {
 DEFAULT_MODE = {"tol": 1e-8, "max_iter": 40}
 MODE_MESSAGES = {
     "ok": "converged: the last Newton step (the estimated state error) is below tol, relative "
-          "to the response amplitude (omega, xi: to their size)",
+    "to the response amplitude (omega, xi: to their size)",
     "not_converged": "Newton did not converge at this amplitude (the curve may end or fold "
-                     "here, or the step from the last converged amplitude was too large)",
+    "here, or the step from the last converged amplitude was too large)",
     "diverged": "the harmonic balance became non-finite",
 }
 
 # --- tables -------------------------------------------------------------------------------------
-OUTPUT_FLOATS = ("amp", "offset", "amp_h1", "phase", "amp_tuner", "offset_tuner", "e_input",
-                 "e_viscous", "e_friction", "stick_fraction", "residual", "floquet")
+OUTPUT_FLOATS = (
+    "amp",
+    "offset",
+    "amp_h1",
+    "phase",
+    "amp_tuner",
+    "offset_tuner",
+    "e_input",
+    "e_viscous",
+    "e_friction",
+    "stick_fraction",
+    "residual",
+    "floquet",
+)
+# every table's last columns: how the point ended and why
+VERDICT_COLUMNS = [("status", pa.string()), ("message", pa.string())]
 SCHEMA = pa.schema(
     [(name, pa.string()) for name in ("study", "model", "method", "sweep", "case")]
     + [(name, pa.float64()) for name in PARAM_COLUMNS + OUTPUT_FLOATS]
-    + [("always_stuck", pa.bool_()), ("converged", pa.bool_()), ("periods", pa.int64()),
-       ("steps_per_period", pa.int64()), ("harmonics", pa.int64()), ("status", pa.string()),
-       ("message", pa.string())])
+    + [
+        ("always_stuck", pa.bool_()),
+        ("converged", pa.bool_()),
+        ("periods", pa.int64()),
+        ("steps_per_period", pa.int64()),
+        ("harmonics", pa.int64()),
+    ]
+    + VERDICT_COLUMNS
+)
 
 # time-history tables (a study with history:): one row per kept grid point
 HISTORY_SCHEMA = pa.schema(
     [(name, pa.string()) for name in ("study", "model", "case")]
     + [(name, pa.float64()) for name in PARAM_COLUMNS + ("t", "x", "y", "fn")]
-    + [("joint_state", pa.int64()), ("period", pa.int64())])
+    + [("joint_state", pa.int64()), ("period", pa.int64())]
+)
 
 # nonlinear-mode tables (method mode): one row per amplitude of each line. amp is the prescribed
 # first harmonic of the blade; amp_peak its half peak-to-peak; peak_amp, peak_omega the forced
 # peak for the line's f0 synthesised from the whole curve (the same on every row of a line)
-MODE_FLOATS = ("amp", "omega", "xi", "damping_ratio", "e_friction", "e_viscous",
-               "stick_fraction", "amp_peak", "amp_tuner", "peak_amp", "peak_omega", "residual")
+MODE_FLOATS = (
+    "amp",
+    "omega",
+    "xi",
+    "damping_ratio",
+    "e_friction",
+    "e_viscous",
+    "stick_fraction",
+    "amp_peak",
+    "amp_tuner",
+    "peak_amp",
+    "peak_omega",
+    "residual",
+)
 MODE_SCHEMA = pa.schema(
     [(name, pa.string()) for name in ("study", "model", "method", "case")]
-    + [(name, pa.float64()) for name in PARAM_COLUMNS[:-1]] + [("mode", pa.int64())]
+    + [(name, pa.float64()) for name in PARAM_COLUMNS[:-1]]
+    + [("mode", pa.int64())]
     + [(name, pa.float64()) for name in MODE_FLOATS]
-    + [("always_stuck", pa.bool_()), ("converged", pa.bool_()), ("iterations", pa.int64()),
-       ("harmonics", pa.int64()), ("status", pa.string()), ("message", pa.string())])
+    + [
+        ("always_stuck", pa.bool_()),
+        ("converged", pa.bool_()),
+        ("iterations", pa.int64()),
+        ("harmonics", pa.int64()),
+    ]
+    + VERDICT_COLUMNS
+)
 
 
 def schema_for(study):
@@ -102,6 +159,7 @@ def schema_for(study):
 
 
 # ------------------------------------------------------------- the kernels' arrays, by name
+
 
 class StructureArrays(NamedTuple):
     """What the kernels read (float64, C-contiguous): n DOFs, k contacts.

@@ -18,6 +18,7 @@ when Newton fails from it, a second solve starts from the linear solution with t
 (k only), as tfd-fast also tries both. The time of a point is the whole of it: building the
 ``Maestro`` from the input dictionary plus ``operate()``, both attempts when there are two.
 """
+
 import json
 import logging
 import math
@@ -33,7 +34,7 @@ import warnings
 M, C, K, F0, KD = 1.0, 0.01, 0.9, 1.0, 0.1
 OMEGAS = (0.94, 0.98, 1.02)
 MU_N0 = (0.5, 1.0, 2.0)
-CONFIGS = ((1, 256), (1, 1024), (7, 256), (7, 1024))   # (harmonics, time samples)
+CONFIGS = ((1, 256), (1, 1024), (7, 256), (7, 1024))  # (harmonics, time samples)
 REPEATS = 3
 
 
@@ -49,28 +50,45 @@ def _isolate_pyharm_files():
 def _input(np, omega, mu_n0, harmonics, samples):
     return {
         "system": {"type": "Base", "nh": int(harmonics), "nti": int(samples)},
-        "substructures": {"blade": {"type": "substructure", "ndofs": 1,
-                                    "matrix": {"M": np.array([[M]]), "C": np.array([[C]]),
-                                               "K": np.array([[K]])}}},
-        "connectors": {
-            "forcing": {"type": "CosinusForcing", "connect": {"blade": [0]}, "dirs": [0],
-                        "amp": F0},
-            "joint": {"type": "Jenkins", "connect": {"blade": [0]}, "dirs": [0],
-                      "k": KD, "mu": float(mu_n0), "N0": 1.0},
+        "substructures": {
+            "blade": {
+                "type": "substructure",
+                "ndofs": 1,
+                "matrix": {"M": np.array([[M]]), "C": np.array([[C]]), "K": np.array([[K]])},
+            }
         },
-        "analysis": {"point": {"study": "frf", "solver": "NewtonRaphson",
-                               "corrector": "nocontinuation", "stopper": "solnumber",
-                               "stopper_options": {"max_solutions": 1},
-                               "puls_inf": float(omega), "puls_sup": float(omega),
-                               "puls_start": float(omega), "verbose": False}},
+        "connectors": {
+            "forcing": {"type": "CosinusForcing", "connect": {"blade": [0]}, "dirs": [0], "amp": F0},
+            "joint": {
+                "type": "Jenkins",
+                "connect": {"blade": [0]},
+                "dirs": [0],
+                "k": KD,
+                "mu": float(mu_n0),
+                "N0": 1.0,
+            },
+        },
+        "analysis": {
+            "point": {
+                "study": "frf",
+                "solver": "NewtonRaphson",
+                "corrector": "nocontinuation",
+                "stopper": "solnumber",
+                "stopper_options": {"max_solutions": 1},
+                "puls_inf": float(omega),
+                "puls_sup": float(omega),
+                "puls_start": float(omega),
+                "verbose": False,
+            }
+        },
     }
 
 
 def _open_joint_start(np, edf, omega):
     """Harmonic coefficients of the linear steady state with the joint open (k only)."""
-    X = F0 / complex(K - M * omega ** 2, C * omega)
+    X = F0 / complex(K - M * omega**2, C * omega)
     x0 = np.zeros(len(edf))
-    x0[_index(edf, 1, "c")] = X.real      # x = Re(X e^{i theta}) = Xr cos - Xi sin
+    x0[_index(edf, 1, "c")] = X.real  # x = Re(X e^{i theta}) = Xr cos - Xi sin
     x0[_index(edf, 1, "s")] = -X.imag
     return x0
 
@@ -91,8 +109,7 @@ def _attempt(pyHarm, np, omega, mu_n0, harmonics, samples, start):
     t0 = time.perf_counter()
     maestro = pyHarm.Maestro(_input(np, omega, mu_n0, harmonics, samples))
     build = time.perf_counter() - t0
-    x0 = None if start == "linear_stuck" else _open_joint_start(np, maestro.system.expl_dofs,
-                                                                omega)
+    x0 = None if start == "linear_stuck" else _open_joint_start(np, maestro.system.expl_dofs, omega)
     maestro.operate(x0=x0)
     return maestro, build
 
@@ -108,8 +125,16 @@ def solve_point(pyHarm, np, omega, mu_n0, harmonics, samples):
         t1 = time.perf_counter()
         maestro, build = _attempt(pyHarm, np, omega, mu_n0, harmonics, samples, start)
         sol = maestro.nls["point"].SolList[-1]
-        tries.append((start, bool(sol.flag_accepted), int(sol.status_solver),
-                      int(sol.iter_numb), time.perf_counter() - t1, build))
+        tries.append(
+            (
+                start,
+                bool(sol.flag_accepted),
+                int(sol.status_solver),
+                int(sol.iter_numb),
+                time.perf_counter() - t1,
+                build,
+            )
+        )
         if sol.flag_accepted:
             break
     seconds = time.perf_counter() - t0
@@ -129,7 +154,7 @@ def _amplitudes(np, edf, x, harmonics):
         for _ in range(8):
             c, s = np.cos(h * t), np.sin(h * t)
             d1 = float(np.sum(h * (-a * s + b * c)))
-            d2 = float(np.sum(h ** 2 * (-a * c - b * s)))
+            d2 = float(np.sum(h**2 * (-a * c - b * s)))
             if d2 == 0.0:
                 break
             t -= d1 / d2
@@ -143,8 +168,10 @@ def _amplitudes(np, edf, x, harmonics):
 def _message(tries, caught):
     parts = []
     for start, ok, status, iters, _, _ in tries:
-        parts.append(f"{start} start: {'converged' if ok else 'not converged'} "
-                     f"(solver status {status}, {iters} Newton iterations)")
+        parts.append(
+            f"{start} start: {'converged' if ok else 'not converged'} "
+            f"(solver status {status}, {iters} Newton iterations)"
+        )
     msg = "; ".join(parts)
     if caught:
         msg += "; warnings: " + " | ".join(sorted(caught))
@@ -152,10 +179,22 @@ def _message(tries, caught):
 
 
 def run_point(pyHarm, np, omega, mu_n0, harmonics, samples, repeats):
-    point = {"omega": omega, "mu_n0": mu_n0, "harmonics": harmonics, "samples": samples,
-             "amp": None, "amp_h1": None, "seconds_median": None, "seconds_all": [],
-             "converged": False, "message": "", "start": None, "newton_iterations": None,
-             "seconds_last_attempt_median": None, "build_seconds_median": None}
+    point = {
+        "omega": omega,
+        "mu_n0": mu_n0,
+        "harmonics": harmonics,
+        "samples": samples,
+        "amp": None,
+        "amp_h1": None,
+        "seconds_median": None,
+        "seconds_all": [],
+        "converged": False,
+        "message": "",
+        "start": None,
+        "newton_iterations": None,
+        "seconds_last_attempt_median": None,
+        "build_seconds_median": None,
+    }
     caught = set()
     try:
         with warnings.catch_warnings(record=True) as w:
@@ -180,12 +219,18 @@ def run_point(pyHarm, np, omega, mu_n0, harmonics, samples, repeats):
             raise RuntimeError(f"solution frequency {x[-1]!r} differs from omega {omega!r}")
         amp, amp_h1 = _amplitudes(np, edf, x[:-1], harmonics)
         converged = bool(sol.flag_accepted) and bool(np.all(np.isfinite(x)))
-        point.update(amp=amp, amp_h1=amp_h1, seconds_all=times,
-                     seconds_median=float(np.median(times)), converged=converged,
-                     message=_message(tries, caught), start=tries[-1][0] if converged else None,
-                     newton_iterations=[t[3] for t in tries],
-                     seconds_last_attempt_median=float(np.median(last_attempt)),
-                     build_seconds_median=float(np.median(builds)))
+        point.update(
+            amp=amp,
+            amp_h1=amp_h1,
+            seconds_all=times,
+            seconds_median=float(np.median(times)),
+            converged=converged,
+            message=_message(tries, caught),
+            start=tries[-1][0] if converged else None,
+            newton_iterations=[t[3] for t in tries],
+            seconds_last_attempt_median=float(np.median(last_attempt)),
+            build_seconds_median=float(np.median(builds)),
+        )
         _release(last)
     except Exception as exc:  # noqa: BLE001 -- recorded in the point, never dropped
         tb = traceback.format_exc().strip().splitlines()
@@ -210,7 +255,7 @@ def main(argv):
             traceback.print_exc()
             return 3
         import_seconds = time.perf_counter() - t0
-        logging.disable(logging.INFO)   # pyHarm logs a banner and INFO lines on every Maestro
+        logging.disable(logging.INFO)  # pyHarm logs a banner and INFO lines on every Maestro
         # cold: the very first solve of this process (numba compiles pyHarm's Jenkins kernels
         # here, or loads them from its on-disk cache after the first run in this venv)
         t0 = time.perf_counter()
@@ -223,15 +268,23 @@ def main(argv):
                 for omega in OMEGAS:
                     p = run_point(pyHarm, np, omega, mu_n0, harmonics, samples, REPEATS)
                     points.append(p)
-                    print(f"[pyharm] H={harmonics} nti={samples} mu_n0={mu_n0} omega={omega}: "
-                          f"converged={p['converged']} amp={p['amp']} "
-                          f"median={p['seconds_median']}", file=sys.stderr, flush=True)
+                    print(
+                        f"[pyharm] H={harmonics} nti={samples} mu_n0={mu_n0} omega={omega}: "
+                        f"converged={p['converged']} amp={p['amp']} "
+                        f"median={p['seconds_median']}",
+                        file=sys.stderr,
+                        flush=True,
+                    )
         result = {
-            "pyharm_version": pyHarm.__version__, "jax_version": jax.__version__,
-            "numba_version": numba.__version__, "numpy_version": np.__version__,
+            "pyharm_version": pyHarm.__version__,
+            "jax_version": jax.__version__,
+            "numba_version": numba.__version__,
+            "numpy_version": np.__version__,
             "python": platform.python_version(),
-            "import_seconds": import_seconds, "first_solve_seconds": first_solve_seconds,
-            "repeats": REPEATS, "points": points,
+            "import_seconds": import_seconds,
+            "first_solve_seconds": first_solve_seconds,
+            "repeats": REPEATS,
+            "points": points,
             "notes": (
                 "pyHarm FRF analysis used as a single-frequency solve: corrector "
                 "'nocontinuation' at puls_start = omega, solver 'NewtonRaphson' (defaults: "
@@ -248,7 +301,8 @@ def main(argv):
                 "extrema refined by Newton); amp_h1 = hypot of the first-harmonic cos/sin "
                 "terms. import_seconds: import of numpy, jax, numba and pyHarm; "
                 "first_solve_seconds: the first solve of the process, before any warm-up "
-                "(includes numba compilation or cache loading)."),
+                "(includes numba compilation or cache loading)."
+            ),
         }
         tmp = out + ".tmp"
         with open(tmp, "w") as f:

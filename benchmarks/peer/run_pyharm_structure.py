@@ -16,6 +16,7 @@ corrector, ``NewtonRaphson``, ``solnumber`` stopper, max_solutions 1), from pyHa
 (the linear solution with the joints stuck); when it fails, from the linear solution with the
 joints open. Time of a point = Maestro construction + operate(), all attempts.
 """
+
 import json
 import logging
 import os
@@ -33,24 +34,48 @@ def _input(np, data, omega, harmonics, samples):
     connectors = {}
     for i, f in enumerate(data["force"]):
         if abs(f) > 0:
-            connectors[f"force{i}"] = {"type": "GOForcing", "connect": {"s": [i]},
-                                       "dirs": [0], "amp": float(abs(f)), "ho": 1, "dto": 0,
-                                       "phi": float(-np.angle(f))}
+            connectors[f"force{i}"] = {
+                "type": "GOForcing",
+                "connect": {"s": [i]},
+                "dirs": [0],
+                "amp": float(abs(f)),
+                "ho": 1,
+                "dto": 0,
+                "phi": float(-np.angle(f)),
+            }
     for j, (a, b) in enumerate(data["pairs"]):
-        connect = ([("s", [int(a)])] if b < 0 else [("s", [int(a)]), ("s", [int(b)])])
-        connectors[f"joint{j}"] = {"type": "Jenkins", "connect": connect, "dirs": [0],
-                                   "k": float(data["kd"][j]), "mu": float(data["mu_n0"][j]),
-                                   "N0": 1.0}
+        connect = [("s", [int(a)])] if b < 0 else [("s", [int(a)]), ("s", [int(b)])]
+        connectors[f"joint{j}"] = {
+            "type": "Jenkins",
+            "connect": connect,
+            "dirs": [0],
+            "k": float(data["kd"][j]),
+            "mu": float(data["mu_n0"][j]),
+            "N0": 1.0,
+        }
     return {
         "system": {"type": "Base", "nh": int(harmonics), "nti": int(samples)},
-        "substructures": {"s": {"type": "substructure", "ndofs": 1,
-                                "matrix": {"M": data["M"], "C": data["C"], "K": data["K"]}}},
+        "substructures": {
+            "s": {
+                "type": "substructure",
+                "ndofs": 1,
+                "matrix": {"M": data["M"], "C": data["C"], "K": data["K"]},
+            }
+        },
         "connectors": connectors,
-        "analysis": {"point": {"study": "frf", "solver": "NewtonRaphson",
-                               "corrector": "nocontinuation", "stopper": "solnumber",
-                               "stopper_options": {"max_solutions": 1},
-                               "puls_inf": float(omega), "puls_sup": float(omega),
-                               "puls_start": float(omega), "verbose": False}},
+        "analysis": {
+            "point": {
+                "study": "frf",
+                "solver": "NewtonRaphson",
+                "corrector": "nocontinuation",
+                "stopper": "solnumber",
+                "stopper_options": {"max_solutions": 1},
+                "puls_inf": float(omega),
+                "puls_sup": float(omega),
+                "puls_start": float(omega),
+                "verbose": False,
+            }
+        },
     }
 
 
@@ -86,8 +111,7 @@ def solve_point(pyHarm, np, data, omega, harmonics, samples):
     tries = []
     for start in ("linear_stuck", "linear_open"):
         maestro = pyHarm.Maestro(_input(np, data, omega, harmonics, samples))
-        x0 = None if start == "linear_stuck" else _open_start(np, data,
-                                                              maestro.system.expl_dofs, omega)
+        x0 = None if start == "linear_stuck" else _open_start(np, data, maestro.system.expl_dofs, omega)
         maestro.operate(x0=x0)
         sol = maestro.nls["point"].SolList[-1]
         tries.append((start, bool(sol.flag_accepted), int(sol.iter_numb)))
@@ -98,8 +122,16 @@ def solve_point(pyHarm, np, data, omega, harmonics, samples):
 
 
 def run_point(pyHarm, np, data, omega, harmonics, samples, repeats):
-    point = {"omega": omega, "harmonics": harmonics, "samples": samples, "amps": None,
-             "seconds_median": None, "seconds_all": [], "converged": False, "message": ""}
+    point = {
+        "omega": omega,
+        "harmonics": harmonics,
+        "samples": samples,
+        "amps": None,
+        "seconds_median": None,
+        "seconds_all": [],
+        "converged": False,
+        "message": "",
+    }
     try:
         with warnings.catch_warnings(record=True):
             warnings.simplefilter("always")
@@ -114,11 +146,15 @@ def run_point(pyHarm, np, data, omega, harmonics, samples, repeats):
         sol = last.nls["point"].SolList[-1]
         edf = last.system.expl_dofs
         x = np.asarray(sol.x, dtype=float)[:-1]
-        point.update(amps=_amps(np, edf, x, harmonics, data["M"].shape[0]), seconds_all=times,
-                     seconds_median=float(np.median(times)),
-                     converged=bool(sol.flag_accepted) and bool(np.all(np.isfinite(x))),
-                     message="; ".join(f"{s}: {'converged' if ok else 'not converged'} "
-                                       f"({it} iterations)" for s, ok, it in tries))
+        point.update(
+            amps=_amps(np, edf, x, harmonics, data["M"].shape[0]),
+            seconds_all=times,
+            seconds_median=float(np.median(times)),
+            converged=bool(sol.flag_accepted) and bool(np.all(np.isfinite(x))),
+            message="; ".join(
+                f"{s}: {'converged' if ok else 'not converged'} ({it} iterations)" for s, ok, it in tries
+            ),
+        )
         _release(last)
     except Exception as exc:  # noqa: BLE001 -- recorded in the point
         tb = traceback.format_exc().strip().splitlines()
@@ -144,14 +180,23 @@ def main(argv):
         points = []
         for harmonics, samples in data["configs"]:
             for omega in data["omegas"]:
-                p = run_point(pyHarm, np, data, float(omega), int(harmonics), int(samples),
-                              int(data["repeats"]))
+                p = run_point(
+                    pyHarm, np, data, float(omega), int(harmonics), int(samples), int(data["repeats"])
+                )
                 points.append(p)
-                print(f"[pyharm] H={harmonics} nti={samples} omega={omega}: "
-                      f"converged={p['converged']} median={p['seconds_median']} "
-                      f"{p['message'][:200]}", file=sys.stderr, flush=True)
-        result = {"pyharm_version": pyHarm.__version__, "numpy_version": np.__version__,
-                  "python": platform.python_version(), "points": points}
+                print(
+                    f"[pyharm] H={harmonics} nti={samples} omega={omega}: "
+                    f"converged={p['converged']} median={p['seconds_median']} "
+                    f"{p['message'][:200]}",
+                    file=sys.stderr,
+                    flush=True,
+                )
+        result = {
+            "pyharm_version": pyHarm.__version__,
+            "numpy_version": np.__version__,
+            "python": platform.python_version(),
+            "points": points,
+        }
         tmp = argv[2] + ".tmp"
         with open(tmp, "w") as f:
             json.dump(result, f, indent=2)

@@ -11,6 +11,7 @@ first-order kinks. The same pieces give the exact Jacobian d(coefficients)/dU (t
 transition points contribute nothing because the force is continuous there) and the friction
 work per cycle, integral of fn ds, in closed form.
 """
+
 import math
 
 import numpy as np
@@ -195,8 +196,8 @@ def _prim(kind, w, e, t, C, S):
         return t if kind == 0 else 0.0
     a = abs(w)
     if kind == 0:
-        return S[e, a] / a          # sin(w t)/w is even in w
-    return -C[e, a] / w             # -cos(w t)/w is odd in w
+        return S[e, a] / a  # sin(w t)/w is even in w
+    return -C[e, a] / w  # -cos(w t)/w is odd in w
 
 
 @njit(cache=True)
@@ -204,17 +205,17 @@ def _pair(j, k, ta, tb, C, S):
     """integral of phi_j phi_k over [ta, tb] (phi_0 = 1, phi_{2h-1} = cos h, phi_{2h} = sin h)."""
     hj = (j + 1) // 2
     hk = (k + 1) // 2
-    cj = j == 0 or j % 2 == 1      # cosine (or constant)
+    cj = j == 0 or j % 2 == 1  # cosine (or constant)
     ck = k == 0 or k % 2 == 1
 
     def span(kind, w):
         return _prim(kind, w, 1, tb, C, S) - _prim(kind, w, 0, ta, C, S)
 
-    if cj and ck:      # cos a cos b = (cos(a-b) + cos(a+b))/2
+    if cj and ck:  # cos a cos b = (cos(a-b) + cos(a+b))/2
         return 0.5 * (span(0, hj - hk) + span(0, hj + hk)) if (j or k) else tb - ta
-    if (not cj) and (not ck):   # sin a sin b = (cos(a-b) - cos(a+b))/2
+    if (not cj) and (not ck):  # sin a sin b = (cos(a-b) - cos(a+b))/2
         return 0.5 * (span(0, hj - hk) - span(0, hj + hk))
-    if not cj:   # sin a cos b = (sin(a+b) + sin(a-b))/2, a = hj
+    if not cj:  # sin a cos b = (sin(a+b) + sin(a-b))/2, a = hj
         return 0.5 * (span(1, hj + hk) + span(1, hj - hk))
     # cos a sin b = (sin(a+b) - sin(a-b))/2, b = hk
     return 0.5 * (span(1, hj + hk) - span(1, hj - hk))

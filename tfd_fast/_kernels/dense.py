@@ -2,6 +2,7 @@
 of every solver) and, for kernels compiled without the numba runtime (_nrt=False: no reference
 counts, no allocation), copies and products: numba's matmul would need scipy's BLAS, and a
 slice assignment the runtime's allocator (for its overlap check)."""
+
 import numpy as np
 from numba import njit
 

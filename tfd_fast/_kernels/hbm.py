@@ -24,6 +24,7 @@ and a zero force):
     newton(sa, omega, H, Q, s0, tol, max_iter, condensed, out_c, info)
     step_size(step, Q, n, H)                             the estimated relative state error
 """
+
 import math
 
 import numpy as np
@@ -107,8 +108,7 @@ def residual(sa, omega, H, Q, s0, R, jacs, out_c, ws):
     linear_forces(sa, omega, H, Q, R)
     for j in range(k):
         contact_motion(W, j, Q, nb, U, 0)
-        work, stick, slipped, s_start = contact_force(cp[j], U, H, s0[j], coef, jacs[j],
-                                                      pieces, table)
+        work, stick, slipped, s_start = contact_force(cp[j], U, H, s0[j], coef, jacs[j], pieces, table)
         out_c[j, 0], out_c[j, 1] = work, stick
         out_c[j, 2], out_c[j, 3] = (1.0 if slipped else 0.0), s_start
         for i in range(n):
@@ -117,7 +117,7 @@ def residual(sa, omega, H, Q, s0, R, jacs, out_c, ws):
                     R[i * nb + r] += W[j, i] * coef[r]
     for i in range(n):
         R[i * nb + 1] -= force_re[i]
-        R[i * nb + 2] += force_im[i]   # the sin coefficient of the load is -force_im
+        R[i * nb + 2] += force_im[i]  # the sin coefficient of the load is -force_im
 
 
 @njit(cache=True, nogil=True)
@@ -221,8 +221,13 @@ def condensed_workspace(n, k, H):
     """Scratch of factor / condensed_solve: Zinv (H+1, n, n), P = Zinv W^T (H+1, n, k) complex,
     the real contact receptance Gr (k(2H+1) square) and the condensed matrix T."""
     nb = 2 * H + 1
-    return (np.zeros((H + 1, n, n), np.complex128), np.zeros((H + 1, n, k), np.complex128),
-            np.zeros((k * nb, k * nb)), np.zeros((k * nb, k * nb)), np.zeros((n, n), np.complex128))
+    return (
+        np.zeros((H + 1, n, n), np.complex128),
+        np.zeros((H + 1, n, k), np.complex128),
+        np.zeros((k * nb, k * nb)),
+        np.zeros((k * nb, k * nb)),
+        np.zeros((n, n), np.complex128),
+    )
 
 
 @njit(cache=True)
@@ -290,7 +295,7 @@ def condensed_solve(sa, H, jacs, cws, b, x):
     k, n = W.shape[0], W.shape[1]
     nb = 2 * H + 1
     Zinv, P, Gr, T, _ = cws
-    _apply_receptance(Zinv, H, b, x, n)        # x = y for now
+    _apply_receptance(Zinv, H, b, x, n)  # x = y for now
     if k == 0:
         return True
     z = np.zeros(k * nb)
@@ -377,7 +382,7 @@ def _step(sa, omega, H, jacs, R, step, J, cws, condensed):
         step[:] = -R
         if solve_small(J, step):
             return True
-    jacobian(sa, omega, H, jacs, J)    # solve_small overwrote it
+    jacobian(sa, omega, H, jacs, J)  # solve_small overwrote it
     x, _, rank, _ = np.linalg.lstsq(J, -R, LSTSQ_RCOND)
     step[:] = x
     return rank > 0 and np.all(np.isfinite(x))
@@ -470,7 +475,7 @@ def dof_extrema(Q, n, H, lo, hi):
     """(min, max) of every DOF's trigonometric polynomial, into lo and hi (length n)."""
     nb = 2 * H + 1
     for i in range(n):
-        lo[i], hi[i] = extrema(Q[i * nb:(i + 1) * nb], H)
+        lo[i], hi[i] = extrema(Q[i * nb : (i + 1) * nb], H)
 
 
 @njit(cache=True)

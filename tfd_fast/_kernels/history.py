@@ -18,8 +18,16 @@ def _integrator(ks, slots, n, z0, modes0):
     modes = modes0.copy()
     phase_zero(z, nd)
     consistent(z, modes, ks)
-    return (new_cache(ks, slots), phase_tables(n), workspace(ks),
-            tangent_workspace(nd, D, False), np.zeros(acc_layout(nq, k)[5]), nd, z, modes)
+    return (
+        new_cache(ks, slots),
+        phase_tables(n),
+        workspace(ks),
+        tangent_workspace(nd, D, False),
+        np.zeros(acc_layout(nq, k)[5]),
+        nd,
+        z,
+        modes,
+    )
 
 
 @njit(cache=True, nogil=True)
@@ -29,8 +37,7 @@ def time_history(ks, resp, omega, n, z0, modes0, slots, rec, z_out, modes_out):
     cache, tabs, ws, no_tg, acc, nd, z, modes = _integrator(ks, slots, n, z0, modes0)
     periods = (rec.shape[0] - 1) // n
     for p in range(periods):
-        period(z, modes, ks, resp, omega, n, cache, tabs, ws, acc, rec[p * n:(p + 1) * n + 1],
-               no_tg)
+        period(z, modes, ks, resp, omega, n, cache, tabs, ws, acc, rec[p * n : (p + 1) * n + 1], no_tg)
         phase_zero(z, nd)
     z_out[:] = z
     modes_out[:] = modes

@@ -24,6 +24,7 @@ c_p = sum_{i+l=p} a_i b_l.
 The factors are held in a table P (integral_table), row m their coefficient m scaled by h^m, so
 that nothing overflows whatever the time unit; the weights absorb the rest.
 """
+
 import numpy as np
 from numba import njit
 
@@ -40,9 +41,20 @@ N_FIXED_INT = 4
 P_W, P_FRE, P_FIM, P_COS, P_SIN, P_X = range(6)
 P_CONTACTS = 6
 # Euler-Maclaurin end sums: B_2q / (2q) for q = 1..END_TERMS (Bernoulli numbers B_2q)
-END_WEIGHTS = np.array([1.0 / 12.0, -1.0 / 120.0, 1.0 / 252.0, -1.0 / 240.0, 1.0 / 132.0,
-                        -691.0 / 32760.0, 1.0 / 12.0, -3617.0 / 8160.0, 43867.0 / 14364.0,
-                        -174611.0 / 6600.0])
+END_WEIGHTS = np.array(
+    [
+        1.0 / 12.0,
+        -1.0 / 120.0,
+        1.0 / 252.0,
+        -1.0 / 240.0,
+        1.0 / 132.0,
+        -691.0 / 32760.0,
+        1.0 / 12.0,
+        -3617.0 / 8160.0,
+        43867.0 / 14364.0,
+        -174611.0 / 6600.0,
+    ]
+)
 END_TERMS = END_WEIGHTS.shape[0]
 
 
@@ -96,8 +108,7 @@ def factors(coef, nt, dt, modes, ks, resp, P):
             for c in range(n):
                 u += W[j, c] * coef[m, c]
                 ud += W[j, c] * coef[m, n + c]
-            P[m, P_CONTACTS + 2 * j] = power * (f_u * u + f_s * coef[m, 2 * n + j] +
-                                                f_1 * coef[m, nd])
+            P[m, P_CONTACTS + 2 * j] = power * (f_u * u + f_s * coef[m, 2 * n + j] + f_1 * coef[m, nd])
             P[m, P_CONTACTS + 2 * j + 1] = power * r * ud
         power *= dt
 
@@ -127,8 +138,7 @@ def weighted_sums(P, nt, n_w, n, k, out, io):
                 vcv += P[i, iv + c] * P[l, icv + c]
             visc += w * vcv
             for j in range(k):
-                out[io, N_FIXED_INT + j] += w * P[i, P_CONTACTS + 2 * j] * \
-                    P[l, P_CONTACTS + 2 * j + 1]
+                out[io, N_FIXED_INT + j] += w * P[i, P_CONTACTS + 2 * j] * P[l, P_CONTACTS + 2 * j + 1]
     out[io, I_EIN] = ein
     out[io, I_EVISC] = visc
     out[io, I_HC] = hc

@@ -13,6 +13,7 @@ and the scalar functions of time whose roots are the transitions.
 
 Contact parameters are rows (kd, mu_n0, mu_gamma) of StructureArrays.contact_params.
 """
+
 import numpy as np
 from numba import njit
 
@@ -63,7 +64,7 @@ def leave_coeffs(mode, event, kd, mu_n0, mu_gamma):
     (event 0) or the limit reaches 0, the contact opens (event 1). OPEN: the limit turns
     positive (event 0); event 1 never fires.
     """
-    lu = mu_gamma * kd        # L = mu_n0 + lu u (unclipped friction limit)
+    lu = mu_gamma * kd  # L = mu_n0 + lu u (unclipped friction limit)
     if mode == STICK:
         if event == 0:
             return kd - lu, 0.0, -kd, -mu_n0

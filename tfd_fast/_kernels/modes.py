@@ -11,6 +11,7 @@ Unknowns z: the Fourier coefficients Q of q, DOF-major blocks [offset, a_1, b_1,
 of the response DOF's a_1 and b_1 hold omega and xi: the amplitude constraint a_1 = amp and the
 phase condition b_1 = 0 are imposed by substitution, so the system stays square.
 """
+
 import math
 
 import numpy as np
@@ -60,8 +61,14 @@ def workspace(n, k, H):
     structure HBM's workspace."""
     nh = 2 * H + 1
     N = n * nh
-    return (np.zeros(N), np.zeros(N), np.zeros(N), np.zeros((n, n)), np.zeros((k, nh, nh)),
-            _hbm.workspace(n, k, H))
+    return (
+        np.zeros(N),
+        np.zeros(N),
+        np.zeros(N),
+        np.zeros((n, n)),
+        np.zeros((k, nh, nh)),
+        _hbm.workspace(n, k, H),
+    )
 
 
 # xi is measured against at least this share of omega (a damping ratio of 5e-7, below any

@@ -3,6 +3,7 @@
 Both solvers take a Newton step and try it whole, then halved, until the largest residual
 falls by Armijo's sufficient decrease. ``next_trial`` says, after each trial, what comes next.
 """
+
 import math
 
 import numpy as np
@@ -11,7 +12,7 @@ from numba import njit
 # a trial step pays if it reduces max |R| by this share of the step's fraction (Armijo)
 ARMIJO_SLOPE = 1e-4
 # the smallest fraction of the Newton step tried: 30 trials, 1 down to 2^-29
-MIN_FRACTION = 0.5 ** 29
+MIN_FRACTION = 0.5**29
 
 
 @njit(cache=True, nogil=True)

@@ -9,6 +9,7 @@ Floquet multiplier exactly 1, a family of periodic orbits) are handled rather th
   with a constant limit (mu_gamma = 0); the Newton system is bordered with the condition that
   the step has no component along it. Only a real runaway along it is DRIFT.
 """
+
 import math
 from collections import namedtuple
 
@@ -16,25 +17,51 @@ import numpy as np
 from numba import njit
 
 from ..schema import TI_RESULT, TI_STATUSES
-from .joint import (C_KD, C_MU_GAMMA, C_MU_N0, OPEN, SLIP_NEG, SLIP_POS, STICK, consistent_mode,
-                    rest_modes)
-from .stepper import (A_EIN, A_EVISC, A_HC, A_HS, EXACT_INTEGRALS, acc_layout,
-                      clear_cache, contact_motion, new_cache, period, phase_tables, sizes, workspace)
 from .dense import copy_vector, matmul_into, solve_small
+from .joint import C_KD, C_MU_GAMMA, C_MU_N0, OPEN, SLIP_NEG, SLIP_POS, STICK, consistent_mode, rest_modes
+from .stepper import (
+    A_EIN,
+    A_EVISC,
+    A_HC,
+    A_HS,
+    EXACT_INTEGRALS,
+    acc_layout,
+    clear_cache,
+    contact_motion,
+    new_cache,
+    period,
+    phase_tables,
+    sizes,
+    workspace,
+)
 from .tangent import consistent_jacobian, tangent_workspace
 
 # result vector layout (steady.py turns it into a SteadyState): the index of each name in
 # schema.TI_RESULT; status codes: the index of each name in schema.TI_STATUSES (steady.MESSAGES
 # explains each)
-(R_AMP, R_OFFSET, R_AMP_H1, R_PHASE, R_E_INPUT, R_E_VISCOUS, R_E_FRICTION, R_STICK_FRACTION,
- R_ALWAYS_STUCK, R_PERIODS, R_STATUS, R_RESIDUAL, R_STEPS, R_FLOQUET, R_CACHE_MISSES,
- R_CACHE_LOOKUPS) = (TI_RESULT.index(name) for name in (
-    "amp", "offset", "amp_h1", "phase", "e_input", "e_viscous", "e_friction", "stick_fraction",
-    "always_stuck", "periods", "status", "residual", "steps", "floquet", "cache_misses",
-    "cache_lookups"))
+(
+    R_AMP,
+    R_OFFSET,
+    R_AMP_H1,
+    R_PHASE,
+    R_E_INPUT,
+    R_E_VISCOUS,
+    R_E_FRICTION,
+    R_STICK_FRACTION,
+    R_ALWAYS_STUCK,
+    R_PERIODS,
+    R_STATUS,
+    R_RESIDUAL,
+    R_STEPS,
+    R_FLOQUET,
+    R_CACHE_MISSES,
+    R_CACHE_LOOKUPS,
+) = range(len(TI_RESULT))  # the names of TI_RESULT in order (tests/test_layers.py checks)
 N_RESULT = len(TI_RESULT)
-OK, NOT_CONVERGED, DIVERGED, DRIFT, UNSTABLE, ENERGY_MISMATCH = (TI_STATUSES.index(name) for name in (
-    "ok", "not_converged", "diverged", "drift", "unstable", "energy_mismatch"))
+OK, NOT_CONVERGED, DIVERGED, DRIFT, UNSTABLE, ENERGY_MISMATCH = (
+    TI_STATUSES.index(name)
+    for name in ("ok", "not_converged", "diverged", "drift", "unstable", "energy_mismatch")
+)
 
 # plain periods taken when a Newton step with a fresh Jacobian fails to reduce the residual,
 # doubled at each such failure up to MAX_BURST
@@ -214,8 +241,7 @@ def neutral_directions(acc, modes_b, ks, rigid, held, neutral):
     for r in range(rigid.shape[0]):
         neutral[r] = True
         for j in range(k):
-            if abs(rigid[r, 2 * n + j]) > RIGID_TOUCH and (held[2 * n + j] or
-                                                           cp[j, C_MU_GAMMA] != 0.0):
+            if abs(rigid[r, 2 * n + j]) > RIGID_TOUCH and (held[2 * n + j] or cp[j, C_MU_GAMMA] != 0.0):
                 neutral[r] = False
     return all_stuck
 
@@ -257,18 +283,18 @@ def newton_step(Jac, F, held, neutral, rigid, A, rhs):
 
 
 @njit(cache=True)
-def confirm_unstable(z1, modes1, ks, resp, omega, n_steps, cache, tabs, ws, acc_fd, scale,
-                     zj, mj, no_tg):
+def confirm_unstable(z1, modes1, ks, resp, omega, n_steps, scale, sv):
     """(grows, multiplier): disturb the orbit by CONFIRM_KICK of its amplitude and integrate
-    CONFIRM_PERIODS periods; near grazing the Jacobian of the non-smooth map can mislead."""
+    CONFIRM_PERIODS periods; near grazing the Jacobian of the non-smooth map can mislead.
+    sv: the point's Solver (its step-matrix table, tables, work arrays and spare state)."""
     n, k, nd, D = sizes(ks)
-    no_rec = np.zeros((0, 1))
+    zj, mj = sv.zj, sv.mj
     zj[:] = z1
     zj[resp] += CONFIRM_KICK * scale
     mj[:] = modes1
     consistent(zj, mj, ks)
     for _ in range(CONFIRM_PERIODS):
-        period(zj, mj, ks, resp, omega, n_steps, cache, tabs, ws, acc_fd, no_rec, no_tg)
+        period(zj, mj, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc_fd, sv.no_rec, sv.no_tg)
         phase_zero(zj, nd)
     gap = residual(zj, z1, nd, n, scale, omega)
     if gap > CONFIRM_GROWTH * CONFIRM_KICK:
@@ -290,25 +316,73 @@ def rigid_offset(z, rigid):
 
 # everything one steady state works in, made once per point: the step-matrix table, phase
 # tables, the stepper's scratch, the tangent (with and without), accumulators, Newton arrays
-Solver = namedtuple("Solver", ("cache", "tabs", "ws", "tg", "no_tg", "acc", "acc_fd", "no_rec",
-                               "jac", "F", "A", "rhs", "held", "neutral", "zj", "mj"))
+Solver = namedtuple(
+    "Solver",
+    (
+        "cache",
+        "tabs",
+        "ws",
+        "tg",
+        "no_tg",
+        "acc",
+        "acc_fd",
+        "no_rec",
+        "jac",
+        "F",
+        "A",
+        "rhs",
+        "held",
+        "neutral",
+        "zj",
+        "mj",
+    ),
+)
 
 
 @njit(cache=True)
 def Solver_for(ks, n_steps, slots, nr, n_acc):
     """The Solver workspace of one point (nr rigid-body directions, n_acc accumulators)."""
     n, k, nd, D = sizes(ks)
-    return Solver(new_cache(ks, slots), phase_tables(n_steps), workspace(ks),
-                  tangent_workspace(nd, D, True), tangent_workspace(nd, D, False),
-                  np.zeros(n_acc), np.zeros(n_acc), np.zeros((0, 1)), np.zeros((nd, nd)),
-                  np.zeros(nd), np.zeros((nd + nr, nd + nr)), np.zeros(nd + nr),
-                  np.zeros(nd, np.bool_), np.zeros(max(nr, 1), np.bool_), np.zeros(D),
-                  np.zeros(k, np.int64))
+    return Solver(
+        new_cache(ks, slots),
+        phase_tables(n_steps),
+        workspace(ks),
+        tangent_workspace(nd, D, True),
+        tangent_workspace(nd, D, False),
+        np.zeros(n_acc),
+        np.zeros(n_acc),
+        np.zeros((0, 1)),
+        np.zeros((nd, nd)),
+        np.zeros(nd),
+        np.zeros((nd + nr, nd + nr)),
+        np.zeros(nd + nr),
+        np.zeros(nd, np.bool_),
+        np.zeros(max(nr, 1), np.bool_),
+        np.zeros(D),
+        np.zeros(k, np.int64),
+    )
 
 
 @njit(cache=True, nogil=True)
-def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, seed_closes, z0, modes0,
-                 rigid, sv, out, z_out, modes_out, acc_out, dof_out):
+def steady_state(
+    ks,
+    resp,
+    omega,
+    n_steps,
+    tol,
+    max_periods,
+    warmup,
+    seed_closes,
+    z0,
+    modes0,
+    rigid,
+    sv,
+    out,
+    z_out,
+    modes_out,
+    acc_out,
+    dof_out,
+):
     """Converged steady state at ``omega`` from the seed ``z0`` (length D) in the contact states
     ``modes0`` (sweep.py chooses it), after ``warmup`` plain periods. seed_closes: the seed may
     be the orbit itself (the describing-function balance where it is linear, rest_seed), so
@@ -324,7 +398,7 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, seed_closes
     ``max_periods`` counts every integrated period.
     """
     clear_cache(sv.cache)
-    sv.ws[EXACT_INTEGRALS][0] = 0.0   # exact integrals near convergence only (iterate)
+    sv.ws[EXACT_INTEGRALS][0] = 0.0  # exact integrals near convergence only (iterate)
     zb = z0.copy()
     modes_b = modes0.copy()
     set_from(zb, modes_b, zb, modes_b, ks)
@@ -333,10 +407,21 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, seed_closes
     offset_start = rigid_offset(zb, rigid)
     z1 = zb.copy()
     modes1 = modes_b.copy()
-    status, periods, res, floquet, scale = iterate(ks, resp, omega, n_steps, tol,
-                                                   max_periods - warmup, zb, modes_b, z1,
-                                                   modes1, rigid, sv,
-                                                   seed_closes and warmup == 0)
+    status, periods, res, floquet, scale = iterate(
+        ks,
+        resp,
+        omega,
+        n_steps,
+        tol,
+        max_periods - warmup,
+        zb,
+        modes_b,
+        z1,
+        modes1,
+        rigid,
+        sv,
+        seed_closes and warmup == 0,
+    )
     # a run that moved along a rigid-body direction by more than the response amplitude runs
     # away: no periodic steady state, whether it did not settle or Newton found an orbit out
     # there (a free tuner parked where its contact opened, or stuck with the offset it walked
@@ -357,16 +442,29 @@ def steady_state(ks, resp, omega, n_steps, tol, max_periods, warmup, seed_closes
             status = DIVERGED
     if status == OK:
         status = energy_check(sv.acc, ks, scale, zb, z1)
-    results(sv.acc, ks, resp, omega, tol, modes_b, status, warmup + periods, res, floquet,
-            n_steps, sv.cache, out, dof_out)
+    results(
+        sv.acc,
+        ks,
+        resp,
+        omega,
+        tol,
+        modes_b,
+        status,
+        warmup + periods,
+        res,
+        floquet,
+        n_steps,
+        sv.cache,
+        out,
+        dof_out,
+    )
     z_out[:] = z1
     modes_out[:] = modes1
     acc_out[:] = sv.acc
 
 
 @njit(cache=True)
-def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1, rigid, sv,
-            exact_first):
+def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1, rigid, sv, exact_first):
     """Newton on P(z) - z = 0 from zb, with the exact Jacobian of the period map carried along
     the same period (tangent.py): one period per iteration. A step that does not pay is halved
     (down to MIN_DAMPING), then falls back to a burst of plain periods, longer each time, so
@@ -374,14 +472,14 @@ def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1,
     modes1 end as the last image; exact_first: the first period has its integrals exact (it
     may be the last). Returns (status, periods, residual, floquet, scale)."""
     n, k, nd, D = sizes(ks)
-    z_good = zb.copy()   # the image of the last iterate before a Newton step
-    z_prev = zb.copy()   # ... and that iterate
+    z_good = zb.copy()  # the image of the last iterate before a Newton step
+    z_prev = zb.copy()  # ... and that iterate
     modes_good = modes_b.copy()
-    lam = 1.0            # the share of the Newton step taken
+    lam = 1.0  # the share of the Newton step taken
     burst = PLAIN_BURST
     res_prev = math.inf
     plain_left = 0
-    stepped = False      # the last update of zb was a Newton step (or a share of one)
+    stepped = False  # the last update of zb was a Newton step (or a share of one)
     polished = False
     periods = 0
     res = math.inf
@@ -391,11 +489,11 @@ def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1,
         # is integrated again with them, which costs more than integrals taken in vain): after
         # a residual r below tol, or below sqrt(POLISH tol), where a Newton step (converging
         # quadratically, r -> about r^2 along the paper's grids) leaves one below POLISH tol
-        likely_last = (exact_first if periods == 0 else
-                       res <= max(tol, math.sqrt(POLISH * tol)))
+        likely_last = exact_first if periods == 0 else res <= max(tol, math.sqrt(POLISH * tol))
         sv.ws[EXACT_INTEGRALS][0] = 1.0 if likely_last else 0.0
-        ok, res, scale, all_stuck = take_period(ks, resp, omega, n_steps, zb, modes_b, z1,
-                                                modes1, with_jac, rigid, sv)
+        ok, res, scale, all_stuck = take_period(
+            ks, resp, omega, n_steps, zb, modes_b, z1, modes1, with_jac, rigid, sv
+        )
         periods += 1
         if not ok:
             return DIVERGED, periods, res, math.nan, scale
@@ -404,8 +502,9 @@ def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1,
         if res <= tol and not (stepped and not polished and res > POLISH * tol and with_jac):
             if not with_jac:
                 return OK, periods, res, math.nan, scale
-            status, floquet, extra = stability(z1, modes1, ks, resp, omega, n_steps, sv,
-                                               rigid, all_stuck, scale)
+            status, floquet, extra = stability(
+                z1, modes1, ks, resp, omega, n_steps, sv, rigid, all_stuck, scale
+            )
             return status, periods + extra, res, floquet, scale
         if periods >= max_periods:
             return NOT_CONVERGED, periods, res, math.nan, scale
@@ -451,8 +550,20 @@ def take_period(ks, resp, omega, n_steps, zb, modes_b, z1, modes1, with_jac, rig
     copy_vector(modes1, modes_b)
     if with_jac:
         consistent_jacobian(modes_b, ks, sv.tg[0])
-    period(z1, modes1, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec,
-           sv.tg if with_jac else sv.no_tg)
+    period(
+        z1,
+        modes1,
+        ks,
+        resp,
+        omega,
+        n_steps,
+        sv.cache,
+        sv.tabs,
+        sv.ws,
+        sv.acc,
+        sv.no_rec,
+        sv.tg if with_jac else sv.no_tg,
+    )
     phase_zero(z1, nd)
     if not (finite(z1) and finite(sv.acc)):
         return False, math.inf, 1e-300, False
@@ -476,8 +587,7 @@ def set_from(zb, modes_b, z, modes, ks):
 @njit(cache=True, _nrt=False)
 def plain_period(z, modes, ks, resp, omega, n_steps, sv):
     """One period without the Jacobian, in place, back at phase 0."""
-    period(z, modes, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec,
-           sv.no_tg)
+    period(z, modes, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec, sv.no_tg)
     phase_zero(z, sizes(ks)[2])
 
 
@@ -520,8 +630,7 @@ def stability(z1, modes1, ks, resp, omega, n_steps, sv, rigid, all_stuck, scale)
     # a stuck orbit is linear and damped, never repelling
     if not (floquet > 1.0 + UNSTABLE_MARGIN) or all_stuck:
         return OK, floquet, 0
-    grows, mult = confirm_unstable(z1, modes1, ks, resp, omega, n_steps, sv.cache, sv.tabs,
-                                   sv.ws, sv.acc_fd, scale, sv.zj, sv.mj, sv.no_tg)
+    grows, mult = confirm_unstable(z1, modes1, ks, resp, omega, n_steps, scale, sv)
     if grows:
         return UNSTABLE, floquet, CONFIRM_PERIODS
     # it decayed: the multiplier it shows is the better estimate
@@ -570,8 +679,7 @@ def energy_check(acc, ks, scale, z_start, z_end):
 
 
 @njit(cache=True, _nrt=False)
-def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n_steps, cache,
-            out, dof):
+def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n_steps, cache, out, dof):
     """The result vector of the final period, and its per-DOF and per-contact row dof
     (per_dof); the friction work per contact stays in acc."""
     n, k, nd, D = sizes(ks)
@@ -597,8 +705,7 @@ def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n
         # slip is steady), where a vanishing slip per period remains. Its offset depends on
         # history like any other.
         never_slips = modes_b[j] == STICK and acc[ntrans + j] == 0.0
-        barely_slips = (acc[tstick + j] >= 0.99 * T and
-                        acc[efric + j] <= tol * abs(acc[A_EIN]))
+        barely_slips = acc[tstick + j] >= 0.99 * T and acc[efric + j] <= tol * abs(acc[A_EIN])
         always_stuck = always_stuck and (never_slips or barely_slips)
     out[R_E_FRICTION] = e_fric
     out[R_STICK_FRACTION] = t_stick / T / max(k, 1)
@@ -707,7 +814,7 @@ def describing_balance(ks, omega, X, x0, P):
         if not (anchored and mean_response(ks, k_mean, f_mean, x0)):
             x0[:] = 0.0
         moved = 0.0
-        same = True   # no describing function changed: the next solve would repeat this one
+        same = True  # no describing function changed: the next solve would repeat this one
         # relaxed: near a resonance the plain iteration overshoots back and forth
         w = 1.0 if it == 0 else DF_RELAX
         for j in range(k):
@@ -719,8 +826,7 @@ def describing_balance(ks, omega, X, x0, P):
             moved = max(moved, (abs(a - amp[j]) + abs(mean - u0[j])) / max(a, 1e-300))
             amp[j], u0[j] = a, mean
             kr, ki, km, fm = jenkins_df(cp[j], a, mean, P)
-            same = same and kr == k_re[j] and ki == k_im[j] and km == k_mean[j] and \
-                fm == f_mean[j]
+            same = same and kr == k_re[j] and ki == k_im[j] and km == k_mean[j] and fm == f_mean[j]
             k_re[j] = (1.0 - w) * k_re[j] + w * kr
             k_im[j] = (1.0 - w) * k_im[j] + w * ki
             k_mean[j] = (1.0 - w) * k_mean[j] + w * km
@@ -840,23 +946,23 @@ def loop_pieces(kd, mu, g, a, P):
     g >= 0 and mu + g a > 0: closed at the top) under u = a cos(theta), theta from u's maximum,
     as pieces of its joint force alpha + beta cos(theta): rows (theta_a, theta_b, state,
     alpha, beta) of P in order over [0, 2 pi); returns their count, 0 if it never slips
-    (kd a <= mu: after at most one slip it sticks for good). From the top it sticks (the force falls from the limit it slipped
-    at) until the force meets minus the limit, slips down to the bottom (or until the limit
-    vanishes, then is open until the limit comes back, and slips up from there), sticks again
-    and slips up to the top. The force is continuous at every change (kd >= g: a stuck force
-    stays below the limit it left)."""
+    (kd a <= mu: after at most one slip it sticks for good). From the top it sticks (the force
+    falls from the limit it slipped at) until the force meets minus the limit, slips down to the
+    bottom (or until the limit vanishes, then is open until the limit comes back, and slips up
+    from there), sticks again and slips up to the top. The force is continuous at every change
+    (kd >= g: a stuck force stays below the limit it left)."""
     if not kd * a > mu:
         return 0
     two_pi = 2.0 * math.pi
     ga = g * a
     t1 = math.acos(((kd - g) * a - 2.0 * mu) / ((kd + g) * a))
     P[0, 0], P[0, 1], P[0, 2], P[0, 3], P[0, 4] = 0.0, t1, STICK, mu + ga - kd * a, kd * a
-    if mu > ga:   # closed at the bottom
+    if mu > ga:  # closed at the bottom
         t2 = two_pi - math.acos((2.0 * mu - (kd + g) * a) / ((kd - g) * a))
         P[1, 0], P[1, 1], P[1, 2], P[1, 3], P[1, 4] = t1, math.pi, SLIP_NEG, -mu, -ga
         P[2, 0], P[2, 1], P[2, 2], P[2, 3], P[2, 4] = math.pi, t2, STICK, kd * a - mu + ga, kd * a
         P[3, 0], P[3, 1], P[3, 2], P[3, 3], P[3, 4] = t2, two_pi, SLIP_POS, mu, ga
-    else:         # open where the limit mu + g u is not positive
+    else:  # open where the limit mu + g u is not positive
         t_open = math.acos(-mu / ga)
         P[1, 0], P[1, 1], P[1, 2], P[1, 3], P[1, 4] = t1, t_open, SLIP_NEG, -mu, -ga
         P[2, 0], P[2, 1], P[2, 2], P[2, 3], P[2, 4] = t_open, two_pi - t_open, OPEN, 0.0, 0.0
@@ -875,7 +981,7 @@ def jenkins_df(cp, a, u0, P):
     first harmonic, the mean reversed."""
     kd, mu, g = loop_limit(cp, u0)
     if mu + abs(g) * a <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0   # open all the motion
+        return 0.0, 0.0, 0.0, 0.0  # open all the motion
     m = loop_pieces(kd, mu, abs(g), a, P)
     if m == 0:
         return kd, 0.0, kd, 0.0
@@ -905,7 +1011,7 @@ def loop_state(u_re, u_im, u0, cp, P):
         return STICK, 0.0
     theta = math.atan2(u_im, u_re)
     if g < 0.0:
-        theta += math.pi   # the mirror image: u -> -u is theta -> theta + pi
+        theta += math.pi  # the mirror image: u -> -u is theta -> theta + pi
     theta %= 2.0 * math.pi
     p = 0
     while p < m - 1 and theta >= P[p, 1]:

@@ -26,16 +26,24 @@ piece of a step split at transitions, a Gauss-Legendre rule on the piece's Taylo
 trapezoidal rule with the Euler-Maclaurin end corrections summed to convergence from the Taylor
 coefficients at the two ends, a cost per stretch, not per step.
 """
+
 import math
 
 import numpy as np
 from numba import njit
 
-from .integrals import (I_EIN, I_EVISC, I_HC, I_HS, N_FIXED_INT, end_sums, integral_table,
-                        stretch_moved)
-from .joint import (C_MU_GAMMA, STICK, entered_slip, force_coeffs, joint_force, leave_coeffs,
-                    next_mode, slip_rate_factor)
 from .dense import copy_vector, safeguarded_newton
+from .integrals import I_EIN, I_EVISC, I_HC, I_HS, N_FIXED_INT, end_sums, integral_table, stretch_moved
+from .joint import (
+    C_MU_GAMMA,
+    STICK,
+    entered_slip,
+    force_coeffs,
+    joint_force,
+    leave_coeffs,
+    next_mode,
+    slip_rate_factor,
+)
 from .tangent import piece_tangent, saltation, stretch_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
@@ -195,9 +203,17 @@ def new_cache(ks, slots):
     n, k, nd, D = sizes(ks)
     codes = np.full(slots, -1, np.int64)
     stamps = np.zeros(slots, np.int64)
-    return (codes, stamps, np.zeros((slots, nd, D)), np.zeros((slots, n, D)),
-            np.zeros((slots, k, D)), np.zeros((slots, k, N_LAW)), np.zeros(2, np.int64),
-            np.zeros((TAYLOR_MAX, D)), np.zeros((2, D)))
+    return (
+        codes,
+        stamps,
+        np.zeros((slots, nd, D)),
+        np.zeros((slots, n, D)),
+        np.zeros((slots, k, D)),
+        np.zeros((slots, k, N_LAW)),
+        np.zeros(2, np.int64),
+        np.zeros((TAYLOR_MAX, D)),
+        np.zeros((2, D)),
+    )
 
 
 @njit(cache=True, _nrt=False)
@@ -443,9 +459,17 @@ def workspace(ks):
     the switch of the period integrals (EXACT_INTEGRALS: 1 on, 0 off)."""
     n, k, nd, D = sizes(ks)
     ni = N_FIXED_INT + k
-    return (np.zeros((TAYLOR_MAX, D)), np.zeros((3, D)), np.zeros((6, TAYLOR_MAX)),
-            np.zeros((4, 2 * k)), np.zeros((4, ni)), np.zeros(max(n, 1)),
-            integral_table(n, k, TAYLOR_MAX), np.zeros(D), np.ones(1))
+    return (
+        np.zeros((TAYLOR_MAX, D)),
+        np.zeros((3, D)),
+        np.zeros((6, TAYLOR_MAX)),
+        np.zeros((4, 2 * k)),
+        np.zeros((4, ni)),
+        np.zeros(max(n, 1)),
+        integral_table(n, k, TAYLOR_MAX),
+        np.zeros(D),
+        np.ones(1),
+    )
 
 
 @njit(cache=True, _nrt=False)
@@ -487,7 +511,7 @@ def start_stretch(z, modes, ks, resp, Av, WAv, LC, omega, h, ws, ia):
     W, C, f_re, f_im = ks.W, ks.C, ks.f_re, ks.f_im
     leave_state(z, LC, W, WAv, n, k, h, gm, ia, 2 + ia)
     if ws[EXACT_INTEGRALS][0] == 0.0:
-        return   # a period whose integrals are not read: only the state and the extrema
+        return  # a period whose integrals are not read: only the state and the extrema
     integrands(z, LC, W, C, f_re, f_im, n, k, resp, ints, ia)
     for c in range(D):
         z_start[c] = z[c]
@@ -526,7 +550,7 @@ def add_integrals(acc, efric, f, ia, ib, w):
 def add_trapezoid(acc, efric, f, ia, ib, h):
     """acc += h (f[ia] + f[ib]) / 2 for the fixed integrals; friction per contact to
     acc[efric + j]."""
-    for c in range(N_FIXED_INT):   # A_EIN..A_HS line up with I_EIN..I_HS
+    for c in range(N_FIXED_INT):  # A_EIN..A_HS line up with I_EIN..I_HS
         acc[c] += 0.5 * h * (f[ia, c] + f[ib, c])
     for j in range(f.shape[1] - N_FIXED_INT):
         acc[efric + j] += 0.5 * h * (f[ia, N_FIXED_INT + j] + f[ib, N_FIXED_INT + j])
@@ -535,7 +559,7 @@ def add_trapezoid(acc, efric, f, ia, ib, h):
 @njit(cache=True, _nrt=False, inline="always")
 def add_row(acc, efric, f, io):
     """acc += f[io] for the fixed integrals; friction per contact to acc[efric + j]."""
-    for c in range(N_FIXED_INT):   # A_EIN..A_HS line up with I_EIN..I_HS
+    for c in range(N_FIXED_INT):  # A_EIN..A_HS line up with I_EIN..I_HS
         acc[c] += f[io, c]
     for j in range(f.shape[1] - N_FIXED_INT):
         acc[efric + j] += f[io, N_FIXED_INT + j]
@@ -739,8 +763,8 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     # the current combination's arrays, taken again only where a split step changed it
     P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
     tangent = tg[0].shape[0] > 0
-    pending = 0     # whole steps of the current stretch not yet applied to the tangent
-    ia = 0          # row of the step's start in gm and ints; 1 - ia its end
+    pending = 0  # whole steps of the current stretch not yet applied to the tangent
+    ia = 0  # row of the step's start in gm and ints; 1 - ia its end
     start_stretch(Z, modes, ks, resp, Ac, WA, LCs, omega, h, ws, ia)
     for i in range(n_steps):
         ib = 1 - ia

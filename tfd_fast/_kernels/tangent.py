@@ -16,17 +16,18 @@ unknowns at phase 0) is carried with the state:
   flow is continuous across it, which is why no term of it remains.
 At the start, J is the Jacobian of shooting.consistent (a slipping contact's s follows its u).
 """
+
 import numpy as np
 from numba import njit
 
 from .dense import copy_into, matmul_into, set_identity
 from .joint import C_MU_GAMMA, STICK, slip_rate_factor
 
-
 # terms of the series exp(A tau) J below this size (relative to the largest entry of J) are
 # dropped; tau * rate <= stepper.RHO_MAX keeps the series short
 SERIES_TOL = 1e-18
 SERIES_MAX = 60
+
 
 @njit(cache=True)
 def tangent_workspace(nd, D, want):

@@ -10,8 +10,10 @@ Design parameters of the paper's models: any parameter (mu_n0, mu_gamma, kd, kd1
 and the derived ``kd_split`` (kd1's share of kd1 + kd, the total held), ``kd_total`` (kd1 + kd,
 the share held) and ``omega_d`` (the tuning frequency: md = (kd1 + kd) / omega_d^2). With
 ``tune="omega_b"`` (or a frequency) md follows the tuning rule whenever the springs change.
-Of a Structure: ``<contact>.<kd|mu_n0|mu_gamma>`` (or the bare name for every contact), through
-Structure.with_contact, and ``force_scale`` (a factor > 0 on its force, Structure.with_force). Or any callable ``make(**params) -> model``.
+Of a Structure: ``<contact>.<kd|mu_n0|mu_gamma>``, ``all.<field>`` or the bare field (every
+contact; a named contact wins, system.structure.contact_changes), through
+Structure.with_contacts, and ``force_scale`` (a factor > 0 on its force, Structure.with_force).
+Or any callable ``make(**params) -> model``.
 
 Robust design: ``robust=Robust(spread={"mu": ("uniform", 0.2)}, statistic="worst")`` scatters
 named parameters by a relative spread (``mu``, the friction coefficient, scales mu_n0 and
@@ -19,6 +21,7 @@ mu_gamma together) over seeded quasi-random samples (scrambled Sobol or Halton) 
 quadrature, always with the nominal point among them, and minimises the statistic of the peak
 over the samples: "worst", "mean" or "mean+<k>std".
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -31,14 +34,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tfd_fast.design.peak import PeakError, PeakSolverError, peak
+from tfd_fast.errors import DesignError  # noqa: F401 (re-export)
+from tfd_fast.errors import suggest as _suggest
 from tfd_fast.system.model import OneDof, ParameterError, ParameterTypeError, Tunable
 from tfd_fast.system.structure import CONTACT_FIELDS, Structure, contact_changes
-from tfd_fast.errors import suggest as _suggest
-from tfd_fast.errors import DesignError  # noqa: F401 (re-export)
 
 PAPER_PARAMS = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1")
 DERIVED = ("kd_split", "kd_total", "omega_d")
-FORCE_SCALE = "force_scale"   # a Structure's design parameter: a factor on its force vector
+FORCE_SCALE = "force_scale"  # a Structure's design parameter: a factor on its force vector
 SAMPLERS = ("sobol", "halton", "gauss", "corners")
 SEARCHES = ("evolution", "polish")
 DISTRIBUTIONS = ("uniform", "normal")
@@ -114,8 +117,11 @@ def _structure_with(base, values):
 
 def _scaled_force(structure, scale):
     """The structure with its force multiplied by ``scale`` (> 0: no force, no peak)."""
-    if isinstance(scale, bool) or not isinstance(scale, (int, float, np.integer, np.floating)) \
-            or not scale > 0:
+    if (
+        isinstance(scale, bool)
+        or not isinstance(scale, (int, float, np.integer, np.floating))
+        or not scale > 0
+    ):
         raise ParameterError(FORCE_SCALE, f"force_scale must be > 0, got {scale!r}")
     return structure.with_force(float(scale))
 
@@ -135,8 +141,9 @@ def _scatter(model, factors):
         s = model
         for j, (name, fields) in enumerate(changed.items()):
             if fields:
-                s = s.with_contact(j, **{f: getattr(model.contacts[j], f) * factors[key]
-                                         for f, key in fields.items()})
+                s = s.with_contact(
+                    j, **{f: getattr(model.contacts[j], f) * factors[key] for f, key in fields.items()}
+                )
         return _scaled_force(s, factors[FORCE_SCALE]) if FORCE_SCALE in factors else s
     return dataclasses.replace(model, **{k: getattr(model, k) * f for k, f in factors.items()})
 
@@ -178,22 +185,31 @@ class Robust:
             raise DesignError("robust.spread", "expected {name: (distribution, spread)}")
         spread = {}
         for name, spec in self.spread.items():
-            dist, s = (spec if isinstance(spec, (tuple, list)) else ("uniform", spec))
+            dist, s = spec if isinstance(spec, (tuple, list)) else ("uniform", spec)
             if dist not in DISTRIBUTIONS:
-                raise DesignError(f"robust.spread.{name}", f"unknown distribution {dist!r}, "
-                                  "expected uniform or normal" + _suggest(dist, DISTRIBUTIONS))
+                raise DesignError(
+                    f"robust.spread.{name}",
+                    f"unknown distribution {dist!r}, "
+                    "expected uniform or normal" + _suggest(dist, DISTRIBUTIONS),
+                )
             if isinstance(s, bool) or not isinstance(s, (int, float)) or not 0 < s < 1:
                 raise DesignError(f"robust.spread.{name}", f"a relative spread in (0, 1), got {s!r}")
             spread[name] = (dist, float(s))
         object.__setattr__(self, "spread", spread)
         _statistic(self.statistic)
         if self.sampler not in SAMPLERS:
-            raise DesignError("robust.sampler", f"unknown sampler {self.sampler!r}, expected "
-                              + ", ".join(SAMPLERS) + _suggest(self.sampler, SAMPLERS))
+            raise DesignError(
+                "robust.sampler",
+                f"unknown sampler {self.sampler!r}, expected "
+                + ", ".join(SAMPLERS)
+                + _suggest(self.sampler, SAMPLERS),
+            )
         for key in ("samples", "seed"):
             v = getattr(self, key)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < (key == "samples"):
-                raise DesignError(f"robust.{key}", f"expected an integer >= {int(key == 'samples')}, got {v!r}")
+                raise DesignError(
+                    f"robust.{key}", f"expected an integer >= {int(key == 'samples')}, got {v!r}"
+                )
 
     def factors(self):
         """[(weight, {name: factor})], the nominal point first (weight: quadrature weight; equal
@@ -214,18 +230,25 @@ class Robust:
                 else:
                     x, w = np.polynomial.hermite_e.hermegauss(self.samples)
                     nodes.append((x, w / math.sqrt(2 * math.pi)))
-            pts = [(float(np.prod([nodes[i][1][j] for i, j in enumerate(idx)])),
-                    [nodes[i][0][j] for i, j in enumerate(idx)])
-                   for idx in itertools.product(range(self.samples), repeat=d)]
+            pts = [
+                (
+                    float(np.prod([nodes[i][1][j] for i, j in enumerate(idx)])),
+                    [nodes[i][0][j] for i, j in enumerate(idx)],
+                )
+                for idx in itertools.product(range(self.samples), repeat=d)
+            ]
         else:
             from scipy.stats import norm, qmc
+
             if self.sampler == "sobol":
                 m = max(0, math.ceil(math.log2(self.samples)))
                 u = qmc.Sobol(d, scramble=True, seed=self.seed).random_base2(m)
             else:
                 u = qmc.Halton(d, scramble=True, seed=self.seed).random(self.samples)
-            z = [2 * u[:, i] - 1 if self.spread[n][0] == "uniform" else norm.ppf(u[:, i])
-                 for i, n in enumerate(names)]
+            z = [
+                2 * u[:, i] - 1 if self.spread[n][0] == "uniform" else norm.ppf(u[:, i])
+                for i, n in enumerate(names)
+            ]
             pts = [(1.0 / len(u), [z[i][j] for i in range(d)]) for j in range(len(u))]
         out = [(0.0, {n: 1.0 for n in names})]
         for w, z in pts:
@@ -239,8 +262,10 @@ def _statistic(name):
         return name, 0.0
     m = re.fullmatch(r"mean\+(\d+(?:\.\d*)?)std", str(name))
     if not m:
-        raise DesignError("robust.statistic", f"unknown statistic {name!r}, expected worst, mean "
-                          "or mean+<k>std (e.g. mean+2std)")
+        raise DesignError(
+            "robust.statistic",
+            f"unknown statistic {name!r}, expected worst, mean or mean+<k>std (e.g. mean+2std)",
+        )
     return "mean_std", float(m.group(1))
 
 
@@ -266,6 +291,7 @@ def robust_statistic(amps, weights, statistic):
 def _seed_kw(fn, seed):
     """scipy >= 1.15 names the seed ``rng``; older versions ``seed``."""
     import inspect
+
     return {"rng" if "rng" in inspect.signature(fn).parameters else "seed": seed}
 
 
@@ -275,8 +301,16 @@ def _seed_kw(fn, seed):
 def evaluate(maker, values, factors, band, method, harmonics, solver):
     """One located peak of one design point under one scatter sample: a row (a dict)."""
     t0 = time.perf_counter()
-    row = {"status": "ok", "message": "", "peak_amp": math.nan, "peak_omega": math.nan,
-           "n_peaks": 0, "peak_amps": [], "peak_omegas": [], "steady_states": 0}
+    row = {
+        "status": "ok",
+        "message": "",
+        "peak_amp": math.nan,
+        "peak_omega": math.nan,
+        "n_peaks": 0,
+        "peak_amps": [],
+        "peak_omegas": [],
+        "steady_states": 0,
+    }
     try:
         model = _scatter(maker(dict(values)), factors)
         row.update({f"model.{k}": v for k, v in _model_params(model).items()})
@@ -290,10 +324,16 @@ def evaluate(maker, values, factors, band, method, harmonics, solver):
     except RuntimeError as e:  # the continuation could not start
         row.update(status="failed", message=str(e))
     else:
-        row.update(peak_amp=r.amp, peak_omega=r.omega, n_peaks=len(r.peaks),
-                   peak_amps=[p.amp for p in r.peaks], peak_omegas=[p.omega for p in r.peaks],
-                   steady_states=r.steady_states, status=r.status,
-                   message="; ".join(p.message for p in r.peaks if not p.converged))
+        row.update(
+            peak_amp=r.amp,
+            peak_omega=r.omega,
+            n_peaks=len(r.peaks),
+            peak_amps=[p.amp for p in r.peaks],
+            peak_omegas=[p.omega for p in r.peaks],
+            steady_states=r.steady_states,
+            status=r.status,
+            message="; ".join(p.message for p in r.peaks if not p.converged),
+        )
     row["seconds"] = time.perf_counter() - t0
     return row
 
@@ -309,8 +349,7 @@ class _Evaluator:
     """Evaluates batches of design points (each over the robust samples), in parallel on the
     runner's joblib backends, and records every evaluation."""
 
-    def __init__(self, maker, names, band, method, harmonics, solver, robust, jobs, backend,
-                 known=None):
+    def __init__(self, maker, names, band, method, harmonics, solver, robust, jobs, backend, known=None):
         self.maker, self.names, self.band = maker, names, band
         # evaluations already made, {key: row} (see _key): a design point met again (or the
         # nominal sample of a point the nominal optimisation evaluated) is not solved again
@@ -329,9 +368,11 @@ class _Evaluator:
         if self.jobs == 1 or len(tasks) == 1:
             return [evaluate(self.maker, v, f, *args) for v, f in tasks]
         import joblib
+
         with joblib.parallel_config(backend=self.backend):
             return joblib.Parallel(n_jobs=self.jobs)(
-                joblib.delayed(evaluate)(self.maker, v, f, *args) for v, f in tasks)
+                joblib.delayed(evaluate)(self.maker, v, f, *args) for v, f in tasks
+            )
 
     def costs(self, designs, stage):
         """The cost (the statistic of the peak over the samples) of each design: a list."""
@@ -344,22 +385,30 @@ class _Evaluator:
         for k, row in zip(todo, self._map(list(todo.values()))):
             self.known[k] = {**row, "reused": False}
         seen, rows = set(todo), []
-        for v, f in tasks:   # a row solved before this batch: recorded at no cost
+        for v, f in tasks:  # a row solved before this batch: recorded at no cost
             k = _key(v, f)
             row = self.known[k]
-            rows.append(row if k in seen else {**row, "reused": True, "steady_states": 0,
-                                               "seconds": 0.0})
+            rows.append(row if k in seen else {**row, "reused": True, "steady_states": 0, "seconds": 0.0})
             seen.discard(k)
         out, S = [], len(self.samples)
         for i, v in enumerate(designs):
-            mine = rows[i * S:(i + 1) * S]
+            mine = rows[i * S : (i + 1) * S]
             amps = [r["peak_amp"] if r["status"] == "ok" else math.nan for r in mine]
             cost = robust_statistic(amps, [w for w, _ in self.samples], self.statistic)
             for j, r in enumerate(mine):
-                self.rows.append({"evaluation": len(self.rows), "design": self.designs,
-                                  "stage": stage, "sample": j, "weight": self.samples[j][0],
-                                  **v, **{f"scatter.{k}": f for k, f in self.samples[j][1].items()},
-                                  **r, "cost": cost})
+                self.rows.append(
+                    {
+                        "evaluation": len(self.rows),
+                        "design": self.designs,
+                        "stage": stage,
+                        "sample": j,
+                        "weight": self.samples[j][0],
+                        **v,
+                        **{f"scatter.{k}": f for k, f in self.samples[j][1].items()},
+                        **r,
+                        "cost": cost,
+                    }
+                )
             self.designs += 1
             out.append(cost)
         return out
@@ -370,6 +419,7 @@ class _Evaluator:
 
     def frame(self):
         import pandas as pd
+
         return pd.DataFrame(self.rows)
 
 
@@ -429,8 +479,11 @@ def _check_bounds(maker, params):
         except (TypeError, ValueError):
             raise DesignError(name, f"bounds must be a pair (lo, hi), got {b!r}") from None
         for v in (lo, hi):
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
-                    or not math.isfinite(v):
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, (int, float, np.integer, np.floating))
+                or not math.isfinite(v)
+            ):
                 raise DesignError(name, f"bounds must be finite numbers, got {b!r}")
         if not lo < hi:
             raise DesignError(name, f"bounds reversed or empty: lo {lo!r} must be < hi {hi!r}")
@@ -460,9 +513,23 @@ def _grid(bounds, points=None):
     return [np.array(x) for x in itertools.product(*axes)]
 
 
-def optimize(model, params, omega, method="hbm", *, harmonics=1, robust=None, tune=None,
-             grid=None, search="evolution", jobs=1, backend="loky", seed=0, compare=True,
-             **solver) -> Optimum:
+def optimize(
+    model,
+    params,
+    omega,
+    method="hbm",
+    *,
+    harmonics=1,
+    robust=None,
+    tune=None,
+    grid=None,
+    search="evolution",
+    jobs=1,
+    backend="loky",
+    seed=0,
+    compare=True,
+    **solver,
+) -> Optimum:
     """The design parameters in the box ``params`` = {name: (lo, hi)} that minimise the highest
     resonance peak of the response DOF in the band ``omega`` = (lo, hi) (see the module).
 
@@ -481,6 +548,7 @@ def optimize(model, params, omega, method="hbm", *, harmonics=1, robust=None, tu
     """
     t0 = time.perf_counter()
     from tfd_fast.design.peak import _check_band
+
     band = _check_band(omega)
     if isinstance(robust, dict):
         robust = Robust(**robust)
@@ -494,9 +562,11 @@ def optimize(model, params, omega, method="hbm", *, harmonics=1, robust=None, tu
         _check_scatter(maker, bounds, robust)
     if search not in SEARCHES:
         raise DesignError("search", f"expected evolution or polish, got {search!r}")
+
     def run(robust, known=None):
-        ev = _Evaluator(maker, list(bounds), band, method, harmonics, solver, robust,
-                        int(jobs or 1), backend, known)
+        ev = _Evaluator(
+            maker, list(bounds), band, method, harmonics, solver, robust, int(jobs or 1), backend, known
+        )
         return ev, _search(ev, bounds, grid, seed, search)
 
     if robust is None or not compare:
@@ -518,21 +588,25 @@ def _check_scatter(maker, bounds, robust):
     hi = {n: max(f[n] for _, f in samples) for n in robust.spread}
     for name in robust.spread:
         if name != "mu" and maker.names() is not None and name not in maker.names():
-            raise DesignError(f"robust.spread.{name}", "unknown parameter"
-                              + _suggest(name, sorted(maker.names()) + ["mu"]))
+            raise DesignError(
+                f"robust.spread.{name}", "unknown parameter" + _suggest(name, sorted(maker.names()) + ["mu"])
+            )
     for corner in itertools.product(*bounds.values()):
         for ext in itertools.product(*[(lo[n], hi[n]) for n in robust.spread]):
             factors = dict(zip(robust.spread, ext))
             try:
                 _scatter(maker(dict(zip(bounds, corner))), factors)
             except (ParameterError, ParameterTypeError) as e:
-                raise DesignError(f"robust.spread.{next(iter(robust.spread))}",
-                                  f"the scatter leaves the physical range: {e}") from None
+                raise DesignError(
+                    f"robust.spread.{next(iter(robust.spread))}",
+                    f"the scatter leaves the physical range: {e}",
+                ) from None
 
 
 def _search(ev, bounds, grid, seed, search):
     """Coarse grid, then Brent (one parameter) or differential evolution and a polish."""
     from scipy.optimize import differential_evolution, minimize_scalar
+
     pts = _grid(bounds, grid)
     ev.costs(pts[:1], "grid")  # compiles (or loads) the kernels here, before any worker
     costs = ev.costs(pts[1:], "grid") if len(pts) > 1 else []
@@ -547,8 +621,12 @@ def _search(ev, bounds, grid, seed, search):
         i = int(order[0])
         lo, hi = axis[max(i - 1, 0)], axis[min(i + 1, len(axis) - 1)]
         width = lims[0][1] - lims[0][0]
-        res = minimize_scalar(lambda x: ev.cost(x, "brent"), bounds=(lo, hi), method="bounded",
-                              options={"xatol": PARAM_XTOL * width})
+        res = minimize_scalar(
+            lambda x: ev.cost(x, "brent"),
+            bounds=(lo, hi),
+            method="bounded",
+            options={"xatol": PARAM_XTOL * width},
+        )
         return np.array([res.x])
     span = np.array([hi - lo for lo, hi in lims])
     if search == "polish":
@@ -556,15 +634,23 @@ def _search(ev, bounds, grid, seed, search):
     pop = max(DE_POPSIZE * len(bounds), 5)
     init = np.array([pts[i] for i in order[:pop]])
     if len(init) < 5:
-        init = np.vstack([init, _grid(bounds, 2)])[:max(len(init), 5)]
+        init = np.vstack([init, _grid(bounds, 2)])[: max(len(init), 5)]
 
     def population(x):  # x: (n_params, S) -> (S,)
         c = ev.costs(list(np.asarray(x).T), "evolution")
         return np.array([v if math.isfinite(v) else FAILED_COST for v in c])
 
-    de = differential_evolution(lambda x: population(x), lims, init=init, maxiter=DE_MAXITER,
-                                polish=False, vectorized=True, updating="deferred", tol=1e-3,
-                                **_seed_kw(differential_evolution, seed))
+    de = differential_evolution(
+        lambda x: population(x),
+        lims,
+        init=init,
+        maxiter=DE_MAXITER,
+        polish=False,
+        vectorized=True,
+        updating="deferred",
+        tol=1e-3,
+        **_seed_kw(differential_evolution, seed),
+    )
     return _polish(ev, de.x, lims, span, de.fun)[0]
 
 
@@ -572,9 +658,14 @@ def _polish(ev, x0, lims, span, f0):
     """Bounded Nelder-Mead from x0 in units of the bounds' widths; (x, cost) of the better of
     the polish and x0 (whose cost is f0)."""
     from scipy.optimize import minimize
-    pol = minimize(lambda u: ev.cost(u * span, "polish"), np.asarray(x0) / span,
-                   method="Nelder-Mead", bounds=[(lo / s, hi / s) for (lo, hi), s in zip(lims, span)],
-                   options={"xatol": POLISH_TOL, "fatol": POLISH_TOL, "maxfev": POLISH_MAXFEV})
+
+    pol = minimize(
+        lambda u: ev.cost(u * span, "polish"),
+        np.asarray(x0) / span,
+        method="Nelder-Mead",
+        bounds=[(lo / s, hi / s) for (lo, hi), s in zip(lims, span)],
+        options={"xatol": POLISH_TOL, "fatol": POLISH_TOL, "maxfev": POLISH_MAXFEV},
+    )
     return (pol.x * span, pol.fun) if pol.fun <= f0 else (np.asarray(x0), f0)
 
 
@@ -586,26 +677,46 @@ def _optimum(ev, bounds, x, t0):
     ok = nominal[np.isfinite(nominal["cost"])]
     row = ok.loc[ok["cost"].idxmin()]
     params = {k: float(row[k]) for k in bounds}
-    return Optimum(params=params, peak_amp=float(row["peak_amp"]),
-                   peak_omega=float(row["peak_omega"]), cost=float(row["cost"]),
-                   statistic=ev.statistic if ev.robust else "peak", evaluations=df,
-                   bounds=dict(bounds), method=ev.method, harmonics=ev.harmonics, band=ev.band,
-                   robust=ev.robust, seconds=time.perf_counter() - t0)
+    return Optimum(
+        params=params,
+        peak_amp=float(row["peak_amp"]),
+        peak_omega=float(row["peak_omega"]),
+        cost=float(row["cost"]),
+        statistic=ev.statistic if ev.robust else "peak",
+        evaluations=df,
+        bounds=dict(bounds),
+        method=ev.method,
+        harmonics=ev.harmonics,
+        band=ev.band,
+        robust=ev.robust,
+        seconds=time.perf_counter() - t0,
+    )
 
 
 def _comparison(result, ev):
     """Nominal and robust optimum side by side: peak at nominal conditions, statistic under
     scatter, and what each choice costs or saves."""
     import pandas as pd
+
     df = ev.frame()
     nom = result.nominal
     key = list(result.params)
     mask = np.logical_and.reduce([np.isclose(df[k], nom.params[k], rtol=0, atol=0) for k in key])
     nom_cost = float(df[mask & (df["stage"] == "compare")]["cost"].iloc[0])
-    rows = [{"design": "nominal optimum", **nom.params, "peak_at_nominal": nom.peak_amp,
-             "under_scatter": nom_cost},
-            {"design": "robust optimum", **result.params, "peak_at_nominal": result.peak_amp,
-             "under_scatter": result.cost}]
+    rows = [
+        {
+            "design": "nominal optimum",
+            **nom.params,
+            "peak_at_nominal": nom.peak_amp,
+            "under_scatter": nom_cost,
+        },
+        {
+            "design": "robust optimum",
+            **result.params,
+            "peak_at_nominal": result.peak_amp,
+            "under_scatter": result.cost,
+        },
+    ]
     out = pd.DataFrame(rows).set_index("design")
     out.attrs["statistic"] = result.statistic
     out.attrs["cost_at_nominal"] = result.peak_amp - nom.peak_amp
@@ -613,13 +724,15 @@ def _comparison(result, ev):
     return out
 
 
-def design_chart(model, param, values, omega, method="hbm", *, harmonics=1, tune=None, jobs=1,
-                 backend="loky", **solver):
+def design_chart(
+    model, param, values, omega, method="hbm", *, harmonics=1, tune=None, jobs=1, backend="loky", **solver
+):
     """The damper performance curve: the located highest peak in the band ``omega`` against
     the design parameter ``param`` at ``values`` (e.g. the normal load mu_n0), every other
     parameter as in ``model``. A DataFrame, one row per value (columns as optimize's
     evaluations); a value whose peak could not be located says so in status."""
     from tfd_fast.design.peak import _check_band
+
     band = _check_band(omega)
     values = sorted(float(v) for v in values)
     if len(values) < 2:

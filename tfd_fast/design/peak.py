@@ -15,6 +15,7 @@ omega, so that amp and omega hold to 1e-6 (tests/test_design.py: closed forms, n
   neighbour (continuation); each interior local maximum is bracketed by its grid neighbours and
   refined by Brent's method on steady states seeded from the nearest grid point.
 """
+
 from __future__ import annotations
 
 import math
@@ -22,13 +23,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tfd_fast.solvers.ti import SteadyState, steady_state, sweep
 from tfd_fast.errors import PeakError, PeakSolverError  # noqa: F401 (re-export)
-
-
 from tfd_fast.solvers import hbm as _hbm
 from tfd_fast.solvers.continuation import Bordered
 from tfd_fast.solvers.packing import packed
+from tfd_fast.solvers.ti import SteadyState, steady_state, sweep
 
 METHODS = ("hbm", "ti")
 TRACES = ("branch", "auto")
@@ -129,6 +128,7 @@ def _local_maxima(amps):
     """Indices of the interior local maxima of amps (a plateau counts once, at its middle) that
     stand out of the curve by PEAK_PROMINENCE of its largest value (rounding wiggles do not)."""
     from scipy.signal import find_peaks  # imported on use: scipy.signal is slow to import
+
     a = np.asarray(amps, dtype=float)
     idx, _ = find_peaks(a, prominence=PEAK_PROMINENCE * float(np.max(np.abs(a))))
     return [int(i) for i in idx]
@@ -137,13 +137,17 @@ def _local_maxima(amps):
 def _brent(f, lo, hi):
     """Where f is largest on [lo, hi], by Brent's bounded method."""
     from scipy.optimize import minimize_scalar
+
     def cost(x):  # a point that failed counts as amplitude 0, below every real one
         v = f(x)
         return -v if math.isfinite(v) else 0.0
 
-    res = minimize_scalar(cost, bounds=(lo, hi), method="bounded",
-                          options={"xatol": OMEGA_XTOL * max(abs(lo), abs(hi), 1.0),
-                                   "maxiter": 200})
+    res = minimize_scalar(
+        cost,
+        bounds=(lo, hi),
+        method="bounded",
+        options={"xatol": OMEGA_XTOL * max(abs(lo), abs(hi), 1.0), "maxiter": 200},
+    )
     return float(res.x)
 
 
@@ -152,13 +156,16 @@ def _no_peak(model, band, curve):
     a = np.array([r.amp for r in curve])
     i = int(np.argmax(a))
     edge = "upper" if abs(w[i] - band[1]) < abs(w[i] - band[0]) else "lower"
-    return PeakError(f"no resonance peak of amp in the band ({band[0]:g}, {band[1]:g}): the "
-                     f"amplitude grows towards the band's {edge} edge (largest {a[i]:.6g} at "
-                     f"omega = {w[i]:.6g}); widen or move the band")
+    return PeakError(
+        f"no resonance peak of amp in the band ({band[0]:g}, {band[1]:g}): the "
+        f"amplitude grows towards the band's {edge} edge (largest {a[i]:.6g} at "
+        f"omega = {w[i]:.6g}); widen or move the band"
+    )
 
 
-def peak(model, band, method="hbm", *, harmonics=1, direction="up", coarse=None,
-         trace="branch", **solver) -> PeakResult:
+def peak(
+    model, band, method="hbm", *, harmonics=1, direction="up", coarse=None, trace="branch", **solver
+) -> PeakResult:
     """The resonance peaks of ``model``'s response DOF in ``band`` = (omega_lo, omega_hi).
 
     method: "hbm" (harmonic balance with ``harmonics`` harmonics, along the continuation branch)
@@ -180,16 +187,20 @@ def peak(model, band, method="hbm", *, harmonics=1, direction="up", coarse=None,
     if method == "hbm":
         if trace not in TRACES:
             raise PeakError(f"trace must be 'branch' or 'auto', got {trace!r}")
-        peaks, cost = _peaks_hbm(model, (lo, hi), grid, _hbm._check_harmonics(harmonics), solver,
-                                 trace)
+        peaks, cost = _peaks_hbm(model, (lo, hi), grid, _hbm._check_harmonics(harmonics), solver, trace)
         H = int(harmonics)
     else:
         if direction not in ("up", "down"):
             raise PeakError(f"direction must be 'up' or 'down', got {direction!r}")
         peaks, cost = _peaks_ti(model, (lo, hi), grid, direction, solver)
         H = 0
-    return PeakResult(peaks=tuple(sorted(peaks, key=lambda p: p.omega)), band=(lo, hi),
-                      method=method, harmonics=H, steady_states=cost)
+    return PeakResult(
+        peaks=tuple(sorted(peaks, key=lambda p: p.omega)),
+        band=(lo, hi),
+        method=method,
+        harmonics=H,
+        steady_states=cost,
+    )
 
 
 class _Counter:
@@ -247,13 +258,19 @@ def _peak_from(best, count, before):
     bad = count.failed[before:]
     if bad or not best.converged:
         worst = bad[0] if bad else best
-        return Peak(best.omega, best.amp, best, worst.status,
-                    f"a steady state of the refinement did not converge at omega = "
-                    f"{worst.omega:.9g}: {worst.message}")
+        return Peak(
+            best.omega,
+            best.amp,
+            best,
+            worst.status,
+            f"a steady state of the refinement did not converge at omega = "
+            f"{worst.omega:.9g}: {worst.message}",
+        )
     return Peak(best.omega, best.amp, best)
 
 
 # ---------------------------------------------------------------------------- time integration
+
 
 def _peaks_ti(model, band, grid, direction, solver):
     count = _Counter()
@@ -262,8 +279,7 @@ def _peaks_ti(model, band, grid, direction, solver):
     refine = _refine(solver, "ti")
 
     def refine_one(seg):
-        return _brent_on_curve(lambda w, seed: steady_state(model, w, init=seed, **refine),
-                               seg, count)
+        return _brent_on_curve(lambda w, seed: steady_state(model, w, init=seed, **refine), seg, count)
 
     return _refined_peaks(model, band, curve, count, refine_one), count.n
 
@@ -277,21 +293,20 @@ def _refined_peaks(model, band, curve, count, refine_one):
     peaks = []
     for i in maxima:
         before = len(count.failed)
-        peaks.append(_peak_from(refine_one(curve[i - 1:i + 2]), count, before))
+        peaks.append(_peak_from(refine_one(curve[i - 1 : i + 2]), count, before))
     return peaks
 
 
 # ---------------------------------------------------------------------------- harmonic balance
+
 
 def _single_valued(model, grid, H, solver, count, up):
     """The coarse up sweep where a down sweep lands on the same states at every point (no
     fold at the coarse grid's resolution), else None."""
     if not all(r.converged for r in up):
         return None
-    down = [count(r) for r in _hbm.hbm_sweep(model, grid, harmonics=H, direction="down",
-                                             **solver)][::-1]
-    same = all(d.converged and abs(d.amp - u.amp) <= SAME_STATE_RTOL * abs(u.amp)
-               for u, d in zip(up, down))
+    down = [count(r) for r in _hbm.hbm_sweep(model, grid, harmonics=H, direction="down", **solver)][::-1]
+    same = all(d.converged and abs(d.amp - u.amp) <= SAME_STATE_RTOL * abs(u.amp) for u, d in zip(up, down))
     return up if same else None
 
 
@@ -301,8 +316,9 @@ def _peaks_hbm(model, band, grid, H, solver, trace):
     coarse = [count(r) for r in _hbm.hbm_sweep(model, grid, harmonics=H, **solver)]
     ok = [r for r in coarse if r.converged]
     if not ok:
-        raise PeakSolverError(f"no harmonic balance solution converged in the band ({band[0]:g}, "
-                        f"{band[1]:g})")
+        raise PeakSolverError(
+            f"no harmonic balance solution converged in the band ({band[0]:g}, {band[1]:g})"
+        )
     curve = _single_valued(model, grid, H, solver, count, coarse) if trace == "auto" else None
     if curve is None:
         start = max(ok, key=lambda r: r.amp).omega
@@ -329,8 +345,9 @@ def _ordered_curve(model, start, band, H, solver, count):
         br = _hbm.hbm_branch(model, start, stop, harmonics=H, **solver)
         count.n += len(br.points)
         if not br.complete:
-            raise PeakSolverError(f"the continuation from omega = {start:.6g} towards "
-                                  f"{stop:.6g} stopped: {br.message}")
+            raise PeakSolverError(
+                f"the continuation from omega = {start:.6g} towards {stop:.6g} stopped: {br.message}"
+            )
         parts.append(br.points[::-1] if stop < start else br.points)
     if len(parts) == 1:
         return parts[0]
@@ -340,8 +357,7 @@ def _ordered_curve(model, start, band, H, solver, count):
 def _refine_omega(model, seg, H, solver, count):
     """Brent in omega between the neighbours of a maximum on a single-valued piece of the
     branch (harmonic balance)."""
-    return _brent_on_curve(lambda w, seed: _hbm.hbm(model, w, harmonics=H, init=seed, **solver),
-                           seg, count)
+    return _brent_on_curve(lambda w, seed: _hbm.hbm(model, w, harmonics=H, init=seed, **solver), seg, count)
 
 
 # Newton iterations of the bordered corrector (hbm_branch uses hbm.CORRECTOR_ITERATIONS = 12
@@ -363,10 +379,8 @@ class _Arc:
         N = self.N = self.structure.ndof * (2 * H + 1)
         z = [np.append(r.state[:N], r.omega) for r in seg]
         Q = max(float(np.max(np.abs(z[1][:N]))), 1e-12)
-        W = max(abs(seg[2].omega - seg[0].omega), abs(seg[1].omega - seg[0].omega),
-                1e-9 * seg[1].omega)
-        self.system = Bordered(self.structure, self.sa, H, np.array(seg[1].state[N:], dtype=float),
-                               Q, W)
+        W = max(abs(seg[2].omega - seg[0].omega), abs(seg[1].omega - seg[0].omega), 1e-9 * seg[1].omega)
+        self.system = Bordered(self.structure, self.sa, H, np.array(seg[1].state[N:], dtype=float), Q, W)
         self.scale = self.system.scale_z
         self.ends = tuple(zi / self.scale for zi in (z[0], z[2]))
 
@@ -379,11 +393,20 @@ class _Arc:
         Converged when a Newton step's estimated relative state error (the Fourier
         coefficients' step relative to the response amplitude, omega's relative to omega) is
         at most tol; the step is taken."""
-        z, it, size, ok = self.system.correct(self.zc + s * self.t, self.t, self.tol,
-                                              ARC_NEWTON_ITER)
+        z, it, size, ok = self.system.correct(self.zc + s * self.t, self.t, self.tol, ARC_NEWTON_ITER)
         q, w = self.system.unscaled(z)
-        r = _hbm._result(self.model, self.structure, self.sa, w, self.H, q, np.array([it, size]),
-                         self.system.out_c.copy(), ok, sweep="branch")
+        r = _hbm._result(
+            self.model,
+            self.structure,
+            self.sa,
+            w,
+            self.H,
+            q,
+            np.array([it, size]),
+            self.system.out_c.copy(),
+            ok,
+            sweep="branch",
+        )
         return self.count(r), z
 
 
@@ -393,7 +416,7 @@ def _refine_arc(model, seg, H, solver, count):
     the maximum lies at the bracket's end, the bracket moves there and the search goes on."""
     arc = _Arc(model, seg, H, solver.get("tol", _hbm.DEFAULT_HBM["tol"]), count)
     z0, z2 = arc.ends
-    zc = np.append(seg[1].state[:arc.N], seg[1].omega) / arc.scale
+    zc = np.append(seg[1].state[: arc.N], seg[1].omega) / arc.scale
     arc.centre(zc, z2 - z0)
     half = 0.5 * max(abs(arc.t @ (z2 - zc)), abs(arc.t @ (z0 - zc)))
     best = seg[1]

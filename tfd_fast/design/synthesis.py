@@ -13,6 +13,7 @@ the forcing frequency. For one DOF and one harmonic this is the forced harmonic 
 so the synthesised peak is exact there. The peak is the largest amplitude a at which the
 equation has a solution: a^2 min over Omega of |...|^2 = f^2.
 """
+
 from __future__ import annotations
 
 import math
@@ -66,7 +67,7 @@ def _gap(model, amp, shape1, omega, xi, F):
     and the frequency of the least impedance."""
     m, c, f, w, d = _modal(model, amp, shape1, omega, xi, F)
     W, g = least_impedance(m, c, w, d)
-    return amp ** 2 * g - f * f, W
+    return amp**2 * g - f * f, W
 
 
 def _gap_at(nm, i, F):
@@ -96,11 +97,14 @@ def mode_peak(nm, force=None, *, refine=True) -> ModePeak:
     if not cross:
         where = "above" if gaps[-1] <= 0 else "below"
         ended = where == "above" and len(ok) < len(nm.amps)
-        return ModePeak(math.nan, math.nan, "out_of_range",
-                        f"the peak lies {where} the mode's converged amplitudes "
-                        f"[{nm.amps[ok[0]]:.4g}, {nm.amps[ok[-1]]:.4g}]" +
-                        (": the curve ends there (see the mode's messages)" if ended else
-                         ": extend amps"))
+        return ModePeak(
+            math.nan,
+            math.nan,
+            "out_of_range",
+            f"the peak lies {where} the mode's converged amplitudes "
+            f"[{nm.amps[ok[0]]:.4g}, {nm.amps[ok[-1]]:.4g}]"
+            + (": the curve ends there (see the mode's messages)" if ended else ": extend amps"),
+        )
     j = cross[-1]
     lo, hi = ok[j], ok[j + 1]
     if not refine:
@@ -113,7 +117,9 @@ def mode_peak(nm, force=None, *, refine=True) -> ModePeak:
 
 def _refined(nm, lo, hi, F):
     from scipy.optimize import brentq
+
     from tfd_fast.solvers.modes import mode_point
+
     cache = {}
 
     def gap(a):
@@ -126,5 +132,4 @@ def _refined(nm, lo, hi, F):
 
     a = brentq(gap, nm.amps[lo], nm.amps[hi], xtol=PEAK_XTOL * nm.amps[lo], rtol=1e-15)
     gap(a)
-    return ModePeak(float(a), float(cache[a][1]), "ok",
-                    "refined: the mode solved at the peak amplitude")
+    return ModePeak(float(a), float(cache[a][1]), "ok", "refined: the mode solved at the peak amplitude")

@@ -1,5 +1,6 @@
 """Figures of design studies: the design chart (the peak against a parameter, the damper
 performance curve) and the optimiser's evaluations. Drawn from the results' tables only."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -9,13 +10,18 @@ import numpy as np
 from tfd_fast.report.plots import LABELS, MARKERS
 
 FORMATS = ("png", "svg")
-LABELS_DESIGN = {**LABELS, "peak_amp": r"highest peak of $A$ in the band",
-                 "kd_split": r"$K_{d1} / (K_{d1} + K_{d2})$", "kd_total": r"$K_{d1} + K_{d2}$",
-                 "omega_d": r"tuning frequency $\omega_d$"}
+LABELS_DESIGN = {
+    **LABELS,
+    "peak_amp": r"highest peak of $A$ in the band",
+    "kd_split": r"$K_{d1} / (K_{d1} + K_{d2})$",
+    "kd_total": r"$K_{d1} + K_{d2}$",
+    "omega_d": r"tuning frequency $\omega_d$",
+}
 
 
 def _save(fig, folder, stem):
     import matplotlib.pyplot as plt
+
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = [folder / f"{stem}.{fmt}" for fmt in FORMATS]
@@ -25,10 +31,16 @@ def _save(fig, folder, stem):
     return paths
 
 
+def _mark(ax, x, y, marker, color, size, label):
+    """One optimum on a chart: a marker with a black edge, labelled."""
+    ax.plot([x], [y], marker, color=color, ms=size, mec="k", label=label)
+
+
 def plot_design(study, results, folder):
     """The chart figure (if the study has a chart) and the evaluations figure (if it
     optimises); returns the files written."""
     import matplotlib
+
     matplotlib.use("Agg")
     paths = []
     if study.chart:
@@ -40,6 +52,7 @@ def plot_design(study, results, folder):
 
 def _chart_figure(study, results, folder):
     import matplotlib.pyplot as plt
+
     key = study.chart[0]
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -48,30 +61,37 @@ def _chart_figure(study, results, folder):
             continue
         df = r.chart[r.chart.status == "ok"].sort_values(key)
         c = colours[i % len(colours)]
-        ax.plot(df[key], df.peak_amp, color=c, marker=MARKERS[i % len(MARKERS)], ms=3,
-                markevery=max(1, len(df) // 20), label=r.run.label)
+        ax.plot(
+            df[key],
+            df.peak_amp,
+            color=c,
+            marker=MARKERS[i % len(MARKERS)],
+            ms=3,
+            markevery=max(1, len(df) // 20),
+            label=r.run.label,
+        )
         o = r.optimum
         if o is not None and list(o.params) == [key]:
             nominal = o.nominal or o
-            ax.plot([nominal.params[key]], [nominal.peak_amp], "*", color=c, ms=12, mec="k",
-                    label=f"optimum {nominal.peak_amp:.4g}")
+            _mark(ax, nominal.params[key], nominal.peak_amp, "*", c, 12, f"optimum {nominal.peak_amp:.4g}")
             if o.nominal is not None:
                 x = o.params[key]
                 ax.plot([x, x], [o.peak_amp, o.cost], "-", color=c, lw=2)
-                ax.plot([x], [o.cost], "v", color=c, ms=8, mec="k",
-                        label=f"robust optimum: {o.statistic} {o.cost:.4g}")
+                _mark(ax, x, o.cost, "v", c, 8, f"robust optimum: {o.statistic} {o.cost:.4g}")
     ax.set_xlabel(LABELS_DESIGN.get(key, key))
     ax.set_ylabel(LABELS_DESIGN["peak_amp"])
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2 if len(results) > 3 else 1)
-    ax.set_title(f"{study.name}: damper performance curve, band {study.omega[0]:g}"
-                 f"-{study.omega[1]:g}", fontsize=10)
+    ax.set_title(
+        f"{study.name}: damper performance curve, band {study.omega[0]:g}-{study.omega[1]:g}", fontsize=10
+    )
     fig.tight_layout()
     return _save(fig, folder, f"{study.name}_chart")
 
 
 def _evaluations_figure(study, results, folder):
     import matplotlib.pyplot as plt
+
     runs = [r for r in results if r.optimum is not None]
     names = list(study.vary)
     n = len(runs)
@@ -92,8 +112,15 @@ def _evaluations_figure(study, results, folder):
             ax.set_xlabel(LABELS_DESIGN.get(names[0], names[0]))
             ax.set_ylabel(LABELS_DESIGN.get(names[1], names[1]))
         p = r.optimum.params
-        ax.plot(*[[p[k]] for k in names[:2]], *([[r.optimum.cost]] if len(names) == 1 else []),
-                "*", color="r", ms=12, mec="k", label="optimum")
+        ax.plot(
+            *[[p[k]] for k in names[:2]],
+            *([[r.optimum.cost]] if len(names) == 1 else []),
+            "*",
+            color="r",
+            ms=12,
+            mec="k",
+            label="optimum",
+        )
         ax.set_title(r.run.label, fontsize=9)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)

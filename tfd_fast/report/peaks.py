@@ -16,6 +16,7 @@ inside the range). ``hbm_curve`` traces the harmonic-balance curves drawn by the
 (``branch_table``). Both are kept beside the table as ``<study>.peaks.parquet`` and
 ``<study>.branch.parquet``, remade when the table changes.
 """
+
 from __future__ import annotations
 
 import json
@@ -27,11 +28,11 @@ import numpy as np
 import pandas as pd
 
 from tfd_fast.design.peak import PeakError, peak
-from tfd_fast.solvers.hbm import hbm_branch, hbm_sweep
-from tfd_fast.system.model import OneDof, Tunable
 from tfd_fast.run.table import MANIFEST, table_metadata
 from tfd_fast.schema import DEFAULT_HBM, PARAM_COLUMNS
+from tfd_fast.solvers.hbm import hbm_branch, hbm_sweep
 from tfd_fast.solvers.ti import sweep
+from tfd_fast.system.model import OneDof, Tunable
 
 # a re-computed grid point must reproduce the table's amp to this (relative) to be its branch
 SAME_BRANCH_RTOL = 1e-6
@@ -70,8 +71,7 @@ def _edge_or_none(omegas, amps, found):
     """An "edge" peak when the curve's largest grid value is at an end of the range."""
     j = int(np.argmax(amps))
     if j in (0, len(amps) - 1) and not any(p.amp >= amps[j] for p in found):
-        return [PeakRow(omega=omegas[j], amp=amps[j], grid_omega=omegas[j], grid_amp=amps[j],
-                     status="edge")]
+        return [PeakRow(omega=omegas[j], amp=amps[j], grid_omega=omegas[j], grid_amp=amps[j], status="edge")]
     return []
 
 
@@ -82,15 +82,23 @@ def _from_result(result, omegas, amps):
         g = int(np.argmin(np.abs(omegas - p.omega)))
         window = slice(max(g - 1, 0), g + 2)
         k = window.start + int(np.argmax(amps[window]))
-        out.append(PeakRow(omega=p.omega, amp=p.amp, grid_omega=omegas[k], grid_amp=amps[k],
-                        status=p.status, evaluations=result.steady_states))
+        out.append(
+            PeakRow(
+                omega=p.omega,
+                amp=p.amp,
+                grid_omega=omegas[k],
+                grid_amp=amps[k],
+                status=p.status,
+                evaluations=result.steady_states,
+            )
+        )
     return out
 
 
 def _peak_or_none(model, band, method, **kw):
     try:
         return peak(model, band, method, **kw)
-    except PeakError:   # no interior maximum of the re-computed curve: the edge row says so
+    except PeakError:  # no interior maximum of the re-computed curve: the edge row says so
         return None
 
 
@@ -105,14 +113,23 @@ def locate_ti(model, omegas, amps, direction="up", **solver):
         window = slice(j0, min(j0 + TI_WINDOW, n))
         w = omegas[window]
         again = [r.amp for r in sweep(model, list(w), direction=direction, **solver)]
-        if len(w) == TI_WINDOW and all(abs(x - a) <= SAME_BRANCH_RTOL * abs(a)
-                                       for x, a in zip(again, amps[window])):
-            r = _peak_or_none(model, (w[0], w[-1]), "ti", direction=direction,
-                              coarse=TI_WINDOW, **solver)
-        else:   # from rest it landed elsewhere: the table's own sweep of the whole grid
+        if len(w) == TI_WINDOW and all(
+            abs(x - a) <= SAME_BRANCH_RTOL * abs(a) for x, a in zip(again, amps[window])
+        ):
+            r = _peak_or_none(model, (w[0], w[-1]), "ti", direction=direction, coarse=TI_WINDOW, **solver)
+        else:  # from rest it landed elsewhere: the table's own sweep of the whole grid
             if full is None:
-                full = _peak_or_none(model, (omegas[0], omegas[-1]), "ti", direction=direction,
-                                     coarse=max(n, TI_WINDOW), **solver) or False
+                full = (
+                    _peak_or_none(
+                        model,
+                        (omegas[0], omegas[-1]),
+                        "ti",
+                        direction=direction,
+                        coarse=max(n, TI_WINDOW),
+                        **solver,
+                    )
+                    or False
+                )
             r = full or None
         found = _from_result(r, omegas, amps) if r is not None else []
         if found:
@@ -124,8 +141,7 @@ def locate_hbm(model, omegas, amps, harmonics=1, tol=DEFAULT_HBM["tol"]):
     """Located peaks of a harmonic-balance curve (grid ``omegas``, ``amps`` from the table):
     tfd.peak along the continuation branch over the grid's range."""
     omegas, amps = np.asarray(omegas, float), np.asarray(amps, float)
-    r = _peak_or_none(model, (omegas[0], omegas[-1]), "hbm", harmonics=harmonics, tol=tol,
-                      trace="branch")
+    r = _peak_or_none(model, (omegas[0], omegas[-1]), "hbm", harmonics=harmonics, tol=tol, trace="branch")
     out = _from_result(r, omegas, amps) if r is not None else []
     return out + _edge_or_none(omegas, amps, out)
 
@@ -148,16 +164,15 @@ def hbm_curve(model, omega_start, omega_stop, harmonics=1, tol=DEFAULT_HBM["tol"
     try:
         br = hbm_branch(model, omega_start, omega_stop, harmonics=harmonics, tol=tol)
         pts, turning = list(br.points), list(br.turning_points)
-    except RuntimeError:       # no solution at omega_start: the sweep alone
+    except RuntimeError:  # no solution at omega_start: the sweep alone
         pts, turning = [], []
     n_branch = len(pts)
     last = pts[-1].omega if pts else omega_start
     if last < omega_stop:
         n = max(2, math.ceil((omega_stop - last) / (omega_stop - omega_start) * FINE_STEPS))
-        fill = np.linspace(last, omega_stop, n + 1)[1 if pts else 0:]
+        fill = np.linspace(last, omega_stop, n + 1)[1 if pts else 0 :]
         seed = pts[-1] if pts else None
-        pts += [r for r in hbm_sweep(model, fill, harmonics=harmonics, init=seed, tol=tol)
-                if r.converged]
+        pts += [r for r in hbm_sweep(model, fill, harmonics=harmonics, init=seed, tol=tol) if r.converged]
     return Curve(points=pts, turning_points=turning, n_branch=n_branch)
 
 
@@ -188,6 +203,7 @@ def _cached(path, source):
     if not path.exists():
         return None
     import pyarrow.parquet as pq
+
     meta = pq.read_schema(path).metadata or {}
     return pd.read_parquet(path) if meta.get(b"tfd_source", b"").decode() == source else None
 
@@ -195,6 +211,7 @@ def _cached(path, source):
 def _write(df, path, source):
     import pyarrow as pa
     import pyarrow.parquet as pq
+
     t = pa.Table.from_pandas(df, preserve_index=False)
     t = t.replace_schema_metadata({**(t.schema.metadata or {}), b"tfd_source": source.encode()})
     tmp = path.with_name("." + path.name + ".tmp")
@@ -219,17 +236,33 @@ def _compute(table):
             found = locate_hbm(model, w, a, int(first["harmonics"]), hbm_tol)
             branch = hbm_curve(model, w[0], w[-1], int(first["harmonics"]), tol=hbm_tol)
             for i, p in enumerate(branch.points):
-                branch_rows.append({**keys, "omega": p.omega, "amp": p.amp, "offset": p.offset,
-                                    "amp_tuner": p.amp_tuner if model.ndof == 2 else None,
-                                    "always_stuck": p.always_stuck,
-                                    "turning": i in branch.turning_points, "point": i,
-                                    "how": "branch" if i < branch.n_branch else "sweep"})
+                branch_rows.append(
+                    {
+                        **keys,
+                        "omega": p.omega,
+                        "amp": p.amp,
+                        "offset": p.offset,
+                        "amp_tuner": p.amp_tuner if model.ndof == 2 else None,
+                        "always_stuck": p.always_stuck,
+                        "turning": i in branch.turning_points,
+                        "point": i,
+                        "how": "branch" if i < branch.n_branch else "sweep",
+                    }
+                )
         else:
             found = locate_ti(model, w, a, first["sweep"], **solver)
         for p in found:
-            peak_rows.append({**keys, "omega": p.omega, "amp": p.amp, "grid_omega": p.grid_omega,
-                              "grid_amp": p.grid_amp, "status": p.status,
-                              "evaluations": p.evaluations})
+            peak_rows.append(
+                {
+                    **keys,
+                    "omega": p.omega,
+                    "amp": p.amp,
+                    "grid_omega": p.grid_omega,
+                    "grid_amp": p.grid_amp,
+                    "status": p.status,
+                    "evaluations": p.evaluations,
+                }
+            )
     return pd.DataFrame(peak_rows), pd.DataFrame(branch_rows)
 
 

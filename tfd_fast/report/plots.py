@@ -23,6 +23,7 @@ Without a plot section (or without ``curves``), every column that tells one omeg
 table from another (method, sweep, case, any parameter axis) gets its own line. A drawn line never
 joins points of different lines: where x repeats inside one, it is split by those columns.
 """
+
 from __future__ import annotations
 
 import math
@@ -31,23 +32,39 @@ from pathlib import Path
 import pandas as pd
 
 from tfd_fast.run.table import table_metadata
-from tfd_fast.studies.plot_spec import PLOT_KEYS, PlotError, _as_list, check_spec  # noqa: F401 (re-export)
 from tfd_fast.schema import PARAM_COLUMNS
+from tfd_fast.studies.plot_spec import PLOT_KEYS, PlotError, _as_list, check_spec  # noqa: F401 (re-export)
 
 # the paper's markers, in its order: diamond, square, triangle, circle, star, cross, ...
 MARKERS = ["D", "s", "v", "o", "*", "x", "^", "<", ">", "P"]
-LABELS = {"omega": r"excitation frequency $\omega$", "amp": r"blade amplitude $A$",
-          "offset": r"blade offset $B$", "amp_tuner": r"tuner amplitude $A_d$",
-          "offset_tuner": r"tuner offset", "amp_h1": r"first harmonic of $x$",
-          "mu_n0": r"$\mu N_0$", "mu_gamma": r"$\mu\gamma$", "md": r"$M_d$", "kd1": r"$K_{d1}$",
-          "kd": r"$K_d$", "c": r"$C$", "t": r"time $t$", "x": r"blade $x$", "y": r"tuner $y$",
-          "fn": r"joint force $f_n$", "e_friction": r"friction work per cycle",
-          "stick_fraction": "share of the period stuck", "case": "case", "method": "method",
-          "damping_ratio": r"damping ratio $\zeta = \xi / (2 \omega)$", "mode": "mode",
-          "sweep": "sweep", "phase_in_cycle": r"time in the cycle $t/T$ (from its start)"}
+LABELS = {
+    "omega": r"excitation frequency $\omega$",
+    "amp": r"blade amplitude $A$",
+    "offset": r"blade offset $B$",
+    "amp_tuner": r"tuner amplitude $A_d$",
+    "offset_tuner": r"tuner offset",
+    "amp_h1": r"first harmonic of $x$",
+    "mu_n0": r"$\mu N_0$",
+    "mu_gamma": r"$\mu\gamma$",
+    "md": r"$M_d$",
+    "kd1": r"$K_{d1}$",
+    "kd": r"$K_d$",
+    "c": r"$C$",
+    "t": r"time $t$",
+    "x": r"blade $x$",
+    "y": r"tuner $y$",
+    "fn": r"joint force $f_n$",
+    "e_friction": r"friction work per cycle",
+    "stick_fraction": "share of the period stuck",
+    "case": "case",
+    "method": "method",
+    "damping_ratio": r"damping ratio $\zeta = \xi / (2 \omega)$",
+    "mode": "mode",
+    "sweep": "sweep",
+    "phase_in_cycle": r"time in the cycle $t/T$ (from its start)",
+}
 # columns that are names or counts: no unit is said on them
-UNITLESS = {"case", "method", "sweep", "stick_fraction", "phase_in_cycle", "period",
-            "damping_ratio", "mode"}
+UNITLESS = {"case", "method", "sweep", "stick_fraction", "phase_in_cycle", "period", "damping_ratio", "mode"}
 # the columns that tell one omega line of a table from another
 KEY_COLUMNS = ("method", "sweep", "case") + PARAM_COLUMNS[:-1]
 DPI = 110
@@ -82,13 +99,16 @@ def varying(df, x="omega"):
 def _spec(meta, df):
     """The study's plot section over the defaults: one line per omega line of the table."""
     import yaml
+
     study = yaml.safe_load(meta.get("study_text", "")) or {}
     spec = dict(study.get("plot") or {})
     if "t" in df:
         default = {"x": "t", "panels": ["x"] + (["y"] if meta.get("model") == "tunable" else [])}
     else:
-        default = {"x": "omega", "panels": ["amp"] + (["amp_tuner"] if meta.get("model") ==
-                                                      "tunable" else [])}
+        default = {
+            "x": "omega",
+            "panels": ["amp"] + (["amp_tuner"] if meta.get("model") == "tunable" else []),
+        }
     if "curves" not in spec:
         default["curves"] = varying(_filter(df, spec.get("where")), spec.get("x", default["x"]))
         default["curves"] = default["curves"] or None
@@ -117,12 +137,12 @@ def _curve_label(spec, value):
     values = value if isinstance(value, tuple) else (value,)
     if spec.get("label"):
         return spec["label"].replace("{}", ", ".join(_value(v) for v in values))
-    return ", ".join(_value(v) if c == "case" else f"{_label(c)} = {_value(v)}"
-                     for c, v in zip(cols, values))
+    return ", ".join(_value(v) if c == "case" else f"{_label(c)} = {_value(v)}" for c, v in zip(cols, values))
 
 
 def _style(i):
     import matplotlib.pyplot as plt
+
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     return colours[i % len(colours)], MARKERS[i % len(MARKERS)]
 
@@ -148,9 +168,10 @@ def _draw_curves(ax, groups, spec, col, fine):
         for j, (sval, sg) in enumerate(parts):
             lab = label if not split else (f"{label}, {sval}" if label else str(sval))
             for k, line in enumerate(_lines(sg, x, used)):
-                style = dict(color=colour, lw=1.2 if label else 0.8,
-                             label=lab if k == 0 and fine is None else None)
-                if fine is not None:      # the grid's points, on the continuation curve
+                style = dict(
+                    color=colour, lw=1.2 if label else 0.8, label=lab if k == 0 and fine is None else None
+                )
+                if fine is not None:  # the grid's points, on the continuation curve
                     style.update(ls="none", marker=marker, ms=4)
                 elif j == 0 and label is not None:
                     style.update(marker=marker, ms=4, markevery=max(1, len(line) // 25))
@@ -171,8 +192,15 @@ def _draw_difference(ax, groups, spec, col):
         keys = [x] + [k for k in varying(g, x) if k not in _as_list(spec.get("curves")) + [split]]
         both = g[g[split] == a].merge(g[g[split] == b], on=keys, suffixes=("_a", "_b"))
         for k, line in enumerate(_lines(both, x, keys)):
-            ax.plot(line[x], line[col + "_a"] - line[col + "_b"], color=colour, lw=1.0,
-                    marker=marker, ms=3, markevery=max(1, len(line) // 25))
+            ax.plot(
+                line[x],
+                line[col + "_a"] - line[col + "_b"],
+                color=colour,
+                lw=1.0,
+                marker=marker,
+                ms=3,
+                markevery=max(1, len(line) // 25),
+            )
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_ylabel(f"{a} $-$ {b}:\n{_label(col, spec.get('units'))}", fontsize=9)
 
@@ -181,19 +209,27 @@ def _draw_overlays(ax, table, spec, col, n_groups):
     for k, ov in enumerate(spec.get("overlay") or []):
         other = table.parent / f"{ov['table']}.parquet"
         if not other.exists():
-            raise PlotError(f"plot.overlay: table {other} is missing: run studies/"
-                            f"{ov['table']}.yaml first")
+            raise PlotError(f"plot.overlay: table {other} is missing: run studies/{ov['table']}.yaml first")
         if col not in ov.get("panels", [col]):
             continue
         odf = _filter(pd.read_parquet(other), ov.get("where")).sort_values(spec["x"])
-        ax.plot(odf[spec["x"]], odf[col], color="k", lw=1.0, ls=[":", "-.", "--"][k % 3],
-                marker=MARKERS[(n_groups + k) % len(MARKERS)], ms=3,
-                markevery=max(1, len(odf) // 25), label=ov.get("label", ov["table"]))
+        ax.plot(
+            odf[spec["x"]],
+            odf[col],
+            color="k",
+            lw=1.0,
+            ls=[":", "-.", "--"][k % 3],
+            marker=MARKERS[(n_groups + k) % len(MARKERS)],
+            ms=3,
+            markevery=max(1, len(odf) // 25),
+            label=ov.get("label", ov["table"]),
+        )
 
 
 def _log_axis(ax):
     """Log y axis with plain decade labels (0.1, 1, 10: no mathtext, a third cheaper to draw)."""
     from matplotlib.ticker import FuncFormatter, NullFormatter
+
     ax.set_yscale("log")
     ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     ax.yaxis.set_minor_formatter(NullFormatter())
@@ -201,16 +237,24 @@ def _log_axis(ax):
 
 def _curves_figure(table, df, spec):
     import matplotlib.pyplot as plt
+
     panels, units = spec["panels"], spec.get("units")
     rows = [(c, "curves") for c in panels]
     rows += [(c, "difference") for c in panels] if spec.get("difference") else []
     heights = [3.4 if kind == "curves" else 2.1 for _, kind in rows]
-    fig, axes = plt.subplots(len(rows), 1, figsize=(6.4, sum(heights)), squeeze=False,
-                             sharex=True, gridspec_kw={"height_ratios": heights})
+    fig, axes = plt.subplots(
+        len(rows),
+        1,
+        figsize=(6.4, sum(heights)),
+        squeeze=False,
+        sharex=True,
+        gridspec_kw={"height_ratios": heights},
+    )
     groups = _groups(df, spec.get("curves"))
     fine = None
     if spec.get("fine"):
         from tfd_fast.report.peaks import branch_table
+
         fine = _filter(branch_table(table), spec.get("where"))
     for ax, (col, kind) in zip(axes[:, 0], rows):
         if kind == "difference":
@@ -233,23 +277,34 @@ def _curves_figure(table, df, spec):
 def _history_figure(df, spec):
     """Time histories: per-cycle extremes over the whole run (left), single cycles (right)."""
     import matplotlib.pyplot as plt
+
     x, by, units = spec["x"], spec["envelope"], spec.get("units")
     panels, cycles = spec["panels"], list(spec.get("cycles") or [])
-    fig, axes = plt.subplots(len(panels), 2, figsize=(10.0, 3.2 * len(panels)), squeeze=False,
-                             sharex="col", gridspec_kw={"width_ratios": [1.7, 1.0]})
+    fig, axes = plt.subplots(
+        len(panels),
+        2,
+        figsize=(10.0, 3.2 * len(panels)),
+        squeeze=False,
+        sharex="col",
+        gridspec_kw={"width_ratios": [1.7, 1.0]},
+    )
     runs = _groups(df, spec.get("curves"))
     cmap = plt.get_cmap("viridis")
     for row, col in enumerate(panels):
         env, one = axes[row]
         for i, (value, g) in enumerate(runs):
             colour, _ = _style(i)
-            per = g.groupby(by).agg(t0=(x, "min"), t1=(x, "max"), lo=(col, "min"),
-                                    hi=(col, "max"))
+            per = g.groupby(by).agg(t0=(x, "min"), t1=(x, "max"), lo=(col, "min"), hi=(col, "max"))
             env.fill_between(per.t0, per.lo, per.hi, step="post", color=colour, alpha=0.3, lw=0)
             for edge in ("lo", "hi"):
-                env.plot(per.t0, per[edge], drawstyle="steps-post", color=colour, lw=0.8,
-                         label=(_curve_label(spec, value) or "extremes per cycle")
-                         if edge == "hi" else None)
+                env.plot(
+                    per.t0,
+                    per[edge],
+                    drawstyle="steps-post",
+                    color=colour,
+                    lw=0.8,
+                    label=(_curve_label(spec, value) or "extremes per cycle") if edge == "hi" else None,
+                )
             period = 2 * math.pi / float(g.omega.iloc[0])
             for k, n in enumerate(cycles):
                 shade = cmap(k / max(len(cycles) - 1, 1) * 0.85)
@@ -257,15 +312,20 @@ def _history_figure(df, spec):
                 if not len(c):
                     continue
                 env.axvspan(per.t0[n - 1], per.t1[n - 1], color=shade, alpha=0.7, lw=0)
-                one.plot((c[x] - c[x].iloc[0]) / period, c[col], color=shade, lw=1.2,
-                         ls=["-", "--", ":"][i % 3], label=f"cycle {n}" if i == 0 else None)
+                one.plot(
+                    (c[x] - c[x].iloc[0]) / period,
+                    c[col],
+                    color=shade,
+                    lw=1.2,
+                    ls=["-", "--", ":"][i % 3],
+                    label=f"cycle {n}" if i == 0 else None,
+                )
         env.set_ylabel(_label(col, units))
         for ax in (env, one):
             ax.grid(True, alpha=0.3)
         if cycles:
             one.legend(fontsize=7)
-    axes[0, 0].set_title("extremes of each cycle, whole run (shaded: the cycles at right)",
-                         fontsize=9)
+    axes[0, 0].set_title("extremes of each cycle, whole run (shaded: the cycles at right)", fontsize=9)
     axes[0, 1].set_title("single cycles", fontsize=9)
     axes[-1, 0].set_xlabel(_label(x, units))
     axes[-1, 1].set_xlabel(_label("phase_in_cycle"))
@@ -275,6 +335,7 @@ def _history_figure(df, spec):
 def figure(table):
     """The matplotlib Figure of a table, drawn from its study's plot section."""
     import matplotlib
+
     matplotlib.use("Agg")
     table = Path(table)
     meta = table_metadata(table)
@@ -293,9 +354,14 @@ def _margins(fig, top):
     two-line y labels at left, the x label below, the title (and panel titles) above."""
     w, h = fig.get_size_inches()
     rows = fig.axes[0].get_gridspec().nrows
-    fig.subplots_adjust(left=1.05 / w, right=1 - 0.15 / w, bottom=0.55 / h, top=1 - top / h,
-                        hspace=0.25 * rows / max(h - 1.05 - 0.25 * rows, 1.0),
-                        wspace=0.6 / w * 2)
+    fig.subplots_adjust(
+        left=1.05 / w,
+        right=1 - 0.15 / w,
+        bottom=0.55 / h,
+        top=1 - top / h,
+        hspace=0.25 * rows / max(h - 1.05 - 0.25 * rows, 1.0),
+        wspace=0.6 / w * 2,
+    )
 
 
 def plot_table(table, out=None, formats=("png", "svg")):
@@ -305,6 +371,7 @@ def plot_table(table, out=None, formats=("png", "svg")):
     <study>.png and .svg.
     """
     import matplotlib.pyplot as plt
+
     table = Path(table)
     fig = figure(table)
     if out is None:

@@ -4,11 +4,11 @@ located peaks) and ``<out>/<study>.json`` (the optimum of every run; nominal aga
 with the same ``tfd_fast`` provenance metadata as a study's table. report/design_report.py
 writes the markdown and the figures from the results.
 """
+
 from __future__ import annotations
 
 import hashlib
 import json
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,24 +32,32 @@ class DesignRun:
 
 def metadata(study):
     """Schema metadata as a study table's (runner.metadata): how the table was made."""
-    import numba
-    import pyarrow as pa
 
-    from tfd_fast.run.runner import code_hash
+    from tfd_fast.run.runner import code_hash, versions
+
     h = hashlib.sha256()
     h.update(study.text.encode())
     structure = study.source.fingerprint() if study.source is not None else None
-    h.update(json.dumps({"tfd_fast": __version__, "code": code_hash(),
-                         "structure": structure}).encode())
-    return {"tfd_fast": json.dumps({
-        "study": study.name, "model": study.model, "methods": [study.method], "sweeps": [],
-        "solver": study.solver, "hbm": {"harmonics": study.harmonics}, "history": None,
-        "kind": "design", "study_text": study.text, "study_file": study.path,
-        "structure": structure,
-        "fingerprint": h.hexdigest(),
-        "versions": {"tfd_fast": __version__, "code": code_hash(), "numba": numba.__version__,
-                     "numpy": np.__version__, "pyarrow": pa.__version__,
-                     "python": sys.version.split()[0]}})}
+    h.update(json.dumps({"tfd_fast": __version__, "code": code_hash(), "structure": structure}).encode())
+    return {
+        "tfd_fast": json.dumps(
+            {
+                "study": study.name,
+                "model": study.model,
+                "methods": [study.method],
+                "sweeps": [],
+                "solver": study.solver,
+                "hbm": {"harmonics": study.harmonics},
+                "history": None,
+                "kind": "design",
+                "study_text": study.text,
+                "study_file": study.path,
+                "structure": structure,
+                "fingerprint": h.hexdigest(),
+                "versions": versions(),
+            }
+        )
+    }
 
 
 def run_design(study, out="results", *, jobs=1, backend="loky", scheduler=None, log=None):
@@ -58,28 +66,51 @@ def run_design(study, out="results", *, jobs=1, backend="loky", scheduler=None, 
     adds the markdown and the figures). API errors (a band with no peak)
     come back as StudyError naming the run."""
     from tfd_fast.run.runner import _dask_client
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     client = _dask_client(jobs, backend, scheduler)
-    kw = dict(method=study.method, harmonics=study.harmonics, tune=study.tune, jobs=jobs,
-              backend=backend, **study.solver)
+    kw = dict(
+        method=study.method,
+        harmonics=study.harmonics,
+        tune=study.tune,
+        jobs=jobs,
+        backend=backend,
+        **study.solver,
+    )
     results = []
     try:
         for run in study.runs:
             t0 = time.perf_counter()
             model = study.model_for(run.params)
             try:
-                opt = optimize(model, study.vary, study.omega, robust=study.robust,
-                               grid=study.grid, search=study.search, seed=study.seed, **kw) \
-                    if study.vary else None
-                chart = design_chart(model, *study.chart, study.omega, **kw) \
-                    if study.chart else None
+                opt = (
+                    optimize(
+                        model,
+                        study.vary,
+                        study.omega,
+                        robust=study.robust,
+                        grid=study.grid,
+                        search=study.search,
+                        seed=study.seed,
+                        **kw,
+                    )
+                    if study.vary
+                    else None
+                )
+                chart = design_chart(model, *study.chart, study.omega, **kw) if study.chart else None
             except (DesignError, PeakError) as e:
                 raise StudyError(study.path, f"run '{run.label}'", str(e)) from None
             results.append(DesignRun(run, opt, chart))
             if log:
-                found = (f"peak {opt.peak_amp:.6g} at {format_params(opt.params)} "
-                         f"({opt.n_evaluations} evaluations)") if opt else "chart"
+                found = (
+                    (
+                        f"peak {opt.peak_amp:.6g} at {format_params(opt.params)} "
+                        f"({opt.n_evaluations} evaluations)"
+                    )
+                    if opt
+                    else "chart"
+                )
                 log(f"{study.name} [{run.label}]: {found}, {time.perf_counter() - t0:.1f} s")
     finally:
         if client is not None:
@@ -95,6 +126,7 @@ def format_params(params):
 
 def _labelled(study, results, attr):
     import pandas as pd
+
     frames = []
     for r in results:
         df = getattr(r, attr) if attr == "chart" else (r.optimum.evaluations if r.optimum else None)
@@ -110,6 +142,7 @@ def _labelled(study, results, attr):
 def _write_table(df, path, meta):
     import pyarrow as pa
     import pyarrow.parquet as pq
+
     table = pa.Table.from_pandas(df, preserve_index=False)
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
     tmp = path.with_name("." + path.name + ".tmp")
@@ -139,25 +172,48 @@ def summary(study, results):
                 best = ch.loc[ch.peak_amp.idxmin()]
                 entry["chart_best"] = {key: float(best[key]), "peak_amp": float(best.peak_amp)}
         runs.append(entry)
-    return {"study": study.name, "model": study.model, "method": study.method,
-            "harmonics": study.harmonics if study.method == "hbm" else None,
-            "band": list(study.omega), "vary": {k: list(v) for k, v in study.vary.items()},
-            "robust": None if study.robust is None else {
-                "spread": {k: list(v) for k, v in study.robust.spread.items()},
-                "statistic": study.robust.statistic, "samples": study.robust.samples,
-                "sampler": study.robust.sampler, "seed": study.robust.seed},
-            "runs": runs}
+    return {
+        "study": study.name,
+        "model": study.model,
+        "method": study.method,
+        "harmonics": study.harmonics if study.method == "hbm" else None,
+        "band": list(study.omega),
+        "vary": {k: list(v) for k, v in study.vary.items()},
+        "robust": None
+        if study.robust is None
+        else {
+            "spread": {k: list(v) for k, v in study.robust.spread.items()},
+            "statistic": study.robust.statistic,
+            "samples": study.robust.samples,
+            "sampler": study.robust.sampler,
+            "seed": study.robust.seed,
+        },
+        "runs": runs,
+    }
 
 
 def _optimum_entry(o):
     ev = o.evaluations
     row = ev[(ev["sample"] == 0) & np.isclose(ev["cost"], o.cost, rtol=0, atol=0)]
-    peaks = [] if not len(row) else [{"omega": float(w), "amp": float(a)} for w, a in
-                                      zip(row.iloc[0].peak_omegas, row.iloc[0].peak_amps)]
-    return {"params": o.params, "peak_amp": o.peak_amp, "peak_omega": o.peak_omega,
-            "cost": o.cost, "statistic": o.statistic, "peaks": peaks,
-            "evaluations": o.n_evaluations, "steady_states": o.steady_states,
-            "seconds": round(o.seconds, 3)}
+    peaks = (
+        []
+        if not len(row)
+        else [
+            {"omega": float(w), "amp": float(a)}
+            for w, a in zip(row.iloc[0].peak_omegas, row.iloc[0].peak_amps)
+        ]
+    )
+    return {
+        "params": o.params,
+        "peak_amp": o.peak_amp,
+        "peak_omega": o.peak_omega,
+        "cost": o.cost,
+        "statistic": o.statistic,
+        "peaks": peaks,
+        "evaluations": o.n_evaluations,
+        "steady_states": o.steady_states,
+        "seconds": round(o.seconds, 3),
+    }
 
 
 def write_tables(study, results, out):

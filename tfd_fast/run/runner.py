@@ -9,6 +9,7 @@ rename), into the table directory ``<out>/<study>.parquet``, which ``pandas.read
 as one table. A run into a folder that already holds part of the same study computes only the
 missing chunks; a folder made by a different study (or another tfd-fast version) is refused.
 """
+
 from __future__ import annotations
 
 import functools
@@ -33,15 +34,20 @@ import pyarrow.compute  # noqa: F401  (pa.compute)
 import pyarrow.parquet as pq
 
 from tfd_fast import __version__
+from tfd_fast.errors import RunError  # noqa: F401 (re-export)
 from tfd_fast.run import table as _table
-from tfd_fast.run.table import MANIFEST, EnvironmentFault, TableBusy, TableError  # noqa: F401 (re-export)
-from tfd_fast.run.table import load_table, table_metadata  # noqa: F401 (re-export)
+from tfd_fast.run.table import MANIFEST, EnvironmentFault, TableBusy, TableError, load_table, table_metadata  # noqa: F401 (re-export)  # noqa: F401 (re-export)
+from tfd_fast.schema import (
+    HISTORY_SCHEMA,
+    MODE_FLOATS,
+    MODE_SCHEMA,
+    OUTPUT_FLOATS,  # noqa: F401
+    PARAM_COLUMNS,
+    schema_for,
+)
 from tfd_fast.solvers.hbm import hbm_sweep
-from tfd_fast.schema import (HISTORY_SCHEMA, MODE_FLOATS, MODE_SCHEMA, OUTPUT_FLOATS,  # noqa: F401
-                     PARAM_COLUMNS, SCHEMA, schema_for)
 from tfd_fast.solvers.ti import sweep, sweep_columns, time_history
 from tfd_fast.studies.study import canonical
-from tfd_fast.errors import RunError  # noqa: F401 (re-export)
 
 # the largest grid run() starts unless told otherwise (tfd run --max-points)
 DEFAULT_MAX_POINTS = 10**8
@@ -101,6 +107,19 @@ def chunks(study):
     return Chunks(study.n_lines, max(1, math.ceil(study.chunk_points / len(study.omega))))
 
 
+def versions():
+    """The versions a table was made with: the package, its code, numba, numpy, pyarrow and
+    Python (a table's metadata; a changed code hash means the table is recomputed)."""
+    return {
+        "tfd_fast": __version__,
+        "code": code_hash(),
+        "numba": numba.__version__,
+        "numpy": np.__version__,
+        "pyarrow": pa.__version__,
+        "python": sys.version.split()[0],
+    }
+
+
 @functools.lru_cache(maxsize=1)
 def code_hash():
     """sha256 of tfd-fast's own source files: results of other code are never mixed in. Taken
@@ -118,23 +137,34 @@ def fingerprint(study):
     """What makes two runs the same: the parsed study (study.canonical: what changes numbers,
     not comments or layout) and the code."""
     h = hashlib.sha256()
-    h.update(json.dumps({"study": canonical(study), "tfd_fast": __version__,
-                         "code": code_hash()}, sort_keys=True).encode())
+    h.update(
+        json.dumps(
+            {"study": canonical(study), "tfd_fast": __version__, "code": code_hash()}, sort_keys=True
+        ).encode()
+    )
     return h.hexdigest()
 
 
 def metadata(study):
     """Schema metadata: how the table was made."""
-    return {"tfd_fast": json.dumps({
-        "study": study.name, "model": study.model, "methods": list(study.methods),
-        "sweeps": list(study.sweeps), "solver": study.solver, "hbm": study.hbm,
-        "history": study.history,
-        "study_text": study.text,
-        "study_file": study.path, "fingerprint": fingerprint(study),
-        **({"structure": study.source.fingerprint()} if study.source is not None else {}),
-        "versions": {"tfd_fast": __version__, "code": code_hash(), "numba": numba.__version__,
-                     "numpy": np.__version__, "pyarrow": pa.__version__,
-                     "python": sys.version.split()[0]}})}
+    return {
+        "tfd_fast": json.dumps(
+            {
+                "study": study.name,
+                "model": study.model,
+                "methods": list(study.methods),
+                "sweeps": list(study.sweeps),
+                "solver": study.solver,
+                "hbm": study.hbm,
+                "history": study.history,
+                "study_text": study.text,
+                "study_file": study.path,
+                "fingerprint": fingerprint(study),
+                **({"structure": study.source.fingerprint()} if study.source is not None else {}),
+                "versions": versions(),
+            }
+        )
+    }
 
 
 def _history_line(study, index):
@@ -167,27 +197,46 @@ def _mode_line(model, amps, H, mode):
     not move the blade, say) gives rows of NaN with status no_mode and the reason."""
     from tfd_fast.design.synthesis import mode_peak
     from tfd_fast.solvers.modes import nonlinear_mode
+
     n = len(amps)
     try:
         nm = nonlinear_mode(model, amps, harmonics=H, mode=mode)
     except (ValueError, RuntimeError) as e:
         out = {name: [math.nan] * n for name in MODE_FLOATS}
-        out.update(amp=list(amps), always_stuck=[False] * n, converged=[False] * n,
-                   iterations=[0] * n, status=["no_mode"] * n, message=[str(e)] * n)
+        out.update(
+            amp=list(amps),
+            always_stuck=[False] * n,
+            converged=[False] * n,
+            iterations=[0] * n,
+            status=["no_mode"] * n,
+            message=[str(e)] * n,
+        )
         return out
     try:
         pk = mode_peak(nm)
         peak = (pk.amp, pk.omega)
-    except (RuntimeError, ValueError):   # no force, or the refinement left the curve
+    except (RuntimeError, ValueError):  # no force, or the refinement left the curve
         peak = (math.nan, math.nan)
     tuner = nm.amps_dof[:, 1] if nm.amps_dof.shape[1] > 1 else np.full(n, np.nan)
-    out = {"amp": nm.amps, "omega": nm.omega, "xi": nm.xi, "damping_ratio": nm.damping_ratio,
-           "e_friction": nm.e_friction, "e_viscous": nm.e_viscous,
-           "stick_fraction": nm.stick_fractions.mean(axis=1),
-           "amp_peak": nm.amps_dof[:, nm.model.response], "amp_tuner": tuner,
-           "peak_amp": np.full(n, peak[0]), "peak_omega": np.full(n, peak[1]),
-           "residual": nm.residual, "always_stuck": nm.always_stuck, "converged": nm.converged,
-           "iterations": nm.iterations, "status": nm.status, "message": nm.message}
+    out = {
+        "amp": nm.amps,
+        "omega": nm.omega,
+        "xi": nm.xi,
+        "damping_ratio": nm.damping_ratio,
+        "e_friction": nm.e_friction,
+        "e_viscous": nm.e_viscous,
+        "stick_fraction": nm.stick_fractions.mean(axis=1),
+        "amp_peak": nm.amps_dof[:, nm.model.response],
+        "amp_tuner": tuner,
+        "peak_amp": np.full(n, peak[0]),
+        "peak_omega": np.full(n, peak[1]),
+        "residual": nm.residual,
+        "always_stuck": nm.always_stuck,
+        "converged": nm.converged,
+        "iterations": nm.iterations,
+        "status": nm.status,
+        "message": nm.message,
+    }
     return {k: list(np.asarray(v).tolist()) for k, v in out.items()}
 
 
@@ -199,8 +248,14 @@ def _mode_line_columns(study, index):
     line = study.line(index)
     mode = int(line.params.get("mode", 1))
     rows = _mode_line(study.model_for(line.params), study.omega, H, mode)
-    for name, value in (("study", study.name), ("model", study.model), ("method", "mode"),
-                        ("case", line.case), ("mode", mode), ("harmonics", H)):
+    for name, value in (
+        ("study", study.name),
+        ("model", study.model),
+        ("method", "mode"),
+        ("case", line.case),
+        ("mode", mode),
+        ("harmonics", H),
+    ):
         cols[name] += [value] * n
     for name in PARAM_COLUMNS[:-1]:
         cols[name] += [line.params.get(name)] * n
@@ -210,8 +265,15 @@ def _mode_line_columns(study, index):
 
 
 # the table columns of a steady state that are its own outputs (not the line's keys)
-_OUTPUTS = OUTPUT_FLOATS + ("always_stuck", "converged", "periods", "steps_per_period",
-                            "harmonics", "status", "message")
+_OUTPUTS = OUTPUT_FLOATS + (
+    "always_stuck",
+    "converged",
+    "periods",
+    "steps_per_period",
+    "harmonics",
+    "status",
+    "message",
+)
 
 
 def _steady_line(study, index, stop=None):
@@ -221,15 +283,17 @@ def _steady_line(study, index, stop=None):
     line = study.line(index)
     model = study.model_for(line.params)
     n = len(study.omega)
-    params = line.params if study.source is None else \
-        study.source.paper_columns(model, line.params)
-    cols = {"study": _Same(study.name, n), "model": _Same(study.model, n),
-            "method": _Same(line.method, n), "sweep": _Same(line.sweep, n),
-            "case": _Same(line.case, n),
-            **{name: _Same(params.get(name), n) for name in PARAM_COLUMNS[:-1]}}
+    params = line.params if study.source is None else study.source.paper_columns(model, line.params)
+    cols = {
+        "study": _Same(study.name, n),
+        "model": _Same(study.model, n),
+        "method": _Same(line.method, n),
+        "sweep": _Same(line.sweep, n),
+        "case": _Same(line.case, n),
+        **{name: _Same(params.get(name), n) for name in PARAM_COLUMNS[:-1]},
+    }
     if line.method == "ti" and study.source is None:
-        out = sweep_columns(model, _omega_array(study.omega), direction=line.sweep, stop=stop,
-                            **study.solver)
+        out = sweep_columns(model, _omega_array(study.omega), direction=line.sweep, stop=stop, **study.solver)
         if out is None:
             return None
         cols.update(out)
@@ -250,8 +314,9 @@ def _omega_array(omega):
 def _result_columns(study, line, model, cols):
     """The output columns of one line from a SteadyState per point, into ``cols``."""
     if line.method == "hbm":
-        results = hbm_sweep(model, study.omega, harmonics=study.hbm["harmonics"],
-                            direction=line.sweep, tol=study.hbm["tol"])
+        results = hbm_sweep(
+            model, study.omega, harmonics=study.hbm["harmonics"], direction=line.sweep, tol=study.hbm["tol"]
+        )
     else:
         results = sweep(model, study.omega, direction=line.sweep, **study.solver)
     cols["omega"] = [r.omega for r in results]
@@ -285,8 +350,9 @@ def _join(study, lines):
     """One chunk's pyarrow Table from its lines' columns (lists, arrays or _Same), in line
     order: one conversion a column for the whole chunk, not one a line (each costs a few
     microseconds), and a _Same column from its values alone, not a Python object a row."""
-    schema = HISTORY_SCHEMA if study.history else \
-        MODE_SCHEMA if study.methods == ("mode",) else schema_for(study)
+    schema = (
+        HISTORY_SCHEMA if study.history else MODE_SCHEMA if study.methods == ("mode",) else schema_for(study)
+    )
     cols = {}
     for name in schema.names:
         parts = [line[name] for line in lines]
@@ -294,12 +360,18 @@ def _join(study, lines):
             cols[name] = np.concatenate(parts)
         elif all(isinstance(part, _Same) for part in parts):
             rows = np.repeat(np.arange(len(parts)), [part.n for part in parts])
-            cols[name] = pa.array([part.value for part in parts],
-                                  type=schema.field(name).type).take(rows)
+            cols[name] = pa.array([part.value for part in parts], type=schema.field(name).type).take(rows)
         else:
-            cols[name] = list(itertools.chain.from_iterable(
-                part.tolist() if isinstance(part, np.ndarray) else
-                [part.value] * part.n if isinstance(part, _Same) else part for part in parts))
+            cols[name] = list(
+                itertools.chain.from_iterable(
+                    part.tolist()
+                    if isinstance(part, np.ndarray)
+                    else [part.value] * part.n
+                    if isinstance(part, _Same)
+                    else part
+                    for part in parts
+                )
+            )
     return pa.Table.from_pydict(cols, schema=schema)
 
 
@@ -362,8 +434,7 @@ def _open_table_dir(study, out, fresh):
     if out.exists() and not out.is_dir():
         raise EnvironmentFault(f"--out {out} is a file, not a folder")
     if table.exists() and not table.is_dir():
-        raise RunError(f"{table} is a file, not a tfd table folder: move it away or choose "
-                       "another --out")
+        raise RunError(f"{table} is a file, not a tfd table folder: move it away or choose another --out")
     folder = _Folder(table, _table.TableLock(table), not table.exists(), not out.exists())
     try:
         folder.lock.acquire()
@@ -383,27 +454,48 @@ def _check_table_dir(study, table, fresh):
         if fresh:
             foreign = _table.foreign_files(table)
             if foreign:
-                raise RunError(f"{table} holds files tfd did not write ({', '.join(foreign[:3])}"
-                               f"{', ...' if len(foreign) > 3 else ''}); --fresh deletes only "
-                               "tfd's own files: move those away first")
+                raise RunError(
+                    f"{table} holds files tfd did not write ({', '.join(foreign[:3])}"
+                    f"{', ...' if len(foreign) > 3 else ''}); --fresh deletes only "
+                    "tfd's own files: move those away first"
+                )
             _table.delete_own_files(table)
         manifest = _table.read_manifest(table)
         if manifest is None and set(os.listdir(table)) - {_table.LOCK}:
             if _table.foreign_files(table):
-                raise RunError(f"{table} is not a tfd table (no {MANIFEST} in it): refusing to "
-                               "write into it; move it away or choose another --out")
-            raise RunError(f"{table} holds parts without a {MANIFEST}; refusing to mix them "
-                           "(use --fresh to start afresh)")
+                raise RunError(
+                    f"{table} is not a tfd table (no {MANIFEST} in it): refusing to "
+                    "write into it; move it away or choose another --out"
+                )
+            raise RunError(
+                f"{table} holds parts without a {MANIFEST}; refusing to mix them "
+                "(use --fresh to start afresh)"
+            )
         if manifest is None:
-            _write_atomic(table / MANIFEST, lambda p: p.write_text(json.dumps(
-                {"fingerprint": fp, "format": _table.MANIFEST_FORMAT, "study": study.name,
-                 "tfd_fast": __version__}, indent=1)))
+            _write_atomic(
+                table / MANIFEST,
+                lambda p: p.write_text(
+                    json.dumps(
+                        {
+                            "fingerprint": fp,
+                            "format": _table.MANIFEST_FORMAT,
+                            "study": study.name,
+                            "tfd_fast": __version__,
+                        },
+                        indent=1,
+                    )
+                ),
+            )
         elif manifest.get("format") != _table.MANIFEST_FORMAT:
-            raise RunError(f"{table} was made by an older tfd-fast (it fingerprinted the study's "
-                           "text); refusing to mix them (use --fresh to start afresh)")
+            raise RunError(
+                f"{table} was made by an older tfd-fast (it fingerprinted the study's "
+                "text); refusing to mix them (use --fresh to start afresh)"
+            )
         elif manifest.get("fingerprint") != fp:
-            raise RunError(f"{table} holds results of a different study or tfd-fast code; "
-                           "refusing to mix them (use --fresh to start afresh)")
+            raise RunError(
+                f"{table} holds results of a different study or tfd-fast code; "
+                "refusing to mix them (use --fresh to start afresh)"
+            )
         for stale in table.glob(".*.tmp"):
             if _table.TFD_FILE.fullmatch(stale.name):
                 stale.unlink()  # a write that a kill interrupted
@@ -476,12 +568,12 @@ def _calibrate(study):
         model = study.model_for(line.params)
         t = time.perf_counter()
         if study.history:
-            time_history(model, omegas[0], study.history["periods"],
-                         steps_per_period=study.solver["steps_per_period"])
+            time_history(
+                model, omegas[0], study.history["periods"], steps_per_period=study.solver["steps_per_period"]
+            )
             n = 1
         elif method == "hbm":
-            n = len(hbm_sweep(model, omegas, harmonics=study.hbm["harmonics"],
-                              tol=study.hbm["tol"]))
+            n = len(hbm_sweep(model, omegas, harmonics=study.hbm["harmonics"], tol=study.hbm["tol"]))
         else:
             n = len(sweep(model, omegas, **study.solver))
         costs.append((time.perf_counter() - t) / n)
@@ -498,15 +590,19 @@ def _duration(seconds):
 def _check_size(study, max_points):
     n = study.n_points
     if n > max_points:
-        raise RunError(f"{study.name}: {n:,} points ({study.n_lines:,} lines of "
-                       f"{len(study.omega):,} omegas) is above the limit of {int(max_points):,} "
-                       f"points; raise it with --max-points {n} (max_points= in Python) if you "
-                       "mean it")
+        raise RunError(
+            f"{study.name}: {n:,} points ({study.n_lines:,} lines of "
+            f"{len(study.omega):,} omegas) is above the limit of {int(max_points):,} "
+            f"points; raise it with --max-points {n} (max_points= in Python) if you "
+            "mean it"
+        )
     if len(study.omega) > MAX_LINE_POINTS:
-        raise RunError(f"{study.name}: omega has {len(study.omega):,} points, above the "
-                       f"{MAX_LINE_POINTS:,} of one line (a line is computed in one piece, "
-                       "about 2 kB a point in memory): use a coarser omega step, or split the "
-                       "omega range into several studies")
+        raise RunError(
+            f"{study.name}: omega has {len(study.omega):,} points, above the "
+            f"{MAX_LINE_POINTS:,} of one line (a line is computed in one piece, "
+            "about 2 kB a point in memory): use a coarser omega step, or split the "
+            "omega range into several studies"
+        )
 
 
 def _dask_client(jobs, backend, scheduler):
@@ -524,8 +620,7 @@ def _dask_client(jobs, backend, scheduler):
         except (OSError, TimeoutError) as e:
             first = str(e).splitlines()[0] if str(e) else type(e).__name__
             raise EnvironmentFault(f"cannot reach the Dask scheduler at {scheduler}: {first}") from None
-    return Client(LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                               dashboard_address=None))
+    return Client(LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None))
 
 
 def _close_client(client):
@@ -536,8 +631,18 @@ def _close_client(client):
             cluster.close()
 
 
-def run(study, out="results", *, jobs=None, backend="threads", scheduler=None, fresh=False,
-        progress=None, max_points=DEFAULT_MAX_POINTS, log=None):
+def run(
+    study,
+    out="results",
+    *,
+    jobs=None,
+    backend="threads",
+    scheduler=None,
+    fresh=False,
+    progress=None,
+    max_points=DEFAULT_MAX_POINTS,
+    log=None,
+):
     """Run ``study`` into ``<out>/<study>.parquet``; resumes where an earlier run stopped.
 
     jobs: threads or worker processes (default: the core count). backend: "threads" (this
@@ -560,8 +665,7 @@ def run(study, out="results", *, jobs=None, backend="threads", scheduler=None, f
     _check_size(study, max_points)
     folder = _open_table_dir(study, out, fresh)
     try:
-        summary = _run_in(folder.table, study, jobs, backend, scheduler, progress,
-                          log or (lambda line: None))
+        summary = _run_in(folder.table, study, jobs, backend, scheduler, progress, log or (lambda line: None))
     except BaseException:
         folder.close(failed=True)
         raise
@@ -583,15 +687,18 @@ def _run_in(table, study, jobs, backend, scheduler, progress, log):
         try:
             _warm_up(study)
             # a thread takes one line at a time, a worker process one chunk
-            tasks = (points_total - points_done) // len(study.omega) if backend == "threads" \
-                else n_todo
-            _log_plan(study, all_chunks, points_total - points_done, tasks,
-                      jobs if client is None else client, log)
+            tasks = (points_total - points_done) // len(study.omega) if backend == "threads" else n_todo
+            _log_plan(
+                study, all_chunks, points_total - points_done, tasks, jobs if client is None else client, log
+            )
             meta = metadata(study)
             todo = (c for c in all_chunks if c.index not in done)
-            compute = _compute_threads(study, todo, jobs) if backend == "threads" else \
-                _compute(study, todo, jobs, backend)
-            with closing(compute) as finished:   # an interrupt anywhere stops the workers
+            compute = (
+                _compute_threads(study, todo, jobs)
+                if backend == "threads"
+                else _compute(study, todo, jobs, backend)
+            )
+            with closing(compute) as finished:  # an interrupt anywhere stops the workers
                 for index, rows in finished:
                     _write_part(table, index, rows, meta, computed + len(done))
                     computed += 1
@@ -602,8 +709,14 @@ def _run_in(table, study, jobs, backend, scheduler, progress, log):
                         progress(points_done, points_total)
         finally:
             _close_client(client)
-    return dict(table=table, points=points_total, not_converged=not_converged,
-                chunks_computed=computed, chunks_reused=len(done), chunks_repaired=damaged)
+    return dict(
+        table=table,
+        points=points_total,
+        not_converged=not_converged,
+        chunks_computed=computed,
+        chunks_reused=len(done),
+        chunks_repaired=damaged,
+    )
 
 
 def _log_plan(study, all_chunks, points_todo, tasks, workers, log):
@@ -612,14 +725,17 @@ def _log_plan(study, all_chunks, points_todo, tasks, workers, log):
         workers = len(workers.scheduler_info().get("workers", {})) or 1
     per_point, timed = _calibrate(study)
     workers = min(workers, tasks)
-    log(f"{study.name}: {study.n_points:,} points in {len(all_chunks):,} chunks, "
+    log(
+        f"{study.name}: {study.n_points:,} points in {len(all_chunks):,} chunks, "
         f"{points_todo:,} to compute on {workers} worker(s): about "
-        f"{_duration(per_point * points_todo / workers)} (from {timed} calibration points)")
+        f"{_duration(per_point * points_todo / workers)} (from {timed} calibration points)"
+    )
 
 
 def _compute(study, todo, jobs, backend):
     """(chunk index, rows) for each chunk of ``todo``, in the order they finish."""
     import joblib
+
     parent = os.getpid() if backend == "loky" else None
     # joblib registers its dask backend only through parallel_config
     with joblib.parallel_config(backend=backend):
@@ -636,7 +752,7 @@ def _compute_threads(study, todo, jobs):
     end) and is joined before this returns."""
     lines = ((c, i) for c in todo for i in range(c.first_line, c.stop_line))
     stop = threading.Event()
-    held = {}   # chunk index -> {line index: its columns} of the chunks not complete yet
+    held = {}  # chunk index -> {line index: its columns} of the chunks not complete yet
     with ThreadPoolExecutor(jobs, thread_name_prefix="tfd-line") as pool:
         running = {}
 
@@ -669,12 +785,12 @@ def _write_part(table, index, rows, meta, kept):
     # columns too, it is work the main thread does while the workers compute
     strings = [f.name for f in rows.schema if pa.types.is_string(f.type)]
     try:
-        _write_atomic(table / _part_name(index),
-                      lambda p: pq.write_table(rows, p, use_dictionary=strings))
+        _write_atomic(table / _part_name(index), lambda p: pq.write_table(rows, p, use_dictionary=strings))
     except EnvironmentFault as e:
         if kept:
-            raise EnvironmentFault(f"{e}; the {kept} chunks finished before are kept: run the "
-                                   "same command again to resume") from None
+            raise EnvironmentFault(
+                f"{e}; the {kept} chunks finished before are kept: run the same command again to resume"
+            ) from None
         raise
 
 

@@ -7,6 +7,7 @@ included), so a stale lock never blocks; the file's text (pid, host, start time)
 holder in the refusal. tfd deletes only the files it writes (``TFD_FILE``); a folder that holds
 anything else is never emptied by ``--fresh``.
 """
+
 from __future__ import annotations
 
 import errno
@@ -19,6 +20,7 @@ import time
 from pathlib import Path
 
 import pyarrow.parquet as pq
+
 from tfd_fast.errors import EnvironmentFault, TableBusy, TableError  # noqa: F401 (re-export)
 
 MANIFEST = "_tfd_manifest.json"
@@ -33,8 +35,10 @@ TFD_FILE = re.compile(r"\.?part-\d{6}\.parquet(\.tmp)?|\.?_tfd_manifest\.json(\.
 def fault(action, path, err):
     """An EnvironmentFault from an OSError, in one line."""
     reason = err.strerror or str(err)
-    return EnvironmentFault(f"cannot {action} {path}: {reason} (errno {err.errno}"
-                            f"{', ' + errno.errorcode[err.errno] if err.errno in errno.errorcode else ''})")
+    return EnvironmentFault(
+        f"cannot {action} {path}: {reason} (errno {err.errno}"
+        f"{', ' + errno.errorcode[err.errno] if err.errno in errno.errorcode else ''})"
+    )
 
 
 class TableLock:
@@ -58,9 +62,11 @@ class TableLock:
             except BlockingIOError:
                 holder = os.pread(fd, 1000, 0).decode(errors="replace").strip()
                 os.close(fd)
-                raise TableBusy(f"{self.path.parent} is in use by another tfd run "
-                                f"({_describe(holder)}); wait for it to finish, or stop it "
-                                "(its finished chunks are kept) and run again") from None
+                raise TableBusy(
+                    f"{self.path.parent} is in use by another tfd run "
+                    f"({_describe(holder)}); wait for it to finish, or stop it "
+                    "(its finished chunks are kept) and run again"
+                ) from None
             try:
                 same = os.stat(self.path).st_ino == os.fstat(fd).st_ino
             except FileNotFoundError:
@@ -69,8 +75,13 @@ class TableLock:
                 break
             os.close(fd)  # we locked a file that was removed meanwhile
         self.fd = fd
-        note = json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
-                           "started": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())})
+        note = json.dumps(
+            {
+                "pid": os.getpid(),
+                "host": socket.gethostname(),
+                "started": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
+            }
+        )
         os.ftruncate(fd, 0)
         os.pwrite(fd, note.encode() + b"\n", 0)
 
@@ -139,8 +150,11 @@ def load_table(results, study):
     """The table ``<results>/<study>.parquet`` as a DataFrame, or an error that says which
     study to run to make it."""
     import pandas as pd
+
     path = Path(results) / f"{study}.parquet"
     if not path.exists():
-        raise FileNotFoundError(f"{path} is missing: run `tfd run studies/{study}.yaml --out "
-                                f"{results}` (or `make paper` for the paper's tables)")
+        raise FileNotFoundError(
+            f"{path} is missing: run `tfd run studies/{study}.yaml --out "
+            f"{results}` (or `make paper` for the paper's tables)"
+        )
     return pd.read_parquet(path)

@@ -10,6 +10,7 @@ is singular. hbm_branch (predictor steps along t with step control) and the peak
 the arc (design.peak: hyperplanes across the branch at a maximum next to a fold) both use it,
 as tmdsimpy's Continuation serves any residual.
 """
+
 from __future__ import annotations
 
 import math
@@ -51,7 +52,7 @@ class Bordered:
 
     def unscaled(self, z):
         """(q, omega) of the scaled unknowns z."""
-        return z[:self.N] * self.Q, z[self.N] * self.W
+        return z[: self.N] * self.Q, z[self.N] * self.W
 
     def matrix(self, t):
         """[J Q, R_omega W; t]: regular at a fold, where J alone is singular."""
@@ -73,8 +74,9 @@ class Bordered:
     def state_error(self, dz, zc):
         """bordered_error of the corrector's Newton step dz (scaled unknowns) to zc."""
         N = self.N
-        return bordered_error(dz[:N] * self.Q, zc[:N] * self.Q, dz[N] * self.W, zc[N] * self.W,
-                              self.n, self.H)
+        return bordered_error(
+            dz[:N] * self.Q, zc[:N] * self.Q, dz[N] * self.W, zc[N] * self.W, self.n, self.H
+        )
 
     def correct(self, z_pred, t, tol, max_iter):
         """Newton on (R = 0, t . (z - z_pred) = 0) from the predictor: (z, iterations, state

@@ -13,6 +13,7 @@ u_j = w_j . q. For a structure with many DOFs per contact, each Newton step is s
 the contact coordinates (the linear receptance per harmonic, a system of size k (2H+1)), which
 gives the same steps as the dense solve (``condense`` setting: None chooses by size).
 """
+
 from __future__ import annotations
 
 import math
@@ -21,12 +22,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from tfd_fast._kernels import hbm as _k
-from tfd_fast.system.model import Tunable
 from tfd_fast.schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS  # noqa: F401 (re-export)
 from tfd_fast.solvers.continuation import Bordered
 from tfd_fast.solvers.packing import NEUTRAL_RTOL, packed, structure_of
 from tfd_fast.solvers.settings import HBMSettings, check_harmonics
 from tfd_fast.solvers.ti import SteadyState, _check_omega
+from tfd_fast.system.model import Tunable
 
 
 def _settings(solver, settings=None):
@@ -44,6 +45,8 @@ _check_harmonics = check_harmonics
 # one- and two-DOF models keep the dense solve
 CONDENSE_DOFS_PER_CONTACT = 2
 CONDENSE_MIN_DOFS = 3
+
+
 def _condensed(sa, condense):
     n, k = sa.W.shape[1], sa.W.shape[0]
     if condense is None:
@@ -70,8 +73,7 @@ def _solve(sa, omega, H, init, s):
         q = np.array(q0, dtype=float)
         if q.shape != (N,) or np.shape(s0) != (k,):
             continue
-        ok = _k.newton(sa, omega, H, q, np.array(s0, dtype=float), s.tol, s.max_iter,
-                       condensed, out_c, info)
+        ok = _k.newton(sa, omega, H, q, np.array(s0, dtype=float), s.tol, s.max_iter, condensed, out_c, info)
         if ok:
             return q, info.copy(), out_c.copy(), True
         if best is None or info[1] < best[1][1]:
@@ -85,8 +87,17 @@ def _neutral(sa, omega, H, q, out_c):
     slip with mu_gamma = 0, or are open), so its offset is neutral."""
     n, k = sa.W.shape[1], sa.W.shape[0]
     jacs = np.zeros((k, 2 * H + 1, 2 * H + 1))
-    _k.residual(sa, omega, H, q.copy(), out_c[:, 3].copy(), np.zeros(q.size), jacs,
-                np.zeros((k, 4)), _k.workspace(n, k, H))
+    _k.residual(
+        sa,
+        omega,
+        H,
+        q.copy(),
+        out_c[:, 3].copy(),
+        np.zeros(q.size),
+        jacs,
+        np.zeros((k, 4)),
+        _k.workspace(n, k, H),
+    )
     Ks = sa.K + (sa.W.T * jacs[:, 0, 0]) @ sa.W
     eig = np.abs(np.linalg.eigvals(Ks))
     return bool(eig.min() <= NEUTRAL_RTOL * eig.max())
@@ -99,13 +110,16 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
     _k.dof_extrema(q, n, H, lo, hi)
     amps, offsets = 0.5 * (hi - lo), 0.5 * (hi + lo)
     blocks = q.reshape(n, nb)
-    a, b = blocks[:, 1::2], blocks[:, 2::2]          # n x H cos and sin coefficients
+    a, b = blocks[:, 1::2], blocks[:, 2::2]  # n x H cos and sin coefficients
     h = np.arange(1, H + 1)
     # work of the load Re(force e^{i theta}) along q: pi (force_re . b_1 + force_im . a_1)
     e_input = math.pi * float(sa.force_re @ b[:, 0] + sa.force_im @ a[:, 0])
     C = sa.C
-    e_viscous = omega * math.pi * float(np.sum(h**2 * (np.einsum("ih,ij,jh->h", a, C, a)
-                                                       + np.einsum("ih,ij,jh->h", b, C, b))))
+    e_viscous = (
+        omega
+        * math.pi
+        * float(np.sum(h**2 * (np.einsum("ih,ij,jh->h", a, C, a) + np.einsum("ih,ij,jh->h", b, C, b))))
+    )
     r = structure.response
     free = packed(model).free
     finite = bool(np.all(np.isfinite(q)))
@@ -115,24 +129,45 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
     if status == "ok" and always_stuck:
         message = "converged; the joint never slips, so the offset depends on history"
     elif status == "ok" and free and _neutral(sa, omega, H, q, out_c):
-        message = ("converged; the balance has a neutral direction (a DOF without a spring to "
-                   "ground whose contacts slip with mu_gamma = 0 or are open), so its offset "
-                   "depends on history")
+        message = (
+            "converged; the balance has a neutral direction (a DOF without a spring to "
+            "ground whose contacts slip with mu_gamma = 0 or are open), so its offset "
+            "depends on history"
+        )
     # the paper's tuner (DOF 1 of a Tunable); a OneDof or Structure has none: None
     tuner = isinstance(model, Tunable)
     amp_tuner, offset_tuner = (float(amps[1]), float(offsets[1])) if tuner else (None, None)
     e_frictions, stick_fractions = out_c[:, 0].copy(), out_c[:, 1].copy()
     return SteadyState(
-        omega=omega, amp=float(amps[r]), offset=float(offsets[r]),
-        amp_h1=math.hypot(a[r, 0], b[r, 0]), phase=math.atan2(b[r, 0], a[r, 0]),
-        amp_tuner=amp_tuner, offset_tuner=offset_tuner, e_input=e_input,
-        e_viscous=e_viscous, e_friction=float(np.sum(e_frictions)),
+        omega=omega,
+        amp=float(amps[r]),
+        offset=float(offsets[r]),
+        amp_h1=math.hypot(a[r, 0], b[r, 0]),
+        phase=math.atan2(b[r, 0], a[r, 0]),
+        amp_tuner=amp_tuner,
+        offset_tuner=offset_tuner,
+        e_input=e_input,
+        e_viscous=e_viscous,
+        e_friction=float(np.sum(e_frictions)),
         stick_fraction=float(np.mean(stick_fractions)) if k else None,
-        always_stuck=always_stuck, periods=int(info[0]), converged=status == "ok",
-        status=status, message=message, residual=float(info[1]), floquet=None,
-        steps_per_period=None, joint_state=None, state=np.append(q, out_c[:, 3]),
-        method="hbm", sweep=sweep, harmonics=H, amps=amps, offsets=offsets,
-        e_frictions=e_frictions, stick_fractions=stick_fractions)
+        always_stuck=always_stuck,
+        periods=int(info[0]),
+        converged=status == "ok",
+        status=status,
+        message=message,
+        residual=float(info[1]),
+        floquet=None,
+        steps_per_period=None,
+        joint_state=None,
+        state=np.append(q, out_c[:, 3]),
+        method="hbm",
+        sweep=sweep,
+        harmonics=H,
+        amps=amps,
+        offsets=offsets,
+        e_frictions=e_frictions,
+        stick_fractions=stick_fractions,
+    )
 
 
 def _point(model, omega, H, seed, s, sweep="none"):
@@ -149,17 +184,23 @@ def _seed(init, H, n, k):
     if init is None:
         return None
     if not isinstance(init, SteadyState):
-        raise TypeError("init must be a result of hbm(), hbm_sweep() or hbm_branch() (or None), "
-                        f"got {type(init).__name__}")
+        raise TypeError(
+            "init must be a result of hbm(), hbm_sweep() or hbm_branch() (or None), "
+            f"got {type(init).__name__}"
+        )
     if init.method != "hbm":
-        raise TypeError(f"init must be a result of hbm() (harmonic balance), got a {init.method} "
-                        "result: its state is a state at phase 0, not harmonic coefficients")
+        raise TypeError(
+            f"init must be a result of hbm() (harmonic balance), got a {init.method} "
+            "result: its state is a state at phase 0, not harmonic coefficients"
+        )
     if init.harmonics != H or init.state.shape != (n * (2 * H + 1) + k,):
-        raise ValueError(f"init is a result of another model or harmonic count ({init.harmonics} "
-                         f"harmonics, {init.state.size} unknowns); this one needs {H} harmonics, "
-                         f"{n * (2 * H + 1) + k} unknowns")
+        raise ValueError(
+            f"init is a result of another model or harmonic count ({init.harmonics} "
+            f"harmonics, {init.state.size} unknowns); this one needs {H} harmonics, "
+            f"{n * (2 * H + 1) + k} unknowns"
+        )
     if np.all(np.isfinite(init.state)):
-        return init.state[:init.state.size - k], init.state[init.state.size - k:]
+        return init.state[: init.state.size - k], init.state[init.state.size - k :]
     return None
 
 
@@ -183,8 +224,7 @@ def hbm(model, omega, *, harmonics=1, init=None, settings=None, **solver) -> Ste
     return _point(model, omega, H, _seed(init, H, structure.ndof, len(structure.contacts)), s)
 
 
-def hbm_sweep(model, omegas, *, harmonics=1, direction="up", init=None, settings=None,
-              **solver):
+def hbm_sweep(model, omegas, *, harmonics=1, direction="up", init=None, settings=None, **solver):
     """hbm at each of ``omegas`` in the sweep direction, each point seeded from the previous
     (natural continuation: at a fold it jumps to the other branch, as a slow sweep would).
     For curves with folds, hbm_branch traces through the turning points."""
@@ -247,8 +287,9 @@ DEFAULT_DS, MAX_DS, MIN_DS = 1.0 / 200, 1.0 / 20, 1.0 / 20000
 MIN_SCALE = 1e-12
 
 
-def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_points=5000,
-               settings=None, **solver) -> Branch:
+def hbm_branch(
+    model, omega_start, omega_stop, *, harmonics=1, ds=None, max_points=5000, settings=None, **solver
+) -> Branch:
     """Trace the response curve from omega_start to omega_stop through its turning points.
 
     Arc length is measured in (q / Q, omega / W) with Q the start's response size and W the
@@ -262,8 +303,10 @@ def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_poin
     structure, sa = pk.structure, pk.arrays
     w0, w1 = _check_omega(omega_start), _check_omega(omega_stop)
     if w0 == w1:
-        raise ValueError(f"omega_start and omega_stop are both {w0!r}: an empty interval has no "
-                         "curve to trace (hbm() gives the single point)")
+        raise ValueError(
+            f"omega_start and omega_stop are both {w0!r}: an empty interval has no "
+            "curve to trace (hbm() gives the single point)"
+        )
     first = hbm(model, w0, harmonics=H, settings=s)
     if not first.converged:
         raise RuntimeError(f"no harmonic balance solution at omega_start = {w0}: {first.message}")
@@ -282,15 +325,16 @@ def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_poin
         if not ok:
             ds *= 0.5
             if ds < MIN_DS:
-                message = (f"the corrector failed at omega = {z[N] * b.W:.6g} even with the "
-                           "smallest step (a non-smooth point of the curve?)")
+                message = (
+                    f"the corrector failed at omega = {z[N] * b.W:.6g} even with the "
+                    "smallest step (a non-smooth point of the curve?)"
+                )
                 break
             continue
         qc, wc = zc[:N] * Q, zc[N] * b.W
         b.s0 = b.out_c[:, 3].copy()
         info = np.array([it, size])
-        points.append(_result(model, structure, sa, wc, H, qc, info, b.out_c.copy(), True,
-                              sweep="branch"))
+        points.append(_result(model, structure, sa, wc, H, qc, info, b.out_c.copy(), True, sweep="branch"))
         t_new = b.tangent(qc, wc, t)
         if t_new[N] * t[N] < 0:
             turning.append(len(points) - 1)
@@ -300,5 +344,6 @@ def hbm_branch(model, omega_start, omega_stop, *, harmonics=1, ds=None, max_poin
             message = "reached omega_stop"
             break
     complete = (points[-1].omega - w1) * direction >= 0
-    return Branch(points=points, turning_points=turning, model=model, harmonics=H,
-                  complete=complete, message=message)
+    return Branch(
+        points=points, turning_points=turning, model=model, harmonics=H, complete=complete, message=message
+    )

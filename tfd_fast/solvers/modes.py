@@ -19,6 +19,7 @@ requested amplitude is reached from the previous one by a secant predictor in lo
 and Newton, with smaller steps where Newton fails. ``NonlinearMode.peak`` synthesises the forced
 resonance peak from the curve (single-nonlinear-mode method).
 """
+
 from __future__ import annotations
 
 import math
@@ -28,8 +29,8 @@ import numpy as np
 
 from tfd_fast._kernels import hbm as _hbm_k
 from tfd_fast._kernels import modes as _k
-from tfd_fast.solvers.hbm import _check_harmonics
 from tfd_fast.schema import MODE_MESSAGES
+from tfd_fast.solvers.hbm import _check_harmonics
 from tfd_fast.solvers.packing import packed, structure_of
 from tfd_fast.solvers.settings import ModeSettings
 from tfd_fast.system.structure import Structure
@@ -76,6 +77,7 @@ def linear_modes(model):
     """Natural frequencies (ascending) and mass-normalised shapes (columns) of the
     linearisation about rest (``rest_stiffness``)."""
     from scipy.linalg import eigh
+
     s = structure_of(model)
     lam, phi = eigh(rest_stiffness(s), s.M)
     return np.sqrt(np.maximum(lam, 0.0)), phi
@@ -93,11 +95,11 @@ def _pick_mode(mode, omegas):
             raise ValueError(f"mode near: a frequency must be finite and > 0, got {w!r}")
         return int(np.argmin(np.abs(omegas - w)))
     if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)):
-        raise TypeError(f"mode must be a mode number 1..{n} (an int) or {{'near': frequency}}, "
-                        f"got {mode!r}")
+        raise TypeError(f"mode must be a mode number 1..{n} (an int) or {{'near': frequency}}, got {mode!r}")
     if not 1 <= mode <= n:
-        raise ValueError(f"mode number {mode} is out of range: this structure has {n} mode"
-                         f"{'s' if n > 1 else ''} (1..{n})")
+        raise ValueError(
+            f"mode number {mode} is out of range: this structure has {n} mode{'s' if n > 1 else ''} (1..{n})"
+        )
     return int(mode) - 1
 
 
@@ -108,7 +110,7 @@ class _Problem:
         arr = packed(s).arrays
         self.M, self.C, self.K = arr.M, arr.C, arr.K
         self.W, self.cp = arr.W, arr.contact_params
-        zero = np.zeros(s.ndof)   # unforced
+        zero = np.zeros(s.ndof)  # unforced
         self.sa = arr._replace(force_re=zero, force_im=zero.copy())
         self.n, self.k, self.H, self.resp = s.ndof, len(s.contacts), H, s.response
         self.nh = 2 * H + 1
@@ -120,25 +122,26 @@ class _Problem:
         """Newton at ``amp`` from z (changed in place); returns (ok, iterations, residual: the
         estimated relative state error, contact outputs)."""
         c_out = np.zeros((self.k, 4))
-        ok, it, res = _k.newton(self.sa, self.H, self.resp, float(amp), z, s0, self.tol,
-                                self.max_iter, c_out, self.ws)
+        ok, it, res = _k.newton(
+            self.sa, self.H, self.resp, float(amp), z, s0, self.tol, self.max_iter, c_out, self.ws
+        )
         ok = bool(ok) and bool(np.all(np.isfinite(z))) and z[self.ia] > 0
         return ok, int(it), float(res), c_out
 
     def normalised(self, amp, z):
         y = z / amp
-        y[self.ia:self.ia + 2] = z[self.ia:self.ia + 2]
+        y[self.ia : self.ia + 2] = z[self.ia : self.ia + 2]
         return y
 
     def scaled(self, amp, y):
         z = y * amp
-        z[self.ia:self.ia + 2] = y[self.ia:self.ia + 2]
+        z[self.ia : self.ia + 2] = y[self.ia : self.ia + 2]
         return z
 
 
 def _predict(prob, history, amp):
     """Secant predictor in log(amplitude) on the amplitude-normalised unknowns."""
-    (a1, z1, _), = history[-1:]
+    ((a1, z1, _),) = history[-1:]
     y1 = prob.normalised(a1, z1)
     if len(history) >= 2 and history[-2][0] != a1:
         a0, z0, _ = history[-2]
@@ -155,7 +158,7 @@ def _jumped(prob, amp, z_pred, z):
     if abs(z[ia] - z_pred[ia]) > JUMP_OMEGA * abs(z_pred[ia]):
         return True
     y, y_pred = prob.normalised(amp, z), prob.normalised(amp, z_pred)
-    y[ia:ia + 2] = y_pred[ia:ia + 2] = 0.0
+    y[ia : ia + 2] = y_pred[ia : ia + 2] = 0.0
     # 1: the response DOF's first harmonic in these units (its place holds omega, xi)
     return np.max(np.abs(y - y_pred)) > JUMP_SHAPE * max(1.0, np.max(np.abs(y_pred)))
 
@@ -191,19 +194,23 @@ def _start(prob, s, idx, amp_first):
     omegas, phi = linear_modes(s)
     shape = phi[:, idx]
     if abs(shape[prob.resp]) <= MIN_RESPONSE_SHARE * np.max(np.abs(shape)):
-        raise ValueError(f"mode {idx + 1} does not move the response DOF "
-                         f"{s.dof_names[prob.resp]!r}: its amplitude cannot be prescribed there "
-                         "(choose another response DOF)")
+        raise ValueError(
+            f"mode {idx + 1} does not move the response DOF "
+            f"{s.dof_names[prob.resp]!r}: its amplitude cannot be prescribed there "
+            "(choose another response DOF)"
+        )
     if omegas[idx] <= 0:
-        raise ValueError(f"mode {idx + 1} is a rigid-body mode (zero frequency): it does not "
-                         "oscillate")
+        raise ValueError(f"mode {idx + 1} is a rigid-body mode (zero frequency): it does not oscillate")
     shape = shape / shape[prob.resp]
     xi = float(shape @ prob.C @ shape / (shape @ prob.M @ shape))
     a_lin = amp_first
     for j, (kd, mu_n0, mg) in enumerate(prob.cp):
         u = abs(prob.W[j] @ shape)
-        transition = abs(mu_n0) / ((1 + abs(mg)) * kd) if mu_n0 > 0 else \
-            (abs(mu_n0 / (mg * kd)) if mg != 0 and mu_n0 != 0 else math.inf)
+        transition = (
+            abs(mu_n0) / ((1 + abs(mg)) * kd)
+            if mu_n0 > 0
+            else (abs(mu_n0 / (mg * kd)) if mg != 0 and mu_n0 != 0 else math.inf)
+        )
         if u > 0:
             a_lin = min(a_lin, LINEAR_MARGIN * transition / u)
     z = np.zeros(prob.n * prob.nh)
@@ -212,8 +219,10 @@ def _start(prob, s, idx, amp_first):
     z[prob.ia], z[prob.ia + 1] = omegas[idx], xi
     ok, _, res, c_out = prob.solve(a_lin, z, np.zeros(prob.k))
     if not ok:
-        raise RuntimeError(f"the linear mode {idx + 1} did not converge as a nonlinear mode at "
-                           f"amplitude {a_lin:.3g} (residual {res:.2g})")
+        raise RuntimeError(
+            f"the linear mode {idx + 1} did not converge as a nonlinear mode at "
+            f"amplitude {a_lin:.3g} (residual {res:.2g})"
+        )
     return [(a_lin, z.copy(), c_out[:, 3].copy())], omegas[idx], xi / (2 * omegas[idx]), shape
 
 
@@ -272,16 +281,26 @@ class NonlinearMode:
         """One row per amplitude: amp, omega, xi, damping_ratio, e_friction, e_friction_<contact>,
         e_viscous, stick_fraction_<contact>, amp_<dof>, status, message, residual."""
         import pandas as pd
-        cols = {"amp": self.amps, "omega": self.omega, "xi": self.xi,
-                "damping_ratio": self.damping_ratio, "e_friction": self.e_friction,
-                "e_viscous": self.e_viscous}
+
+        cols = {
+            "amp": self.amps,
+            "omega": self.omega,
+            "xi": self.xi,
+            "damping_ratio": self.damping_ratio,
+            "e_friction": self.e_friction,
+            "e_viscous": self.e_viscous,
+        }
         for j, name in enumerate(self.model.contact_names):
             cols[f"e_friction_{name}"] = self.e_frictions[:, j]
             cols[f"stick_fraction_{name}"] = self.stick_fractions[:, j]
         for i, name in enumerate(self.model.dof_names):
             cols[f"amp_{name}"] = self.amps_dof[:, i]
-        cols.update(always_stuck=self.always_stuck, status=list(self.status),
-                    message=list(self.message), residual=self.residual)
+        cols.update(
+            always_stuck=self.always_stuck,
+            status=list(self.status),
+            message=list(self.message),
+            residual=self.residual,
+        )
         return pd.DataFrame(cols)
 
 
@@ -300,14 +319,20 @@ def _point(prob, amp, z, c_out):
     a, b = blocks[:, 1::2], blocks[:, 2::2]
 
     def quad(A):  # sum_h h^2 (a_h.A a_h + b_h.A b_h)
-        return float(np.sum(h2 * (np.einsum("ih,ij,jh->h", a, A, a)
-                                  + np.einsum("ih,ij,jh->h", b, A, b))))
+        return float(np.sum(h2 * (np.einsum("ih,ij,jh->h", a, A, a) + np.einsum("ih,ij,jh->h", b, A, b))))
 
-    return dict(omega=omega, xi=xi, shape=shape, amps_dof=0.5 * (ext[:, 1] - ext[:, 0]),
-                offsets=0.5 * (ext[:, 1] + ext[:, 0]), e_frictions=c_out[:, 0].copy(),
-                stick=c_out[:, 1].copy(), slipped=bool(np.any(c_out[:, 2])),
-                e_viscous=math.pi * omega * quad(prob.C),
-                e_input=math.pi * omega * xi * quad(prob.M))
+    return dict(
+        omega=omega,
+        xi=xi,
+        shape=shape,
+        amps_dof=0.5 * (ext[:, 1] - ext[:, 0]),
+        offsets=0.5 * (ext[:, 1] + ext[:, 0]),
+        e_frictions=c_out[:, 0].copy(),
+        stick=c_out[:, 1].copy(),
+        slipped=bool(np.any(c_out[:, 2])),
+        e_viscous=math.pi * omega * quad(prob.C),
+        e_input=math.pi * omega * xi * quad(prob.M),
+    )
 
 
 def mode_point(nm, i, amp):
@@ -325,8 +350,9 @@ def _settings(solver, settings=None):
     return ModeSettings.resolve(settings, solver).as_dict()
 
 
-def nonlinear_mode(model, amps, *, harmonics=1, mode=1, response=None, settings=None,
-                   **solver) -> NonlinearMode:
+def nonlinear_mode(
+    model, amps, *, harmonics=1, mode=1, response=None, settings=None, **solver
+) -> NonlinearMode:
     """The nonlinear mode of ``model`` (OneDof, Tunable or Structure) at the amplitudes ``amps``.
 
     amps: first-harmonic amplitudes of the response DOF (> 0; any order, reported in the order
@@ -359,42 +385,83 @@ def nonlinear_mode(model, amps, *, harmonics=1, mode=1, response=None, settings=
         if stopped is None:
             ok, z, it, res, c_out = _advance(prob, history, float(a[i]))
             if ok:
-                points[i] = ("ok", it, res, _point(prob, float(a[i]), z, c_out), z.copy(),
-                             history[-1][2].copy(), MODE_MESSAGES["ok"])
+                points[i] = (
+                    "ok",
+                    it,
+                    res,
+                    _point(prob, float(a[i]), z, c_out),
+                    z.copy(),
+                    history[-1][2].copy(),
+                    MODE_MESSAGES["ok"],
+                )
                 continue
             stopped = history[-1][0]
             status = "not_converged" if np.all(np.isfinite(z)) else "diverged"
-            message = (f"{MODE_MESSAGES[status]}; the last converged amplitude is "
-                       f"{stopped:.6g}")
+            message = f"{MODE_MESSAGES[status]}; the last converged amplitude is {stopped:.6g}"
             points[i] = (status, it, res, None, None, None, message)
         else:
-            points[i] = ("not_converged", 0, math.nan, None, None, None,
-                         f"not reached: the continuation stopped at amplitude {stopped:.6g}")
+            points[i] = (
+                "not_converged",
+                0,
+                math.nan,
+                None,
+                None,
+                None,
+                f"not reached: the continuation stopped at amplitude {stopped:.6g}",
+            )
     return _collect(s, H, idx, a, points, w_lin, zeta_lin, shape_lin, settings)
 
 
 def _collect(s, H, idx, a, points, w_lin, zeta_lin, shape_lin, settings):
     n, k = s.ndof, len(s.contacts)
-    blank = dict(omega=math.nan, xi=math.nan, shape=np.full((H + 1, n), complex(math.nan)),
-                 amps_dof=np.full(n, math.nan), offsets=np.full(n, math.nan),
-                 e_frictions=np.full(k, math.nan), stick=np.full(k, math.nan), slipped=True,
-                 e_viscous=math.nan, e_input=math.nan)
+    blank = dict(
+        omega=math.nan,
+        xi=math.nan,
+        shape=np.full((H + 1, n), complex(math.nan)),
+        amps_dof=np.full(n, math.nan),
+        offsets=np.full(n, math.nan),
+        e_frictions=np.full(k, math.nan),
+        stick=np.full(k, math.nan),
+        slipped=True,
+        e_viscous=math.nan,
+        e_input=math.nan,
+    )
     P = [p[3] if p[3] is not None else blank for p in points]
     stack = lambda key: np.array([p[key] for p in P])  # noqa: E731
     omega, xi = stack("omega"), stack("xi")
     status = tuple(p[0] for p in points)
     stuck = np.array([not p["slipped"] for p in P])
     messages = tuple(
-        "converged; no contact slips: the linear mode of the stuck joints" if st == "ok" and
-        st_stuck and k else msg for st, st_stuck, msg in zip(status, stuck, (p[6] for p in points)))
+        "converged; no contact slips: the linear mode of the stuck joints"
+        if st == "ok" and st_stuck and k
+        else msg
+        for st, st_stuck, msg in zip(status, stuck, (p[6] for p in points))
+    )
     e_fr = stack("e_frictions").reshape(a.size, k)
     return NonlinearMode(
-        model=s, harmonics=H, mode=idx + 1, amps=a, omega=omega, xi=xi,
-        damping_ratio=xi / (2 * omega), shapes=stack("shape"), amps_dof=stack("amps_dof"),
-        offsets=stack("offsets"), e_frictions=e_fr, e_friction=e_fr.sum(axis=1),
-        e_viscous=stack("e_viscous"), e_input=stack("e_input"),
-        stick_fractions=stack("stick").reshape(a.size, k), always_stuck=stuck,
-        status=status, message=messages, residual=np.array([p[2] for p in points]),
-        iterations=np.array([p[1] for p in points]), omega_linear=float(w_lin),
-        damping_ratio_linear=float(zeta_lin), shape_linear=shape_lin,
-        states=tuple((p[4], p[5]) for p in points), solver=settings)
+        model=s,
+        harmonics=H,
+        mode=idx + 1,
+        amps=a,
+        omega=omega,
+        xi=xi,
+        damping_ratio=xi / (2 * omega),
+        shapes=stack("shape"),
+        amps_dof=stack("amps_dof"),
+        offsets=stack("offsets"),
+        e_frictions=e_fr,
+        e_friction=e_fr.sum(axis=1),
+        e_viscous=stack("e_viscous"),
+        e_input=stack("e_input"),
+        stick_fractions=stack("stick").reshape(a.size, k),
+        always_stuck=stuck,
+        status=status,
+        message=messages,
+        residual=np.array([p[2] for p in points]),
+        iterations=np.array([p[1] for p in points]),
+        omega_linear=float(w_lin),
+        damping_ratio_linear=float(zeta_lin),
+        shape_linear=shape_lin,
+        states=tuple((p[4], p[5]) for p in points),
+        solver=settings,
+    )

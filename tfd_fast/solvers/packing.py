@@ -6,6 +6,7 @@ kept on the model object itself (models are immutable: their arrays are read-onl
 that the user drops takes its pack with it: no cache keeps a user's model alive. A pickled model
 (to a worker) travels without its pack and packs anew there.
 """
+
 from __future__ import annotations
 
 import math
@@ -70,8 +71,7 @@ class Packed:
 
     @cached_property
     def arrays(self):
-        return StructureArrays(*(np.ascontiguousarray(a, dtype=float)
-                                 for a in self.structure.arrays()))
+        return StructureArrays(*(np.ascontiguousarray(a, dtype=float) for a in self.structure.arrays()))
 
     @cached_property
     def load_scale(self):
@@ -87,12 +87,20 @@ class Packed:
         structure = self.structure
         n, k = structure.ndof, len(structure.contacts)
         if k > MAX_CONTACTS:
-            raise ParameterError("contacts", f"time integration handles up to {MAX_CONTACTS} "
-                                 f"contacts, got {k}")
+            raise ParameterError(
+                "contacts", f"time integration handles up to {MAX_CONTACTS} contacts, got {k}"
+            )
         a = structure.arrays()
-        return TIArrays(structure, _kernel_arrays(a), structure.response, _rigid_directions(a),
-                        _fastest_rate(a), cache_slots(n, k), self.tuner,
-                        tuple(int(i) for i in acc_layout(n, k)))
+        return TIArrays(
+            structure,
+            _kernel_arrays(a),
+            structure.response,
+            _rigid_directions(a),
+            _fastest_rate(a),
+            cache_slots(n, k),
+            self.tuner,
+            tuple(int(i) for i in acc_layout(n, k)),
+        )
 
 
 def packed(model) -> Packed:
@@ -101,11 +109,10 @@ def packed(model) -> Packed:
     pk = getattr(model, _ATTRIBUTE, None)
     if pk is None:
         if not isinstance(model, (OneDof, Tunable, Structure)):
-            raise TypeError("model must be a Structure, OneDof or Tunable, "
-                            f"got {type(model).__name__}")
+            raise TypeError(f"model must be a Structure, OneDof or Tunable, got {type(model).__name__}")
         structure = model if isinstance(model, Structure) else model.to_structure()
         pk = Packed(structure, isinstance(model, Tunable))
-        object.__setattr__(model, _ATTRIBUTE, pk)   # the models are frozen dataclasses
+        object.__setattr__(model, _ATTRIBUTE, pk)  # the models are frozen dataclasses
     return pk
 
 
@@ -118,8 +125,20 @@ def _kernel_arrays(a):
     """schema.StepArrays: what the time-integration kernels read, all float64 and
     C-contiguous."""
     Minv = np.linalg.inv(a.M)
-    arrays = (Minv @ a.K, Minv @ a.C, Minv @ a.W.T, Minv @ a.force_re, Minv @ a.force_im, a.W,
-              a.contact_params, a.C, a.force_re, a.force_im, a.M, a.K)
+    arrays = (
+        Minv @ a.K,
+        Minv @ a.C,
+        Minv @ a.W.T,
+        Minv @ a.force_re,
+        Minv @ a.force_im,
+        a.W,
+        a.contact_params,
+        a.C,
+        a.force_re,
+        a.force_im,
+        a.M,
+        a.K,
+    )
     # fresh writable copies: a read-only array would be another numba type (another compile)
     return StepArrays(*(np.array(x, dtype=np.float64, order="C") for x in arrays))
 
@@ -131,7 +150,7 @@ def _rigid_directions(a):
     null = vec[:, lam <= RIGID_RTOL * max(abs(lam).max(), 1e-300)]
     dirs = np.zeros((null.shape[1], 2 * n + k))
     dirs[:, :n] = null.T
-    dirs[:, 2 * n:] = (a.W @ null).T
+    dirs[:, 2 * n :] = (a.W @ null).T
     if len(dirs):
         dirs = np.linalg.qr(dirs.T)[0].T
     return np.ascontiguousarray(dirs)

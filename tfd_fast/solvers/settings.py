@@ -20,13 +20,14 @@ about its square (quadratic convergence), so the default 1e-8 gives states at ro
 line search still decides on the force balance residual; a residual that is exactly zero
 converges at once.
 """
+
 from __future__ import annotations
 
 import numbers
 from dataclasses import dataclass, fields, replace
 
-from tfd_fast.schema import DEFAULT_HBM, DEFAULT_MODE, DEFAULT_SOLVER, MAX_HARMONICS
 from tfd_fast.errors import SettingError  # noqa: F401 (re-export)
+from tfd_fast.schema import DEFAULT_HBM, DEFAULT_MODE, DEFAULT_SOLVER, MAX_HARMONICS
 
 # the stepper needs at least this many steps per period (h omega <= pi / 4)
 MIN_STEPS_PER_PERIOD = 8
@@ -54,8 +55,13 @@ def fraction(key, value):
 
 def check_harmonics(value):
     """The harmonic count of HBM and nonlinear modes: 1 to MAX_HARMONICS."""
-    return integer("harmonics", value, 1, MAX_HARMONICS,
-                   " = MAX_HARMONICS (the cost grows as harmonics^3: 400 take 4 to 8 s a point)")
+    return integer(
+        "harmonics",
+        value,
+        1,
+        MAX_HARMONICS,
+        " = MAX_HARMONICS (the cost grows as harmonics^3: 400 take 4 to 8 s a point)",
+    )
 
 
 class _Settings:
@@ -118,8 +124,8 @@ class HBMSettings(_Settings):
     tol: the estimated relative state error that ends Newton: the last Newton step, max |step|
     over the Fourier coefficients relative to the response amplitude (the largest over the DOFs
     of sum_h |(a_h, b_h)|), in (0, 1); the step is taken, so the error left is about its square
-    (module docstring). max_iter: Newton iterations from each start (>= 1). condense: solve each Newton step through
-    the contact coordinates (True), densely (False), or choose by size (None).
+    (module docstring). max_iter: Newton iterations from each start (>= 1). condense: solve
+    each Newton step through the contact coordinates (True), densely (False), or choose by size (None).
     """
 
     WHAT = "hbm"

@@ -6,6 +6,7 @@ A thin driver: it validates, packs the model (a Structure, or one of the paper's
 before) and names what comes back: a SteadyState per point, or (sweep_columns, for the runner)
 table columns straight from the kernel's arrays.
 """
+
 from __future__ import annotations
 
 import math
@@ -121,7 +122,7 @@ def _solver_settings(solver, settings=None):
             key = tuple(sorted((name, type(v), v) for name, v in solver.items()))
             hash(key)
         except TypeError:
-            key = None   # an unhashable value: TISettings says why it is wrong
+            key = None  # an unhashable value: TISettings says why it is wrong
         if key is not None:
             return dict(_checked_keywords(key))
     return TISettings.resolve(settings, solver).as_dict()
@@ -156,17 +157,21 @@ def _seed(pk, init):
     if not isinstance(init, SteadyState):
         raise TypeError("init must be a SteadyState from a previous call (or None for rest)")
     if init.method != "ti":
-        raise TypeError(f"init must be a time-integration result (steady_state, sweep), got a "
-                        f"{init.method} result: its state is harmonic coefficients, not a state "
-                        "at phase 0")
+        raise TypeError(
+            f"init must be a time-integration result (steady_state, sweep), got a "
+            f"{init.method} result: its state is harmonic coefficients, not a state "
+            "at phase 0"
+        )
     q = init.state
     states = init.joint_states if init.joint_states is not None else (init.joint_state,)
     if q.shape != (2 * n + k,) or len(states) != k:
-        raise ValueError(f"init is a result of another model: its state has {q.size} entries "
-                         f"and {len(states)} contact(s), this model needs {2 * n + k} and {k}")
+        raise ValueError(
+            f"init is a result of another model: its state has {q.size} entries "
+            f"and {len(states)} contact(s), this model needs {2 * n + k} and {k}"
+        )
     if not np.all(np.isfinite(q)):
         return z, rest
-    z[:2 * n + k] = q
+    z[: 2 * n + k] = q
     return z, np.array([JOINT_STATES.index(s) for s in states], np.int64)
 
 
@@ -227,8 +232,14 @@ def _sweep_raw(pk, omegas, init, s, stop=None):
     by the kernel into the rows of a _Raw: no Python object per point. ``stop``: a
     threading.Event; once it is set, the remaining points are not computed (None returned)."""
     n, k, m = pk.n, pk.k, len(omegas)
-    raw = _Raw(list(omegas), np.zeros((m, _shooting.N_RESULT)), np.zeros((m, 2 * n + k + 3)),
-               np.zeros((m, k), np.int64), np.zeros((m, pk.layout[5])), np.zeros((m, 2 * n + k)))
+    raw = _Raw(
+        list(omegas),
+        np.zeros((m, _shooting.N_RESULT)),
+        np.zeros((m, 2 * n + k + 3)),
+        np.zeros((m, k), np.int64),
+        np.zeros((m, pk.layout[5])),
+        np.zeros((m, 2 * n + k)),
+    )
     z0, modes0 = _seed(pk, init)
     out0, efric0, omega0 = _init_orbit(pk, init)
     # from rest the kernel starts from the describing-function balance (shooting.rest_seed);
@@ -238,15 +249,39 @@ def _sweep_raw(pk, omegas, init, s, stop=None):
     for first in range(0, m, SWEEP_BLOCK):
         if stop is not None and stop.is_set():
             return None
-        _sweep.sweep_rows(pk.ks, pk.resp, w, pk.rate, s["steps_per_period"], s["tol"],
-                          s["max_periods"], s["warmup"], z0, modes0, warmup0, init is None,
-                          out0, efric0, omega0, pk.rigid, pk.slots, first,
-                          min(first + SWEEP_BLOCK, m), raw.out, raw.z, raw.modes, raw.acc, raw.dof)
+        _sweep.sweep_rows(
+            pk.ks,
+            pk.resp,
+            w,
+            pk.rate,
+            s["steps_per_period"],
+            s["tol"],
+            s["max_periods"],
+            s["warmup"],
+            z0,
+            modes0,
+            warmup0,
+            init is None,
+            out0,
+            efric0,
+            omega0,
+            pk.rigid,
+            pk.slots,
+            first,
+            min(first + SWEEP_BLOCK, m),
+            raw.out,
+            raw.z,
+            raw.modes,
+            raw.acc,
+            raw.dof,
+        )
     return raw
 
 
-_FLOAT_FIELDS = [(name, getattr(_shooting, "R_" + name.upper())) for name in (
-    "amp", "offset", "amp_h1", "phase", "e_input", "e_viscous", "e_friction", "stick_fraction")]
+_FLOAT_FIELDS = [
+    (name, getattr(_shooting, "R_" + name.upper()))
+    for name in ("amp", "offset", "amp_h1", "phase", "e_input", "e_viscous", "e_friction", "stick_fraction")
+]
 
 
 def _message(status, always_stuck, neutral):
@@ -256,19 +291,27 @@ def _message(status, always_stuck, neutral):
     if status == "ok" and always_stuck:
         message = "converged; the joint never slips, so the offset depends on history"
     if status == "ok" and neutral:
-        message += ("; neutrally stable (|Floquet multiplier| = 1): transients of an "
-                    "undamped motion never die out")
+        message += (
+            "; neutrally stable (|Floquet multiplier| = 1): transients of an undamped motion never die out"
+        )
     return message
 
 
 # _message of every (status code, always stuck, neutral), at index code * 4 + stuck * 2 + neutral
-_MESSAGE_TABLE = np.array([_message(status, stuck, neutral) for status in TI_STATUSES
-                           for stuck in (False, True) for neutral in (False, True)], dtype=object)
+_MESSAGE_TABLE = np.array(
+    [
+        _message(status, stuck, neutral)
+        for status in TI_STATUSES
+        for stuck in (False, True)
+        for neutral in (False, True)
+    ],
+    dtype=object,
+)
 
 
 def _ranges(pk, raw):
     """(amps, offsets): per row of a _Raw and DOF, half the peak-to-peak and the mid-point."""
-    return raw.dof[:, :pk.n], raw.dof[:, pk.n:2 * pk.n]
+    return raw.dof[:, : pk.n], raw.dof[:, pk.n : 2 * pk.n]
 
 
 def _message_index(code, stuck, floquet):
@@ -294,29 +337,44 @@ def _results(pk, raw, sweep="none"):
     efric = pk.layout[2]
     # rows of the block's arrays (views: the block is this call's own)
     amps, offsets = _ranges(pk, raw)
-    stick_fractions = raw.dof[:, 2 * n:]
-    e_frictions = raw.acc[:, efric:efric + k]
-    states = raw.z[:, :2 * n + k]
-    tuner = amps[:, 1].tolist() if pk.tuner else None     # only a Tunable has the tuner (DOF 1)
+    stick_fractions = raw.dof[:, 2 * n :]
+    e_frictions = raw.acc[:, efric : efric + k]
+    states = raw.z[:, : 2 * n + k]
+    tuner = amps[:, 1].tolist() if pk.tuner else None  # only a Tunable has the tuner (DOF 1)
     tuner_offsets = offsets[:, 1].tolist() if pk.tuner else None
     points = []
     for i, (o, modes) in enumerate(zip(raw.out.tolist(), raw.modes.tolist())):
         code, stuck = int(o[R.R_STATUS]), o[R.R_ALWAYS_STUCK] != 0.0
         status = STATUS[code]
         joint_states = tuple(JOINT_STATES[m] for m in modes)
-        points.append(_steady_state_of(dict(
-            omega=raw.omegas[i], **{name: o[j] for name, j in _FLOAT_FIELDS},
-            amp_tuner=tuner[i] if pk.tuner else None,
-            offset_tuner=tuner_offsets[i] if pk.tuner else None,
-            always_stuck=stuck,
-            periods=int(o[R.R_PERIODS]), converged=status == "ok", status=status,
-            message=_MESSAGE_TABLE[_message_index(code, stuck, o[R.R_FLOQUET])],
-            residual=o[R.R_RESIDUAL], floquet=o[R.R_FLOQUET],
-            steps_per_period=int(o[R.R_STEPS]),
-            joint_state=joint_states[0] if k else None, state=states[i], method="ti",
-            sweep=sweep, harmonics=None, amps=amps[i], offsets=offsets[i],
-            e_frictions=e_frictions[i], stick_fractions=stick_fractions[i],
-            joint_states=joint_states)))
+        points.append(
+            _steady_state_of(
+                dict(
+                    omega=raw.omegas[i],
+                    **{name: o[j] for name, j in _FLOAT_FIELDS},
+                    amp_tuner=tuner[i] if pk.tuner else None,
+                    offset_tuner=tuner_offsets[i] if pk.tuner else None,
+                    always_stuck=stuck,
+                    periods=int(o[R.R_PERIODS]),
+                    converged=status == "ok",
+                    status=status,
+                    message=_MESSAGE_TABLE[_message_index(code, stuck, o[R.R_FLOQUET])],
+                    residual=o[R.R_RESIDUAL],
+                    floquet=o[R.R_FLOQUET],
+                    steps_per_period=int(o[R.R_STEPS]),
+                    joint_state=joint_states[0] if k else None,
+                    state=states[i],
+                    method="ti",
+                    sweep=sweep,
+                    harmonics=None,
+                    amps=amps[i],
+                    offsets=offsets[i],
+                    e_frictions=e_frictions[i],
+                    stick_fractions=stick_fractions[i],
+                    joint_states=joint_states,
+                )
+            )
+        )
     return points
 
 
@@ -337,14 +395,12 @@ def _sorted_omegas(omegas):
         w = np.asarray(omegas)
     except (TypeError, ValueError):
         w = None
-    if w is not None and w.dtype == np.float64 and w.ndim == 1 and \
-            np.isfinite(w).all() and (w > 0).all():
+    if w is not None and w.dtype == np.float64 and w.ndim == 1 and np.isfinite(w).all() and (w > 0).all():
         return np.sort(w).tolist()
     return sorted(_check_omega(w) for w in omegas)
 
 
-def sweep(model, omegas, *, direction="up", init=None, settings=None,
-          **solver) -> list[SteadyState]:
+def sweep(model, omegas, *, direction="up", init=None, settings=None, **solver) -> list[SteadyState]:
     """Steady states along ``omegas``, each seeded from the previous point (continuation).
 
     direction "up" visits omegas in increasing order, "down" in decreasing order; up and down
@@ -357,8 +413,9 @@ def sweep(model, omegas, *, direction="up", init=None, settings=None,
 
 
 # (column, result index) of the table columns read straight from the kernel's result vector
-_RESULT_COLUMNS = _FLOAT_FIELDS + [(name, getattr(_shooting, "R_" + name.upper()))
-                                   for name in ("residual", "floquet")]
+_RESULT_COLUMNS = _FLOAT_FIELDS + [
+    (name, getattr(_shooting, "R_" + name.upper())) for name in ("residual", "floquet")
+]
 
 
 def sweep_columns(model, omegas, *, direction="up", stop=None, settings=None, **solver):
@@ -373,17 +430,21 @@ def sweep_columns(model, omegas, *, direction="up", stop=None, settings=None, **
         return None
     R, out = _shooting, raw.out
     cols = {"omega": np.array(raw.omegas), **{name: out[:, i].copy() for name, i in _RESULT_COLUMNS}}
-    if pk.tuner:   # the tuner is DOF 1
+    if pk.tuner:  # the tuner is DOF 1
         amps, offsets = _ranges(pk, raw)
         cols["amp_tuner"], cols["offset_tuner"] = amps[:, 1].copy(), offsets[:, 1].copy()
-    else:   # no tuner: null, not a measured 0 (as SteadyState's None)
+    else:  # no tuner: null, not a measured 0 (as SteadyState's None)
         cols["amp_tuner"] = cols["offset_tuner"] = [None] * len(omegas)
     codes, stuck, messages = _statuses(out)
-    cols.update(always_stuck=stuck, converged=codes == R.OK,
-                periods=out[:, R.R_PERIODS].astype(np.int64),
-                steps_per_period=out[:, R.R_STEPS].astype(np.int64),
-                harmonics=[None] * len(omegas),    # not a harmonic balance
-                status=_STATUS_NAMES[codes].tolist(), message=messages.tolist())
+    cols.update(
+        always_stuck=stuck,
+        converged=codes == R.OK,
+        periods=out[:, R.R_PERIODS].astype(np.int64),
+        steps_per_period=out[:, R.R_STEPS].astype(np.int64),
+        harmonics=[None] * len(omegas),  # not a harmonic balance
+        status=_STATUS_NAMES[codes].tolist(),
+        message=messages.tolist(),
+    )
     return cols
 
 
@@ -415,12 +476,19 @@ def time_history(model, omega, periods, *, init=None, steps_per_period=256) -> T
     z0, modes0 = _seed(pk, init)
     n, k = pk.n, pk.k
     rec = np.zeros((periods * n_steps + 1, n + 2 * k))
-    _history.time_history(pk.ks, pk.resp, omega, n_steps, z0, modes0, pk.slots, rec,
-                          np.zeros_like(z0), np.zeros(k, np.int64))
+    _history.time_history(
+        pk.ks, pk.resp, omega, n_steps, z0, modes0, pk.slots, rec, np.zeros_like(z0), np.zeros(k, np.int64)
+    )
     t = np.arange(periods * n_steps + 1) * (2.0 * math.pi / omega / n_steps)
-    q, fns, states = rec[:, :n].copy(), rec[:, n:n + k].copy(), rec[:, n + k:].astype(np.int8)
+    q, fns, states = rec[:, :n].copy(), rec[:, n : n + k].copy(), rec[:, n + k :].astype(np.int8)
     zeros = np.zeros(len(t))
-    return TimeHistory(t=t, x=q[:, pk.resp].copy(), y=q[:, 1].copy() if pk.tuner else zeros,
-                       fn=fns[:, 0].copy() if k else zeros.copy(),
-                       joint_state=states[:, 0].copy() if k else np.full(len(t), 3, np.int8),
-                       q=q, fns=fns, joint_states=states)
+    return TimeHistory(
+        t=t,
+        x=q[:, pk.resp].copy(),
+        y=q[:, 1].copy() if pk.tuner else zeros,
+        fn=fns[:, 0].copy() if k else zeros.copy(),
+        joint_state=states[:, 0].copy() if k else np.full(len(t), 3, np.int8),
+        q=q,
+        fns=fns,
+        joint_states=states,
+    )

@@ -31,27 +31,33 @@ the run's labels; the same ``tfd_fast`` provenance metadata as a study's table),
 ``<out>/<study>.json`` (the optimum of every run; nominal against robust), and figures in
 ``<out>/figures/``. Bad input stops before any work: StudyError (file, key, reason).
 """
+
 from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
 
-
-from tfd_fast.design.optimize import (DesignError, Robust, _check_bounds, _check_scatter, _Maker)
-from tfd_fast.solvers.settings import HBMSettings, SettingError, TISettings, check_harmonics
+from tfd_fast.design.optimize import DesignError, Robust, _check_bounds, _check_scatter, _Maker
 from tfd_fast.errors import StudyError
 from tfd_fast.errors import suggest as _suggest
+from tfd_fast.solvers.settings import HBMSettings, SettingError, TISettings, check_harmonics
 from tfd_fast.studies.study import MODELS, PARAMS, _checked, _resolve
-from tfd_fast.studies.values import axis, number, parse_top, read_yaml, value_range
+from tfd_fast.studies.values import (
+    COMMON_TOP_KEYS,
+    STRUCTURE,
+    STRUCTURE_KEYS,
+    axis,
+    number,
+    parse_top,
+    read_yaml,
+    value_range,
+)
 
-TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "optimize",
-            "structure", "contacts")
-STRUCTURE = "structure"   # model: structure (the structure and contacts sections)
+TOP_KEYS = COMMON_TOP_KEYS + ("optimize",) + STRUCTURE_KEYS
 OPTIMIZE_KEYS = ("omega", "vary", "tune", "grid", "search", "seed", "robust", "chart")
 ROBUST_KEYS = ("spread", "statistic", "samples", "sampler", "seed")
-SOLVER_KEYS = ("harmonics", "hbm_tol", "tol", "steps_per_period", "max_periods", "warmup",
-               "trace")
+SOLVER_KEYS = ("harmonics", "hbm_tol", "tol", "steps_per_period", "max_periods", "warmup", "trace")
 
 
 @dataclass(frozen=True)
@@ -77,11 +83,11 @@ class DesignStudy:
     search: str
     seed: int
     robust: Robust | None
-    chart: tuple | None       # (parameter, values)
+    chart: tuple | None  # (parameter, values)
     harmonics: int
     solver: dict
     description: str | None
-    source: object = None     # model structure: a structure_study.Source
+    source: object = None  # model structure: a structure_study.Source
 
     def model_for(self, params):
         if self.source is not None:
@@ -105,8 +111,9 @@ def _pair(f, key, value):
 
 def parse(doc, *, text="", path="<design study>") -> DesignStudy:
     f = path
-    name, model = parse_top(f, doc, TOP_KEYS, ("study", "model", "params", "optimize"),
-                            "design study", MODELS, (STRUCTURE,))
+    name, model = parse_top(
+        f, doc, TOP_KEYS, ("study", "model", "params", "optimize"), "design study", MODELS, (STRUCTURE,)
+    )
     for key in ("structure", "contacts"):
         if key in doc and model != STRUCTURE:
             raise StudyError(f, key, "only for model: structure")
@@ -152,11 +159,26 @@ def parse(doc, *, text="", path="<design study>") -> DesignStudy:
     robust = _robust(f, opt.get("robust"))
     chart = _chart(f, opt.get("chart"))
     desc = doc.get("description")
-    study = DesignStudy(path=str(path), text=text, name=name, model=model, method=method,
-                        runs=runs, omega=omega, vary=vary, tune=tune, grid=grid, search=search,
-                        seed=seed or 0,
-                        robust=robust, chart=chart, harmonics=harmonics, solver=solver,
-                        description=desc if isinstance(desc, str) else None, source=source)
+    study = DesignStudy(
+        path=str(path),
+        text=text,
+        name=name,
+        model=model,
+        method=method,
+        runs=runs,
+        omega=omega,
+        vary=vary,
+        tune=tune,
+        grid=grid,
+        search=search,
+        seed=seed or 0,
+        robust=robust,
+        chart=chart,
+        harmonics=harmonics,
+        solver=solver,
+        description=desc if isinstance(desc, str) else None,
+        source=source,
+    )
     _check(study, f)
     return study
 
@@ -177,8 +199,9 @@ def _runs(f, doc, model):
     axes = {}
     for key, value in params.items():
         if key not in allowed:
-            extra = " (a design study has no omega axis: the band is optimize.omega)" \
-                if key == "omega" else ""
+            extra = (
+                " (a design study has no omega axis: the band is optimize.omega)" if key == "omega" else ""
+            )
             raise StudyError(f, f"params.{key}", "unknown parameter" + extra + _suggest(key, allowed))
         axes[key] = axis(f, f"params.{key}", value)
     cases = [(None, {})]
@@ -219,11 +242,15 @@ def _structure_runs(f, doc):
     the params axes and the cases, as a structure study's lines without the omega axis."""
     from tfd_fast.studies.structure import parse_source
     from tfd_fast.studies.study import _parse_cases, _parse_params
+
     source = parse_source(doc, f)
     allowed = source.params
     if "omega" in (doc.get("params") or {}):
-        raise StudyError(f, "params.omega", "unknown parameter (a design study has no omega "
-                         "axis: the band is optimize.omega)")
+        raise StudyError(
+            f,
+            "params.omega",
+            "unknown parameter (a design study has no omega axis: the band is optimize.omega)",
+        )
     axes = _parse_params(f, doc["params"], allowed)
     cases = _parse_cases(f, doc.get("cases"), allowed, axes, source)
     if any("omega" in over for _, over in cases):
@@ -273,8 +300,12 @@ def _robust(f, raw):
     if raw is None:
         return None
     if not isinstance(raw, dict) or "spread" not in raw:
-        raise StudyError(f, "optimize.robust", "expected {spread: {name: [distribution, spread]}, "
-                         "statistic: ..., samples: ..., sampler: ..., seed: ...}")
+        raise StudyError(
+            f,
+            "optimize.robust",
+            "expected {spread: {name: [distribution, spread]}, "
+            "statistic: ..., samples: ..., sampler: ..., seed: ...}",
+        )
     for key in raw:
         if key not in ROBUST_KEYS:
             raise StudyError(f, f"optimize.robust.{key}", "unknown key" + _suggest(key, ROBUST_KEYS))
@@ -282,8 +313,9 @@ def _robust(f, raw):
     if not isinstance(spread, dict):
         raise StudyError(f, "optimize.robust.spread", "expected {name: [distribution, spread]}")
     try:
-        return Robust(**{**raw, "spread": {k: tuple(v) if isinstance(v, list) else v
-                                           for k, v in spread.items()}})
+        return Robust(
+            **{**raw, "spread": {k: tuple(v) if isinstance(v, list) else v for k, v in spread.items()}}
+        )
     except DesignError as e:
         raise StudyError(f, f"optimize.{e.key}", e.reason) from None
 
@@ -292,11 +324,17 @@ def _chart(f, raw):
     if raw is None:
         return None
     if not isinstance(raw, dict) or len(raw) != 1:
-        raise StudyError(f, "optimize.chart", "expected one parameter and its values, "
-                         "e.g. {mu_n0: {start: 0.1, stop: 5, num: 50}}")
-    (key, spec), = raw.items()
-    values = value_range(f, f"optimize.chart.{key}", spec) if isinstance(spec, dict) else \
-        axis(f, f"optimize.chart.{key}", spec)
+        raise StudyError(
+            f,
+            "optimize.chart",
+            "expected one parameter and its values, e.g. {mu_n0: {start: 0.1, stop: 5, num: 50}}",
+        )
+    ((key, spec),) = raw.items()
+    values = (
+        value_range(f, f"optimize.chart.{key}", spec)
+        if isinstance(spec, dict)
+        else axis(f, f"optimize.chart.{key}", spec)
+    )
     if len(set(values)) < 2:
         raise StudyError(f, f"optimize.chart.{key}", "a chart needs at least two values")
     return key, tuple(sorted(set(values)))
@@ -321,8 +359,11 @@ def _check(study, f):
                 key, values = study.chart
                 _check_bounds(maker, {key: (min(values), max(values))})
         except DesignError as e:
-            where = "optimize.chart" if study.chart and e.key == study.chart[0] and \
-                e.key not in study.vary else "optimize.vary"
+            where = (
+                "optimize.chart"
+                if study.chart and e.key == study.chart[0] and e.key not in study.vary
+                else "optimize.vary"
+            )
             raise StudyError(f, f"{where}.{e.key}", e.reason) from None
 
 

@@ -5,6 +5,7 @@ immutable sequences of floats whose values are computed from the index, bit for 
 the study always had (``round(start + i * step, 12)``; ``numpy.linspace(start, stop, num)[i]``).
 Slices come back as tuples; only what is asked for is ever built.
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence

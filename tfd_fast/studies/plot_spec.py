@@ -3,13 +3,31 @@
 The study parser (input) checks a plot section here; plots.py (output) draws it. Neither layer
 imports the other, and this module imports nothing of tfd-fast's physics.
 """
+
 from __future__ import annotations
 
 from tfd_fast.errors import PlotError  # noqa: F401 (re-export)
 
 # the keys a plot: section may hold (README "Plots")
-PLOT_KEYS = {"title", "x", "panels", "curves", "split", "where", "logy", "overlay", "sharey",
-             "label", "difference", "fine", "units", "envelope", "cycles", "logx", "labels"}
+PLOT_KEYS = {
+    "title",
+    "x",
+    "panels",
+    "curves",
+    "split",
+    "where",
+    "logy",
+    "overlay",
+    "sharey",
+    "label",
+    "difference",
+    "fine",
+    "units",
+    "envelope",
+    "cycles",
+    "logx",
+    "labels",
+}
 
 
 def _as_list(cols):
@@ -33,8 +51,6 @@ def check_spec(spec, columns):
             raise PlotError(f"plot.panels: no column {col!r} in the table")
     diff = spec.get("difference")
     if diff is not None and (not spec.get("split") or not isinstance(diff, list) or len(diff) != 2):
-        raise PlotError("plot.difference: expected two values of the split column, [a, b], "
-                        "and a split")
+        raise PlotError("plot.difference: expected two values of the split column, [a, b], and a split")
     if spec.get("fine") not in (None, "branch"):
-        raise PlotError("plot.fine: the only fine curve is 'branch' (harmonic-balance "
-                        "continuation)")
+        raise PlotError("plot.fine: the only fine curve is 'branch' (harmonic-balance continuation)")

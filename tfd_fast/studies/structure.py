@@ -29,6 +29,7 @@ the value, ``f0, md, kd1`` where the study gives a generator argument of that na
 ``amp_tuner, offset_tuner`` of a DOF named ``tuner``; null otherwise. DOF and contact names are
 identifiers (letters, digits, _).
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -41,14 +42,19 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from tfd_fast.system import examples
-from tfd_fast.errors import ParameterError, ParameterTypeError
-from tfd_fast.schema import SCHEMA
-from tfd_fast.system.structure import (ALL_CONTACTS, CONTACT_FIELDS, Contact, Structure,
-                                       contact_changes, read_matrices)
-from tfd_fast.errors import StudyError
+from tfd_fast.errors import ParameterError, ParameterTypeError, StudyError
 from tfd_fast.errors import suggest as _suggest
+from tfd_fast.schema import SCHEMA
 from tfd_fast.studies.values import axis, named_entries
+from tfd_fast.system import examples
+from tfd_fast.system.structure import (
+    ALL_CONTACTS,
+    CONTACT_FIELDS,
+    Contact,
+    Structure,
+    contact_changes,
+    read_matrices,
+)
 
 STRUCTURE = "structure"
 FORCE_SCALE = "force_scale"
@@ -60,7 +66,7 @@ NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 # the paper's parameter columns a generator argument of the same name fills (schema.PARAM_COLUMNS)
 PAPER_ARGS = ("m", "c", "k", "f0", "md", "kd1")
 AMP_MAX = "amp_max"
-TUNER = "tuner"               # the DOF whose amplitude is the paper's amp_tuner column
+TUNER = "tuner"  # the DOF whose amplitude is the paper's amp_tuner column
 
 
 @dataclass(frozen=True)
@@ -70,16 +76,14 @@ class Layout:
 
     dofs: tuple
     contacts: tuple
-    args: tuple      # (name, pyarrow type)
+    args: tuple  # (name, pyarrow type)
 
     def fields(self):
         out = [(FORCE_SCALE, pa.float64())] + list(self.args)
         out += [(f"{p}_{c}", pa.float64()) for c in self.contacts for p in CONTACT_FIELDS]
         # a DOF named tuner fills the paper's amp_tuner, offset_tuner (schema.SCHEMA)
-        out += [(f"{p}_{d}", pa.float64()) for d in self.dofs for p in ("amp", "offset")
-                if d != TUNER]
-        out += [(f"{p}_{c}", pa.float64()) for c in self.contacts
-                for p in ("e_friction", "stick_fraction")]
+        out += [(f"{p}_{d}", pa.float64()) for d in self.dofs for p in ("amp", "offset") if d != TUNER]
+        out += [(f"{p}_{c}", pa.float64()) for c in self.contacts for p in ("e_friction", "stick_fraction")]
         # the largest amplitude of any DOF and its name: a mistuned disk's worst blade
         return out + [(AMP_MAX, pa.float64()), (AMP_MAX + "_dof", pa.string())]
 
@@ -99,16 +103,16 @@ class _ParamNames(tuple):
 class Source:
     """Where a study's structure comes from, validated, plus its column layout (``checked``)."""
 
-    path: str                    # the study file, for messages
-    kind: str                    # file | matrices | example
-    arrays: dict | None = None   # M, K, C, force (file and matrices)
+    path: str  # the study file, for messages
+    kind: str  # file | matrices | example
+    arrays: dict | None = None  # M, K, C, force (file and matrices)
     data_file: str | None = None
     data_hash: str | None = None
-    contacts: tuple = ()         # (name, {field: value}, where) per contact (file and matrices)
+    contacts: tuple = ()  # (name, {field: value}, where) per contact (file and matrices)
     dof_names: tuple | None = None
     response: object = 0
     example: str | None = None
-    fixed_args: dict | None = None   # generator arguments written in the structure section
+    fixed_args: dict | None = None  # generator arguments written in the structure section
     layout: Layout | None = None
 
     # -- parsing -------------------------------------------------------------------------------
@@ -125,16 +129,23 @@ class Source:
     def case_value(self, f, where, key, value):
         """A case's value: a generator argument may be any YAML scalar or list, the rest are
         numbers as in params."""
-        if self.kind == "example" and key in _generator_params(self.example) \
-                and (isinstance(value, (bool, str, list)) or value is None):
+        if (
+            self.kind == "example"
+            and key in _generator_params(self.example)
+            and (isinstance(value, (bool, str, list)) or value is None)
+        ):
             return (tuple(value) if isinstance(value, list) else value,)
         return axis(f, where, value)
 
     def check_axes(self, f, axes):
         for key, values in axes.items():
-            if isinstance(values[0], tuple):   # an axis of tuning rules {tune: ...}
-                raise StudyError(f, f"params.{key}", "{tune: ...} is for model tunable; a "
-                                 "structure's tuner is tuned by its generator (md omitted)")
+            if isinstance(values[0], tuple):  # an axis of tuning rules {tune: ...}
+                raise StudyError(
+                    f,
+                    f"params.{key}",
+                    "{tune: ...} is for model tunable; a "
+                    "structure's tuner is tuned by its generator (md omitted)",
+                )
 
     def checked(self, f, axes, cases):
         """Build the structure of every grid combination once (bad values stop here, with the
@@ -160,17 +171,26 @@ class Source:
         for what, names in (("DOF", layout.dofs), ("contact", layout.contacts)):
             for name in names:
                 if not NAME.match(name):
-                    raise StudyError(f, "structure.dof_names" if what == "DOF" else "contacts",
-                                     f"{what} name {name!r} is not an identifier (letters, "
-                                     "digits and _): it names columns")
+                    raise StudyError(
+                        f,
+                        "structure.dof_names" if what == "DOF" else "contacts",
+                        f"{what} name {name!r} is not an identifier (letters, "
+                        "digits and _): it names columns",
+                    )
         if ALL_CONTACTS in layout.contacts:
-            raise StudyError(f, "contacts", f"{ALL_CONTACTS!r} is reserved (params "
-                             f"{ALL_CONTACTS}.<field> sets every contact)")
+            raise StudyError(
+                f,
+                "contacts",
+                f"{ALL_CONTACTS!r} is reserved (params {ALL_CONTACTS}.<field> sets every contact)",
+            )
         seen = set()
         for name, _ in layout.fields():
             if name in seen or name in base:
-                raise StudyError(f, "structure", f"column {name!r} would be written twice: "
-                                 "rename the DOF, contact or argument behind it")
+                raise StudyError(
+                    f,
+                    "structure",
+                    f"column {name!r} would be written twice: rename the DOF, contact or argument behind it",
+                )
             seen.add(name)
 
     # -- building ------------------------------------------------------------------------------
@@ -194,8 +214,11 @@ class Source:
             try:
                 structure = EXAMPLES[self.example](**args)
             except (ParameterError, ParameterTypeError) as e:
-                key = origin(e.name) if e.name in params else (
-                    f"structure.{e.name}" if e.name in self.fixed_args else "structure.example")
+                key = (
+                    origin(e.name)
+                    if e.name in params
+                    else (f"structure.{e.name}" if e.name in self.fixed_args else "structure.example")
+                )
                 raise StudyError(f, key, str(e)) from None
         else:
             structure = self._from_arrays(params, origin)
@@ -218,18 +241,33 @@ class Source:
                 values[p], given[p] = params[key], origin(key)
             for p in ("kd", "mu_n0"):
                 if values[p] is None:
-                    raise StudyError(f, f"contacts[{i}].{p}", "missing (give it here or as "
-                                     f"params {name}.{p})")
+                    raise StudyError(
+                        f, f"contacts[{i}].{p}", f"missing (give it here or as params {name}.{p})"
+                    )
             try:
-                c = Contact(values["kd"], values["mu_n0"], values["mu_gamma"] or 0.0,
-                            w=values["w"], dof=values["dof"], dofs=values["dofs"], name=name)
+                c = Contact(
+                    values["kd"],
+                    values["mu_n0"],
+                    values["mu_gamma"] or 0.0,
+                    w=values["w"],
+                    dof=values["dof"],
+                    dofs=values["dofs"],
+                    name=name,
+                )
                 c.weights(n)
             except (ParameterError, ParameterTypeError) as e:
                 raise StudyError(f, given.get(e.name, f"contacts[{i}].{e.name}"), str(e)) from None
             contacts.append(c)
         try:
-            return Structure(a["M"], a["K"], a.get("C"), a.get("force"), contacts=contacts,
-                             dof_names=self.dof_names, response=self.response)
+            return Structure(
+                a["M"],
+                a["K"],
+                a.get("C"),
+                a.get("force"),
+                contacts=contacts,
+                dof_names=self.dof_names,
+                response=self.response,
+            )
         except (ParameterError, ParameterTypeError) as e:
             if e.name in COMMON_KEYS:
                 raise StudyError(f, f"structure.{e.name}", str(e)) from None
@@ -249,8 +287,7 @@ class Source:
         for j, fields in enumerate(changes.values()):
             if fields:
                 try:
-                    structure = structure.with_contact(j, **{p: params[key]
-                                                             for p, key in fields.items()})
+                    structure = structure.with_contact(j, **{p: params[key] for p, key in fields.items()})
                 except (ParameterError, ParameterTypeError) as e:
                     where = origin(fields[e.name]) if e.name in fields else "contacts"
                     raise StudyError(self.path, where, str(e)) from None
@@ -291,7 +328,7 @@ class Source:
             row[f"stick_fraction_{c}"] = _item(result.stick_fractions, j)
         for d in self.layout.dofs:
             i = per_dof.get(d)
-            row[f"amp_{d}"] = _item(result.amps, i)        # amp_tuner for the DOF tuner
+            row[f"amp_{d}"] = _item(result.amps, i)  # amp_tuner for the DOF tuner
             row[f"offset_{d}"] = _item(result.offsets, i)
         worst = None if result.amps is None else int(np.argmax(result.amps))
         row[AMP_MAX] = _item(result.amps, worst)
@@ -308,14 +345,22 @@ class Source:
         inline = None
         if self.kind == "matrices":
             inline = {k: (np.real(v).tolist(), np.imag(v).tolist()) for k, v in self.arrays.items()}
-        return {"kind": self.kind, "data_file": self.data_file, "sha256": self.data_hash,
-                "matrices": inline, "example": self.example,
-                "args": {k: list(v) if isinstance(v, tuple) else v
-                         for k, v in sorted((self.fixed_args or {}).items())},
-                "contacts": [[name, {k: np.asarray(v).tolist() for k, v in sorted(spec.items())}]
-                             for name, spec, _ in self.contacts],
-                "dof_names": list(self.dof_names) if self.dof_names else None,
-                "response": self.response}
+        return {
+            "kind": self.kind,
+            "data_file": self.data_file,
+            "sha256": self.data_hash,
+            "matrices": inline,
+            "example": self.example,
+            "args": {
+                k: list(v) if isinstance(v, tuple) else v for k, v in sorted((self.fixed_args or {}).items())
+            },
+            "contacts": [
+                [name, {k: np.asarray(v).tolist() for k, v in sorted(spec.items())}]
+                for name, spec, _ in self.contacts
+            ],
+            "dof_names": list(self.dof_names) if self.dof_names else None,
+            "response": self.response,
+        }
 
 
 def _to_check(key, values):
@@ -343,7 +388,7 @@ def _arrow_type(v):
         return pa.float64()
     if isinstance(v, str):
         return pa.string()
-    return None   # lists, None: in the study text only
+    return None  # lists, None: in the study text only
 
 
 def _generator_params(example):
@@ -354,8 +399,9 @@ def _int_if_whole(example, key, value):
     """Grid values are floats; a generator argument that takes an integer (its default is one,
     or it has none, as n_sectors) gets a whole value as int."""
     default = inspect.signature(EXAMPLES[example]).parameters[key].default
-    wants_int = default is inspect.Parameter.empty or (isinstance(default, int)
-                                                       and not isinstance(default, bool))
+    wants_int = default is inspect.Parameter.empty or (
+        isinstance(default, int) and not isinstance(default, bool)
+    )
     if wants_int and isinstance(value, float) and value.is_integer():
         return int(value)
     return value
@@ -363,16 +409,24 @@ def _int_if_whole(example, key, value):
 
 # -- the structure and contacts sections --------------------------------------------------------
 
+
 def parse_source(doc, f) -> Source:
     """Validate the ``structure:`` and ``contacts:`` sections (file read here, once)."""
     spec = doc.get(STRUCTURE)
     if not isinstance(spec, dict):
-        raise StudyError(f, STRUCTURE, "model structure needs a structure section: file, inline "
-                         "matrices (M, K, ...) or example")
+        raise StudyError(
+            f,
+            STRUCTURE,
+            "model structure needs a structure section: file, inline matrices (M, K, ...) or example",
+        )
     kinds = [k for k in ("file", "M", "example") if k in spec]
     if len(kinds) != 1:
-        raise StudyError(f, STRUCTURE, "give exactly one of file, inline matrices (M, K) or "
-                         "example" + ("" if kinds else " (K without M?)" if "K" in spec else ""))
+        raise StudyError(
+            f,
+            STRUCTURE,
+            "give exactly one of file, inline matrices (M, K) or "
+            "example" + ("" if kinds else " (K without M?)" if "K" in spec else ""),
+        )
     if kinds == ["example"]:
         return _example_source(doc, spec, f)
     allowed = (("file", "names") if kinds == ["file"] else MATRIX_KEYS) + COMMON_KEYS
@@ -391,32 +445,49 @@ def parse_source(doc, f) -> Source:
         dof_names = tuple(dof_names)
     response = spec.get("response", 0)
     if isinstance(response, bool) or not isinstance(response, (int, str)):
-        raise StudyError(f, f"{STRUCTURE}.response", f"expected a DOF name or index, got "
-                         f"{response!r}")
+        raise StudyError(f, f"{STRUCTURE}.response", f"expected a DOF name or index, got {response!r}")
     n = np.shape(arrays["M"])[0] if np.ndim(arrays["M"]) == 2 else 1
     names = dof_names if dof_names is not None else tuple(f"q{i}" for i in range(n))
     contacts = _contacts(doc.get("contacts"), names, f)
-    return Source(str(f), kind, arrays=arrays, data_file=data_file, data_hash=data_hash,
-                  contacts=contacts, dof_names=dof_names, response=response)
+    return Source(
+        str(f),
+        kind,
+        arrays=arrays,
+        data_file=data_file,
+        data_hash=data_hash,
+        contacts=contacts,
+        dof_names=dof_names,
+        response=response,
+    )
 
 
 def _example_source(doc, spec, f):
     name = spec["example"]
     if name not in EXAMPLES:
-        raise StudyError(f, f"{STRUCTURE}.example", f"unknown example {name!r}, expected one of "
-                         + ", ".join(EXAMPLES) + _suggest(name, list(EXAMPLES)))
+        raise StudyError(
+            f,
+            f"{STRUCTURE}.example",
+            f"unknown example {name!r}, expected one of "
+            + ", ".join(EXAMPLES)
+            + _suggest(name, list(EXAMPLES)),
+        )
     gen = _generator_params(name)
     fixed = {}
     for key, value in spec.items():
         if key == "example":
             continue
         if key not in gen:
-            raise StudyError(f, f"{STRUCTURE}.{key}", f"{name} takes no argument {key!r}"
-                             + _suggest(key, gen))
+            raise StudyError(
+                f, f"{STRUCTURE}.{key}", f"{name} takes no argument {key!r}" + _suggest(key, gen)
+            )
         fixed[key] = tuple(value) if isinstance(value, list) else value
     if doc.get("contacts") is not None:
-        raise StudyError(f, "contacts", f"{name} places its own contacts; set their parameters "
-                         "in params (<contact>.kd, .mu_n0, .mu_gamma, or all.<field>)")
+        raise StudyError(
+            f,
+            "contacts",
+            f"{name} places its own contacts; set their parameters "
+            "in params (<contact>.kd, .mu_n0, .mu_gamma, or all.<field>)",
+        )
     return Source(str(f), "example", example=name, fixed_args=fixed)
 
 
@@ -427,10 +498,16 @@ def _read_file(spec, f):
     path = Path(spec["file"])
     path = path if path.is_absolute() else Path(f).parent / path
     names = spec.get("names")
-    if names is not None and (not isinstance(names, dict) or set(names) - {"M", "K", "C", "force"}
-                              or not all(isinstance(v, str) for v in names.values())):
-        raise StudyError(f, f"{STRUCTURE}.names", "expected a mapping of M, K, C, force to the "
-                         "names of the arrays in the file")
+    if names is not None and (
+        not isinstance(names, dict)
+        or set(names) - {"M", "K", "C", "force"}
+        or not all(isinstance(v, str) for v in names.values())
+    ):
+        raise StudyError(
+            f,
+            f"{STRUCTURE}.names",
+            "expected a mapping of M, K, C, force to the names of the arrays in the file",
+        )
     try:
         arrays = read_matrices(path, names)
     except FileNotFoundError:
@@ -456,8 +533,9 @@ def _inline(spec, f):
             try:
                 arrays[key] = np.array(spec[key], dtype=float)
             except (TypeError, ValueError):
-                raise StudyError(f, f"{STRUCTURE}.{key}", "expected numbers (a matrix, or a "
-                                 "vector for force)") from None
+                raise StudyError(
+                    f, f"{STRUCTURE}.{key}", "expected numbers (a matrix, or a vector for force)"
+                ) from None
     if "force_im" in arrays:
         if "force" not in arrays or arrays["force"].shape != arrays["force_im"].shape:
             raise StudyError(f, f"{STRUCTURE}.force_im", "needs force, of the same length")
@@ -473,11 +551,14 @@ def _contacts(raw, dof_names, f):
     for i, where, c, name in named_entries(f, "contacts", raw, "contact"):
         for key in c:
             if key not in CONTACT_KEYS:
-                raise StudyError(f, f"{where}.{key}", "unknown contact key"
-                                 + _suggest(key, CONTACT_KEYS))
+                raise StudyError(f, f"{where}.{key}", "unknown contact key" + _suggest(key, CONTACT_KEYS))
         if not isinstance(name, str) or not NAME.match(name) or name == ALL_CONTACTS:
-            raise StudyError(f, f"{where}.name", f"a contact name is an identifier (letters, "
-                             f"digits, _) other than {ALL_CONTACTS!r}, got {name!r}")
+            raise StudyError(
+                f,
+                f"{where}.name",
+                f"a contact name is an identifier (letters, "
+                f"digits, _) other than {ALL_CONTACTS!r}, got {name!r}",
+            )
         spec = {k: v for k, v in c.items() if k != "name"}
         if "dof" in spec:
             spec["dof"] = _dof_index(spec["dof"], dof_names, f, f"{where}.dof")
@@ -493,24 +574,28 @@ def _contacts(raw, dof_names, f):
                 raise StudyError(f, f"{where}.w", "expected a list of numbers") from None
         for p in CONTACT_FIELDS:
             if p in spec:
-                spec[p] = axis(f, f"{where}.{p}", spec[p])[0] if not isinstance(
-                    spec[p], (list, dict)) else _no_axis(f, f"{where}.{p}", name, p)
+                spec[p] = (
+                    axis(f, f"{where}.{p}", spec[p])[0]
+                    if not isinstance(spec[p], (list, dict))
+                    else _no_axis(f, f"{where}.{p}", name, p)
+                )
         out.append((name, spec, where))
     return tuple(out)
 
 
 def _no_axis(f, where, name, p):
-    raise StudyError(f, where, f"a contact holds single values; make it an axis as params "
-                     f"{name}.{p}")
+    raise StudyError(f, where, f"a contact holds single values; make it an axis as params {name}.{p}")
 
 
 def _dof_index(ref, dof_names, f, where):
     if isinstance(ref, str):
         if ref not in dof_names:
-            raise StudyError(f, where, f"no DOF named {ref!r}; the DOFs are "
-                             + ", ".join(dof_names) + _suggest(ref, dof_names))
+            raise StudyError(
+                f,
+                where,
+                f"no DOF named {ref!r}; the DOFs are " + ", ".join(dof_names) + _suggest(ref, dof_names),
+            )
         return dof_names.index(ref)
     if isinstance(ref, bool) or not isinstance(ref, int) or not 0 <= ref < len(dof_names):
-        raise StudyError(f, where, f"expected a DOF name or an index in 0..{len(dof_names) - 1}, "
-                         f"got {ref!r}")
+        raise StudyError(f, where, f"expected a DOF name or an index in 0..{len(dof_names) - 1}, got {ref!r}")
     return ref

@@ -25,6 +25,7 @@ A study (DESIGN section 4)::
 The grid is the product of the list axes, the cases and the omega axis. Every problem is
 reported as a StudyError naming the file, the key and the reason, before any work is done.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -32,32 +33,36 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-
-from tfd_fast.studies.grid import Range
-from tfd_fast.studies.values import (MIN_STEP, axis, named_entries, number, parse_top,  # noqa: F401
-                                    read_yaml, value_range)
-from tfd_fast.system.model import OneDof, ParameterError, ParameterTypeError, Tunable
-from tfd_fast.studies.plot_spec import PlotError, check_spec
+from tfd_fast.errors import StudyError  # noqa: F401 (re-export)
+from tfd_fast.errors import suggest as _suggest
 from tfd_fast.schema import DEFAULT_SOLVER, HISTORY_SCHEMA, MODE_SCHEMA, PARAMS, SCHEMA
 from tfd_fast.solvers.settings import HBMSettings, SettingError, TISettings, check_harmonics, integer
-from tfd_fast.errors import suggest as _suggest
-from tfd_fast.errors import StudyError  # noqa: F401 (re-export)
+from tfd_fast.studies.grid import Range
+from tfd_fast.studies.plot_spec import PlotError, check_spec
+from tfd_fast.studies.values import (
+    COMMON_TOP_KEYS,
+    STRUCTURE,
+    STRUCTURE_KEYS,
+    axis,
+    named_entries,
+    number,
+    parse_top,
+    read_yaml,
+)
+from tfd_fast.system.model import OneDof, ParameterError, ParameterTypeError, Tunable
 
 MODELS = {"one_dof": OneDof, "tunable": Tunable}
 METHODS = ("ti", "hbm", "mode")
 # method mode (nonlinear modes): the line axis is the amplitude ``amp`` instead of omega, and
 # ``mode`` (the linear mode number at rest, 1-based; default 1) may be an axis
 MODE_KEYS = ("amp", "mode")
-TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver", "plot",
-            "history", "structure", "contacts")
-STRUCTURE = "structure"   # model: structure, the user's own structure (structure_study.py)
+TOP_KEYS = COMMON_TOP_KEYS + ("plot", "history") + STRUCTURE_KEYS
 SWEEPS = ("up", "down", "both")
 ALL_PARAMS = PARAMS["tunable"]
 SOLVER_KEYS = tuple(DEFAULT_SOLVER) + ("sweep", "chunk_points", "harmonics", "hbm_tol")
 # solver keys that some methods read and the others ignore (a study must not set what it
 # ignores): key -> the methods that read it (a nonlinear mode reads harmonics, not hbm_tol)
-KEY_READERS = {**{key: ("ti",) for key in DEFAULT_SOLVER}, "harmonics": ("hbm", "mode"),
-               "hbm_tol": ("hbm",)}
+KEY_READERS = {**{key: ("ti",) for key in DEFAULT_SOLVER}, "harmonics": ("hbm", "mode"), "hbm_tol": ("hbm",)}
 # whole omega lines go into one chunk (one Parquet part, one task) until it holds this many points
 DEFAULT_CHUNK_POINTS = 1024
 
@@ -95,7 +100,7 @@ class Study:
     history: dict | None
     plot: dict | None
     description: str | None
-    source: object = None        # model structure: a structure_study.Source
+    source: object = None  # model structure: a structure_study.Source
 
     @property
     def lines_per_method(self):
@@ -164,14 +169,14 @@ def parse(doc, *, text="", path="<study>") -> Study:
     source = None
     if model == STRUCTURE:
         from tfd_fast.studies.structure import parse_source
+
         source = parse_source(doc, f)
     for key in ("structure", "contacts"):
         if key in doc and source is None:
             raise StudyError(f, key, "only for model: structure")
     methods = _parse_methods(f, doc, source)
     is_mode = "mode" in methods
-    allowed = source.params if source is not None else \
-        _mode_params(model) if is_mode else PARAMS[model]
+    allowed = source.params if source is not None else _mode_params(model) if is_mode else PARAMS[model]
     axes = _parse_params(f, doc["params"], allowed)
     cases = _parse_cases(f, doc.get("cases"), allowed, axes, source)
     omega = _line_values(f, axes, cases, allowed, source, is_mode)
@@ -189,11 +194,24 @@ def parse(doc, *, text="", path="<study>") -> Study:
     if description is not None and not isinstance(description, str):
         raise StudyError(f, "description", "expected text")
 
-    study = Study(path=str(path), text=text, name=name, model=model, methods=tuple(methods),
-                  axes=axes, cases=tuple(cases), omega=omega,
-                  solver=solver, sweeps=sweeps, chunk_points=chunk_points, hbm=hbm_settings,
-                  history=history, plot=plot,
-                  description=description, source=source)
+    study = Study(
+        path=str(path),
+        text=text,
+        name=name,
+        model=model,
+        methods=tuple(methods),
+        axes=axes,
+        cases=tuple(cases),
+        omega=omega,
+        solver=solver,
+        sweeps=sweeps,
+        chunk_points=chunk_points,
+        hbm=hbm_settings,
+        history=history,
+        plot=plot,
+        description=description,
+        source=source,
+    )
     _check_physics(study, f)
     return study
 
@@ -201,8 +219,9 @@ def parse(doc, *, text="", path="<study>") -> Study:
 def _parse_top(f, doc):
     """The top-level keys: known, the required ones present; (study name, model name)."""
     if isinstance(doc, dict) and "optimize" in doc:
-        raise StudyError(f, "optimize", "a design study: run it with `tfd optimize "
-                         f"{f}` (tfd run runs grids)")
+        raise StudyError(
+            f, "optimize", f"a design study: run it with `tfd optimize {f}` (tfd run runs grids)"
+        )
     return parse_top(f, doc, TOP_KEYS, ("study", "model", "params"), "study", MODELS, (STRUCTURE,))
 
 
@@ -218,11 +237,16 @@ def _parse_methods(f, doc, source):
     if len(set(methods)) != len(methods):
         raise StudyError(f, "method", "a method is listed twice")
     if "mode" in methods and len(methods) > 1:
-        raise StudyError(f, "method", "mode (nonlinear modes, along amp) cannot share a study "
-                         "with ti or hbm (along omega)")
+        raise StudyError(
+            f, "method", "mode (nonlinear modes, along amp) cannot share a study with ti or hbm (along omega)"
+        )
     if "mode" in methods and source is not None:
-        raise StudyError(f, "method", "method mode is not available for model structure in a "
-                         "study yet (use tfd.nonlinear_mode on the Structure)")
+        raise StudyError(
+            f,
+            "method",
+            "method mode is not available for model structure in a "
+            "study yet (use tfd.nonlinear_mode on the Structure)",
+        )
     return methods
 
 
@@ -261,12 +285,14 @@ def _case_overrides(f, key, case, allowed, axes, source):
         if p == "name":
             continue
         if p not in allowed or p in ("omega", "amp"):
-            raise StudyError(f, f"{key}.{p}", "unknown case parameter"
-                             + _suggest(p, [a for a in allowed if a != "omega"]))
+            raise StudyError(
+                f, f"{key}.{p}", "unknown case parameter" + _suggest(p, [a for a in allowed if a != "omega"])
+            )
         if p in axes:
             raise StudyError(f, f"{key}.{p}", "set in params too: give it in one place")
-        vals = axis(f, f"{key}.{p}", value) if source is None else \
-            source.case_value(f, f"{key}.{p}", p, value)
+        vals = (
+            axis(f, f"{key}.{p}", value) if source is None else source.case_value(f, f"{key}.{p}", p, value)
+        )
         if len(vals) != 1:
             raise StudyError(f, f"{key}.{p}", "a case holds single values, not axes")
         overrides[p] = vals[0]
@@ -277,14 +303,13 @@ def _line_values(f, axes, cases, allowed, source, is_mode):
     """Every parameter given; the line axis (omega, or amp for a mode study) taken out of
     ``axes``: positive, increasing, distinct."""
     provided = set(axes) | (set(cases[0][1]) if cases else set())
-    for key in (allowed if source is None else ("omega",)):
+    for key in allowed if source is None else ("omega",):
         if key not in provided and key != "mode":
             raise StudyError(f, f"params.{key}", "missing")
     line_axis = "amp" if is_mode else "omega"
     omega = axes.pop(line_axis)
     if min(_extremes(omega)) <= 0:
-        raise StudyError(f, f"params.{line_axis}",
-                         f"must be > 0, got {min(_extremes(omega))!r}")
+        raise StudyError(f, f"params.{line_axis}", f"must be > 0, got {min(_extremes(omega))!r}")
     if not isinstance(omega, Range):  # a Range is increasing and distinct already
         omega = tuple(sorted(set(omega)))
     return omega
@@ -304,9 +329,13 @@ def _parse_solver(f, raw_solver, methods):
             raise StudyError(f, f"solver.{key}", "unknown solver setting" + _suggest(key, SOLVER_KEYS))
         readers = KEY_READERS.get(key, methods)
         if not set(readers) & set(methods):
-            raise StudyError(f, f"solver.{key}", f"only method {' or '.join(readers)} reads it, "
-                             f"and this study runs {' and '.join(methods)}: remove it (or add "
-                             f"{readers[0]} to method)")
+            raise StudyError(
+                f,
+                f"solver.{key}",
+                f"only method {' or '.join(readers)} reads it, "
+                f"and this study runs {' and '.join(methods)}: remove it (or add "
+                f"{readers[0]} to method)",
+            )
         if key == "sweep":
             if value not in SWEEPS:
                 raise StudyError(f, "solver.sweep", f"expected up, down or both, got {value!r}")
@@ -320,8 +349,7 @@ def _parse_solver(f, raw_solver, methods):
         else:
             ti[key] = value
     solver = _checked(f, TISettings, ti, {}).as_dict()
-    hbm_settings = {"harmonics": harmonics,
-                    "tol": _checked(f, HBMSettings, hbm_tol, {"tol": "hbm_tol"}).tol}
+    hbm_settings = {"harmonics": harmonics, "tol": _checked(f, HBMSettings, hbm_tol, {"tol": "hbm_tol"}).tol}
     sweeps = ("up", "down") if sweep == "both" else (sweep,)
     return solver, sweeps, chunk_points, hbm_settings
 
@@ -376,8 +404,9 @@ def _parse_history(f, history, methods, source):
     if methods != ["ti"]:
         raise StudyError(f, "method", "time histories come from time integration (ti)")
     if source is not None:
-        raise StudyError(f, "history", "time histories of a structure are not written to "
-                         "tables yet: use tfd.time_history")
+        raise StudyError(
+            f, "history", "time histories of a structure are not written to tables yet: use tfd.time_history"
+        )
     return history
 
 
@@ -391,8 +420,7 @@ def _check_mode_axis(f, model, axes):
     ndof = 2 if model == "tunable" else 1
     for v in axes.get("mode", ()):
         if v != int(v) or not 1 <= v <= ndof:
-            raise StudyError(f, "params.mode", f"a mode number of {model} is 1..{ndof}, "
-                             f"got {v!r}")
+            raise StudyError(f, "params.mode", f"a mode number of {model} is 1..{ndof}, got {v!r}")
 
 
 def _extremes(values):
@@ -413,7 +441,7 @@ def _check_physics(study, f):
     combos = itertools.product(*(_extremes(v) for v in study.axes.values()))
     keys = list(study.axes)
     for values in combos:
-        for cname, overrides in (study.cases or [(None, {})]):
+        for cname, overrides in study.cases or [(None, {})]:
             params = _resolve({**dict(zip(keys, values)), **overrides})
             try:
                 study.model_for(params)
@@ -438,14 +466,18 @@ def canonical(study) -> dict:
     lines, and so the chunks). Not comments, layout, the order of single values, the
     description or the plot section: edits of those change no number."""
     return {
-        "study": study.name, "model": study.model, "methods": list(study.methods),
+        "study": study.name,
+        "model": study.model,
+        "methods": list(study.methods),
         "sweeps": list(study.sweeps),
         "params": {k: _canonical_values(v) for k, v in sorted(study.axes.items())},
         "axis_order": [k for k, v in study.axes.items() if len(v) > 1],
         "cases": [[name, dict(sorted(over.items()))] for name, over in study.cases],
         "omega": _canonical_values(study.omega),
-        "solver": dict(sorted(study.solver.items())), "hbm": dict(sorted(study.hbm.items())),
+        "solver": dict(sorted(study.solver.items())),
+        "hbm": dict(sorted(study.hbm.items())),
         "history": dict(sorted(study.history.items())) if study.history else None,
         "chunk_points": study.chunk_points,
         # model structure: the matrices (or the data file's sha256), contacts, generator
-        "structure": study.source.fingerprint() if study.source is not None else None}
+        "structure": study.source.fingerprint() if study.source is not None else None,
+    }

@@ -3,6 +3,7 @@
 Every study kind (paper models, structures, design studies) reads its file and its parameter
 values through these, so a file error, a duplicate key or a bad range reads the same in all.
 """
+
 from __future__ import annotations
 
 import math
@@ -20,6 +21,7 @@ MIN_STEP = 10.0 ** (1 - STEP_DECIMALS)
 # the finest {start, stop, num} spacing, relative to the values (float64 resolves about 2e-16)
 MIN_SPACING = 1e-12
 
+
 def read_yaml(path):
     """(document, text) of a YAML study file; StudyError (file, key, reason) for a file that
     cannot be read, a syntax error, or a key given twice (YAML would keep the last silently)."""
@@ -36,8 +38,12 @@ def read_yaml(path):
         twice = _duplicate_key(node)
         if twice:
             key, first, again = twice
-            raise StudyError(path, key, f"given twice, at line {first} and line {again} "
-                             "(YAML would silently keep the last): keep one")
+            raise StudyError(
+                path,
+                key,
+                f"given twice, at line {first} and line {again} "
+                "(YAML would silently keep the last): keep one",
+            )
         doc = loader.construct_document(node) if node is not None else None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
@@ -87,7 +93,9 @@ def value_range(file, key, spec):
     unknown = set(spec) - {"start", "stop", "step", "num", "log"}
     if unknown:
         bad = sorted(unknown)[0]
-        raise StudyError(file, f"{key}.{bad}", "unknown range key" + _suggest(bad, ["start", "stop", "step", "num", "log"]))
+        raise StudyError(
+            file, f"{key}.{bad}", "unknown range key" + _suggest(bad, ["start", "stop", "step", "num", "log"])
+        )
     if spec.get("log", False):
         return _log_range(file, key, spec)
     for need in ("start", "stop"):
@@ -104,8 +112,11 @@ def value_range(file, key, spec):
         if stop < start:
             raise StudyError(file, key, f"empty range: stop {stop!r} < start {start!r}")
         if step < MIN_STEP:
-            raise StudyError(file, f"{key}.step", f"must be >= {MIN_STEP} (grid values are "
-                             f"rounded to {STEP_DECIMALS} decimals), got {step!r}")
+            raise StudyError(
+                file,
+                f"{key}.step",
+                f"must be >= {MIN_STEP} (grid values are rounded to {STEP_DECIMALS} decimals), got {step!r}",
+            )
         n = int(math.floor((stop - start) / step * (1 + 1e-12) + 1e-9)) + 1
         # values are computed on demand (grid.Range), never all at once: rounding keeps them
         # exact-looking (0.92 + 3 * 0.01 is 0.9500000000000001)
@@ -116,8 +127,12 @@ def value_range(file, key, spec):
     if num > 1 and stop < start:
         raise StudyError(file, key, f"empty range: stop {stop!r} < start {start!r}")
     if num > 1 and not (stop - start) / (num - 1) > MIN_SPACING * max(abs(start), abs(stop)):
-        raise StudyError(file, key, f"{num} values from {start!r} to {stop!r} are not distinct "
-                         "numbers (give a single value, or a wider range)")
+        raise StudyError(
+            file,
+            key,
+            f"{num} values from {start!r} to {stop!r} are not distinct "
+            "numbers (give a single value, or a wider range)",
+        )
     return Range("num", start, stop, None, num)
 
 
@@ -138,8 +153,11 @@ def _log_range(file, key, spec):
 def _tune(file, key, spec):
     """Tuning rules for md: {tune: omega_b}, {tune: <omega_d>} or {tune: [<omega_d>, ...]}."""
     if set(spec) != {"tune"}:
-        raise StudyError(file, key, "a tuned mass is written {tune: omega_b}, {tune: <omega_d>} "
-                         "or {tune: [<omega_d>, ...]}")
+        raise StudyError(
+            file,
+            key,
+            "a tuned mass is written {tune: omega_b}, {tune: <omega_d>} or {tune: [<omega_d>, ...]}",
+        )
     targets = spec["tune"] if isinstance(spec["tune"], list) else [spec["tune"]]
     if not targets:
         raise StudyError(file, f"{key}.tune", "an empty list gives no grid")
@@ -171,6 +189,11 @@ def axis(file, key, value):
     return (number(file, key, value),)
 
 
+# the top-level keys every study kind takes; each kind adds its own sections
+COMMON_TOP_KEYS = ("study", "model", "method", "description", "params", "cases", "solver")
+# model: structure, the user's own structure (studies/structure.py parses its sections)
+STRUCTURE = "structure"
+STRUCTURE_KEYS = (STRUCTURE, "contacts")
 
 
 def parse_top(f, doc, top_keys, required, kind="study", models=(), other=()):
@@ -190,8 +213,14 @@ def parse_top(f, doc, top_keys, required, kind="study", models=(), other=()):
     model = doc["model"]
     if model not in models and model not in other:
         known = list(models) + list(other)
-        raise StudyError(f, "model", f"unknown model {model!r}, expected "
-                         + ", ".join(known[:-1]) + f" or {known[-1]}" + _suggest(model, known))
+        raise StudyError(
+            f,
+            "model",
+            f"unknown model {model!r}, expected "
+            + ", ".join(known[:-1])
+            + f" or {known[-1]}"
+            + _suggest(model, known),
+        )
     return name, model
 
 

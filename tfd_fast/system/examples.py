@@ -12,6 +12,7 @@ arrays, so that the tests, the benchmarks and the example studies all use the sa
 Units are any consistent set; the defaults put the first resonance near omega = 1 as in the
 paper's dimensionless models.
 """
+
 from __future__ import annotations
 
 import math
@@ -67,9 +68,20 @@ def _lowest_eigenvalue(K, M):
     return float(np.linalg.eigvalsh(K * np.outer(s, s))[0])
 
 
-def cantilever_blade(*, tuner=False, dampers=("tip",), mass=1.0, omega_1=1.0,
-                     damping_ratio=0.02, f0=1.0, kd=0.03, mu_n0=0.5, mu_gamma=0.0,
-                     kd1=0.003, md=None) -> Structure:
+def cantilever_blade(
+    *,
+    tuner=False,
+    dampers=("tip",),
+    mass=1.0,
+    omega_1=1.0,
+    damping_ratio=0.02,
+    f0=1.0,
+    kd=0.03,
+    mu_n0=0.5,
+    mu_gamma=0.0,
+    kd1=0.003,
+    md=None,
+) -> Structure:
     """A 3-DOF lumped cantilever blade with friction dampers (see ``blade_matrices``).
 
     tuner=False: a friction damper from each DOF named in ``dampers`` (of inner, mid, tip) to
@@ -110,8 +122,11 @@ def cantilever_blade(*, tuner=False, dampers=("tip",), mass=1.0, omega_1=1.0,
         names, force = names + ("tuner",), np.append(force, 0.0)
     tip = BLADE_DOFS.index("tip")
     contacts = tuple(
-        Contact(kd, mu_n0, mu_gamma, dofs=(tip, 3), name="tip") if tuner and d == "tip" else
-        Contact(kd, mu_n0, mu_gamma, dof=BLADE_DOFS.index(d), name=d) for d in dampers)
+        Contact(kd, mu_n0, mu_gamma, dofs=(tip, 3), name="tip")
+        if tuner and d == "tip"
+        else Contact(kd, mu_n0, mu_gamma, dof=BLADE_DOFS.index(d), name=d)
+        for d in dampers
+    )
     return Structure(M, K, C, force, contacts=contacts, dof_names=names, response="tip")
 
 
@@ -126,10 +141,24 @@ def mistuning_pattern(n_sectors, seed=0) -> np.ndarray:
     return p / sd if sd > 0 else p
 
 
-def bladed_disk(n_sectors, *, engine_order=1, mistuning=None, seed=0, blade_mass=1.0,
-                blade_stiffness=1.0, disk_mass=2.0, disk_stiffness=5.0, coupling=10.0,
-                damping_ratio=0.01, f0=1.0, kd=0.1, mu_n0=0.5, mu_gamma=0.0,
-                damper="neighbours") -> Structure:
+def bladed_disk(
+    n_sectors,
+    *,
+    engine_order=1,
+    mistuning=None,
+    seed=0,
+    blade_mass=1.0,
+    blade_stiffness=1.0,
+    disk_mass=2.0,
+    disk_stiffness=5.0,
+    coupling=10.0,
+    damping_ratio=0.01,
+    f0=1.0,
+    kd=0.1,
+    mu_n0=0.5,
+    mu_gamma=0.0,
+    damper="neighbours",
+) -> Structure:
     """A lumped bladed disk of n_sectors (>= 3) identical sectors, 2 n_sectors DOFs.
 
     Sector i has a disk DOF ``disk<i>`` (mass disk_mass, spring disk_stiffness to ground, a
@@ -149,12 +178,10 @@ def bladed_disk(n_sectors, *, engine_order=1, mistuning=None, seed=0, blade_mass
     damping_ratio: C = (2 damping_ratio / omega_b) K_tuned, omega_b = sqrt(blade_stiffness /
       blade_mass) (stiffness-proportional damping of the tuned disk; mistuning changes K only).
     """
-    if isinstance(n_sectors, bool) or not isinstance(n_sectors, (int, np.integer)) \
-            or n_sectors < 3:
+    if isinstance(n_sectors, bool) or not isinstance(n_sectors, (int, np.integer)) or n_sectors < 3:
         raise ParameterError("n_sectors", f"n_sectors must be an integer >= 3, got {n_sectors!r}")
     if isinstance(engine_order, bool) or not isinstance(engine_order, (int, np.integer)):
-        raise ParameterTypeError("engine_order", f"engine_order must be an integer, "
-                                 f"got {engine_order!r}")
+        raise ParameterTypeError("engine_order", f"engine_order must be an integer, got {engine_order!r}")
     if damper not in DAMPER_KINDS:
         raise ParameterError("damper", f"damper must be one of {DAMPER_KINDS}, got {damper!r}")
     n = int(n_sectors)
@@ -170,9 +197,15 @@ def bladed_disk(n_sectors, *, engine_order=1, mistuning=None, seed=0, blade_mass
     force = np.zeros(2 * n, complex)
     force[1::2] = f0 * np.exp(-2j * np.pi * int(engine_order) * np.arange(n) / n)
     contacts = tuple(
-        Contact(kd, mu_n0, mu_gamma, name=f"upd{i}",
-                dofs=(2 * i + 1, 2 * ((i + 1) % n) + 1) if damper == "neighbours" else
-                (2 * i + 1, 2 * i)) for i in range(n))
+        Contact(
+            kd,
+            mu_n0,
+            mu_gamma,
+            name=f"upd{i}",
+            dofs=(2 * i + 1, 2 * ((i + 1) % n) + 1) if damper == "neighbours" else (2 * i + 1, 2 * i),
+        )
+        for i in range(n)
+    )
     names = tuple(f"{part}{i}" for i in range(n) for part in ("disk", "blade"))
     return Structure(M, K, C, force, contacts=contacts, dof_names=names, response="blade0")
 
@@ -183,14 +216,14 @@ def _deviations(n, mistuning, seed):
         return np.zeros(n)
     if np.ndim(mistuning) == 0:
         if isinstance(mistuning, bool) or not isinstance(mistuning, (int, float, np.floating)):
-            raise ParameterTypeError("mistuning", f"mistuning must be a number or a sequence, "
-                                     f"got {mistuning!r}")
+            raise ParameterTypeError(
+                "mistuning", f"mistuning must be a number or a sequence, got {mistuning!r}"
+            )
         deviation = float(mistuning) * mistuning_pattern(n, seed)
     else:
         deviation = np.asarray(mistuning, float).reshape(-1)
         if deviation.shape != (n,):
-            raise ParameterError("mistuning", f"mistuning must hold {n} deviations, got "
-                                 f"{deviation.size}")
+            raise ParameterError("mistuning", f"mistuning must hold {n} deviations, got {deviation.size}")
     if not np.all(np.isfinite(deviation)) or np.any(deviation <= -1):
         raise ParameterError("mistuning", "mistuning leaves a blade stiffness <= 0 or non-finite")
     return deviation

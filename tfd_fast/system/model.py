@@ -4,12 +4,14 @@ Both share one friction joint (a Jenkins element: spring ``kd`` in series with a
 whose limit ``L(u) = max(0, mu_n0 + mu_gamma * kd * u)`` follows the joint displacement u).
 Units are any consistent set; the paper uses dimensionless values (m = 1, k = 0.9, f0 = 1).
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
 
 import numpy as np
+
 from tfd_fast.errors import ParameterError, ParameterTypeError  # noqa: F401 (re-export)
 from tfd_fast.system.structure import Contact, Packable, Structure
 
@@ -32,8 +34,9 @@ def _check(obj, positive=(), non_negative=()):
         if getattr(obj, name) < 0:
             raise ParameterError(name, f"{name} must be >= 0, got {getattr(obj, name)!r}")
     if abs(obj.mu_gamma) >= 1:
-        raise ParameterError("mu_gamma", "|mu_gamma| must be < 1 (the slip law degenerates), "
-                             f"got {obj.mu_gamma!r}")
+        raise ParameterError(
+            "mu_gamma", f"|mu_gamma| must be < 1 (the slip law degenerates), got {obj.mu_gamma!r}"
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -56,8 +59,9 @@ class _Blade(Packable):
     def to_array(self) -> np.ndarray:
         """Parameters packed in PARAM_NAMES order for the kernels (md = 1, kd1 = 0 unused for
         the one-DOF model)."""
-        return np.array([getattr(self, name, default) for name, default in
-                         zip(PARAM_NAMES, (0.0,) * 7 + (1.0, 0.0))])
+        return np.array(
+            [getattr(self, name, default) for name, default in zip(PARAM_NAMES, (0.0,) * 7 + (1.0, 0.0))]
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -79,10 +83,15 @@ class OneDof(_Blade):
 
     def to_structure(self):
         """This model as a ``Structure``: DOF 0 the blade, the joint to ground (w = e_0)."""
-        return Structure([[self.m]], [[self.k]], [[self.c]], [self.f0],
-                         contacts=(Contact(self.kd, self.mu_n0, self.mu_gamma, dof=0,
-                                           name="joint"),),
-                         dof_names=("blade",), response=0)
+        return Structure(
+            [[self.m]],
+            [[self.k]],
+            [[self.c]],
+            [self.f0],
+            contacts=(Contact(self.kd, self.mu_n0, self.mu_gamma, dof=0, name="joint"),),
+            dof_names=("blade",),
+            response=0,
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -105,11 +114,15 @@ class Tunable(_Blade):
     def to_structure(self):
         """This model as a ``Structure``: DOF 0 the blade, DOF 1 the tuner (md, kd1 to ground),
         the joint between them (w = e_0 - e_1, u = x - y)."""
-        return Structure(np.diag([self.m, self.md]), np.diag([self.k, self.kd1]),
-                         np.diag([self.c, 0.0]), [self.f0, 0.0],
-                         contacts=(Contact(self.kd, self.mu_n0, self.mu_gamma, dofs=(0, 1),
-                                           name="joint"),),
-                         dof_names=("blade", "tuner"), response=0)
+        return Structure(
+            np.diag([self.m, self.md]),
+            np.diag([self.k, self.kd1]),
+            np.diag([self.c, 0.0]),
+            [self.f0, 0.0],
+            contacts=(Contact(self.kd, self.mu_n0, self.mu_gamma, dofs=(0, 1), name="joint"),),
+            dof_names=("blade", "tuner"),
+            response=0,
+        )
 
     @property
     def omega_d(self) -> float:

@@ -8,6 +8,7 @@ the packed arrays of ``Structure.arrays()`` and nothing else. The paper's models
 too: ``OneDof(...).to_structure()`` and ``Tunable(...).to_structure()`` (model.py).
 Units are any consistent set, as for the paper's models.
 """
+
 from __future__ import annotations
 
 import math
@@ -42,11 +43,15 @@ def contact_changes(contact_names, values):
         if field not in CONTACT_FIELDS:
             continue
         if contact and contact != ALL_CONTACTS and contact not in names:
-            raise ParameterError(key, f"no contact named {contact!r}; the contacts are "
-                                 + ", ".join(names) + suggest(contact, names))
-        for name in ([contact] if contact and contact != ALL_CONTACTS else names):
+            raise ParameterError(
+                key,
+                f"no contact named {contact!r}; the contacts are "
+                + ", ".join(names)
+                + suggest(contact, names),
+            )
+        for name in [contact] if contact and contact != ALL_CONTACTS else names:
             named = changes[name].get(field, "").startswith(f"{name}.")
-            if not named:   # a named contact's own key is never overwritten by all or bare
+            if not named:  # a named contact's own key is never overwritten by all or bare
                 changes[name][field] = key
     return changes
 
@@ -93,8 +98,9 @@ class Contact:
         if self.kd <= 0:
             raise ParameterError("kd", f"kd must be > 0, got {self.kd!r}")
         if abs(self.mu_gamma) >= 1:
-            raise ParameterError("mu_gamma", "|mu_gamma| must be < 1 (the slip law degenerates), "
-                                 f"got {self.mu_gamma!r}")
+            raise ParameterError(
+                "mu_gamma", f"|mu_gamma| must be < 1 (the slip law degenerates), got {self.mu_gamma!r}"
+            )
         given = [x is not None for x in (self.w, self.dof, self.dofs)]
         if sum(given) != 1:
             raise ParameterError("w", "a contact needs exactly one of w, dof, dofs")
@@ -112,14 +118,16 @@ class Contact:
         """The weight vector w (length n) with u = w . q."""
         if self.w is not None:
             if self.w.shape != (n,):
-                raise ParameterError("w", f"contact weight w must have length {n}, "
-                                     f"got shape {self.w.shape}")
+                raise ParameterError("w", f"contact weight w must have length {n}, got shape {self.w.shape}")
             if not np.all(np.isfinite(self.w)) or not np.any(self.w):
                 raise ParameterError("w", "contact weight w must be finite and not all zero")
             return np.array(self.w)
         w = np.zeros(n)
-        for key, i, sign in ([("dof", self.dof, 1.0)] if self.dof is not None else
-                             [("dofs", self.dofs[0], 1.0), ("dofs", self.dofs[1], -1.0)]):
+        for key, i, sign in (
+            [("dof", self.dof, 1.0)]
+            if self.dof is not None
+            else [("dofs", self.dofs[0], 1.0), ("dofs", self.dofs[1], -1.0)]
+        ):
             if not (isinstance(i, (int, np.integer)) and 0 <= i < n):
                 raise ParameterError(key, f"contact {key} {i!r} is not a DOF index in 0..{n - 1}")
             w[i] = sign
@@ -159,11 +167,9 @@ def _check_definite(name, a, strict):
     scale = np.max(np.abs(a))
     eig = np.linalg.eigvalsh(a)
     if strict and not (eig[0] > SYMMETRY_RTOL * scale > 0):
-        raise ParameterError(name, f"{name} is not positive definite "
-                             f"(smallest eigenvalue {eig[0]:.3g})")
+        raise ParameterError(name, f"{name} is not positive definite (smallest eigenvalue {eig[0]:.3g})")
     if not strict and eig[0] < -SYMMETRY_RTOL * scale:
-        raise ParameterError(name, f"{name} is not positive semi-definite "
-                             f"(smallest eigenvalue {eig[0]:.3g})")
+        raise ParameterError(name, f"{name} is not positive semi-definite (smallest eigenvalue {eig[0]:.3g})")
 
 
 @dataclass(frozen=True, eq=False)
@@ -202,10 +208,10 @@ class Structure(Packable):
             raise ParameterTypeError("force", "force must be a real or complex vector")
         force = force.astype(complex).reshape(-1) if force.ndim <= 1 else force
         if force.shape != (n,) or not np.all(np.isfinite(force)):
-            raise ParameterError("force", f"force must be a finite vector of length {n}, "
-                                 f"got shape {np.shape(self.force)}")
-        names = tuple(f"q{i}" for i in range(n)) if self.dof_names is None else \
-            tuple(self.dof_names)
+            raise ParameterError(
+                "force", f"force must be a finite vector of length {n}, got shape {np.shape(self.force)}"
+            )
+        names = tuple(f"q{i}" for i in range(n)) if self.dof_names is None else tuple(self.dof_names)
         if len(names) != n or len(set(names)) != n or not all(isinstance(s, str) for s in names):
             raise ParameterError("dof_names", f"dof_names must be {n} distinct strings")
         contacts = self._named_contacts(n)
@@ -214,10 +220,10 @@ class Structure(Packable):
             if response not in names:
                 raise ParameterError("response", f"response {response!r} is not a DOF name")
             response = names.index(response)
-        if isinstance(response, bool) or not isinstance(response, (int, np.integer)) \
-                or not 0 <= response < n:
-            raise ParameterError("response", f"response must be a DOF index in 0..{n - 1} "
-                                 f"or a DOF name, got {self.response!r}")
+        if isinstance(response, bool) or not isinstance(response, (int, np.integer)) or not 0 <= response < n:
+            raise ParameterError(
+                "response", f"response must be a DOF index in 0..{n - 1} or a DOF name, got {self.response!r}"
+            )
         for name, value in (("M", M), ("K", K), ("C", C), ("force", force)):
             object.__setattr__(self, name, _frozen(value))
         object.__setattr__(self, "contacts", contacts)
@@ -228,8 +234,7 @@ class Structure(Packable):
         contacts = tuple(self.contacts)
         if not all(isinstance(c, Contact) for c in contacts):
             raise ParameterTypeError("contacts", "contacts must be a list of tfd.Contact")
-        named = tuple(c if c.name is not None else replace(c, name=f"c{j}")
-                      for j, c in enumerate(contacts))
+        named = tuple(c if c.name is not None else replace(c, name=f"c{j}") for j, c in enumerate(contacts))
         names = [c.name for c in named]
         if len(set(names)) != len(names):
             raise ParameterError("contacts", f"contact names must be distinct, got {names}")
@@ -251,9 +256,15 @@ class Structure(Packable):
         n = self.ndof
         W = np.array([c.weights(n) for c in self.contacts]).reshape(len(self.contacts), n)
         params = np.array([[c.kd, c.mu_n0, c.mu_gamma] for c in self.contacts]).reshape(-1, 3)
-        return StructureArrays(np.array(self.M), np.array(self.C), np.array(self.K),
-                               np.ascontiguousarray(self.force.real),
-                               np.ascontiguousarray(self.force.imag), W, params)
+        return StructureArrays(
+            np.array(self.M),
+            np.array(self.C),
+            np.array(self.K),
+            np.ascontiguousarray(self.force.real),
+            np.ascontiguousarray(self.force.imag),
+            W,
+            params,
+        )
 
     def with_contact(self, contact: int | str, **changes) -> "Structure":
         """A copy with the named (or numbered) contact's parameters changed, e.g.
@@ -285,8 +296,9 @@ class Structure(Packable):
         force.mtx. Further keywords (dof_names, response) go to Structure.
         """
         arrays = read_matrices(path, names)
-        return cls(arrays["M"], arrays["K"], arrays.get("C"), arrays.get("force"),
-                   contacts=tuple(contacts), **kwargs)
+        return cls(
+            arrays["M"], arrays["K"], arrays.get("C"), arrays.get("force"), contacts=tuple(contacts), **kwargs
+        )
 
 
 def read_matrices(path, names=None) -> dict:
@@ -301,21 +313,23 @@ def read_matrices(path, names=None) -> dict:
         raise FileNotFoundError(f"{path}: no such file or folder")
     if path.is_dir():
         from scipy.io import mmread
+
         found = {key: path / f"{stored}.mtx" for key, stored in names.items()}
         raw = {key: mmread(p) for key, p in found.items() if p.exists()}
-        raw = {key: (v.toarray() if hasattr(v, "toarray") else np.asarray(v))
-               for key, v in raw.items()}
+        raw = {key: (v.toarray() if hasattr(v, "toarray") else np.asarray(v)) for key, v in raw.items()}
     elif path.suffix == ".npz":
         with np.load(path) as f:
             raw = {key: f[stored] for key, stored in names.items() if stored in f.files}
     elif path.suffix == ".mat":
         from scipy.io import loadmat
+
         f = loadmat(path)
         raw = {key: f[stored] for key, stored in names.items() if stored in f}
         raw = {key: (v.toarray() if hasattr(v, "toarray") else v) for key, v in raw.items()}
     else:
-        raise ParameterError("file", f"{path}: unknown file type {path.suffix!r} "
-                             "(use .npz, .mat or a folder of .mtx files)")
+        raise ParameterError(
+            "file", f"{path}: unknown file type {path.suffix!r} (use .npz, .mat or a folder of .mtx files)"
+        )
     for key in ("M", "K"):
         if key not in raw:
             raise ParameterError(key, f"{path}: no array named {names[key]!r}")
