@@ -156,3 +156,28 @@ def test_nonlinear_mode_takes_no_seed():
     assert "init" not in inspect.signature(tfd.nonlinear_mode).parameters
     with pytest.raises(TypeError, match="unknown nonlinear_mode setting"):
         tfd.nonlinear_mode(one_dof(), [1.0], init=tfd.hbm(one_dof(), 0.97))
+
+
+def test_one_result_vocabulary():
+    """Every solver's result says how it ended (status, message: one, or one per point of a
+    nonlinear mode), and a result of many points gives a table (to_frame) whose rows are its
+    points with the same names as a SteadyState."""
+    model = one_dof(mu_n0=1.0)
+    single = [
+        tfd.steady_state(model, 0.98),
+        tfd.hbm(model, 0.98),
+        tfd.peak(model, (0.9, 1.1)),
+        tfd.hbm_branch(model, 0.9, 1.05),
+    ]
+    for r in single:
+        assert isinstance(r.status, str) and r.status == "ok", type(r).__name__
+        assert isinstance(r.message, str) and r.message, type(r).__name__
+    many = [single[3], tfd.nonlinear_mode(model, [0.5, 1.0])]
+    assert many[1].status == ("ok", "ok") and all(many[1].message)
+    branch, mode = (r.to_frame() for r in many)
+    assert len(branch) == len(many[0].points) and {"omega", "amp", "status", "message"} <= set(branch)
+    assert list(branch.amp) == [p.amp for p in many[0].points]
+    assert len(mode) == 2 and {"omega", "damping_ratio", "status", "message"} <= set(mode)
+    assert list(mode.status) == ["ok", "ok"] and list(branch.status) == ["ok"] * len(branch)
+    peaks = single[2].to_frame()
+    assert list(peaks.omega) == [p.omega for p in single[2].peaks]

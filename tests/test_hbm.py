@@ -15,12 +15,12 @@ KD, MU = 0.1, 0.5
 
 
 def joint_force(A, B=0.0, H=1, mu_n0=MU, mu_gamma=0.0, kd=KD):
-    p = one_dof(kd=kd, mu_n0=mu_n0, mu_gamma=mu_gamma).to_array()
+    cp = np.array([kd, mu_n0, mu_gamma])
     U = np.zeros(2 * H + 1)
     U[0], U[1] = B, A
     coef, jac = np.zeros_like(U), np.zeros((U.size, U.size))
     pieces, table = aft.workspace(H)
-    work, stick, slipped, _ = aft.joint_force(p, U, H, 0.0, coef, jac, pieces, table)
+    work, stick, slipped, _ = aft.contact_force(cp, U, H, 0.0, coef, jac, pieces, table)
     return coef, jac, work, stick, slipped
 
 
@@ -53,18 +53,18 @@ def test_energy_per_cycle_with_coupling(mu_n0, mu_gamma, A):
 
 
 def test_aft_jacobian_matches_finite_differences():
-    p = one_dof(mu_n0=0.5, mu_gamma=0.3).to_array()
+    params = np.array([0.1, 0.5, 0.3])  # kd, mu_n0, mu_gamma
     H = 3
     U = np.array([0.4, 12.0, -3.0, 1.5, 0.7, -0.4, 0.2])
     pieces, table = aft.workspace(H)
     coef, jac = np.zeros(7), np.zeros((7, 7))
-    aft.joint_force(p, U, H, 0.0, coef, jac, pieces, table)
+    aft.contact_force(params, U, H, 0.0, coef, jac, pieces, table)
     for j in range(7):
         e = np.zeros(7)
         e[j] = 1e-6
         cp, cm, dummy = np.zeros(7), np.zeros(7), np.zeros((7, 7))
-        aft.joint_force(p, U + e, H, 0.0, cp, dummy, pieces, table)
-        aft.joint_force(p, U - e, H, 0.0, cm, dummy, pieces, table)
+        aft.contact_force(params, U + e, H, 0.0, cp, dummy, pieces, table)
+        aft.contact_force(params, U - e, H, 0.0, cm, dummy, pieces, table)
         assert np.allclose(jac[:, j], (cp - cm) / 2e-6, rtol=1e-5, atol=1e-8)
 
 

@@ -1,4 +1,4 @@
-"""The seed from rest (shooting.rest_seed): the describing function of a Jenkins joint with a
+"""The seed from rest (seed.rest_seed): the describing function of a Jenkins joint with a
 normal load that varies with its displacement (mu_gamma), and the state on its loop at phase 0,
 against the exact alternating frequency-time walk of the harmonic balance (_kernels/aft.py: the
 joint law followed along the motion, a separate implementation); and how close the seed starts
@@ -11,7 +11,7 @@ import pytest
 from conftest import one_dof
 
 import tfd_fast as tfd
-from tfd_fast._kernels import aft, shooting
+from tfd_fast._kernels import aft, seed, shooting
 from tfd_fast._kernels.joint import STICK
 from tfd_fast.solvers.packing import packed
 
@@ -47,9 +47,7 @@ def test_describing_function_is_the_walks_first_harmonic_and_mean():
     checked = 0
     for kd, mu_n0, mu_gamma, a, u0 in loops(400, 1):
         coef, _, _ = aft_walk(kd, mu_n0, mu_gamma, np.array([u0, a, 0.0]))
-        k_re, k_im, k_mean, f_mean = shooting.jenkins_df(
-            np.array([kd, mu_n0, mu_gamma]), a, u0, np.zeros((4, 5))
-        )
+        k_re, k_im, k_mean, f_mean = seed.jenkins_df(np.array([kd, mu_n0, mu_gamma]), a, u0, np.zeros((4, 5)))
         # u = u0 + a cos: the force's cos coefficient is k_re a, its sin coefficient -k_im a
         assert k_re * a == pytest.approx(coef[1], abs=1e-12 * kd * a)
         assert -k_im * a == pytest.approx(coef[2], abs=1e-12 * kd * a)
@@ -61,7 +59,7 @@ def test_describing_function_is_the_walks_first_harmonic_and_mean():
 def test_describing_function_without_mu_gamma_is_the_jenkins_closed_form():
     kd, mu_n0, a = 0.1, 1.0, 20.0
     beta = math.acos(1.0 - 2.0 * mu_n0 / (kd * a))
-    k_re, k_im, _, f_mean = shooting.jenkins_df(np.array([kd, mu_n0, 0.0]), a, 0.0, np.zeros((4, 5)))
+    k_re, k_im, _, f_mean = seed.jenkins_df(np.array([kd, mu_n0, 0.0]), a, 0.0, np.zeros((4, 5)))
     assert k_re == pytest.approx(kd * (beta - math.sin(2.0 * beta) / 2.0) / math.pi, rel=1e-13)
     assert k_im == pytest.approx(4.0 * mu_n0 * (1.0 - mu_n0 / (kd * a)) / (math.pi * a), rel=1e-13)
     assert f_mean == pytest.approx(0.0, abs=1e-15)
@@ -79,7 +77,7 @@ def test_loop_state_at_phase_0_is_the_walks():
         # is the first multiple of 2 pi in it
         zero = 2.0 * math.pi * math.ceil(pieces[0, 0] / (2.0 * math.pi))
         row = next(p for p in pieces[:count] if p[0] <= zero < p[1])
-        mode, s = shooting.loop_state(u_re, u_im, u0, np.array([kd, mu_n0, mu_gamma]), np.zeros((4, 5)))
+        mode, s = seed.loop_state(u_re, u_im, u0, np.array([kd, mu_n0, mu_gamma]), np.zeros((4, 5)))
         if min(abs(zero - row[0]), abs(row[1] - zero)) < 1e-9:
             continue  # at a transition: either side is right
         assert mode == int(row[2])
@@ -98,7 +96,7 @@ def test_the_seed_starts_newton_near_the_stick_slip_orbit(mu_n0, omega):
     model = one_dof(mu_n0=mu_n0, mu_gamma=0.1)
     pk = packed(model).ti
     z = np.zeros(2 * pk.n + pk.k + 3)
-    modes, _ = shooting.rest_seed(pk.ks, omega, z)
+    modes, _ = seed.rest_seed(pk.ks, omega, z)
     z1, modes1 = z.copy(), modes.copy()
     shooting.consistent(z, modes, pk.ks)
     shooting.consistent(z1, modes1, pk.ks)
@@ -116,12 +114,12 @@ def test_a_sweep_takes_the_balance_only_on_the_previous_orbits_branch():
     assert prev.status == "ok" and not prev.always_stuck
     z = np.zeros(2 * pk.n + pk.k + 3)
     modes = np.zeros(pk.k, np.int64)
-    took = shooting.branch_seed(pk.ks, pk.resp, 0.96, prev.amp_h1, prev.phase, 0.97, z, modes)
+    took = seed.branch_seed(pk.ks, pk.resp, 0.96, prev.amp_h1, prev.phase, 0.97, z, modes)
     assert took
     # the balance at 0.97 is the seed from rest there
     z_rest = np.zeros_like(z)
-    modes_rest, _ = shooting.rest_seed(pk.ks, 0.97, z_rest)
+    modes_rest, _ = seed.rest_seed(pk.ks, 0.97, z_rest)
     assert np.array_equal(z, z_rest) and np.array_equal(modes, modes_rest)
     # an orbit of another branch (twice the amplitude, or another phase): continuation instead
     for amp_h1, phase in ((2.0 * prev.amp_h1, prev.phase), (prev.amp_h1, prev.phase + 0.1)):
-        assert not shooting.branch_seed(pk.ks, pk.resp, 0.96, amp_h1, phase, 0.97, z, modes)
+        assert not seed.branch_seed(pk.ks, pk.resp, 0.96, amp_h1, phase, 0.97, z, modes)

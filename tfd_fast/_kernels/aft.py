@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 
 from .dense import safeguarded_newton
-from .joint import OPEN, P_KD, P_MU_GAMMA, P_MU_N0, SLIP_NEG, SLIP_POS, STICK
+from .joint import OPEN, SLIP_NEG, SLIP_POS, STICK
 
 SAMPLES_PER_HARMONIC = 32
 MAX_PIECES = 512
@@ -222,14 +222,6 @@ def _pair(j, k, ta, tb, C, S):
 
 
 @njit(cache=True)
-def joint_force(p, U, H, s0, coef, jac, pieces, table):
-    """contact_force for the joint of a paper model's parameter vector p (model.PARAM_NAMES)."""
-    cp = np.empty(3)
-    cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA] = p[P_KD], p[P_MU_N0], p[P_MU_GAMMA]
-    return contact_force(cp, U, H, s0, coef, jac, pieces, table)
-
-
-@njit(cache=True)
 def contact_force(cp, U, H, s0, coef, jac, pieces, table):
     """Fourier coefficients of the joint force fn of one contact cp = (kd, mu_n0, mu_gamma)
     along its joint displacement u = U (coef, the same layout as U, normalised so that
@@ -295,5 +287,5 @@ def contact_force(cp, U, H, s0, coef, jac, pieces, table):
 
 @njit(cache=True)
 def workspace(H):
-    """Scratch for joint_force: the pieces table and the basis integral table."""
+    """Scratch for contact_force: the pieces table and the basis integral table."""
     return np.zeros((MAX_PIECES, 6)), np.zeros((2 * H + 1, 2 * H + 1))

@@ -27,9 +27,6 @@ N_MODES = 4
 # columns of the contact parameter rows
 C_KD, C_MU_N0, C_MU_GAMMA = 0, 1, 2
 
-# positions in the paper models' parameter vector (model.PARAM_NAMES), read by the HBM kernels
-P_M, P_C, P_K, P_F0, P_KD, P_MU_N0, P_MU_GAMMA, P_MD, P_KD1 = range(9)
-
 
 @njit(cache=True, _nrt=False, inline="always")
 def slip_rate_factor(mode, mu_gamma):
@@ -76,20 +73,6 @@ def leave_coeffs(mode, event, kd, mu_n0, mu_gamma):
     if event == 0:
         return lu, 0.0, 0.0, mu_n0
     return 0.0, 0.0, 0.0, -1.0
-
-
-@njit(cache=True, _nrt=False, inline="always")
-def leave_value(mode, event, cp, u, ud, s):
-    """g of leave condition ``event`` at (u, u', s); cp = (kd, mu_n0, mu_gamma)."""
-    a_u, a_ud, a_s, a_1 = leave_coeffs(mode, event, cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA])
-    return a_u * u + a_ud * ud + a_s * s + a_1
-
-
-@njit(cache=True, _nrt=False, inline="always")
-def leave_rate(mode, event, cp, ud, udd):
-    """g' of leave condition ``event`` along the motion (s' = r u' in ``mode``)."""
-    a_u, a_ud, a_s, _ = leave_coeffs(mode, event, cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA])
-    return (a_u + a_s * slip_rate_factor(mode, cp[C_MU_GAMMA])) * ud + a_ud * udd
 
 
 @njit(cache=True, _nrt=False, inline="always")

@@ -5,6 +5,7 @@ GIL is free while the block runs."""
 import numpy as np
 from numba import njit
 
+from .seed import branch_seed, linear_orbit, rest_seed, slipping_orbit
 from .shooting import (
     DIVERGED,
     R_AMP,
@@ -12,11 +13,7 @@ from .shooting import (
     R_PHASE,
     R_STATUS,
     Solver_for,
-    branch_seed,
     finite,
-    linear_orbit,
-    rest_seed,
-    slipping_orbit,
     steady_state,
 )
 from .stepper import acc_layout, sizes, steps_per_period
@@ -55,7 +52,7 @@ def sweep_rows(
     fraction).
 
     Seeds (the rules of steady._seed for a single point, applied along the sweep):
-    - point 0: from rest (from_rest0: the describing-function balance, shooting.rest_seed),
+    - point 0: from rest (from_rest0: the describing-function balance, seed.rest_seed),
       after warmup0 plain periods; or continued (continued_seed) from the augmented state z0
       in contact states modes0, the orbit at omega0 with the result vector out0 and the
       friction work per contact efric0;
@@ -129,10 +126,10 @@ def continued_seed(ks, resp, tol, rigid, prev_out, prev_efric, prev_omega, omega
     """(contact states, may close) of a point at omega continued from the orbit in z (at phase
     0 in ``modes``; prev_out its result vector, prev_efric its friction work per contact, at
     prev_omega), the seed left in z: that orbit; but where it is linear without an offset
-    (shooting.linear_orbit) and the balance at omega is linear too, that balance (it is the
+    (seed.linear_orbit) and the balance at omega is linear too, that balance (it is the
     orbit continuation reaches, and it closes at once); or where every contact slipped in it
     (no offset of history) on a structure without rigid-body directions and the balance
-    follows its branch (shooting.branch_seed), that balance. z_rest: scratch. After warm-up
+    follows its branch (seed.branch_seed), that balance. z_rest: scratch. After warm-up
     periods, always the orbit itself."""
     if warmup > 0:
         return modes, False

@@ -463,6 +463,26 @@ class Optimum:
     def n_evaluations(self) -> int:
         return len(self.evaluations)
 
+    @property
+    def status(self) -> str:
+        """The status of the evaluation at the optimum (nominal sample): "ok" where its peaks
+        were located."""
+        ev = self.evaluations
+        best = ev[(ev["sample"] == 0) & (ev["cost"] == self.cost)]
+        return str(best["status"].iloc[0]) if len(best) else "ok"
+
+    @property
+    def message(self) -> str:
+        return (
+            f"optimum of {self.n_evaluations} evaluations ({self.steady_states} steady states)"
+            if self.status == "ok"
+            else "the peaks at the optimum were not all located"
+        )
+
+    def to_frame(self):
+        """Every evaluation as a DataFrame (``evaluations``)."""
+        return self.evaluations
+
 
 def _check_bounds(maker, params):
     """Validated {name: (lo, hi)}: known names, numbers, lo < hi, a physical model at every

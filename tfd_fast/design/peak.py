@@ -113,6 +113,20 @@ class PeakResult:
     def converged(self) -> bool:
         return self.status == "ok"
 
+    @property
+    def message(self) -> str:
+        """Why a peak is not ok, or that every peak was located."""
+        bad = [p.message for p in self.peaks if not p.converged]
+        return "; ".join(bad) if bad else f"{len(self.peaks)} peak(s) located on the response curve"
+
+    def to_frame(self):
+        """The peaks as a DataFrame: omega, amp, status, message, one row each."""
+        import pandas as pd
+
+        return pd.DataFrame(
+            [{"omega": p.omega, "amp": p.amp, "status": p.status, "message": p.message} for p in self.peaks]
+        )
+
 
 def _check_band(band):
     try:

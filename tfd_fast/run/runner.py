@@ -54,8 +54,8 @@ DEFAULT_MAX_POINTS = 10**8
 # the longest omega line run() starts: a line is one task (continuation runs along it), held in
 # its worker's memory until written, about 2.2 kB a point (216 MiB measured for 1e5 points)
 MAX_LINE_POINTS = 10**5
-# the calibration before a run: up to this many points of the first line, or this many seconds
-CALIBRATION_POINTS, CALIBRATION_SECONDS = 8, 0.5
+# the calibration before a run: up to this many points of the first line
+CALIBRATION_POINTS = 8
 # a loky worker checks this often (s) whether the tfd process that started it is still there
 WATCHDOG_SECONDS = 0.5
 # the threads backend keeps this many lines per thread queued or running: enough that no thread

@@ -26,7 +26,7 @@ from tfd_fast.schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS  # noqa: F4
 from tfd_fast.solvers.continuation import Bordered
 from tfd_fast.solvers.packing import NEUTRAL_RTOL, packed, structure_of
 from tfd_fast.solvers.settings import HBMSettings, check_harmonics
-from tfd_fast.solvers.ti import SteadyState, _check_omega
+from tfd_fast.solvers.ti import SteadyState, _check_omega, states_frame
 from tfd_fast.system.model import Tunable
 
 
@@ -260,6 +260,17 @@ class Branch:
     harmonics: int
     complete: bool = True
     message: str = "reached omega_stop"
+
+    @property
+    def status(self) -> str:
+        """ "ok" where the curve reached omega_stop, else "not_converged" (message says why)."""
+        return "ok" if self.complete else "not_converged"
+
+    def to_frame(self):
+        """The points as a DataFrame (solvers.ti.SCALAR_FIELDS, plus ``turning``: a fold)."""
+        df = states_frame(self.points)
+        df["turning"] = [i in set(self.turning_points) for i in range(len(self.points))]
+        return df
 
     def solutions_at(self, omega, **solver):
         """All solutions of the branch at ``omega`` (more than one where the curve folds)."""

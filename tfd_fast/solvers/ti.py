@@ -105,6 +105,39 @@ def _steady_state_of(values):
     return r
 
 
+# the fields of a SteadyState that are one number or word (the columns of to_frame)
+SCALAR_FIELDS = (
+    "omega",
+    "amp",
+    "offset",
+    "amp_h1",
+    "phase",
+    "amp_tuner",
+    "offset_tuner",
+    "e_input",
+    "e_viscous",
+    "e_friction",
+    "stick_fraction",
+    "always_stuck",
+    "periods",
+    "converged",
+    "residual",
+    "floquet",
+    "method",
+    "harmonics",
+    "status",
+    "message",
+)
+
+
+def states_frame(states):
+    """A DataFrame of steady states, one row each: SCALAR_FIELDS (per-DOF and per-contact
+    arrays stay on the states)."""
+    import pandas as pd
+
+    return pd.DataFrame([{name: getattr(r, name) for name in SCALAR_FIELDS} for r in states])
+
+
 def _check_omega(omega):
     if isinstance(omega, bool) or not isinstance(omega, (int, float, np.floating, np.integer)):
         raise TypeError(f"omega must be a number, got {omega!r}")
@@ -194,7 +227,7 @@ def steady_state(model, omega, *, init=None, settings=None, **solver) -> SteadyS
     force at ``omega``.
 
     From rest (init=None: the first guess is the one-term balance with each contact's describing
-    function, shooting.rest_seed) or
+    function, seed.rest_seed) or
     from the final state of a previous result (continuation); Newton on the period map with its
     exact Jacobian. Solver settings (settings.TISettings, or as keywords on top of it):
     steps_per_period (minimum; raised where the model is stiff), tol (the largest
@@ -242,7 +275,7 @@ def _sweep_raw(pk, omegas, init, s, stop=None):
     )
     z0, modes0 = _seed(pk, init)
     out0, efric0, omega0 = _init_orbit(pk, init)
-    # from rest the kernel starts from the describing-function balance (shooting.rest_seed);
+    # from rest the kernel starts from the describing-function balance (seed.rest_seed);
     # a seed from a neighbouring steady state is already on the branch: no plain warm-up
     warmup0 = s["warmup"] if init is None else 0
     w = np.array(raw.omegas, dtype=np.float64)

@@ -15,9 +15,6 @@ import numpy as np
 from tfd_fast.errors import ParameterError, ParameterTypeError  # noqa: F401 (re-export)
 from tfd_fast.system.structure import Contact, Packable, Structure
 
-# Positions in the packed parameter vector the kernels read (see _kernels/joint.py).
-PARAM_NAMES = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1")
-
 
 def _check(obj, positive=(), non_negative=()):
     for f in fields(obj):
@@ -55,13 +52,6 @@ class _Blade(Packable):
     def omega_b(self) -> float:
         """Natural frequency of the bare blade, sqrt(k/m) (rad per time unit)."""
         return math.sqrt(self.k / self.m)
-
-    def to_array(self) -> np.ndarray:
-        """Parameters packed in PARAM_NAMES order for the kernels (md = 1, kd1 = 0 unused for
-        the one-DOF model)."""
-        return np.array(
-            [getattr(self, name, default) for name, default in zip(PARAM_NAMES, (0.0,) * 7 + (1.0, 0.0))]
-        )
 
 
 @dataclass(frozen=True, kw_only=True)
