@@ -16,6 +16,7 @@ $(STAMP): pyproject.toml
 test: $(STAMP)
 	$(VENV)/bin/ruff check tfd_fast tests benchmarks
 	$(VENV)/bin/ruff format --check tfd_fast tests benchmarks
+	$(VENV)/bin/tfd warmup
 	$(PY) -m pytest -q
 
 # the full event-driven reference comparison (minutes)
@@ -23,7 +24,9 @@ test-slow: $(STAMP)
 	$(PY) -m pytest -q -m slow
 
 # every study of the paper -> results/<study>.parquet, results/figures/, results/REPORT.md
+# (tfd warmup first: the kernels compile in two processes at once, once per source version)
 paper: $(STAMP)
+	$(VENV)/bin/tfd warmup
 	$(PY) -m tfd_fast.report.paper --studies studies --out results
 
 # the notebooks executed against results/ (make paper first) -> results/notebooks/*.html
@@ -39,7 +42,7 @@ lab: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m benchmarks
 
-# numba's cache does not see edits to a kernel's callees in other files
+# the compiled kernels (kept per source version in tfd_fast/_kernels/__pycache__/tfd-fast-<key>/)
 clean-cache:
 	find tfd_fast -name '*.nbi' -o -name '*.nbc' | xargs rm -f
 

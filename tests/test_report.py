@@ -39,6 +39,16 @@ def test_verdicts_are_based_on_the_located_peak_shown_beside_the_grid_value():
     assert row["verdict"] == PARTLY and [ok for _, ok in row["parts"]] == [True, False, False]
 
 
+def test_the_located_optimum_decides_where_the_optimum_lies():
+    """Fig. 5: the sampled loads put the lowest peak at 2, but the optimum tfd.optimize locates
+    is at 2.37 (DESIGN.md), beyond 2, where the paper says the peak already rises: not confirmed."""
+    row = report.optimum_load_claim("fig05", 0.6, FIG5_GRID, FIG5_LOCATED, optimum=2.370)
+    assert row["verdict"] == PARTLY and [ok for _, ok in row["parts"]] == [True, True, False]
+    assert "it is at 2.37" in row["numbers"]
+    inside = report.optimum_load_claim("fig05", 0.6, FIG5_GRID, FIG5_LOCATED, optimum=1.6)
+    assert inside["verdict"] == CONFIRMED
+
+
 def test_size_and_cycle_claims_with_one_failing_part_are_partly():
     sizes = [("1 %", 30.9, 31.9), ("6 %", 14.2, 14.4), ("11 %", 11.2, 14.5)]
     row = report.size_claim(sizes, (27.9, 27.95))

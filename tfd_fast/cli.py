@@ -6,6 +6,7 @@
     tfd plot TABLE.parquet [--out FILE]
     tfd report [RESULTS]
     tfd optimize DESIGN.yaml [--out DIR] [--jobs N] [--backend loky|dask] [--scheduler ADDRESS]
+    tfd warmup [--jobs N]
     tfd --version
 
 Every failure is one line on stderr and an exit status (EXIT_STATUS, the README's "When things go
@@ -88,7 +89,19 @@ def _parser():
     o.add_argument(
         "--scheduler", default=None, help="Dask scheduler address, tcp://HOST:PORT (with --backend dask)"
     )
+    w = sub.add_parser("warmup", help="compile every kernel ahead of use (first run only, minutes)")
+    w.add_argument("--jobs", type=int, default=2, help="compiling processes (default: 2)")
     return p
+
+
+def _warmup(args):
+    from tfd_fast.solvers.compiling import warmup
+
+    if args.jobs < 1:
+        return _fail(f"--jobs must be >= 1, got {args.jobs}")
+    seconds = warmup(jobs=args.jobs)
+    print(f"tfd: every kernel compiled ({seconds:.0f} s)", file=sys.stderr)
+    return 0
 
 
 def _optimize(args):
@@ -274,9 +287,14 @@ def _report(args):
 
 def main(argv=None):
     args = _parser().parse_args(argv)
-    return {"run": _run, "show": _show, "plot": _plot, "report": _report, "optimize": _optimize}[
-        args.command
-    ](args)
+    return {
+        "run": _run,
+        "show": _show,
+        "plot": _plot,
+        "report": _report,
+        "optimize": _optimize,
+        "warmup": _warmup,
+    }[args.command](args)
 
 
 if __name__ == "__main__":

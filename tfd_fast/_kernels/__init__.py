@@ -9,3 +9,8 @@ option and its use for exactly this are numba's own, numba issue 2350). Such a k
 allocate, nor assign an array to a slice (dense.py copies by hand). The few helpers of the step
 loop are ``inline="always"``: a call that passes the kernel's tuples of arrays copies them.
 """
+
+from . import _cache
+
+# before any kernel is decorated: the compiled code is kept by the hash of the sources
+_cache.install()

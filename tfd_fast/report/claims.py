@@ -11,6 +11,7 @@ refuted; otherwise partly.
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -41,6 +42,17 @@ class _Tables:
         if name not in self._cache:
             self._cache[name] = pd.read_parquet(self.path(name))
         return self._cache[name]
+
+    def optimum_load(self, mu_gamma):
+        """The nominal optimum mu_n0 that the design study design_load located for this
+        mu_gamma (<folder>/design_load.json), or None where it has not run."""
+        path = self.folder / "design_load.json"
+        if not path.exists():
+            return None
+        for run in json.loads(path.read_text())["runs"]:
+            if run["params"].get("mu_gamma") == mu_gamma and "optimum" in run:
+                return float(run.get("nominal_optimum", run["optimum"])["params"]["mu_n0"])
+        return None
 
     def peaks(self, name):
         key = name + ".peaks"
@@ -91,11 +103,14 @@ def _grid_max(df, lo=-math.inf, hi=math.inf):
     return float(best.omega), float(best.amp)
 
 
-def optimum_load_claim(fig, mu_gamma, grid, located):
-    """grid, located: {mu_n0: peak amplitude} on the table's grid and located on the curve."""
+def optimum_load_claim(fig, mu_gamma, grid, located, optimum=None):
+    """grid, located: {mu_n0: peak amplitude} on the table's grid and located on the curve;
+    optimum: the optimum load located by tfd.optimize (the design study design_load), or None.
+    Where it is given, the verdict on where the optimum lies follows from it, not from the
+    sampled loads (Fig. 5: it lies at 2.37, beyond 2, where the paper says the peak rises)."""
     loads = sorted(located)
     a = [located[mu] for mu in loads]
-    best = loads[int(np.argmin(a))]
+    sampled = loads[int(np.argmin(a))]
     falling = [mu for mu in loads if mu <= 1.0]
     rising = [mu for mu in loads if mu >= 2.0]
     parts = [
@@ -107,7 +122,12 @@ def optimum_load_claim(fig, mu_gamma, grid, located):
             "it rises from mu N0 = " + " to ".join(_fmt(mu) for mu in rising),
             all(located[x] < located[y] for x, y in zip(rising, rising[1:])),
         ),
-        (f"the lowest is at mu N0 = 1 or 2 (it is at {_fmt(best)})", best in (1.0, 2.0)),
+        (
+            f"the lowest of the sampled loads is at mu N0 = 1 or 2 (it is at {_fmt(sampled)})"
+            if optimum is None
+            else f"the located optimum (tfd.optimize) lies in 1 <= mu N0 <= 2 (it is at {_fmt(optimum)})",
+            sampled in (1.0, 2.0) if optimum is None else 1.0 <= optimum <= 2.0,
+        ),
     ]
     nums = ", ".join(f"{_fmt(mu)}: {_pair(grid[mu], located[mu])}" for mu in loads)
     return _row(
@@ -125,7 +145,7 @@ def claim_optimum_load(t, fig, mu_gamma):
     pk = t.peaks(fig)
     grid = {mu: _grid_max(g)[1] for mu, g in df.groupby("mu_n0")}
     located = {mu: _located(pk[pk.mu_n0 == mu])[1] for mu in grid}
-    return optimum_load_claim(fig, mu_gamma, grid, located)
+    return optimum_load_claim(fig, mu_gamma, grid, located, t.optimum_load(mu_gamma))
 
 
 def stuck_peak_claim(fig, stuck_share, slips_at, grid_omega, located_omega, target):

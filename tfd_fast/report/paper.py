@@ -89,6 +89,12 @@ def run_paper(
         tasks = joblib.Parallel(n_jobs=jobs or os.cpu_count() or 1, return_as="generator_unordered")
         list(tasks(joblib.delayed(_finish)(out, name, fresh) for name in order))
     timings["(figures)"] = time.perf_counter() - t0
+    if design is None:
+        from tfd_fast.report.design_report import DESIGN_STUDIES
+
+        design = all((Path(studies) / f"{n}.yaml").exists() for n in DESIGN_STUDIES)
+    if design:  # before the report: its optimum-load claims read design_load's located optimum
+        timings["(design)"] = _design(studies, out, jobs, log)
     t0 = time.perf_counter()
     path, rows = write_report(out, names=names)
     timings["(report)"] = time.perf_counter() - t0
@@ -96,12 +102,6 @@ def run_paper(
         f"located peaks and figures {timings['(figures)']:.1f} s -> "
         f"{Path(out) / 'figures'}; report {timings['(report)']:.1f} s -> {path}"
     )
-    if design is None:
-        from tfd_fast.report.design_report import DESIGN_STUDIES
-
-        design = all((Path(studies) / f"{n}.yaml").exists() for n in DESIGN_STUDIES)
-    if design:
-        timings["(design)"] = _design(studies, out, jobs, log)
     return timings, rows
 
 

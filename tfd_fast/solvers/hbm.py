@@ -23,6 +23,7 @@ import numpy as np
 
 from tfd_fast._kernels import hbm as _k
 from tfd_fast.schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS  # noqa: F401 (re-export)
+from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.continuation import Bordered
 from tfd_fast.solvers.packing import NEUTRAL_RTOL, packed, structure_of
 from tfd_fast.solvers.settings import HBMSettings, check_harmonics
@@ -217,6 +218,7 @@ def hbm(model, omega, *, harmonics=1, init=None, settings=None, **solver) -> Ste
     True, False to choose). ``periods`` reports the Newton iterations. Per DOF: amps,
     offsets; per contact: e_frictions, stick_fractions (stick_fraction is their mean).
     """
+    announce("hbm")
     structure = structure_of(model)
     omega = _check_omega(omega)
     H = _check_harmonics(harmonics)
@@ -228,6 +230,7 @@ def hbm_sweep(model, omegas, *, harmonics=1, direction="up", init=None, settings
     """hbm at each of ``omegas`` in the sweep direction, each point seeded from the previous
     (natural continuation: at a fold it jumps to the other branch, as a slow sweep would).
     For curves with folds, hbm_branch traces through the turning points."""
+    announce("hbm")
     if direction not in ("up", "down"):
         raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
     structure = structure_of(model)
@@ -308,6 +311,7 @@ def hbm_branch(
     the range) between 1/20 and 1/20000 of it. The corrector solves the bordered system
     densely (it stays regular at a fold, where the Jacobian alone is singular).
     """
+    announce("hbm")
     H = _check_harmonics(harmonics)
     s = _settings(solver, settings)
     pk = packed(model)

@@ -30,6 +30,7 @@ import numpy as np
 from tfd_fast._kernels import hbm as _hbm_k
 from tfd_fast._kernels import modes as _k
 from tfd_fast.schema import MODE_MESSAGES
+from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.hbm import _check_harmonics
 from tfd_fast.solvers.packing import packed, structure_of
 from tfd_fast.solvers.settings import ModeSettings
@@ -369,6 +370,7 @@ def nonlinear_mode(
     the response amplitude, or ends) that amplitude and all larger ones are reported
     'not_converged' with NaN values and a message that says where the continuation stopped.
     """
+    announce("modes")
     s = structure_of(model)
     if response is not None:
         s = replace(s, response=response)

@@ -21,6 +21,7 @@ from tfd_fast._kernels import sweep as _sweep
 from tfd_fast._kernels.joint import rest_modes
 from tfd_fast._kernels.stepper import steps_per_period as steps_per_period_for
 from tfd_fast.schema import JOINT_STATES, TI_MESSAGES, TI_STATUSES
+from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.packing import TIArrays, packed
 from tfd_fast.solvers.settings import TISettings
 
@@ -235,6 +236,7 @@ def steady_state(model, omega, *, init=None, settings=None, **solver) -> SteadyS
     HBM's tol, see settings.py), max_periods (every integrated period counts), warmup (plain
     periods before Newton when starting from rest).
     """
+    announce("ti")
     pk = _packed(model)
     return _solve(pk, _check_omega(omega), init, _solver_settings(solver, settings), "none")
 
@@ -440,6 +442,7 @@ def sweep(model, omegas, *, direction="up", init=None, settings=None, **solver) 
     sweeps can end on different branches where several steady states coexist. Results come in
     the order visited. A point that diverged does not seed the next one (it restarts from rest).
     """
+    announce("ti")
     pk, s, omegas = _sweep_setup(model, omegas, direction, solver, settings)
     raw = _sweep_raw(pk, omegas, init, s)
     return _results(pk, raw, direction)
@@ -457,6 +460,7 @@ def sweep_columns(model, omegas, *, direction="up", stop=None, settings=None, **
     order visited, the same numbers bit for bit but without a SteadyState per point: the
     runner's way, which holds the GIL for only a few microseconds a point. ``stop``: a
     threading.Event that ends the sweep early (None is returned)."""
+    announce("ti")
     pk, s, omegas = _sweep_setup(model, omegas, direction, solver, settings)
     raw = _sweep_raw(pk, omegas, None, s, stop)
     if raw is None:
@@ -500,6 +504,7 @@ class TimeHistory:
 
 def time_history(model, omega, periods, *, init=None, steps_per_period=256) -> TimeHistory:
     """Integrate ``periods`` periods from rest (or from ``init``) and sample the step grid."""
+    announce("history")
     pk = _packed(model)
     omega = _check_omega(omega)
     if not (isinstance(periods, (int, np.integer)) and periods >= 1):
