@@ -31,7 +31,9 @@ paper: $(STAMP)
 
 # the notebooks executed against results/ (make paper first) -> results/notebooks/*.html
 notebooks: $(STAMP)
-	test -f results/design_space.parquet || $(VENV)/bin/tfd run studies/design_space.yaml --out results --quiet
+	for s in design_space blade_tip_damper bladed_disk; do \
+		test -f results/$$s.parquet || $(VENV)/bin/tfd run studies/$$s.yaml --out results --quiet || exit 1; \
+	done
 	TFD_RESULTS=$(CURDIR)/results $(VENV)/bin/jupyter nbconvert --to html --execute \
 		--output-dir results/notebooks notebooks/*.ipynb
 

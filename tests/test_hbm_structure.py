@@ -39,7 +39,7 @@ def chain(mu_n0=(0.3, 0.2, 0.15), mu_gamma=(0.0, 0.0, 0.2)):
         tfd.Contact(0.2, mu_n0[1], mu_gamma[1], dofs=(1, 2), name="mid"),
         tfd.Contact(0.25, mu_n0[2], mu_gamma[2], w=w, name="tip"),
     ]
-    return tfd.Structure(M, K, C, FORCE, contacts=contacts, response=3)
+    return tfd.Structure(M, K, C=C, force=FORCE, contacts=contacts, response=3)
 
 
 def linear_response(structure, omega, springs):
@@ -135,7 +135,7 @@ def free_damper(mu_n0, mu_gamma):
     DOF 3: K is singular (the static position of DOF 4 is set by the contact alone)."""
     M, K, C = chain_matrices(MASSES + (0.1,), SPRINGS + (0.0,))
     contacts = [tfd.Contact(0.3, 0.3, 0.0, dof=0), tfd.Contact(0.2, mu_n0, mu_gamma, dofs=(3, 4))]
-    return tfd.Structure(M, K, C, np.append(FORCE, 0.0), contacts=contacts, response=3)
+    return tfd.Structure(M, K, C=C, force=np.append(FORCE, 0.0), contacts=contacts, response=3)
 
 
 @pytest.mark.parametrize("condense", [False, True])

@@ -147,12 +147,16 @@ def test_weights_and_split_contacts_chain_through_W():
     contacts are one whole: checks the chaining of the AFT through W (and its Jacobian)."""
     amps = [1.0, 30.0, 300.0]
     ref = tfd.nonlinear_mode(one_dof(kd=0.4, mu_n0=2.0, mu_gamma=0.1), amps, harmonics=3)
-    weighted = tfd.Structure([[M]], [[K]], [[C]], contacts=[tfd.Contact(KD, MU, 0.1, w=[2.0])])
+    weighted = tfd.Structure([[M]], [[K]], C=[[C]], force=0, contacts=[tfd.Contact(KD, MU, 0.1, w=[2.0])])
     r = tfd.nonlinear_mode(weighted, amps, harmonics=3)
     np.testing.assert_allclose(r.omega, ref.omega, rtol=1e-10)
     np.testing.assert_allclose(r.damping_ratio, ref.damping_ratio, rtol=1e-9)
     halves = tfd.Structure(
-        [[M]], [[K]], [[C]], contacts=[tfd.Contact(0.2, 1.0, 0.1, dof=0), tfd.Contact(0.2, 1.0, 0.1, dof=0)]
+        [[M]],
+        [[K]],
+        C=[[C]],
+        force=0,
+        contacts=[tfd.Contact(0.2, 1.0, 0.1, dof=0), tfd.Contact(0.2, 1.0, 0.1, dof=0)],
     )
     r = tfd.nonlinear_mode(halves, amps, harmonics=3)
     np.testing.assert_allclose(r.omega, ref.omega, rtol=1e-10)
@@ -330,7 +334,9 @@ def _chain(mu_n0):
         tfd.Contact(0.3, mu_n0, 0.1, dof=2, name="tip"),
         tfd.Contact(0.2, 2 * mu_n0, 0.0, dofs=(1, 2), name="mid"),
     ]
-    return tfd.Structure(Mm, Km, Cm, contacts=contacts, dof_names=("root", "mid", "tip"), response="tip")
+    return tfd.Structure(
+        Mm, Km, C=Cm, force=0, contacts=contacts, dof_names=("root", "mid", "tip"), response="tip"
+    )
 
 
 @pytest.mark.parametrize("mode", [1, 2, 3])

@@ -104,12 +104,12 @@ def test_from_file(tmp_path, fmt):
         path.mkdir()
         scipy.io.mmwrite(path / "M.mtx", M)
         scipy.io.mmwrite(path / "K.mtx", K)
+        scipy.io.mmwrite(path / "force.mtx", force.reshape(-1, 1))
     names = {"M": "Mr"} if fmt == "mat" else None
     s = tfd.Structure.from_file(path, [tfd.Contact(1.0, 1.0, dof=2)], names=names)
     np.testing.assert_array_equal(s.K, K)
     np.testing.assert_array_equal(s.M, M)
-    if fmt != "mtx":
-        np.testing.assert_array_equal(s.force.real, force)
+    np.testing.assert_array_equal(s.force.real, force)
 
 
 def test_from_file_faults(tmp_path):

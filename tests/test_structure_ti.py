@@ -99,7 +99,7 @@ def chain(mu_n0, mu_gamma=0.0):
         tfd.Contact(0.2, mu_n0, mu_gamma, dofs=(2, 0), name="b"),
         tfd.Contact(0.4, mu_n0, mu_gamma, w=[0.0, 0.0, 0.5, 1.0], name="c"),
     ]
-    return tfd.Structure(M, K, C, force, contacts=contacts, response=3)
+    return tfd.Structure(M, K, C=C, force=force, contacts=contacts, response=3)
 
 
 def linear_response(structure, omega, stuck):

@@ -93,7 +93,9 @@ def three_contacts():
         tfd.Contact(0.2, 0.3, 0.05, dofs=(2, 0)),
         tfd.Contact(0.4, 0.5, 0.0, w=[0.0, 0.5, 1.0]),
     ]
-    return tfd.Structure(M, K, 0.02 * K + 0.01 * M, np.array([1.0, 0.5j, 0.0]), contacts=contacts, response=2)
+    return tfd.Structure(
+        M, K, C=0.02 * K + 0.01 * M, force=np.array([1.0, 0.5j, 0.0]), contacts=contacts, response=2
+    )
 
 
 @pytest.mark.parametrize(

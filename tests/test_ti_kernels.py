@@ -22,7 +22,7 @@ def three_contacts():
         tfd.Contact(0.2, 0.4, -0.2, dofs=(2, 1)),
         tfd.Contact(0.4, 0.3, 0.0, w=[0.5, 0.0, 1.0]),
     ]
-    return tfd.Structure(M, K, 0.02 * K, [1.0, 0.5j, -0.2], contacts=contacts)
+    return tfd.Structure(M, K, C=0.02 * K, force=[1.0, 0.5j, -0.2], contacts=contacts)
 
 
 def augmented_matrix(structure, modes, omega):
@@ -91,7 +91,7 @@ def twin_dampers():
     M = np.eye(2)
     K = np.array([[0.9 + 0.01, -0.01], [-0.01, 0.9 + 0.01]])
     contacts = [tfd.Contact(0.1, 0.5, 0.0, dof=0), tfd.Contact(0.1, 0.5001, 0.0, dof=1)]
-    return tfd.Structure(M, K, 0.02 * np.eye(2), [1.0, 1.0], contacts=contacts)
+    return tfd.Structure(M, K, C=0.02 * np.eye(2), force=[1.0, 1.0], contacts=contacts)
 
 
 def test_two_contacts_changing_in_one_step():

@@ -246,17 +246,19 @@ def _show(args):
         if col in df and df[col].notna().any():
             vals = df[col].dropna()
             print(f"{col:<9} {vals.min():.6g} .. {vals.max():.6g} ({vals.nunique()} values)")
-    if "damping_ratio" in df and df["damping_ratio"].notna().any():  # a nonlinear-mode table
+    where = [c for c in ("mu_n0", "mode") if c in df]  # a structure's table names them per contact
+    modes = "method" in df and (df["method"] == "mode").any()  # a nonlinear-mode table
+    if modes and df["damping_ratio"].notna().any():
         row = df.loc[df["damping_ratio"].idxmax()]
         print(
             f"most damping: damping_ratio {row['damping_ratio']:.6g} at amp {row['amp']:.6g}, "
-            f"omega {row['omega']:.6g}, mu_n0 {row['mu_n0']:.6g}, mode {row['mode']}"
+            f"omega {row['omega']:.6g}" + "".join(f", {c} {row[c]:.6g}" for c in where)
         )
-    elif "amp" in df and len(df):
+    elif "amp" in df and df["amp"].notna().any():
         row = df.loc[df["amp"].idxmax()]
         print(
             f"peak   amp {row['amp']:.6g} at omega {row['omega']:.6g}"
-            + (f", mu_n0 {row['mu_n0']:.6g}" if "mu_n0" in row else "")
+            + "".join(f", {c} {row[c]:.6g}" for c in where if c != "mode")
         )
     return 0
 

@@ -90,6 +90,25 @@ def step_size(step, z, H, resp, Q):
     return max(size, abs(d_omega) / omega, abs(d_xi) / max(abs(z[ia + 1]), XI_FLOOR * omega))
 
 
+@njit(cache=True)
+def scaled_step(J, R, z, H, resp, amp, step):
+    """The Newton step J step = -R, solved with the unknowns in their own scales: the Fourier
+    coefficients by the prescribed amplitude, omega and xi (rates) by omega. The unknowns
+    carry different units (a length, two rates), so the pivot test of solve_small, relative to
+    the largest entry, is the same in any units only on the scaled columns. False if
+    singular."""
+    N = z.shape[0]
+    ia = resp * (2 * H + 1) + 1
+    d = np.full(N, amp)
+    d[ia] = d[ia + 1] = max(abs(z[ia]), 1e-300)
+    A = J * d.reshape(1, N)
+    step[:] = -R
+    if not solve_small(A, step):
+        return False
+    step *= d
+    return True
+
+
 @njit(cache=True, nogil=True)
 def newton(sa, H, resp, amp, z, s0, tol, max_iter, c_out, ws):
     """Newton with backtracking (Armijo on max |R|) on R(z) = 0, in place on z, the joint slips
@@ -115,8 +134,7 @@ def newton(sa, H, resp, amp, z, s0, tol, max_iter, c_out, ws):
     converged = norm == 0.0
     while not converged and it < max_iter and math.isfinite(norm):
         it += 1
-        step[:] = -R
-        if not solve_small(J.copy(), step):
+        if not scaled_step(J, R, z, H, resp, amp, step):
             break
         size = step_size(step, z, H, resp, ws[0])
         lam, accepted = 1.0, False

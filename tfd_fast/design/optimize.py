@@ -30,6 +30,7 @@ import math
 import re
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -38,6 +39,11 @@ from tfd_fast.errors import DesignError  # noqa: F401 (re-export)
 from tfd_fast.errors import suggest as _suggest
 from tfd_fast.system.model import OneDof, ParameterError, ParameterTypeError, Tunable
 from tfd_fast.system.structure import CONTACT_FIELDS, Structure, contact_changes
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterable
+
+    import pandas as pd
 
 PAPER_PARAMS = ("m", "c", "k", "f0", "kd", "mu_n0", "mu_gamma", "md", "kd1")
 DERIVED = ("kd_split", "kd_total", "omega_d")
@@ -534,37 +540,79 @@ def _grid(bounds, points=None):
 
 
 def optimize(
-    model,
-    params,
-    omega,
-    method="hbm",
+    model: OneDof | Tunable | Structure | Callable[..., OneDof | Tunable | Structure],
+    params: dict[str, tuple[float, float]],
+    omega: tuple[float, float],
+    method: str = "hbm",
     *,
-    harmonics=1,
-    robust=None,
-    tune=None,
-    grid=None,
-    search="evolution",
-    jobs=1,
-    backend="loky",
-    seed=0,
-    compare=True,
-    **solver,
+    harmonics: int = 1,
+    robust: Robust | dict | None = None,
+    tune: str | float | None = None,
+    grid: int | None = None,
+    search: str = "evolution",
+    jobs: int = 1,
+    backend: str = "loky",
+    seed: int = 0,
+    compare: bool = True,
+    **solver: object,
 ) -> Optimum:
-    """The design parameters in the box ``params`` = {name: (lo, hi)} that minimise the highest
+    """The design parameters that minimise the highest resonance peak in a band.
+
+    The design parameters in the box ``params`` = {name: (lo, hi)} that minimise the highest
     resonance peak of the response DOF in the band ``omega`` = (lo, hi) (see the module).
 
-    model: a OneDof, Tunable or Structure (the design values replace its parameters) or a
-    callable make(**params) returning one. method, harmonics, solver keywords: as tfd.peak.
-    robust: a Robust (or a dict of its fields) to minimise a statistic of the peak under scatter;
-    with compare=True the nominal optimum is found too and both are compared (``comparison``).
-    tune: "omega_b" or a frequency: md follows the tuning rule (paper Eq. 4) as the springs
-    change. grid: coarse points per parameter (default 7, 5, 4, 3 for 1, 2, 3, more).
-    search (several parameters): "evolution" (differential evolution seeded by the grid, then
-    a polish) or "polish" (the polish from the best grid point only: fewer evaluations, for
-    landscapes with one basin).
-    jobs, backend: parallel evaluation (loky or dask, as tfd run). seed: differential evolution.
-    Raises DesignError (bad parameters or bounds) or PeakError (no peak in the band anywhere on
-    the coarse grid).
+    Parameters
+    ----------
+    model : OneDof, Tunable, Structure or callable
+        A OneDof, Tunable or Structure (the design values replace its parameters) or a callable
+        ``make(**params)`` returning one.
+    params : dict of str to (float, float)
+        The design box {name: (lo, hi)}, lo < hi, each bound in the parameter's own units (e.g.
+        force units for mu_n0, rad per unit time for omega_d); the names as in the module.
+    omega : tuple of float
+        ``(lo, hi)``: the band of forcing frequencies in which the peak is located, rad per unit
+        time.
+    method : {"hbm", "ti"}
+        As tfd.peak.
+    harmonics : int
+        As tfd.peak.
+    robust : Robust, dict or None
+        A Robust (or a dict of its fields) to minimise a statistic of the peak under scatter;
+        None: the peak at nominal conditions.
+    tune : "omega_b", float or None
+        "omega_b" or a frequency (rad per unit time): md follows the tuning rule (paper Eq. 4)
+        as the springs change (the tunable model only).
+    grid : int, optional
+        Coarse points per parameter (default 7, 5, 4, 3 for 1, 2, 3, more parameters).
+    search : {"evolution", "polish"}
+        Several parameters: "evolution" (differential evolution seeded by the grid, then a
+        polish) or "polish" (the polish from the best grid point only: fewer evaluations, for
+        landscapes with one basin).
+    jobs : int
+        Parallel evaluation: the number of parallel jobs.
+    backend : {"loky", "dask"}
+        Parallel evaluation: the joblib backend, as tfd run.
+    seed : int
+        The seed of differential evolution.
+    compare : bool
+        With ``robust``: the nominal optimum is found too and both are compared
+        (``comparison``).
+    **solver
+        Solver keywords, as tfd.peak.
+
+    Returns
+    -------
+    Optimum
+        The best design (``params``), its highest located peak at nominal conditions
+        (``peak_amp``, length units; ``peak_omega``, rad per unit time), the ``cost`` minimised
+        and every evaluation (``evaluations``, a DataFrame).
+
+    Raises
+    ------
+    DesignError
+        Bad parameters or bounds.
+    PeakError
+        No peak in the band anywhere on the coarse grid.
     """
     t0 = time.perf_counter()
     from tfd_fast.design.peak import _check_band
@@ -745,12 +793,53 @@ def _comparison(result, ev):
 
 
 def design_chart(
-    model, param, values, omega, method="hbm", *, harmonics=1, tune=None, jobs=1, backend="loky", **solver
-):
-    """The damper performance curve: the located highest peak in the band ``omega`` against
-    the design parameter ``param`` at ``values`` (e.g. the normal load mu_n0), every other
-    parameter as in ``model``. A DataFrame, one row per value (columns as optimize's
-    evaluations); a value whose peak could not be located says so in status."""
+    model: OneDof | Tunable | Structure | Callable[..., OneDof | Tunable | Structure],
+    param: str,
+    values: Iterable[float],
+    omega: tuple[float, float],
+    method: str = "hbm",
+    *,
+    harmonics: int = 1,
+    tune: str | float | None = None,
+    jobs: int = 1,
+    backend: str = "loky",
+    **solver: object,
+) -> pd.DataFrame:
+    """The damper performance curve: the located highest peak against one design parameter.
+
+    The located highest peak in the band ``omega`` against the design parameter ``param`` at
+    ``values`` (e.g. the normal load mu_n0), every other parameter as in ``model``.
+
+    Parameters
+    ----------
+    model : OneDof, Tunable, Structure or callable
+        As optimize: the design values replace its parameters.
+    param : str
+        The design parameter varied, a name as in optimize's ``params`` (e.g. "mu_n0").
+    values : iterable of float
+        The values of ``param`` (at least two; in its own units, e.g. force units for mu_n0),
+        evaluated in increasing order.
+    omega : tuple of float
+        ``(lo, hi)``: the band of forcing frequencies, rad per unit time.
+    method : {"hbm", "ti"}
+        As tfd.peak.
+    harmonics : int
+        As tfd.peak.
+    tune : "omega_b", float or None
+        As optimize.
+    jobs : int
+        As optimize.
+    backend : {"loky", "dask"}
+        As optimize.
+    **solver
+        Solver keywords, as tfd.peak.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per value (columns as optimize's evaluations); a value whose peak could not be
+        located says so in status.
+    """
     from tfd_fast.design.peak import _check_band
 
     band = _check_band(omega)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,6 +29,10 @@ from tfd_fast.solvers import hbm as _hbm
 from tfd_fast.solvers.continuation import Bordered
 from tfd_fast.solvers.packing import packed
 from tfd_fast.solvers.ti import SteadyState, steady_state, sweep
+
+if TYPE_CHECKING:
+    from tfd_fast.system.model import OneDof, Tunable
+    from tfd_fast.system.structure import Structure
 
 METHODS = ("hbm", "ti")
 TRACES = ("branch", "auto")
@@ -178,18 +183,56 @@ def _no_peak(model, band, curve):
 
 
 def peak(
-    model, band, method="hbm", *, harmonics=1, direction="up", coarse=None, trace="branch", **solver
+    model: OneDof | Tunable | Structure,
+    band: tuple[float, float],
+    method: str = "hbm",
+    *,
+    harmonics: int = 1,
+    direction: str = "up",
+    coarse: int | None = None,
+    trace: str = "branch",
+    **solver: object,
 ) -> PeakResult:
     """The resonance peaks of ``model``'s response DOF in ``band`` = (omega_lo, omega_hi).
 
-    method: "hbm" (harmonic balance with ``harmonics`` harmonics, along the continuation branch)
-    or "ti" (time integration; ``direction`` of the seeding sweep, "up" or "down": where steady
-    states coexist, the sweep's branch). coarse: points of the first look at the band (default
-    21 for hbm, 81 for ti). trace (hbm): "branch" traces the whole curve by arc-length
-    continuation; "auto" only where a coarse down sweep disagrees with the up sweep (a fold),
-    else refines on the up sweep's points (fewer states; a fold narrower than the coarse
-    spacing goes unseen). Further keywords are solver settings of hbm or steady_state.
-    Raises PeakError when the band holds no interior local maximum.
+    Every interior local maximum over omega of the response DOF's amplitude in the band is
+    located and refined by Brent's method (see the module).
+
+    Parameters
+    ----------
+    model : OneDof, Tunable or Structure
+        The system whose response DOF is examined.
+    band : tuple of float
+        ``(omega_lo, omega_hi)``: the band of forcing frequencies searched, rad per unit time,
+        with 0 < omega_lo < omega_hi.
+    method : {"hbm", "ti"}
+        "hbm": harmonic balance with ``harmonics`` harmonics, along the continuation branch;
+        "ti": time integration, seeded by a sweep in ``direction``.
+    harmonics : int
+        Method "hbm": the number of harmonics of the harmonic balance.
+    direction : {"up", "down"}
+        Method "ti": the direction of the seeding sweep; where steady states coexist, the peak
+        is the one of the sweep's branch.
+    coarse : int, optional
+        Points of the first look at the band (at least 5); default 21 for hbm, 81 for ti.
+    trace : {"branch", "auto"}
+        Method "hbm": "branch" traces the whole curve by arc-length continuation; "auto" only
+        where a coarse down sweep disagrees with the up sweep (a fold), else refines on the up
+        sweep's points (fewer states; a fold narrower than the coarse spacing goes unseen).
+    **solver
+        Further keywords: solver settings of hbm (method "hbm") or steady_state (method "ti").
+
+    Returns
+    -------
+    PeakResult
+        ``peaks``: every interior local maximum, in increasing omega; ``amp`` (length units,
+        half peak-to-peak) and ``omega`` (rad per unit time): the highest of them; with the band,
+        method, harmonics and the steady states solved in all.
+
+    Raises
+    ------
+    PeakError
+        When the band holds no interior local maximum (or an argument is invalid).
     """
     lo, hi = _check_band(band)
     if method not in METHODS:

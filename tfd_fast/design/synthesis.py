@@ -18,8 +18,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from tfd_fast.solvers.modes import NonlinearMode
 
 # Newton on d|.|^2/dOmega = 0 for the frequency of the least modal impedance
 OMEGA_NEWTON_ITER = 30
@@ -74,14 +78,37 @@ def _gap_at(nm, i, F):
     return _gap(nm.model, nm.amps[i], nm.shapes[i, 1], nm.omega[i], nm.xi[i], F)
 
 
-def mode_peak(nm, force=None, *, refine=True) -> ModePeak:
-    """The forced resonance peak of the structure under ``force`` (length-n, real or complex;
-    default the structure's own force, f0 on the blade for the paper's models) synthesised
-    from the nonlinear mode ``nm``.
+def mode_peak(
+    nm: NonlinearMode, force: np.typing.ArrayLike | None = None, *, refine: bool = True
+) -> ModePeak:
+    """The forced resonance peak of a structure synthesised from its nonlinear mode.
 
-    The peak is bracketed between two converged amplitudes of the curve; refine=True then
-    solves the mode at trial amplitudes (Brent's method) so that the peak carries no
-    interpolation error, else it is interpolated linearly in log(amplitude).
+    The forced resonance peak of the structure under ``force`` synthesised from the nonlinear
+    mode ``nm`` (single-nonlinear-mode method, see the module). The peak is bracketed between
+    two converged amplitudes of the curve, then refined or interpolated (``refine``).
+
+    Parameters
+    ----------
+    nm : NonlinearMode
+        The nonlinear mode of the structure (tfd.nonlinear_mode).
+    force : array_like, optional
+        The forcing amplitudes, length n (one per DOF), real or complex, force units; default
+        the structure's own force (f0 on the blade for the paper's models).
+    refine : bool
+        True: solve the mode at trial amplitudes (Brent's method) so that the peak carries no
+        interpolation error; False: interpolate it linearly in log(amplitude).
+
+    Returns
+    -------
+    ModePeak
+        ``amp`` (first harmonic of the response DOF, length units), ``omega`` (the forcing
+        frequency of the peak, rad per unit time), ``status`` ('ok', or 'out_of_range' with NaN
+        values when the peak lies outside the mode's converged amplitudes) and ``message``.
+
+    Raises
+    ------
+    ValueError
+        When ``force`` is not a finite vector of length n, or is zero.
     """
     F = np.asarray(nm.model.force if force is None else force, dtype=complex).reshape(-1)
     if F.shape != (nm.model.ndof,) or not np.all(np.isfinite(F)):

@@ -18,10 +18,14 @@ import re
 import socket
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pyarrow.parquet as pq
 
 from tfd_fast.errors import EnvironmentFault, TableBusy, TableError  # noqa: F401 (re-export)
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 MANIFEST = "_tfd_manifest.json"
 LOCK = "_tfd.lock"
@@ -133,9 +137,26 @@ def part_indices(table: Path):
     return out
 
 
-def table_metadata(path):
-    """How a table was made: the ``tfd_fast`` schema metadata of a table file or folder, as a
-    dict (study, model, methods, sweeps, solver, study_text, versions, ...); {} if absent."""
+def table_metadata(path: str | os.PathLike[str]) -> dict:
+    """How a table was made: the ``tfd_fast`` schema metadata of a table file or folder.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A table's Parquet file, or its folder ``<out>/<study>.parquet`` (read from its first
+        part file, else from the first Parquet file beneath it).
+
+    Returns
+    -------
+    dict
+        The metadata (study, model, methods, sweeps, solver, study_text, versions, ...); {} if
+        absent.
+
+    Raises
+    ------
+    FileNotFoundError
+        When the folder holds no Parquet file.
+    """
     path = Path(path)
     first = path if path.is_file() else min(path.glob("part-*.parquet"), default=None)
     if first is None:
@@ -146,9 +167,26 @@ def table_metadata(path):
     return json.loads(meta[b"tfd_fast"]) if b"tfd_fast" in meta else {}
 
 
-def load_table(results, study):
-    """The table ``<results>/<study>.parquet`` as a DataFrame, or an error that says which
-    study to run to make it."""
+def load_table(results: str | os.PathLike[str], study: str) -> pd.DataFrame:
+    """The table ``<results>/<study>.parquet`` as a DataFrame.
+
+    Parameters
+    ----------
+    results : str or path-like
+        The results folder (``--out`` of tfd run) that holds the table.
+    study : str
+        The study's name: its table is ``<results>/<study>.parquet``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table.
+
+    Raises
+    ------
+    FileNotFoundError
+        When the table is missing: an error that says which study to run to make it.
+    """
     import pandas as pd
 
     path = Path(results) / f"{study}.parquet"

@@ -27,6 +27,27 @@ def bordered_error(dq, q, d_omega, omega, n, H):
     return max(_k.step_size(dq, q, n, H), abs(d_omega) / max(abs(omega), 1e-300))
 
 
+class StepControl:
+    """The predictor's step of a continuation: halved after a failed correction (the
+    continuation gives up below ``smallest``), grown by ``growth`` after a successful one that
+    took at most ``easy`` corrector iterations (any, where easy is None), up to ``largest``.
+    hbm_branch steps in arc length, the nonlinear modes in log amplitude."""
+
+    def __init__(self, step, smallest, largest, growth, easy=None):
+        self.step, self.smallest, self.largest = step, smallest, largest
+        self.growth, self.easy = growth, easy
+
+    def failed(self) -> bool:
+        """Halve the step; False where it fell below the smallest (give up)."""
+        self.step *= 0.5
+        return self.step >= self.smallest
+
+    def succeeded(self, iterations=0):
+        """Grow the step after a correction of ``iterations`` corrector iterations."""
+        easy = self.easy is None or iterations <= self.easy
+        self.step = min(self.step * (self.growth if easy else 1.0), self.largest)
+
+
 class Bordered:
     """The bordered harmonic-balance system on z = (q / Q, omega / W) of one structure at H
     harmonics, the contacts' slips at phase 0 starting from s0: its residual, Jacobian and

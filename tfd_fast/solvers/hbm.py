@@ -24,11 +24,12 @@ import numpy as np
 from tfd_fast._kernels import hbm as _k
 from tfd_fast.schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS  # noqa: F401 (re-export)
 from tfd_fast.solvers.compiling import announce
-from tfd_fast.solvers.continuation import Bordered
+from tfd_fast.solvers.continuation import Bordered, StepControl
 from tfd_fast.solvers.packing import NEUTRAL_RTOL, packed, structure_of
 from tfd_fast.solvers.settings import HBMSettings, check_harmonics
 from tfd_fast.solvers.ti import SteadyState, _check_omega, states_frame
-from tfd_fast.system.model import Tunable
+from tfd_fast.system.model import OneDof, Tunable
+from tfd_fast.system.structure import Structure
 
 
 def _settings(solver, settings=None):
@@ -86,6 +87,30 @@ def _neutral(sa, omega, H, q, out_c):
     """Whether the static stiffness at the solution, K + sum_j (d f0_j / d u0_j) w_j w_j^T, is
     singular: a DOF without a spring to ground feels no restoring mean force (its contacts
     slip with mu_gamma = 0, or are open), so its offset is neutral."""
+    jacs = _contact_jacobians(sa, omega, H, q, out_c)
+    Ks = sa.K + (sa.W.T * jacs[:, 0, 0]) @ sa.W
+    eig = np.abs(np.linalg.eigvals(Ks))
+    return bool(eig.min() <= NEUTRAL_RTOL * eig.max())
+
+
+# a balance whose dR/dQ has a singular value below this share of its largest is singular ...
+SINGULAR_RTOL = 1e-10
+# ... in a direction the force excites where the force has this share of its size along it
+EXCITED_SHARE = 1e-6
+# a solution dissipates nothing where the viscous and friction work per cycle are below this
+# share of pi |force| |amplitude| (the work scale of the load)
+LOSSLESS_RTOL = 1e-12
+
+
+def _work_scale(sa, amps):
+    """pi^-1 times the work scale of the load: max |force| times the largest DOF amplitude."""
+    return float(np.max(np.abs(sa.force_re) + np.abs(sa.force_im), initial=0.0)) * float(
+        np.max(amps, initial=0.0)
+    )
+
+
+def _contact_jacobians(sa, omega, H, q, out_c):
+    """Each contact's d coef / d U at the solution q (k x (2H+1) x (2H+1))."""
     n, k = sa.W.shape[1], sa.W.shape[0]
     jacs = np.zeros((k, 2 * H + 1, 2 * H + 1))
     _k.residual(
@@ -99,9 +124,23 @@ def _neutral(sa, omega, H, q, out_c):
         np.zeros((k, 4)),
         _k.workspace(n, k, H),
     )
-    Ks = sa.K + (sa.W.T * jacs[:, 0, 0]) @ sa.W
-    eig = np.abs(np.linalg.eigvals(Ks))
-    return bool(eig.min() <= NEUTRAL_RTOL * eig.max())
+    return jacs
+
+
+def _forced_singular(sa, omega, H, q, out_c):
+    """Whether the balance at q is singular in a direction the force excites: an undamped
+    linear resonance (nothing dissipates: viscous damping and every contact's friction work
+    nil), where no bounded periodic response exists and Newton's minimum-norm step only looks
+    converged. Relative tests: the smallest singular value of dR/dQ against the largest, the
+    force's share along its left null vector."""
+    N = q.size
+    J = np.zeros((N, N))
+    _k.jacobian(sa, omega, H, _contact_jacobians(sa, omega, H, q, out_c), J)
+    nb = 2 * H + 1
+    F = np.zeros(N)
+    F[1::nb], F[2::nb] = sa.force_re, -sa.force_im
+    U, s, _ = np.linalg.svd(J)
+    return bool(s[-1] <= SINGULAR_RTOL * s[0] and abs(U[:, -1] @ F) > EXCITED_SHARE * np.linalg.norm(F))
 
 
 def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="none"):
@@ -126,7 +165,17 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
     finite = bool(np.all(np.isfinite(q)))
     status = "ok" if converged and finite else ("diverged" if not finite else "not_converged")
     always_stuck = k > 0 and not bool(np.any(out_c[:, 2]))
+    # nothing dissipates (relative to the work scale of the load along the response)
+    lossless = e_viscous + float(np.sum(out_c[:, 0])) <= LOSSLESS_RTOL * math.pi * _work_scale(sa, amps)
+    if status == "ok" and lossless and _forced_singular(sa, omega, H, q, out_c):
+        status = "not_converged"
     message = HBM_MESSAGES.get(status, "the harmonic balance became non-finite")
+    if status == "not_converged" and lossless and converged:
+        message = (
+            "an undamped linear resonance: nothing dissipates and the balance is singular "
+            "in a direction the force excites, so no bounded periodic response exists "
+            "(add damping, or move omega off the resonance)"
+        )
     if status == "ok" and always_stuck:
         message = "converged; the joint never slips, so the offset depends on history"
     elif status == "ok" and free and _neutral(sa, omega, H, q, out_c):
@@ -205,18 +254,44 @@ def _seed(init, H, n, k):
     return None
 
 
-def hbm(model, omega, *, harmonics=1, init=None, settings=None, **solver) -> SteadyState:
-    """Harmonic-balance steady state of ``model`` (OneDof, Tunable or Structure) at ``omega``
-    with ``harmonics`` harmonics.
+def hbm(
+    model: Structure | OneDof | Tunable,
+    omega: float,
+    *,
+    harmonics: int = 1,
+    init: SteadyState | None = None,
+    settings: HBMSettings | None = None,
+    **solver,
+) -> SteadyState:
+    """Harmonic-balance steady state of ``model`` at ``omega`` (an exact alternating
+    frequency-time step per contact, Newton with backtracking).
 
-    init: a previous hbm result of the same model and harmonics (continuation); otherwise
-    Newton starts from the linear solutions with the contacts stuck, open and sliding.
-    Settings (settings.HBMSettings, or as keywords on top of it): tol (the largest residual of
-    the balance of forces over the Fourier coefficients, relative to the largest load
-    amplitude; not the time integration's tol, see settings.py), max_iter, condense (None:
-    through the contact coordinates when there are at least 2 DOFs per contact and 3 DOFs;
-    True, False to choose). ``periods`` reports the Newton iterations. Per DOF: amps,
-    offsets; per contact: e_frictions, stick_fractions (stick_fraction is their mean).
+    Parameters
+    ----------
+    model : Structure, OneDof or Tunable
+        The structure and its contacts (the paper's models through ``to_structure()``).
+    omega : float
+        The forcing frequency, rad per unit time (> 0).
+    harmonics : int
+        Harmonics of the balance (the offset and 1..harmonics).
+    init : SteadyState, optional
+        A previous hbm result of the same model and harmonics (continuation); otherwise
+        Newton starts from the linear solutions with the contacts stuck, open and sliding.
+    settings : HBMSettings, optional
+        Solver settings; keywords in ``solver`` go on top of them.
+    **solver
+        tol (the largest residual of the balance of forces over the Fourier coefficients,
+        relative to the largest load amplitude; not the time integration's tol, see
+        settings.py), max_iter, condense (None: through the contact coordinates when there are
+        at least 2 DOFs per contact and 3 DOFs; True, False to choose).
+
+    Returns
+    -------
+    SteadyState
+        ``periods`` reports the Newton iterations. Per DOF: amps, offsets (length units); per
+        contact: e_frictions (work per cycle), stick_fractions (stick_fraction is their mean).
+        A balance reached only because nothing dissipates at an undamped linear resonance is
+        ``not_converged``.
     """
     announce("hbm")
     structure = structure_of(model)
@@ -226,10 +301,36 @@ def hbm(model, omega, *, harmonics=1, init=None, settings=None, **solver) -> Ste
     return _point(model, omega, H, _seed(init, H, structure.ndof, len(structure.contacts)), s)
 
 
-def hbm_sweep(model, omegas, *, harmonics=1, direction="up", init=None, settings=None, **solver):
+def hbm_sweep(
+    model: Structure | OneDof | Tunable,
+    omegas,
+    *,
+    harmonics: int = 1,
+    direction: str = "up",
+    init: SteadyState | None = None,
+    settings: HBMSettings | None = None,
+    **solver,
+) -> list[SteadyState]:
     """hbm at each of ``omegas`` in the sweep direction, each point seeded from the previous
     (natural continuation: at a fold it jumps to the other branch, as a slow sweep would).
-    For curves with folds, hbm_branch traces through the turning points."""
+    For curves with folds, hbm_branch traces through the turning points.
+
+    Parameters
+    ----------
+    model : Structure, OneDof or Tunable
+        The structure and its contacts (the paper's models through ``to_structure()``).
+    omegas : sequence of float
+        Forcing frequencies, rad per unit time.
+    harmonics, init, settings, **solver
+        As for hbm.
+    direction : {"up", "down"}
+        The order in which the frequencies are visited.
+
+    Returns
+    -------
+    list of SteadyState
+        In the order visited.
+    """
     announce("hbm")
     if direction not in ("up", "down"):
         raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
@@ -302,14 +403,41 @@ MIN_SCALE = 1e-12
 
 
 def hbm_branch(
-    model, omega_start, omega_stop, *, harmonics=1, ds=None, max_points=5000, settings=None, **solver
+    model: Structure | OneDof | Tunable,
+    omega_start: float,
+    omega_stop: float,
+    *,
+    harmonics: int = 1,
+    ds: float | None = None,
+    max_points: int = 5000,
+    settings: HBMSettings | None = None,
+    **solver,
 ) -> Branch:
     """Trace the response curve from omega_start to omega_stop through its turning points.
 
     Arc length is measured in (q / Q, omega / W) with Q the start's response size and W the
-    omega range; the step adapts to the corrector's effort, from ``ds`` (default 1/200 of
-    the range) between 1/20 and 1/20000 of it. The corrector solves the bordered system
-    densely (it stays regular at a fold, where the Jacobian alone is singular).
+    omega range; the step adapts to the corrector's effort (continuation.Bordered, which stays
+    regular at a fold, where the Jacobian alone is singular).
+
+    Parameters
+    ----------
+    model : Structure, OneDof or Tunable
+        The structure and its contacts (the paper's models through ``to_structure()``).
+    omega_start, omega_stop : float
+        The ends of the curve, rad per unit time.
+    harmonics, settings, **solver
+        As for hbm.
+    ds : float, optional
+        The first arc-length step as a share of the scaled curve (default 1/200); it adapts
+        between 1/20 and 1/20000.
+    max_points : int
+        The most points traced.
+
+    Returns
+    -------
+    Branch
+        The points in arc-length order, the folds, and whether omega_stop was reached
+        (``status``, ``message``).
     """
     announce("hbm")
     H = _check_harmonics(harmonics)
@@ -333,13 +461,12 @@ def hbm_branch(
     z = np.append(q, w0) / b.scale_z
     t = b.tangent(q, w0, np.append(np.zeros(N), direction))
     points, turning = [first], []
-    ds = ds or DEFAULT_DS
+    step = StepControl(ds or DEFAULT_DS, MIN_DS, MAX_DS, STEP_GROWTH, FAST_CORRECTOR)
     message = f"stopped after max_points = {max_points} points"
     while len(points) < max_points:
-        zc, it, size, ok = b.correct(z + ds * t, t, s.tol, CORRECTOR_ITERATIONS)
+        zc, it, size, ok = b.correct(z + step.step * t, t, s.tol, CORRECTOR_ITERATIONS)
         if not ok:
-            ds *= 0.5
-            if ds < MIN_DS:
+            if not step.failed():
                 message = (
                     f"the corrector failed at omega = {z[N] * b.W:.6g} even with the "
                     "smallest step (a non-smooth point of the curve?)"
@@ -354,7 +481,7 @@ def hbm_branch(
         if t_new[N] * t[N] < 0:
             turning.append(len(points) - 1)
         z, t = zc, t_new
-        ds = min(ds * (STEP_GROWTH if it <= FAST_CORRECTOR else 1.0), MAX_DS)
+        step.succeeded(it)
         if (wc - w1) * direction >= 0:
             message = "reached omega_stop"
             break

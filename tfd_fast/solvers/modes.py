@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,10 +32,14 @@ from tfd_fast._kernels import hbm as _hbm_k
 from tfd_fast._kernels import modes as _k
 from tfd_fast.schema import MODE_MESSAGES
 from tfd_fast.solvers.compiling import announce
+from tfd_fast.solvers.continuation import StepControl
 from tfd_fast.solvers.hbm import _check_harmonics
 from tfd_fast.solvers.packing import packed, structure_of
 from tfd_fast.solvers.settings import ModeSettings
 from tfd_fast.system.structure import Structure
+
+if TYPE_CHECKING:
+    from tfd_fast.system.model import OneDof, Tunable
 
 # continuation in log(amplitude): the largest step (a factor 2), and the smallest a failed step
 # is halved to before the amplitude is reported not converged
@@ -74,9 +79,24 @@ def rest_stiffness(structure):
     return K
 
 
-def linear_modes(model):
-    """Natural frequencies (ascending) and mass-normalised shapes (columns) of the
-    linearisation about rest (``rest_stiffness``)."""
+def linear_modes(model: OneDof | Tunable | Structure) -> tuple[np.ndarray, np.ndarray]:
+    """Natural frequencies and mass-normalised mode shapes of the linearisation about rest.
+
+    The linearisation about rest is ``rest_stiffness`` (K plus the joint springs of the
+    contacts closed at rest) with the mass matrix M.
+
+    Parameters
+    ----------
+    model : OneDof, Tunable or Structure
+        The structure.
+
+    Returns
+    -------
+    omegas : numpy.ndarray
+        The natural frequencies, ascending, rad per unit time; shape (n,).
+    shapes : numpy.ndarray
+        The mass-normalised mode shapes, one per column in the order of ``omegas``; shape (n, n).
+    """
     from scipy.linalg import eigh
 
     s = structure_of(model)
@@ -169,11 +189,11 @@ def _advance(prob, history, amp):
     most MAX_LOG_STEP, halving a failed step (Newton failed, or jumped off the branch) down to
     MIN_LOG_STEP. Appends every converged point to history; returns (ok, z, iterations,
     residual, contact outputs) at ``amp``."""
-    step = MAX_LOG_STEP
+    step = StepControl(MAX_LOG_STEP, MIN_LOG_STEP, MAX_LOG_STEP, 2.0)
     while True:
         a_last = history[-1][0]
         gap = math.log(amp) - math.log(a_last)
-        trial = amp if abs(gap) <= step else a_last * math.exp(math.copysign(step, gap))
+        trial = amp if abs(gap) <= step.step else a_last * math.exp(math.copysign(step.step, gap))
         z_pred = _predict(prob, history, trial)
         z = z_pred.copy()
         ok, it, res, c_out = prob.solve(trial, z, history[-1][2].copy())
@@ -183,10 +203,9 @@ def _advance(prob, history, amp):
                 del history[:-2]
             if trial == amp:
                 return True, z, it, res, c_out
-            step = min(2.0 * step, MAX_LOG_STEP)
+            step.succeeded()
             continue
-        step *= 0.5
-        if step < MIN_LOG_STEP:
+        if not step.failed():
             return False, z, it, res, c_out
 
 
@@ -352,23 +371,50 @@ def _settings(solver, settings=None):
 
 
 def nonlinear_mode(
-    model, amps, *, harmonics=1, mode=1, response=None, settings=None, **solver
+    model: OneDof | Tunable | Structure,
+    amps: np.typing.ArrayLike,
+    *,
+    harmonics: int = 1,
+    mode: int | dict = 1,
+    response: int | str | None = None,
+    settings: ModeSettings | None = None,
+    **solver: object,
 ) -> NonlinearMode:
     """The nonlinear mode of ``model`` (OneDof, Tunable or Structure) at the amplitudes ``amps``.
-
-    amps: first-harmonic amplitudes of the response DOF (> 0; any order, reported in the order
-    given). harmonics: H. mode: the linear mode at rest it starts from, by number (1-based, in
-    ascending frequency; a Tunable has 2) or {"near": frequency}. response: the DOF (index or
-    name) whose amplitude is prescribed (default: the structure's response DOF; for the paper's
-    models the blade). Settings (settings.ModeSettings, or as keywords): tol (the estimated
-    state error, as for hbm: Newton stops when its step is at most tol, the harmonics relative
-    to the response amplitude, omega relative to omega, xi relative to |xi| (at least 1e-6
-    omega); default 1e-8), max_iter (Newton iterations per step). ``residual`` reports the
-    last step's relative size per amplitude.
 
     Amplitudes are continued in ascending order. Where Newton fails (the branch turns back in
     the response amplitude, or ends) that amplitude and all larger ones are reported
     'not_converged' with NaN values and a message that says where the continuation stopped.
+
+    Parameters
+    ----------
+    model : OneDof, Tunable or Structure
+        The structure whose mode is computed.
+    amps : array_like
+        First-harmonic amplitudes of the response DOF, length units (> 0; any order, reported
+        in the order given).
+    harmonics : int
+        The number of harmonics H.
+    mode : int or dict
+        The linear mode at rest it starts from, by number (1-based, in ascending frequency; a
+        Tunable has 2) or {"near": frequency} (a frequency in rad per unit time).
+    response : int, str or None
+        The DOF (index or name) whose amplitude is prescribed (default: the structure's
+        response DOF; for the paper's models the blade).
+    settings : ModeSettings, optional
+        The settings (settings.ModeSettings, or as keywords): tol (the estimated state error,
+        as for hbm: Newton stops when its step is at most tol, the harmonics relative to the
+        response amplitude, omega relative to omega, xi relative to |xi| (at least 1e-6
+        omega); default 1e-8), max_iter (Newton iterations per step).
+    **solver
+        The settings as keywords (tol, max_iter), on top of ``settings``.
+
+    Returns
+    -------
+    NonlinearMode
+        Per amplitude, in the order given: the natural frequency ``omega`` (rad per unit time),
+        ``xi``, ``damping_ratio``, the shapes and energies, status and message; ``residual``
+        reports the last step's relative size per amplitude.
     """
     announce("modes")
     s = structure_of(model)

@@ -24,6 +24,8 @@ from tfd_fast.schema import JOINT_STATES, TI_MESSAGES, TI_STATUSES
 from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.packing import TIArrays, packed
 from tfd_fast.solvers.settings import TISettings
+from tfd_fast.system.model import OneDof, Tunable
+from tfd_fast.system.structure import Structure
 
 # kernel status code -> status name (the code is the index in TI_STATUSES)
 STATUS = dict(enumerate(TI_STATUSES))
@@ -223,18 +225,42 @@ def _init_orbit(pk, init):
     return out0, efric0, float(init.omega)
 
 
-def steady_state(model, omega, *, init=None, settings=None, **solver) -> SteadyState:
-    """Steady periodic response of ``model`` (a Structure, OneDof or Tunable) to its harmonic
-    force at ``omega``.
+def steady_state(
+    model: Structure | OneDof | Tunable,
+    omega: float,
+    *,
+    init: SteadyState | None = None,
+    settings: TISettings | None = None,
+    **solver,
+) -> SteadyState:
+    """Steady periodic response of ``model`` to its harmonic force at ``omega``, by exact time
+    integration and Newton shooting.
 
-    From rest (init=None: the first guess is the one-term balance with each contact's describing
-    function, seed.rest_seed) or
-    from the final state of a previous result (continuation); Newton on the period map with its
-    exact Jacobian. Solver settings (settings.TISettings, or as keywords on top of it):
-    steps_per_period (minimum; raised where the model is stiff), tol (the largest
-    |z(T) - z(0)| of the period map over the state, relative to the response amplitude; not
-    HBM's tol, see settings.py), max_periods (every integrated period counts), warmup (plain
-    periods before Newton when starting from rest).
+    From rest (the first guess is the one-term balance with each contact's describing
+    function, seed.rest_seed) or from the final state of a previous result (continuation);
+    Newton on the period map with its exact Jacobian.
+
+    Parameters
+    ----------
+    model : Structure, OneDof or Tunable
+        The structure and its contacts (the paper's models through ``to_structure()``).
+    omega : float
+        The forcing frequency, rad per unit time (> 0).
+    init : SteadyState, optional
+        A time-integration result of the same model to start from (continuation).
+    settings : TISettings, optional
+        Solver settings; keywords in ``solver`` go on top of them.
+    **solver
+        steps_per_period (minimum; raised where the model is stiff), tol (the largest
+        |z(T) - z(0)| of the period map over the state, relative to the response amplitude;
+        not HBM's tol, see settings.py), max_periods (every integrated period counts), warmup
+        (plain periods before Newton when starting from rest).
+
+    Returns
+    -------
+    SteadyState
+        Amplitudes in the model's length unit, energies per period in its work unit; ``status``
+        and ``message`` say whether it converged.
     """
     announce("ti")
     pk = _packed(model)
@@ -435,12 +461,36 @@ def _sorted_omegas(omegas):
     return sorted(_check_omega(w) for w in omegas)
 
 
-def sweep(model, omegas, *, direction="up", init=None, settings=None, **solver) -> list[SteadyState]:
+def sweep(
+    model: Structure | OneDof | Tunable,
+    omegas,
+    *,
+    direction: str = "up",
+    init: SteadyState | None = None,
+    settings: TISettings | None = None,
+    **solver,
+) -> list[SteadyState]:
     """Steady states along ``omegas``, each seeded from the previous point (continuation).
 
-    direction "up" visits omegas in increasing order, "down" in decreasing order; up and down
-    sweeps can end on different branches where several steady states coexist. Results come in
-    the order visited. A point that diverged does not seed the next one (it restarts from rest).
+    Parameters
+    ----------
+    model : Structure, OneDof or Tunable
+        The structure and its contacts (the paper's models through ``to_structure()``).
+    omegas : sequence of float
+        Forcing frequencies, rad per unit time.
+    direction : {"up", "down"}
+        "up" visits omegas in increasing order, "down" in decreasing order; up and down sweeps
+        can end on different branches where several steady states coexist.
+    init : SteadyState, optional
+        A result to start the first point from.
+    settings, **solver
+        As for steady_state.
+
+    Returns
+    -------
+    list of SteadyState
+        In the order visited. A point that diverged does not seed the next one (it restarts
+        from rest).
     """
     announce("ti")
     pk, s, omegas = _sweep_setup(model, omegas, direction, solver, settings)
@@ -502,8 +552,34 @@ class TimeHistory:
     joint_states: np.ndarray | None = field(default=None, repr=False)
 
 
-def time_history(model, omega, periods, *, init=None, steps_per_period=256) -> TimeHistory:
-    """Integrate ``periods`` periods from rest (or from ``init``) and sample the step grid."""
+def time_history(
+    model: Structure | OneDof | Tunable,
+    omega: float,
+    periods: int,
+    *,
+    init: SteadyState | None = None,
+    steps_per_period: int = 256,
+) -> TimeHistory:
+    """Integrate ``periods`` periods from rest (or from ``init``) and sample the step grid.
+
+    Parameters
+    ----------
+    model : Structure, OneDof or Tunable
+        The structure and its contacts (the paper's models through ``to_structure()``).
+    omega : float
+        The forcing frequency, rad per unit time.
+    periods : int
+        Forcing periods to integrate (>= 1).
+    init : SteadyState, optional
+        A time-integration result to start from (its state at phase 0).
+    steps_per_period : int
+        Samples per period (the integration is exact between them).
+
+    Returns
+    -------
+    TimeHistory
+        The response, joint forces and joint states at each sample.
+    """
     announce("history")
     pk = _packed(model)
     omega = _check_omega(omega)

@@ -262,8 +262,8 @@ class Source:
             return Structure(
                 a["M"],
                 a["K"],
-                a.get("C"),
-                a.get("force"),
+                C=a.get("C"),
+                force=a.get("force"),
                 contacts=contacts,
                 dof_names=self.dof_names,
                 response=self.response,
@@ -509,7 +509,7 @@ def _read_file(spec, f):
             "expected a mapping of M, K, C, force to the names of the arrays in the file",
         )
     try:
-        arrays = read_matrices(path, names)
+        arrays, _ = read_matrices(path, names)
     except FileNotFoundError:
         raise StudyError(f, where, f"{path}: no such file or folder") from None
     except ParameterError as e:

@@ -127,7 +127,7 @@ def cantilever_blade(
         else Contact(kd, mu_n0, mu_gamma, dof=BLADE_DOFS.index(d), name=d)
         for d in dampers
     )
-    return Structure(M, K, C, force, contacts=contacts, dof_names=names, response="tip")
+    return Structure(M, K, C=C, force=force, contacts=contacts, dof_names=names, response="tip")
 
 
 def mistuning_pattern(n_sectors, seed=0) -> np.ndarray:
@@ -207,7 +207,7 @@ def bladed_disk(
         for i in range(n)
     )
     names = tuple(f"{part}{i}" for i in range(n) for part in ("disk", "blade"))
-    return Structure(M, K, C, force, contacts=contacts, dof_names=names, response="blade0")
+    return Structure(M, K, C=C, force=force, contacts=contacts, dof_names=names, response="blade0")
 
 
 def _deviations(n, mistuning, seed):

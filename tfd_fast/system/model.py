@@ -76,8 +76,8 @@ class OneDof(_Blade):
         return Structure(
             [[self.m]],
             [[self.k]],
-            [[self.c]],
-            [self.f0],
+            C=[[self.c]],
+            force=[self.f0],
             contacts=(Contact(self.kd, self.mu_n0, self.mu_gamma, dof=0, name="joint"),),
             dof_names=("blade",),
             response=0,
@@ -107,8 +107,8 @@ class Tunable(_Blade):
         return Structure(
             np.diag([self.m, self.md]),
             np.diag([self.k, self.kd1]),
-            np.diag([self.c, 0.0]),
-            [self.f0, 0.0],
+            C=np.diag([self.c, 0.0]),
+            force=[self.f0, 0.0],
             contacts=(Contact(self.kd, self.mu_n0, self.mu_gamma, dofs=(0, 1), name="joint"),),
             dof_names=("blade", "tuner"),
             response=0,
@@ -123,7 +123,25 @@ class Tunable(_Blade):
 def tuned_md(omega_d: float, kd_total: float) -> float:
     """Tuner mass that puts the stuck-tuner frequency on ``omega_d`` (paper Eq. 4).
 
-    ``kd_total`` is kd1 + kd (the paper's Kd1 + Kd2); md = kd_total / omega_d**2.
+    md = kd_total / omega_d**2.
+
+    Parameters
+    ----------
+    omega_d : float
+        The tuning frequency sqrt((kd1 + kd)/md), rad per unit time; finite and > 0.
+    kd_total : float
+        kd1 + kd (the paper's Kd1 + Kd2): the tuner spring to ground plus the joint spring,
+        stiffness units (force per length unit); finite and > 0.
+
+    Returns
+    -------
+    float
+        The tuner mass md, mass units.
+
+    Raises
+    ------
+    ValueError
+        When ``omega_d`` or ``kd_total`` is not finite and > 0.
     """
     if not (math.isfinite(omega_d) and omega_d > 0):
         raise ValueError(f"omega_d must be finite and > 0, got {omega_d!r}")

@@ -12,7 +12,7 @@ Units are any consistent set, as for the paper's models.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import KW_ONLY, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -105,7 +105,12 @@ class Contact:
         if sum(given) != 1:
             raise ParameterError("w", "a contact needs exactly one of w, dof, dofs")
         if self.w is not None:
-            object.__setattr__(self, "w", _frozen(np.asarray(self.w, dtype=float)))
+            w = np.asarray(self.w)
+            if w.ndim == 2 and 1 in w.shape:  # a column or row of a file (MATLAB's W(:, j))
+                w = w.reshape(-1)
+            if w.dtype.kind not in "biuf":
+                raise ParameterTypeError("w", f"contact weight w must be numbers, got dtype {w.dtype}")
+            object.__setattr__(self, "w", _frozen(w.astype(float)))
         if self.dofs is not None:
             i, j = self.dofs
             if i == j:
@@ -132,6 +137,32 @@ class Contact:
                 raise ParameterError(key, f"contact {key} {i!r} is not a DOF index in 0..{n - 1}")
             w[i] = sign
         return w
+
+
+def _response_index(response, names):
+    """The response DOF of ``response``: an index, a DOF name, or a selection vector that picks
+    one DOF with weight 1 (a file's T_tip)."""
+    n = len(names)
+    if isinstance(response, str):
+        if response not in names:
+            raise ParameterError(
+                "response",
+                f"response {response!r} is not a DOF name; the DOFs are "
+                + ", ".join(names)
+                + suggest(response, names),
+            )
+        return names.index(response)
+    if not isinstance(response, (bool, int, np.integer)) and np.ndim(response) >= 1:
+        t = np.asarray(response, dtype=float).reshape(-1)
+        picked = np.flatnonzero(t)
+        if t.shape != (n,) or len(picked) != 1 or t[picked[0]] != 1.0:
+            raise ParameterError(
+                "response",
+                f"a response vector must select one DOF with weight 1 (length {n}); a weighted "
+                "sum of DOFs is not a response tfd-fast tracks: give the DOF's index or name",
+            )
+        return int(picked[0])
+    return response
 
 
 class Packable:
@@ -188,6 +219,7 @@ class Structure(Packable):
 
     M: np.ndarray
     K: np.ndarray
+    _: KW_ONLY
     C: np.ndarray | None = None
     force: np.ndarray | None = None
     contacts: tuple = ()
@@ -203,7 +235,17 @@ class Structure(Packable):
         _check_definite("M", M, strict=True)
         _check_definite("K", K, strict=False)
         _check_definite("C", C, strict=False)
-        force = np.zeros(n, complex) if self.force is None else np.asarray(self.force)
+        if self.force is None:
+            raise ParameterError(
+                "force",
+                "a Structure needs its load: force=<a vector of length n> (force=0 on purpose "
+                "for an unforced structure, e.g. its nonlinear modes)",
+            )
+        force = np.asarray(self.force)
+        if force.ndim == 0 and force == 0:  # force=0: unforced on purpose
+            force = np.zeros(n, complex)
+        if force.ndim == 2 and 1 in force.shape:  # a column of a file (MATLAB's Fex)
+            force = force.reshape(-1)
         if force.dtype.kind not in "iufc":
             raise ParameterTypeError("force", "force must be a real or complex vector")
         force = force.astype(complex).reshape(-1) if force.ndim <= 1 else force
@@ -215,11 +257,7 @@ class Structure(Packable):
         if len(names) != n or len(set(names)) != n or not all(isinstance(s, str) for s in names):
             raise ParameterError("dof_names", f"dof_names must be {n} distinct strings")
         contacts = self._named_contacts(n)
-        response = self.response
-        if isinstance(response, str):
-            if response not in names:
-                raise ParameterError("response", f"response {response!r} is not a DOF name")
-            response = names.index(response)
+        response = _response_index(self.response, names)
         if isinstance(response, bool) or not isinstance(response, (int, np.integer)) or not 0 <= response < n:
             raise ParameterError(
                 "response", f"response must be a DOF index in 0..{n - 1} or a DOF name, got {self.response!r}"
@@ -269,6 +307,13 @@ class Structure(Packable):
     def with_contact(self, contact: int | str, **changes) -> "Structure":
         """A copy with the named (or numbered) contact's parameters changed, e.g.
         ``s.with_contact("tip", mu_n0=2.0)``."""
+        if isinstance(contact, str) and contact not in self.contact_names:
+            raise ParameterError(
+                "contact",
+                f"no contact named {contact!r}; the contacts are "
+                + (", ".join(self.contact_names) or "none")
+                + suggest(contact, self.contact_names),
+            )
         j = self.contact_names.index(contact) if isinstance(contact, str) else int(contact)
         contacts = list(self.contacts)
         contacts[j] = replace(contacts[j], **changes)
@@ -288,51 +333,147 @@ class Structure(Packable):
         return replace(self, force=self.force * _number("force_scale", scale))
 
     @classmethod
-    def from_file(cls, path, contacts=(), *, names=None, **kwargs) -> "Structure":
-        """Read M, K and optionally C and force from a file, and place ``contacts`` on them.
+    def from_file(cls, path, contacts=(), *, names=None, force=None, **kwargs) -> "Structure":
+        """Read a reduced model from a file and place ``contacts`` on it.
 
-        path: a .npz or MATLAB .mat file holding arrays named M, K, C, force (other names via
-        ``names={"M": "Mr", ...}``), or a folder of Matrix Market files M.mtx, K.mtx, C.mtx,
-        force.mtx. Further keywords (dof_names, response) go to Structure.
+        Parameters
+        ----------
+        path : str or Path
+            A .npz or MATLAB .mat file, or a folder of Matrix Market files (<key>.mtx).
+        contacts : sequence of Contact
+            The friction contacts (a contact's ``w=`` may be a file's column, e.g. ``W[:, j]``).
+        names : dict, optional
+            The file's key for each role ({"M": "Mr", "K": "Kr", "C": ..., "force": ...}); a
+            role not given is looked for under the names other tools write (FILE_KEYS: NLvib's
+            M, D, K, Fex / Fex1, FE exports' mass / stiffness / damping).
+        force : array_like, optional
+            The load, where the file holds none (``force=0``: unforced on purpose); a file
+            without a load and no ``force=`` is refused, never read as zero.
+        **kwargs
+            dof_names, response (an index, a DOF name or a selection vector such as the file's
+            ``T_tip``), as for Structure.
+
+        Returns
+        -------
+        Structure
+            Its ``source`` says which key it took for each role and which roles are absent.
         """
-        arrays = read_matrices(path, names)
-        return cls(
-            arrays["M"], arrays["K"], arrays.get("C"), arrays.get("force"), contacts=tuple(contacts), **kwargs
+        arrays, source = read_matrices(path, names)
+        if force is not None:
+            arrays["force"] = force
+        elif "force" not in arrays:
+            raise ParameterError(
+                "force",
+                f"{path}: no load found (looked for {', '.join(FILE_KEYS['force'])}; the file has "
+                f"{', '.join(source.keys)}): give names={{'force': ...}}, or force=0 for an unforced model",
+            )
+        s = cls(
+            arrays["M"],
+            arrays["K"],
+            C=arrays.get("C"),
+            force=arrays["force"],
+            contacts=tuple(contacts),
+            **kwargs,
         )
+        object.__setattr__(s, "source", source)
+        return s
 
 
-def read_matrices(path, names=None) -> dict:
-    """The arrays M, K and, where present, C and force of a .npz, .mat or Matrix Market folder.
+# the keys other tools write for each role of a reduced model, tried in this order (exact names
+# first, then the same names case-insensitively)
+FILE_KEYS = {
+    "M": ("M", "mass", "Mr", "M_red", "MM"),
+    "K": ("K", "stiffness", "Kr", "K_red", "KK"),
+    "C": ("C", "D", "damping", "Cr", "D_red"),
+    "force": ("force", "Fex1", "Fex", "f", "F", "fex"),
+}
+# the largest matrix read from a sparse file: dense kernels beyond it would not fit a point's time
+MAX_DOFS = 2000
 
-    Raises FileNotFoundError for a missing file, ParameterError (name = the array) for a file
-    without M or K.
-    """
-    path = Path(path)
-    names = {key: key for key in MATRIX_NAMES} | dict(names or {})
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: no such file or folder")
+
+@dataclass(frozen=True)
+class Source:
+    """Where a Structure.from_file model came from: the file, the key taken for each role
+    ({role: key}), the file's keys. str(): one line, the roles absent included."""
+
+    path: str
+    taken: dict
+    keys: tuple
+
+    def __str__(self):
+        roles = ", ".join(f"{role} <- {key!r}" for role, key in self.taken.items())
+        absent = [role for role in FILE_KEYS if role not in self.taken]
+        return f"{self.path}: {roles}" + (f"; absent: {', '.join(absent)}" if absent else "")
+
+
+def _file_arrays(path):
+    """{key: array} of a .npz, a .mat or a folder of .mtx files (sparse matrices as dense, up to
+    MAX_DOFS)."""
     if path.is_dir():
         from scipy.io import mmread
 
-        found = {key: path / f"{stored}.mtx" for key, stored in names.items()}
-        raw = {key: mmread(p) for key, p in found.items() if p.exists()}
-        raw = {key: (v.toarray() if hasattr(v, "toarray") else np.asarray(v)) for key, v in raw.items()}
+        raw = {p.stem: mmread(p) for p in sorted(path.glob("*.mtx"))}
     elif path.suffix == ".npz":
         with np.load(path) as f:
-            raw = {key: f[stored] for key, stored in names.items() if stored in f.files}
+            raw = {key: f[key] for key in f.files}
     elif path.suffix == ".mat":
         from scipy.io import loadmat
 
-        f = loadmat(path)
-        raw = {key: f[stored] for key, stored in names.items() if stored in f}
-        raw = {key: (v.toarray() if hasattr(v, "toarray") else v) for key, v in raw.items()}
+        raw = {key: v for key, v in loadmat(path).items() if not key.startswith("__")}
     else:
         raise ParameterError(
             "file", f"{path}: unknown file type {path.suffix!r} (use .npz, .mat or a folder of .mtx files)"
         )
-    for key in ("M", "K"):
-        if key not in raw:
-            raise ParameterError(key, f"{path}: no array named {names[key]!r}")
-    if "force" in raw:
-        raw["force"] = np.asarray(raw["force"]).reshape(-1)
+    for key, v in raw.items():
+        if hasattr(v, "toarray"):
+            if max(v.shape) > MAX_DOFS:
+                raise ParameterError(
+                    key,
+                    f"{path}: {key} is a sparse {v.shape[0]} x {v.shape[1]} matrix; "
+                    f"tfd-fast takes reduced models of up to {MAX_DOFS} DOFs (reduce it first)",
+                )
+            raw[key] = v.toarray()
     return raw
+
+
+def read_matrices(path, names=None):
+    """The arrays of a reduced model's file by role (M, K and, where present, C and force) and
+    its Source.
+
+    Raises FileNotFoundError for a missing file, ParameterError (name = the role) for a file
+    without M or K or without a key ``names`` gives, listing the file's keys.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such file or folder")
+    raw = _file_arrays(path)
+    keys = tuple(raw)
+    unknown = set(names or {}) - set(FILE_KEYS)
+    if unknown:
+        raise ParameterError(
+            "names", f"names: unknown role {sorted(unknown)[0]!r} (roles: {', '.join(FILE_KEYS)})"
+        )
+    taken = {}
+    for role, aliases in FILE_KEYS.items():
+        if names and role in names:
+            if names[role] not in raw:
+                raise ParameterError(
+                    role, f"{path}: no array named {names[role]!r} (the file has {', '.join(keys)})"
+                )
+            taken[role] = names[role]
+            continue
+        lower = {k.lower(): k for k in keys}
+        found = [a for a in aliases if a in raw] or [lower[a.lower()] for a in aliases if a.lower() in lower]
+        if found:
+            taken[role] = found[0]
+    for role in ("M", "K"):
+        if role not in taken:
+            raise ParameterError(
+                role,
+                f"{path}: no {role} matrix (looked for {', '.join(FILE_KEYS[role])}; "
+                f"the file has {', '.join(keys) or 'no arrays'}): give names={{{role!r}: ...}}",
+            )
+    arrays = {role: np.asarray(raw[key]) for role, key in taken.items()}
+    if "force" in arrays:
+        arrays["force"] = arrays["force"].reshape(-1)
+    return arrays, Source(str(path), taken, keys)

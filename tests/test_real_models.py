@@ -1,0 +1,196 @@
+"""A user's own model, from file to answer: never silently wrong (issue 24). Each case here
+was accepted on 4a2408e and answered `ok` with a wrong number (or a traceback)."""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.io
+import scipy.sparse
+from conftest import one_dof
+
+import tfd_fast as tfd
+from tfd_fast.errors import ParameterError, StudyError
+from tfd_fast.studies import study as st
+
+N = 4
+
+
+def _beam():
+    """A 4-DOF chain as another tool writes it: D for damping, Fex1 a column, W a uint8 column,
+    T_tip a row selecting the tip."""
+    K = 2 * np.eye(N) - np.eye(N, k=1) - np.eye(N, k=-1)
+    W = np.zeros((N, 1), dtype=np.uint8)
+    W[1] = 1
+    T = np.zeros((1, N))
+    T[0, -1] = 1.0
+    F = np.zeros((N, 1))
+    F[-1] = 0.2
+    return dict(M=np.eye(N), K=K, D=0.01 * K, Fex1=F, W=W, T_tip=T)
+
+
+def test_nlvib_names_column_vectors_and_selection_vectors(tmp_path):
+    data = _beam()
+    scipy.io.savemat(tmp_path / "beam.mat", data)
+    s = tfd.Structure.from_file(
+        tmp_path / "beam.mat", [tfd.Contact(5.0, 0.1, w=data["W"])], response=data["T_tip"]
+    )
+    assert s.source.taken == {"M": "M", "K": "K", "C": "D", "force": "Fex1"}
+    assert str(s.source).endswith("M <- 'M', K <- 'K', C <- 'D', force <- 'Fex1'")
+    np.testing.assert_array_equal(s.C, data["D"])
+    np.testing.assert_array_equal(s.force.real, data["Fex1"].ravel())
+    assert s.response == N - 1 and list(s.contacts[0].w) == [0.0, 1.0, 0.0, 0.0]
+    r = tfd.hbm(s, 0.5)
+    assert r.status == "ok" and r.amp > 0 and r.e_input > 0
+
+
+def test_a_file_without_a_load_is_refused_naming_its_keys(tmp_path):
+    data = _beam()
+    np.savez(tmp_path / "m.npz", M=data["M"], K=data["K"])
+    with pytest.raises(ParameterError, match=r"no load found .* the file has M, K"):
+        tfd.Structure.from_file(tmp_path / "m.npz")
+    scipy.io.savemat(tmp_path / "beam.mat", data)
+    # names= for M and K only: the load is still looked for (and found as Fex1), never zero
+    s = tfd.Structure.from_file(tmp_path / "beam.mat", names={"M": "M", "K": "K"})
+    assert np.any(s.force)
+    with pytest.raises(ParameterError, match=r"no array named 'Kx' \(the file has M, K, D, Fex1, W, T_tip\)"):
+        tfd.Structure.from_file(tmp_path / "beam.mat", names={"K": "Kx"})
+    unforced = tfd.Structure.from_file(tmp_path / "m.npz", force=0)  # zero on purpose
+    assert not np.any(unforced.force)
+
+
+def test_a_structure_without_a_force_or_with_c_in_ks_place_is_refused():
+    M, K, C = np.eye(2), np.diag([1.0, 2.0]), 0.01 * np.eye(2)
+    with pytest.raises(ParameterError, match="needs its load"):
+        tfd.Structure(M, K)
+    with pytest.raises(TypeError, match="positional"):
+        tfd.Structure(M, C, K)  # another tool's (M, D, K) order
+    s = tfd.Structure(M, K, C=C, force=[1.0, 0.0], contacts=[tfd.Contact(0.1, 1.0, dof=0, name="tip")])
+    with pytest.raises(ParameterError, match="no contact named 'root'; the contacts are tip"):
+        s.with_contact("root", kd=1.0)
+    with pytest.raises(ParameterError, match="not a DOF name; the DOFs are q0, q1"):
+        tfd.Structure(M, K, C=C, force=[1.0, 0.0], response="tip")
+    with pytest.raises(ParameterError, match="select one DOF"):
+        tfd.Structure(M, K, C=C, force=[1.0, 0.0], response=[0.5, 0.5])
+
+
+def test_sparse_matrix_market_files(tmp_path):
+    data = _beam()
+    for key in ("M", "K"):
+        scipy.io.mmwrite(tmp_path / f"{key}.mtx", scipy.sparse.csr_matrix(data[key]))
+    scipy.io.mmwrite(tmp_path / "force.mtx", data["Fex1"])
+    s = tfd.Structure.from_file(tmp_path, [tfd.Contact(5.0, 0.1, dof=1)])
+    np.testing.assert_array_equal(s.K, data["K"])
+    assert s.source.taken["force"] == "force" and "C" not in s.source.taken
+
+
+def test_an_undamped_linear_resonance_is_not_ok():
+    """c = 0, the contact open: at sqrt(k/m) the response is unbounded; harmonic balance's
+    minimum-norm Newton step balanced at amplitude 10 and said ok."""
+    model = one_dof(c=0.0, mu_n0=-1.0, mu_gamma=0.0)
+    at = tfd.hbm(model, math.sqrt(0.9))
+    assert at.status == "not_converged" and "undamped linear resonance" in at.message
+    off = tfd.hbm(model, 0.5)  # undamped but off resonance: bounded, f0 / |k - omega^2 m|
+    assert off.status == "ok" and off.amp == pytest.approx(1.0 / 0.65, rel=1e-12)
+
+
+def _structure_study(tmp_path, contacts_key, force=True):
+    data = _beam()
+    arrays = dict(M=data["M"], K=data["K"], C=data["D"])
+    if force:
+        arrays["force"] = data["Fex1"].ravel()
+    np.savez(tmp_path / "m.npz", **arrays)
+    text = (
+        "study: s\nmodel: structure\nmethod: ti\nstructure: {file: m.npz}\n"
+        "contacts:\n  - {name: tip, dof: 1, kd: 5.0, mu_n0: 0.1}\n"
+        f"params:\n  {contacts_key}: [0.1, 0.2]\n  omega: {{start: 0.5, stop: 0.6, num: 2}}\n"
+    )
+    (tmp_path / "s.yaml").write_text(text)
+    return tmp_path / "s.yaml"
+
+
+def test_studies_refuse_an_unknown_contact_and_a_missing_load(tmp_path):
+    with pytest.raises(StudyError, match=r"params.tipx.mu_n0: no contact named 'tipx'; the contacts are tip"):
+        st.load(_structure_study(tmp_path, "tipx.mu_n0"))
+    with pytest.raises(StudyError, match="m.npz: a Structure needs its load"):
+        st.load(_structure_study(tmp_path, "tip.mu_n0", force=False))
+    assert st.load(_structure_study(tmp_path, "tip.mu_n0")).name == "s"
+    inline = tmp_path / "inline.yaml"
+    inline.write_text(
+        "study: s\nmodel: structure\nmethod: ti\nstructure: {M: [[1.0]], K: [[1.0]], C: [[0.01]]}\n"
+        "contacts:\n  - {name: tip, dof: 0, kd: 5.0, mu_n0: 0.1}\nparams:\n  omega: 0.9\n"
+    )
+    with pytest.raises(StudyError, match="needs its load"):
+        st.load(inline)
+
+
+def test_tfd_run_on_a_design_study_points_to_tfd_optimize():
+    from pathlib import Path
+
+    with pytest.raises(StudyError, match="a design study: run it with `tfd optimize"):
+        st.load(Path(__file__).resolve().parents[1] / "studies" / "design_load.yaml")
+
+
+UNITS = [(1e-6, 1e-3, 0.2), (1e3, 10.0, 50.0)]  # length, time and mass factors
+
+
+def _in_units(model, lam, tau, mu):
+    """The paper's model written in other units: x' = lam x, t' = tau t, m' = mu m."""
+    force, stiffness = mu * lam / tau**2, mu / tau**2
+    p = dict(
+        m=mu * model.m,
+        c=mu / tau * model.c,
+        k=stiffness * model.k,
+        f0=force * model.f0,
+        kd=stiffness * model.kd,
+        mu_n0=force * model.mu_n0,
+        mu_gamma=model.mu_gamma,
+    )
+    if isinstance(model, tfd.Tunable):
+        return tfd.Tunable(md=mu * model.md, kd1=stiffness * model.kd1, **p)
+    return tfd.OneDof(**p)
+
+
+@pytest.mark.parametrize("units", UNITS)
+def test_the_same_answer_in_other_units(units):
+    """Fig. 4 (one-DOF) and Fig. 11 (tunable) in other units: time integration, harmonic balance
+    and nonlinear modes agree with the dimensionless answers after scaling, statuses equal
+    (modes failed in the first unit system on 4a2408e: an unscaled pivot test)."""
+    lam, tau, mu = units
+    fig04 = one_dof(mu_n0=1.0)
+    fig11 = tfd.Tunable(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.09, kd1=0.01, md=0.111, mu_n0=1.0, mu_gamma=0.01)
+    for base in (fig04, fig11):
+        other = _in_units(base, lam, tau, mu)
+        for omega in (0.8, 0.98):
+            for solve in (tfd.steady_state, tfd.hbm):
+                a, b = solve(base, omega), solve(other, omega / tau)
+                assert a.status == b.status == "ok"
+                assert b.amp / lam == pytest.approx(a.amp, rel=1e-9)
+                assert b.e_friction / (mu * lam**2 / tau**2) == pytest.approx(
+                    a.e_friction, rel=1e-8, abs=1e-12
+                )
+        amps = np.array([0.5, 5.0])
+        a, b = tfd.nonlinear_mode(base, amps), tfd.nonlinear_mode(other, amps * lam)
+        # the same statuses (Fig. 11's mode 1 stops at slip onset in any units: issue 26)
+        assert a.status == b.status and a.status[0] == "ok"
+        ok = np.array(a.status) == "ok"
+        np.testing.assert_allclose(b.omega[ok] * tau, a.omega[ok], rtol=1e-9)
+        np.testing.assert_allclose(b.damping_ratio[ok], a.damping_ratio[ok], rtol=1e-8)
+
+
+def test_tfd_show_on_a_structure_table(tmp_path, capsys):
+    """tfd show on a structure study's table (columns per contact, no mu_n0 or mode column):
+    a KeyError traceback on 4a2408e."""
+    from tfd_fast import cli
+    from tfd_fast.run import runner
+
+    text = (
+        "study: blade\nmodel: structure\nmethod: ti\n"
+        "structure: {example: cantilever_blade, damping_ratio: 0.02}\n"
+        "params:\n  tip.mu_n0: [0.2, 1.0]\n  omega: {start: 0.9, stop: 1.1, num: 3}\n"
+    )
+    (tmp_path / "blade.yaml").write_text(text)
+    runner.run(st.load(tmp_path / "blade.yaml"), tmp_path / "out", jobs=1)
+    assert cli.main(["show", str(tmp_path / "out" / "blade.parquet")]) == 0
+    out = capsys.readouterr().out
+    assert "6 rows" in out and "peak   amp" in out
