@@ -63,3 +63,24 @@ def test_quick_suite_writes_valid_results(tmp_path, benchmarks):
         "--quick" in json.loads(f.read_text()).get("command", "")
         for f in (ROOT / "benchmarks" / "results").glob("*.json")
     )
+
+
+def test_the_paper_points_comparison_sees_one_changed_bit(tmp_path, monkeypatch, capsys):
+    """benchmarks/paper_points.py (the 849-point check of a refactoring): two dumps of the same
+    points compare equal; a field one ulp off in one point is found."""
+    import numpy as np
+
+    import tfd_fast as tfd
+    from benchmarks import paper_points
+
+    model = tfd.OneDof(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_n0=1.0, mu_gamma=0.1)
+    results = [("a", tfd.steady_state(model, 0.98)), ("b", tfd.steady_state(model, 1.0))]
+    monkeypatch.setattr(paper_points, "points", lambda: iter(results))
+    paper_points.dump(tmp_path / "a.npz")
+    paper_points.dump(tmp_path / "b.npz")
+    assert paper_points.compare(tmp_path / "a.npz", tmp_path / "b.npz") == 0
+    moved = results[1][1]
+    object.__setattr__(moved, "amp", float(np.nextafter(moved.amp, np.inf)))
+    paper_points.dump(tmp_path / "c.npz")
+    assert paper_points.compare(tmp_path / "a.npz", tmp_path / "c.npz") == 1
+    assert "field amp: 1 points differ, first b" in capsys.readouterr().out

@@ -269,9 +269,9 @@ def hbm(
     Parameters
     ----------
     model : Structure, OneDof or Tunable
-        The structure and its contacts (the paper's models through ``to_structure()``).
+        As for steady_state.
     omega : float
-        The forcing frequency, rad per unit time (> 0).
+        Forcing frequency (rad per unit time).
     harmonics : int
         Harmonics of the balance (the offset and 1..harmonics).
     init : SteadyState, optional
@@ -318,7 +318,7 @@ def hbm_sweep(
     Parameters
     ----------
     model : Structure, OneDof or Tunable
-        The structure and its contacts (the paper's models through ``to_structure()``).
+        As for steady_state.
     omegas : sequence of float
         Forcing frequencies, rad per unit time.
     harmonics, init, settings, **solver
@@ -422,7 +422,7 @@ def hbm_branch(
     Parameters
     ----------
     model : Structure, OneDof or Tunable
-        The structure and its contacts (the paper's models through ``to_structure()``).
+        As for steady_state.
     omega_start, omega_stop : float
         The ends of the curve, rad per unit time.
     harmonics, settings, **solver

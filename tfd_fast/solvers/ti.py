@@ -20,7 +20,7 @@ from tfd_fast._kernels import shooting as _shooting
 from tfd_fast._kernels import sweep as _sweep
 from tfd_fast._kernels.joint import rest_modes
 from tfd_fast._kernels.stepper import steps_per_period as steps_per_period_for
-from tfd_fast.schema import JOINT_STATES, TI_MESSAGES, TI_STATUSES
+from tfd_fast.schema import JOINT_STATES, OUTPUT_FLOATS, TI_MESSAGES, TI_STATUSES
 from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.packing import TIArrays, packed
 from tfd_fast.solvers.settings import TISettings
@@ -108,24 +108,14 @@ def _steady_state_of(values):
     return r
 
 
-# the fields of a SteadyState that are one number or word (the columns of to_frame)
+# the fields of a SteadyState that are one number or word (the columns of to_frame): the
+# table's outputs and the solver's account of the point
 SCALAR_FIELDS = (
     "omega",
-    "amp",
-    "offset",
-    "amp_h1",
-    "phase",
-    "amp_tuner",
-    "offset_tuner",
-    "e_input",
-    "e_viscous",
-    "e_friction",
-    "stick_fraction",
+    *OUTPUT_FLOATS,
     "always_stuck",
     "periods",
     "converged",
-    "residual",
-    "floquet",
     "method",
     "harmonics",
     "status",
