@@ -17,12 +17,14 @@ from tfd_fast._kernels import _cache
 LOG = logging.getLogger("tfd_fast")
 
 # what each solver compiles: its name in the message, the entry kernels (module, function)
-# whose cached machine code means the rest is cached too, and the seconds a first call took with
-# an empty cache on the project's 2-core machine (python -m benchmarks compile)
+# whose cached machine code means the rest is cached too, and about the seconds its first call
+# compiles for with an empty cache on the project's 2-core machine (measured on a fresh clone
+# by tfd warmup at b09f704: the time-integration group 116 s, the harmonic-balance and mode
+# group 53 s, in two processes at once)
 KERNELS = {
-    "ti": ("time-integration", (("shooting", "steady_state"), ("sweep", "sweep_rows")), 60),
+    "ti": ("time-integration", (("shooting", "steady_state"), ("sweep", "sweep_rows")), 110),
     "history": ("time-history", (("history", "time_history"),), 10),
-    "hbm": ("harmonic-balance", (("hbm", "newton"),), 20),
+    "hbm": ("harmonic-balance", (("hbm", "newton"),), 40),
     "modes": ("nonlinear-mode", (("modes", "newton"),), 15),
 }
 _announced = set()
