@@ -194,3 +194,35 @@ def test_tfd_show_on_a_structure_table(tmp_path, capsys):
     assert cli.main(["show", str(tmp_path / "out" / "blade.parquet")]) == 0
     out = capsys.readouterr().out
     assert "6 rows" in out and "peak   amp" in out
+
+
+def test_an_fe_beam_in_si_units_from_another_tools_file(tmp_path):
+    """examples.fe_beam: its first bending frequency is the clamped beam's closed form
+    (1.8751^2 sqrt(EI / (rho A L^4))) to the FE discretisation's error; written as NLvib writes
+    it and read back, harmonic balance and the nonlinear mode work in SI units, the mode from
+    the stuck linear mode (the contact spring added) through microslip to gross slip."""
+    import scipy.linalg
+
+    from tfd_fast.system.examples import fe_beam, save_nlvib_mat
+
+    beam = fe_beam(8)
+    EI, rhoA = 210e9 * 0.04 * 0.004**3 / 12, 7850 * 0.04 * 0.004
+    w = np.sqrt(scipy.linalg.eigh(beam.K, beam.M, eigvals_only=True))
+    assert w[0] == pytest.approx(1.8751**2 * math.sqrt(EI / (rhoA * 0.5**4)), rel=1e-4)
+    save_nlvib_mat(beam, tmp_path / "beam.mat")
+    data = scipy.io.loadmat(tmp_path / "beam.mat")
+    s = tfd.Structure.from_file(
+        tmp_path / "beam.mat", [tfd.Contact(5e7, 1.0, w=data["W"])], response=data["T_tip"]
+    )
+    assert s.response == beam.response and str(s.source).endswith("force <- 'Fex1'")
+    r = tfd.hbm(s, 80.0, harmonics=5)
+    assert r.status == "ok" and r.amp == pytest.approx(tfd.hbm(beam, 80.0, harmonics=5).amp, rel=1e-12)
+    stuck = np.sqrt(
+        scipy.linalg.eigh(
+            beam.K + 5e7 * np.outer(s.contacts[0].w, s.contacts[0].w), beam.M, eigvals_only=True
+        )
+    )[0]
+    nm = tfd.nonlinear_mode(s, [1e-7, 1e-5, 1e-4, 1e-3], harmonics=3)
+    assert nm.status == ("ok",) * 4
+    assert nm.omega[0] == pytest.approx(stuck, rel=1e-6) and nm.omega[-1] < nm.omega[-2] < stuck
+    assert nm.damping_ratio[2] > 10 * nm.damping_ratio[0]

@@ -141,7 +141,7 @@ def test_a_changed_data_file_changes_the_fingerprint(tmp_path):
     path = write(tmp_path, FILE)
     before = runner.fingerprint(st.load(path))
     s = cantilever_blade(dampers=())
-    np.savez(tmp_path / "blade.npz", M=s.M, K=2 * s.K)
+    np.savez(tmp_path / "blade.npz", M=s.M, K=2 * s.K, force=s.force.real)
     assert runner.fingerprint(st.load(path)) != before
 
 
@@ -414,13 +414,22 @@ def test_a_mat_file_without_the_named_arrays(tmp_path, capsys):
     text = FILE.replace("{file: blade.npz,", "{file: blade.mat, names: {M: Mr, K: Kr},")
     refused(tmp_path, capsys, write(tmp_path, text), "structure.names.M", "no array named 'Mr'")
     s = cantilever_blade()
+    scipy.io.savemat(tmp_path / "other.mat", {"Mx": s.M, "K": s.K})
+    refused(
+        tmp_path,
+        capsys,
+        write(tmp_path, FILE.replace("blade.npz", "other.mat"), "o.yaml"),
+        "structure.file",
+        "no M matrix (looked for M, mass, Mr, M_red, MM; the file has Mx, K)",
+    )
+    # another tool's name for the mass matrix is recognised; the missing load is then refused
     scipy.io.savemat(tmp_path / "other.mat", {"Mass": s.M, "K": s.K})
     refused(
         tmp_path,
         capsys,
         write(tmp_path, FILE.replace("blade.npz", "other.mat"), "o.yaml"),
         "structure.file",
-        "no array named 'M'",
+        "other.mat: a Structure needs its load",
     )
 
 

@@ -58,7 +58,11 @@ from tfd_fast.system.structure import (
 
 STRUCTURE = "structure"
 FORCE_SCALE = "force_scale"
-EXAMPLES = {"cantilever_blade": examples.cantilever_blade, "bladed_disk": examples.bladed_disk}
+EXAMPLES = {
+    "cantilever_blade": examples.cantilever_blade,
+    "bladed_disk": examples.bladed_disk,
+    "fe_beam": examples.fe_beam,
+}
 MATRIX_KEYS = ("M", "K", "C", "force", "force_im")
 COMMON_KEYS = ("dof_names", "response")
 CONTACT_KEYS = ("name", "kd", "mu_n0", "mu_gamma", "dof", "dofs", "w")

@@ -6,6 +6,9 @@
     bladed_disk(24, engine_order=3)  24 sectors (a disk DOF and a blade DOF each), an
                                      under-platform damper per blade, a travelling-wave force
     bladed_disk(24, mistuning=0.02)  the same with seeded random blade-stiffness mistuning
+    fe_beam(8)                       a clamped FE beam in SI units (16 DOFs), a contact near the
+                                     clamp: a user's reduced model (save_nlvib_mat writes it as
+                                     another tool does)
 
 The matrices come from a few physical parameters (written out below), never from hand-typed
 arrays, so that the tests, the benchmarks and the example studies all use the same models.
@@ -243,3 +246,101 @@ def _disk_stiffness(n, k_blades, k_ground, k_coupling):
             K[q, p] -= k
         K[d, d] += k_ground
     return K
+
+
+# Euler-Bernoulli beam elements: two nodes, (deflection, rotation) at each (4 DOFs)
+BEAM_NODE_DOFS = 2
+
+
+def _beam_element(EI, rhoA, le):
+    """The element stiffness and consistent mass matrices of an Euler-Bernoulli beam element of
+    length le (DOFs w1, theta1, w2, theta2; SI: N/m, kg)."""
+    k = (
+        EI
+        / le**3
+        * np.array(
+            [
+                [12, 6 * le, -12, 6 * le],
+                [6 * le, 4 * le**2, -6 * le, 2 * le**2],
+                [-12, -6 * le, 12, -6 * le],
+                [6 * le, 2 * le**2, -6 * le, 4 * le**2],
+            ]
+        )
+    )
+    m = (
+        rhoA
+        * le
+        / 420
+        * np.array(
+            [
+                [156, 22 * le, 54, -13 * le],
+                [22 * le, 4 * le**2, 13 * le, -3 * le**2],
+                [54, 13 * le, 156, -22 * le],
+                [-13 * le, -3 * le**2, -22 * le, 4 * le**2],
+            ]
+        )
+    )
+    return k, m
+
+
+def fe_beam(
+    n_elements: int = 8,
+    *,
+    length: float = 0.5,
+    width: float = 0.04,
+    thickness: float = 0.004,
+    youngs_modulus: float = 210e9,
+    density: float = 7850.0,
+    damping_ratio: float = 0.005,
+    contact_node: int = 2,
+    kd: float = 5e7,
+    mu_n0: float = 1.0,
+    mu_gamma: float = 0.0,
+    tip_force: float = 0.2,
+) -> Structure:
+    """A clamped Euler-Bernoulli beam in SI units, as a user's reduced FE model: ``n_elements``
+    equal elements, a deflection and a rotation at each free node (2 n_elements DOFs, named
+    w1, t1, ..., the tip's deflection the response), consistent mass, stiffness-proportional
+    damping giving ``damping_ratio`` in the first bending mode, a Jenkins contact to ground on
+    the deflection of node ``contact_node`` (kd in N/m, mu_n0 in N), a force ``tip_force`` (N)
+    on the tip's deflection. The defaults: a 0.5 m x 40 mm x 4 mm steel strip, first bending
+    mode near 85 rad/s free; its stiffest modes are some 10^4 times faster."""
+    if isinstance(n_elements, bool) or not isinstance(n_elements, (int, np.integer)) or n_elements < 2:
+        raise ParameterError("n_elements", f"n_elements must be an integer >= 2, got {n_elements!r}")
+    if not (isinstance(contact_node, (int, np.integer)) and 1 <= contact_node <= n_elements):
+        raise ParameterError(
+            "contact_node", f"contact_node must be a node in 1..{n_elements}, got {contact_node!r}"
+        )
+    EI = _positive("youngs_modulus", youngs_modulus) * width * thickness**3 / 12
+    rhoA = _positive("density", density) * _positive("width", width) * _positive("thickness", thickness)
+    le = _positive("length", length) / n_elements
+    size = BEAM_NODE_DOFS * (n_elements + 1)
+    K, M = np.zeros((size, size)), np.zeros((size, size))
+    k, m = _beam_element(EI, rhoA, le)
+    for e in range(n_elements):
+        s = slice(BEAM_NODE_DOFS * e, BEAM_NODE_DOFS * e + 4)
+        K[s, s] += k
+        M[s, s] += m
+    K, M = K[BEAM_NODE_DOFS:, BEAM_NODE_DOFS:], M[BEAM_NODE_DOFS:, BEAM_NODE_DOFS:]  # the clamp
+    omega_1 = math.sqrt(_lowest_eigenvalue(K, M))
+    C = 2 * _positive("damping_ratio", damping_ratio) / omega_1 * K
+    n = K.shape[0]
+    force = np.zeros(n)
+    force[n - BEAM_NODE_DOFS] = tip_force
+    names = tuple(f"{kind}{i}" for i in range(1, n_elements + 1) for kind in ("w", "t"))
+    contact = Contact(kd, mu_n0, mu_gamma, dof=BEAM_NODE_DOFS * (contact_node - 1), name="root")
+    return Structure(M, K, C=C, force=force, contacts=(contact,), dof_names=names, response=f"w{n_elements}")
+
+
+def save_nlvib_mat(structure: Structure, path) -> None:
+    """Write ``structure`` as another vibration tool (NLvib) writes a reduced model to a MATLAB
+    file: M, D (damping), K, Fex1 (a column), W (a column per contact) and T_tip (a row
+    selecting the response DOF)."""
+    import scipy.io
+
+    a = structure.arrays()
+    T = np.zeros((1, structure.ndof))
+    T[0, structure.response] = 1.0
+    scipy.io.savemat(
+        path, {"M": a.M, "D": a.C, "K": a.K, "Fex1": a.force_re.reshape(-1, 1), "W": a.W.T.copy(), "T_tip": T}
+    )
