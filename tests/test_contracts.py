@@ -87,3 +87,30 @@ def test_a_located_time_integration_peak_is_the_steady_state_there_to_its_tolera
     assert r.amp == pytest.approx(at.amp, rel=1e-9)
     for dw in (-1e-4, 1e-4):
         assert tfd.steady_state(model, r.omega + dw, init=at, tol=1e-12).amp <= r.amp * (1 + 1e-9)
+
+
+def test_a_resumed_part_with_too_few_rows_is_computed_again(tmp_path):
+    """A part of the right study and code (its fingerprint matches) that holds fewer rows than
+    its chunk is not kept by a resume: it is said to be damaged and its chunk is computed again,
+    so the table holds every point."""
+    import pyarrow.parquet as pq
+
+    from tfd_fast.run import runner, table
+
+    path = tmp_path / "s.yaml"
+    path.write_text(
+        "study: s\nmodel: one_dof\nmethod: ti\nparams: {m: 1.0, c: 0.01, k: 0.9, f0: 1.0, kd: 0.1, "
+        "mu_n0: [0.5, 1.0], mu_gamma: 0.1, omega: {start: 0.9, stop: 1.0, num: 4}}\n"
+        "solver: {chunk_points: 4}\n"
+    )
+    s = study.load(path)
+    first = runner.run(s, tmp_path / "out", jobs=1)
+    parts = table.part_indices(first.table)
+    assert len(parts) == 2
+    part = parts[1]
+    full = pq.read_table(part)
+    pq.write_table(full.slice(0, 2).replace_schema_metadata(full.schema.metadata), part)
+    lines = []
+    runner.run(s, tmp_path / "out", jobs=1, log=lines.append)
+    assert any("is damaged: holds 2 rows, not 4" in line for line in lines), lines
+    assert len(runner.load_table(tmp_path / "out", "s")) == 8  # every point
