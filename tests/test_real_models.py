@@ -226,3 +226,11 @@ def test_an_fe_beam_in_si_units_from_another_tools_file(tmp_path):
     assert nm.status == ("ok",) * 4
     assert nm.omega[0] == pytest.approx(stuck, rel=1e-6) and nm.omega[-1] < nm.omega[-2] < stuck
     assert nm.damping_ratio[2] > 10 * nm.damping_ratio[0]
+
+
+def test_the_peak_of_an_unforced_model_says_it_has_no_force():
+    s = tfd.Structure(
+        np.eye(1), 0.9 * np.eye(1), C=0.01 * np.eye(1), force=0, contacts=[tfd.Contact(0.1, 1.0, dof=0)]
+    )
+    with pytest.raises(tfd.PeakError, match="the model has no force"):
+        tfd.peak(s, (0.9, 1.1))

@@ -174,6 +174,11 @@ def _no_peak(model, band, curve):
     w = np.array([r.omega for r in curve])
     a = np.array([r.amp for r in curve])
     i = int(np.argmax(a))
+    if not a[i] > 0:
+        return PeakError(
+            f"no resonance peak in the band ({band[0]:g}, {band[1]:g}): the response is zero "
+            "at every frequency (the model has no force)"
+        )
     edge = "upper" if abs(w[i] - band[1]) < abs(w[i] - band[0]) else "lower"
     return PeakError(
         f"no resonance peak of amp in the band ({band[0]:g}, {band[1]:g}): the "
