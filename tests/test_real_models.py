@@ -131,7 +131,7 @@ def test_tfd_run_on_a_design_study_points_to_tfd_optimize():
         st.load(Path(__file__).resolve().parents[1] / "studies" / "design_load.yaml")
 
 
-UNITS = [(1e-6, 1e-3, 0.2), (1e3, 10.0, 50.0)]  # length, time and mass factors
+UNITS = [(1e-6, 1e-3, 0.2), (1e3, 10.0, 50.0), (1.0, 1e3, 1.0)]  # length, time and mass factors
 
 
 def _in_units(model, lam, tau, mu):
@@ -234,3 +234,39 @@ def test_the_peak_of_an_unforced_model_says_it_has_no_force():
     )
     with pytest.raises(tfd.PeakError, match="the model has no force"):
         tfd.peak(s, (0.9, 1.1))
+
+
+@pytest.mark.parametrize("units", UNITS)
+def test_sweeps_branches_peaks_and_optima_in_other_units(units):
+    """The same in other units for the continuation solvers, the peak locator and the optimiser
+    (tfd.peak's omega tolerance had an absolute floor of 1: in slow time units it was 1e-8
+    off)."""
+    lam, tau, mu = units
+    force = mu * lam / tau**2
+    fig04 = one_dof(mu_n0=1.0)
+    fig11 = tfd.Tunable(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.09, kd1=0.01, md=0.111, mu_n0=1.0, mu_gamma=0.01)
+    for base in (fig04, fig11):
+        other = _in_units(base, lam, tau, mu)
+        w = np.linspace(0.9, 1.0, 4)
+        for a, b in (
+            (tfd.sweep(base, w), tfd.sweep(other, w / tau)),
+            (tfd.hbm_sweep(base, w, harmonics=3), tfd.hbm_sweep(other, w / tau, harmonics=3)),
+        ):
+            assert [r.status for r in a] == [r.status for r in b]
+            np.testing.assert_allclose([r.amp / lam for r in b], [r.amp for r in a], rtol=1e-9)
+        a, b = tfd.hbm_branch(base, 0.8, 1.1), tfd.hbm_branch(other, 0.8 / tau, 1.1 / tau)
+        assert a.status == b.status == "ok" and len(a.points) == len(b.points)
+        np.testing.assert_allclose([r.amp / lam for r in b.points], [r.amp for r in a.points], rtol=1e-9)
+        for method in ("ti", "hbm"):
+            a, b = (
+                tfd.peak(base, (0.6, 1.4), method=method),
+                tfd.peak(other, (0.6 / tau, 1.4 / tau), method=method),
+            )
+            assert a.status == b.status == "ok"
+            assert b.amp / lam == pytest.approx(a.amp, rel=1e-9) and b.omega * tau == pytest.approx(
+                a.omega, rel=1e-9
+            )
+        a = tfd.optimize(base, {"mu_n0": (0.1, 5.0)}, omega=(0.85, 1.15))
+        b = tfd.optimize(other, {"mu_n0": (0.1 * force, 5.0 * force)}, omega=(0.85 / tau, 1.15 / tau))
+        assert b.params["mu_n0"] / force == pytest.approx(a.params["mu_n0"], rel=1e-9)
+        assert b.peak_amp / lam == pytest.approx(a.peak_amp, rel=1e-9)

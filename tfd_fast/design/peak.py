@@ -165,7 +165,7 @@ def _brent(f, lo, hi):
         cost,
         bounds=(lo, hi),
         method="bounded",
-        options={"xatol": OMEGA_XTOL * max(abs(lo), abs(hi), 1.0), "maxiter": 200},
+        options={"xatol": OMEGA_XTOL * max(abs(lo), abs(hi)), "maxiter": 200},
     )
     return float(res.x)
 
@@ -440,7 +440,7 @@ class _Arc:
         self.model, self.H, self.tol, self.count = model, H, tol, count
         N = self.N = self.structure.ndof * (2 * H + 1)
         z = [np.append(r.state[:N], r.omega) for r in seg]
-        Q = max(float(np.max(np.abs(z[1][:N]))), 1e-12)
+        Q = float(np.max(np.abs(z[1][:N]))) or 1.0  # a zero response: any scale (none is right)
         W = max(abs(seg[2].omega - seg[0].omega), abs(seg[1].omega - seg[0].omega), 1e-9 * seg[1].omega)
         self.system = Bordered(self.structure, self.sa, H, np.array(seg[1].state[N:], dtype=float), Q, W)
         self.scale = self.system.scale_z

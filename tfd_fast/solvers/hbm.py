@@ -398,8 +398,6 @@ FAST_CORRECTOR = 4
 STEP_GROWTH = 1.5
 # arc-length steps, as fractions of the scaled curve: the default start, the largest, the smallest
 DEFAULT_DS, MAX_DS, MIN_DS = 1.0 / 200, 1.0 / 20, 1.0 / 20000
-# the response size Q of the scaling never below this (a start at rest)
-MIN_SCALE = 1e-12
 
 
 def hbm_branch(
@@ -455,7 +453,7 @@ def hbm_branch(
         raise RuntimeError(f"no harmonic balance solution at omega_start = {w0}: {first.message}")
     N = structure.ndof * (2 * H + 1)
     q = first.state[:N].copy()
-    Q = max(float(np.max(np.abs(q))), MIN_SCALE)
+    Q = float(np.max(np.abs(q))) or 1.0  # a zero response (no force): any scale, none is right
     b = Bordered(structure, sa, H, first.state[N:].copy(), Q, abs(w1 - w0))
     direction = math.copysign(1.0, w1 - w0)
     z = np.append(q, w0) / b.scale_z
