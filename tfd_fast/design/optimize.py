@@ -35,7 +35,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from tfd_fast.design.peak import PeakError, PeakSolverError, peak
-from tfd_fast.errors import DesignError  # noqa: F401 (re-export)
+from tfd_fast.errors import (
+    DesignError,  # noqa: F401 (re-export)
+    is_integer,
+    is_real,
+)
 from tfd_fast.errors import suggest as _suggest
 from tfd_fast.system.model import OneDof, ParameterError, ParameterTypeError, Tunable
 from tfd_fast.system.structure import CONTACT_FIELDS, Structure, contact_changes
@@ -123,11 +127,7 @@ def _structure_with(base, values):
 
 def _scaled_force(structure, scale):
     """The structure with its force multiplied by ``scale`` (> 0: no force, no peak)."""
-    if (
-        isinstance(scale, bool)
-        or not isinstance(scale, (int, float, np.integer, np.floating))
-        or not scale > 0
-    ):
+    if not is_real(scale) or not scale > 0:
         raise ParameterError(FORCE_SCALE, f"force_scale must be > 0, got {scale!r}")
     return structure.with_force(float(scale))
 
@@ -198,7 +198,7 @@ class Robust:
                     f"unknown distribution {dist!r}, "
                     "expected uniform or normal" + _suggest(dist, DISTRIBUTIONS),
                 )
-            if isinstance(s, bool) or not isinstance(s, (int, float)) or not 0 < s < 1:
+            if not is_real(s) or not 0 < s < 1:
                 raise DesignError(f"robust.spread.{name}", f"a relative spread in (0, 1), got {s!r}")
             spread[name] = (dist, float(s))
         object.__setattr__(self, "spread", spread)
@@ -212,7 +212,7 @@ class Robust:
             )
         for key in ("samples", "seed"):
             v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < (key == "samples"):
+            if not is_integer(v) or v < (key == "samples"):
                 raise DesignError(
                     f"robust.{key}", f"expected an integer >= {int(key == 'samples')}, got {v!r}"
                 )
@@ -505,11 +505,7 @@ def _check_bounds(maker, params):
         except (TypeError, ValueError):
             raise DesignError(name, f"bounds must be a pair (lo, hi), got {b!r}") from None
         for v in (lo, hi):
-            if (
-                isinstance(v, bool)
-                or not isinstance(v, (int, float, np.integer, np.floating))
-                or not math.isfinite(v)
-            ):
+            if not is_real(v) or not math.isfinite(v):
                 raise DesignError(name, f"bounds must be finite numbers, got {b!r}")
         if not lo < hi:
             raise DesignError(name, f"bounds reversed or empty: lo {lo!r} must be < hi {hi!r}")

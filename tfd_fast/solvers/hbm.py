@@ -103,7 +103,8 @@ LOSSLESS_RTOL = 1e-12
 
 
 def _work_scale(sa, amps):
-    """pi^-1 times the work scale of the load: max |force| times the largest DOF amplitude."""
+    """The size of the load's work per cycle over pi: the largest |force| entry times the
+    largest DOF amplitude."""
     return float(np.max(np.abs(sa.force_re) + np.abs(sa.force_im), initial=0.0)) * float(
         np.max(amps, initial=0.0)
     )

@@ -30,6 +30,7 @@ import numpy as np
 
 from tfd_fast._kernels import hbm as _hbm_k
 from tfd_fast._kernels import modes as _k
+from tfd_fast.errors import is_integer, is_real
 from tfd_fast.schema import MODE_MESSAGES
 from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.continuation import StepControl
@@ -112,10 +113,10 @@ def _pick_mode(mode, omegas):
         if set(mode) != {"near"}:
             raise ValueError(f"mode must be a number 1..{n} or {{'near': frequency}}, got {mode!r}")
         w = mode["near"]
-        if isinstance(w, bool) or not isinstance(w, (int, float)) or not (math.isfinite(w) and w > 0):
+        if not is_real(w) or not (math.isfinite(w) and w > 0):
             raise ValueError(f"mode near: a frequency must be finite and > 0, got {w!r}")
         return int(np.argmin(np.abs(omegas - w)))
-    if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)):
+    if not is_integer(mode):
         raise TypeError(f"mode must be a mode number 1..{n} (an int) or {{'near': frequency}}, got {mode!r}")
     if not 1 <= mode <= n:
         raise ValueError(

@@ -23,10 +23,9 @@ converges at once.
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass, fields, replace
 
-from tfd_fast.errors import SettingError  # noqa: F401 (re-export)
+from tfd_fast.errors import SettingError, is_integer, is_real  # noqa: F401 (re-export)
 from tfd_fast.schema import DEFAULT_HBM, DEFAULT_MODE, DEFAULT_SOLVER, MAX_HARMONICS
 
 # the stepper needs at least this many steps per period (h omega <= pi / 4)
@@ -35,7 +34,7 @@ MIN_STEPS_PER_PERIOD = 8
 
 def integer(key, value, low, high=None, why=""):
     """An int (a Python or numpy integer, not a bool) in [low, high]."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+    if not is_integer(value):
         raise SettingError(key, f"expected an integer, got {value!r}")
     if value < low:
         raise SettingError(key, f"must be >= {low}, got {value!r}")
@@ -46,7 +45,7 @@ def integer(key, value, low, high=None, why=""):
 
 def fraction(key, value):
     """A tolerance: a real number in the open interval (0, 1)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if not is_real(value):
         raise SettingError(key, f"expected a number, got {value!r}")
     if not 0 < value < 1:
         raise SettingError(key, f"must be in (0, 1), got {value!r}")

@@ -20,6 +20,7 @@ from tfd_fast._kernels import shooting as _shooting
 from tfd_fast._kernels import sweep as _sweep
 from tfd_fast._kernels.joint import rest_modes
 from tfd_fast._kernels.stepper import steps_per_period as steps_per_period_for
+from tfd_fast.errors import is_real
 from tfd_fast.schema import JOINT_STATES, OUTPUT_FLOATS, TI_MESSAGES, TI_STATUSES
 from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.packing import TIArrays, packed
@@ -132,7 +133,7 @@ def states_frame(states):
 
 
 def _check_omega(omega):
-    if isinstance(omega, bool) or not isinstance(omega, (int, float, np.floating, np.integer)):
+    if not is_real(omega):
         raise TypeError(f"omega must be a number, got {omega!r}")
     if not (math.isfinite(omega) and omega > 0):
         raise ValueError(f"omega must be finite and > 0, got {omega!r}")

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tfd_fast.design.optimize import DesignError, Robust, _check_bounds, _check_scatter, _Maker
-from tfd_fast.errors import StudyError
+from tfd_fast.errors import StudyError, is_integer
 from tfd_fast.errors import suggest as _suggest
 from tfd_fast.solvers.settings import HBMSettings, SettingError, TISettings, check_harmonics
 from tfd_fast.studies.study import MODELS, PARAMS, _checked, _resolve
@@ -48,6 +48,7 @@ from tfd_fast.studies.values import (
     STRUCTURE,
     STRUCTURE_KEYS,
     axis,
+    named_entries,
     number,
     parse_top,
     read_yaml,
@@ -186,7 +187,7 @@ def parse(doc, *, text="", path="<design study>") -> DesignStudy:
 def _integer(f, key, value, low):
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+    if not is_integer(value) or value < low:
         raise StudyError(f, key, f"expected an integer >= {low}, got {value!r}")
     return value
 
@@ -206,24 +207,19 @@ def _runs(f, doc, model):
         axes[key] = axis(f, f"params.{key}", value)
     cases = [(None, {})]
     if doc.get("cases") is not None:
-        raw = doc["cases"]
-        if not isinstance(raw, list) or not raw:
-            raise StudyError(f, "cases", "expected a non-empty list of parameter sets")
         cases = []
-        for i, case in enumerate(raw):
-            if not isinstance(case, dict) or "name" not in case:
-                raise StudyError(f, f"cases[{i}]", "each case is a mapping with a 'name'")
+        for _, where, case, name in named_entries(f, "cases", doc["cases"], "case"):
             over = {}
             for p, v in case.items():
                 if p == "name":
                     continue
                 if p not in allowed:
-                    raise StudyError(f, f"cases[{i}].{p}", "unknown case parameter" + _suggest(p, allowed))
-                vals = axis(f, f"cases[{i}].{p}", v)
+                    raise StudyError(f, f"{where}.{p}", "unknown case parameter" + _suggest(p, allowed))
+                vals = axis(f, f"{where}.{p}", v)
                 if len(vals) != 1:
-                    raise StudyError(f, f"cases[{i}].{p}", "a case holds single values, not axes")
+                    raise StudyError(f, f"{where}.{p}", "a case holds single values, not axes")
                 over[p] = vals[0]
-            cases.append((str(case["name"]), over))
+            cases.append((str(name), over))
     runs = []
     multi = [k for k, v in axes.items() if len(v) > 1]
     for values in itertools.product(*axes.values()):

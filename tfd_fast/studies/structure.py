@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from tfd_fast.errors import ParameterError, ParameterTypeError, StudyError
+from tfd_fast.errors import ParameterError, ParameterTypeError, StudyError, is_integer
 from tfd_fast.errors import suggest as _suggest
 from tfd_fast.schema import SCHEMA
 from tfd_fast.studies.values import axis, named_entries
@@ -50,6 +50,7 @@ from tfd_fast.system import examples
 from tfd_fast.system.structure import (
     ALL_CONTACTS,
     CONTACT_FIELDS,
+    FILE_KEYS,
     Contact,
     Structure,
     contact_changes,
@@ -403,9 +404,7 @@ def _int_if_whole(example, key, value):
     """Grid values are floats; a generator argument that takes an integer (its default is one,
     or it has none, as n_sectors) gets a whole value as int."""
     default = inspect.signature(EXAMPLES[example]).parameters[key].default
-    wants_int = default is inspect.Parameter.empty or (
-        isinstance(default, int) and not isinstance(default, bool)
-    )
+    wants_int = default is inspect.Parameter.empty or (is_integer(default))
     if wants_int and isinstance(value, float) and value.is_integer():
         return int(value)
     return value
@@ -448,7 +447,7 @@ def parse_source(doc, f) -> Source:
             raise StudyError(f, f"{STRUCTURE}.dof_names", "expected a list of names")
         dof_names = tuple(dof_names)
     response = spec.get("response", 0)
-    if isinstance(response, bool) or not isinstance(response, (int, str)):
+    if not (isinstance(response, str) or is_integer(response)):
         raise StudyError(f, f"{STRUCTURE}.response", f"expected a DOF name or index, got {response!r}")
     n = np.shape(arrays["M"])[0] if np.ndim(arrays["M"]) == 2 else 1
     names = dof_names if dof_names is not None else tuple(f"q{i}" for i in range(n))
@@ -504,7 +503,7 @@ def _read_file(spec, f):
     names = spec.get("names")
     if names is not None and (
         not isinstance(names, dict)
-        or set(names) - {"M", "K", "C", "force"}
+        or set(names) - set(FILE_KEYS)
         or not all(isinstance(v, str) for v in names.values())
     ):
         raise StudyError(
@@ -600,6 +599,6 @@ def _dof_index(ref, dof_names, f, where):
                 f"no DOF named {ref!r}; the DOFs are " + ", ".join(dof_names) + _suggest(ref, dof_names),
             )
         return dof_names.index(ref)
-    if isinstance(ref, bool) or not isinstance(ref, int) or not 0 <= ref < len(dof_names):
+    if not is_integer(ref) or not 0 <= ref < len(dof_names):
         raise StudyError(f, where, f"expected a DOF name or an index in 0..{len(dof_names) - 1}, got {ref!r}")
     return ref

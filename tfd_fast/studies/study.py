@@ -33,7 +33,10 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from tfd_fast.errors import StudyError  # noqa: F401 (re-export)
+from tfd_fast.errors import (
+    StudyError,  # noqa: F401 (re-export)
+    is_integer,
+)
 from tfd_fast.errors import suggest as _suggest
 from tfd_fast.schema import DEFAULT_SOLVER, HISTORY_SCHEMA, MODE_SCHEMA, PARAMS, SCHEMA
 from tfd_fast.solvers.settings import HBMSettings, SettingError, TISettings, check_harmonics, integer
@@ -398,7 +401,7 @@ def _parse_history(f, history, methods, source):
         raise StudyError(f, "history", "expected {periods: <int>, every: <int>}")
     for key, default in HISTORY_DEFAULTS:
         v = history.get(key, default)
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        if not is_integer(v) or v < 1:
             raise StudyError(f, f"history.{key}", f"must be an integer >= 1, got {v!r}")
         history = {**history, key: v}
     if methods != ["ti"]:

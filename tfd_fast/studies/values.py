@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from tfd_fast.errors import StudyError
+from tfd_fast.errors import StudyError, is_integer, is_real
 from tfd_fast.errors import suggest as _suggest
 from tfd_fast.studies.grid import STEP_DECIMALS, Range
 
@@ -81,7 +81,7 @@ def _duplicate_key(node, path="", seen_nodes=None):
 
 
 def number(file, key, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if not is_real(value):
         raise StudyError(file, key, f"expected a number, got {value!r}")
     value = float(value)
     if not math.isfinite(value):
@@ -122,7 +122,7 @@ def value_range(file, key, spec):
         # exact-looking (0.92 + 3 * 0.01 is 0.9500000000000001)
         return Range("step", start, stop, step, n)
     num = spec["num"]
-    if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+    if not is_integer(num) or num < 1:
         raise StudyError(file, f"{key}.num", f"must be an integer >= 1, got {num!r}")
     if num > 1 and stop < start:
         raise StudyError(file, key, f"empty range: stop {stop!r} < start {start!r}")
@@ -143,7 +143,7 @@ def _log_range(file, key, spec):
     start = number(file, f"{key}.start", spec.get("start"))
     stop = number(file, f"{key}.stop", spec.get("stop"))
     num = spec["num"]
-    if isinstance(num, bool) or not isinstance(num, int) or num < 2:
+    if not is_integer(num) or num < 2:
         raise StudyError(file, f"{key}.num", f"must be an integer >= 2, got {num!r}")
     if not 0 < start < stop:
         raise StudyError(file, key, f"a log range needs 0 < start < stop, got {start!r}, {stop!r}")

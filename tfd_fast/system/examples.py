@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from tfd_fast.errors import ParameterError, ParameterTypeError
+from tfd_fast.errors import ParameterError, ParameterTypeError, is_integer, is_real
 from tfd_fast.system.structure import Contact, Structure
 
 # the cantilever's nodes at x/L = 1/3, 2/3, 1; a uniform beam lumped onto them puts a third of
@@ -34,7 +34,7 @@ DAMPER_KINDS = ("neighbours", "disk")
 
 
 def _positive(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+    if not is_real(value):
         raise ParameterTypeError(name, f"{name} must be a number, got {value!r}")
     if not (math.isfinite(value) and value > 0):
         raise ParameterError(name, f"{name} must be finite and > 0, got {value!r}")
@@ -181,9 +181,9 @@ def bladed_disk(
     damping_ratio: C = (2 damping_ratio / omega_b) K_tuned, omega_b = sqrt(blade_stiffness /
       blade_mass) (stiffness-proportional damping of the tuned disk; mistuning changes K only).
     """
-    if isinstance(n_sectors, bool) or not isinstance(n_sectors, (int, np.integer)) or n_sectors < 3:
+    if not is_integer(n_sectors) or n_sectors < 3:
         raise ParameterError("n_sectors", f"n_sectors must be an integer >= 3, got {n_sectors!r}")
-    if isinstance(engine_order, bool) or not isinstance(engine_order, (int, np.integer)):
+    if not is_integer(engine_order):
         raise ParameterTypeError("engine_order", f"engine_order must be an integer, got {engine_order!r}")
     if damper not in DAMPER_KINDS:
         raise ParameterError("damper", f"damper must be one of {DAMPER_KINDS}, got {damper!r}")
@@ -218,7 +218,7 @@ def _deviations(n, mistuning, seed):
     if mistuning is None:
         return np.zeros(n)
     if np.ndim(mistuning) == 0:
-        if isinstance(mistuning, bool) or not isinstance(mistuning, (int, float, np.floating)):
+        if not is_real(mistuning):
             raise ParameterTypeError(
                 "mistuning", f"mistuning must be a number or a sequence, got {mistuning!r}"
             )
@@ -305,7 +305,7 @@ def fe_beam(
     the deflection of node ``contact_node`` (kd in N/m, mu_n0 in N), a force ``tip_force`` (N)
     on the tip's deflection. The defaults: a 0.5 m x 40 mm x 4 mm steel strip, first bending
     mode near 85 rad/s free; its stiffest modes are some 10^4 times faster."""
-    if isinstance(n_elements, bool) or not isinstance(n_elements, (int, np.integer)) or n_elements < 2:
+    if not is_integer(n_elements) or n_elements < 2:
         raise ParameterError("n_elements", f"n_elements must be an integer >= 2, got {n_elements!r}")
     if not (isinstance(contact_node, (int, np.integer)) and 1 <= contact_node <= n_elements):
         raise ParameterError(

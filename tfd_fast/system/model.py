@@ -12,14 +12,14 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from tfd_fast.errors import ParameterError, ParameterTypeError  # noqa: F401 (re-export)
+from tfd_fast.errors import ParameterError, ParameterTypeError, is_real  # noqa: F401 (re-export)
 from tfd_fast.system.structure import Contact, Packable, Structure
 
 
 def _check(obj, positive=(), non_negative=()):
     for f in fields(obj):
         value = getattr(obj, f.name)
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        if not is_real(value):
             raise ParameterTypeError(f.name, f"{f.name} must be a number, got {value!r}")
         if not math.isfinite(value):
             raise ParameterError(f.name, f"{f.name} must be finite, got {value!r}")

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tfd_fast.errors import ParameterError, ParameterTypeError, suggest
+from tfd_fast.errors import ParameterError, ParameterTypeError, is_integer, is_real, suggest
 from tfd_fast.schema import StructureArrays
 
 # relative tolerance of the symmetry and semi-definiteness checks: a reduced FE model written to
@@ -38,26 +38,31 @@ def contact_changes(contact_names, values):
     the key that sets each field; ParameterError naming the known contacts for an unknown one."""
     names = tuple(contact_names)
     changes = {name: {} for name in names}
-    for key in values:
-        contact, _, field = key.rpartition(".")
-        if field not in CONTACT_FIELDS:
-            continue
-        if contact and contact != ALL_CONTACTS and contact not in names:
-            raise ParameterError(
-                key,
-                f"no contact named {contact!r}; the contacts are "
-                + ", ".join(names)
-                + suggest(contact, names),
-            )
-        for name in [contact] if contact and contact != ALL_CONTACTS else names:
-            named = changes[name].get(field, "").startswith(f"{name}.")
-            if not named:  # a named contact's own key is never overwritten by all or bare
-                changes[name][field] = key
+    keys = [(key, *key.rpartition(".")[::2]) for key in values if key.rpartition(".")[2] in CONTACT_FIELDS]
+    # every contact's keys first, then the named ones, which so overwrite them
+    for key, contact, part in sorted(keys, key=lambda k: k[1] not in ("", ALL_CONTACTS)):
+        if contact in ("", ALL_CONTACTS):
+            for name in names:
+                changes[name][part] = key
+        elif contact in names:
+            changes[contact][part] = key
+        else:
+            raise unknown_contact(key, contact, names)
     return changes
 
 
+def unknown_contact(key, contact, names):
+    """The ParameterError (named ``key``) for a contact name that is none of ``names``."""
+    return ParameterError(
+        key,
+        f"no contact named {contact!r}; the contacts are "
+        + (", ".join(names) or "none")
+        + suggest(contact, names),
+    )
+
+
 def _number(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+    if not is_real(value):
         raise ParameterTypeError(name, f"{name} must be a number, got {value!r}")
     if not math.isfinite(value):
         raise ParameterError(name, f"{name} must be finite, got {value!r}")
@@ -258,7 +263,7 @@ class Structure(Packable):
             raise ParameterError("dof_names", f"dof_names must be {n} distinct strings")
         contacts = self._named_contacts(n)
         response = _response_index(self.response, names)
-        if isinstance(response, bool) or not isinstance(response, (int, np.integer)) or not 0 <= response < n:
+        if not is_integer(response) or not 0 <= response < n:
             raise ParameterError(
                 "response", f"response must be a DOF index in 0..{n - 1} or a DOF name, got {self.response!r}"
             )
@@ -308,12 +313,7 @@ class Structure(Packable):
         """A copy with the named (or numbered) contact's parameters changed, e.g.
         ``s.with_contact("tip", mu_n0=2.0)``."""
         if isinstance(contact, str) and contact not in self.contact_names:
-            raise ParameterError(
-                "contact",
-                f"no contact named {contact!r}; the contacts are "
-                + (", ".join(self.contact_names) or "none")
-                + suggest(contact, self.contact_names),
-            )
+            raise unknown_contact("contact", contact, self.contact_names)
         j = self.contact_names.index(contact) if isinstance(contact, str) else int(contact)
         contacts = list(self.contacts)
         contacts[j] = replace(contacts[j], **changes)
@@ -347,8 +347,8 @@ class Structure(Packable):
             role not given is looked for under the names other tools write (FILE_KEYS: NLvib's
             M, D, K, Fex / Fex1, FE exports' mass / stiffness / damping).
         force : array_like, optional
-            The load, where the file holds none (``force=0``: unforced on purpose); a file
-            without a load and no ``force=`` is refused, never read as zero.
+            The load, in place of any the file holds (``force=0``: unforced on purpose); a
+            file without a load and no ``force=`` is refused, never read as zero.
         **kwargs
             dof_names, response (an index, a DOF name or a selection vector such as the file's
             ``T_tip``), as for Structure.
@@ -392,7 +392,7 @@ MAX_DOFS = 2000
 
 
 @dataclass(frozen=True)
-class Source:
+class FileSource:
     """Where a Structure.from_file model came from: the file, the key taken for each role
     ({role: key}), the file's keys. str(): one line, the roles absent included."""
 
@@ -438,7 +438,7 @@ def _file_arrays(path):
 
 def read_matrices(path, names=None):
     """The arrays of a reduced model's file by role (M, K and, where present, C and force) and
-    its Source.
+    its FileSource.
 
     Raises FileNotFoundError for a missing file, ParameterError (name = the role) for a file
     without M or K or without a key ``names`` gives, listing the file's keys.
@@ -454,6 +454,7 @@ def read_matrices(path, names=None):
             "names", f"names: unknown role {sorted(unknown)[0]!r} (roles: {', '.join(FILE_KEYS)})"
         )
     taken = {}
+    lower = {k.lower(): k for k in keys}
     for role, aliases in FILE_KEYS.items():
         if names and role in names:
             if names[role] not in raw:
@@ -462,7 +463,6 @@ def read_matrices(path, names=None):
                 )
             taken[role] = names[role]
             continue
-        lower = {k.lower(): k for k in keys}
         found = [a for a in aliases if a in raw] or [lower[a.lower()] for a in aliases if a.lower() in lower]
         if found:
             taken[role] = found[0]
@@ -476,4 +476,4 @@ def read_matrices(path, names=None):
     arrays = {role: np.asarray(raw[key]) for role, key in taken.items()}
     if "force" in arrays:
         arrays["force"] = arrays["force"].reshape(-1)
-    return arrays, Source(str(path), taken, keys)
+    return arrays, FileSource(str(path), taken, keys)
