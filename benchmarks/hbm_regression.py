@@ -98,6 +98,8 @@ def compare(path_old, path_new):
                     va, vb = np.asarray(va), np.asarray(vb)
                     sc = max(np.max(np.abs(va)), 1e-300)
                     e = float(np.max(np.abs(va - vb)) / sc) if va.shape == vb.shape else math.inf
+                elif va is None or vb is None:
+                    e = 0.0 if va is vb else math.inf
                 elif isinstance(va, (str, bool, np.bool_)) or f in ("periods",):
                     e = 0.0 if va == vb else math.inf
                     if f == "periods":

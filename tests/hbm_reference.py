@@ -109,3 +109,11 @@ def sampled_balance(M, C, K, force, W, params, omega, H, Q, samples=SAMPLES):
         _sampled_contact(np.ascontiguousarray(U[j]), H, kd, mu_n0, mu_gamma, samples, coef)
         R += np.outer(W[j], coef)
     return R.reshape(-1)
+
+
+def sampled_contact_force(U, H, kd, mu_n0, mu_gamma, samples=SAMPLES):
+    """The Fourier coefficients (mean, cos 1, sin 1, ...) of one contact's force along the
+    trigonometric polynomial U, sampled (_sampled_contact)."""
+    out = np.zeros(2 * H + 1)
+    _sampled_contact(np.ascontiguousarray(U, dtype=float), H, kd, mu_n0, mu_gamma, samples, out)
+    return out

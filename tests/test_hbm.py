@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 from conftest import one_dof, tunable
-from hbm_reference import one_term
+from hbm_reference import one_term, sampled_contact_force
 
 import tfd_fast as tfd
 from tfd_fast._kernels import aft
@@ -66,6 +66,53 @@ def test_aft_jacobian_matches_finite_differences():
         aft.contact_force(params, U + e, H, 0.0, cp, dummy, pieces, table)
         aft.contact_force(params, U - e, H, 0.0, cm, dummy, pieces, table)
         assert np.allclose(jac[:, j], (cp - cm) / 2e-6, rtol=1e-5, atol=1e-8)
+
+
+# a loop that slips just past its stick range (A = (mu_n0 / kd)(1 + eps)), at phases across one
+# of the walk's sample intervals (2 pi / 64 at one harmonic): a slip shorter than a sample
+BRIEF_PHASES = np.linspace(0.0, 2.0 * math.pi / 64, 5)
+
+
+@pytest.mark.parametrize("eps", [1e-3, 1e-4])
+@pytest.mark.parametrize("phase", BRIEF_PHASES)
+def test_a_slip_shorter_than_a_sample_is_walked(eps, phase):
+    """The slip near each turning point lasts about 4 sqrt(eps) rad, inside one sample
+    interval; the walk found it only where a sample fell inside it, so the force (and the
+    harmonic balance residual) jumped where it first did (issue 26: the Newton stall at
+    stick-slip onset). Against the sampled joint law (error about 1e-10 here)."""
+    kd, mu_n0, mu_gamma, H = 0.1, 0.5, 0.01, 1
+    A = mu_n0 / kd * (1.0 + eps)
+    U = np.array([0.0, A * math.cos(phase), A * math.sin(phase)])
+    coef, jac = np.zeros(3), np.zeros((3, 3))
+    pieces, table = aft.workspace(H)
+    _, stick, slipped, _ = aft.contact_force(
+        np.array([kd, mu_n0, mu_gamma]), U, H, 0.0, coef, jac, pieces, table
+    )
+    ref = sampled_contact_force(U, H, kd, mu_n0, mu_gamma)
+    assert slipped and stick < 1.0
+    assert np.max(np.abs(coef - ref)) < 1e-9 * mu_n0
+
+
+def test_hbm_peak_of_the_tunable_design_matches_time_integration():
+    """The paper's headline tunable case (issue 26): both peaks by one-term HBM converge and
+    sit on time integration's (measured 2e-9 in amplitude, 1e-8 in omega apart)."""
+    model = tfd.Tunable(
+        m=1.0,
+        c=0.1,
+        k=0.9,
+        f0=1.0,
+        kd=0.09,
+        kd1=0.01,
+        md=tfd.tuned_md(math.sqrt(0.9), 0.1),
+        mu_n0=2.0,
+        mu_gamma=0.01,
+    )
+    by_hbm = tfd.peak(model, (0.6, 1.4), method="hbm", harmonics=1)
+    by_ti = tfd.peak(model, (0.6, 1.4), method="ti")
+    assert [p.status for p in by_hbm.peaks] == ["ok", "ok"] == [p.status for p in by_ti.peaks]
+    for a, b in zip(by_hbm.peaks, by_ti.peaks):
+        assert a.amp == pytest.approx(b.amp, rel=1e-7)
+        assert a.omega == pytest.approx(b.omega, rel=1e-6)
 
 
 FIG45 = [

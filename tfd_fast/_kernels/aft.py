@@ -109,6 +109,39 @@ def _leaves(cp, mode, s, u, du):
 
 
 @njit(cache=True)
+def _walk_part(cp, U, H, pieces, n, second, mode, s, t_set, sigma_set, t_start, ta, tb, du_b):
+    """The joint law along (ta, tb], a part of the walk on which u is monotonic: every switch
+    whose condition holds at tb, located and applied in turn; the pieces that end in the second
+    period go to ``pieces``; du_b is u' at tb. Returns the walk's new (n, mode, s, t_set,
+    sigma_set, t_start, ta)."""
+    u_b = trig(U, H, tb, 0)
+    for _ in range(MAX_EVENTS_PER_SAMPLE):
+        kind, level, nxt = _leaves(cp, mode, s, u_b, du_b)
+        if kind < 0:
+            break
+        off = level if kind == 0 else 0.0
+        ga = trig(U, H, ta, kind) - off
+        gb = (u_b if kind == 0 else du_b) - off
+        te = _root(U, H, kind, level, ta, tb, ga) if ga * gb < 0.0 else ta
+        if te > second and n < pieces.shape[0]:
+            pieces[n, 0], pieces[n, 1], pieces[n, 2] = max(t_start, second), te, mode
+            pieces[n, 3], pieces[n, 4], pieces[n, 5] = s, t_set, sigma_set
+            n += 1
+        # switch at te with the joint force continuous
+        ue = trig(U, H, te, 0)
+        if nxt == STICK:
+            sigma_set = 1.0 if mode == SLIP_POS else -1.0
+            s = ue - sigma_set * _limit(cp, ue) / cp[C_KD]
+            t_set = te
+        elif nxt == OPEN:
+            s = ue
+        mode = nxt
+        t_start = te
+        ta = te
+    return n, mode, s, t_set, sigma_set, t_start, tb
+
+
+@njit(cache=True)
 def walk(cp, U, H, s0, pieces):
     """The joint law of the contact ``cp`` (kd, mu_n0, mu_gamma) along u(theta) over two
     periods from the largest sample of u.
@@ -137,32 +170,23 @@ def walk(cp, U, H, s0, pieces):
     n = 0
     t_start = t0
     ta = t0
+    da = trig(U, H, t0, 1)
     for i in range(1, 2 * N + 1):
-        tb = t0 + two_pi * i / N
-        for _ in range(MAX_EVENTS_PER_SAMPLE):
-            kind, level, nxt = _leaves(cp, mode, s, trig(U, H, tb, 0), trig(U, H, tb, 1))
-            if kind < 0:
-                break
-            off = level if kind == 0 else 0.0
-            ga = trig(U, H, ta, kind) - off
-            gb = trig(U, H, tb, kind) - off
-            te = _root(U, H, kind, level, ta, tb, ga) if ga * gb < 0.0 else ta
-            if te > second and n < pieces.shape[0]:
-                pieces[n, 0], pieces[n, 1], pieces[n, 2] = max(t_start, second), te, mode
-                pieces[n, 3], pieces[n, 4], pieces[n, 5] = s, t_set, sigma_set
-                n += 1
-            # switch at te with the joint force continuous
-            ue = trig(U, H, te, 0)
-            if nxt == STICK:
-                sigma_set = 1.0 if mode == SLIP_POS else -1.0
-                s = ue - sigma_set * _limit(cp, ue) / cp[C_KD]
-                t_set = te
-            elif nxt == OPEN:
-                s = ue
-            mode = nxt
-            t_start = te
-            ta = te
-        ta = tb
+        t_sample = t0 + two_pi * i / N
+        db = trig(U, H, t_sample, 1)
+        # a turning point of u inside the sample interval ends a first part: u is monotonic on
+        # each part, so a level crossed and crossed back within the interval (a slip shorter
+        # than a sample) shows at the part's end; checked at the sample ends alone it is
+        # missed, and the force jumps where the slip first spans a sample end
+        t_turn = _root(U, H, 1, 0.0, ta, t_sample, da) if da * db < 0.0 else t_sample
+        da = db
+        for part in range(2):
+            if part == 0 and t_turn == t_sample:
+                continue
+            tb, du_b = (t_turn, trig(U, H, t_turn, 1)) if part == 0 else (t_sample, db)
+            n, mode, s, t_set, sigma_set, t_start, ta = _walk_part(
+                cp, U, H, pieces, n, second, mode, s, t_set, sigma_set, t_start, ta, tb, du_b
+            )
     if n < pieces.shape[0]:
         pieces[n, 0], pieces[n, 1], pieces[n, 2] = max(t_start, second), t0 + 2.0 * two_pi, mode
         pieces[n, 3], pieces[n, 4], pieces[n, 5] = s, t_set, sigma_set
