@@ -108,9 +108,9 @@ def test_a_good_seed_is_still_used():
 
 def test_fields_that_do_not_apply_are_none():
     """None where a field does not apply (not 0 or a placeholder): amp_tuner, offset_tuner
-    without a tuner (OneDof, Structure) in TI and HBM; harmonics of TI; steps_per_period and
-    floquet of HBM. A Tunable keeps its tuner values, TI keeps a float floquet (NaN only where
-    it applies but no Jacobian was made)."""
+    without a tuner (OneDof, Structure) in TI and HBM; harmonics of TI; steps_per_period of
+    HBM, and floquet and stable of HBM without stability. A Tunable keeps its tuner values, TI
+    keeps a float floquet (NaN only where it applies but no Jacobian was made)."""
     structure = one_dof().to_structure()
     for model in (one_dof(), structure):
         ti = tfd.steady_state(model, 0.97, steps_per_period=64)
@@ -119,7 +119,10 @@ def test_fields_that_do_not_apply_are_none():
         assert ti.amp_tuner is ti.offset_tuner is hb.amp_tuner is hb.offset_tuner is None
         assert ti.harmonics is None and isinstance(ti.steps_per_period, int)
         assert isinstance(ti.floquet, float)
-        assert hb.steps_per_period is None and hb.floquet is None and hb.harmonics == 3
+        assert hb.steps_per_period is None and hb.harmonics == 3
+        assert isinstance(hb.floquet, float) and hb.stable is True is ti.stable
+        bare = tfd.hbm(model, 0.97, harmonics=3, stability=False)
+        assert bare.floquet is None and bare.stable is None and bare.amp == hb.amp
     tun = tunable()
     ti, hb = tfd.steady_state(tun, 0.95, steps_per_period=64), tfd.hbm(tun, 0.95, harmonics=3)
     assert ti.amp_tuner == ti.amps[1] > 0 and hb.amp_tuner == hb.amps[1] > 0

@@ -41,10 +41,12 @@ STEADY_COLUMNS = [
     ("residual", "double"),
     ("floquet", "double"),
     ("always_stuck", "bool"),
+    ("stable", "bool"),
     ("converged", "bool"),
     ("periods", "int64"),
     ("steps_per_period", "int64"),
     ("harmonics", "int64"),
+    ("coefficients", "list<item: double>"),
     ("status", "string"),
     ("message", "string"),
 ]

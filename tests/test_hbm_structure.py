@@ -155,19 +155,25 @@ def test_a_dof_without_spring_to_ground_held_by_a_stuck_contact(condense):
 @pytest.mark.parametrize("condense", [False, True])
 def test_a_free_damper_that_slips_has_a_neutral_offset(mu_gamma, condense):
     """A slipping free damper feels no restoring mean force with mu_gamma = 0 (its offset is
-    free); with mu_gamma != 0 its mean force pushes it away until the contact opens (DESIGN 2:
-    drift to separation), and then it floats. Both come out ok with the neutral direction
-    named, and the dense and condensed solves agree."""
+    free: ok, with the neutral direction named); with mu_gamma != 0 its mean force pushes it
+    away until the contact opens (DESIGN 2: drift to separation), and it floats where the
+    contact just separates at the extreme of u (the walk sees the grazing touch, shorter than
+    a sample, so the solution sits on the separation point, held there one-sidedly: no
+    neutral direction). The dense and condensed solves agree."""
     s = free_damper(0.3, mu_gamma)
     r = tfd.hbm(s, 0.8, harmonics=3, condense=condense)
     ref = tfd.hbm(s, 0.8, harmonics=3, condense=not condense)
     assert r.status == ref.status == "ok", r.message
-    assert "neutral direction" in r.message
     assert r.amps == pytest.approx(ref.amps, rel=1e-8)
     assert r.e_input == pytest.approx(r.e_viscous + r.e_friction, rel=1e-8)
     if mu_gamma:
-        assert r.stick_fractions[1] == 0.0 and r.e_frictions[1] == 0.0 and r.amps[4] < 1e-12
+        kd, mu_n0 = s.contacts[1].kd, s.contacts[1].mu_n0
+        u_max = r.amps[3] + r.offsets[3] - r.offsets[4]  # the damper (DOF 4) does not move
+        assert r.stick_fractions[1] == 0.0 and abs(r.e_frictions[1]) < 1e-12 * r.e_input
+        assert r.amps[4] < 1e-12 * r.amps[3]
+        assert u_max == pytest.approx(-mu_n0 / (mu_gamma * kd), rel=1e-4)
     else:
+        assert "neutral direction" in r.message
         assert 0.0 < r.stick_fractions[1] < 1.0 and r.e_frictions[1] > 0.0
 
 
@@ -263,3 +269,20 @@ def test_structure_kernels_run_without_jit():
     dense, cond = json.loads(out.stdout.strip().splitlines()[-1])
     r = tfd.hbm(chain(), 0.9, harmonics=2)
     assert np.allclose(dense, r.amps, rtol=1e-9) and np.allclose(cond, r.amps, rtol=1e-9)
+
+
+def test_the_coefficients_rebuild_the_orbit():
+    """SteadyState.coefficients (n x (2H + 1), per DOF the mean, cos h, sin h) satisfy the
+    independent sampled balance, and the orbit rebuilt from them has the reported amplitudes."""
+    s, omega, H = chain(), 0.9, 3
+    r = tfd.hbm(s, omega, harmonics=H)
+    c = r.coefficients
+    assert r.status == "ok" and c.shape == (s.ndof, 2 * H + 1)
+    sa = s.arrays()
+    R = sampled_balance(sa.M, sa.C, sa.K, s.force, sa.W, sa.contact_params, omega, H, c, samples=40_000)
+    assert np.max(np.abs(R)) <= 1e-6 * np.max(np.abs(s.force))  # the sampled AFT's own error
+    theta = np.linspace(0.0, 2 * np.pi, 200_001)
+    h = np.arange(1, H + 1)
+    q = c[:, :1] + c[:, 1::2] @ np.cos(np.outer(h, theta)) + c[:, 2::2] @ np.sin(np.outer(h, theta))
+    np.testing.assert_allclose(0.5 * (q.max(axis=1) - q.min(axis=1)), r.amps, rtol=1e-9)
+    assert tfd.steady_state(s, omega).coefficients is None

@@ -257,6 +257,12 @@ def test_mode_study_to_parquet(tmp_path):
     np.testing.assert_allclose(line.omega, direct.omega, rtol=1e-12)
     np.testing.assert_allclose(line.damping_ratio, direct.damping_ratio, rtol=1e-12)
     assert (line.status == "ok").all()
+    # the coefficients: (blade, tuner) x (mean, cos 1, sin 1, ...); the blade's cos 1 is the
+    # prescribed amplitude, its sin 1 the phase condition's 0; null where there is no mode
+    coef = np.stack(line.coefficients.to_numpy()).reshape(len(line), 2, 7)
+    np.testing.assert_allclose(coef, direct.coefficients, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(coef[:, 0, 1], line.amp, rtol=1e-14)
+    assert np.all(coef[:, 0, 2] == 0.0) and none.coefficients.isna().all()
     from tfd_fast.report.plots import plot_table
 
     assert plot_table(summary.table, tmp_path / "f.png")[0].stat().st_size > 5000

@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
@@ -202,12 +203,32 @@ def test_hbm_and_ti_in_one_table(tmp_path):
     }
     ti, hb = df.method == "ti", df.method == "hbm"
     assert df[ti]["harmonics"].isna().all() and df[hb]["steps_per_period"].isna().all()
-    assert (
-        df[hb]["floquet"].isna().all()
-        and (df[ti]["steps_per_period"] >= DEFAULT_SOLVER["steps_per_period"]).all()
-    )
+    assert (df[ti]["steps_per_period"] >= DEFAULT_SOLVER["steps_per_period"]).all()
+    # hbm's floquet by Hill's method on every converged point, and stable from it; ti's stable
+    # from its status
+    ok_hb = df[hb & df.converged]
+    assert len(ok_hb) and np.isfinite(ok_hb["floquet"]).all()
+    assert (ok_hb["stable"] == (ok_hb["floquet"] <= 1 + 1e-6)).all()
+    assert (df[ti]["stable"] == (df[ti]["status"] == "ok")).all()
+    # the coefficients column rebuilds each hbm orbit (blade, tuner: mean, cos h, sin h); null
+    # for ti
+    assert df[ti]["coefficients"].isna().all()
+    theta = np.linspace(0.0, 2 * np.pi, 100_001)
+    h = np.arange(1, 6)
+    for _, row in df[hb].iterrows():
+        c = np.asarray(row["coefficients"]).reshape(2, 11)
+        q = c[:, :1] + c[:, 1::2] @ np.cos(np.outer(h, theta)) + c[:, 2::2] @ np.sin(np.outer(h, theta))
+        amps = 0.5 * (q.max(axis=1) - q.min(axis=1))
+        assert amps == pytest.approx([row["amp"], row["amp_tuner"]], rel=1e-8)
     method = arrow.column("method").to_pylist()
     floquet = arrow.column("floquet").to_pylist()
-    assert all(f is None for f, m in zip(floquet, method) if m == "hbm")  # null, not NaN
+    stable = arrow.column("stable").to_pylist()
+    converged = arrow.column("converged").to_pylist()
+    # null where not known, not NaN
+    assert all(
+        f is None and s is None
+        for f, s, m, c in zip(floquet, stable, method, converged)
+        if m == "hbm" and not c
+    )
     both = df.pivot_table(index=["mu_n0", "mu_gamma", "omega"], columns="method", values="amp")
     assert ((both["hbm"] - both["ti"]).abs() / both["ti"]).max() < 0.05

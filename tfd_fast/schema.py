@@ -60,7 +60,7 @@ JOINT_STATES = ("stick", "slip_pos", "slip_neg", "open")
 DEFAULT_SOLVER = {"steps_per_period": 64, "tol": 1e-8, "max_periods": 2000, "warmup": 0}
 
 # --- harmonic balance ---------------------------------------------------------------------------
-DEFAULT_HBM = {"tol": 1e-8, "max_iter": 50, "condense": None}
+DEFAULT_HBM = {"tol": 1e-8, "max_iter": 50, "condense": None, "stability": True}
 # The most harmonics accepted. The dense Newton system grows as harmonics^3; measured per point
 # (2-core Xeon, warm, one-DOF / tunable): 50 harmonics 0.03 s, 100: 0.56 / 0.70 s, 400: 3.9 /
 # 8.5 s. Beyond 15 harmonics amp changes by < 3e-7 on the paper's systems (benchmarks hbm).
@@ -103,10 +103,13 @@ SCHEMA = pa.schema(
     + [(name, pa.float64()) for name in PARAM_COLUMNS + OUTPUT_FLOATS]
     + [
         ("always_stuck", pa.bool_()),
+        ("stable", pa.bool_()),
         ("converged", pa.bool_()),
         ("periods", pa.int64()),
         ("steps_per_period", pa.int64()),
         ("harmonics", pa.int64()),
+        # hbm: every DOF's Fourier coefficients, DOF-major (SteadyState.coefficients); null for ti
+        ("coefficients", pa.list_(pa.float64())),
     ]
     + VERDICT_COLUMNS
 )
@@ -145,6 +148,9 @@ MODE_SCHEMA = pa.schema(
         ("converged", pa.bool_()),
         ("iterations", pa.int64()),
         ("harmonics", pa.int64()),
+        # every DOF's Fourier coefficients, DOF-major (NonlinearMode.coefficients); null where
+        # not converged
+        ("coefficients", pa.list_(pa.float64())),
     ]
     + VERDICT_COLUMNS
 )

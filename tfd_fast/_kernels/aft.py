@@ -25,6 +25,13 @@ MAX_PIECES = 512
 # the most joint-state switches the walk follows within one sample interval of the period (each
 # a root of a trig polynomial); the loop's bound, after which the walk goes to the next sample
 MAX_EVENTS_PER_SAMPLE = 16
+# a stick whose trial force passes the friction limit by less than this share of the joint's
+# force scale (|mu_n0| + kd (|u| + |s|)) only grazes it: it does not slip. A loop whose slip was
+# set at its last turning point touches the limit there exactly, so whether it slips again is
+# rounding's call, and the slip it would set, a history for every later point of a sweep,
+# differs between the same problem in other units; a graze this close changes the force by
+# about this share, far below any tol
+GRAZE_RTOL = 1e-12
 # columns of a contact's parameter row cp (a row of StructureArrays.contact_params)
 C_KD, C_MU_N0, C_MU_GAMMA = 0, 1, 2
 
@@ -92,9 +99,11 @@ def _leaves(cp, mode, s, u, du):
     kind 0 a level crossing of u, 1 a turning point; kind -1 when the joint stays."""
     kd, mu_n0, mg = cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA]
     if mode == STICK:
-        if (1.0 - mg) * kd * u - kd * s - mu_n0 > 0.0:
+        # the trial force beyond the limit, against rounding in the joint's force scale
+        graze = GRAZE_RTOL * (abs(mu_n0) + kd * (abs(u) + abs(s)))
+        if (1.0 - mg) * kd * u - kd * s - mu_n0 > graze:
             return 0, (mu_n0 + kd * s) / ((1.0 - mg) * kd), SLIP_POS
-        if (1.0 + mg) * kd * u - kd * s + mu_n0 < 0.0:
+        if (1.0 + mg) * kd * u - kd * s + mu_n0 < -graze:
             return 0, (kd * s - mu_n0) / ((1.0 + mg) * kd), SLIP_NEG
         return -1, 0.0, -1
     if mode == SLIP_POS or mode == SLIP_NEG:

@@ -208,6 +208,7 @@ def _mode_line(model, amps, H, mode):
             always_stuck=[False] * n,
             converged=[False] * n,
             iterations=[0] * n,
+            coefficients=[None] * n,
             status=["no_mode"] * n,
             message=[str(e)] * n,
         )
@@ -237,7 +238,10 @@ def _mode_line(model, amps, H, mode):
         "status": nm.status,
         "message": nm.message,
     }
-    return {k: list(np.asarray(v).tolist()) for k, v in out.items()}
+    cols = {k: list(np.asarray(v).tolist()) for k, v in out.items()}
+    flat = nm.coefficients.reshape(n, -1)
+    cols["coefficients"] = [row.tolist() if ok else None for row, ok in zip(flat, nm.converged)]
+    return cols
 
 
 def _mode_line_columns(study, index):
@@ -267,10 +271,12 @@ def _mode_line_columns(study, index):
 # the table columns of a steady state that are its own outputs (not the line's keys)
 _OUTPUTS = OUTPUT_FLOATS + (
     "always_stuck",
+    "stable",
     "converged",
     "periods",
     "steps_per_period",
     "harmonics",
+    "coefficients",
     "status",
     "message",
 )
@@ -311,6 +317,12 @@ def _omega_array(omega):
     return w
 
 
+def _output(result, name):
+    """A steady state's value in the column ``name`` (the coefficients flattened, DOF-major)."""
+    value = getattr(result, name)
+    return value.ravel().tolist() if name == "coefficients" and value is not None else value
+
+
 def _result_columns(study, line, model, cols):
     """The output columns of one line from a SteadyState per point, into ``cols``."""
     if line.method == "hbm":
@@ -323,7 +335,7 @@ def _result_columns(study, line, model, cols):
     for r in results:
         extra = {} if study.source is None else study.source.extra_columns(model, line.params, r)
         for name in _OUTPUTS:
-            cols.setdefault(name, []).append(extra.pop(name) if name in extra else getattr(r, name))
+            cols.setdefault(name, []).append(extra.pop(name) if name in extra else _output(r, name))
         for name, value in extra.items():
             cols.setdefault(name, []).append(value)
 

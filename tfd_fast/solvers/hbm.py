@@ -25,6 +25,7 @@ from tfd_fast._kernels import hbm as _k
 from tfd_fast.schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS  # noqa: F401 (re-export)
 from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.continuation import Bordered, StepControl
+from tfd_fast.solvers.hill import is_stable, largest_multiplier
 from tfd_fast.solvers.packing import NEUTRAL_RTOL, packed, structure_of
 from tfd_fast.solvers.settings import HBMSettings, check_harmonics
 from tfd_fast.solvers.ti import SteadyState, _check_omega, states_frame
@@ -128,23 +129,30 @@ def _contact_jacobians(sa, omega, H, q, out_c):
     return jacs
 
 
-def _forced_singular(sa, omega, H, q, out_c):
+def _balance_jacobian(sa, omega, H, q, out_c):
+    """dR/dQ of the balance at q (the contacts' exact AFT Jacobians included)."""
+    N = q.size
+    J = np.zeros((N, N))
+    _k.jacobian(sa, omega, H, _contact_jacobians(sa, omega, H, q, out_c), J)
+    return J
+
+
+def _forced_singular(sa, omega, H, q, out_c, J):
     """Whether the balance at q is singular in a direction the force excites: an undamped
     linear resonance (nothing dissipates: viscous damping and every contact's friction work
     nil), where no bounded periodic response exists and Newton's minimum-norm step only looks
     converged. Relative tests: the smallest singular value of dR/dQ against the largest, the
-    force's share along its left null vector."""
-    N = q.size
-    J = np.zeros((N, N))
-    _k.jacobian(sa, omega, H, _contact_jacobians(sa, omega, H, q, out_c), J)
+    force's share along its left null vector (J: the balance's Jacobian at q)."""
     nb = 2 * H + 1
-    F = np.zeros(N)
+    F = np.zeros(q.size)
     F[1::nb], F[2::nb] = sa.force_re, -sa.force_im
     U, s, _ = np.linalg.svd(J)
     return bool(s[-1] <= SINGULAR_RTOL * s[0] and abs(U[:, -1] @ F) > EXCITED_SHARE * np.linalg.norm(F))
 
 
-def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="none"):
+def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="none", stability=False):
+    """The SteadyState of the balance's solution q (floquet and stable by Hill's method where
+    ``stability`` and converged; else None)."""
     n, k = structure.ndof, len(structure.contacts)
     nb = 2 * H + 1
     lo, hi = np.zeros(n), np.zeros(n)
@@ -168,8 +176,10 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
     always_stuck = k > 0 and not bool(np.any(out_c[:, 2]))
     # nothing dissipates (relative to the work scale of the load along the response)
     lossless = e_viscous + float(np.sum(out_c[:, 0])) <= LOSSLESS_RTOL * math.pi * _work_scale(sa, amps)
-    if status == "ok" and lossless and _forced_singular(sa, omega, H, q, out_c):
+    J = _balance_jacobian(sa, omega, H, q, out_c) if status == "ok" and (lossless or stability) else None
+    if status == "ok" and lossless and _forced_singular(sa, omega, H, q, out_c, J):
         status = "not_converged"
+    floquet = largest_multiplier(sa.M, sa.C, J, omega, H) if status == "ok" and stability else None
     message = HBM_MESSAGES.get(status, "the harmonic balance became non-finite")
     if status == "not_converged" and lossless and converged:
         message = (
@@ -207,7 +217,7 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
         status=status,
         message=message,
         residual=float(info[1]),
-        floquet=None,
+        floquet=floquet,
         steps_per_period=None,
         joint_state=None,
         state=np.append(q, out_c[:, 3]),
@@ -218,6 +228,7 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
         offsets=offsets,
         e_frictions=e_frictions,
         stick_fractions=stick_fractions,
+        stable=is_stable(floquet),
     )
 
 
@@ -225,7 +236,7 @@ def _point(model, omega, H, seed, s, sweep="none"):
     pk = packed(model)
     structure, sa = pk.structure, pk.arrays
     q, info, out_c, ok = _solve(sa, omega, H, seed, s)
-    return _result(model, structure, sa, omega, H, q, info, out_c, ok, sweep)
+    return _result(model, structure, sa, omega, H, q, info, out_c, ok, sweep, s.stability)
 
 
 def _seed(init, H, n, k):
@@ -284,7 +295,9 @@ def hbm(
         tol (the largest residual of the balance of forces over the Fourier coefficients,
         relative to the largest load amplitude; not the time integration's tol, see
         settings.py), max_iter, condense (None: through the contact coordinates when there are
-        at least 2 DOFs per contact and 3 DOFs; True, False to choose).
+        at least 2 DOFs per contact and 3 DOFs; True, False to choose), stability (True: each
+        converged point's floquet, the largest |Floquet multiplier| by Hill's method, and
+        stable; False: None, and cheaper).
 
     Returns
     -------
@@ -292,7 +305,8 @@ def hbm(
         ``periods`` reports the Newton iterations. Per DOF: amps, offsets (length units); per
         contact: e_frictions (work per cycle), stick_fractions (stick_fraction is their mean).
         A balance reached only because nothing dissipates at an undamped linear resonance is
-        ``not_converged``.
+        ``not_converged``. ``floquet`` and ``stable`` say whether a disturbance grows (Hill's
+        method, solvers/hill.py).
     """
     announce("hbm")
     structure = structure_of(model)
@@ -475,7 +489,9 @@ def hbm_branch(
         qc, wc = zc[:N] * Q, zc[N] * b.W
         b.s0 = b.out_c[:, 3].copy()
         info = np.array([it, size])
-        points.append(_result(model, structure, sa, wc, H, qc, info, b.out_c.copy(), True, sweep="branch"))
+        points.append(
+            _result(model, structure, sa, wc, H, qc, info, b.out_c.copy(), True, "branch", s.stability)
+        )
         t_new = b.tangent(qc, wc, t)
         if t_new[N] * t[N] < 0:
             turning.append(len(points) - 1)

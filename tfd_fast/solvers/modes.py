@@ -298,6 +298,18 @@ class NonlinearMode:
     def converged(self) -> np.ndarray:
         return np.array([st == "ok" for st in self.status])
 
+    @property
+    def coefficients(self) -> np.ndarray:
+        """The shapes as real Fourier coefficients, (amplitudes, n, 2H + 1), in the layout of
+        SteadyState.coefficients: per DOF the mean, then cos h and sin h of h omega t for
+        h = 1..H (a_h = Re shapes[:, h], b_h = -Im shapes[:, h]); NaN where not converged."""
+        a, n, H = self.amps.size, self.model.ndof, self.harmonics
+        out = np.empty((a, n, 2 * H + 1))
+        out[:, :, 0] = self.shapes[:, 0].real.reshape(a, n)
+        out[:, :, 1::2] = self.shapes[:, 1:].real.transpose(0, 2, 1)
+        out[:, :, 2::2] = -self.shapes[:, 1:].imag.transpose(0, 2, 1)
+        return out
+
     def to_frame(self):
         """One row per amplitude: amp, omega, xi, damping_ratio, e_friction, e_friction_<contact>,
         e_viscous, stick_fraction_<contact>, amp_<dof>, status, message, residual."""

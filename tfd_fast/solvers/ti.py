@@ -51,8 +51,11 @@ class SteadyState:
     period-map residual (for hbm: the last Newton step; both estimate the state error relative
     to the response amplitude, see settings.py); floquet: the
     largest |Floquet multiplier| of the period map (< 1 for an attracting steady state; NaN
-    where it applies but the solver converged without a Jacobian; None for hbm, which has no
-    period map). steps_per_period: the steps of the final period (None for hbm).
+    where it applies but the solver converged without a Jacobian; for hbm, by Hill's method
+    from the balance's Jacobian, solvers/hill.py, None where not converged or too large to
+    compute). stable: no disturbance grows (ti: the point settled, ok, or repels, unstable;
+    hbm: floquet at most 1 + 1e-6), None where not known. steps_per_period: the steps of the
+    final period (None for hbm).
     method: "ti" (time integration) or "hbm"; harmonics: the harmonic count of hbm (None for
     ti).
     Per DOF and per contact (DESIGN section 7; every model, the paper's included): amps, offsets
@@ -92,6 +95,17 @@ class SteadyState:
     e_frictions: np.ndarray | None = field(default=None, repr=False)
     stick_fractions: np.ndarray | None = field(default=None, repr=False)
     joint_states: tuple | None = None
+    stable: bool | None = None
+
+    @property
+    def coefficients(self) -> np.ndarray | None:
+        """hbm: the Fourier coefficients of every DOF, shape (n, 2H + 1), rows in the model's DOF
+        order: q_i(t) = c[i, 0] + sum_h c[i, 2h - 1] cos(h omega t) + c[i, 2h] sin(h omega t)
+        (length units); None for ti (its orbit is time_history's)."""
+        if self.method != "hbm" or self.amps is None:
+            return None
+        n, nb = len(self.amps), 2 * self.harmonics + 1
+        return np.array(self.state[: n * nb]).reshape(n, nb)
 
 
 _STEADY_STATE_FIELDS = frozenset(f.name for f in fields(SteadyState))
@@ -115,6 +129,7 @@ SCALAR_FIELDS = (
     "omega",
     *OUTPUT_FLOATS,
     "always_stuck",
+    "stable",
     "periods",
     "converged",
     "method",
@@ -424,6 +439,7 @@ def _results(pk, raw, sweep="none"):
                     e_frictions=e_frictions[i],
                     stick_fractions=stick_fractions[i],
                     joint_states=joint_states,
+                    stable=_stable_of(status),
                 )
             )
         )
@@ -495,6 +511,12 @@ _RESULT_COLUMNS = _FLOAT_FIELDS + [
 ]
 
 
+def _stable_of(status):
+    """A time-integration point's stability: True where it settled (ok: a run reaches it),
+    False where it repels (unstable), None where the period map did not close."""
+    return True if status == "ok" else (False if status == "unstable" else None)
+
+
 def sweep_columns(model, omegas, *, direction="up", stop=None, settings=None, **solver):
     """sweep(model, omegas, ...) as table columns (a dict: omega, schema.OUTPUT_FLOATS,
     always_stuck, converged, periods, steps_per_period, harmonics, status, message), rows in the
@@ -515,11 +537,13 @@ def sweep_columns(model, omegas, *, direction="up", stop=None, settings=None, **
         cols["amp_tuner"] = cols["offset_tuner"] = [None] * len(omegas)
     codes, stuck, messages = _statuses(out)
     cols.update(
+        stable=[_stable_of(name) for name in _STATUS_NAMES[codes]],
         always_stuck=stuck,
         converged=codes == R.OK,
         periods=out[:, R.R_PERIODS].astype(np.int64),
         steps_per_period=out[:, R.R_STEPS].astype(np.int64),
         harmonics=[None] * len(omegas),  # not a harmonic balance
+        coefficients=[None] * len(omegas),
         status=_STATUS_NAMES[codes].tolist(),
         message=messages.tolist(),
     )
