@@ -37,7 +37,11 @@ def _grids(tfd, np):
     ]
     blade = tfd.examples.cantilever_blade(dampers=("tip", "mid"), mu_n0=0.5, mu_gamma=0.3)
     structure = [(blade, np.round(np.arange(0.8, 1.3001, 0.01), 2), 5)]
-    return [("fig04/05 one-term", fig45), ("fig11 H=1 and H=5", fig11), ("3-DOF blade, 2 contacts, H=5", structure)]
+    return [
+        ("fig04/05 one-term", fig45),
+        ("fig11 H=1 and H=5", fig11),
+        ("3-DOF blade, 2 contacts, H=5", structure),
+    ]
 
 
 def measure(stability):
@@ -84,7 +88,9 @@ def main():
         for label, (path, stability) in engines.items():
             code = f"import json, benchmarks.hbm_convergence as b; print(json.dumps(b.measure({stability})))"
             env = dict(os.environ, PYTHONPATH=f"{path}:{here}")
-            done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+            done = subprocess.run(
+                [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+            )
             runs[label].append(json.loads(done.stdout.strip().splitlines()[-1]))
     result = {}
     for label, rs in runs.items():
@@ -96,10 +102,14 @@ def main():
                     row[key] = statistics.median(r[grid][key] for r in rs)
             result[label][grid] = row
     record = {"command": "python -m benchmarks.hbm_convergence " + args.old, "rounds": args.rounds, **result}
-    Path(here, "benchmarks", "results", "hbm_convergence.json").write_text(json.dumps(record, indent=1) + "\n")
+    Path(here, "benchmarks", "results", "hbm_convergence.json").write_text(
+        json.dumps(record, indent=1) + "\n"
+    )
     for label, grids in result.items():
         for grid, row in grids.items():
-            cost = f"{row['us_per_point']:.0f} us/point" if "us_per_point" in row else f"{row['seconds']:.2f} s"
+            cost = (
+                f"{row['us_per_point']:.0f} us/point" if "us_per_point" in row else f"{row['seconds']:.2f} s"
+            )
             print(f"{label:22s} {grid:34s} {row['ok']}/{row['points']} ok, {cost}")
 
 
