@@ -15,6 +15,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -52,6 +53,7 @@ def measure(stability):
 
     import tfd_fast as tfd
 
+    print("engine", tfd.__file__, file=sys.stderr)
     kw = {} if stability is None else {"stability": stability}
     out = {}
     for name, lines in _grids(tfd, np):
@@ -86,11 +88,25 @@ def main():
     runs = {label: [] for label in engines}
     for _ in range(args.rounds):
         for label, (path, stability) in engines.items():
-            code = f"import json, benchmarks.hbm_convergence as b; print(json.dumps(b.measure({stability})))"
-            env = dict(os.environ, PYTHONPATH=f"{path}:{here}")
-            done = subprocess.run(
-                [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+            # this file by its path (the other checkout has a benchmarks package of its own),
+            # that checkout's tfd_fast first on the path
+            code = (
+                "import importlib.util, json; "
+                f"spec = importlib.util.spec_from_file_location('hbm_convergence', {__file__!r}); "
+                "m = importlib.util.module_from_spec(spec); spec.loader.exec_module(m); "
+                f"print(json.dumps(m.measure({stability})))"
             )
+            env = dict(os.environ, PYTHONPATH=path)
+            # run outside the checkout: python -c puts the working directory first on the path
+            done = subprocess.run(
+                [sys.executable, "-c", code],
+                env=env,
+                cwd=tempfile.gettempdir(),
+                capture_output=True,
+                text=True,
+            )
+            if done.returncode:
+                raise SystemExit(f"{label}: {done.stderr}")
             runs[label].append(json.loads(done.stdout.strip().splitlines()[-1]))
     result = {}
     for label, rs in runs.items():

@@ -120,9 +120,9 @@ def test_fields_that_do_not_apply_are_none():
         assert ti.harmonics is None and isinstance(ti.steps_per_period, int)
         assert isinstance(ti.floquet, float)
         assert hb.steps_per_period is None and hb.harmonics == 3
-        assert isinstance(hb.floquet, float) and hb.stable is True is ti.stable
-        bare = tfd.hbm(model, 0.97, harmonics=3, stability=False)
-        assert bare.floquet is None and bare.stable is None and bare.amp == hb.amp
+        assert hb.floquet is None and hb.stable is None and ti.stable is True
+        judged = tfd.hbm(model, 0.97, harmonics=3, stability=True)
+        assert isinstance(judged.floquet, float) and judged.stable is True and judged.amp == hb.amp
     tun = tunable()
     ti, hb = tfd.steady_state(tun, 0.95, steps_per_period=64), tfd.hbm(tun, 0.95, harmonics=3)
     assert ti.amp_tuner == ti.amps[1] > 0 and hb.amp_tuner == hb.amps[1] > 0

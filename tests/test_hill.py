@@ -18,7 +18,7 @@ def test_a_stuck_joint_decays_at_the_linear_rate():
     """Stuck, the one-DOF system is linear (k + kd): its disturbances decay as exp(-c t / 2m),
     the multiplier over one period exp(-pi c / (m omega))."""
     omega = 0.97
-    r = tfd.hbm(tfd.OneDof(**FIG4, mu_n0=10.0, mu_gamma=0.1), omega, harmonics=3)
+    r = tfd.hbm(tfd.OneDof(**FIG4, mu_n0=10.0, mu_gamma=0.1), omega, harmonics=3, stability=True)
     assert r.status == "ok" and r.always_stuck
     assert r.floquet == pytest.approx(math.exp(-math.pi * FIG4["c"] / (FIG4["m"] * omega)), rel=1e-12)
     assert r.stable is True
@@ -30,7 +30,7 @@ def test_the_exponents_of_a_linear_structure_are_its_eigenvalues():
     mode's 10 rad/s, so each has a copy within omega / 2 of the real axis)."""
     s = tfd.examples.cantilever_blade(dampers=("tip", "mid"), mu_n0=-1.0, damping_ratio=0.05)
     omega, H = 0.9, 12
-    r = tfd.hbm(s, omega, harmonics=H)
+    r = tfd.hbm(s, omega, harmonics=H, stability=True)
     n = s.ndof
     N = n * (2 * H + 1)
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(s.M, s.K), -np.linalg.solve(s.M, s.C)]])
@@ -104,11 +104,22 @@ def test_a_two_contact_blade_against_the_period_map(omega):
     """Stuck (0.9, 1.2) and slipping (1.0, 1.1): measured 0.8697 / 0.8697, 0.7600 / 0.7637,
     0.8067 / 0.8085, 0.9006 / 0.9006 (Hill at 7 harmonics / time integration)."""
     s = tfd.examples.cantilever_blade(dampers=("tip", "mid"), mu_n0=0.5, mu_gamma=0.3)
-    hb = tfd.hbm(s, omega, harmonics=7)
+    hb = tfd.hbm(s, omega, harmonics=7, stability=True)
     ti = tfd.steady_state(s, omega)
     assert hb.status == ti.status == "ok"
     assert hb.stable is True is ti.stable
     assert hb.floquet == pytest.approx(ti.floquet, abs=1e-2)
+
+
+def test_stability_is_computed_where_asked_and_along_branches():
+    """hbm and hbm_sweep judge stability on request (it costs more than the point); a branch,
+    its solutions_at, and a study's table (tests/test_runner.py) by default."""
+    model = tunable(**FOLD)
+    assert tfd.hbm(model, 0.8, harmonics=3).stable is None
+    assert all(r.stable is not None for r in tfd.hbm_sweep(model, [0.7, 0.75], harmonics=3, stability=True))
+    branch = tfd.hbm_branch(model, 0.7, 0.75, harmonics=3)
+    assert all(isinstance(p.floquet, float) for p in branch.points)
+    assert tfd.hbm_branch(model, 0.7, 0.75, harmonics=3, stability=False).points[-1].floquet is None
 
 
 def test_too_large_or_unconverged_points_carry_no_verdict():

@@ -361,3 +361,55 @@ def test_structure_modes(mode):
     np.testing.assert_allclose(r.e_input[ok], r.e_viscous[ok] + r.e_friction[ok], rtol=1e-8)
     assert np.all(r.e_frictions[ok] >= 0) and r.e_frictions.shape == (16, 2)
     assert (r.omega[ok][-1] < r.omega[0]) and r.damping_ratio[ok].max() > 2 * r.damping_ratio[0]
+
+
+RESPONSE_STUDY = """study: r
+model: tunable
+method: mode
+params: {m: 1, c: 0.1, k: 0.9, f0: 1, kd: 0.09, kd1: 0.01, md: 0.111, mu_n0: 1.0, mu_gamma: 0.01,
+         amp: {start: 0.1, stop: 100, num: 7, log: true}}
+cases:
+  - {name: tuner mode, mode: 1, response: tuner}
+  - {name: blade mode, mode: 2, response: blade}
+solver: {harmonics: 3}
+"""
+
+
+def test_a_mode_study_continues_each_mode_in_its_own_response(tmp_path):
+    """Mode 1 of the Fig. 11 system is the tuner's: by the blade's amplitude its curve turns
+    back as the tuner slips (fig11_modes' rows beyond did not converge, issue 26); by the tuner's
+    amplitude (response: tuner) it is continued through slip. The table says which DOF amp
+    prescribes and carries both DOFs' amplitudes."""
+    import pandas as pd
+
+    from tfd_fast.run.runner import run
+    from tfd_fast.studies.study import parse
+
+    study = parse(__import__("yaml").safe_load(RESPONSE_STUDY), text=RESPONSE_STUDY)
+    df = pd.read_parquet(run(study, tmp_path, jobs=1).table)
+    assert (df.status == "ok").all()
+    tuner = df[df.case == "tuner mode"].sort_values("amp")
+    assert set(tuner.response) == {"tuner"} and set(df[df.case == "blade mode"].response) == {"blade"}
+    direct = tfd.nonlinear_mode(
+        tunable(kd=0.09, kd1=0.01, mu_n0=1.0), tuner.amp.to_numpy(), harmonics=3, response="tuner"
+    )
+    np.testing.assert_allclose(tuner.omega, direct.omega, rtol=1e-12)
+    coef = np.stack(tuner.coefficients.to_numpy()).reshape(len(tuner), 2, 7)
+    np.testing.assert_allclose(coef[:, 1, 1], tuner.amp, rtol=1e-14)  # the tuner's cos 1
+    np.testing.assert_allclose(tuner.amp_blade, direct.amps_dof[:, 0], rtol=1e-12)
+    np.testing.assert_allclose(tuner.amp_tuner, direct.amps_dof[:, 1], rtol=1e-12)
+    # the blade's amplitude rises and falls again along the tuner's curve: the turn
+    blade = tuner.amp_blade.to_numpy()
+    assert 0 < np.argmax(blade) < len(blade) - 1
+
+
+@pytest.mark.parametrize(
+    "value,match", [("tip", "unknown DOF 'tip': tunable has blade, tuner"), (3, "expected a DOF name")]
+)
+def test_a_mode_study_refuses_an_unknown_response(value, match):
+    from tfd_fast.errors import StudyError
+    from tfd_fast.studies.study import parse
+
+    text = RESPONSE_STUDY.replace("response: tuner", f"response: {value}")
+    with pytest.raises(StudyError, match=match):
+        parse(__import__("yaml").safe_load(text), text=text)

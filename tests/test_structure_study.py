@@ -185,7 +185,9 @@ def fake_sweep(model, omegas, direction="up", **kw):
 
 def test_columns_per_dof_and_contact(tmp_path, monkeypatch):
     monkeypatch.setattr(runner, "sweep", fake_sweep)
-    monkeypatch.setattr(runner, "hbm_sweep", lambda m, w, *, harmonics, direction, tol: fake_sweep(m, w))
+    monkeypatch.setattr(
+        runner, "hbm_sweep", lambda m, w, *, harmonics, direction, tol, stability: fake_sweep(m, w)
+    )
     s = st.load(write(tmp_path, BLADE))
     df = runner.compute_chunk(s, runner.chunks(s)[0]).to_pandas()
     assert len(df) == s.n_points

@@ -60,7 +60,7 @@ JOINT_STATES = ("stick", "slip_pos", "slip_neg", "open")
 DEFAULT_SOLVER = {"steps_per_period": 64, "tol": 1e-8, "max_periods": 2000, "warmup": 0}
 
 # --- harmonic balance ---------------------------------------------------------------------------
-DEFAULT_HBM = {"tol": 1e-8, "max_iter": 50, "condense": None, "stability": True}
+DEFAULT_HBM = {"tol": 1e-8, "max_iter": 50, "condense": None, "stability": None}
 # The most harmonics accepted. The dense Newton system grows as harmonics^3; measured per point
 # (2-core Xeon, warm, one-DOF / tunable): 50 harmonics 0.03 s, 100: 0.56 / 0.70 s, 400: 3.9 /
 # 8.5 s. Beyond 15 harmonics amp changes by < 3e-7 on the paper's systems (benchmarks hbm).
@@ -122,8 +122,10 @@ HISTORY_SCHEMA = pa.schema(
 )
 
 # nonlinear-mode tables (method mode): one row per amplitude of each line. amp is the prescribed
-# first harmonic of the blade; amp_peak its half peak-to-peak; peak_amp, peak_omega the forced
-# peak for the line's f0 synthesised from the whole curve (the same on every row of a line)
+# first harmonic of the line's response DOF (the response column: blade by default, or tuner);
+# amp_peak its half peak-to-peak; amp_blade, amp_tuner the blade's and the tuner's; peak_amp,
+# peak_omega the forced peak (the response DOF's first harmonic) for the line's f0 synthesised
+# from the whole curve (the same on every row of a line)
 MODE_FLOATS = (
     "amp",
     "omega",
@@ -133,6 +135,7 @@ MODE_FLOATS = (
     "e_viscous",
     "stick_fraction",
     "amp_peak",
+    "amp_blade",
     "amp_tuner",
     "peak_amp",
     "peak_omega",
@@ -141,7 +144,7 @@ MODE_FLOATS = (
 MODE_SCHEMA = pa.schema(
     [(name, pa.string()) for name in ("study", "model", "method", "case")]
     + [(name, pa.float64()) for name in PARAM_COLUMNS[:-1]]
-    + [("mode", pa.int64())]
+    + [("mode", pa.int64()), ("response", pa.string())]
     + [(name, pa.float64()) for name in MODE_FLOATS]
     + [
         ("always_stuck", pa.bool_()),

@@ -118,6 +118,15 @@ def _leaves(cp, mode, s, u, du):
 
 
 @njit(cache=True)
+def _may_leave(cp, mode, s, u_lo, u_hi):
+    """Whether a stick or an open joint could leave its state for some u in [u_lo, u_hi] (its
+    leave conditions are levels of u); a slipping one leaves at a turning point, found as such."""
+    if mode != STICK and mode != OPEN:
+        return False
+    return _leaves(cp, mode, s, u_lo, 0.0)[0] >= 0 or _leaves(cp, mode, s, u_hi, 0.0)[0] >= 0
+
+
+@njit(cache=True)
 def _walk_part(cp, U, H, pieces, n, second, mode, s, t_set, sigma_set, t_start, ta, tb, du_b):
     """The joint law along (ta, tb], a part of the walk on which u is monotonic: every switch
     whose condition holds at tb, located and applied in turn; the pieces that end in the second
@@ -179,16 +188,25 @@ def walk(cp, U, H, s0, pieces):
     n = 0
     t_start = t0
     ta = t0
-    da = trig(U, H, t0, 1)
+    ua, da = trig(U, H, t0, 0), trig(U, H, t0, 1)
+    # |u''| <= curvature: u at a turning point inside a sample interval lies within
+    # curvature L^2 / 2 of the ends' values (L the interval)
+    curvature = 0.0
+    for h in range(1, H + 1):
+        curvature += h * h * math.hypot(U[2 * h - 1], U[2 * h])
+    reach = 0.5 * curvature * (two_pi / N) ** 2
     for i in range(1, 2 * N + 1):
         t_sample = t0 + two_pi * i / N
-        db = trig(U, H, t_sample, 1)
+        ub, db = trig(U, H, t_sample, 0), trig(U, H, t_sample, 1)
         # a turning point of u inside the sample interval ends a first part: u is monotonic on
         # each part, so a level crossed and crossed back within the interval (a slip shorter
         # than a sample) shows at the part's end; checked at the sample ends alone it is
-        # missed, and the force jumps where the slip first spans a sample end
-        t_turn = _root(U, H, 1, 0.0, ta, t_sample, da) if da * db < 0.0 else t_sample
-        da = db
+        # missed, and the force jumps where the slip first spans a sample end. Only where a
+        # level within reach of the ends' values could be crossed (a stick or an opening)
+        t_turn = t_sample
+        if da * db < 0.0 and _may_leave(cp, mode, s, min(ua, ub) - reach, max(ua, ub) + reach):
+            t_turn = _root(U, H, 1, 0.0, ta, t_sample, da)
+        ua, da = ub, db
         for part in range(2):
             if part == 0 and t_turn == t_sample:
                 continue

@@ -192,7 +192,7 @@ def _history_line(study, index):
     return cols
 
 
-def _mode_line(model, amps, H, mode):
+def _mode_line(model, amps, H, mode, response="blade"):
     """The MODE_FLOATS and status columns of one line; a mode that cannot be started (it does
     not move the blade, say) gives rows of NaN with status no_mode and the reason."""
     from tfd_fast.design.synthesis import mode_peak
@@ -200,7 +200,7 @@ def _mode_line(model, amps, H, mode):
 
     n = len(amps)
     try:
-        nm = nonlinear_mode(model, amps, harmonics=H, mode=mode)
+        nm = nonlinear_mode(model, amps, harmonics=H, mode=mode, response=response)
     except (ValueError, RuntimeError) as e:
         out = {name: [math.nan] * n for name in MODE_FLOATS}
         out.update(
@@ -228,6 +228,7 @@ def _mode_line(model, amps, H, mode):
         "e_viscous": nm.e_viscous,
         "stick_fraction": nm.stick_fractions.mean(axis=1),
         "amp_peak": nm.amps_dof[:, nm.model.response],
+        "amp_blade": nm.amps_dof[:, 0],  # DOF 0 of the paper's models
         "amp_tuner": tuner,
         "peak_amp": np.full(n, peak[0]),
         "peak_omega": np.full(n, peak[1]),
@@ -251,13 +252,15 @@ def _mode_line_columns(study, index):
     n = len(study.omega)
     line = study.line(index)
     mode = int(line.params.get("mode", 1))
-    rows = _mode_line(study.model_for(line.params), study.omega, H, mode)
+    response = line.params.get("response", "blade")
+    rows = _mode_line(study.model_for(line.params), study.omega, H, mode, response)
     for name, value in (
         ("study", study.name),
         ("model", study.model),
         ("method", "mode"),
         ("case", line.case),
         ("mode", mode),
+        ("response", response),
         ("harmonics", H),
     ):
         cols[name] += [value] * n
@@ -327,7 +330,12 @@ def _result_columns(study, line, model, cols):
     """The output columns of one line from a SteadyState per point, into ``cols``."""
     if line.method == "hbm":
         results = hbm_sweep(
-            model, study.omega, harmonics=study.hbm["harmonics"], direction=line.sweep, tol=study.hbm["tol"]
+            model,
+            study.omega,
+            harmonics=study.hbm["harmonics"],
+            direction=line.sweep,
+            tol=study.hbm["tol"],
+            stability=True,
         )
     else:
         results = sweep(model, study.omega, direction=line.sweep, **study.solver)

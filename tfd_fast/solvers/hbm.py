@@ -236,7 +236,7 @@ def _point(model, omega, H, seed, s, sweep="none"):
     pk = packed(model)
     structure, sa = pk.structure, pk.arrays
     q, info, out_c, ok = _solve(sa, omega, H, seed, s)
-    return _result(model, structure, sa, omega, H, q, info, out_c, ok, sweep, s.stability)
+    return _result(model, structure, sa, omega, H, q, info, out_c, ok, sweep, bool(s.stability))
 
 
 def _seed(init, H, n, k):
@@ -297,7 +297,8 @@ def hbm(
         settings.py), max_iter, condense (None: through the contact coordinates when there are
         at least 2 DOFs per contact and 3 DOFs; True, False to choose), stability (True: each
         converged point's floquet, the largest |Floquet multiplier| by Hill's method, and
-        stable; False: None, and cheaper).
+        stable; None, the default, or False: None, and cheaper; hbm_branch computes it unless
+        False).
 
     Returns
     -------
@@ -392,7 +393,9 @@ class Branch:
         return df
 
     def solutions_at(self, omega, **solver):
-        """All solutions of the branch at ``omega`` (more than one where the curve folds)."""
+        """All solutions of the branch at ``omega`` (more than one where the curve folds), with
+        their stability unless ``stability=False``."""
+        solver = {"stability": True, **solver}
         out = []
         for i in range(len(self.points) - 1):
             a, b = self.points[i], self.points[i + 1]
@@ -463,7 +466,8 @@ def hbm_branch(
             f"omega_start and omega_stop are both {w0!r}: an empty interval has no "
             "curve to trace (hbm() gives the single point)"
         )
-    first = hbm(model, w0, harmonics=H, settings=s)
+    stability = s.stability is not False  # on by default along a branch (its folds)
+    first = hbm(model, w0, harmonics=H, settings=s, stability=stability)
     if not first.converged:
         raise RuntimeError(f"no harmonic balance solution at omega_start = {w0}: {first.message}")
     N = structure.ndof * (2 * H + 1)
@@ -490,7 +494,7 @@ def hbm_branch(
         b.s0 = b.out_c[:, 3].copy()
         info = np.array([it, size])
         points.append(
-            _result(model, structure, sa, wc, H, qc, info, b.out_c.copy(), True, "branch", s.stability)
+            _result(model, structure, sa, wc, H, qc, info, b.out_c.copy(), True, "branch", stability)
         )
         t_new = b.tangent(qc, wc, t)
         if t_new[N] * t[N] < 0:

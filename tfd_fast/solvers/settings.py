@@ -126,15 +126,17 @@ class HBMSettings(_Settings):
     (module docstring). max_iter: Newton iterations from each start (>= 1). condense: solve
     each Newton step through the contact coordinates (True), densely (False), or choose by size (None).
     stability: each converged point's largest |Floquet multiplier| by Hill's method (floquet,
-    stable; solvers/hill.py), or not (False: None; it costs a dense eigenproblem of twice the
-    unknowns, more than the Newton on a large structure).
+    stable; solvers/hill.py): True, False, or None (the default: on the points of hbm_branch and
+    of a study's table, not of hbm and hbm_sweep). It costs a dense eigenproblem of twice the
+    unknowns: measured +80 % a point on the paper's models, +140 % on a 3-DOF blade at 5
+    harmonics (benchmarks/results/hbm_convergence.json).
     """
 
     WHAT = "hbm"
     tol: float = DEFAULT_HBM["tol"]
     max_iter: int = DEFAULT_HBM["max_iter"]
     condense: bool | None = DEFAULT_HBM["condense"]
-    stability: bool = DEFAULT_HBM["stability"]
+    stability: bool | None = DEFAULT_HBM["stability"]
 
     @staticmethod
     def _check(key, value):
@@ -142,10 +144,6 @@ class HBMSettings(_Settings):
             return fraction(key, value)
         if key == "max_iter":
             return integer(key, value, 1)
-        if key == "stability":
-            if value not in (True, False):
-                raise SettingError(key, f"must be True or False, got {value!r}")
-            return bool(value)
         if value not in (None, True, False):
             raise SettingError(key, f"must be None, True or False, got {value!r}")
         return None if value is None else bool(value)

@@ -58,7 +58,9 @@ MODELS = {"one_dof": OneDof, "tunable": Tunable}
 METHODS = ("ti", "hbm", "mode")
 # method mode (nonlinear modes): the line axis is the amplitude ``amp`` instead of omega, and
 # ``mode`` (the linear mode number at rest, 1-based; default 1) may be an axis
-MODE_KEYS = ("amp", "mode")
+MODE_KEYS = ("amp", "mode", "response")
+# the DOF names a mode study's response (the DOF whose amplitude is amp) takes, per model
+MODE_RESPONSES = {"one_dof": ("blade",), "tunable": ("blade", "tuner")}
 TOP_KEYS = COMMON_TOP_KEYS + ("plot", "history") + STRUCTURE_KEYS
 SWEEPS = ("up", "down", "both")
 ALL_PARAMS = PARAMS["tunable"]
@@ -138,7 +140,7 @@ class Study:
             params.update(overrides)
         if self.source is not None:
             return Line(index, params, case, method, sweep)
-        params = {k: params[k] for k in ALL_PARAMS + ("mode",) if k in params}
+        params = {k: params[k] for k in ALL_PARAMS + ("mode", "response") if k in params}
         return Line(index, _resolve(params), case, method, sweep)
 
     def model_for(self, params):
@@ -187,7 +189,7 @@ def parse(doc, *, text="", path="<study>") -> Study:
         source.check_axes(f, axes)
         source = source.checked(f, axes, cases)
     if is_mode:
-        _check_mode_axis(f, model, axes)
+        _check_mode_axis(f, model, axes, cases)
     solver, sweeps, chunk_points, hbm_settings = _parse_solver(f, doc.get("solver") or {}, methods)
     plot = doc.get("plot")
     if plot is not None:
@@ -262,8 +264,21 @@ def _parse_params(f, params, allowed):
         if key not in allowed:
             extra = " (one_dof has no tuner)" if key in ALL_PARAMS else ""
             raise StudyError(f, f"params.{key}", "unknown parameter" + extra + _suggest(key, allowed))
-        axes[key] = axis(f, f"params.{key}", value)
+        axes[key] = (
+            _response_axis(f, f"params.{key}", value)
+            if key == "response"
+            else axis(f, f"params.{key}", value)
+        )
     return axes
+
+
+def _response_axis(f, key, value):
+    """A mode study's response: a DOF name or a list of them (checked against the model's by
+    _check_mode_axis)."""
+    values = value if isinstance(value, list) else [value]
+    if not values or not all(isinstance(v, str) for v in values):
+        raise StudyError(f, key, f"expected a DOF name or a list of them (blade, tuner), got {value!r}")
+    return tuple(values)
 
 
 def _parse_cases(f, raw_cases, allowed, axes, source):
@@ -294,7 +309,11 @@ def _case_overrides(f, key, case, allowed, axes, source):
         if p in axes:
             raise StudyError(f, f"{key}.{p}", "set in params too: give it in one place")
         vals = (
-            axis(f, f"{key}.{p}", value) if source is None else source.case_value(f, f"{key}.{p}", p, value)
+            _response_axis(f, f"{key}.{p}", value)
+            if p == "response"
+            else axis(f, f"{key}.{p}", value)
+            if source is None
+            else source.case_value(f, f"{key}.{p}", p, value)
         )
         if len(vals) != 1:
             raise StudyError(f, f"{key}.{p}", "a case holds single values, not axes")
@@ -307,7 +326,7 @@ def _line_values(f, axes, cases, allowed, source, is_mode):
     ``axes``: positive, increasing, distinct."""
     provided = set(axes) | (set(cases[0][1]) if cases else set())
     for key in allowed if source is None else ("omega",):
-        if key not in provided and key != "mode":
+        if key not in provided and key not in ("mode", "response"):
             raise StudyError(f, f"params.{key}", "missing")
     line_axis = "amp" if is_mode else "omega"
     omega = axes.pop(line_axis)
@@ -418,12 +437,21 @@ def _mode_params(model):
     return tuple(p for p in PARAMS[model] if p != "omega") + MODE_KEYS
 
 
-def _check_mode_axis(f, model, axes):
-    """Mode numbers are whole numbers 1..(the model's DOF count)."""
+def _check_mode_axis(f, model, axes, cases):
+    """Mode numbers are whole numbers 1..(the model's DOF count); a response is one of the
+    model's DOF names (in params or in a case)."""
     ndof = 2 if model == "tunable" else 1
     for v in axes.get("mode", ()):
         if v != int(v) or not 1 <= v <= ndof:
             raise StudyError(f, "params.mode", f"a mode number of {model} is 1..{ndof}, got {v!r}")
+    known = MODE_RESPONSES[model]
+    given = [("params.response", v) for v in axes.get("response", ())]
+    given += [(f"cases.{name}.response", o["response"]) for name, o in cases if "response" in o]
+    for key, v in given:
+        if v not in known:
+            raise StudyError(
+                f, key, f"unknown DOF {v!r}: {model} has " + ", ".join(known) + _suggest(v, known)
+            )
 
 
 def _extremes(values):
