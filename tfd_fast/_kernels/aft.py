@@ -99,12 +99,16 @@ def _leaves(cp, mode, s, u, du):
     kind 0 a level crossing of u, 1 a turning point; kind -1 when the joint stays."""
     kd, mu_n0, mg = cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA]
     if mode == STICK:
-        # the trial force beyond the limit, against rounding in the joint's force scale
-        graze = GRAZE_RTOL * (abs(mu_n0) + kd * (abs(u) + abs(s)))
-        if (1.0 - mg) * kd * u - kd * s - mu_n0 > graze:
-            return 0, (mu_n0 + kd * s) / ((1.0 - mg) * kd), SLIP_POS
-        if (1.0 + mg) * kd * u - kd * s + mu_n0 < -graze:
-            return 0, (kd * s - mu_n0) / ((1.0 + mg) * kd), SLIP_NEG
+        # the trial force beyond the limit (positive: past it), against rounding in the joint's
+        # force scale (computed only past the limit, the rare case)
+        past_pos = (1.0 - mg) * kd * u - kd * s - mu_n0
+        past_neg = kd * s - mu_n0 - (1.0 + mg) * kd * u
+        if past_pos > 0.0 or past_neg > 0.0:
+            graze = GRAZE_RTOL * (abs(mu_n0) + kd * (abs(u) + abs(s)))
+            if past_pos > graze:
+                return 0, (mu_n0 + kd * s) / ((1.0 - mg) * kd), SLIP_POS
+            if past_neg > graze:
+                return 0, (kd * s - mu_n0) / ((1.0 + mg) * kd), SLIP_NEG
         return -1, 0.0, -1
     if mode == SLIP_POS or mode == SLIP_NEG:
         if _limit(cp, u) <= 0.0:
@@ -127,12 +131,11 @@ def _may_leave(cp, mode, s, u_lo, u_hi):
 
 
 @njit(cache=True)
-def _walk_part(cp, U, H, pieces, n, second, mode, s, t_set, sigma_set, t_start, ta, tb, du_b):
+def _walk_part(cp, U, H, pieces, n, second, mode, s, t_set, sigma_set, t_start, ta, tb, u_b, du_b):
     """The joint law along (ta, tb], a part of the walk on which u is monotonic: every switch
     whose condition holds at tb, located and applied in turn; the pieces that end in the second
-    period go to ``pieces``; du_b is u' at tb. Returns the walk's new (n, mode, s, t_set,
-    sigma_set, t_start, ta)."""
-    u_b = trig(U, H, tb, 0)
+    period go to ``pieces``; u_b, du_b are u and u' at tb. Returns the walk's new (n, mode, s,
+    t_set, sigma_set, t_start, ta)."""
     for _ in range(MAX_EVENTS_PER_SAMPLE):
         kind, level, nxt = _leaves(cp, mode, s, u_b, du_b)
         if kind < 0:
@@ -210,9 +213,15 @@ def walk(cp, U, H, s0, pieces):
         for part in range(2):
             if part == 0 and t_turn == t_sample:
                 continue
-            tb, du_b = (t_turn, trig(U, H, t_turn, 1)) if part == 0 else (t_sample, db)
+            if part == 0:
+                tb, u_b, du_b = t_turn, trig(U, H, t_turn, 0), trig(U, H, t_turn, 1)
+            else:
+                tb, u_b, du_b = t_sample, ub, db
+            if _leaves(cp, mode, s, u_b, du_b)[0] < 0:  # the joint stays: most parts
+                ta = tb
+                continue
             n, mode, s, t_set, sigma_set, t_start, ta = _walk_part(
-                cp, U, H, pieces, n, second, mode, s, t_set, sigma_set, t_start, ta, tb, du_b
+                cp, U, H, pieces, n, second, mode, s, t_set, sigma_set, t_start, ta, tb, u_b, du_b
             )
     if n < pieces.shape[0]:
         pieces[n, 0], pieces[n, 1], pieces[n, 2] = max(t_start, second), t0 + 2.0 * two_pi, mode
