@@ -413,3 +413,26 @@ def test_a_mode_study_refuses_an_unknown_response(value, match):
     text = RESPONSE_STUDY.replace("response: tuner", f"response: {value}")
     with pytest.raises(StudyError, match=match):
         parse(__import__("yaml").safe_load(text), text=text)
+
+
+@pytest.mark.parametrize("mu_n0", [1.0, 2.0, 5.0])
+def test_the_tuner_mode_past_slip_onset_synthesises_the_forced_tuner_peak(mu_n0):
+    """fig11_modes' mode 1, continued in the tuner's amplitude through slip (issue 26): the
+    forced peak synthesised from it (single-nonlinear-mode method, the tuner's first harmonic)
+    against the forced HBM peak of the tuner, 5 harmonics. The synthesis neglects the other
+    mode: measured 2.6, 1.5, 0.8 % low in amplitude and 1.9, 1.1, 0.2 % in omega."""
+    import dataclasses
+
+    from tfd_fast.design.synthesis import mode_peak
+
+    model = tunable(kd=0.09, kd1=0.01, md=0.111, mu_n0=mu_n0)
+    nm = tfd.nonlinear_mode(model, np.logspace(-1, 2, 61), harmonics=5, mode=1, response="tuner")
+    assert all(s == "ok" for s in nm.status)
+    synth = mode_peak(nm)
+    forced = tfd.peak(
+        dataclasses.replace(model.to_structure(), response="tuner"), (0.6, 0.95), method="hbm", harmonics=5
+    )
+    (p,) = forced.peaks
+    assert synth.status == p.status == "ok"
+    assert synth.amp == pytest.approx(p.amp, rel=5e-2) and synth.amp < p.amp
+    assert synth.omega == pytest.approx(p.omega, rel=3e-2)
