@@ -270,3 +270,110 @@ def test_sweeps_branches_peaks_and_optima_in_other_units(units):
         b = tfd.optimize(other, {"mu_n0": (0.1 * force, 5.0 * force)}, omega=(0.85 / tau, 1.15 / tau))
         assert b.params["mu_n0"] / force == pytest.approx(a.params["mu_n0"], rel=1e-9)
         assert b.peak_amp / lam == pytest.approx(a.peak_amp, rel=1e-9)
+
+
+def _structure_in_units(s, lam, tau, mu):
+    """A Structure written in other units: q' = lam q, t' = tau t, m' = mu m (W is a pure
+    selection, so it stays)."""
+    import dataclasses
+
+    stiffness, force = mu / tau**2, mu * lam / tau**2
+    contacts = [dataclasses.replace(c, kd=stiffness * c.kd, mu_n0=force * c.mu_n0) for c in s.contacts]
+    return dataclasses.replace(
+        s,
+        M=mu * s.M,
+        C=mu / tau * s.C,
+        K=stiffness * s.K,
+        force=force * np.asarray(s.force),
+        contacts=contacts,
+    )
+
+
+def _structures():
+    """The 3-DOF blade with two dampers (one coupled), and the FE beam in SI units with omega
+    near its stuck first mode (168 rad/s)."""
+    blade = tfd.examples.cantilever_blade(dampers=("tip", "mid"), mu_n0=0.5, mu_gamma=0.3)
+    beam = tfd.examples.fe_beam(8, mu_n0=0.5)
+    w1 = tfd.linear_modes(beam)[0][0]
+    return [(blade, (0.9, 1.05), (2.0, 20.0)), (beam, (0.97 * w1, 1.0 * w1), (2e-6, 2e-5))]
+
+
+@pytest.mark.parametrize("units", UNITS)
+def test_structures_and_time_histories_in_other_units(units):
+    """A 3-DOF blade and the FE beam in other units (the beam in SI and, with UNITS[0], in
+    micrometres and milliseconds): steady states, time histories, harmonic balance with its
+    stability and coefficients, and nonlinear modes agree after scaling, statuses equal."""
+    lam, tau, mu = units
+    work = mu * lam**2 / tau**2
+    for base, omegas, amps in _structures():
+        other = _structure_in_units(base, lam, tau, mu)
+        for omega in omegas:
+            # tol 1e-11: at the default 1e-8 two converged runs differ by about tol (4e-9 on the
+            # beam), whatever the units
+            a, b = tfd.steady_state(base, omega, tol=1e-11), tfd.steady_state(other, omega / tau, tol=1e-11)
+            assert a.status == b.status == "ok"
+            np.testing.assert_allclose(b.amps / lam, a.amps, rtol=1e-9)
+            np.testing.assert_allclose(b.e_frictions / work, a.e_frictions, rtol=1e-8, atol=1e-12 * a.e_input)
+            a, b = (
+                tfd.hbm(base, omega, harmonics=3, stability=True),
+                tfd.hbm(other, omega / tau, harmonics=3, stability=True),
+            )
+            assert a.status == b.status == "ok" and a.stable is b.stable is True
+            np.testing.assert_allclose(
+                b.coefficients / lam, a.coefficients, rtol=1e-9, atol=1e-12 * np.abs(a.coefficients).max()
+            )
+            assert b.floquet == pytest.approx(a.floquet, rel=1e-9)
+        ha = tfd.time_history(base, omegas[0], 2)
+        hb = tfd.time_history(other, omegas[0] / tau, 2)
+        np.testing.assert_allclose(hb.t / tau, ha.t, rtol=1e-12)
+        # relative to the largest displacement (measured 1.4e-11 on the beam)
+        assert np.max(np.abs(hb.q / lam - ha.q)) <= 1e-9 * np.abs(ha.q).max()
+        np.testing.assert_array_equal(hb.joint_states, ha.joint_states)
+        a, b = (
+            tfd.nonlinear_mode(base, np.array(amps), harmonics=3),
+            tfd.nonlinear_mode(other, np.array(amps) * lam, harmonics=3),
+        )
+        assert a.status == b.status
+        ok = np.array(a.status) == "ok"
+        assert ok.any()
+        np.testing.assert_allclose(b.omega[ok] * tau, a.omega[ok], rtol=1e-9)
+        np.testing.assert_allclose(b.damping_ratio[ok], a.damping_ratio[ok], rtol=1e-8)
+
+
+@pytest.mark.parametrize("units", UNITS[:2])
+def test_a_study_through_tfd_run_in_other_units(units, tmp_path):
+    """The same study written in other units through the runner (ti and hbm lines): the tables
+    agree after scaling, statuses and stability equal."""
+    import pandas as pd
+
+    from tfd_fast.run import runner
+
+    lam, tau, mu = units
+    stiffness, force = mu / tau**2, mu * lam / tau**2
+
+    def study(name, m, c, k, f0, kd, mu_n0, w):
+        text = (
+            f"study: {name}\nmodel: one_dof\nmethod: [ti, hbm]\nparams: {{m: {m!r}, c: {c!r}, k: {k!r}, "
+            f"f0: {f0!r}, kd: {kd!r}, mu_n0: [{mu_n0[0]!r}, {mu_n0[1]!r}], mu_gamma: 0.1, "
+            f"omega: {{start: {w[0]!r}, stop: {w[1]!r}, num: 9}}}}\nsolver: {{harmonics: 3}}\n"
+        )
+        (tmp_path / f"{name}.yaml").write_text(text)
+        return pd.read_parquet(runner.run(st.load(tmp_path / f"{name}.yaml"), tmp_path / name, jobs=1).table)
+
+    a = study("base", 1.0, 0.01, 0.9, 1.0, 0.1, (0.5, 2.0), (0.92, 1.04))
+    b = study(
+        "other",
+        mu,
+        0.01 * mu / tau,
+        0.9 * stiffness,
+        force,
+        0.1 * stiffness,
+        (0.5 * force, 2.0 * force),
+        (0.92 / tau, 1.04 / tau),
+    )
+    assert len(a) == len(b) == 2 * 2 * 9
+    assert list(a.status) == list(b.status) and set(a.status) == {"ok"}
+    assert list(a.stable) == list(b.stable)
+    np.testing.assert_allclose(b.amp / lam, a.amp, rtol=1e-9)
+    np.testing.assert_allclose(b.omega * tau, a.omega, rtol=1e-12)
+    np.testing.assert_allclose(b.e_friction / (mu * lam**2 / tau**2), a.e_friction, rtol=1e-8, atol=1e-12)
