@@ -1,6 +1,8 @@
 """Studies of the user's own structure (model: structure): the grid, the built Structures, the
 columns, and every kind of bad input refused with one line naming file, key and reason, exit 2."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import scipy.io
@@ -531,3 +533,24 @@ def test_the_paper_model_as_inline_matrices_gives_the_tunable_table(tmp_path):
         np.testing.assert_allclose(b[col], a[col], rtol=1e-9, atol=1e-12, err_msg=col)
     np.testing.assert_array_equal(b.amp_blade, b.amp)
     np.testing.assert_array_equal(b.mu_n0_joint, b.mu_n0)
+
+
+def test_the_figure_of_a_structure_study_says_what_its_columns_mean(tmp_path):
+    """Through the figure's matplotlib objects (issue 24): per-DOF and per-contact columns are
+    labelled by meaning (amplitude at tip, not amp_tip; mu N0 at tip, not mu_n0_tip), and the
+    tuner panel lists only the cases that have a tuner."""
+    import matplotlib.pyplot as plt
+
+    from tfd_fast.report.plots import figure
+
+    s = st.load(Path(__file__).parents[1] / "studies" / "blade_tip_damper.yaml")
+    fig = figure(runner.run(s, tmp_path, jobs=1).table)
+    tip, tuner = fig.axes[:2]
+    assert tip.get_ylabel() == "amplitude at tip" and tuner.get_ylabel() == "tuner amplitude $A_d$"
+    texts = [t.get_text() for ax in (tip, tuner) for t in ax.get_legend().get_texts()]
+    assert texts and all(r"$\mu N_0$ at tip = " in t for t in texts)
+    assert not any("amp_tip" in t or "mu_n0_tip" in t for t in texts + [tip.get_ylabel()])
+    in_tuner = [t.get_text() for t in tuner.get_legend().get_texts()]
+    assert len(tuner.lines) == 3 and all(t.endswith("tunable damper") for t in in_tuner)
+    assert len(tip.lines) == 6
+    plt.close(fig)

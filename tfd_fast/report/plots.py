@@ -63,8 +63,34 @@ LABELS = {
     "sweep": "sweep",
     "phase_in_cycle": r"time in the cycle $t/T$ (from its start)",
 }
+# a structure table's own columns (studies/structure.py Layout): the largest DOF amplitude, the
+# force scale, and per DOF or contact <quantity>_<name>, said as "<quantity> at <name>"
+LABELS.update(
+    amp_max="largest DOF amplitude", amp_max_dof="DOF of the largest amplitude", force_scale="force scale"
+)
+PER_NAME = (
+    ("e_friction_", "friction work per cycle"),
+    ("stick_fraction_", "share of the period stuck"),
+    ("amp_", "amplitude"),
+    ("offset_", "offset"),
+    ("mu_n0_", r"$\mu N_0$"),
+    ("mu_gamma_", r"$\mu\gamma$"),
+    ("kd_", r"$K_d$"),
+)
 # columns that are names or counts: no unit is said on them
-UNITLESS = {"case", "method", "sweep", "stick_fraction", "phase_in_cycle", "period", "damping_ratio", "mode"}
+UNITLESS = {
+    "case",
+    "method",
+    "sweep",
+    "stick_fraction",
+    "phase_in_cycle",
+    "period",
+    "damping_ratio",
+    "mode",
+    "amp_max_dof",
+    "force_scale",
+    "response",
+}
 # the columns that tell one omega line of a table from another
 KEY_COLUMNS = ("method", "sweep", "case") + PARAM_COLUMNS[:-1]
 DPI = 110
@@ -80,8 +106,14 @@ def _filter(df, where):
 
 
 def _label(col, units=None):
-    text = LABELS.get(col, col)
-    return f"{text} ({units})" if units and col not in UNITLESS else text
+    """The axis or legend text of a column: its meaning, and its units where it has them."""
+    text = LABELS.get(col)
+    prefix = next((p for p, _ in PER_NAME if col.startswith(p)), None) if text is None else None
+    if prefix is not None:
+        text = f"{dict(PER_NAME)[prefix]} at {col[len(prefix) :]}"
+    unitless = col in UNITLESS or prefix in ("stick_fraction_", "mu_gamma_")
+    text = text or col
+    return f"{text} ({units})" if units and not unitless else text
 
 
 def _value(v):
@@ -166,6 +198,8 @@ def _draw_curves(ax, groups, spec, col, fine):
         label = _curve_label(spec, value)
         parts = [(None, g)] if not split else list(g.groupby(split, sort=False))
         for j, (sval, sg) in enumerate(parts):
+            if sg[col].isna().all():  # the column does not apply here (a case without a tuner)
+                continue
             lab = label if not split else (f"{label}, {sval}" if label else str(sval))
             for k, line in enumerate(_lines(sg, x, used)):
                 style = dict(
