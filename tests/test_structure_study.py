@@ -554,3 +554,60 @@ def test_the_figure_of_a_structure_study_says_what_its_columns_mean(tmp_path):
     assert len(tuner.lines) == 3 and all(t.endswith("tunable damper") for t in in_tuner)
     assert len(tip.lines) == 6
     plt.close(fig)
+
+
+def test_a_figure_of_many_curves_says_how_many_instead_of_a_legend(tmp_path):
+    """120 curves (issue 24: tfd plot buried the figure under its legend): no legend, a line
+    that says how many curves there are; a few curves keep their legend."""
+    import matplotlib.pyplot as plt
+
+    from tfd_fast.report.plots import MAX_LEGEND_ENTRIES, figure
+
+    def drawn(loads):
+        text = (
+            "study: many\nmodel: one_dof\nmethod: ti\nparams: {m: 1.0, c: 0.01, k: 0.9, f0: 1.0, kd: 0.1, "
+            f"mu_gamma: 0.1, mu_n0: {{start: 0.1, stop: 5.0, num: {loads}}}, omega: [0.95, 1.0]}}\n"
+        )
+        fig = figure(
+            runner.run(
+                st.load(write(tmp_path / f"m{loads}.yaml", text)), tmp_path / f"o{loads}", jobs=1
+            ).table
+        )
+        ax = fig.axes[0]
+        out = (len(ax.lines), ax.get_legend(), [t.get_text() for t in ax.texts])
+        plt.close(fig)
+        return out
+
+    lines, legend, texts = drawn(120)
+    assert (
+        lines == 120
+        and legend is None
+        and texts == ["120 curves, too many to name (plot: where: or curves: select fewer)"]
+    )
+    lines, legend, texts = drawn(4)
+    assert lines == 4 and len(legend.get_texts()) == 4 <= MAX_LEGEND_ENTRIES and texts == []
+
+
+def test_a_figure_says_when_its_curves_coincide(tmp_path):
+    """Stuck at both loads the curves lie on one another (issue 24: conventional's four curves
+    looked like one); a figure whose curves differ says nothing."""
+    import matplotlib.pyplot as plt
+
+    from tfd_fast.report.plots import figure
+
+    def texts(loads):
+        text = (
+            "study: same\nmodel: one_dof\nmethod: ti\nparams: {m: 1.0, c: 0.1, k: 0.9, f0: 1.0, kd: 0.1, "
+            f"mu_gamma: 0.01, mu_n0: {loads}, omega: [0.9, 0.95, 1.0]}}\n"
+        )
+        name = "s" + str(len(tmp_path.name)) + "".join(str(int(v)) for v in loads)
+        fig = figure(
+            runner.run(st.load(write(tmp_path / f"{name}.yaml", text)), tmp_path / name, jobs=1).table
+        )
+        out = [t.get_text() for t in fig.axes[0].texts]
+        plt.close(fig)
+        return out
+
+    (said,) = texts([20.0, 40.0])
+    assert said.startswith("the 2 curves coincide (within ")
+    assert texts([0.1, 40.0]) == []

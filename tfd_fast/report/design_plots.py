@@ -50,6 +50,11 @@ def plot_design(study, results, folder):
     return paths
 
 
+# a chart of fewer points than this is drawn as points: a line between two designs would claim
+# a curve nobody computed
+MIN_CURVE_POINTS = 5
+
+
 def _chart_figure(study, results, folder):
     import matplotlib.pyplot as plt
 
@@ -61,12 +66,14 @@ def _chart_figure(study, results, folder):
             continue
         df = r.chart[r.chart.status == "ok"].sort_values(key)
         c = colours[i % len(colours)]
+        few = len(df) < MIN_CURVE_POINTS  # a handful of designs: points, not a curve
         ax.plot(
             df[key],
             df.peak_amp,
             color=c,
+            ls="none" if few else "-",
             marker=MARKERS[i % len(MARKERS)],
-            ms=3,
+            ms=6 if few else 3,
             markevery=max(1, len(df) // 20),
             label=r.run.label,
         )

@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from tfd_fast.run.table import table_metadata
@@ -218,6 +219,54 @@ def _draw_curves(ax, groups, spec, col, fine):
             ax.plot([], [], color=colour, lw=1.0, marker=marker, ms=4, label=label)
 
 
+# curves closer than this share of the panel's largest value lie on one another
+COINCIDE_RTOL = 1e-3
+
+
+def _say_coincident(ax, groups, spec, col):
+    """Where every curve of the panel lies on the others (the same x values, y within
+    COINCIDE_RTOL of the largest), a line says so: otherwise only the last drawn shows."""
+    if len(groups) < 2:
+        return
+    x = spec["x"]
+    ys = [g.sort_values(x)[[x, col]].dropna() for _, g in groups]
+    if any(len(y) != len(ys[0]) or not np.array_equal(y[x].to_numpy(), ys[0][x].to_numpy()) for y in ys):
+        return
+    values = np.array([y[col].to_numpy() for y in ys])
+    big = np.max(np.abs(values), initial=0.0)
+    spread = float(np.max(values.max(axis=0) - values.min(axis=0), initial=0.0))
+    if big > 0 and spread <= COINCIDE_RTOL * big:
+        ax.text(
+            0.99,
+            0.02,
+            f"the {len(groups)} curves coincide (within {spread / big:.1g} of the largest value)",
+            transform=ax.transAxes,
+            fontsize=7,
+            ha="right",
+            va="bottom",
+        )
+
+
+# a legend of more entries than this would bury the curves: the panel says how many there are
+MAX_LEGEND_ENTRIES = 16
+
+
+def _legend(ax, n_groups):
+    """The panel's legend, or, past MAX_LEGEND_ENTRIES, a line saying how many curves it has."""
+    n = len(ax.get_legend_handles_labels()[1])
+    if n > MAX_LEGEND_ENTRIES:
+        ax.text(
+            0.01,
+            0.98,
+            f"{n} curves, too many to name (plot: where: or curves: select fewer)",
+            transform=ax.transAxes,
+            fontsize=7,
+            va="top",
+        )
+    elif n:
+        ax.legend(fontsize=7, ncol=2 if n_groups > 4 else 1)
+
+
 def _draw_difference(ax, groups, spec, col):
     """One curve per group of (col at split value a) - (col at split value b), same x."""
     (a, b), split, x = spec["difference"], spec["split"], spec["x"]
@@ -295,14 +344,14 @@ def _curves_figure(table, df, spec):
             _draw_difference(ax, groups, spec, col)
         else:
             _draw_curves(ax, groups, spec, col, fine)
+            _say_coincident(ax, groups, spec, col)
             _draw_overlays(ax, table, spec, col, len(groups))
             ax.set_ylabel((spec.get("labels") or {}).get(col) or _label(col, units))
             if spec.get("logy"):
                 _log_axis(ax)
             if spec.get("logx"):
                 ax.set_xscale("log")
-            if ax.get_legend_handles_labels()[1]:
-                ax.legend(fontsize=7, ncol=2 if len(groups) > 4 else 1)
+            _legend(ax, len(groups))
         ax.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel((spec.get("labels") or {}).get(spec["x"]) or _label(spec["x"], units))
     return fig
