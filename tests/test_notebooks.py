@@ -47,6 +47,7 @@ def test_there_are_notebooks():
         "02-design-space.ipynb",
         "03-joint-behaviour.ipynb",
         "04-your-own-structure.ipynb",
+        "05-your-fe-model.ipynb",
     ]
 
 
