@@ -377,3 +377,16 @@ def test_a_study_through_tfd_run_in_other_units(units, tmp_path):
     np.testing.assert_allclose(b.amp / lam, a.amp, rtol=1e-9)
     np.testing.assert_allclose(b.omega * tau, a.omega, rtol=1e-12)
     np.testing.assert_allclose(b.e_friction / (mu * lam**2 / tau**2), a.e_friction, rtol=1e-8, atol=1e-12)
+
+
+@pytest.mark.parametrize("harmonics", [9, 10, 25])
+def test_hbm_on_the_fe_beam_converges_at_any_harmonic_count(harmonics):
+    """The FE beam's stiff contact slipping at 3 N, 110 rad/s: Newton from the linear starts
+    failed at 9, 10 and 25 harmonics (issue 26; the stick-slip transitions excite modes above
+    the starts' harmonic), and converges from the solution at half the harmonics. Within the
+    truncation of time integration's answer (measured 0.05 % at 9 and 10, 1.0 % at 25)."""
+    beam = tfd.examples.fe_beam(8, mu_n0=3.0)
+    ti = tfd.steady_state(beam, 110.0)
+    hb = tfd.hbm(beam, 110.0, harmonics=harmonics)
+    assert hb.status == ti.status == "ok"
+    assert hb.amp == pytest.approx(ti.amp, rel=3e-2)

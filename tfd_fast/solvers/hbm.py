@@ -57,14 +57,39 @@ def _condensed(sa, condense):
     return bool(condense) and k > 0
 
 
+def _padded(q, n, H_low, H):
+    """The coefficients q of H_low harmonics as H harmonics (the higher ones 0)."""
+    out = np.zeros((n, 2 * H + 1))
+    out[:, : 2 * H_low + 1] = q.reshape(n, 2 * H_low + 1)
+    return out.reshape(-1)
+
+
 def _solve(sa, omega, H, init, s):
     """Newton from the seed (if any), then from the linear solutions with every contact stuck,
-    open and sliding (spring kd |mu_gamma|); the first that converges, else the best."""
+    open and sliding (spring kd |mu_gamma|); the first that converges. Where none does, from
+    the solution at H // 2 harmonics (itself found this way): where stick-slip excites modes
+    above the linear starts' harmonic, the lower truncation's orbit is the nearer start (the
+    FE beam's stiff contact at 9 harmonics). Else the best."""
+    q, info, out_c, ok = _newton_from_starts(sa, omega, H, init, s)
+    if ok or H == 1:
+        return q, info, out_c, ok
+    q_low, _, out_low, ok_low = _solve(sa, omega, H // 2, None, s)
+    if not ok_low:
+        return q, info, out_c, ok
+    n = sa.W.shape[1]
+    q2, info2, out2, ok2 = _newton_from_starts(
+        sa, omega, H, (_padded(q_low, n, H // 2, H), out_low[:, 3]), s, linear=False
+    )
+    return (q2, info2, out2, ok2) if ok2 or info2[1] < info[1] else (q, info, out_c, ok)
+
+
+def _newton_from_starts(sa, omega, H, init, s, linear=True):
+    """Newton from init (if any) and, with ``linear``, the linear solutions (_solve)."""
     n, k = sa.W.shape[1], sa.W.shape[0]
     N = n * (2 * H + 1)
     cp = sa.contact_params
     starts = [] if init is None else [init]
-    for stiffness in (cp[:, 0], np.zeros(k), cp[:, 0] * np.abs(cp[:, 2])):
+    for stiffness in (cp[:, 0], np.zeros(k), cp[:, 0] * np.abs(cp[:, 2])) if linear else ():
         q = np.zeros(N)
         _k.linear_guess(sa, omega, H, np.ascontiguousarray(stiffness), q)
         starts.append((q, np.zeros(k)))
