@@ -6,9 +6,10 @@
 # the blade amplitude it carries rises (to about 4.4 at mu_n0 = 1) and then falls again, so mode
 # 1 is continued in the tuner's amplitude (response: tuner), which grows along the whole curve;
 # mode 2 in the blade's. The table has both amplitudes on every row (amp_blade, amp_tuner).
-# At mu_n0 = 0.1 mode 1 stops at tuner amplitude 31.6 (10 rows not_converged): there 3 omega
-# reaches the blade's frequency (3 x 0.3164 = 0.949), the blade's third harmonic grows to 4.7
-# (a 3:1 internal resonance) and the curve turns in the tuner's amplitude too.
+# At mu_n0 = 0.1 mode 1 meets a 3:1 internal resonance near tuner amplitude 32 (3 x 0.3164 =
+# 0.949, the blade's frequency; the blade's third harmonic grows to 4.7): the curve turns back
+# there in the tuner's amplitude too, and arc-length continuation follows it through the tongue
+# to the amplitudes beyond (their message says so).
 study: fig11_modes
 model: tunable
 method: mode

@@ -436,3 +436,38 @@ def test_the_tuner_mode_past_slip_onset_synthesises_the_forced_tuner_peak(mu_n0)
     assert synth.status == p.status == "ok"
     assert synth.amp == pytest.approx(p.amp, rel=5e-2) and synth.amp < p.amp
     assert synth.omega == pytest.approx(p.omega, rel=3e-2)
+
+
+def test_a_mode_is_followed_past_a_turn_of_its_amplitude():
+    """The Fig. 11 tuner mode at mu_n0 = 0.1 by the tuner's amplitude (fig11_modes): where 3
+    omega meets the blade's frequency (a 3:1 internal resonance) the curve turns back in the
+    amplitude at about 32 and comes out of the tongue again; arc-length continuation follows it
+    (issue 26: the rows beyond 31.6 were not_converged). The point beyond is the solution Newton
+    finds there from an independent start (the converged orbit at 31.6 scaled up)."""
+    from dataclasses import replace
+
+    from tfd_fast.solvers import modes as M
+
+    model = tunable(kd=0.09, kd1=0.01, md=0.111, mu_n0=0.1)
+    amps = np.logspace(-1, 2, 61)
+    nm = tfd.nonlinear_mode(model, amps, harmonics=5, mode=1, response="tuner")
+    assert all(s == "ok" for s in nm.status)
+    past = [i for i, m in enumerate(nm.message) if "reached past a turn of the curve at amplitude" in m]
+    assert past == [51]
+    turned = float(nm.message[51].split("a turn of the curve at amplitude ")[1].split(" ")[0])
+    assert amps[50] < turned < amps[51]
+    # Newton at 100 from the orbit at 31.6 scaled to 100 (no continuation)
+    s = replace(M.structure_of(model), response="tuner")
+    prob = M._Problem(s, 5, 1e-10, 40)
+    z, s0 = nm.states[50]
+    z = prob.scaled(100.0, prob.normalised(amps[50], z))
+    ok, _, _, _ = prob.solve(100.0, z, s0.copy())
+    assert ok and z[prob.ia] == pytest.approx(nm.omega[-1], rel=1e-9)
+
+
+def test_a_curve_that_turns_back_for_good_says_where():
+    """By the blade's amplitude the tuner mode turns back at about 4.41 (mu_n0 = 1) and never
+    comes back: the amplitudes beyond say where it turned."""
+    nm = tfd.nonlinear_mode(tunable(kd=0.09, kd1=0.01, md=0.111, mu_n0=1.0), [0.5, 5.0], harmonics=3, mode=1)
+    assert nm.status == ("ok", "not_converged")
+    assert "the curve turns back at amplitude 4.41" in nm.message[1]

@@ -210,6 +210,31 @@ def _advance(prob, history, amp):
             return False, z, it, res, c_out
 
 
+def _past_the_turn(prob, history, amp, omega_scale):
+    """Newton at ``amp`` from where the arc-length continuation (mode_arc) passes it again;
+    (ok, z, iterations, residual, contact outputs, message). On success history restarts there."""
+    from tfd_fast.solvers.mode_arc import past_the_turn
+
+    seed, turned_at = past_the_turn(prob, history, amp, omega_scale)
+    turn = f"; the curve turns back at amplitude {turned_at:.6g}" if turned_at else ""
+    if seed is None:
+        return False, history[-1][1], 0, math.inf, np.zeros((prob.k, 4)), turn
+    z = seed[0].copy()
+    ok, it, res, c_out = prob.solve(amp, z, seed[1].copy())
+    if not ok:
+        return False, z, it, res, c_out, turn
+    history[:] = [(amp, z.copy(), c_out[:, 3].copy())]
+    where = f" at amplitude {turned_at:.6g}" if turned_at else ""
+    return (
+        True,
+        z,
+        it,
+        res,
+        c_out,
+        f"{MODE_MESSAGES['ok']}; reached past a turn of the curve{where} (arc length)",
+    )
+
+
 def _start(prob, s, idx, amp_first):
     """The linear mode at rest as the first converged point of the continuation."""
     omegas, phi = linear_modes(s)
@@ -395,9 +420,12 @@ def nonlinear_mode(
 ) -> NonlinearMode:
     """The nonlinear mode of ``model`` (OneDof, Tunable or Structure) at the amplitudes ``amps``.
 
-    Amplitudes are continued in ascending order. Where Newton fails (the branch turns back in
-    the response amplitude, or ends) that amplitude and all larger ones are reported
-    'not_converged' with NaN values and a message that says where the continuation stopped.
+    Amplitudes are continued in ascending order. Where Newton fails at the next amplitude (the
+    curve turns back in the response amplitude: an internal resonance's tongue, say), the curve
+    is followed in arc length (mode_arc.py) until its amplitude passes the requested one again,
+    and the point there says so in its message. Where that fails too (the curve turns back for
+    good, or ends) that amplitude and all larger ones are reported 'not_converged' with NaN
+    values and a message that says where the continuation stopped and where the curve turned.
 
     Parameters
     ----------
@@ -445,6 +473,9 @@ def nonlinear_mode(
     for i in order:
         if stopped is None:
             ok, z, it, res, c_out = _advance(prob, history, float(a[i]))
+            message = MODE_MESSAGES["ok"]
+            if not ok:  # the curve may turn back in the amplitude: follow it in arc length
+                ok, z, it, res, c_out, message = _past_the_turn(prob, history, float(a[i]), w_lin)
             if ok:
                 points[i] = (
                     "ok",
@@ -453,12 +484,12 @@ def nonlinear_mode(
                     _point(prob, float(a[i]), z, c_out),
                     z.copy(),
                     history[-1][2].copy(),
-                    MODE_MESSAGES["ok"],
+                    message,
                 )
                 continue
             stopped = history[-1][0]
             status = "not_converged" if np.all(np.isfinite(z)) else "diverged"
-            message = f"{MODE_MESSAGES[status]}; the last converged amplitude is {stopped:.6g}"
+            message = f"{MODE_MESSAGES[status]}; the last converged amplitude is {stopped:.6g}{message}"
             points[i] = (status, it, res, None, None, None, message)
         else:
             points[i] = (
