@@ -128,3 +128,49 @@ def test_too_large_or_unconverged_points_carry_no_verdict():
     assert hill.is_stable(1.0 + 2 * hill.STABLE_MARGIN) is False
     M = np.eye(hill.HILL_MAX_UNKNOWNS)
     assert hill.largest_multiplier(M, M, np.eye(3 * hill.HILL_MAX_UNKNOWNS), 1.0, 1) is None
+
+
+def _ti_seed(model, hb, omega, H, kd, mu_n0, mu_gamma):
+    """A one-DOF model's time-integration state (x, v, s) and joint state at phase 0 of the HBM
+    orbit hb: the joint law walked along it (aft.walk) gives the slip and the state there."""
+    from tfd_fast._kernels import aft
+    from tfd_fast.schema import JOINT_STATES
+
+    X = hb.state[: 2 * H + 1]
+    pieces = np.zeros((512, 6))
+    n = aft.walk(np.array([kd, mu_n0, mu_gamma]), X.copy(), H, hb.state[2 * H + 1], pieces)
+    # the walk's second period spans (t0 + 2 pi, t0 + 4 pi): phase 0 is 4 pi or 2 pi there
+    row = next(r for r in pieces[:n] for theta in (2 * math.pi, 4 * math.pi) if r[0] <= theta <= r[1])
+    state = JOINT_STATES[int(row[2])]
+    x0 = X[0] + X[1::2].sum()
+    v0 = omega * sum(h * X[2 * h] for h in range(1, H + 1))
+    template = tfd.steady_state(model, omega)
+    return dataclasses.replace(
+        template, state=np.array([x0, v0, row[3]]), joint_state=state, joint_states=(state,)
+    )
+
+
+def test_the_fig5_fold_outer_branches_stable_the_middle_one_left_by_time_integration():
+    """Fig. 5 (one-DOF, mu_n0 = 2, mu_gamma = 0.6, 7 harmonics): the three solutions between the
+    folds. The outer two against the period map's multipliers (measured 0.99075 / 0.99069,
+    0.99257 / 0.99251); the middle one unstable (Hill 1.0056), which time integration confirms
+    by leaving it: from the orbit disturbed by 1e-3 it settles on the lower branch within 3000
+    periods. (The period map's own multiplier there is 0.904, and steady_state calls it ok: its
+    Jacobian misses this growth; noted in issue 26.)"""
+    kd, mu_n0, mu_gamma, H = 0.1, 2.0, 0.6, 7
+    model = tfd.OneDof(**FIG4 | {"kd": kd}, mu_n0=mu_n0, mu_gamma=mu_gamma)
+    branch = tfd.hbm_branch(model, 0.9, 1.1, harmonics=H)
+    assert len(branch.turning_points) == 2
+    omega = 0.5 * sum(branch.points[i].omega for i in branch.turning_points)
+    low, middle, high = sorted(branch.solutions_at(omega), key=lambda r: r.amp)
+    assert [low.stable, middle.stable, high.stable] == [True, False, True]
+    for hb in (low, high):
+        ti = tfd.steady_state(model, omega, init=_ti_seed(model, hb, omega, H, kd, mu_n0, mu_gamma))
+        assert ti.status == "ok" and ti.amp == pytest.approx(hb.amp, rel=1e-4)
+        assert hb.floquet == pytest.approx(ti.floquet, rel=1e-3)
+    seed = _ti_seed(model, middle, omega, H, kd, mu_n0, mu_gamma)
+    seed = dataclasses.replace(seed, state=seed.state * np.array([1.001, 1.0, 1.0]))
+    th = tfd.time_history(model, omega, 3000, init=seed)
+    last = th.t >= th.t[-1] - 2 * math.pi / omega
+    amp = 0.5 * (th.x[last].max() - th.x[last].min())
+    assert amp == pytest.approx(low.amp, rel=1e-3) or amp == pytest.approx(high.amp, rel=1e-3)
