@@ -32,3 +32,31 @@ def test_kernels_run_without_jit():
     assert status == r.status == "ok"
     assert amp == pytest.approx(r.amp, rel=1e-9)
     assert e_friction == pytest.approx(r.e_friction, rel=1e-9)
+
+
+# the kernels' own tests: the integrals, the time-integration kernels, the tangent, the AFT
+KERNEL_TESTS = (
+    "tests/test_integrals.py",
+    "tests/test_ti_kernels.py",
+    "tests/test_tangent.py",
+    "tests/test_hbm.py::test_jenkins_describing_function",
+    "tests/test_hbm.py::test_energy_per_cycle_with_coupling",
+    "tests/test_hbm.py::test_aft_jacobian_matches_finite_differences",
+)
+
+
+def test_the_kernel_tests_pass_as_plain_python_warning_clean():
+    """Issue 24: the kernels' tests again with NUMBA_DISABLE_JIT=1 (the kernels' Python is what
+    coverage and a debugger see), every warning an error."""
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-W", "error", *KERNEL_TESTS],
+        env=env,
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-2000:]
+    assert " passed" in out.stdout and "failed" not in out.stdout
