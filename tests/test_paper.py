@@ -53,6 +53,30 @@ def test_paper_end_to_end_on_coarse_studies(tmp_path):
     assert verdict("mu N0 = 5 and 10 are almost identical") == CONFIRMED
     assert verdict("The tuner moves with much higher amplitude") == CONFIRMED
 
+    # tfd report rewrites REPORT.md from the tables alone (the same claims)
+    from tfd_fast import cli
+
+    (out / "REPORT.md").unlink()
+    assert cli.main(["report", str(out)]) == 0
+    assert (out / "REPORT.md").read_text() == report
+
+
+def test_tfd_report_and_make_paper_refuse_in_one_line(tmp_path, capsys):
+    """Issue 24: tfd report on a folder without the tables, and the paper job on a folder
+    without the studies, each say what is missing in one line and exit 2."""
+    from tfd_fast import cli
+    from tfd_fast.report import paper as paper_job
+
+    assert cli.main(["report", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "tfd run studies/" in err
+    assert (
+        paper_job.main(["--studies", str(tmp_path / "none"), "--out", str(tmp_path / "out"), "--no-design"])
+        == 2
+    )
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("paper: error: ")
+
 
 def test_tfd_plot_command(tmp_path):
     import subprocess
