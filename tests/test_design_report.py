@@ -53,3 +53,13 @@ def test_design_report_answers_the_papers_questions(tmp_path):
         assert (out / "figures" / f"{name}.png").exists()
     # make paper runs them only where the studies folder holds them
     assert paper.run_paper.__defaults__[-1] is None
+    # a second make paper reuses the tables its studies and this code made (issue 24); a
+    # study whose text changed runs again
+    lines = []
+    again = run_design_studies(studies, out, jobs=1, log=lines.append)
+    assert set(again.values()) == {0.0} and all(" reused: " in line for line in lines)
+    split_yaml = studies / "design_split.yaml"
+    split_yaml.write_text(split_yaml.read_text() + "# changed\n")
+    lines = []
+    again = run_design_studies(studies, out, jobs=1, log=lines.append)
+    assert [n for n, line in zip(DESIGN_STUDIES, lines) if " reused: " not in line] == ["design_split"]

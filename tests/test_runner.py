@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -232,3 +233,22 @@ def test_hbm_and_ti_in_one_table(tmp_path):
     )
     both = df.pivot_table(index=["mu_n0", "mu_gamma", "omega"], columns="method", values="amp")
     assert ((both["hbm"] - both["ti"]).abs() / both["ti"]).max() < 0.05
+
+
+def test_the_code_hash_reads_every_wing_of_the_package():
+    """A resumed table is reused only by the code that made it: the hash reads every source
+    of tfd_fast, the solvers' and kernels' included (it read tfd_fast/run/ alone after the
+    layout move, so a changed solver's tables were resumed as if the same)."""
+    import tfd_fast
+
+    files = {p.relative_to(runner.PACKAGE_ROOT).as_posix() for p in runner.source_files()}
+    assert runner.PACKAGE_ROOT == Path(tfd_fast.__file__).resolve().parent
+    for wing in (
+        "_kernels/aft.py",
+        "solvers/hbm.py",
+        "system/structure.py",
+        "studies/study.py",
+        "run/runner.py",
+    ):
+        assert wing in files
+    assert files == {p.relative_to(runner.PACKAGE_ROOT).as_posix() for p in runner.PACKAGE_ROOT.rglob("*.py")}

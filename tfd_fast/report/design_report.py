@@ -96,14 +96,34 @@ def run_design_study(study, out="results", **run):
     return results
 
 
-def run_design_studies(studies="studies", out="results", jobs=None, names=DESIGN_STUDIES, log=print):
-    """Run the design studies into ``out``; {study: seconds}."""
+def _made_by(study, out):
+    """Whether <out>/<study>.parquet and .json were made by this study's text and this code
+    (the table's fingerprint, tfd_fast.run.design.metadata): then they are reused."""
+    from tfd_fast.run.design import metadata
+    from tfd_fast.run.table import table_metadata
+
+    table, summary = Path(out) / f"{study.name}.parquet", Path(out) / f"{study.name}.json"
+    if not (table.exists() and summary.exists()):
+        return False
+    want = json.loads(metadata(study)["tfd_fast"])["fingerprint"]
+    return table_metadata(table).get("fingerprint") == want
+
+
+def run_design_studies(
+    studies="studies", out="results", jobs=None, names=DESIGN_STUDIES, log=print, fresh=False
+):
+    """Run the design studies into ``out``; {study: seconds}. A study whose tables there were
+    made by the same text and code is reused (as tfd run resumes), unless ``fresh``."""
     from tfd_fast.studies.design import load
 
     timings = {}
     for name in names:
         t0 = time.perf_counter()
         study = load(Path(studies) / f"{name}.yaml")
+        if not fresh and _made_by(study, out):
+            timings[name] = 0.0
+            log(f"{name:<13} reused: its tables in {out} were made by this study and this code")
+            continue
         runs = run_design_study(study, out, jobs=jobs or 1)
         timings[name] = time.perf_counter() - t0
         log(

@@ -94,7 +94,7 @@ def run_paper(
 
         design = all((Path(studies) / f"{n}.yaml").exists() for n in DESIGN_STUDIES)
     if design:  # before the report: its optimum-load claims read design_load's located optimum
-        timings["(design)"] = _design(studies, out, jobs, log)
+        timings["(design)"] = _design(studies, out, jobs, log, fresh)
     t0 = time.perf_counter()
     path, rows = write_report(out, names=names)
     timings["(report)"] = time.perf_counter() - t0
@@ -105,12 +105,13 @@ def run_paper(
     return timings, rows
 
 
-def _design(studies, out, jobs, log):
-    """The design studies (tfd optimize) and results/DESIGN.md; their seconds in all."""
+def _design(studies, out, jobs, log, fresh=False):
+    """The design studies (tfd optimize; reused where unchanged) and results/DESIGN.md; their
+    seconds in all."""
     from tfd_fast.report.design_report import run_design_studies, write_design_report
 
     t0 = time.perf_counter()
-    per_study = run_design_studies(studies, out, jobs=jobs or os.cpu_count(), log=log)
+    per_study = run_design_studies(studies, out, jobs=jobs or os.cpu_count(), log=log, fresh=fresh)
     path = write_design_report(out, per_study)
     seconds = time.perf_counter() - t0
     log(f"design studies {seconds:.1f} s -> {path}")

@@ -126,11 +126,20 @@ def code_hash():
     once a process (it reads every source file; a run asks for it four times), as the process
     runs the code it imported at its start."""
     h = hashlib.sha256()
-    root = Path(__file__).parent
-    for path in sorted(root.rglob("*.py")):
+    root = PACKAGE_ROOT
+    for path in source_files():
         h.update(str(path.relative_to(root)).encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
+
+
+# the tfd_fast package (this file is tfd_fast/run/runner.py): every wing's sources count
+PACKAGE_ROOT = Path(__file__).resolve().parents[1]
+
+
+def source_files():
+    """Every Python source of the tfd_fast package, sorted: what code_hash reads."""
+    return sorted(PACKAGE_ROOT.rglob("*.py"))
 
 
 def fingerprint(study):
