@@ -28,7 +28,12 @@ def test_paper_end_to_end_on_coarse_studies(tmp_path):
     timings, rows = paper.run_paper(studies, out, jobs=1, log=lines.append)
     assert len(lines) == len(paper.PAPER_STUDIES) + 1
     for name in paper.PAPER_STUDIES:
-        assert len(pd.read_parquet(out / f"{name}.parquet")) > 0
+        table = pd.read_parquet(out / f"{name}.parquet")
+        # every point of every study converged (issue 26: fig11_modes' tuner mode stalled at
+        # slip onset, 154 rows not_converged)
+        assert len(table) > 0
+        if "status" in table:  # a time history (fig10) has none
+            assert (table.status == "ok").all(), (name, table.status.value_counts())
         for ext in ("png", "svg"):
             assert (out / "figures" / f"{name}.{ext}").stat().st_size > 5000
     report = (out / "REPORT.md").read_text()
