@@ -87,14 +87,14 @@ def test_the_middle_branch_of_a_fold_is_unstable_as_time_integration_says():
 
 def test_a_multiplier_above_one_where_the_period_map_has_one_too():
     """Beyond the fold (omega 0.862 to 0.875) the upper branch's linearisation has a multiplier
-    just above 1: Hill 1.0118 at 0.8678, the period map's Jacobian 1.0271. Time integration
-    reports the point ok (neutrally stable): its run of many periods does not see the
-    disturbance grow. Hill's verdict is the linear one: not stable."""
+    just above 1: Hill 1.0118 at 0.8678, the period map's Jacobian 1.0271. Both call the point
+    unstable (time integration's confirming run, now as long as a multiplier this close to 1
+    needs, sees the disturbance grow; its 40 periods had called it neutrally stable)."""
     model, H = tunable(**FOLD), 7
     branch = tfd.hbm_branch(model, 0.7, 0.9, harmonics=H)
     hb = min((p for p in branch.points if p.amp > 4.8), key=lambda p: abs(p.omega - 0.8678))
     ti = _time_integration_from(model, hb, hb.omega, H)
-    assert ti.status == "ok" and ti.floquet > 1.0 and "neutrally stable" in ti.message
+    assert ti.status == "unstable" and ti.stable is False and ti.floquet > 1.0
     assert hb.floquet == pytest.approx(ti.floquet, rel=3e-2) and hb.floquet > 1.0
     assert hb.stable is False
 
@@ -153,10 +153,11 @@ def _ti_seed(model, hb, omega, H, kd, mu_n0, mu_gamma):
 def test_the_fig5_fold_outer_branches_stable_the_middle_one_left_by_time_integration():
     """Fig. 5 (one-DOF, mu_n0 = 2, mu_gamma = 0.6, 7 harmonics): the three solutions between the
     folds. The outer two against the period map's multipliers (measured 0.99075 / 0.99069,
-    0.99257 / 0.99251); the middle one unstable (Hill 1.0056), which time integration confirms
-    by leaving it: from the orbit disturbed by 1e-3 it settles on the lower branch within 3000
-    periods. (The period map's own multiplier there is 0.904, and steady_state calls it ok: its
-    Jacobian misses this growth; noted in issue 26.)"""
+    0.99257 / 0.99251); the middle one unstable (Hill 1.00563, the period map 1.00567), which
+    time integration confirms by leaving it: from the orbit disturbed by 1e-3 it settles on the
+    lower branch within 3000 periods. (steady_state called it ok with a multiplier of 0.904
+    before: its confirming run of 40 periods was too short to see a multiplier this close to 1
+    grow.)"""
     kd, mu_n0, mu_gamma, H = 0.1, 2.0, 0.6, 7
     model = tfd.OneDof(**FIG4 | {"kd": kd}, mu_n0=mu_n0, mu_gamma=mu_gamma)
     branch = tfd.hbm_branch(model, 0.9, 1.1, harmonics=H)
@@ -169,6 +170,11 @@ def test_the_fig5_fold_outer_branches_stable_the_middle_one_left_by_time_integra
         assert ti.status == "ok" and ti.amp == pytest.approx(hb.amp, rel=1e-4)
         assert hb.floquet == pytest.approx(ti.floquet, rel=1e-3)
     seed = _ti_seed(model, middle, omega, H, kd, mu_n0, mu_gamma)
+    ti = tfd.steady_state(model, omega, init=seed)
+    assert ti.status == "unstable" and ti.stable is False
+    assert ti.amp == pytest.approx(middle.amp, rel=1e-4) and middle.floquet == pytest.approx(
+        ti.floquet, rel=1e-3
+    )
     seed = dataclasses.replace(seed, state=seed.state * np.array([1.001, 1.0, 1.0]))
     th = tfd.time_history(model, omega, 3000, init=seed)
     last = th.t >= th.t[-1] - 2 * math.pi / omega

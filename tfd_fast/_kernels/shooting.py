@@ -81,6 +81,12 @@ UNSTABLE_MARGIN = 1e-6
 # many periods: only if the disturbance grows is it reported unstable
 CONFIRM_KICK = 1e-6
 CONFIRM_PERIODS = 40
+# ... or, where the Jacobian's multiplier is close to 1 (an orbit next to a fold), as many as
+# that multiplier needs to grow a kick whose share along its direction may be this small, past
+# CONFIRM_GROWTH (at most CONFIRM_MAX_PERIODS): in 40 periods a multiplier of 1.0056 (the
+# middle branch of the Fig. 5 fold) grows 1.25 x, and the disturbed run had called it decaying
+CONFIRM_SHARE = 1e-2
+CONFIRM_MAX_PERIODS = 4000
 # ... and grows means past this many kicks: along a neutral direction (a family of orbits: the
 # slip of a stuck contact, a free tuner) a kick moves to a neighbour and stays of its own size
 CONFIRM_GROWTH = 4.0
@@ -270,23 +276,32 @@ def newton_step(Jac, F, held, neutral, rigid, A, rhs):
 
 
 @njit(cache=True)
-def confirm_unstable(z1, modes1, ks, resp, omega, n_steps, scale, sv):
+def confirm_periods(floquet):
+    """The periods a disturbed run needs to see the Jacobian's multiplier ``floquet`` (> 1)
+    grow a kick CONFIRM_SHARE of which lies along it past CONFIRM_GROWTH."""
+    need = math.log(CONFIRM_GROWTH / CONFIRM_SHARE) / math.log(floquet)
+    return int(min(max(CONFIRM_PERIODS, math.ceil(need)), CONFIRM_MAX_PERIODS))
+
+
+@njit(cache=True)
+def confirm_unstable(z1, modes1, ks, resp, omega, n_steps, scale, sv, periods):
     """(grows, multiplier): disturb the orbit by CONFIRM_KICK of its amplitude and integrate
-    CONFIRM_PERIODS periods; near grazing the Jacobian of the non-smooth map can mislead.
-    sv: the point's Solver (its step-matrix table, tables, work arrays and spare state)."""
+    ``periods`` periods (confirm_periods); near grazing the Jacobian of the non-smooth map can
+    mislead. sv: the point's Solver (its step-matrix table, tables, work arrays and spare
+    state)."""
     n, k, nd, D = sizes(ks)
     zj, mj = sv.zj, sv.mj
     zj[:] = z1
     zj[resp] += CONFIRM_KICK * scale
     mj[:] = modes1
     consistent(zj, mj, ks)
-    for _ in range(CONFIRM_PERIODS):
+    for _ in range(periods):
         period(zj, mj, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc_fd, sv.no_rec, sv.no_tg)
         phase_zero(zj, nd)
     gap = residual(zj, z1, nd, n, scale, omega)
     if gap > CONFIRM_GROWTH * CONFIRM_KICK:
         return True, math.nan
-    return False, (max(gap, 1e-300) / CONFIRM_KICK) ** (1.0 / CONFIRM_PERIODS)
+    return False, (max(gap, 1e-300) / CONFIRM_KICK) ** (1.0 / periods)
 
 
 @njit(cache=True, _nrt=False)
@@ -617,11 +632,12 @@ def stability(z1, modes1, ks, resp, omega, n_steps, sv, rigid, all_stuck, scale)
     # a stuck orbit is linear and damped, never repelling
     if not (floquet > 1.0 + UNSTABLE_MARGIN) or all_stuck:
         return OK, floquet, 0
-    grows, mult = confirm_unstable(z1, modes1, ks, resp, omega, n_steps, scale, sv)
+    periods = confirm_periods(floquet)
+    grows, mult = confirm_unstable(z1, modes1, ks, resp, omega, n_steps, scale, sv, periods)
     if grows:
-        return UNSTABLE, floquet, CONFIRM_PERIODS
+        return UNSTABLE, floquet, periods
     # it decayed: the multiplier it shows is the better estimate
-    return OK, mult, CONFIRM_PERIODS
+    return OK, mult, periods
 
 
 @njit(cache=True, _nrt=False)
