@@ -38,11 +38,12 @@ def _with_force(model, f0):
 def _case(model, mode, band, H, repeats):
     nm = _curve(model, mode, H)
     t_curve = timings(lambda: _curve(model, mode, H), repeats)
-    t_peak = timings(lambda: nm.peak(), repeats)
+    t_peak = timings(lambda: tfd.mode_peak(nm), repeats)
     t_peaks = timings(
-        lambda: [nm.peak(force=model.to_structure().force * f) for f in FORCES], max(1, repeats // 2)
+        lambda: [tfd.mode_peak(nm, force=model.to_structure().force * f) for f in FORCES],
+        max(1, repeats // 2),
     )
-    pk = nm.peak()
+    pk = tfd.mode_peak(nm)
     forced = tfd.peak(model, band, method="hbm", harmonics=H)
     t_forced = timings(lambda: tfd.peak(model, band, method="hbm", harmonics=H), repeats)
     failed = []
@@ -75,7 +76,7 @@ def _case(model, mode, band, H, repeats):
 def run(quick=False):
     repeats = 2 if quick else 5
     for model, mode, _ in CASES.values():  # compile
-        _curve(model, mode, 1).peak()
+        tfd.mode_peak(_curve(model, mode, 1))
     table = {}
     for label, (model, mode, band) in CASES.items():
         for H in (1,) if quick else (1, 5):

@@ -16,8 +16,9 @@ omega^2 = (k + a1/A)/m and xi = c/m + W/(pi m omega A^2), W the friction work pe
 The curve is continued in amplitude from the linear mode at rest (each contact stuck if it is
 closed at rest, mu_n0 > 0, else open) through micro-slip to gross slip and separation; each
 requested amplitude is reached from the previous one by a secant predictor in log(amplitude)
-and Newton, with smaller steps where Newton fails. ``NonlinearMode.peak`` synthesises the forced
-resonance peak from the curve (single-nonlinear-mode method).
+and Newton, with smaller steps where Newton fails; past a turn of the amplitude in arc length
+(mode_arc.py). ``tfd.mode_peak`` (design/synthesis.py) synthesises the forced resonance peak
+from the curve (single-nonlinear-mode method).
 """
 
 from __future__ import annotations
