@@ -46,6 +46,9 @@ class ModeArc:
         self.d[prob.ia : prob.ia + 2] = omega_scale
         self.R, self.J = np.zeros(N), np.zeros((N, N))
         self.c_out = np.zeros((prob.k, 4))
+        # the central difference's residuals and scratch, made once (matrix runs every iteration)
+        self.R_up, self.R_down = np.zeros(N), np.zeros(N)
+        self.J_scratch, self.c_scratch = np.zeros((N, N)), np.zeros((prob.k, 4))
 
     def z_of(self, u):
         """(z, a) of u."""
@@ -69,12 +72,11 @@ class ModeArc:
         col[p.ia : p.ia + 2] = 1.0
         A = np.zeros((N + 1, N + 1))
         A[:N, :N] = self.J * (col * self.d)
-        Rp, Rm, scratch_J, scratch_c = np.zeros(N), np.zeros(N), np.zeros((N, N)), np.zeros_like(self.c_out)
-        for sign, out in ((1.0, Rp), (-1.0, Rm)):
+        for sign, out in ((1.0, self.R_up), (-1.0, self.R_down)):
             u2 = u.copy()
             u2[N] += sign * LOG_A_STEP
-            self._residual(*self.z_of(u2), s0, out, scratch_J, scratch_c)
-        A[:N, N] = (Rp - Rm) / (2.0 * LOG_A_STEP)
+            self._residual(*self.z_of(u2), s0, out, self.J_scratch, self.c_scratch)
+        A[:N, N] = (self.R_up - self.R_down) / (2.0 * LOG_A_STEP)
         A[N] = t
         return A
 
