@@ -4,7 +4,11 @@ import json
 import re
 from pathlib import Path
 
-from tfd_fast.report import paper
+import numpy as np
+import pandas as pd
+from conftest import assert_drawn_from
+
+from tfd_fast.report import design_plots, paper
 from tfd_fast.report.design_report import DESIGN_STUDIES, run_design_studies, write_design_report
 
 ROBUST = "  robust: {spread: {mu: [uniform, 0.2]}, statistic: worst, sampler: corners}\n"
@@ -21,13 +25,21 @@ def reduced(name, text):
     return text
 
 
-def test_design_report_answers_the_papers_questions(tmp_path):
+def test_design_report_answers_the_papers_questions(tmp_path, monkeypatch):
     root = Path(__file__).resolve().parents[1] / "studies"
     studies = tmp_path / "studies"
     studies.mkdir()
     for name in DESIGN_STUDIES:
         (studies / f"{name}.yaml").write_text(reduced(name, (root / f"{name}.yaml").read_text()))
     out = tmp_path / "results"
+    drawn = {}  # the figures, by file stem, as they are saved
+    save = design_plots._save
+
+    def keep(fig, folder, stem):
+        drawn[stem] = fig
+        return save(fig, folder, stem)
+
+    monkeypatch.setattr(design_plots, "_save", keep)
     timings = run_design_studies(studies, out, jobs=1, log=lambda line: None)
     path = write_design_report(out, timings)
     text = path.read_text()
@@ -51,6 +63,12 @@ def test_design_report_answers_the_papers_questions(tmp_path):
     assert f"{split['runs'][0]['optimum']['params']['mu_n0']:.5g}" in text  # no scatter here
     for name in ("design_load_chart", "design_split_evaluations", "design_size_chart"):
         assert (out / "figures" / f"{name}.png").exists()
+    # the figures through their matplotlib objects: the charts' curves and the evaluations'
+    # points are the tables' numbers (the robust optimum's bar reaches the evaluations' cost)
+    for stem, fig in drawn.items():
+        study = stem.rsplit("_", 1)[0]
+        numbers = [pd.read_parquet(p).select_dtypes("number").to_numpy().ravel() for p in out.glob(f"{study}*.parquet")]
+        assert_drawn_from(fig, np.concatenate(numbers))
     # make paper runs them only where the studies folder holds them
     assert paper.run_paper.__defaults__[-1] is None
     # a second make paper reuses the tables its studies and this code made (issue 24); a

@@ -60,7 +60,7 @@ def test_tfd_optimize_writes_evaluations_chart_summary_and_figures(tmp_path):
     assert f"{run['optimum']['peak_amp']:.6g}" in md and "robust saves under scatter" in md
     for name in ("opt_chart", "opt_evaluations"):
         for ext in ("png", "svg"):
-            assert (out / "figures" / f"{name}.{ext}").stat().st_size > 5000
+            assert (out / "figures" / f"{name}.{ext}").is_file()
     # the chart's located peaks are tfd.peak's
     row = chart[chart.mu_n0 == 1.0].iloc[0]
     assert row.peak_amp == pytest.approx(
@@ -188,7 +188,7 @@ def test_the_design_chart_of_a_structure_from_yaml_locates_its_peaks(tmp_path):
     assert (chart.status == "ok").all()
     assert tfd.table_metadata(out / "blade_chart.parquet")["structure"]["example"] == "cantilever_blade"
     for ext in ("png", "svg"):
-        assert (out / "figures" / f"blade_chart.{ext}").stat().st_size > 5000
+        assert (out / "figures" / f"blade_chart.{ext}").is_file()
     w, a = dense_peak(cantilever_blade(damping_ratio=0.02, mu_n0=0.7), 0.8, 1.3, "hbm", levels=3)
     assert chart.loc[0.7, "peak_amp"] == pytest.approx(a, rel=1e-6)
     assert chart.loc[0.7, "peak_omega"] == pytest.approx(w, abs=1e-5)

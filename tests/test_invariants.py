@@ -22,7 +22,8 @@ def test_energy_balance(model, omega):
     assert r.status == "ok", r.message
     assert r.e_friction >= 0.0
     if not r.always_stuck:
-        assert r.e_input == pytest.approx(r.e_viscous + r.e_friction, rel=1e-6)
+        # the balance holds to 3.4e-11 over these points (db347ea); asserted at about 100x
+        assert r.e_input == pytest.approx(r.e_viscous + r.e_friction, rel=3e-9)
         assert 0.0 <= r.stick_fraction < 1.0
 
 

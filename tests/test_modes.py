@@ -263,9 +263,15 @@ def test_mode_study_to_parquet(tmp_path):
     np.testing.assert_allclose(coef, direct.coefficients, rtol=1e-12, atol=0)
     np.testing.assert_allclose(coef[:, 0, 1], line.amp, rtol=1e-14)
     assert np.all(coef[:, 0, 2] == 0.0) and none.coefficients.isna().all()
-    from tfd_fast.report.plots import plot_table
+    import matplotlib.pyplot as plt
+    from conftest import assert_drawn_from
 
-    assert plot_table(summary.table, tmp_path / "f.png")[0].stat().st_size > 5000
+    from tfd_fast.report.plots import figure, plot_table
+
+    assert plot_table(summary.table, tmp_path / "f.png")[0].is_file()
+    fig = figure(summary.table)
+    assert_drawn_from(fig, df.select_dtypes("number").to_numpy())
+    plt.close(fig)
 
 
 @pytest.mark.parametrize(

@@ -4,9 +4,12 @@
 import re
 from pathlib import Path
 
+import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
+from conftest import assert_drawn_from
 
-from tfd_fast.report import paper
+from tfd_fast.report import paper, plots
 from tfd_fast.report.claims import CONFIRMED, PARTLY, REFUTED
 from tfd_fast.report.claims import verdict as verdict_of
 
@@ -27,6 +30,9 @@ def test_paper_end_to_end_on_coarse_studies(tmp_path):
     lines = []
     timings, rows = paper.run_paper(studies, out, jobs=1, log=lines.append)
     assert len(lines) == len(paper.PAPER_STUDIES) + 1
+    numbers = np.concatenate(
+        [pd.read_parquet(p).select_dtypes("number").to_numpy().ravel() for p in out.glob("*.parquet")]
+    )
     for name in paper.PAPER_STUDIES:
         table = pd.read_parquet(out / f"{name}.parquet")
         # every point of every study converged (issue 26: fig11_modes' tuner mode stalled at
@@ -35,7 +41,13 @@ def test_paper_end_to_end_on_coarse_studies(tmp_path):
         if "status" in table:  # a time history (fig10) has none
             assert (table.status == "ok").all(), (name, table.status.value_counts())
         for ext in ("png", "svg"):
-            assert (out / "figures" / f"{name}.{ext}").stat().st_size > 5000
+            assert (out / "figures" / f"{name}.{ext}").is_file()
+        # the figure, through its matplotlib objects: its curves are the table's numbers
+        # (or those of its companion tables: a continuation curve, an overlay; difference
+        # panels are a - b of the table's curves)
+        fig = plots.figure(out / f"{name}.parquet")
+        assert_drawn_from(fig, numbers, what=name, derived=lambda ax: "$-$" in ax.get_ylabel())
+        plt.close(fig)
     report = (out / "REPORT.md").read_text()
     assert len(rows) >= 12
     for r in rows:

@@ -1,8 +1,10 @@
 """tfd-fast against the independent event-driven scipy reference (tests/reference.py).
 
-At default settings: amp and amp_tuner to 1e-6 relative and, where the joint slips, offset to
-1e-6 of amp (an always-stuck point's offset depends on history). The default set (63 points)
-spans the issue's grid; `make test-slow` adds finer omega lines.
+At default settings, asserted at about 40x what the default set achieves (issue 24; measured at
+db347ea, largest over its 66 points): amp 7.5e-11 relative (amp_tuner 1.8e-12), offset 7.1e-13 of
+amp where the joint slips (an always-stuck point's offset depends on history), stick fraction
+1.4e-11, friction work 7.2e-9 relative (the reference's quadrature of it). The default set spans
+the issue's grid; `make test-slow` adds finer omega lines.
 """
 
 import numpy as np
@@ -34,6 +36,12 @@ SLOW_POINTS = [
 ] + [(tunable(mu_n0=mu_n0), float(w)) for mu_n0 in (0.3, 1.0, 2.0, 5.0) for w in np.arange(0.6, 1.401, 0.04)]
 
 
+AMP_RTOL = 3e-9
+OFFSET_TOL = 3e-11  # of amp
+STICK_TOL = 5e-10
+E_FRICTION_RTOL = 3e-7
+
+
 def params_of(model):
     return {k: getattr(model, k) for k in model.__dataclass_fields__}
 
@@ -42,17 +50,17 @@ def check(model, omega):
     r = tfd.steady_state(model, omega)
     ref = reference_steady_state(params_of(model), omega)
     assert r.status == "ok", r.message
-    assert r.amp == pytest.approx(ref["amp"], rel=1e-6)
+    assert r.amp == pytest.approx(ref["amp"], rel=AMP_RTOL)
     if isinstance(model, tfd.Tunable):
-        assert r.amp_tuner == pytest.approx(ref["amp_tuner"], rel=1e-6)
+        assert r.amp_tuner == pytest.approx(ref["amp_tuner"], rel=AMP_RTOL)
     stuck = r.always_stuck or ref["stick_fraction"] == 1.0
     assert r.always_stuck == (ref["stick_fraction"] == 1.0)
     if not stuck:
-        assert abs(r.offset - ref["offset"]) <= 1e-6 * ref["amp"]
+        assert abs(r.offset - ref["offset"]) <= OFFSET_TOL * ref["amp"]
         if isinstance(model, tfd.Tunable):
-            assert abs(r.offset_tuner - ref["offset_tuner"]) <= 1e-6 * ref["amp_tuner"]
-        assert r.stick_fraction == pytest.approx(ref["stick_fraction"], abs=1e-6)
-        assert r.e_friction == pytest.approx(ref["e_friction"], rel=1e-5)
+            assert abs(r.offset_tuner - ref["offset_tuner"]) <= OFFSET_TOL * ref["amp_tuner"]
+        assert r.stick_fraction == pytest.approx(ref["stick_fraction"], abs=STICK_TOL)
+        assert r.e_friction == pytest.approx(ref["e_friction"], rel=E_FRICTION_RTOL)
     return r, ref
 
 
@@ -69,11 +77,11 @@ def test_matches_event_driven_reference_on_fine_lines(model, omega):
 
 def test_a_first_order_scheme_would_fail_at_the_anti_resonance():
     """The point of the exact stepper: at omega_b the blade barely moves, and the answer hangs on
-    the few located transitions; the reference and tfd-fast still agree to 1e-6 there, while
-    the step count changes nothing."""
+    the few located transitions; the reference and tfd-fast still agree there (6.6e-11 at 32 and
+    at 2048 steps a period), while the step count changes nothing."""
     model = tunable(mu_n0=1.0)
     coarse = tfd.steady_state(model, 0.949, steps_per_period=32)
     fine = tfd.steady_state(model, 0.949, steps_per_period=2048)
     ref = reference_steady_state(params_of(model), 0.949)
     for r in (coarse, fine):
-        assert r.amp == pytest.approx(ref["amp"], rel=1e-6)
+        assert r.amp == pytest.approx(ref["amp"], rel=AMP_RTOL)
