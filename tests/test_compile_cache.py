@@ -77,6 +77,21 @@ def test_a_solver_announces_compiling_once(monkeypatch, caplog):
     ]
 
 
+def test_every_entry_kernel_that_says_compiled_is_one_numba_caches():
+    """After the first call of each solver kind its entries' machine code is in the cache: an
+    entry that is inlined (never cached on its own) would announce compiling on every run."""
+    import tfd_fast as tfd
+    from tfd_fast.solvers import compiling
+
+    blade = tfd.OneDof(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_n0=1.0, mu_gamma=0.1)
+    tfd.steady_state(blade, 0.98)
+    tfd.time_history(blade, 0.98, 1)
+    tfd.hbm(blade, 0.98)
+    tfd.nonlinear_mode(blade, [0.5])
+    missing = [(m, f) for _, entries, _ in compiling.KERNELS.values() for m, f in entries]
+    assert [e for e in missing if not compiling._cache.is_compiled(*e)] == []
+
+
 @pytest.mark.slow
 def test_the_first_call_says_it_compiles(tmp_path):
     """With no machine code for the current sources, the first solver call says so on stderr in

@@ -8,6 +8,14 @@ call, which cost more than the arithmetic of a small model (a split step 16.8 ->
 option and its use for exactly this are numba's own, numba issue 2350). Such a kernel cannot
 allocate, nor assign an array to a slice (dense.py copies by hand). The few helpers of the step
 loop are ``inline="always"``: a call that passes the kernel's tuples of arrays copies them.
+
+Compile time (issue 25): numba links every callee's machine-code module into its caller's and
+optimises the whole again, so each separately compiled layer of a call chain optimises all the
+code below it once more. The layers of the shooting solver with one caller each
+(shooting.steady_state, iterate, take_period, stability, confirm_unstable) are therefore
+``inline="always"`` too: the first steady state compiled in 88 s with them as layers, 66 s
+inlined (same run-time speed). Inlining the harmonic balance's single-caller helpers the same way
+made its first call slower (24 -> 31 s: the AFT's walk grew inside every residual), so they stay.
 """
 
 from . import _cache

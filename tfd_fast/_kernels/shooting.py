@@ -283,7 +283,7 @@ def confirm_periods(floquet):
     return int(min(max(CONFIRM_PERIODS, math.ceil(need)), CONFIRM_MAX_PERIODS))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def confirm_unstable(z1, modes1, ks, resp, omega, n_steps, scale, sv, periods):
     """(grows, multiplier): disturb the orbit by CONFIRM_KICK of its amplitude and integrate
     ``periods`` periods (confirm_periods); near grazing the Jacobian of the non-smooth map can
@@ -365,7 +365,7 @@ def Solver_for(ks, n_steps, slots, nr, n_acc):
     )
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def steady_state(
     ks,
     resp,
@@ -465,7 +465,7 @@ def steady_state(
     acc_out[:] = sv.acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1, rigid, sv, exact_first):
     """Newton on P(z) - z = 0 from zb, with the exact Jacobian of the period map carried along
     the same period (tangent.py): one period per iteration. A step that does not pay is halved
@@ -543,7 +543,7 @@ def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1,
         set_from(zb, modes_b, zb, modes1, ks)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def take_period(ks, resp, omega, n_steps, zb, modes_b, z1, modes1, with_jac, rigid, sv):
     """z1 = P(zb) (with the Jacobian in sv.tg[0] if with_jac); returns (finite, residual,
     response scale, every contact stuck all period), the neutral directions set in sv."""
@@ -616,7 +616,7 @@ def newton_update(zb, z1, J, sv, rigid, n, scale, omega):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def stability(z1, modes1, ks, resp, omega, n_steps, sv, rigid, all_stuck, scale):
     """(status, |largest Floquet multiplier|, periods spent) of a converged orbit, from the
     exact Jacobian of its last period (sv.tg[0]). A multiplier above 1 is confirmed by a

@@ -18,11 +18,12 @@ LOG = logging.getLogger("tfd_fast")
 
 # what each solver compiles: its name in the message, the entry kernels (module, function)
 # whose cached machine code means the rest is cached too, and about the seconds its first call
-# compiles for with an empty cache on the project's 2-core machine (measured on a fresh clone
-# by tfd warmup at b09f704: the time-integration group 116 s, the harmonic-balance and mode
-# group 53 s, in two processes at once)
+# compiles for with an empty cache on the project's 2-core machine (tfd warmup, the two groups
+# in two processes at once: the time-integration group 66 s, the harmonic-balance and mode
+# group 43 s; the time-history kernels compile with the first group). An entry must be compiled
+# on its own (not inline="always"), or the message would say "compiling" on every run
 KERNELS = {
-    "ti": ("time-integration", (("shooting", "steady_state"), ("sweep", "sweep_rows")), 110),
+    "ti": ("time-integration", (("sweep", "sweep_rows"),), 70),
     "history": ("time-history", (("history", "time_history"),), 10),
     "hbm": ("harmonic-balance", (("hbm", "newton"),), 40),
     "modes": ("nonlinear-mode", (("modes", "newton"),), 15),
