@@ -12,16 +12,18 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test,dask,notebooks]'
 	touch $(STAMP)
 
-# lint and format checks first (seconds), then the default test suite
+# lint and format checks first (seconds), then the default test suite in two processes
+# (pytest-xdist; a plain `pytest` runs it in one)
 test: $(STAMP)
 	$(VENV)/bin/ruff check tfd_fast tests benchmarks
 	$(VENV)/bin/ruff format --check tfd_fast tests benchmarks
 	$(VENV)/bin/tfd warmup
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n 2
 
 # the full event-driven reference comparison (minutes)
 test-slow: $(STAMP)
-	$(PY) -m pytest -q -m slow
+	$(VENV)/bin/tfd warmup
+	$(PY) -m pytest -q -n 2 -m slow
 
 # every study of the paper -> results/<study>.parquet, results/figures/, results/REPORT.md
 # (tfd warmup first: the kernels compile in two processes at once, once per source version)

@@ -1,6 +1,9 @@
 """`make paper`'s figure studies with a warm JIT cache: every study recomputed (--fresh) into a
 scratch folder, wall time in all and per study, against DESIGN section 5's 20 s on 2 cores. The
-design studies that make paper runs after them (results/DESIGN.md) are not part of the target."""
+design studies that make paper runs after them (results/DESIGN.md) are not part of the target.
+Without them its report confirms one claim more than `make paper`'s (9 of 15 against 8): the
+optimum-load claim of Fig. 5 then reads the sampled loads (lowest at 2, confirmed), not the
+optimum design_load locates (2.37, beyond the paper's 1-2: partly)."""
 
 import re
 import subprocess

@@ -60,7 +60,9 @@ def assert_drawn_from(fig, values, min_lines=1, what="", derived=lambda ax: Fals
     for ax in fig.axes:
         # lines, and the points of a scatter, of two or more finite points
         drawn = [(ln.get_label(), np.asarray(ln.get_ydata(), float)) for ln in ax.get_lines()]
-        drawn += [(c.get_label(), np.asarray(c.get_offsets(), float).reshape(-1, 2)[:, 1]) for c in ax.collections]
+        drawn += [
+            (c.get_label(), np.asarray(c.get_offsets(), float).reshape(-1, 2)[:, 1]) for c in ax.collections
+        ]
         drawn = [(label, y[np.isfinite(y)]) for label, y in drawn if np.isfinite(y).sum() >= 2]
         if not drawn:
             continue

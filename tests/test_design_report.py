@@ -67,7 +67,10 @@ def test_design_report_answers_the_papers_questions(tmp_path, monkeypatch):
     # points are the tables' numbers (the robust optimum's bar reaches the evaluations' cost)
     for stem, fig in drawn.items():
         study = stem.rsplit("_", 1)[0]
-        numbers = [pd.read_parquet(p).select_dtypes("number").to_numpy().ravel() for p in out.glob(f"{study}*.parquet")]
+        numbers = [
+            pd.read_parquet(p).select_dtypes("number").to_numpy().ravel()
+            for p in out.glob(f"{study}*.parquet")
+        ]
         assert_drawn_from(fig, np.concatenate(numbers))
     # make paper runs them only where the studies folder holds them
     assert paper.run_paper.__defaults__[-1] is None
