@@ -312,6 +312,9 @@ def test_structures_and_time_histories_in_other_units(units):
             # beam), whatever the units
             a, b = tfd.steady_state(base, omega, tol=1e-11), tfd.steady_state(other, omega / tau, tol=1e-11)
             assert a.status == b.status == "ok"
+            # and at the same cost: the Newton step solved in the state's own units (in
+            # micrometres and milliseconds the beam took 141 periods a point against 7)
+            assert abs(b.periods - a.periods) <= 2, (a.periods, b.periods)
             np.testing.assert_allclose(b.amps / lam, a.amps, rtol=1e-9)
             np.testing.assert_allclose(b.e_frictions / work, a.e_frictions, rtol=1e-8, atol=1e-12 * a.e_input)
             a, b = (

@@ -599,19 +599,25 @@ def newton_update(zb, z1, J, sv, rigid, n, scale, omega):
     singular or larger than MAX_STEP response amplitudes."""
     nq = zb.shape[0] - 3
     Jac, F = sv.jac, sv.F
+    # solved in units of the state's own sizes (unit): the displacements' and the velocities'
+    # entries otherwise differ by the time unit squared, and the elimination's singularity test,
+    # relative to the largest entry, depended on the units (the FE beam in micrometres and
+    # milliseconds fell back to plain periods: 141 periods a point against 7 in SI)
     for i in range(nq):
-        F[i] = z1[i] - zb[i]
+        ui = unit(i, n, scale, omega)
+        F[i] = (z1[i] - zb[i]) / ui
         for c in range(nq):
-            Jac[i, c] = J[i, c]
+            Jac[i, c] = J[i, c] * (unit(c, n, scale, omega) / ui)
         Jac[i, i] -= 1.0
     if not newton_step(Jac, F, sv.held, sv.neutral, rigid, sv.A, sv.rhs):
         return False
     step_size = 0.0
     for i in range(nq):
-        step_size = max(step_size, abs(sv.rhs[i]) / unit(i, n, scale, omega))
+        step_size = max(step_size, abs(sv.rhs[i]))
     if not step_size <= MAX_STEP:
         return False
     for i in range(nq):
+        sv.rhs[i] *= unit(i, n, scale, omega)  # the step in the state's units: iterate damps it
         zb[i] += sv.rhs[i]
     return True
 
