@@ -49,8 +49,9 @@ def table(path):
 
 def assert_drawn_from(fig, values, min_lines=1, what="", derived=lambda ax: False):
     """Check a figure through its matplotlib objects (issue 24: not by its file's size): it has
-    at least ``min_lines`` drawn lines of two or more finite points, labelled axes, and the points of each axes' lines are ``values`` (a table's numbers), to
-    rounding: a figure drawn from the wrong column or with no data fails. Axes for which
+    at least ``min_lines`` drawn lines (or scatters) of two or more finite points, labelled
+    axes, and the points drawn are ``values`` (a table's numbers), to rounding: a figure drawn
+    from the wrong column or with no data fails. Axes for which
     ``derived(ax)`` is true (a panel of differences) are checked for data, not for its source."""
     import numpy as np
 
