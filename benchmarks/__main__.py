@@ -22,6 +22,7 @@ from . import (
     modes,
     paper,
     runner,
+    scale,
     structures,
 )
 from .common import machine
@@ -42,6 +43,7 @@ ON_REQUEST = {
     "design": design,
     "first_engine": first_engine,
     "accuracy_energies": accuracy.energies,
+    "scale": scale,
 }
 
 

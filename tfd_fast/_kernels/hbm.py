@@ -166,38 +166,55 @@ def workspace(n, k, H):
 
 
 @njit(cache=True)
-def _invert(A, out):
-    """out = A^-1 by Gauss-Jordan elimination with partial pivoting (A is destroyed);
-    False when a pivot falls below SINGULAR_PIVOT of the largest entry."""
+def _lu(A, piv):
+    """A = P L U in place by Gaussian elimination with partial pivoting (L unit lower, below
+    the diagonal; U on and above; piv[i] the row swapped with row i); False when a pivot falls
+    below SINGULAR_PIVOT of the largest entry. A third of an inverse's work, and none where a
+    row has nothing to eliminate (a banded matrix, a chain's: O(n^2))."""
     n = A.shape[0]
-    out[:, :] = 0.0
     big = 0.0
     for i in range(n):
-        out[i, i] = 1.0
         for j in range(n):
             big = max(big, abs(A[i, j]))
     for col in range(n):
-        piv = col
+        p = col
         for r in range(col + 1, n):
-            if abs(A[r, col]) > abs(A[piv, col]):
-                piv = r
-        if not abs(A[piv, col]) > SINGULAR_PIVOT * big:
+            if abs(A[r, col]) > abs(A[p, col]):
+                p = r
+        if not abs(A[p, col]) > SINGULAR_PIVOT * big:
             return False
-        for c in range(n):
-            A[col, c], A[piv, c] = A[piv, c], A[col, c]
-            out[col, c], out[piv, c] = out[piv, c], out[col, c]
-        d = 1.0 / A[col, col]
-        for c in range(n):
-            A[col, c] *= d
-            out[col, c] *= d
-        for r in range(n):
-            f = A[r, col]
-            if r == col or f == 0.0:
-                continue
+        piv[col] = p
+        if p != col:
             for c in range(n):
-                A[r, c] -= f * A[col, c]
-                out[r, c] -= f * out[col, c]
+                A[col, c], A[p, c] = A[p, c], A[col, c]
+        d = 1.0 / A[col, col]
+        for r in range(col + 1, n):
+            f = A[r, col] * d
+            A[r, col] = f
+            if f != 0.0:
+                for c in range(col + 1, n):
+                    A[r, c] -= f * A[col, c]
     return True
+
+
+@njit(cache=True)
+def _lu_solve(LU, piv, b):
+    """b = A^-1 b in place, for A = LU, piv of _lu."""
+    n = b.shape[0]
+    for i in range(n):
+        p = piv[i]
+        if p != i:
+            b[i], b[p] = b[p], b[i]
+    for i in range(n):
+        acc = b[i]
+        for m in range(i):
+            acc -= LU[i, m] * b[m]
+        b[i] = acc
+    for i in range(n - 1, -1, -1):
+        acc = b[i]
+        for m in range(i + 1, n):
+            acc -= LU[i, m] * b[m]
+        b[i] = acc / LU[i, i]
 
 
 @njit(cache=True)
@@ -218,41 +235,43 @@ def _dynamic_stiffness(sa, omega, h, shift, Z):
 
 @njit(cache=True)
 def condensed_workspace(n, k, H):
-    """Scratch of factor / condensed_solve: Zinv (H+1, n, n), P = Zinv W^T (H+1, n, k) complex,
-    the real contact receptance Gr (k(2H+1) square) and the condensed matrix T."""
+    """Scratch of factor / condensed_solve: the LU factors of each harmonic's dynamic stiffness
+    Z_h (H+1, n, n) and their row swaps (H+1, n), P = Z_h^-1 W^T (H+1, n, k) complex, the real
+    contact receptance Gr (k(2H+1) square), the condensed matrix T and an n-vector."""
     nb = 2 * H + 1
     return (
         np.zeros((H + 1, n, n), np.complex128),
         np.zeros((H + 1, n, k), np.complex128),
         np.zeros((k * nb, k * nb)),
         np.zeros((k * nb, k * nb)),
-        np.zeros((n, n), np.complex128),
+        np.zeros((H + 1, n), np.int64),
+        np.zeros(n, np.complex128),
     )
 
 
 @njit(cache=True)
 def factor(sa, omega, H, cws):
     """The linear receptances of the condensation at omega, for condensed_solve: per harmonic
-    h, Zinv_h = (K - (h omega)^2 M + i h omega C)^-1, at h = 0 with the stuck joint springs
-    added to K (a DOF without a spring to ground makes K singular; the springs are taken back
-    out of the contact part in condensed_solve, so the solve is exact); P_h = Zinv_h W^T and
-    the contact receptance G_h = W P_h, written as the real map Gr of contact coefficients.
-    False when some Z_h is singular (an undamped resonance hit exactly)."""
+    h, the LU factors of Z_h = K - (h omega)^2 M + i h omega C, at h = 0 with the stuck joint
+    springs added to K (a DOF without a spring to ground makes K singular; the springs are
+    taken back out of the contact part in condensed_solve, so the solve is exact);
+    P_h = Z_h^-1 W^T and the contact receptance G_h = W P_h, written as the real map Gr of
+    contact coefficients. False when some Z_h is singular (an undamped resonance hit exactly)."""
     W = sa.W
     k, n = W.shape[0], W.shape[1]
     nb = 2 * H + 1
-    Zinv, P, Gr, _, Z = cws
+    Zlu, P, Gr, _, piv, col = cws
     Gr[:, :] = 0.0
     for h in range(H + 1):
-        _dynamic_stiffness(sa, omega, h, h == 0, Z)
-        if not _invert(Z, Zinv[h]):
+        _dynamic_stiffness(sa, omega, h, h == 0, Zlu[h])
+        if not _lu(Zlu[h], piv[h]):
             return False
-        for i in range(n):
-            for j in range(k):
-                acc = 0j
-                for m in range(n):
-                    acc += Zinv[h, i, m] * W[j, m]
-                P[h, i, j] = acc
+        for j in range(k):
+            for i in range(n):
+                col[i] = W[j, i]
+            _lu_solve(Zlu[h], piv[h], col)
+            for i in range(n):
+                P[h, i, j] = col[i]
         for j in range(k):
             for m in range(k):
                 g = 0j
@@ -269,20 +288,21 @@ def factor(sa, omega, H, cws):
 
 
 @njit(cache=True)
-def _apply_receptance(Zinv, H, b, y, n):
+def _apply_receptance(cws, H, b, y, n):
     """y = A'^-1 b for full-coordinate vectors b, y (harmonic by harmonic, complex form)."""
+    Zlu, piv, col = cws[0], cws[4], cws[5]
     nb = 2 * H + 1
     for i in range(n):
-        acc = 0.0
-        for m in range(n):
-            acc += Zinv[0, i, m].real * b[m * nb]
-        y[i * nb] = acc
+        col[i] = b[i * nb]
+    _lu_solve(Zlu[0], piv[0], col)
+    for i in range(n):
+        y[i * nb] = col[i].real
     for h in range(1, H + 1):
         for i in range(n):
-            acc = 0j
-            for m in range(n):
-                acc += Zinv[h, i, m] * complex(b[m * nb + 2 * h - 1], -b[m * nb + 2 * h])
-            y[i * nb + 2 * h - 1], y[i * nb + 2 * h] = acc.real, -acc.imag
+            col[i] = complex(b[i * nb + 2 * h - 1], -b[i * nb + 2 * h])
+        _lu_solve(Zlu[h], piv[h], col)
+        for i in range(n):
+            y[i * nb + 2 * h - 1], y[i * nb + 2 * h] = col[i].real, -col[i].imag
 
 
 @njit(cache=True)
@@ -294,8 +314,8 @@ def condensed_solve(sa, H, jacs, cws, b, x):
     W, cp = sa.W, sa.contact_params
     k, n = W.shape[0], W.shape[1]
     nb = 2 * H + 1
-    Zinv, P, Gr, T, _ = cws
-    _apply_receptance(Zinv, H, b, x, n)  # x = y for now
+    P, Gr, T = cws[1], cws[2], cws[3]
+    _apply_receptance(cws, H, b, x, n)  # x = y for now
     if k == 0:
         return True
     z = np.zeros(k * nb)
@@ -344,20 +364,21 @@ def linear_guess(sa, omega, H, stiffness, Q):
     k, n = W.shape[0], W.shape[1]
     nb = 2 * H + 1
     Z = np.zeros((n, n), np.complex128)
-    Zinv = np.zeros((n, n), np.complex128)
+    piv = np.zeros(n, np.int64)
     _dynamic_stiffness(sa, omega, 1, False, Z)
     for j in range(k):
         for i in range(n):
             for m in range(n):
                 Z[i, m] += stiffness[j] * W[j, i] * W[j, m]
     Q[:] = 0.0
-    if not _invert(Z, Zinv):
+    if not _lu(Z, piv):
         return False
+    x = np.zeros(n, np.complex128)
     for i in range(n):
-        acc = 0j
-        for m in range(n):
-            acc += Zinv[i, m] * complex(force_re[m], force_im[m])
-        Q[i * nb + 1], Q[i * nb + 2] = acc.real, -acc.imag
+        x[i] = complex(force_re[i], force_im[i])
+    _lu_solve(Z, piv, x)
+    for i in range(n):
+        Q[i * nb + 1], Q[i * nb + 2] = x[i].real, -x[i].imag
     return True
 
 
