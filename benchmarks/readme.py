@@ -24,7 +24,8 @@ def main():
     readme = (ROOT / "README.md").read_text()
 
     def fill(m):
-        body = summary[m.group(1)].replace("](accuracy_cost.png)", "](benchmarks/results/accuracy_cost.png)")
+        # the summary's figures sit beside it in benchmarks/results
+        body = re.sub(r"\]\((\w+\.png)\)", r"](benchmarks/results/\1)", summary[m.group(1)])
         return f"<!-- bench:{m.group(1)} -->\n{body}\n<!-- /bench:{m.group(1)} -->"
 
     new, count = re.subn(r"<!-- bench:(\w+) -->.*?<!-- /bench:\1 -->", fill, readme, flags=re.S)

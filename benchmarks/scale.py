@@ -8,7 +8,8 @@ ground, viscous damping 0.02 K + 0.01 M, a unit force on the last mass; k Jenkin
 ground (kd 0.3, mu_n0 0.02, slipping at resonance) at evenly spaced masses, the last one at the
 tip; omega 1.01 times the first natural frequency with the contacts stuck. Its highest mode
 grows with n against the first (about 4n / pi), as an FE model's does, so the time integration's
-steps per period grow too. The disks: examples.bladed_disk(N, engine_order=1) at omega 1.0.
+steps per period grow too. The disks: examples.bladed_disk(N) at omega 1.0, engine order 1 for 4
+sectors and 3 for 12 and 24 (benchmarks/structures' disk_24, the issue's 4.4-6.5 s a point).
 
 Each engine runs in a fresh interpreter of this Python (the baseline's tree from git), one after
 the other. A point is timed once where it takes more than a second, else the median of 3.
@@ -68,16 +69,18 @@ def timed(f):
         t = float(np.median(ts))
     return t, r
 
+# every solver compiled before anything is timed (the baseline's cache starts empty)
+s, omega = chain(2, 1)
+tfd.steady_state(s, omega); tfd.hbm(s, omega, harmonics=1); tfd.hbm(s, omega, harmonics=5)
 out = []
 for case in cases:
     if case["kind"] == "chain":
         s, omega = chain(case["n"], case["k"])
     else:
-        s, omega = examples.bladed_disk(case["n"] // 2, engine_order=1), 1.0
+        N = case["n"] // 2
+        s, omega = examples.bladed_disk(N, engine_order=1 if N < 12 else 3), 1.0
     row = dict(case)
     row["omega"] = omega
-    # every solver compiled before timing (a first call of each)
-    tfd.hbm(s, omega, harmonics=1)
     for H in (1, 5):
         t, r = timed(lambda: tfd.hbm(s, omega, harmonics=H))
         row[f"hbm{H}_s"], row[f"hbm{H}_status"], row[f"hbm{H}_amp"] = t, r.status, float(r.amp)
