@@ -138,7 +138,8 @@ def _plot(result, path):
         axes, ("ti_s", "hbm1_s", "hbm5_s"), ("time integration", "HBM, H = 1", "HBM, H = 5")
     ):
         for label, style in (("this", "-"), ("baseline", ":")):
-            for k in sorted({r["k"] for r in result[label] if r["kind"] == "chain"}):
+            # a colour per k, a line style per engine
+            for i, k in enumerate(sorted({r["k"] for r in result[label] if r["kind"] == "chain"})):
                 pts = [
                     (r["n"], r[key])
                     for r in result[label]
@@ -146,7 +147,7 @@ def _plot(result, path):
                 ]
                 if pts:
                     n, s = zip(*pts)
-                    ax.loglog(n, s, style, marker="o", ms=3, label=f"{label}, k = {k}")
+                    ax.loglog(n, s, style, color=f"C{i}", marker="o", ms=3, label=f"{label}, k = {k}")
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("DOFs n (chain)")
         ax.grid(True, alpha=0.3, which="both")

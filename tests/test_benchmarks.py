@@ -34,6 +34,24 @@ def test_compile_benchmark_writes_valid_results(tmp_path):
     assert data["benchmark"] == "compile"
 
 
+@pytest.mark.slow
+def test_scale_benchmark_writes_valid_results(tmp_path):
+    """The scale benchmark's mechanics on its quick cases (the baseline engine compiles from
+    an empty cache: minutes): both engines' rows, every status ok, the figure written."""
+    p = subprocess.run(
+        [sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path), "scale"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=1200,
+    )
+    assert p.returncode == 0, p.stderr[-2000:]
+    data = json.loads((tmp_path / "scale.json").read_text())
+    assert len(data["this"]) == len(data["baseline"]) > 0
+    assert all(r["hbm1_status"] == r["hbm5_status"] == "ok" for r in data["this"])
+    assert (tmp_path / "scale.png").is_file()
+
+
 @pytest.mark.parametrize(
     "benchmarks", [pytest.param(QUICK, marks=pytest.mark.slow), DEFAULT], ids=["whole", "default"]
 )
