@@ -20,16 +20,21 @@ QUICK = ["engine", "hbm", "runner", "paper", "accuracy", "modes"]
 DEFAULT = ["engine", "hbm", "accuracy"]
 
 
-@pytest.mark.slow
-def test_compile_benchmark_writes_valid_results(tmp_path):
+def quick_run(tmp_path, *names, timeout):
+    """python -m benchmarks --quick into tmp_path; asserts it succeeded."""
     p = subprocess.run(
-        [sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path), "compile"],
+        [sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path), *names],
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=900,
+        timeout=timeout,
     )
     assert p.returncode == 0, p.stderr[-2000:]
+
+
+@pytest.mark.slow
+def test_compile_benchmark_writes_valid_results(tmp_path):
+    quick_run(tmp_path, "compile", timeout=900)
     data = json.loads((tmp_path / "compile.json").read_text())
     assert data["benchmark"] == "compile"
 
@@ -38,14 +43,7 @@ def test_compile_benchmark_writes_valid_results(tmp_path):
 def test_scale_benchmark_writes_valid_results(tmp_path):
     """The scale benchmark's mechanics on its quick cases (the baseline engine compiles from
     an empty cache: minutes): both engines' rows, every status ok, the figure written."""
-    p = subprocess.run(
-        [sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path), "scale"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=1200,
-    )
-    assert p.returncode == 0, p.stderr[-2000:]
+    quick_run(tmp_path, "scale", timeout=1200)
     data = json.loads((tmp_path / "scale.json").read_text())
     assert len(data["this"]) == len(data["baseline"]) > 0
     assert all(r["hbm1_status"] == r["hbm5_status"] == "ok" for r in data["this"])
@@ -56,14 +54,7 @@ def test_scale_benchmark_writes_valid_results(tmp_path):
     "benchmarks", [pytest.param(QUICK, marks=pytest.mark.slow), DEFAULT], ids=["whole", "default"]
 )
 def test_quick_suite_writes_valid_results(tmp_path, benchmarks):
-    p = subprocess.run(
-        [sys.executable, "-m", "benchmarks", "--quick", "--results", str(tmp_path), *benchmarks],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert p.returncode == 0, p.stderr[-2000:]
+    quick_run(tmp_path, *benchmarks, timeout=600)
     names = {f.stem for f in tmp_path.glob("*.json")}
     assert names >= set(benchmarks)
     for f in tmp_path.glob("*.json"):
