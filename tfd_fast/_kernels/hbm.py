@@ -290,7 +290,7 @@ def factor(sa, omega, H, cws):
 @njit(cache=True)
 def _apply_receptance(cws, H, b, y, n):
     """y = A'^-1 b for full-coordinate vectors b, y (harmonic by harmonic, complex form)."""
-    Zlu, piv, col = cws[0], cws[4], cws[5]
+    Zlu, _, _, _, piv, col = cws
     nb = 2 * H + 1
     for i in range(n):
         col[i] = b[i * nb]
@@ -314,7 +314,7 @@ def condensed_solve(sa, H, jacs, cws, b, x):
     W, cp = sa.W, sa.contact_params
     k, n = W.shape[0], W.shape[1]
     nb = 2 * H + 1
-    P, Gr, T = cws[1], cws[2], cws[3]
+    _, P, Gr, T, _, _ = cws
     _apply_receptance(cws, H, b, x, n)  # x = y for now
     if k == 0:
         return True

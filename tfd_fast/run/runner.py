@@ -126,9 +126,8 @@ def code_hash():
     once a process (it reads every source file; a run asks for it four times), as the process
     runs the code it imported at its start."""
     h = hashlib.sha256()
-    root = PACKAGE_ROOT
     for path in source_files():
-        h.update(str(path.relative_to(root)).encode())
+        h.update(str(path.relative_to(PACKAGE_ROOT)).encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
 

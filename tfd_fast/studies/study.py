@@ -264,12 +264,14 @@ def _parse_params(f, params, allowed):
         if key not in allowed:
             extra = " (one_dof has no tuner)" if key in ALL_PARAMS else ""
             raise StudyError(f, f"params.{key}", "unknown parameter" + extra + _suggest(key, allowed))
-        axes[key] = (
-            _response_axis(f, f"params.{key}", value)
-            if key == "response"
-            else axis(f, f"params.{key}", value)
-        )
+        axes[key] = _param_axis(f, f"params.{key}", key, value)
     return axes
+
+
+def _param_axis(f, key, p, value):
+    """The values of parameter p given at ``key``: a mode study's response holds DOF names,
+    every other parameter numbers (axis)."""
+    return _response_axis(f, key, value) if p == "response" else axis(f, key, value)
 
 
 def _response_axis(f, key, value):
@@ -309,10 +311,8 @@ def _case_overrides(f, key, case, allowed, axes, source):
         if p in axes:
             raise StudyError(f, f"{key}.{p}", "set in params too: give it in one place")
         vals = (
-            _response_axis(f, f"{key}.{p}", value)
-            if p == "response"
-            else axis(f, f"{key}.{p}", value)
-            if source is None
+            _param_axis(f, f"{key}.{p}", p, value)
+            if source is None or p == "response"
             else source.case_value(f, f"{key}.{p}", p, value)
         )
         if len(vals) != 1:
