@@ -33,6 +33,7 @@ def quick_run(tmp_path, *names, timeout):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1200)
 def test_compile_benchmark_writes_valid_results(tmp_path):
     quick_run(tmp_path, "compile", timeout=900)
     data = json.loads((tmp_path / "compile.json").read_text())
@@ -40,6 +41,7 @@ def test_compile_benchmark_writes_valid_results(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1500)
 def test_scale_benchmark_writes_valid_results(tmp_path):
     """The scale benchmark's mechanics on its quick cases (the baseline engine compiles from
     an empty cache: minutes): both engines' rows, every status ok, the figure written."""
