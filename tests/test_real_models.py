@@ -70,8 +70,10 @@ def test_a_structure_without_a_force_or_with_c_in_ks_place_is_refused():
         s.with_contact("root", kd=1.0)
     with pytest.raises(ParameterError, match="not a DOF name; the DOFs are q0, q1"):
         tfd.Structure(M, K, C=C, force=[1.0, 0.0], response="tip")
-    with pytest.raises(ParameterError, match="select one DOF"):
-        tfd.Structure(M, K, C=C, force=[1.0, 0.0], response=[0.5, 0.5])
+    with pytest.raises(ParameterError, match="2 finite weights, not all zero"):
+        tfd.Structure(M, K, C=C, force=[1.0, 0.0], response=[0.0, 0.0])
+    with pytest.raises(ParameterError, match="2 finite weights"):
+        tfd.Structure(M, K, C=C, force=[1.0, 0.0], response=[0.5, 0.5, 0.0])
 
 
 def test_sparse_matrix_market_files(tmp_path):

@@ -9,7 +9,9 @@
       # M: [[...]], K: ..., C: ..., force: [...], force_im: [...]   inline matrices, or
       # example: bladed_disk    a generator of tfd_fast.system.examples, with its arguments beside it
       dof_names: [inner, mid, tip]   # file and inline: names for columns and contacts
-      response: tip                  # the DOF whose response is amp (default the first)
+      response: tip                  # the DOF whose response is amp (default the first), or
+                                     # weights over the DOFs ([0, 0.5, 0.5]) or, for a file, the
+                                     # name of such a vector in it (T_tip): see Structure
     contacts:                   # file and inline: the Jenkins contacts, each with a name and
       - {name: tip, dof: tip, kd: 0.03, mu_n0: 0.5, mu_gamma: 0.0}   # one of dof, dofs, w
     params:                     # grid axes (a number, a list or a range) and fixed values:
@@ -42,7 +44,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from tfd_fast.errors import ParameterError, ParameterTypeError, StudyError, is_integer
+from tfd_fast.errors import ParameterError, ParameterTypeError, StudyError, is_integer, is_real
 from tfd_fast.errors import suggest as _suggest
 from tfd_fast.schema import SCHEMA
 from tfd_fast.studies.values import axis, named_entries
@@ -53,6 +55,7 @@ from tfd_fast.system.structure import (
     FILE_KEYS,
     Contact,
     Structure,
+    _file_arrays,
     contact_changes,
     read_matrices,
 )
@@ -446,11 +449,9 @@ def parse_source(doc, f) -> Source:
         if not isinstance(dof_names, list) or not all(isinstance(s, str) for s in dof_names):
             raise StudyError(f, f"{STRUCTURE}.dof_names", "expected a list of names")
         dof_names = tuple(dof_names)
-    response = spec.get("response", 0)
-    if not (isinstance(response, str) or is_integer(response)):
-        raise StudyError(f, f"{STRUCTURE}.response", f"expected a DOF name or index, got {response!r}")
     n = np.shape(arrays["M"])[0] if np.ndim(arrays["M"]) == 2 else 1
     names = dof_names if dof_names is not None else tuple(f"q{i}" for i in range(n))
+    response = _response(spec, names, data_file, f)
     contacts = _contacts(doc.get("contacts"), names, f)
     return Source(
         str(f),
@@ -492,6 +493,31 @@ def _example_source(doc, spec, f):
             "in params (<contact>.kd, .mu_n0, .mu_gamma, or all.<field>)",
         )
     return Source(str(f), "example", example=name, fixed_args=fixed)
+
+
+def _response(spec, names, data_file, f):
+    """structure.response: a DOF name or index, a list of weights (the response is their sum
+    over the DOFs, as Structure's response=), or for a file the name of a vector it holds
+    (NLvib's T_tip), which is read as that list."""
+    response = spec.get("response", 0)
+    if isinstance(response, str) and response not in names and data_file is not None:
+        held = {k: v for k, v in _file_arrays(Path(data_file)).items() if np.size(v) == len(names)}
+        if response not in held:
+            raise StudyError(
+                f,
+                f"{STRUCTURE}.response",
+                f"{response!r} is neither a DOF name ({', '.join(names)}) nor a vector of length "
+                f"{len(names)} in {data_file} (it has {', '.join(held) or 'none'})",
+            )
+        return tuple(np.asarray(held[response], dtype=float).reshape(-1).tolist())
+    weights = isinstance(response, list) and all(is_real(v) for v in response)
+    if not (isinstance(response, str) or is_integer(response) or weights):
+        raise StudyError(
+            f,
+            f"{STRUCTURE}.response",
+            f"expected a DOF name or index, or a list of weights, got {response!r}",
+        )
+    return tuple(response) if weights else response
 
 
 def _read_file(spec, f):

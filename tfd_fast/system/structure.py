@@ -145,8 +145,9 @@ class Contact:
 
 
 def _response_index(response, names):
-    """The response DOF of ``response``: an index, a DOF name, or a selection vector that picks
-    one DOF with weight 1 (a file's T_tip)."""
+    """The response of ``response``: a DOF index, a DOF name, a selection vector that picks one
+    DOF with weight 1 (a file's T_tip), or else a weight vector (returned as a float array: the
+    response is the weighted sum of the DOFs, see _in_response_coordinates)."""
     n = len(names)
     if isinstance(response, str):
         if response not in names:
@@ -158,16 +159,53 @@ def _response_index(response, names):
             )
         return names.index(response)
     if not isinstance(response, (bool, int, np.integer)) and np.ndim(response) >= 1:
-        t = np.asarray(response, dtype=float).reshape(-1)
-        picked = np.flatnonzero(t)
-        if t.shape != (n,) or len(picked) != 1 or t[picked[0]] != 1.0:
+        try:
+            t = np.asarray(response, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ParameterTypeError("response", "a response vector must be real numbers") from None
+        if t.shape != (n,) or not np.all(np.isfinite(t)) or not np.any(t):
             raise ParameterError(
                 "response",
-                f"a response vector must select one DOF with weight 1 (length {n}); a weighted "
-                "sum of DOFs is not a response tfd-fast tracks: give the DOF's index or name",
+                f"a response vector must be {n} finite weights, not all zero, got shape {np.shape(response)}",
             )
-        return int(picked[0])
+        picked = np.flatnonzero(t)
+        if len(picked) == 1 and t[picked[0]] == 1.0:
+            return int(picked[0])
+        return t
     return response
+
+
+# the name of the coordinate that a weighted response replaces (see _in_response_coordinates)
+RESPONSE_DOF_NAME = "response"
+
+
+def _in_response_coordinates(T, M, C, K, force, contacts, names):
+    """The model in coordinates p in which the response y = T . q is one of them: p = q but for
+    the DOF r of the largest |T_r|, which becomes y (q = S p; S is the identity but for its row
+    r, which gives q_r = (y - sum_{j != r} T_j q_j) / T_r, entries of size <= 1 / |T_r|).
+
+    The same motion in other coordinates: M, C, K -> S^T (.) S, force -> S^T force, each
+    contact's w -> w S, so every energy, contact force and slip is unchanged, and the response
+    DOF r is y itself: its amplitude, extremes and harmonics are those of the weighted sum,
+    exact in every solver. Returns (M, C, K, force, contacts, names, r); names[r] becomes
+    RESPONSE_DOF_NAME."""
+    n = len(T)
+    r = int(np.argmax(np.abs(T)))
+    S = np.eye(n)
+    S[r, :] = -T / T[r]
+    S[r, r] = 1.0 / T[r]
+
+    def congruent(A):
+        B = S.T @ A @ S
+        return 0.5 * (B + B.T)  # symmetric to the last bit, as the solvers take it
+
+    if RESPONSE_DOF_NAME in names[:r] + names[r + 1 :]:
+        raise ParameterError(
+            "dof_names", f"a weighted response names its coordinate {RESPONSE_DOF_NAME!r}, a DOF name already"
+        )
+    contacts = tuple(replace(c, w=c.weights(n) @ S, dof=None, dofs=None) for c in contacts)
+    names = names[:r] + (RESPONSE_DOF_NAME,) + names[r + 1 :]
+    return congruent(M), congruent(C), congruent(K), S.T @ force, contacts, names, r
 
 
 class Packable:
@@ -219,7 +257,12 @@ class Structure(Packable):
               (nonlinear modes need no force).
     contacts: the Jenkins contacts (``Contact``); names default to c0, c1, ...
     dof_names: a name per DOF for results and columns (default q0, q1, ...).
-    response: the DOF (index or name) whose response is ``amp``.
+    response: the DOF (index or name) whose response is ``amp``; or a vector of n weights T
+              (NLvib's T_tip): the response is then y = T . q, and the Structure holds the model
+              in coordinates where y replaces the DOF r of the largest |T_r| (named "response";
+              the other DOFs unchanged; M, K, C, force and the contacts' w transformed to match,
+              so energies, contact forces and every other DOF's results are those of the model
+              given). A contact's w given later is over these coordinates.
     """
 
     M: np.ndarray
@@ -263,6 +306,10 @@ class Structure(Packable):
             raise ParameterError("dof_names", f"dof_names must be {n} distinct strings")
         contacts = self._named_contacts(n)
         response = _response_index(self.response, names)
+        if isinstance(response, np.ndarray):  # a weighted sum of DOFs
+            M, C, K, force, contacts, names, response = _in_response_coordinates(
+                response, M, C, K, force, contacts, names
+            )
         if not is_integer(response) or not 0 <= response < n:
             raise ParameterError(
                 "response", f"response must be a DOF index in 0..{n - 1} or a DOF name, got {self.response!r}"
@@ -350,8 +397,8 @@ class Structure(Packable):
             The load, in place of any the file holds (``force=0``: unforced on purpose); a
             file without a load and no ``force=`` is refused, never read as zero.
         **kwargs
-            dof_names, response (an index, a DOF name or a selection vector such as the file's
-            ``T_tip``), as for Structure.
+            dof_names, response (an index, a DOF name, or a selection or weight vector such as
+            the file's ``T_tip``), as for Structure.
 
         Returns
         -------
