@@ -188,12 +188,15 @@ def _lu(A, piv):
             for c in range(n):
                 A[col, c], A[p, c] = A[p, c], A[col, c]
         d = 1.0 / A[col, col]
+        pivot_row = A[col, col + 1 :]  # 1-D views indexed from 0: vectorised (dense.solve_small)
+        m = n - col - 1
         for r in range(col + 1, n):
             f = A[r, col] * d
             A[r, col] = f
             if f != 0.0:
-                for c in range(col + 1, n):
-                    A[r, c] -= f * A[col, c]
+                row = A[r, col + 1 :]
+                for c in range(m):
+                    row[c] -= f * pivot_row[c]
     return True
 
 
