@@ -39,17 +39,22 @@ C_KD, C_MU_N0, C_MU_GAMMA = 0, 1, 2
 @njit(cache=True)
 def trig(U, H, theta, deriv):
     """u(theta) (deriv = 0) or du/dtheta (deriv = 1) of the coefficient vector U."""
-    acc = U[0] if deriv == 0 else 0.0
+    u, du = trig_both(U, H, theta)
+    return u if deriv == 0 else du
+
+
+@njit(cache=True)
+def trig_both(U, H, theta):
+    """(u(theta), du/dtheta) of the coefficient vector U, in one pass (one pair of libm calls;
+    the harmonics by the angle-addition recurrence)."""
+    u, du = U[0], 0.0
     c1, s1 = math.cos(theta), math.sin(theta)
     c, s = c1, s1
     for h in range(1, H + 1):
-        if deriv == 0:
-            acc += U[2 * h - 1] * c + U[2 * h] * s
-        else:
-            acc += h * (-U[2 * h - 1] * s + U[2 * h] * c)
-        # cos and sin of (h + 1) theta by the angle-addition recurrence: two libm calls a point
+        u += U[2 * h - 1] * c + U[2 * h] * s
+        du += h * (-U[2 * h - 1] * s + U[2 * h] * c)
         c, s = c * c1 - s * s1, s * c1 + c * s1
-    return acc
+    return u, du
 
 
 @njit(cache=True)
@@ -175,13 +180,16 @@ def walk(cp, U, H, s0, pieces):
     """
     N = SAMPLES_PER_HARMONIC * max(H, 2)
     two_pi = 2.0 * math.pi
-    t0 = 0.0
-    umax = -math.inf
+    # u and u' on the sample grid, once: the walk's 2N samples from t0 (a grid point) are the
+    # grid's, taken around the period (three evaluations of the polynomial a sample before)
+    grid_u, grid_du = np.empty(N), np.empty(N)
+    i0 = 0
     for i in range(N):
-        t = two_pi * i / N
-        u = trig(U, H, t, 0)
-        if u > umax:
-            umax, t0 = u, t
+        grid_u[i], grid_du[i] = trig_both(U, H, two_pi * i / N)
+        if grid_u[i] > grid_u[i0]:
+            i0 = i
+    t0 = two_pi * i0 / N
+    umax = grid_u[i0]
     s = s0
     mode = STICK if _limit(cp, umax) > 0.0 else OPEN
     if mode == OPEN:
@@ -191,7 +199,7 @@ def walk(cp, U, H, s0, pieces):
     n = 0
     t_start = t0
     ta = t0
-    ua, da = trig(U, H, t0, 0), trig(U, H, t0, 1)
+    ua, da = umax, grid_du[i0]
     # |u''| <= curvature: u at a turning point inside a sample interval lies within
     # curvature L^2 / 2 of the ends' values (L the interval)
     curvature = 0.0
@@ -200,7 +208,7 @@ def walk(cp, U, H, s0, pieces):
     reach = 0.5 * curvature * (two_pi / N) ** 2
     for i in range(1, 2 * N + 1):
         t_sample = t0 + two_pi * i / N
-        ub, db = trig(U, H, t_sample, 0), trig(U, H, t_sample, 1)
+        ub, db = grid_u[(i0 + i) % N], grid_du[(i0 + i) % N]
         # a turning point of u inside the sample interval ends a first part: u is monotonic on
         # each part, so a level crossed and crossed back within the interval (a slip shorter
         # than a sample) shows at the part's end; checked at the sample ends alone it is
