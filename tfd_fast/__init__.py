@@ -12,6 +12,7 @@ __version__ = "0.1.0"
 _PUBLIC = {
     "system.model": ("OneDof", "Tunable", "tuned_md"),
     "system.structure": ("Contact", "Structure"),
+    "system.iwan": ("Iwan",),
     "solvers.ti": ("SteadyState", "TimeHistory", "steady_state", "sweep", "time_history"),
     "solvers.hbm": ("Branch", "hbm", "hbm_branch", "hbm_sweep"),
     "solvers.modes": ("NonlinearMode", "linear_modes", "nonlinear_mode"),
@@ -29,6 +30,7 @@ __all__ = [
     "Tunable",
     "Structure",
     "Contact",
+    "Iwan",
     "tuned_md",
     "SteadyState",
     "TimeHistory",

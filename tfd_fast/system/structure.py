@@ -255,7 +255,8 @@ class Structure(Packable):
     force   : length-n forcing amplitude, real or complex: the load is Re(force e^{i omega t}),
               so a complex entry carries a phase (engine-order travelling waves). Zero if omitted
               (nonlinear modes need no force).
-    contacts: the Jenkins contacts (``Contact``); names default to c0, c1, ...
+    contacts: the Jenkins contacts (``Contact``; a ``tfd.Iwan`` microslip element stands for its
+              sliders, contacts named ``<name>_<i>``); names default to c0, c1, ...
     dof_names: a name per DOF for results and columns (default q0, q1, ...).
     response: the DOF (index or name) whose response is ``amp``; or a vector of n weights T
               (NLvib's T_tip): the response is then y = T . q, and the Structure holds the model
@@ -321,9 +322,12 @@ class Structure(Packable):
         object.__setattr__(self, "response", int(response))
 
     def _named_contacts(self, n):
-        contacts = tuple(self.contacts)
+        from tfd_fast.system.iwan import Iwan
+
+        # an Iwan element is its sliders, Jenkins contacts like any other
+        contacts = tuple(s for c in self.contacts for s in (c.contacts() if isinstance(c, Iwan) else (c,)))
         if not all(isinstance(c, Contact) for c in contacts):
-            raise ParameterTypeError("contacts", "contacts must be a list of tfd.Contact")
+            raise ParameterTypeError("contacts", "contacts must be a list of tfd.Contact or tfd.Iwan")
         named = tuple(c if c.name is not None else replace(c, name=f"c{j}") for j, c in enumerate(contacts))
         names = [c.name for c in named]
         if len(set(names)) != len(names):
