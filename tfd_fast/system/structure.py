@@ -322,10 +322,13 @@ class Structure(Packable):
         object.__setattr__(self, "response", int(response))
 
     def _named_contacts(self, n):
-        from tfd_fast.system.iwan import Iwan
-
-        # an Iwan element is its sliders, Jenkins contacts like any other
-        contacts = tuple(s for c in self.contacts for s in (c.contacts() if isinstance(c, Iwan) else (c,)))
+        # an element made of Jenkins contacts (tfd.Iwan: its sliders) stands for them; known by
+        # its contacts() rather than imported (iwan.py builds on this module)
+        contacts = tuple(
+            s
+            for c in self.contacts
+            for s in (c.contacts() if callable(getattr(c, "contacts", None)) else (c,))
+        )
         if not all(isinstance(c, Contact) for c in contacts):
             raise ParameterTypeError("contacts", "contacts must be a list of tfd.Contact or tfd.Iwan")
         named = tuple(c if c.name is not None else replace(c, name=f"c{j}") for j, c in enumerate(contacts))
