@@ -404,7 +404,10 @@ def _ordered_curve(model, start, band, H, solver, count):
     for stop in band:
         if stop == start:
             continue
-        br = _hbm.hbm_branch(model, start, stop, harmonics=H, **solver)
+        # the branch is only the way to the peaks: its points' Hill stability (on by default
+        # along a branch, a dense eigenproblem of 2 n (2H + 1) a point: 92 % of a peak's time
+        # on the 16-DOF FE beam) is never read
+        br = _hbm.hbm_branch(model, start, stop, harmonics=H, **{**solver, "stability": False})
         count.n += len(br.points)
         if not br.complete:
             raise PeakSolverError(
