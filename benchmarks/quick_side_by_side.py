@@ -1,5 +1,6 @@
 """A quick side-by-side of the per-point cost (not a recorded benchmark): 100 points from rest,
-along a sweep and by HBM (3 harmonics), one-DOF and tunable, median of 5 loops.
+along a sweep and by HBM (3 harmonics), one-DOF and tunable, median of 5 loops; and the
+24-sector disk's HBM point at H = 5 (median of 7), the scale benchmark's largest disk.
 
     python benchmarks/quick_side_by_side.py                        # this checkout
     PYTHONPATH=/path/to/other/worktree python benchmarks/quick_side_by_side.py
@@ -46,4 +47,12 @@ out = {}
 for f in (rest, sweep, hbm):
     for name, m in (("one_dof", one), ("tunable", tun)):
         out[f"{f.__name__} {name}"] = statistics.median(f(m) for _ in range(5)) * 1e6
+disk = tfd.examples.bladed_disk(24, engine_order=3)
+tfd.hbm(disk, 1.0, harmonics=5)
+times = []
+for _ in range(7):
+    t = time.perf_counter()
+    tfd.hbm(disk, 1.0, harmonics=5)
+    times.append(time.perf_counter() - t)
+out["hbm disk24 H5"] = statistics.median(times) * 1e6
 print(" ".join(f"{k}={v:.1f}us" for k, v in out.items()))
