@@ -29,8 +29,14 @@ def test_the_sliders_hold_the_stiffness_and_the_macroslip_force(chi, beta):
     assert len(k) == 16 + (beta > 0)
     assert abs(k.sum() - 3.0) <= 1e-14 * 3.0 and abs(f.sum() - 0.2) <= 1e-14 * 0.2
     phi = f / k  # where each slider breaks: ascending, the last at phi_max
-    _, _, phi_max = iw.density()
+    R, S, phi_max = iw.density()
     assert np.all(np.diff(phi) > 0) and phi[-1] <= phi_max * (1 + 1e-14)
+    # bins of equal stiffness; beta is the delta's stiffness over the continuous part's
+    np.testing.assert_allclose(k[:16], k[0], rtol=1e-13)
+    continuous = quad(lambda p: R * p**chi, 0, phi_max, epsabs=0.0, epsrel=1e-12)[0]
+    assert S == pytest.approx(beta * continuous, rel=1e-10, abs=0.0)
+    if beta > 0:
+        assert k[-1] == pytest.approx(S, rel=1e-14) and phi[-1] == pytest.approx(phi_max, rel=1e-14)
 
 
 @pytest.mark.parametrize("chi, beta", ELEMENTS)
@@ -51,9 +57,12 @@ def test_closed_forms_against_quadrature_of_the_density(chi, beta):
         assert iw.backbone(a) == pytest.approx(force, rel=1e-10)
         loss = quad(lambda p: 4.0 * p * (a - p) * rho(p), 0, a, **tight)[0]
         assert iw.dissipation(a) == pytest.approx(loss, rel=1e-9)
-    assert iw.backbone(2 * phi_max) == 0.2
+    assert iw.backbone(2 * phi_max) == 0.2 and iw.backbone(-2 * phi_max) == -0.2
+    assert iw.backbone(-0.3 * phi_max) == -iw.backbone(0.3 * phi_max)
     with pytest.raises(ParameterError, match="below macroslip"):
         iw.dissipation(1.01 * phi_max)
+    with pytest.raises(ParameterError, match="an amplitude is >= 0"):
+        iw.dissipation(-0.1 * phi_max)
 
 
 @pytest.mark.parametrize("chi, beta", ELEMENTS)

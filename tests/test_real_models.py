@@ -70,9 +70,9 @@ def test_a_structure_without_a_force_or_with_c_in_ks_place_is_refused():
         s.with_contact("root", kd=1.0)
     with pytest.raises(ParameterError, match="not a DOF name; the DOFs are q0, q1"):
         tfd.Structure(M, K, C=C, force=[1.0, 0.0], response="tip")
-    with pytest.raises(ParameterError, match="2 finite weights, not all zero"):
+    with pytest.raises(ParameterError, match="finite and not all zero"):
         tfd.Structure(M, K, C=C, force=[1.0, 0.0], response=[0.0, 0.0])
-    with pytest.raises(ParameterError, match="2 finite weights"):
+    with pytest.raises(ParameterError, match="must have 2 weights"):
         tfd.Structure(M, K, C=C, force=[1.0, 0.0], response=[0.5, 0.5, 0.0])
 
 

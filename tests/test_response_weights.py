@@ -4,13 +4,15 @@ exactly. Checked against independent answers: the linear receptance's closed for
 sampled y(t) of the same motion solved with a plain DOF response, and the invariants (energies,
 the other DOFs' results) of that same motion."""
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 import pytest
 import scipy.io
 
 import tfd_fast as tfd
-from tfd_fast.errors import StudyError
+from tfd_fast.errors import ParameterError, ParameterTypeError, StudyError
 from tfd_fast.run import runner
 from tfd_fast.studies import study as st
 from tfd_fast.system.examples import cantilever_blade
@@ -102,16 +104,36 @@ def test_time_integration_of_a_weighted_response(omega):
 
 def test_nonlinear_mode_of_a_weighted_response_is_at_that_amplitude():
     """The amplitude a mode is asked at is the first harmonic of y: without contacts the mode
-    is the linear one (its frequency from the plain matrices) at any amplitude, with y's
-    amplitude the one asked."""
+    is the plain matrices' first linear mode phi (its frequency and shape from eigh), scaled
+    so that |T . phi| is the amplitude asked; the other DOFs' amplitudes follow from that."""
     import scipy.linalg
 
     blade = cantilever_blade()
-    first = np.sqrt(scipy.linalg.eigh(blade.K, blade.M, eigvals_only=True)[0])
+    lam, phi = scipy.linalg.eigh(blade.K, blade.M)
+    shape = phi[:, 0] / abs(T @ phi[:, 0])  # y of amplitude 1
     nm = tfd.nonlinear_mode(_weighted(blade, contacts=()), [0.5, 2.0], harmonics=3)
     assert list(nm.status) == ["ok", "ok"]
-    np.testing.assert_allclose(nm.omega, first, rtol=1e-9)
+    np.testing.assert_allclose(nm.omega, np.sqrt(lam[0]), rtol=1e-9)
     np.testing.assert_allclose(nm.amps_dof[:, 2], [0.5, 2.0], rtol=1e-9)
+    np.testing.assert_allclose(nm.amps_dof[:, :2], np.outer([0.5, 2.0], np.abs(shape[:2])), rtol=1e-8)
+
+
+def test_a_weighted_structure_stays_consistent_and_is_not_weighted_twice():
+    blade = cantilever_blade()
+    w = _weighted(blade)
+    # a changed contact or force on the weighted model is that change on the plain one
+    changed = w.with_contact("tip", mu_n0=0.8).with_force(1.5)
+    reference = _weighted(cantilever_blade(mu_n0=0.8, f0=1.5))
+    a, b = tfd.hbm(changed, 1.0, harmonics=5), tfd.hbm(reference, 1.0, harmonics=5)
+    assert a.status == b.status == "ok" and abs(a.amp - b.amp) <= 1e-12 * b.amp
+    with pytest.raises(ParameterError, match="coordinates of a weighted response already"):
+        dataclasses.replace(w, response=T)
+    with pytest.raises(ParameterError, match=r"largest response weight is 1e\+06.* divided by 1e\+06"):
+        _weighted(blade, weights=[0.0, 0.0, 1e6])
+    with pytest.raises(ParameterTypeError, match="real weights"):
+        _weighted(blade, weights=[0.0, 0.0, 1.0 + 1j])
+    with pytest.raises(ParameterError, match="finite and not all zero"):
+        _weighted(blade, weights=[0.0, np.nan, 1.0])
 
 
 def test_a_weighted_response_from_a_file_and_a_study(tmp_path):

@@ -509,6 +509,10 @@ def _response(spec, names, data_file, f):
                 f"{response!r} is neither a DOF name ({', '.join(names)}) nor a vector of length "
                 f"{len(names)} in {data_file} (it has {', '.join(held) or 'none'})",
             )
+        if np.iscomplexobj(held[response]):
+            raise StudyError(
+                f, f"{STRUCTURE}.response", f"{response!r} in {data_file} is complex: weights are real"
+            )
         return tuple(np.asarray(held[response], dtype=float).reshape(-1).tolist())
     weights = isinstance(response, list) and all(is_real(v) for v in response)
     if not (isinstance(response, str) or is_integer(response) or weights):

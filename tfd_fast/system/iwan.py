@@ -33,6 +33,7 @@ The discrete element's own dissipation, sum_i 4 f_i (a - phi_i) over the sliders
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -120,17 +121,22 @@ class Iwan:
         )
 
     def backbone(self, u: float) -> float:
-        """The continuous element's force on first loading to u >= 0 (F_S past phi_max)."""
+        """The continuous element's force on first loading from rest to the displacement u
+        (a number; odd in u, F_S past phi_max)."""
         R, S, phi_max = self.density()
-        if u >= phi_max:
-            return self.fs
+        a = abs(_number("u", u))
+        if a >= phi_max:
+            return math.copysign(self.fs, u)
         c1, c2 = self.chi + 1.0, self.chi + 2.0
-        return R * u**c2 / c2 + R * u * (phi_max**c1 - u**c1) / c1 + S * u
+        return math.copysign(R * a**c2 / c2 + R * a * (phi_max**c1 - a**c1) / c1 + S * a, u)
 
     def dissipation(self, a: float) -> float:
         """The continuous element's energy dissipated in a cycle of amplitude a (half the range
         of u), below macroslip (a <= phi_max)."""
         R, _, phi_max = self.density()
+        a = _number("a", a)
+        if a < 0:
+            raise ParameterError("a", f"an amplitude is >= 0, got {a!r}")
         if a > phi_max:
             raise ParameterError("a", f"the closed form holds below macroslip, a <= {phi_max:g}")
         c2, c3 = self.chi + 2.0, self.chi + 3.0

@@ -159,15 +159,19 @@ def _response_index(response, names):
             )
         return names.index(response)
     if not isinstance(response, (bool, int, np.integer)) and np.ndim(response) >= 1:
+        if np.iscomplexobj(response):
+            raise ParameterTypeError("response", "a response vector must be real weights, got complex ones")
         try:
             t = np.asarray(response, dtype=float).reshape(-1)
         except (TypeError, ValueError):
             raise ParameterTypeError("response", "a response vector must be real numbers") from None
-        if t.shape != (n,) or not np.all(np.isfinite(t)) or not np.any(t):
+        if t.shape != (n,):
             raise ParameterError(
                 "response",
-                f"a response vector must be {n} finite weights, not all zero, got shape {np.shape(response)}",
+                f"a response vector must have {n} weights, one a DOF, got shape {np.shape(response)}",
             )
+        if not np.all(np.isfinite(t)) or not np.any(t):
+            raise ParameterError("response", "a response vector's weights must be finite and not all zero")
         picked = np.flatnonzero(t)
         if len(picked) == 1 and t[picked[0]] == 1.0:
             return int(picked[0])
@@ -177,6 +181,12 @@ def _response_index(response, names):
 
 # the name of the coordinate that a weighted response replaces (see _in_response_coordinates)
 RESPONSE_DOF_NAME = "response"
+# the largest weight of a response vector, |T_r|, within this factor of 1: the coordinate y
+# replaces q_r in the model, and a y in other units than q_r (T_r = 1e6: micrometres of a model
+# in metres) would make the model's rows of such different size that the solvers' tests
+# relative to its largest entries (singular pivots, neutral directions) misread it (seen from
+# 1e4 on: a false neutral direction in HBM, 7e-8 errors in TI)
+RESPONSE_WEIGHT_RANGE = 1e3
 
 
 def _in_response_coordinates(T, M, C, K, force, contacts, names):
@@ -191,6 +201,20 @@ def _in_response_coordinates(T, M, C, K, force, contacts, names):
     RESPONSE_DOF_NAME."""
     n = len(T)
     r = int(np.argmax(np.abs(T)))
+    if RESPONSE_DOF_NAME in names:
+        raise ParameterError(
+            "response",
+            f"a DOF is named {RESPONSE_DOF_NAME!r}: the model is in the coordinates of a weighted "
+            "response already; give the weights over the DOFs of the matrices you started from "
+            "(or name that DOF otherwise)",
+        )
+    if not 1.0 / RESPONSE_WEIGHT_RANGE <= abs(T[r]) <= RESPONSE_WEIGHT_RANGE:
+        raise ParameterError(
+            "response",
+            f"the largest response weight is {T[r]:g}: a response in other units than the DOFs "
+            f"(within a factor {RESPONSE_WEIGHT_RANGE:g} of 1 taken); give the weights divided by "
+            f"{abs(T[r]):g} and multiply the amplitudes by it",
+        )
     S = np.eye(n)
     S[r, :] = -T / T[r]
     S[r, r] = 1.0 / T[r]
@@ -199,10 +223,6 @@ def _in_response_coordinates(T, M, C, K, force, contacts, names):
         B = S.T @ A @ S
         return 0.5 * (B + B.T)  # symmetric to the last bit, as the solvers take it
 
-    if RESPONSE_DOF_NAME in names[:r] + names[r + 1 :]:
-        raise ParameterError(
-            "dof_names", f"a weighted response names its coordinate {RESPONSE_DOF_NAME!r}, a DOF name already"
-        )
     contacts = tuple(replace(c, w=c.weights(n) @ S, dof=None, dofs=None) for c in contacts)
     names = names[:r] + (RESPONSE_DOF_NAME,) + names[r + 1 :]
     return congruent(M), congruent(C), congruent(K), S.T @ force, contacts, names, r
