@@ -126,3 +126,66 @@ def test_bad_elements_are_refused():
         tfd.Iwan(kt=1.0, fs=0.1, sliders=0, dof=0)
     with pytest.raises(ParameterError, match="exactly one of w, dof, dofs"):
         tfd.Iwan(kt=1.0, fs=0.1)
+
+
+STUDY = """
+study: microslip
+model: structure
+method: [ti, hbm]
+structure:
+  M: [[1.0]]
+  K: [[1.0]]
+  C: [[0.02]]
+  force: [0.05]
+contacts:
+  - {name: root, law: iwan, dof: 0, kt: 1.0, chi: -0.5, beta: 0.2, sliders: 8}
+params:
+  omega: [1.05, 1.2]
+  root.fs: [0.05, 0.1]
+solver: {harmonics: 25}
+"""
+
+
+def test_a_study_with_an_iwan_contact(tmp_path):
+    """law: iwan in a study: its fields as axes and columns, its sliders' columns, its friction
+    work summed; the same points as the API's."""
+    import pandas as pd
+
+    from tfd_fast.run import runner
+    from tfd_fast.studies import study as st
+
+    (tmp_path / "s.yaml").write_text(STUDY)
+    df = pd.read_parquet(runner.run(st.load(tmp_path / "s.yaml"), tmp_path / "out", jobs=1).table)
+    assert len(df) == 8 and set(df["status"]) == {"ok"}
+    assert set(df["fs_root"]) == {0.05, 0.1} and set(df["sliders_root"]) == {8.0}
+    sliders = [f"e_friction_root_{i}" for i in range(9)]
+    np.testing.assert_allclose(df["e_friction_root"], df[sliders].sum(axis=1), rtol=1e-14)
+    np.testing.assert_allclose(df["e_friction_root"], df["e_friction"], rtol=1e-12)
+    row = df[(df.method == "ti") & (df.omega == 1.2) & (df.fs_root == 0.1)].iloc[0]
+    iw = tfd.Iwan(kt=1.0, fs=0.1, chi=-0.5, beta=0.2, sliders=8, dof=0, name="root")
+    assert row["amp"] == tfd.steady_state(_oscillator(iw), 1.2).amp
+
+
+@pytest.mark.parametrize(
+    "edit, where, message",
+    [
+        ("  root.fs: [0.05, 0.1]", "params.root.kd", "root is an iwan contact: its fields are kt, fs"),
+        ("law: iwan", "contacts[0].law", "unknown law 'iwun'; the laws are jenkins, iwan"),
+        ("kt: 1.0", "contacts[0].kd", r"unknown contact key \(law iwan\)"),
+        ("sliders: 8", "contacts[0].sliders", "sliders must be an integer >= 1"),
+    ],
+)
+def test_bad_iwan_studies_are_refused(tmp_path, edit, where, message):
+    from tfd_fast.errors import StudyError
+    from tfd_fast.studies import study as st
+
+    new = {
+        "  root.fs: [0.05, 0.1]": "  root.fs: [0.05, 0.1]\n  root.kd: 2.0",
+        "law: iwan": "law: iwun",
+        "kt: 1.0": "kt: 1.0, kd: 1.0",
+        "sliders: 8": "sliders: 0",
+    }[edit]
+    (tmp_path / "s.yaml").write_text(STUDY.replace(edit, new))
+    with pytest.raises(StudyError, match=message) as e:
+        st.load(tmp_path / "s.yaml")
+    assert where in str(e.value)

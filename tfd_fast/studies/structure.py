@@ -14,26 +14,30 @@
                                      # name of such a vector in it (T_tip): see Structure
     contacts:                   # file and inline: the Jenkins contacts, each with a name and
       - {name: tip, dof: tip, kd: 0.03, mu_n0: 0.5, mu_gamma: 0.0}   # one of dof, dofs, w
+      # - {name: root, law: iwan, dof: mid, kt: 0.03, fs: 0.5, chi: -0.5, beta: 0.0, sliders: 20}
     params:                     # grid axes (a number, a list or a range) and fixed values:
       omega: {start: 0.8, stop: 1.2, num: 41}    # required
       force_scale: [0.5, 1.0]                    # multiplies the force vector (default 1)
       tip.mu_n0: [0.2, 0.5, 1.0]                 # <contact>.<kd | mu_n0 | mu_gamma>
+                                                 # (an iwan contact: <kt | fs | chi | beta | sliders>)
       all.kd: 0.05                               # every contact (a named one wins over all)
       mistuning: [0.0, 0.02]                     # example: any numeric generator argument
 
-``cases:`` may set any of these, and (examples) non-numeric generator arguments too
-(``{name: tuned, tuner: true}``). Columns beyond DESIGN section 4: ``force_scale``; every given
-scalar generator argument; per contact ``kd_<c>, mu_n0_<c>, mu_gamma_<c>, e_friction_<c>,
-stick_fraction_<c>``; per DOF ``amp_<dof>, offset_<dof>``; ``amp_max, amp_max_dof``: the
-largest amplitude of any DOF and its name (a mistuned disk's worst blade). The paper's columns
-hold what they mean where a structure has it: ``kd, mu_n0, mu_gamma`` where every contact shares
-the value, ``f0, md, kd1`` where the study gives a generator argument of that name,
-``amp_tuner, offset_tuner`` of a DOF named ``tuner``; null otherwise. DOF and contact names are
-identifiers (letters, digits, _).
+``cases:`` may set any of these, and (examples) non-numeric generator arguments too (``{name:
+tuned, tuner: true}``). Columns beyond DESIGN section 4: ``force_scale``; every given scalar
+generator argument; per contact ``kd_<c>, mu_n0_<c>, mu_gamma_<c>, e_friction_<c>,
+stick_fraction_<c>`` (an iwan contact's sliders are contacts ``<c>_0, <c>_1, ...``, and the
+element has ``kt_<c>, fs_<c>, chi_<c>, beta_<c>, sliders_<c>, e_friction_<c>``); per DOF
+``amp_<dof>, offset_<dof>``; ``amp_max, amp_max_dof``: the largest amplitude of any DOF and its
+name (a mistuned disk's worst blade). The paper's columns hold what they mean where a structure
+has it: ``kd, mu_n0, mu_gamma`` where every contact shares the value, ``f0, md, kd1`` where the
+study gives a generator argument of that name, ``amp_tuner, offset_tuner`` of a DOF named
+``tuner``; null otherwise. DOF and contact names are identifiers (letters, digits, _).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import inspect
 import itertools
@@ -49,6 +53,7 @@ from tfd_fast.errors import suggest as _suggest
 from tfd_fast.schema import SCHEMA
 from tfd_fast.studies.values import axis, named_entries
 from tfd_fast.system import examples
+from tfd_fast.system.iwan import Iwan
 from tfd_fast.system.structure import (
     ALL_CONTACTS,
     CONTACT_FIELDS,
@@ -69,7 +74,13 @@ EXAMPLES = {
 }
 MATRIX_KEYS = ("M", "K", "C", "force", "force_im")
 COMMON_KEYS = ("dof_names", "response")
-CONTACT_KEYS = ("name", "kd", "mu_n0", "mu_gamma", "dof", "dofs", "w")
+# a contact's law and its fields (DESIGN section 10): the paper's Jenkins joint, or Segalman's
+# Iwan element (tfd.Iwan), which the structure holds as its sliders
+IWAN_FIELDS = ("kt", "fs", "chi", "beta", "sliders")
+IWAN_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Iwan) if f.default is not dataclasses.MISSING}
+LAWS = {"jenkins": CONTACT_FIELDS, "iwan": IWAN_FIELDS}
+WHERE_KEYS = ("dof", "dofs", "w")
+CONTACT_KEYS = ("name", "law", *CONTACT_FIELDS, *IWAN_FIELDS, *WHERE_KEYS)
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 # the paper's parameter columns a generator argument of the same name fills (schema.PARAM_COLUMNS)
 PAPER_ARGS = ("m", "c", "k", "f0", "md", "kd1")
@@ -85,9 +96,11 @@ class Layout:
     dofs: tuple
     contacts: tuple
     args: tuple  # (name, pyarrow type)
+    elements: tuple = ()  # the Iwan elements' names: their fields and summed friction work
 
     def fields(self):
         out = [(FORCE_SCALE, pa.float64())] + list(self.args)
+        out += [(f"{p}_{e}", pa.float64()) for e in self.elements for p in (*IWAN_FIELDS, "e_friction")]
         out += [(f"{p}_{c}", pa.float64()) for c in self.contacts for p in CONTACT_FIELDS]
         # a DOF named tuner fills the paper's amp_tuner, offset_tuner (schema.SCHEMA)
         out += [(f"{p}_{d}", pa.float64()) for d in self.dofs for p in ("amp", "offset") if d != TUNER]
@@ -104,7 +117,7 @@ class _ParamNames(tuple):
         if tuple.__contains__(self, key):
             return True
         name, dot, field = str(key).partition(".")
-        return bool(dot) and field in CONTACT_FIELDS and bool(NAME.match(name))
+        return bool(dot) and (field in CONTACT_FIELDS or field in IWAN_FIELDS) and bool(NAME.match(name))
 
 
 @dataclass(frozen=True)
@@ -129,7 +142,7 @@ class Source:
     def params(self):
         """The params keys this source takes (see _ParamNames)."""
         names = ["omega", FORCE_SCALE] + [f"{ALL_CONTACTS}.{p}" for p in CONTACT_FIELDS]
-        names += [f"{c[0]}.{p}" for c in self.contacts for p in CONTACT_FIELDS]
+        names += [f"{c[0]}.{p}" for c in self.contacts for p in LAWS[c[1].get("law", "jenkins")]]
         if self.kind == "example":
             names += [p for p in _generator_params(self.example) if p not in self.fixed_args]
         return _ParamNames(names)
@@ -170,7 +183,8 @@ class Source:
                     kind = _arrow_type(v)
                     if kind is not None and name not in PAPER_ARGS:
                         args.setdefault(name, kind)
-        layout = Layout(tuple(dofs), tuple(contacts), tuple(args.items()))
+        elements = tuple(c[0] for c in self.contacts if c[1].get("law", "jenkins") == "iwan")
+        layout = Layout(tuple(dofs), tuple(contacts), tuple(args.items()), elements)
         self._check_names(f, layout)
         return replace(self, layout=layout)
 
@@ -243,6 +257,9 @@ class Source:
         except ParameterError as e:
             raise StudyError(f, origin(e.name), str(e)) from None
         for i, (name, spec, _) in enumerate(self.contacts):
+            if spec.get("law") == "iwan":
+                contacts.append(self._iwan(i, name, spec, changes[name], params, origin))
+                continue
             values = {p: spec.get(p) for p in ("dof", "dofs", "w", "kd", "mu_n0", "mu_gamma")}
             given = {}
             for p, key in changes[name].items():
@@ -282,6 +299,44 @@ class Source:
             if self.kind == "file":
                 raise StudyError(f, "structure.file", f"{self.data_file}: {e}") from None
             raise StudyError(f, f"structure.{e.name}", str(e)) from None
+
+    def _iwan(self, i, name, spec, jenkins, params, origin):
+        """The Iwan element of contacts[i] at these params: its fields from the study's contact
+        entry, or params <name>.<field>; a Jenkins field named for it is refused (``all.``
+        fields set the Jenkins contacts only)."""
+        for p, key in jenkins.items():
+            if key.startswith(f"{name}."):
+                raise StudyError(
+                    self.path,
+                    origin(key),
+                    f"{name} is an iwan contact: its fields are {', '.join(IWAN_FIELDS)}",
+                )
+        values = {p: spec[p] for p in (*IWAN_FIELDS, *WHERE_KEYS) if p in spec}
+        given = {p: f"contacts[{i}].{p}" for p in values}
+        for p in IWAN_FIELDS:
+            if f"{name}.{p}" in params:
+                values[p], given[p] = params[f"{name}.{p}"], origin(f"{name}.{p}")
+        if isinstance(values.get("sliders"), float) and values["sliders"].is_integer():
+            values["sliders"] = int(values["sliders"])  # grid values are floats
+        for p in ("kt", "fs"):
+            if p not in values:
+                raise StudyError(
+                    self.path, f"contacts[{i}].{p}", f"missing (give it here or as params {name}.{p})"
+                )
+        try:
+            return Iwan(**values, name=name)
+        except (ParameterError, ParameterTypeError) as e:
+            raise StudyError(self.path, given.get(e.name, f"contacts[{i}].{e.name}"), str(e)) from None
+
+    def iwan_values(self, params):
+        """{element: {field: value}} of the study's Iwan elements at these params."""
+        out = {}
+        for name, spec, _ in self.contacts:
+            if spec.get("law") == "iwan":
+                out[name] = {
+                    p: params.get(f"{name}.{p}", spec.get(p, IWAN_DEFAULTS.get(p))) for p in IWAN_FIELDS
+                }
+        return out
 
     def _set_contacts(self, structure, params, origin):
         """Apply params <contact>.<field> and all.<field> to a generated structure (file and
@@ -327,6 +382,15 @@ class Source:
             row[name] = None if v is None else (float(v) if kind == pa.float64() else v)
         contacts = {c.name: c for c in structure.contacts}
         per_contact = {c: j for j, c in enumerate(structure.contact_names)}
+        for e, values in self.iwan_values(params).items():
+            for p, v in values.items():
+                row[f"{p}_{e}"] = float(v)
+            count = int(values["sliders"]) + (values["beta"] > 0)  # tfd.Iwan's sliders
+            sliders = [per_contact[f"{e}_{i}"] for i in range(count)]
+            work = (
+                None if result.e_frictions is None else float(np.sum(np.asarray(result.e_frictions)[sliders]))
+            )
+            row[f"e_friction_{e}"] = work
         per_dof = {d: i for i, d in enumerate(structure.dof_names)}
         for c in self.layout.contacts:
             j = per_contact.get(c)
@@ -582,9 +646,15 @@ def _contacts(raw, dof_names, f):
         return ()
     out = []
     for i, where, c, name in named_entries(f, "contacts", raw, "contact"):
+        law = c.get("law", "jenkins")
+        if law not in LAWS:
+            raise StudyError(f, f"{where}.law", f"unknown law {law!r}; the laws are {', '.join(LAWS)}")
+        allowed = ("name", "law", *LAWS[law], *WHERE_KEYS)
         for key in c:
-            if key not in CONTACT_KEYS:
-                raise StudyError(f, f"{where}.{key}", "unknown contact key" + _suggest(key, CONTACT_KEYS))
+            if key not in allowed:
+                raise StudyError(
+                    f, f"{where}.{key}", f"unknown contact key (law {law})" + _suggest(key, allowed)
+                )
         if not isinstance(name, str) or not NAME.match(name) or name == ALL_CONTACTS:
             raise StudyError(
                 f,
@@ -592,7 +662,7 @@ def _contacts(raw, dof_names, f):
                 f"a contact name is an identifier (letters, "
                 f"digits, _) other than {ALL_CONTACTS!r}, got {name!r}",
             )
-        spec = {k: v for k, v in c.items() if k != "name"}
+        spec = {k: v for k, v in c.items() if k != "name"}  # "law" only where given
         if "dof" in spec:
             spec["dof"] = _dof_index(spec["dof"], dof_names, f, f"{where}.dof")
         if "dofs" in spec:
@@ -605,7 +675,7 @@ def _contacts(raw, dof_names, f):
                 spec["w"] = np.array(spec["w"], dtype=float)
             except (TypeError, ValueError):
                 raise StudyError(f, f"{where}.w", "expected a list of numbers") from None
-        for p in CONTACT_FIELDS:
+        for p in LAWS[law]:
             if p in spec:
                 spec[p] = (
                     axis(f, f"{where}.{p}", spec[p])[0]
