@@ -37,7 +37,6 @@ study gives a generator argument of that name, ``amp_tuner, offset_tuner`` of a 
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import inspect
 import itertools
@@ -60,9 +59,9 @@ from tfd_fast.system.structure import (
     FILE_KEYS,
     Contact,
     Structure,
-    _file_arrays,
     contact_changes,
-    read_matrices,
+    file_arrays,
+    matrices_of,
 )
 
 STRUCTURE = "structure"
@@ -77,10 +76,8 @@ COMMON_KEYS = ("dof_names", "response")
 # a contact's law and its fields (DESIGN section 10): the paper's Jenkins joint, or Segalman's
 # Iwan element (tfd.Iwan), which the structure holds as its sliders
 IWAN_FIELDS = ("kt", "fs", "chi", "beta", "sliders")
-IWAN_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Iwan) if f.default is not dataclasses.MISSING}
 LAWS = {"jenkins": CONTACT_FIELDS, "iwan": IWAN_FIELDS}
 WHERE_KEYS = ("dof", "dofs", "w")
-CONTACT_KEYS = ("name", "law", *CONTACT_FIELDS, *IWAN_FIELDS, *WHERE_KEYS)
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 # the paper's parameter columns a generator argument of the same name fills (schema.PARAM_COLUMNS)
 PAPER_ARGS = ("m", "c", "k", "f0", "md", "kd1")
@@ -304,39 +301,25 @@ class Source:
         """The Iwan element of contacts[i] at these params: its fields from the study's contact
         entry, or params <name>.<field>; a Jenkins field named for it is refused (``all.``
         fields set the Jenkins contacts only)."""
-        for p, key in jenkins.items():
+        for key in jenkins.values():
             if key.startswith(f"{name}."):
                 raise StudyError(
                     self.path,
                     origin(key),
                     f"{name} is an iwan contact: its fields are {', '.join(IWAN_FIELDS)}",
                 )
-        values = {p: spec[p] for p in (*IWAN_FIELDS, *WHERE_KEYS) if p in spec}
-        given = {p: f"contacts[{i}].{p}" for p in values}
-        for p in IWAN_FIELDS:
-            if f"{name}.{p}" in params:
-                values[p], given[p] = params[f"{name}.{p}"], origin(f"{name}.{p}")
-        if isinstance(values.get("sliders"), float) and values["sliders"].is_integer():
-            values["sliders"] = int(values["sliders"])  # grid values are floats
         for p in ("kt", "fs"):
-            if p not in values:
+            if p not in spec and f"{name}.{p}" not in params:
                 raise StudyError(
                     self.path, f"contacts[{i}].{p}", f"missing (give it here or as params {name}.{p})"
                 )
         try:
-            return Iwan(**values, name=name)
+            return _iwan_of(name, spec, params)
         except (ParameterError, ParameterTypeError) as e:
-            raise StudyError(self.path, given.get(e.name, f"contacts[{i}].{e.name}"), str(e)) from None
-
-    def iwan_values(self, params):
-        """{element: {field: value}} of the study's Iwan elements at these params."""
-        out = {}
-        for name, spec, _ in self.contacts:
-            if spec.get("law") == "iwan":
-                out[name] = {
-                    p: params.get(f"{name}.{p}", spec.get(p, IWAN_DEFAULTS.get(p))) for p in IWAN_FIELDS
-                }
-        return out
+            key = f"{name}.{e.name}"
+            raise StudyError(
+                self.path, origin(key) if key in params else f"contacts[{i}].{e.name}", str(e)
+            ) from None
 
     def _set_contacts(self, structure, params, origin):
         """Apply params <contact>.<field> and all.<field> to a generated structure (file and
@@ -382,15 +365,17 @@ class Source:
             row[name] = None if v is None else (float(v) if kind == pa.float64() else v)
         contacts = {c.name: c for c in structure.contacts}
         per_contact = {c: j for j, c in enumerate(structure.contact_names)}
-        for e, values in self.iwan_values(params).items():
-            for p, v in values.items():
-                row[f"{p}_{e}"] = float(v)
-            count = int(values["sliders"]) + (values["beta"] > 0)  # tfd.Iwan's sliders
-            sliders = [per_contact[f"{e}_{i}"] for i in range(count)]
-            work = (
-                None if result.e_frictions is None else float(np.sum(np.asarray(result.e_frictions)[sliders]))
-            )
-            row[f"e_friction_{e}"] = work
+        for name, spec, _ in self.contacts:
+            if spec.get("law") == "iwan":
+                element = _iwan_of(name, spec, params)
+                for p in IWAN_FIELDS:
+                    row[f"{p}_{name}"] = float(getattr(element, p))
+                sliders = [per_contact[c] for c in element.slider_names()]
+                row[f"e_friction_{name}"] = (
+                    None
+                    if result.e_frictions is None
+                    else float(np.sum(np.asarray(result.e_frictions)[sliders]))
+                )
         per_dof = {d: i for i, d in enumerate(structure.dof_names)}
         for c in self.layout.contacts:
             j = per_contact.get(c)
@@ -504,10 +489,10 @@ def parse_source(doc, f) -> Source:
         if key not in allowed:
             raise StudyError(f, f"{STRUCTURE}.{key}", "unknown key" + _suggest(key, allowed))
     if kinds == ["file"]:
-        arrays, data_file, data_hash = _read_file(spec, f)
+        arrays, raw, data_file, data_hash = _read_file(spec, f)
         kind = "file"
     else:
-        arrays, data_file, data_hash, kind = _inline(spec, f), None, None, "matrices"
+        arrays, raw, data_file, data_hash, kind = _inline(spec, f), None, None, None, "matrices"
     dof_names = spec.get("dof_names")
     if dof_names is not None:
         if not isinstance(dof_names, list) or not all(isinstance(s, str) for s in dof_names):
@@ -515,7 +500,7 @@ def parse_source(doc, f) -> Source:
         dof_names = tuple(dof_names)
     n = np.shape(arrays["M"])[0] if np.ndim(arrays["M"]) == 2 else 1
     names = dof_names if dof_names is not None else tuple(f"q{i}" for i in range(n))
-    response = _response(spec, names, data_file, f)
+    response = _response(spec, names, raw, data_file, f)
     contacts = _contacts(doc.get("contacts"), names, f)
     return Source(
         str(f),
@@ -559,13 +544,23 @@ def _example_source(doc, spec, f):
     return Source(str(f), "example", example=name, fixed_args=fixed)
 
 
-def _response(spec, names, data_file, f):
+def _iwan_of(name, spec, params):
+    """The tfd.Iwan of the iwan contact ``name`` (its study entry ``spec``) at these params: each
+    field from params <name>.<field>, else the entry, else Iwan's default."""
+    values = {p: params.get(f"{name}.{p}", spec.get(p)) for p in IWAN_FIELDS}
+    values = {p: v for p, v in values.items() if v is not None}
+    if isinstance(values.get("sliders"), float) and values["sliders"].is_integer():
+        values["sliders"] = int(values["sliders"])  # grid values are floats
+    return Iwan(**values, **{p: spec[p] for p in WHERE_KEYS if p in spec}, name=name)
+
+
+def _response(spec, names, raw, data_file, f):
     """structure.response: a DOF name or index, a list of weights (the response is their sum
     over the DOFs, as Structure's response=), or for a file the name of a vector it holds
-    (NLvib's T_tip), which is read as that list."""
+    (NLvib's T_tip), which is read as that list (raw: the file's arrays, None inline)."""
     response = spec.get("response", 0)
-    if isinstance(response, str) and response not in names and data_file is not None:
-        held = {k: v for k, v in _file_arrays(Path(data_file)).items() if np.size(v) == len(names)}
+    if isinstance(response, str) and response not in names and raw is not None:
+        held = {k: v for k, v in raw.items() if np.size(v) == len(names)}
         if response not in held:
             raise StudyError(
                 f,
@@ -606,7 +601,8 @@ def _read_file(spec, f):
             "expected a mapping of M, K, C, force to the names of the arrays in the file",
         )
     try:
-        arrays, _ = read_matrices(path, names)
+        raw = file_arrays(path)
+        arrays, _ = matrices_of(path, raw, names)
     except FileNotFoundError:
         raise StudyError(f, where, f"{path}: no such file or folder") from None
     except ParameterError as e:
@@ -618,7 +614,7 @@ def _read_file(spec, f):
     for p in sorted(path.glob("*.mtx")) if path.is_dir() else [path]:
         h.update(p.name.encode())
         h.update(p.read_bytes())
-    return arrays, str(path), h.hexdigest()
+    return arrays, raw, str(path), h.hexdigest()
 
 
 def _inline(spec, f):

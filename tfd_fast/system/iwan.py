@@ -108,16 +108,20 @@ class Iwan:
         t = np.arange(self.sliders + 1) / self.sliders
         k = stiffness * np.diff(t)
         f = strength * np.diff(t ** ((self.chi + 2.0) / (self.chi + 1.0)))
-        if S > 0:
+        if self.beta > 0:
             k, f = np.append(k, S), np.append(f, S * phi_max)
         return k, f
 
+    def slider_names(self) -> tuple[str, ...]:
+        """The sliders' contact names, ``<name>_<i>``, in slider_table's order."""
+        return tuple(f"{self.name}_{i}" for i in range(self.sliders + (self.beta > 0)))
+
     def contacts(self) -> tuple[Contact, ...]:
-        """The sliders as Jenkins contacts (mu_gamma = 0), named ``<name>_<i>``."""
+        """The sliders as Jenkins contacts (mu_gamma = 0), named as slider_names."""
         where = dict(w=self.w, dof=self.dof, dofs=self.dofs)
         return tuple(
-            Contact(float(ki), float(fi), 0.0, **where, name=f"{self.name}_{i}")
-            for i, (ki, fi) in enumerate(zip(*self.slider_table()))
+            Contact(float(ki), float(fi), 0.0, **where, name=name)
+            for name, ki, fi in zip(self.slider_names(), *self.slider_table())
         )
 
     def backbone(self, u: float) -> float:

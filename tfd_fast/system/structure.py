@@ -480,9 +480,12 @@ class FileSource:
         return f"{self.path}: {roles}" + (f"; absent: {', '.join(absent)}" if absent else "")
 
 
-def _file_arrays(path):
+def file_arrays(path):
     """{key: array} of a .npz, a .mat or a folder of .mtx files (sparse matrices as dense, up to
-    MAX_DOFS)."""
+    MAX_DOFS); FileNotFoundError for a missing one."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such file or folder")
     if path.is_dir():
         from scipy.io import mmread
 
@@ -517,10 +520,12 @@ def read_matrices(path, names=None):
     Raises FileNotFoundError for a missing file, ParameterError (name = the role) for a file
     without M or K or without a key ``names`` gives, listing the file's keys.
     """
+    return matrices_of(path, file_arrays(path), names)
+
+
+def matrices_of(path, raw, names=None):
+    """read_matrices of the arrays ``raw`` that file_arrays read from ``path``."""
     path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: no such file or folder")
-    raw = _file_arrays(path)
     keys = tuple(raw)
     unknown = set(names or {}) - set(FILE_KEYS)
     if unknown:
