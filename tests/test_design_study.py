@@ -1,6 +1,7 @@
 """Design studies from YAML: tfd optimize, its tables, summary and figures; bad input."""
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -61,6 +62,10 @@ def test_tfd_optimize_writes_evaluations_chart_summary_and_figures(tmp_path):
     for name in ("opt_chart", "opt_evaluations"):
         for ext in ("png", "svg"):
             assert (out / "figures" / f"{name}.{ext}").is_file()
+    # tfd show summarises the design tables too (tests/test_show.py: the other kinds)
+    for table in ("opt.parquet", "opt_chart.parquet"):
+        shown = tfd_cli("show", out / table, cwd=tmp_path)
+        assert shown.returncode == 0 and re.search(r"\d+ rows", shown.stdout), shown.stderr
     # the chart's located peaks are tfd.peak's
     row = chart[chart.mu_n0 == 1.0].iloc[0]
     assert row.peak_amp == pytest.approx(
