@@ -909,7 +909,9 @@ class _Structure:
         self.n = self.M.shape[0]
         self.W = np.asarray(W, float).reshape(-1, self.n)
         self.k = self.W.shape[0]
-        self.cp = np.asarray(contact_params, float).reshape(self.k, 3)
+        # (kd, mu_n0, mu_gamma) per Jenkins contact: the first three columns of the engine's
+        # contact_params rows, or those three alone
+        self.cp = np.asarray(contact_params, float).reshape(self.k, -1)[:, :3]
         force = np.asarray(force, complex)
         self.f_re, self.f_im = force.real.copy(), force.imag.copy()
         self.omega = float(omega)

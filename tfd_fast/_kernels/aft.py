@@ -18,7 +18,19 @@ import numpy as np
 from numba import njit
 
 from .dense import safeguarded_newton
-from .joint import OPEN, SLIP_NEG, SLIP_POS, STICK
+from .joint import (
+    C_GAP,
+    C_KD,
+    C_LAW,
+    C_MU_GAMMA,
+    C_MU_N0,
+    LAW_GAP_TWO_SIDED,
+    OPEN,
+    SLIP_NEG,
+    SLIP_POS,
+    STICK,
+    is_gap,
+)
 
 SAMPLES_PER_HARMONIC = 32
 MAX_PIECES = 512
@@ -32,8 +44,6 @@ MAX_EVENTS_PER_SAMPLE = 16
 # differs between the same problem in other units; a graze this close changes the force by
 # about this share, far below any tol
 GRAZE_RTOL = 1e-12
-# columns of a contact's parameter row cp (a row of StructureArrays.contact_params)
-C_KD, C_MU_N0, C_MU_GAMMA = 0, 1, 2
 
 
 @njit(cache=True)
@@ -297,8 +307,11 @@ def contact_force(cp, U, H, s0, coef, jac, pieces, table):
 
     s0: the slip to start the walk from (it matters only for a loop that never slips).
     Returns (friction work per cycle, integral of fn ds; stick share of the period; whether the
-    joint ever left STICK; the slip s at the start, to seed the next call).
+    joint ever left STICK; the slip s at the start, to seed the next call). A gap (gap_force):
+    no work, its pressed share, True (it has no history), s0.
     """
+    if is_gap(cp):
+        return 0.0, gap_force(cp, U, H, coef, jac, pieces.reshape(pieces.size), table), True, s0
     kd, mu_n0, mg = cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA]
     n = 2 * H + 1
     n_pieces = walk(cp, U, H, s0, pieces)
@@ -325,14 +338,7 @@ def contact_force(cp, U, H, s0, coef, jac, pieces, table):
             ua, ub = trig(U, H, ta, 0), trig(U, H, tb, 0)
             # integral of fn ds = (1 -+ mg) integral of +-(mu_n0 + mg kd u) du
             work += (1.0 - sg * mg) * sg * (mu_n0 * (ub - ua) + 0.5 * mg * kd * (ub * ub - ua * ua))
-        _basis_integrals(H, ta, tb, table)
-        for k in range(n):
-            # fn = alpha + beta u: project on phi_k
-            acc = alpha * table[0, k]
-            for j in range(n):
-                acc += beta * U[j] * table[j, k]
-                jac[k, j] += beta * table[j, k]
-            coef[k] += acc
+        _add_piece(H, ta, tb, alpha, beta, U, table, coef, jac)
         if mode == STICK and not math.isnan(t_set):
             # s was set at the turning point t_set: s = u(t) -+ L(u(t))/kd, so ds/dU_j =
             # (1 -+ mg) phi_j(t_set) (u' = 0 there, so the point's own motion drops out)
@@ -343,14 +349,109 @@ def contact_force(cp, U, H, s0, coef, jac, pieces, table):
                 dsdu = (1.0 - sigma * mg) * phi
                 for k in range(n):
                     jac[k, j] -= kd * dsdu * table[0, k]
-    # normalise: constant by 1/(2 pi), harmonics by 1/pi
+    _normalise(coef, jac)
+    s_start = pieces[0, 3] if n_pieces > 0 else s0
+    return work, t_stick / (2.0 * math.pi), slipped, s_start
+
+
+@njit(cache=True)
+def _add_piece(H, ta, tb, alpha, beta, U, table, coef, jac):
+    """coef += the projections of fn = alpha + beta u(theta) over [ta, tb] on the basis, jac +=
+    their derivatives by U (the piece's ends move with U, but fn is continuous there: they add
+    nothing)."""
+    n = 2 * H + 1
+    _basis_integrals(H, ta, tb, table)
+    for k in range(n):
+        acc = alpha * table[0, k]
+        for j in range(n):
+            acc += beta * U[j] * table[j, k]
+            jac[k, j] += beta * table[j, k]
+        coef[k] += acc
+
+
+@njit(cache=True)
+def _normalise(coef, jac):
+    """The integrals over the period as Fourier coefficients: the constant by 1/(2 pi), the
+    harmonics by 1/pi."""
+    n = coef.shape[0]
     for k in range(n):
         f = 1.0 / (2.0 * math.pi) if k == 0 else 1.0 / math.pi
         coef[k] *= f
         for j in range(n):
             jac[k, j] *= f
-    s_start = pieces[0, 3] if n_pieces > 0 else s0
-    return work, t_stick / (2.0 * math.pi), slipped, s_start
+
+
+@njit(cache=True)
+def _level_crossings(U, H, levels, n_levels, times):
+    """The times in [0, 2 pi) where u(theta) crosses one of the levels, into ``times`` (sorted);
+    returns their count. Each sample interval is cut at a turning point of u where a level is
+    within u's reach there (|u''| L^2 / 2, as in walk), so that u is monotonic on each part and a
+    level crossed and crossed back inside one interval is found."""
+    N = SAMPLES_PER_HARMONIC * max(H, 2)
+    two_pi = 2.0 * math.pi
+    curvature = 0.0
+    for h in range(1, H + 1):
+        curvature += h * h * math.hypot(U[2 * h - 1], U[2 * h])
+    reach = 0.5 * curvature * (two_pi / N) ** 2
+    m = 0
+    ta = 0.0
+    ua, da = trig_both(U, H, ta)
+    for i in range(1, N + 1):
+        tb = two_pi * i / N
+        ub, db = trig_both(U, H, tb)
+        lo, hi = min(ua, ub) - reach, max(ua, ub) + reach
+        near = False
+        for q in range(n_levels):
+            near = near or lo <= levels[q] <= hi
+        parts_t = (ta, tb, tb)
+        parts_u = (ua, ub, ub)
+        if near and da * db < 0.0:
+            t_turn = _root(U, H, 1, 0.0, ta, tb, da)
+            parts_t = (ta, t_turn, tb)
+            parts_u = (ua, trig(U, H, t_turn, 0), ub)
+        for p in range(2):
+            pa, pb = parts_t[p], parts_t[p + 1]
+            if pb <= pa:
+                continue
+            for q in range(n_levels):
+                ga, gb = parts_u[p] - levels[q], parts_u[p + 1] - levels[q]
+                # a level met exactly at a part's end counts once, from the side it is left to
+                if (ga <= 0.0) != (gb <= 0.0) and m < times.shape[0]:
+                    times[m] = _root(U, H, 0, levels[q], pa, pb, ga)
+                    m += 1
+        ta, ua, da = tb, ub, db
+    times[:m].sort()
+    return m
+
+
+@njit(cache=True)
+def gap_force(cp, U, H, coef, jac, times, table):
+    """Fourier coefficients of a gap's force fn = k max(0, u - gap) (+ k min(0, u + gap)
+    two-sided) along u = U, and their Jacobian, as contact_force: between the crossings of the
+    stops' levels (_level_crossings, into ``times``) fn is 0 or k (u -+ gap), integrated in
+    closed form. Returns the share of the period it is pressed."""
+    k, g = cp[C_KD], cp[C_GAP]
+    two_sided = cp[C_LAW] == LAW_GAP_TWO_SIDED
+    levels = np.array((g, -g))
+    m = _level_crossings(U, H, levels, 2 if two_sided else 1, times)
+    coef[:] = 0.0
+    jac[:, :] = 0.0
+    two_pi = 2.0 * math.pi
+    pressed = 0.0
+    for q in range(m + 1):
+        ta = times[q - 1] if q > 0 else 0.0
+        tb = times[q] if q < m else two_pi
+        if tb <= ta:
+            continue
+        um = trig(U, H, 0.5 * (ta + tb), 0)
+        if um > g:
+            _add_piece(H, ta, tb, -k * g, k, U, table, coef, jac)
+            pressed += tb - ta
+        elif two_sided and um < -g:
+            _add_piece(H, ta, tb, k * g, k, U, table, coef, jac)
+            pressed += tb - ta
+    _normalise(coef, jac)
+    return pressed / two_pi
 
 
 @njit(cache=True)

@@ -28,7 +28,7 @@ that nothing overflows whatever the time unit; the weights absorb the rest.
 import numpy as np
 from numba import njit
 
-from .joint import C_MU_GAMMA, force_coeffs, slip_rate_factor
+from .joint import force_coeffs, slip_rate_factor
 
 # integrands (columns of stepper's ints rows): input, viscous, x cos, x sin of the response DOF,
 # then friction per contact
@@ -101,8 +101,8 @@ def factors(coef, nt, dt, modes, ks, resp, P):
         P[m, P_SIN] = power * coef[m, nd + 2]
         P[m, P_X] = power * coef[m, resp]
         for j in range(k):
-            f_u, f_s, f_1 = force_coeffs(modes[j], cp[j, 0], cp[j, 1], cp[j, 2])
-            r = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
+            f_u, f_s, f_1 = force_coeffs(modes[j], cp[j])
+            r = slip_rate_factor(modes[j], cp[j])
             u = 0.0
             ud = 0.0
             for c in range(n):

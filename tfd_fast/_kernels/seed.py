@@ -9,7 +9,22 @@ import numpy as np
 from numba import njit
 
 from .dense import solve_small
-from .joint import C_KD, C_MU_GAMMA, C_MU_N0, OPEN, SLIP_NEG, SLIP_POS, STICK, rest_modes
+from .joint import (
+    C_GAP,
+    C_KD,
+    C_LAW,
+    C_MU_GAMMA,
+    C_MU_N0,
+    GAP_APART,
+    LAW_GAP_TWO_SIDED,
+    OPEN,
+    SLIP_NEG,
+    SLIP_POS,
+    STICK,
+    gap_mode,
+    is_gap,
+    rest_modes,
+)
 from .shooting import OK
 from .stepper import (
     sizes,
@@ -64,6 +79,8 @@ def linear_orbit(ks, status, amp, e_frictions, z, modes, tol):
     W, cp = ks.W, ks.cp
     n = W.shape[1]
     for j in range(modes.shape[0]):
+        if is_gap(cp[j]):
+            return False  # its state at phase 0 does not say whether it pressed or let go
         closed = cp[j, C_MU_N0] > 0.0
         if modes[j] != (STICK if closed else OPEN) or e_frictions[j] != 0.0:
             return False
@@ -100,7 +117,9 @@ def describing_balance(ks, omega, X, x0, P):
     df = np.zeros((6, k))
     k_re, k_im, k_mean, f_mean, amp, u0 = df[0], df[1], df[2], df[3], df[4], df[5]
     for j in range(k):
-        if cp[j, C_MU_N0] > 0.0:
+        if is_gap(cp[j]):
+            k_re[j], k_im[j], k_mean[j], f_mean[j] = gap_df(cp[j], 0.0, 0.0)
+        elif cp[j, C_MU_N0] > 0.0:
             k_re[j] = k_mean[j] = cp[j, C_KD]
     # a structure that is free without its contacts (a tuner without kd1) has no mean in the
     # seed: the drift check measures the walk along its rigid-body directions from the seed
@@ -123,7 +142,7 @@ def describing_balance(ks, omega, X, x0, P):
             mean = contact_mean(W, x0, j)
             moved = max(moved, (abs(a - amp[j]) + abs(mean - u0[j])) / max(a, 1e-300))
             amp[j], u0[j] = a, mean
-            kr, ki, km, fm = jenkins_df(cp[j], a, mean, P)
+            kr, ki, km, fm = gap_df(cp[j], a, mean) if is_gap(cp[j]) else jenkins_df(cp[j], a, mean, P)
             same = same and kr == k_re[j] and ki == k_im[j] and km == k_mean[j] and fm == f_mean[j]
             k_re[j] = (1.0 - w) * k_re[j] + w * kr
             k_im[j] = (1.0 - w) * k_im[j] + w * ki
@@ -223,15 +242,18 @@ def loop_limit(cp, u0):
 @njit(cache=True, _nrt=False, inline="always")
 def may_close(cp):
     """The contact is closed at rest, or its limit grows with its displacement (mu_gamma), so
-    that a large enough motion closes it."""
-    return cp[C_MU_N0] > 0.0 or cp[C_MU_GAMMA] != 0.0
+    that a large enough motion closes it; a gap always may."""
+    return is_gap(cp) or cp[C_MU_N0] > 0.0 or cp[C_MU_GAMMA] != 0.0
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def sticks(cp, a, u0):
     """A Jenkins joint driven at amplitude a about u0 from rest (slip 0) keeps its state: closed
     at rest, its force kd (u - u0) stays within the limit at both ends of the motion; open at
-    rest, its limit stays below 0 over the motion."""
+    rest, its limit stays below 0 over the motion. A gap keeps its state where neither stop's
+    level lies inside the motion."""
+    if is_gap(cp):
+        return gap_mode(GAP_APART, cp, u0 + a) == gap_mode(GAP_APART, cp, u0 - a)
     kd, mu, g = loop_limit(cp, u0)
     if cp[C_MU_N0] <= 0.0:
         return mu + abs(g) * a <= 0.0
@@ -294,12 +316,44 @@ def jenkins_df(cp, a, u0, P):
     return f_cos / (math.pi * a), -f_sin / (math.pi * a), 0.0, f_mean if g >= 0.0 else -f_mean
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def _stop_df(k, d, a):
+    """(k_re, mean, k_mean) of a stop k max(0, u - gap) under u - gap = d + a cos(theta): the
+    first-harmonic stiffness, the mean force and its slope d mean / d u0, in closed form (pressed
+    on |theta| < theta_c, cos(theta_c) = -d / a)."""
+    c = -d / a if a > 0.0 else (-math.inf if d > 0.0 else math.inf)
+    if c >= 1.0:
+        return 0.0, 0.0, 0.0
+    if c <= -1.0:
+        return k, k * d, k
+    tc = math.acos(c)
+    sc = math.sqrt(1.0 - c * c)
+    mean = k * (d * tc + a * sc) / math.pi
+    k_re = k * (2.0 * d * sc + a * (tc + sc * c)) / (math.pi * a)
+    return k_re, mean, k * tc / math.pi
+
+
+@njit(cache=True, _nrt=False)
+def gap_df(cp, a, u0):
+    """(k_re, k_im, k_mean, f_mean): the describing function of the gap cp under
+    u = u0 + a cos(theta), the mean force as k_mean u0 + f_mean: each stop by _stop_df, the stop
+    at -gap the mirror image (u -> -u) of the one at +gap. No hysteresis: k_im = 0."""
+    k, g = cp[C_KD], cp[C_GAP]
+    k_re, mean, k_mean = _stop_df(k, u0 - g, a)
+    if cp[C_LAW] == LAW_GAP_TWO_SIDED:
+        kr_n, mean_n, km_n = _stop_df(k, -u0 - g, a)
+        k_re, mean, k_mean = k_re + kr_n, mean - mean_n, k_mean + km_n
+    return k_re, 0.0, k_mean, mean - k_mean * u0
+
+
 @njit(cache=True, _nrt=False)
 def loop_state(u_re, u_im, u0, cp, P):
     """(joint state, slip) at phase 0 on the loop (loop_pieces) of the contact's motion
     u = u0 + |U| cos(omega t + phi), U = u_re + i u_im: theta = phi from u's maximum. A stuck
     piece holds the slip that makes its force kd (u - s) (that of a slipping or open one is
-    set by consistent())."""
+    set by consistent()). A gap's state is that of u at phase 0 (its s is held: 0)."""
+    if is_gap(cp):
+        return gap_mode(GAP_APART, cp, u0 + u_re), 0.0
     kd, mu, g = loop_limit(cp, u0)
     a = math.hypot(u_re, u_im)
     if mu + abs(g) * a <= 0.0:

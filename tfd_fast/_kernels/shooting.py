@@ -18,7 +18,7 @@ from numba import njit
 
 from ..schema import TI_RESULT, TI_STATUSES
 from .dense import copy_vector, matmul_into, solve_small
-from .joint import C_MU_GAMMA, STICK, consistent_mode
+from .joint import C_MU_GAMMA, STICK, consistent_mode, gap_energy, is_gap
 from .stepper import (
     A_EIN,
     A_EVISC,
@@ -229,7 +229,8 @@ def neutral_directions(acc, modes_b, ks, rigid, held, neutral):
     all_stuck = k > 0
     for j in range(k):
         stuck = modes_b[j] == STICK and acc[ntrans + j] == 0.0
-        held[2 * n + j] = stuck
+        # a gap's s is no state of its law (never in its force, never moving): held too
+        held[2 * n + j] = stuck or is_gap(cp[j])
         all_stuck = all_stuck and stuck
     for r in range(rigid.shape[0]):
         neutral[r] = True
@@ -649,7 +650,8 @@ def stability(z1, modes1, ks, resp, omega, n_steps, sv, rigid, all_stuck, scale)
 @njit(cache=True, _nrt=False)
 def stored_energy(z, ks):
     """Kinetic, strain and joint-spring energy at z: v M v / 2 + q K q / 2 + sum_j kd_j (u_j -
-    s_j)^2 / 2 (the joint force is kd (u - s) in every joint state)."""
+    s_j)^2 / 2 (the joint force is kd (u - s) in every joint state), a gap's its spring's
+    (joint.gap_energy)."""
     n, k, nd, D = sizes(ks)
     W, cp, M, K = ks.W, ks.cp, ks.M, ks.K
     e = 0.0
@@ -658,7 +660,10 @@ def stored_energy(z, ks):
             e += 0.5 * (z[n + i] * M[i, c] * z[n + c] + z[i] * K[i, c] * z[c])
     for j in range(k):
         u, ud = contact_motion(W, z, n, j)
-        e += 0.5 * cp[j, 0] * (u - z[2 * n + j]) ** 2
+        if is_gap(cp[j]):
+            e += gap_energy(cp[j], u)
+        else:
+            e += 0.5 * cp[j, 0] * (u - z[2 * n + j]) ** 2
     return e
 
 
@@ -705,17 +710,22 @@ def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n
     out[R_E_VISCOUS] = acc[A_EVISC]
     e_fric = 0.0
     t_stick = 0.0
-    always_stuck = k > 0
+    friction_contacts = 0
+    all_held = True
     for j in range(k):
         e_fric += acc[efric + j]
         t_stick += acc[tstick + j]
+        if is_gap(ks.cp[j]):
+            continue  # a gap has no history: it neither makes nor breaks always_stuck
         # A period whose friction work is below tol of the input is stuck to within the
         # solver's tolerance: Newton can land on the edge of the stuck family (any constant
         # slip is steady), where a vanishing slip per period remains. Its offset depends on
         # history like any other.
         never_slips = modes_b[j] == STICK and acc[ntrans + j] == 0.0
         barely_slips = acc[tstick + j] >= 0.99 * T and acc[efric + j] <= tol * abs(acc[A_EIN])
-        always_stuck = always_stuck and (never_slips or barely_slips)
+        friction_contacts += 1
+        all_held = all_held and (never_slips or barely_slips)
+    always_stuck = friction_contacts > 0 and all_held
     out[R_E_FRICTION] = e_fric
     out[R_STICK_FRACTION] = t_stick / T / max(k, 1)
     out[R_ALWAYS_STUCK] = 1.0 if always_stuck else 0.0

@@ -35,10 +35,9 @@ from numba import njit
 from .dense import copy_vector, safeguarded_newton
 from .integrals import I_EIN, I_EVISC, I_HC, I_HS, N_FIXED_INT, end_sums, integral_table, stretch_moved
 from .joint import (
-    C_MU_GAMMA,
-    STICK,
     entered_slip,
     force_coeffs,
+    holds,
     joint_force,
     leave_coeffs,
     next_mode,
@@ -126,7 +125,7 @@ def build_rates(modes, ks, Av, WAv):
         Av[r, nd + 1] = mfre[r]
         Av[r, nd + 2] = -mfim[r]
     for j in range(k):
-        f_u, f_s, f_1 = force_coeffs(modes[j], cp[j, 0], cp[j, 1], cp[j, 2])
+        f_u, f_s, f_1 = force_coeffs(modes[j], cp[j])
         for r in range(n):
             b = MinvWT[r, j]
             if b == 0.0:
@@ -167,7 +166,7 @@ def taylor(Av, modes, ks, omega, Z, dt, coef):
                 val += Av[i, c] * coef[m - 1, c]
             coef[m, n + i] = val / m
         for j in range(k):
-            r = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
+            r = slip_rate_factor(modes[j], cp[j])
             val = 0.0
             if r != 0.0:
                 for c in range(n):
@@ -353,10 +352,10 @@ def law_row(mode, cp, row):
     needs no branches: leave conditions 0 and 1 (A_U, A_UD, A_S, A_1 each), slip rate factor,
     force coefficients (F_U, F_S, F_1)."""
     for e in range(2):
-        a_u, a_ud, a_s, a_1 = leave_coeffs(mode, e, cp[0], cp[1], cp[2])
+        a_u, a_ud, a_s, a_1 = leave_coeffs(mode, e, cp)
         row[4 * e], row[4 * e + 1], row[4 * e + 2], row[4 * e + 3] = a_u, a_ud, a_s, a_1
-    row[L_R] = slip_rate_factor(mode, cp[C_MU_GAMMA])
-    row[L_FU], row[L_FS], row[L_F1] = force_coeffs(mode, cp[0], cp[1], cp[2])
+    row[L_R] = slip_rate_factor(mode, cp)
+    row[L_FU], row[L_FS], row[L_F1] = force_coeffs(mode, cp)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -574,7 +573,7 @@ def earliest_event(coef, nt, left, z_end, modes, W, cp, n, k, bufs):
     for j in range(k):
         projected = False
         for e in range(2):
-            a_u, a_ud, a_s, a_1 = leave_coeffs(modes[j], e, cp[j, 0], cp[j, 1], cp[j, 2])
+            a_u, a_ud, a_s, a_1 = leave_coeffs(modes[j], e, cp[j])
             if a_u == 0.0 and a_ud == 0.0 and a_s == 0.0:
                 continue  # a constant: never crosses (it is < 0 where the state is valid)
             if not projected:
@@ -604,14 +603,14 @@ def switch_contact(z, modes, j, e, ks):
     W, cp = ks.W, ks.cp
     n = ks.MinvK.shape[0]
     u, ud = contact_motion(W, z, n, j)
-    modes[j] = next_mode(modes[j], e, ud)
+    modes[j] = next_mode(modes[j], e, ud, cp[j])
     z[2 * n + j] = entered_slip(modes[j], cp[j], u, z[2 * n + j])
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def stick_time(acc, tstick, modes, dt):
+def stick_time(acc, tstick, modes, cp, dt):
     for j in range(modes.shape[0]):
-        if modes[j] == STICK:
+        if holds(modes[j], cp[j]):
             acc[tstick + j] += dt
 
 
@@ -653,7 +652,7 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
         if ws[EXACT_INTEGRALS][0] != 0.0:
             piece_integrals(coef, nt, tau, LCs, ks, resp, work, ints, 0, 1)
             add_row(acc, efric, ints, 0)
-            stick_time(acc, tstick, modes, tau)
+            stick_time(acc, tstick, modes, cp, tau)
         for c in range(D):
             Z[c] = zs[c]
         widen_all(acc, qmax, qmin, Z, n)
@@ -710,7 +709,7 @@ def quiet_step(Z, znew, modes, ks, resp, Ac, LCs, omega, h, ws, acc, ia, ib, exa
     if exact:
         integrands(znew, LCs, W, C, f_re, f_im, n, k, resp, ints, ib)
         add_trapezoid(acc, efric, ints, ia, ib, h)
-        stick_time(acc, tstick, modes, h)
+        stick_time(acc, tstick, modes, ks.cp, h)
     for q in range(n):
         if Z[n + q] * znew[n + q] < 0.0:
             nt = taylor(Ac, modes, ks, omega, Z, h, ws[0])

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from .dense import copy_into, matmul_into, set_identity
-from .joint import C_MU_GAMMA, STICK, slip_rate_factor
+from .joint import STICK, is_gap, slip_rate_factor
 
 # terms of the series exp(A tau) J below this size (relative to the largest entry of J) are
 # dropped; tau * rate <= stepper.RHO_MAX keeps the series short
@@ -54,7 +54,7 @@ def a_times(term, nxt, Av, W, cp, modes, n, nd, f):
         for c in range(nd):
             nxt[n + i, c] = f * nxt[n + i, c]
     for j in range(nd - 2 * n):
-        r = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
+        r = slip_rate_factor(modes[j], cp[j])
         for c in range(nd):
             nxt[2 * n + j, c] = 0.0
         if r == 0.0:
@@ -102,11 +102,11 @@ def consistent_jacobian(modes, ks, J):
     n = W.shape[1]
     set_identity(J)
     for j in range(modes.shape[0]):
-        if modes[j] == STICK:
+        if modes[j] == STICK or is_gap(cp[j]):
             continue
         r = 2 * n + j
         J[r, r] = 0.0
-        slope = slip_rate_factor(modes[j], cp[j, C_MU_GAMMA])
+        slope = slip_rate_factor(modes[j], cp[j])
         for c in range(n):
             J[r, c] = slope * W[j, c]
 
@@ -134,13 +134,14 @@ def stretch_tangent(P, m, tg):
 @njit(cache=True, _nrt=False)
 def saltation(J, new_mode, j, ks):
     """J <- S J at a transition of contact j into ``new_mode``: S = DR, the Jacobian of the
-    reset of s_j (joint.entered_slip; the identity where the contact sticks)."""
-    if new_mode == STICK:
-        return
+    reset of s_j (joint.entered_slip; the identity where the contact sticks, and for a gap)."""
     W, cp = ks.W, ks.cp
+    if new_mode == STICK or is_gap(cp[j]):
+        # a gap's force is continuous where it presses or lets go and its s is held: S = I
+        return
     n = W.shape[1]
     r = 2 * n + j
-    slope = slip_rate_factor(new_mode, cp[j, C_MU_GAMMA])
+    slope = slip_rate_factor(new_mode, cp[j])
     for col in range(J.shape[0]):
         acc = 0.0
         for c in range(n):

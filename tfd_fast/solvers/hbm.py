@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tfd_fast._kernels import hbm as _k
+from tfd_fast._kernels.joint import C_LAW, LAW_JENKINS
 from tfd_fast.schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS  # noqa: F401 (re-export)
 from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.continuation import Bordered, StepControl
@@ -198,7 +199,9 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
     free = packed(model).free
     finite = bool(np.all(np.isfinite(q)))
     status = "ok" if converged and finite else ("diverged" if not finite else "not_converged")
-    always_stuck = k > 0 and not bool(np.any(out_c[:, 2]))
+    # a friction contact that never left STICK holds an offset of history (a gap has none)
+    friction = sa.contact_params[:, C_LAW] == LAW_JENKINS
+    always_stuck = bool(np.any(friction)) and not bool(np.any(out_c[friction, 2]))
     # nothing dissipates (relative to the work scale of the load along the response)
     lossless = e_viscous + float(np.sum(out_c[:, 0])) <= LOSSLESS_RTOL * math.pi * _work_scale(sa, amps)
     J = _balance_jacobian(sa, omega, H, q, out_c) if status == "ok" and (lossless or stability) else None

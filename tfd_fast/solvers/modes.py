@@ -31,6 +31,7 @@ import numpy as np
 
 from tfd_fast._kernels import hbm as _hbm_k
 from tfd_fast._kernels import modes as _k
+from tfd_fast._kernels.joint import C_GAP, C_KD, C_LAW, C_MU_GAMMA, C_MU_N0, LAW_JENKINS, OPEN, rest_modes
 from tfd_fast.errors import is_integer, is_real
 from tfd_fast.schema import MODE_MESSAGES
 from tfd_fast.solvers.compiling import announce
@@ -70,14 +71,28 @@ def _check_amps(amps):
     return a
 
 
+def _transition_displacement(cp):
+    """How far the contact cp (a contact_params row) moves from rest before it changes state:
+    a stuck joint slips, a joint open with a moving limit closes, a gap presses or lets go
+    (a gap of 0 changes state at once in either direction: the bilinear stop is nonlinear at
+    any amplitude, and the two-sided one linear: inf)."""
+    kd, mu_n0, mg = cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA]
+    if cp[C_LAW] != LAW_JENKINS:
+        return abs(cp[C_GAP]) if cp[C_GAP] != 0 else math.inf
+    if mu_n0 > 0:
+        return abs(mu_n0) / ((1 + abs(mg)) * kd)
+    return abs(mu_n0 / (mg * kd)) if mg != 0 and mu_n0 != 0 else math.inf
+
+
 def rest_stiffness(structure):
     """K plus the joint springs of the contacts closed at rest (mu_n0 > 0): the linearisation of
     the structure about rest, whose modes the nonlinear modes start from."""
     arr = packed(structure).arrays
     K = arr.K.copy()
-    for j, (kd, mu_n0, _) in enumerate(arr.contact_params):
-        if mu_n0 > 0:
-            K += kd * np.outer(arr.W[j], arr.W[j])
+    closed = rest_modes(arr.contact_params) != OPEN  # stuck, or a gap pressed at rest
+    for j, cp in enumerate(arr.contact_params):
+        if closed[j]:
+            K += cp[C_KD] * np.outer(arr.W[j], arr.W[j])
     return K
 
 
@@ -251,13 +266,9 @@ def _start(prob, s, idx, amp_first):
     shape = shape / shape[prob.resp]
     xi = float(shape @ prob.C @ shape / (shape @ prob.M @ shape))
     a_lin = amp_first
-    for j, (kd, mu_n0, mg) in enumerate(prob.cp):
+    for j, cp in enumerate(prob.cp):
         u = abs(prob.W[j] @ shape)
-        transition = (
-            abs(mu_n0) / ((1 + abs(mg)) * kd)
-            if mu_n0 > 0
-            else (abs(mu_n0 / (mg * kd)) if mg != 0 and mu_n0 != 0 else math.inf)
-        )
+        transition = _transition_displacement(cp)
         if u > 0:
             a_lin = min(a_lin, LINEAR_MARGIN * transition / u)
     z = np.zeros(prob.n * prob.nh)

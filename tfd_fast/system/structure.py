@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tfd_fast._kernels.joint import C_KD, C_LAW, C_MU_GAMMA, C_MU_N0, LAW_JENKINS, N_PARAMS
 from tfd_fast.errors import ParameterError, ParameterTypeError, is_integer, is_real, suggest
 from tfd_fast.schema import StructureArrays
 
@@ -75,6 +76,48 @@ def _frozen(a):
     return a
 
 
+def check_placement(element):
+    """Check where a contact element acts (exactly one of its w, dof, dofs) and its name, and
+    freeze its weight vector: one check for every law (tfd.Contact, tfd.Gap)."""
+    given = [x is not None for x in (element.w, element.dof, element.dofs)]
+    if sum(given) != 1:
+        raise ParameterError("w", "a contact needs exactly one of w, dof, dofs")
+    if element.w is not None:
+        w = np.asarray(element.w)
+        if w.ndim == 2 and 1 in w.shape:  # a column or row of a file (MATLAB's W(:, j))
+            w = w.reshape(-1)
+        if w.dtype.kind not in "biuf":
+            raise ParameterTypeError("w", f"contact weight w must be numbers, got dtype {w.dtype}")
+        object.__setattr__(element, "w", _frozen(w.astype(float)))
+    if element.dofs is not None:
+        i, j = element.dofs
+        if i == j:
+            raise ParameterError("dofs", f"dofs must name two different DOFs, got {element.dofs}")
+        object.__setattr__(element, "dofs", (int(i), int(j)))
+    if element.name is not None and not isinstance(element.name, str):
+        raise ParameterTypeError("name", f"a contact name must be a string, got {element.name!r}")
+
+
+def placement_weights(element, n):
+    """The weight vector w (length n) with u = w . q of a contact element."""
+    if element.w is not None:
+        if element.w.shape != (n,):
+            raise ParameterError("w", f"contact weight w must have length {n}, got shape {element.w.shape}")
+        if not np.all(np.isfinite(element.w)) or not np.any(element.w):
+            raise ParameterError("w", "contact weight w must be finite and not all zero")
+        return np.array(element.w)
+    w = np.zeros(n)
+    for key, i, sign in (
+        [("dof", element.dof, 1.0)]
+        if element.dof is not None
+        else [("dofs", element.dofs[0], 1.0), ("dofs", element.dofs[1], -1.0)]
+    ):
+        if not (isinstance(i, (int, np.integer)) and 0 <= i < n):
+            raise ParameterError(key, f"contact {key} {i!r} is not a DOF index in 0..{n - 1}")
+        w[i] = sign
+    return w
+
+
 @dataclass(frozen=True, eq=False)
 class Contact:
     """One Jenkins friction contact: spring ``kd`` in series with a Coulomb slider (DESIGN 2).
@@ -106,42 +149,17 @@ class Contact:
             raise ParameterError(
                 "mu_gamma", f"|mu_gamma| must be < 1 (the slip law degenerates), got {self.mu_gamma!r}"
             )
-        given = [x is not None for x in (self.w, self.dof, self.dofs)]
-        if sum(given) != 1:
-            raise ParameterError("w", "a contact needs exactly one of w, dof, dofs")
-        if self.w is not None:
-            w = np.asarray(self.w)
-            if w.ndim == 2 and 1 in w.shape:  # a column or row of a file (MATLAB's W(:, j))
-                w = w.reshape(-1)
-            if w.dtype.kind not in "biuf":
-                raise ParameterTypeError("w", f"contact weight w must be numbers, got dtype {w.dtype}")
-            object.__setattr__(self, "w", _frozen(w.astype(float)))
-        if self.dofs is not None:
-            i, j = self.dofs
-            if i == j:
-                raise ParameterError("dofs", f"dofs must name two different DOFs, got {self.dofs}")
-            object.__setattr__(self, "dofs", (int(i), int(j)))
-        if self.name is not None and not isinstance(self.name, str):
-            raise ParameterTypeError("name", f"a contact name must be a string, got {self.name!r}")
+        check_placement(self)
 
     def weights(self, n: int) -> np.ndarray:
         """The weight vector w (length n) with u = w . q."""
-        if self.w is not None:
-            if self.w.shape != (n,):
-                raise ParameterError("w", f"contact weight w must have length {n}, got shape {self.w.shape}")
-            if not np.all(np.isfinite(self.w)) or not np.any(self.w):
-                raise ParameterError("w", "contact weight w must be finite and not all zero")
-            return np.array(self.w)
-        w = np.zeros(n)
-        for key, i, sign in (
-            [("dof", self.dof, 1.0)]
-            if self.dof is not None
-            else [("dofs", self.dofs[0], 1.0), ("dofs", self.dofs[1], -1.0)]
-        ):
-            if not (isinstance(i, (int, np.integer)) and 0 <= i < n):
-                raise ParameterError(key, f"contact {key} {i!r} is not a DOF index in 0..{n - 1}")
-            w[i] = sign
-        return w
+        return placement_weights(self, n)
+
+    def params_row(self) -> list:
+        """The contact's row of StructureArrays.contact_params (_kernels/joint.py columns)."""
+        row = [0.0] * N_PARAMS
+        row[C_KD], row[C_MU_N0], row[C_MU_GAMMA], row[C_LAW] = self.kd, self.mu_n0, self.mu_gamma, LAW_JENKINS
+        return row
 
 
 def _response_index(response, names):
@@ -349,8 +367,11 @@ class Structure(Packable):
             for c in self.contacts
             for s in (c.contacts() if callable(getattr(c, "contacts", None)) else (c,))
         )
-        if not all(isinstance(c, Contact) for c in contacts):
-            raise ParameterTypeError("contacts", "contacts must be a list of tfd.Contact or tfd.Iwan")
+        # every law's element packs itself (params_row) and says where it acts (weights)
+        if not all(callable(getattr(c, "params_row", None)) for c in contacts):
+            raise ParameterTypeError(
+                "contacts", "contacts must be a list of tfd.Contact, tfd.Gap or tfd.Iwan"
+            )
         named = tuple(c if c.name is not None else replace(c, name=f"c{j}") for j, c in enumerate(contacts))
         names = [c.name for c in named]
         if len(set(names)) != len(names):
@@ -372,7 +393,7 @@ class Structure(Packable):
         """The packed arrays every kernel reads (see StructureArrays)."""
         n = self.ndof
         W = np.array([c.weights(n) for c in self.contacts]).reshape(len(self.contacts), n)
-        params = np.array([[c.kd, c.mu_n0, c.mu_gamma] for c in self.contacts]).reshape(-1, 3)
+        params = np.array([c.params_row() for c in self.contacts]).reshape(-1, N_PARAMS)
         return StructureArrays(
             np.array(self.M),
             np.array(self.C),
