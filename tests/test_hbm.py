@@ -10,12 +10,13 @@ from hbm_reference import one_term, sampled_contact_force
 
 import tfd_fast as tfd
 from tfd_fast._kernels import aft
+from tfd_fast._kernels.joint import jenkins_row
 
 KD, MU = 0.1, 0.5
 
 
 def joint_force(A, B=0.0, H=1, mu_n0=MU, mu_gamma=0.0, kd=KD):
-    cp = np.array([kd, mu_n0, mu_gamma])
+    cp = jenkins_row(kd, mu_n0, mu_gamma)
     U = np.zeros(2 * H + 1)
     U[0], U[1] = B, A
     coef, jac = np.zeros_like(U), np.zeros((U.size, U.size))
@@ -53,7 +54,7 @@ def test_energy_per_cycle_with_coupling(mu_n0, mu_gamma, A):
 
 
 def test_aft_jacobian_matches_finite_differences():
-    params = np.array([0.1, 0.5, 0.3])  # kd, mu_n0, mu_gamma
+    params = jenkins_row(0.1, 0.5, 0.3)  # kd, mu_n0, mu_gamma
     H = 3
     U = np.array([0.4, 12.0, -3.0, 1.5, 0.7, -0.4, 0.2])
     pieces, table = aft.workspace(H)
@@ -86,7 +87,7 @@ def test_a_slip_shorter_than_a_sample_is_walked(eps, phase):
     coef, jac = np.zeros(3), np.zeros((3, 3))
     pieces, table = aft.workspace(H)
     _, stick, slipped, _ = aft.contact_force(
-        np.array([kd, mu_n0, mu_gamma]), U, H, 0.0, coef, jac, pieces, table
+        jenkins_row(kd, mu_n0, mu_gamma), U, H, 0.0, coef, jac, pieces, table
     )
     ref = sampled_contact_force(U, H, kd, mu_n0, mu_gamma)
     assert slipped and stick < 1.0

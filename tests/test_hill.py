@@ -11,6 +11,7 @@ from conftest import FIG4, tunable
 from scipy.linalg import eig
 
 import tfd_fast as tfd
+from tfd_fast._kernels.joint import jenkins_row
 from tfd_fast.solvers import hill
 
 
@@ -138,7 +139,7 @@ def _ti_seed(model, hb, omega, H, kd, mu_n0, mu_gamma):
 
     X = hb.state[: 2 * H + 1]
     pieces = np.zeros((512, 6))
-    n = aft.walk(np.array([kd, mu_n0, mu_gamma]), X.copy(), H, hb.state[2 * H + 1], pieces)
+    n = aft.walk(jenkins_row(kd, mu_n0, mu_gamma), X.copy(), H, hb.state[2 * H + 1], pieces)
     # the walk's second period spans (t0 + 2 pi, t0 + 4 pi): phase 0 is 4 pi or 2 pi there
     row = next(r for r in pieces[:n] for theta in (2 * math.pi, 4 * math.pi) if r[0] <= theta <= r[1])
     state = JOINT_STATES[int(row[2])]

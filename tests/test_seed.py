@@ -12,7 +12,7 @@ from conftest import one_dof
 
 import tfd_fast as tfd
 from tfd_fast._kernels import aft, seed, shooting
-from tfd_fast._kernels.joint import STICK
+from tfd_fast._kernels.joint import STICK, jenkins_row
 from tfd_fast.solvers.packing import packed
 
 
@@ -38,7 +38,7 @@ def aft_walk(kd, mu_n0, mu_gamma, U):
     u = U[0] + U[1] cos(theta) + U[2] sin(theta)."""
     coef, jac = np.zeros(3), np.zeros((3, 3))
     pieces, table = aft.workspace(1)
-    cp = np.array([kd, mu_n0, mu_gamma])
+    cp = jenkins_row(kd, mu_n0, mu_gamma)
     aft.contact_force(cp, U, 1, 0.0, coef, jac, pieces, table)
     return coef, pieces, aft.walk(cp, U, 1, 0.0, pieces)
 
@@ -47,7 +47,9 @@ def test_describing_function_is_the_walks_first_harmonic_and_mean():
     checked = 0
     for kd, mu_n0, mu_gamma, a, u0 in loops(400, 1):
         coef, _, _ = aft_walk(kd, mu_n0, mu_gamma, np.array([u0, a, 0.0]))
-        k_re, k_im, k_mean, f_mean = seed.jenkins_df(np.array([kd, mu_n0, mu_gamma]), a, u0, np.zeros((4, 5)))
+        k_re, k_im, k_mean, f_mean = seed.jenkins_df(
+            jenkins_row(kd, mu_n0, mu_gamma), a, u0, np.zeros((4, 5))
+        )
         # u = u0 + a cos: the force's cos coefficient is k_re a, its sin coefficient -k_im a
         assert k_re * a == pytest.approx(coef[1], abs=1e-12 * kd * a)
         assert -k_im * a == pytest.approx(coef[2], abs=1e-12 * kd * a)
@@ -59,7 +61,7 @@ def test_describing_function_is_the_walks_first_harmonic_and_mean():
 def test_describing_function_without_mu_gamma_is_the_jenkins_closed_form():
     kd, mu_n0, a = 0.1, 1.0, 20.0
     beta = math.acos(1.0 - 2.0 * mu_n0 / (kd * a))
-    k_re, k_im, _, f_mean = seed.jenkins_df(np.array([kd, mu_n0, 0.0]), a, 0.0, np.zeros((4, 5)))
+    k_re, k_im, _, f_mean = seed.jenkins_df(jenkins_row(kd, mu_n0, 0.0), a, 0.0, np.zeros((4, 5)))
     assert k_re == pytest.approx(kd * (beta - math.sin(2.0 * beta) / 2.0) / math.pi, rel=1e-13)
     assert k_im == pytest.approx(4.0 * mu_n0 * (1.0 - mu_n0 / (kd * a)) / (math.pi * a), rel=1e-13)
     assert f_mean == pytest.approx(0.0, abs=1e-15)
@@ -77,7 +79,7 @@ def test_loop_state_at_phase_0_is_the_walks():
         # is the first multiple of 2 pi in it
         zero = 2.0 * math.pi * math.ceil(pieces[0, 0] / (2.0 * math.pi))
         row = next(p for p in pieces[:count] if p[0] <= zero < p[1])
-        mode, s = seed.loop_state(u_re, u_im, u0, np.array([kd, mu_n0, mu_gamma]), np.zeros((4, 5)))
+        mode, s = seed.loop_state(u_re, u_im, u0, jenkins_row(kd, mu_n0, mu_gamma), np.zeros((4, 5)))
         if min(abs(zero - row[0]), abs(row[1] - zero)) < 1e-9:
             continue  # at a transition: either side is right
         assert mode == int(row[2])

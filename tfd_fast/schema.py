@@ -56,6 +56,8 @@ TI_MESSAGES = {
 }
 # a contact's state in a time history, in the order of the kernel's codes (_kernels/joint.py)
 JOINT_STATES = ("stick", "slip_pos", "slip_neg", "open")
+# a gap's states by the same codes (_kernels/joint.py GAP_*; code 0 is no state of a gap)
+GAP_STATES = (None, "pressed_pos", "pressed_neg", "open")
 # defaults of the solver settings (settings.TISettings, HBMSettings, ModeSettings check them)
 DEFAULT_SOLVER = {"steps_per_period": 64, "tol": 1e-8, "max_periods": 2000, "warmup": 0}
 

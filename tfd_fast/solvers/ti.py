@@ -18,10 +18,10 @@ import numpy as np
 from tfd_fast._kernels import history as _history
 from tfd_fast._kernels import shooting as _shooting
 from tfd_fast._kernels import sweep as _sweep
-from tfd_fast._kernels.joint import rest_modes
+from tfd_fast._kernels.joint import C_LAW, LAW_JENKINS, rest_modes
 from tfd_fast._kernels.stepper import steps_per_period as steps_per_period_for
 from tfd_fast.errors import is_real
-from tfd_fast.schema import JOINT_STATES, OUTPUT_FLOATS, TI_MESSAGES, TI_STATUSES
+from tfd_fast.schema import GAP_STATES, JOINT_STATES, OUTPUT_FLOATS, TI_MESSAGES, TI_STATUSES
 from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.packing import TIArrays, packed
 from tfd_fast.solvers.settings import TISettings
@@ -64,6 +64,9 @@ class SteadyState:
     of e_frictions. joint_states: each contact's joint state at phase 0 of the final period
     (joint_state is the first contact's); stick_fraction is the mean over the contacts and
     always_stuck means that no contact slips. For a Structure, state is (q, v, s) at phase 0.
+    A tfd.Gap has no friction work, its stick_fractions entry is the share of the period it is
+    pressed, its joint_states entry one of schema.GAP_STATES (pressed_pos, pressed_neg, open),
+    and it never makes a point always_stuck (it holds no history).
     """
 
     omega: float
@@ -214,7 +217,13 @@ def _seed(pk, init):
     if not np.all(np.isfinite(q)):
         return z, rest
     z[: 2 * n + k] = q
-    return z, np.array([JOINT_STATES.index(s) for s in states], np.int64)
+    names = _state_names(pk.ks.cp)
+    return z, np.array([names[j].index(s) for j, s in enumerate(states)], np.int64)
+
+
+def _state_names(cp):
+    """Per contact, the names of its states by code: a Jenkins joint's, or a gap's."""
+    return [JOINT_STATES if row[C_LAW] == LAW_JENKINS else GAP_STATES for row in cp]
 
 
 def _init_orbit(pk, init):
@@ -410,10 +419,11 @@ def _results(pk, raw, sweep="none"):
     tuner = amps[:, 1].tolist() if pk.tuner else None  # only a Tunable has the tuner (DOF 1)
     tuner_offsets = offsets[:, 1].tolist() if pk.tuner else None
     points = []
+    names = _state_names(pk.ks.cp)
     for i, (o, modes) in enumerate(zip(raw.out.tolist(), raw.modes.tolist())):
         code, stuck = int(o[R.R_STATUS]), o[R.R_ALWAYS_STUCK] != 0.0
         status = STATUS[code]
-        joint_states = tuple(JOINT_STATES[m] for m in modes)
+        joint_states = tuple(names[j][m] for j, m in enumerate(modes))
         points.append(
             _steady_state_of(
                 dict(

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tfd_fast._kernels.joint import C_GAP, C_KD, C_LAW, LAW_GAP, LAW_GAP_TWO_SIDED, N_PARAMS
+from tfd_fast._kernels.joint import gap_row
 from tfd_fast.errors import ParameterError, ParameterTypeError
 from tfd_fast.system.structure import _number, check_placement, placement_weights
 
@@ -68,9 +68,6 @@ class Gap:
         """The weight vector w (length n) with u = w . q."""
         return placement_weights(self, n)
 
-    def params_row(self) -> list:
-        """The element's row of StructureArrays.contact_params (_kernels/joint.py columns)."""
-        row = [0.0] * N_PARAMS
-        row[C_KD], row[C_GAP] = self.k, self.gap
-        row[C_LAW] = LAW_GAP_TWO_SIDED if self.two_sided else LAW_GAP
-        return row
+    def params_row(self) -> np.ndarray:
+        """The element's row of StructureArrays.contact_params (_kernels/joint.py)."""
+        return gap_row(self.k, self.gap, self.two_sided)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tfd_fast._kernels.joint import C_KD, C_LAW, C_MU_GAMMA, C_MU_N0, LAW_JENKINS, N_PARAMS
+from tfd_fast._kernels.joint import N_PARAMS, jenkins_row
 from tfd_fast.errors import ParameterError, ParameterTypeError, is_integer, is_real, suggest
 from tfd_fast.schema import StructureArrays
 
@@ -155,11 +155,9 @@ class Contact:
         """The weight vector w (length n) with u = w . q."""
         return placement_weights(self, n)
 
-    def params_row(self) -> list:
-        """The contact's row of StructureArrays.contact_params (_kernels/joint.py columns)."""
-        row = [0.0] * N_PARAMS
-        row[C_KD], row[C_MU_N0], row[C_MU_GAMMA], row[C_LAW] = self.kd, self.mu_n0, self.mu_gamma, LAW_JENKINS
-        return row
+    def params_row(self) -> np.ndarray:
+        """The contact's row of StructureArrays.contact_params (_kernels/joint.py)."""
+        return jenkins_row(self.kd, self.mu_n0, self.mu_gamma)
 
 
 def _response_index(response, names):
