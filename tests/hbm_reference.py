@@ -105,7 +105,7 @@ def sampled_balance(M, C, K, force, W, params, omega, H, Q, samples=SAMPLES):
     R[:, 2] += np.imag(force)
     U = W @ Q
     coef = np.zeros(2 * H + 1)
-    for j, (kd, mu_n0, mu_gamma) in enumerate(params):
+    for j, (kd, mu_n0, mu_gamma) in enumerate(np.asarray(params)[:, :3]):  # the Jenkins columns
         _sampled_contact(np.ascontiguousarray(U[j]), H, kd, mu_n0, mu_gamma, samples, coef)
         R += np.outer(W[j], coef)
     return R.reshape(-1)

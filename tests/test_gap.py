@@ -12,7 +12,7 @@ import pytest
 
 import tfd_fast as tfd
 from tfd_fast._kernels import aft
-from tfd_fast._kernels.joint import gap_row
+from tfd_fast.schema import gap_row
 
 sys.path.insert(0, os.path.dirname(__file__))
 from reference_gap import reference_gap_steady_state  # noqa: E402
@@ -270,3 +270,112 @@ def test_a_gap_states_are_named_and_seed_the_next_point():
     again = tfd.steady_state(s, omega, init=r)
     assert again.status == "ok" and again.amp == pytest.approx(r.amp, rel=1e-9)
     assert not r.always_stuck
+
+
+GAP_STUDY = """
+study: stop
+model: structure
+method: [ti, hbm]
+structure:
+  M: [[1.0]]
+  K: [[1.0]]
+  C: [[0.05]]
+  force: [1.0]
+  dof_names: [tip]
+contacts:
+  - {name: stop, law: gap, dof: tip, k: 10.0, two_sided: false}
+params:
+  omega: [0.6, 1.0]
+  stop.gap: [0.5, 2.0]
+solver: {harmonics: 15}
+"""
+
+
+def test_a_study_with_a_gap_contact(tmp_path):
+    """law: gap in a study: its fields as axes and columns (in place of the Jenkins ones), its
+    pressed share; the same points as the API's."""
+    import pandas as pd
+
+    from tfd_fast.run import runner
+    from tfd_fast.studies import study as st
+
+    (tmp_path / "s.yaml").write_text(GAP_STUDY)
+    df = pd.read_parquet(runner.run(st.load(tmp_path / "s.yaml"), tmp_path / "out", jobs=1).table)
+    assert len(df) == 8 and set(df["status"]) == {"ok"}
+    assert set(df["gap_stop"]) == {0.5, 2.0} and set(df["k_stop"]) == {10.0}
+    assert "kd_stop" not in df.columns and df["kd"].isna().all()
+    assert (df["e_friction_stop"] == 0.0).all()
+    row = df[(df.method == "ti") & (df.omega == 1.0) & (df.gap_stop == 0.5)].iloc[0]
+    r = tfd.steady_state(_oscillator(10.0, 0.5), 1.0)
+    # the study sweeps omega (each point continued from the last): the same orbit to tol
+    assert row["amp"] == pytest.approx(r.amp, rel=1e-9)
+    assert row["stick_fraction_stop"] == pytest.approx(r.stick_fractions[0], abs=1e-9)
+    assert row["stick_fraction_stop"] > 0.0
+
+
+@pytest.mark.parametrize(
+    "edit, where, message",
+    [
+        ("  stop.gap: [0.5, 2.0]", "contacts[0].gap", "missing"),
+        ("two_sided: false", "contacts[0].two_sided", "two_sided must be true or false"),
+        ("k: 10.0", "contacts[0].kd", r"unknown contact key \(law gap\)"),
+        ("k: 10.0", "contacts[0].k", "k must be > 0"),
+    ],
+)
+def test_bad_gap_studies_are_refused(tmp_path, edit, where, message):
+    from tfd_fast.errors import StudyError
+    from tfd_fast.studies import study as st
+
+    replacement = {
+        "  stop.gap: [0.5, 2.0]": "  stop.k: [1.0, 2.0]",
+        "two_sided: false": "two_sided: 3",
+        "contacts[0].kd": "kd: 10.0",
+        "contacts[0].k": "k: -1.0",
+    }
+    text = GAP_STUDY.replace(edit, replacement.get(where, replacement.get(edit, edit)))
+    (tmp_path / "s.yaml").write_text(text)
+    with pytest.raises(StudyError, match=message) as e:
+        st.load(tmp_path / "s.yaml")
+    assert where in str(e.value)
+
+
+def test_harmonic_balance_sees_the_period_doubling_instability_of_a_stop():
+    # near 0.8 a stop at gap 2 repels by a real negative multiplier (time integration and the
+    # reference: 1.8146); Hill's exponents sit on the edge of the strip, Im = +-omega/2, as two
+    # conjugate pairs, each one multiplier: counted once each, the growing one is found
+    s = _oscillator(10.0, 2.0)
+    ti = tfd.steady_state(s, 0.8)
+    assert ti.status == "unstable"
+    for H in (5, 15):
+        h = tfd.hbm(s, 0.8, harmonics=H, stability=True)
+        assert h.stable is False
+        assert h.floquet == pytest.approx(ti.floquet, rel=1e-2)
+
+
+def _bilinear_backbone(A, k_gap, gap):
+    """(omega, first-harmonic amplitude) of the free undamped oscillation of m = k = 1 with a
+    stop k_gap at u = gap reaching u = A > gap: closed-form pieces (the stiff arc about its own
+    equilibrium, the soft arc about 0, matched at u = gap), the harmonic by dense quadrature."""
+    ue, w1 = k_gap * gap / (1 + k_gap), math.sqrt(1 + k_gap)
+    t1 = math.acos((gap - ue) / (A - ue)) / w1  # from the top to the stop's level
+    B = math.hypot(gap, w1 * (A - ue) * math.sin(w1 * t1))  # the soft arc's amplitude
+    phi0 = math.acos(gap / B)
+    T = 2 * t1 + 2 * (math.pi - phi0)
+    t = (np.arange(400_000) + 0.5) * T / 400_000
+    tt = np.where(t > T / 2, t - T, t)
+    stiff = np.abs(tt) < t1
+    u = np.where(stiff, ue + (A - ue) * np.cos(w1 * tt), B * np.cos(phi0 + (t - t1)))
+    w = 2 * math.pi / T
+    return w, math.hypot(2 * np.mean(u * np.cos(w * t)), 2 * np.mean(u * np.sin(w * t)))
+
+
+def test_the_nonlinear_mode_of_a_stop_is_the_bilinear_backbone():
+    k_gap, gap = 3.0, 1.0
+    s = tfd.Structure(M=[[1.0]], K=[[1.0]], force=0, contacts=[tfd.Gap(k_gap, gap, dof=0)])
+    ref = [_bilinear_backbone(A, k_gap, gap) for A in (1.2, 1.5, 2.0, 3.0)]
+    m = tfd.nonlinear_mode(s, [a for _, a in ref], harmonics=21)
+    assert all(st == "ok" for st in m.status)
+    np.testing.assert_allclose(m.omega, [w for w, _ in ref], rtol=3e-7)
+    # below the stop it is the linear mode
+    low = tfd.nonlinear_mode(s, [0.5], harmonics=5)
+    assert low.omega[0] == pytest.approx(1.0, rel=1e-12)

@@ -10,7 +10,7 @@ from hbm_reference import one_term, sampled_contact_force
 
 import tfd_fast as tfd
 from tfd_fast._kernels import aft
-from tfd_fast._kernels.joint import jenkins_row
+from tfd_fast.schema import jenkins_row
 
 KD, MU = 0.1, 0.5
 

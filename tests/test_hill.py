@@ -11,7 +11,7 @@ from conftest import FIG4, tunable
 from scipy.linalg import eig
 
 import tfd_fast as tfd
-from tfd_fast._kernels.joint import jenkins_row
+from tfd_fast.schema import jenkins_row
 from tfd_fast.solvers import hill
 
 

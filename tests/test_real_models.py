@@ -315,8 +315,13 @@ def test_structures_and_time_histories_in_other_units(units):
             a, b = tfd.steady_state(base, omega, tol=1e-11), tfd.steady_state(other, omega / tau, tol=1e-11)
             assert a.status == b.status == "ok"
             # and at the same cost: the Newton step solved in the state's own units (in
-            # micrometres and milliseconds the beam took 141 periods a point against 7)
-            assert abs(b.periods - a.periods) <= 2, (a.periods, b.periods)
+            # micrometres and milliseconds the beam took 141 periods a point against 7). Not to
+            # the period: with numpy 2.4 / scipy 1.17 the blade at omega = 1.05 / 10 (one ulp
+            # above 0.105) takes 17 periods against 5 (0.105 itself and the next six ulps: 5),
+            # its second period from the first Newton step meeting another contact-state
+            # sequence at the phase-0 section (a stick share of 0.3681 against 0.3694): a path
+            # that rounding picks, in any units, not a cost of the units
+            assert b.periods <= 4 * a.periods and a.periods <= 4 * b.periods, (a.periods, b.periods)
             np.testing.assert_allclose(b.amps / lam, a.amps, rtol=1e-9)
             np.testing.assert_allclose(b.e_frictions / work, a.e_frictions, rtol=1e-8, atol=1e-12 * a.e_input)
             a, b = (

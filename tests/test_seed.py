@@ -12,7 +12,8 @@ from conftest import one_dof
 
 import tfd_fast as tfd
 from tfd_fast._kernels import aft, seed, shooting
-from tfd_fast._kernels.joint import STICK, jenkins_row
+from tfd_fast._kernels.joint import STICK
+from tfd_fast.schema import jenkins_row
 from tfd_fast.solvers.packing import packed
 
 

@@ -24,7 +24,7 @@ def test_tunable_to_structure_holds_the_paper_equations():
     np.testing.assert_array_equal(a.K, np.diag([0.9, 0.05]))
     np.testing.assert_array_equal(a.C, np.diag([0.1, 0.0]))
     np.testing.assert_array_equal(a.W, [[1.0, -1.0]])  # u = x - y
-    np.testing.assert_array_equal(a.contact_params, [[0.05, 1.0, 0.01]])
+    np.testing.assert_array_equal(a.contact_params, [[0.05, 1.0, 0.01, 0.0, 0.0]])  # law 0: Jenkins
     np.testing.assert_array_equal(a.force_re, [1.0, 0.0])
     assert s.dof_names == ("blade", "tuner") and s.contact_names == ("joint",)
 

@@ -101,7 +101,7 @@ def test_inline_matrices_are_the_paper_tunable_model(tmp_path):
         m = s.model_for(line.params)
         a = m.arrays()
         np.testing.assert_array_equal(a.W, [[1.0, -1.0]])
-        assert a.contact_params[0].tolist() == [0.09, line.params["joint.mu_n0"], 0.01]
+        assert a.contact_params[0, :3].tolist() == [0.09, line.params["joint.mu_n0"], 0.01]
         assert a.force_re.tolist() == [line.params["force_scale"], 0.0]
         seen.add((line.params["joint.mu_n0"], line.params["force_scale"]))
     assert seen == {(1.0, 1.0), (1.0, 2.0), (2.0, 1.0), (2.0, 2.0)}

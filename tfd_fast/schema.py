@@ -172,6 +172,30 @@ def schema_for(study):
 # ------------------------------------------------------------- the kernels' arrays, by name
 
 
+# a contact's row of StructureArrays.contact_params: its law and its numbers. A Jenkins joint
+# (tfd.Contact) fills kd, mu_n0, mu_gamma; a gap (tfd.Gap) its stiffness in C_KD and its gap in
+# C_GAP. _kernels/joint.py writes each law's physics once, on these rows.
+LAW_JENKINS = 0
+LAW_GAP = 1
+LAW_GAP_TWO_SIDED = 2
+C_KD, C_MU_N0, C_MU_GAMMA, C_LAW, C_GAP = 0, 1, 2, 3, 4
+N_PARAMS = 5
+
+
+def jenkins_row(kd, mu_n0, mu_gamma=0.0):
+    """The parameter row of a Jenkins joint (Structure.arrays, and tests that call a kernel)."""
+    row = np.zeros(N_PARAMS)
+    row[C_KD], row[C_MU_N0], row[C_MU_GAMMA], row[C_LAW] = kd, mu_n0, mu_gamma, LAW_JENKINS
+    return row
+
+
+def gap_row(k, gap, two_sided=False):
+    """The parameter row of a gap (tfd.Gap)."""
+    row = np.zeros(N_PARAMS)
+    row[C_KD], row[C_GAP], row[C_LAW] = k, gap, LAW_GAP_TWO_SIDED if two_sided else LAW_GAP
+    return row
+
+
 class StructureArrays(NamedTuple):
     """What the kernels read (float64, C-contiguous): n DOFs, k contacts.
 

@@ -35,28 +35,17 @@ GAP_APART = OPEN
 GAP_POS = SLIP_POS
 GAP_NEG = SLIP_NEG
 
-# the laws
-LAW_JENKINS = 0
-LAW_GAP = 1
-LAW_GAP_TWO_SIDED = 2
-
-# columns of the contact parameter rows
-C_KD, C_MU_N0, C_MU_GAMMA, C_LAW, C_GAP = 0, 1, 2, 3, 4
-N_PARAMS = 5
-
-
-def jenkins_row(kd, mu_n0, mu_gamma=0.0):
-    """The parameter row of a Jenkins joint (plain Python: Structure.arrays and tests)."""
-    row = np.zeros(N_PARAMS)
-    row[C_KD], row[C_MU_N0], row[C_MU_GAMMA], row[C_LAW] = kd, mu_n0, mu_gamma, LAW_JENKINS
-    return row
-
-
-def gap_row(k, gap, two_sided=False):
-    """The parameter row of a gap (tfd.Gap)."""
-    row = np.zeros(N_PARAMS)
-    row[C_KD], row[C_GAP], row[C_LAW] = k, gap, LAW_GAP_TWO_SIDED if two_sided else LAW_GAP
-    return row
+# the laws and the columns of a contact's parameter row: the data contract of
+# StructureArrays.contact_params (schema.py, which the system layer reads without numba)
+from ..schema import (  # noqa: E402
+    C_GAP,
+    C_KD,
+    C_LAW,
+    C_MU_GAMMA,
+    C_MU_N0,
+    LAW_GAP_TWO_SIDED,
+    LAW_JENKINS,
+)
 
 
 @njit(cache=True, _nrt=False, inline="always")

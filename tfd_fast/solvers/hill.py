@@ -31,6 +31,11 @@ import numpy as np
 # the dense eigenproblem has 2 N unknowns (N = n (2H + 1)) and costs about (2 N)^3: above this N
 # the stability is not computed (None)
 HILL_MAX_UNKNOWNS = 400
+# an exponent within this share of omega of Im = omega/2 is on the edge of the fundamental strip
+# (the truncation moves it off by 2e-6 at H = 15 on a stop, tests/test_gap.py),
+# and its conjugate within this share of its size the same multiplier (_fundamental)
+EDGE_RTOL = 1e-3
+PAIR_RTOL = 1e-9
 # a multiplier within this share of 1 is neutral, not growing (time integration's margin, the
 # kernels' UNSTABLE_MARGIN): a stuck joint's offset or a free DOF's position has multiplier 1
 STABLE_MARGIN = 1e-6
@@ -59,7 +64,24 @@ def floquet_exponents(M, C, J, omega, H):
     companion[N:, :N] = -Minv @ J
     companion[N:, N:] = -Minv @ A1
     lam = np.linalg.eigvals(companion)
-    return lam[np.argsort(np.abs(lam.imag), kind="stable")[: 2 * n]]
+    return _fundamental(lam[np.argsort(np.abs(lam.imag), kind="stable")], omega, 2 * n)
+
+
+def _fundamental(lam, omega, count):
+    """The first ``count`` exponents of ``lam`` (sorted by |Im|) that are distinct modulo
+    i omega. An exponent on the strip's edge, Im = +-omega/2 (a real negative multiplier: a
+    period-doubling), appears as a conjugate pair sigma +- i omega/2 that is one multiplier
+    (the two differ by i omega); counted twice it would push the other exponent of the edge out
+    (a 1-DOF stop: both pairs at +-omega/2, the growing one left out, 0.37 for 1.81)."""
+    chosen = []
+    for lam_i in lam:
+        if len(chosen) == count:
+            break
+        on_edge = abs(abs(lam_i.imag) - 0.5 * omega) <= EDGE_RTOL * omega
+        if on_edge and any(abs(c - np.conj(lam_i)) <= PAIR_RTOL * (abs(lam_i) + omega) for c in chosen):
+            continue
+        chosen.append(lam_i)
+    return np.array(chosen)
 
 
 def largest_multiplier(M, C, J, omega, H):

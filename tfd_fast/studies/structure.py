@@ -15,11 +15,13 @@
     contacts:                   # file and inline: the Jenkins contacts, each with a name and
       - {name: tip, dof: tip, kd: 0.03, mu_n0: 0.5, mu_gamma: 0.0}   # one of dof, dofs, w
       # - {name: root, law: iwan, dof: mid, kt: 0.03, fs: 0.5, chi: -0.5, beta: 0.0, sliders: 20}
+      # - {name: stop, law: gap, dof: tip, k: 5.0, gap: 0.2, two_sided: false}
     params:                     # grid axes (a number, a list or a range) and fixed values:
       omega: {start: 0.8, stop: 1.2, num: 41}    # required
       force_scale: [0.5, 1.0]                    # multiplies the force vector (default 1)
       tip.mu_n0: [0.2, 0.5, 1.0]                 # <contact>.<kd | mu_n0 | mu_gamma>
-                                                 # (an iwan contact: <kt | fs | chi | beta | sliders>)
+                                                 # (an iwan contact: <kt | fs | chi | beta | sliders>,
+                                                 # a gap: <k | gap>)
       all.kd: 0.05                               # every contact (a named one wins over all)
       mistuning: [0.0, 0.02]                     # example: any numeric generator argument
 
@@ -27,7 +29,9 @@
 tuned, tuner: true}``). Columns beyond DESIGN section 4: ``force_scale``; every given scalar
 generator argument; per contact ``kd_<c>, mu_n0_<c>, mu_gamma_<c>, e_friction_<c>,
 stick_fraction_<c>`` (an iwan contact's sliders are contacts ``<c>_0, <c>_1, ...``, and the
-element has ``kt_<c>, fs_<c>, chi_<c>, beta_<c>, sliders_<c>, e_friction_<c>``); per DOF
+element has ``kt_<c>, fs_<c>, chi_<c>, beta_<c>, sliders_<c>, e_friction_<c>``; a gap has
+``k_<c>, gap_<c>`` in place of the Jenkins fields, and its stick_fraction_<c> is the share of the
+period it is pressed); per DOF
 ``amp_<dof>, offset_<dof>``; ``amp_max, amp_max_dof``: the largest amplitude of any DOF and its
 name (a mistuned disk's worst blade). The paper's columns hold what they mean where a structure
 has it: ``kd, mu_n0, mu_gamma`` where every contact shares the value, ``f0, md, kd1`` where the
@@ -52,6 +56,7 @@ from tfd_fast.errors import suggest as _suggest
 from tfd_fast.schema import SCHEMA
 from tfd_fast.studies.values import axis, named_entries
 from tfd_fast.system import examples
+from tfd_fast.system.gap import Gap
 from tfd_fast.system.iwan import Iwan
 from tfd_fast.system.structure import (
     ALL_CONTACTS,
@@ -73,10 +78,16 @@ EXAMPLES = {
 }
 MATRIX_KEYS = ("M", "K", "C", "force", "force_im")
 COMMON_KEYS = ("dof_names", "response")
-# a contact's law and its fields (DESIGN section 10): the paper's Jenkins joint, or Segalman's
-# Iwan element (tfd.Iwan), which the structure holds as its sliders
+# a contact's law and its fields (DESIGN section 10): the paper's Jenkins joint, Segalman's
+# Iwan element (tfd.Iwan), which the structure holds as its sliders, or a gap (tfd.Gap); every
+# field can be an axis (<contact>.<field>); a gap's two_sided is a flag of its entry
 IWAN_FIELDS = ("kt", "fs", "chi", "beta", "sliders")
-LAWS = {"jenkins": CONTACT_FIELDS, "iwan": IWAN_FIELDS}
+GAP_FIELDS = ("k", "gap")
+LAWS = {"jenkins": CONTACT_FIELDS, "iwan": IWAN_FIELDS, "gap": GAP_FIELDS}
+# the entry keys of a law beside its fields: not axes
+LAW_FLAGS = {"gap": ("two_sided",)}
+# the fields an element of the law cannot do without
+REQUIRED = {"jenkins": ("kd", "mu_n0"), "iwan": ("kt", "fs"), "gap": ("k", "gap")}
 WHERE_KEYS = ("dof", "dofs", "w")
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 # the paper's parameter columns a generator argument of the same name fills (schema.PARAM_COLUMNS)
@@ -94,11 +105,16 @@ class Layout:
     contacts: tuple
     args: tuple  # (name, pyarrow type)
     elements: tuple = ()  # the Iwan elements' names: their fields and summed friction work
+    gaps: tuple = ()  # the gaps' names: their fields in place of the Jenkins ones
 
     def fields(self):
         out = [(FORCE_SCALE, pa.float64())] + list(self.args)
         out += [(f"{p}_{e}", pa.float64()) for e in self.elements for p in (*IWAN_FIELDS, "e_friction")]
-        out += [(f"{p}_{c}", pa.float64()) for c in self.contacts for p in CONTACT_FIELDS]
+        out += [
+            (f"{p}_{c}", pa.float64())
+            for c in self.contacts
+            for p in (GAP_FIELDS if c in self.gaps else CONTACT_FIELDS)
+        ]
         # a DOF named tuner fills the paper's amp_tuner, offset_tuner (schema.SCHEMA)
         out += [(f"{p}_{d}", pa.float64()) for d in self.dofs for p in ("amp", "offset") if d != TUNER]
         out += [(f"{p}_{c}", pa.float64()) for c in self.contacts for p in ("e_friction", "stick_fraction")]
@@ -114,7 +130,7 @@ class _ParamNames(tuple):
         if tuple.__contains__(self, key):
             return True
         name, dot, field = str(key).partition(".")
-        return bool(dot) and (field in CONTACT_FIELDS or field in IWAN_FIELDS) and bool(NAME.match(name))
+        return bool(dot) and any(field in fields for fields in LAWS.values()) and bool(NAME.match(name))
 
 
 @dataclass(frozen=True)
@@ -180,8 +196,9 @@ class Source:
                     kind = _arrow_type(v)
                     if kind is not None and name not in PAPER_ARGS:
                         args.setdefault(name, kind)
-        elements = tuple(c[0] for c in self.contacts if c[1].get("law", "jenkins") == "iwan")
-        layout = Layout(tuple(dofs), tuple(contacts), tuple(args.items()), elements)
+        elements = tuple(c[0] for c in self.contacts if c[1].get("law") == "iwan")
+        gaps = tuple(c[0] for c in self.contacts if c[1].get("law") == "gap")
+        layout = Layout(tuple(dofs), tuple(contacts), tuple(args.items()), elements, gaps)
         self._check_names(f, layout)
         return replace(self, layout=layout)
 
@@ -254,14 +271,14 @@ class Source:
         except ParameterError as e:
             raise StudyError(f, origin(e.name), str(e)) from None
         for i, (name, spec, _) in enumerate(self.contacts):
-            if spec.get("law") == "iwan":
-                contacts.append(self._iwan(i, name, spec, changes[name], params, origin))
+            if spec.get("law") in ELEMENTS:
+                contacts.append(self._element(i, name, spec, changes[name], params, origin))
                 continue
             values = {p: spec.get(p) for p in ("dof", "dofs", "w", "kd", "mu_n0", "mu_gamma")}
             given = {}
             for p, key in changes[name].items():
                 values[p], given[p] = params[key], origin(key)
-            for p in ("kd", "mu_n0"):
+            for p in REQUIRED["jenkins"]:
                 if values[p] is None:
                     raise StudyError(
                         f, f"contacts[{i}].{p}", f"missing (give it here or as params {name}.{p})"
@@ -297,24 +314,25 @@ class Source:
                 raise StudyError(f, "structure.file", f"{self.data_file}: {e}") from None
             raise StudyError(f, f"structure.{e.name}", str(e)) from None
 
-    def _iwan(self, i, name, spec, jenkins, params, origin):
-        """The Iwan element of contacts[i] at these params: its fields from the study's contact
-        entry, or params <name>.<field>; a Jenkins field named for it is refused (``all.``
-        fields set the Jenkins contacts only)."""
+    def _element(self, i, name, spec, jenkins, params, origin):
+        """The element (tfd.Iwan, tfd.Gap) of contacts[i] at these params: its fields from the
+        study's contact entry, or params <name>.<field>; a Jenkins field named for it is refused
+        (``all.`` fields set the Jenkins contacts only)."""
+        law = spec["law"]
         for key in jenkins.values():
             if key.startswith(f"{name}."):
                 raise StudyError(
                     self.path,
                     origin(key),
-                    f"{name} is an iwan contact: its fields are {', '.join(IWAN_FIELDS)}",
+                    f"{name} is a contact of law {law}: its fields are {', '.join(LAWS[law])}",
                 )
-        for p in ("kt", "fs"):
+        for p in REQUIRED[law]:
             if p not in spec and f"{name}.{p}" not in params:
                 raise StudyError(
                     self.path, f"contacts[{i}].{p}", f"missing (give it here or as params {name}.{p})"
                 )
         try:
-            return _iwan_of(name, spec, params)
+            return ELEMENTS[law](name, spec, params)
         except (ParameterError, ParameterTypeError) as e:
             key = f"{name}.{e.name}"
             raise StudyError(
@@ -349,7 +367,9 @@ class Source:
         for name in PAPER_ARGS:
             v = args.get(name)
             out[name] = float(v) if _arrow_type(v) == pa.float64() else None
-        table = np.array([[getattr(c, p) for p in CONTACT_FIELDS] for c in structure.contacts])
+        # the Jenkins contacts' (a gap has no kd, mu_n0, mu_gamma)
+        jenkins = [c for c in structure.contacts if isinstance(c, Contact)]
+        table = np.array([[getattr(c, p) for p in CONTACT_FIELDS] for c in jenkins])
         for j, p in enumerate(CONTACT_FIELDS):
             shared = len(table) and np.all(table[:, j] == table[0, j])
             out[p] = float(table[0, j]) if shared else None
@@ -364,6 +384,7 @@ class Source:
             v = args.get(name)
             row[name] = None if v is None else (float(v) if kind == pa.float64() else v)
         contacts = {c.name: c for c in structure.contacts}
+        gaps = set(self.layout.gaps)
         per_contact = {c: j for j, c in enumerate(structure.contact_names)}
         for name, spec, _ in self.contacts:
             if spec.get("law") == "iwan":
@@ -379,7 +400,7 @@ class Source:
         per_dof = {d: i for i, d in enumerate(structure.dof_names)}
         for c in self.layout.contacts:
             j = per_contact.get(c)
-            for p in CONTACT_FIELDS:
+            for p in GAP_FIELDS if c in gaps else CONTACT_FIELDS:
                 row[f"{p}_{c}"] = getattr(contacts[c], p) if c in contacts else None
             row[f"e_friction_{c}"] = _item(result.e_frictions, j)
             row[f"stick_fraction_{c}"] = _item(result.stick_fractions, j)
@@ -554,6 +575,17 @@ def _iwan_of(name, spec, params):
     return Iwan(**values, **{p: spec[p] for p in WHERE_KEYS if p in spec}, name=name)
 
 
+def _gap_of(name, spec, params):
+    """The tfd.Gap of the gap contact ``name`` at these params (as _iwan_of)."""
+    values = {p: params.get(f"{name}.{p}", spec.get(p)) for p in GAP_FIELDS}
+    flags = {p: spec[p] for p in LAW_FLAGS["gap"] if p in spec}
+    return Gap(**values, **flags, **{p: spec[p] for p in WHERE_KEYS if p in spec}, name=name)
+
+
+# the laws whose element a study builds itself (the Jenkins contact is built inline)
+ELEMENTS = {"iwan": _iwan_of, "gap": _gap_of}
+
+
 def _response(spec, names, raw, data_file, f):
     """structure.response: a DOF name or index, a list of weights (the response is their sum
     over the DOFs, as Structure's response=), or for a file the name of a vector it holds
@@ -645,7 +677,7 @@ def _contacts(raw, dof_names, f):
         law = c.get("law", "jenkins")
         if law not in LAWS:
             raise StudyError(f, f"{where}.law", f"unknown law {law!r}; the laws are {', '.join(LAWS)}")
-        allowed = ("name", "law", *LAWS[law], *WHERE_KEYS)
+        allowed = ("name", "law", *LAWS[law], *LAW_FLAGS.get(law, ()), *WHERE_KEYS)
         for key in c:
             if key not in allowed:
                 raise StudyError(

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tfd_fast._kernels.joint import gap_row
 from tfd_fast.errors import ParameterError, ParameterTypeError
+from tfd_fast.schema import gap_row
 from tfd_fast.system.structure import _number, check_placement, placement_weights
 
 

@@ -17,9 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tfd_fast._kernels.joint import N_PARAMS, jenkins_row
 from tfd_fast.errors import ParameterError, ParameterTypeError, is_integer, is_real, suggest
-from tfd_fast.schema import StructureArrays
+from tfd_fast.schema import N_PARAMS, StructureArrays, jenkins_row
 
 # relative tolerance of the symmetry and semi-definiteness checks: a reduced FE model written to
 # a file in single precision is symmetric to about 1e-7 of its largest entry
