@@ -19,6 +19,7 @@ from . import (
     first_engine,
     hbm,
     hbm_structures,
+    laws,
     modes,
     paper,
     runner,
@@ -44,6 +45,7 @@ ON_REQUEST = {
     "first_engine": first_engine,
     "accuracy_energies": accuracy.energies,
     "scale": scale,
+    "laws": laws,
 }
 
 

@@ -379,3 +379,28 @@ def test_the_nonlinear_mode_of_a_stop_is_the_bilinear_backbone():
     # below the stop it is the linear mode
     low = tfd.nonlinear_mode(s, [0.5], harmonics=5)
     assert low.omega[0] == pytest.approx(1.0, rel=1e-12)
+
+
+def test_peak_and_optimize_take_a_gap():
+    s = tfd.Structure(
+        M=[[1.0]], K=[[1.0]], C=[[0.05]], force=[1.0], contacts=[tfd.Gap(3.0, 2.0, dof=0, name="stop")]
+    )
+    by_hbm = tfd.peak(s, (0.8, 1.6), method="hbm", harmonics=9).peaks[0]
+    by_ti = tfd.peak(s, (0.8, 1.6), method="ti").peaks[0]
+    assert by_hbm.omega == pytest.approx(by_ti.omega, rel=1e-4)
+    assert by_hbm.amp == pytest.approx(by_ti.amp, rel=1e-4)
+    # the design parameter <contact>.gap: the optimum's peak is no higher than the box's ends'
+    best = tfd.optimize(s, {"stop.gap": (1.0, 4.0)}, (0.8, 1.6), method="hbm", harmonics=5, grid=4)
+    assert 1.0 <= best.params["stop.gap"] <= 4.0
+    for g in (1.0, 4.0):
+        end = tfd.peak(s.with_contact("stop", gap=g), (0.8, 1.6), method="hbm", harmonics=5).peaks[0]
+        assert best.peak_amp <= end.amp * (1 + 1e-9)
+
+
+def test_a_gap_field_is_set_by_name_and_a_jenkins_field_refused():
+    s = tfd.Structure(M=[[1.0]], K=[[1.0]], force=[1.0], contacts=[tfd.Gap(3.0, 2.0, dof=0, name="stop")])
+    assert s.with_contacts({"stop.gap": 0.5}).contacts[0].gap == 0.5
+    assert s.with_contacts({"all.k": 7.0}).contacts[0].k == 7.0
+    assert s.with_contacts({"all.kd": 7.0}).contacts[0].k == 3.0  # no kd: all. leaves it
+    with pytest.raises(tfd.ParameterError, match="stop has no field kd: its fields are k, gap"):
+        s.with_contacts({"stop.kd": 1.0})

@@ -169,7 +169,7 @@ def test_a_study_with_an_iwan_contact(tmp_path):
 @pytest.mark.parametrize(
     "edit, where, message",
     [
-        ("  root.fs: [0.05, 0.1]", "params.root.kd", "root is a contact of law iwan: its fields are kt, fs"),
+        ("  root.fs: [0.05, 0.1]", "params.root.kd", "root has no field kd: its fields are kt, fs"),
         ("law: iwan", "contacts[0].law", "unknown law 'iwun'; the laws are jenkins, iwan"),
         ("kt: 1.0", "contacts[0].kd", r"unknown contact key \(law iwan\)"),
         ("sliders: 8", "contacts[0].sliders", "sliders must be an integer >= 1"),

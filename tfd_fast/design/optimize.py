@@ -86,8 +86,8 @@ class _Maker:
             return None  # a user function: its keywords are its business
         if isinstance(self.base, Structure):
             names = set(CONTACT_FIELDS) | {FORCE_SCALE}
-            for c in self.base.contact_names:
-                names |= {f"{c}.{p}" for p in CONTACT_FIELDS}
+            for c, fields in self.base.contact_fields.items():
+                names |= set(fields) | {f"{c}.{p}" for p in fields}
             return names
         if isinstance(self.base, Tunable):
             return set(PAPER_PARAMS) | set(DERIVED)
@@ -143,7 +143,7 @@ def _scatter(model, factors):
         factors["mu_n0"] = factors.get("mu_n0", 1.0) * f
         factors["mu_gamma"] = factors.get("mu_gamma", 1.0) * f
     if isinstance(model, Structure):
-        changed = contact_changes(model.contact_names, factors)
+        changed = contact_changes(model.contact_names, factors, model.contact_fields)
         s = model
         for j, (name, fields) in enumerate(changed.items()):
             if fields:
@@ -157,7 +157,7 @@ def _scatter(model, factors):
 def _model_params(model):
     """The parameters of an evaluated model, as columns."""
     if isinstance(model, Structure):
-        return {f"{c.name}.{p}": getattr(c, p) for c in model.contacts for p in CONTACT_FIELDS}
+        return {f"{c.name}.{p}": getattr(c, p) for c in model.contacts for p in c.FIELDS}
     return {f.name: getattr(model, f.name) for f in dataclasses.fields(model)}
 
 

@@ -71,12 +71,14 @@ LABELS.update(
 )
 PER_NAME = (
     ("e_friction_", "friction work per cycle"),
-    ("stick_fraction_", "share of the period stuck"),
+    # a gap's is the share it is pressed (studies/structure.py)
+    ("stick_fraction_", "share of the period stuck (a gap: pressed)"),
     ("amp_", "amplitude"),
     ("offset_", "offset"),
     ("mu_n0_", r"$\mu N_0$"),
     ("mu_gamma_", r"$\mu\gamma$"),
     ("kd_", r"$K_d$"),
+    ("gap_", "gap"),
 )
 # columns that are names or counts: no unit is said on them
 UNITLESS = {

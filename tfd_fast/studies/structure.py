@@ -267,12 +267,16 @@ class Source:
         n = a["M"].shape[0] if np.ndim(a["M"]) == 2 else 1
         contacts = []
         try:
-            changes = contact_changes([c[0] for c in self.contacts], params)
+            changes = contact_changes(
+                [c[0] for c in self.contacts],
+                params,
+                {c[0]: LAWS[c[1].get("law", "jenkins")] for c in self.contacts},
+            )
         except ParameterError as e:
             raise StudyError(f, origin(e.name), str(e)) from None
         for i, (name, spec, _) in enumerate(self.contacts):
             if spec.get("law") in ELEMENTS:
-                contacts.append(self._element(i, name, spec, changes[name], params, origin))
+                contacts.append(self._element(i, name, spec, params, origin))
                 continue
             values = {p: spec.get(p) for p in ("dof", "dofs", "w", "kd", "mu_n0", "mu_gamma")}
             given = {}
@@ -314,18 +318,11 @@ class Source:
                 raise StudyError(f, "structure.file", f"{self.data_file}: {e}") from None
             raise StudyError(f, f"structure.{e.name}", str(e)) from None
 
-    def _element(self, i, name, spec, jenkins, params, origin):
+    def _element(self, i, name, spec, params, origin):
         """The element (tfd.Iwan, tfd.Gap) of contacts[i] at these params: its fields from the
-        study's contact entry, or params <name>.<field>; a Jenkins field named for it is refused
-        (``all.`` fields set the Jenkins contacts only)."""
+        study's contact entry, or params <name>.<field> (contact_changes refused a field its law
+        lacks; ``all.`` fields set the contacts that have them)."""
         law = spec["law"]
-        for key in jenkins.values():
-            if key.startswith(f"{name}."):
-                raise StudyError(
-                    self.path,
-                    origin(key),
-                    f"{name} is a contact of law {law}: its fields are {', '.join(LAWS[law])}",
-                )
         for p in REQUIRED[law]:
             if p not in spec and f"{name}.{p}" not in params:
                 raise StudyError(
@@ -345,7 +342,7 @@ class Source:
         if self.kind != "example":
             return structure
         try:
-            changes = contact_changes(structure.contact_names, params)
+            changes = contact_changes(structure.contact_names, params, structure.contact_fields)
         except ParameterError as e:
             raise StudyError(self.path, origin(e.name), str(e)) from None
         for j, fields in enumerate(changes.values()):

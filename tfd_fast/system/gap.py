@@ -17,6 +17,7 @@ the crossings of u = +-gap in closed form (_kernels/aft.py).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -39,6 +40,8 @@ class Gap:
     Results read its pressed share of the period where a friction contact's reads its stuck
     share (``stick_fractions``); a gap does no friction work.
     """
+
+    FIELDS: ClassVar[tuple] = ("k", "gap")  # what <contact>.<field> may set
 
     k: float
     gap: float

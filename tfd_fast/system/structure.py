@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import KW_ONLY, dataclass, field, replace
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -30,24 +31,34 @@ CONTACT_FIELDS = ("kd", "mu_n0", "mu_gamma")
 ALL_CONTACTS = "all"
 
 
-def contact_changes(contact_names, values):
+def contact_changes(contact_names, values, fields=None):
     """The one ``<contact>.<field>`` rule of studies, design parameters and scatter: each key
     of ``values`` is ``<contact>.<field>`` (that contact), ``all.<field>`` or a bare
-    ``<field>`` (every contact); a named contact wins over ``all`` and the bare field, whatever
-    the order. Keys that are no contact field are left out. Returns {contact: {field: key}},
-    the key that sets each field; ParameterError naming the known contacts for an unknown one."""
+    ``<field>`` (every contact that has the field); a named contact wins over ``all`` and the
+    bare field, whatever the order. Keys that are no contact field are left out. ``fields``:
+    {contact: its fields} (default: every contact a Jenkins contact, CONTACT_FIELDS; a gap's
+    are Gap.FIELDS). Returns {contact: {field: key}}, the key that sets each field;
+    ParameterError naming the known contacts for an unknown one, or the contact's fields for a
+    field it lacks."""
     names = tuple(contact_names)
+    fields = {name: CONTACT_FIELDS for name in names} if fields is None else fields
+    known = set(CONTACT_FIELDS).union(*fields.values())
     changes = {name: {} for name in names}
-    keys = [(key, *key.rpartition(".")[::2]) for key in values if key.rpartition(".")[2] in CONTACT_FIELDS]
+    keys = [(key, *key.rpartition(".")[::2]) for key in values if key.rpartition(".")[2] in known]
     # every contact's keys first, then the named ones, which so overwrite them
     for key, contact, part in sorted(keys, key=lambda k: k[1] not in ("", ALL_CONTACTS)):
         if contact in ("", ALL_CONTACTS):
             for name in names:
-                changes[name][part] = key
-        elif contact in names:
-            changes[contact][part] = key
-        else:
+                if part in fields[name]:
+                    changes[name][part] = key
+        elif contact not in names:
             raise unknown_contact(key, contact, names)
+        elif part not in fields[contact]:
+            raise ParameterError(
+                key, f"{contact} has no field {part}: its fields are {', '.join(fields[contact])}"
+            )
+        else:
+            changes[contact][part] = key
     return changes
 
 
@@ -130,6 +141,8 @@ class Contact:
     dofs     : (i, j), meaning w = e_i - e_j (a contact between two DOFs).
     name     : the contact's name in results and columns (default ``c<index>``).
     """
+
+    FIELDS: ClassVar[tuple] = CONTACT_FIELDS  # what <contact>.<field> may set
 
     kd: float
     mu_n0: float
@@ -386,6 +399,11 @@ class Structure(Packable):
     def contact_names(self) -> tuple:
         return tuple(c.name for c in self.contacts)
 
+    @property
+    def contact_fields(self) -> dict:
+        """{contact: the fields of its law} (Contact.FIELDS, Gap.FIELDS)."""
+        return {c.name: c.FIELDS for c in self.contacts}
+
     def arrays(self) -> StructureArrays:
         """The packed arrays every kernel reads (see StructureArrays)."""
         n = self.ndof
@@ -415,7 +433,7 @@ class Structure(Packable):
         """A copy with contact parameters changed by ``values`` ({key: value}, keys as in
         contact_changes: ``<contact>.<field>``, ``all.<field>`` or a bare field)."""
         s = self
-        for name, fields in contact_changes(self.contact_names, values).items():
+        for name, fields in contact_changes(self.contact_names, values, self.contact_fields).items():
             if fields:
                 s = s.with_contact(name, **{f: values[key] for f, key in fields.items()})
         return s

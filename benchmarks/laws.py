@@ -1,0 +1,179 @@
+"""Contact laws (issue 28): the cost of a point by time integration and harmonic balance for each
+law (the Jenkins joint, the Iwan element of 20 sliders, a one- and a two-sided gap) on a
+one-DOF oscillator and the 3-DOF cantilever blade, and the exact AFT of a gap against an
+NLvib-style sampled AFT (the force at N equally spaced samples of the period, projected on the
+harmonics) at equal cost: the error of the force's coefficients where the two cost the same, and
+the samples the sampled one needs for 1e-6.
+
+``python -m benchmarks laws``.
+"""
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+from numba import njit
+
+import tfd_fast as tfd
+from tfd_fast._kernels import aft
+from tfd_fast.schema import gap_row
+
+from .common import timings, write
+
+OMEGAS = np.linspace(0.8, 1.2, 21)
+LAWS = ("jenkins", "iwan", "gap", "gap two-sided")
+
+
+def _element(law, where):
+    """The law's element on ``where`` (dof=...), sized for a unit-force, unit-stiffness system:
+    every law changes the resonance visibly at f = 1."""
+    if law == "jenkins":
+        return tfd.Contact(0.3, 0.5, **where, name="c")
+    if law == "iwan":
+        return tfd.Iwan(kt=0.3, fs=0.5, sliders=20, **where, name="c")
+    if law == "gap":
+        return tfd.Gap(3.0, 2.0, **where, name="c")
+    return tfd.Gap(3.0, 2.0, two_sided=True, **where, name="c")
+
+
+def _models(law):
+    one = tfd.Structure(M=[[1.0]], K=[[1.0]], C=[[0.05]], force=[1.0], contacts=[_element(law, {"dof": 0})])
+    blade = tfd.examples.cantilever_blade()
+    # the blade's tip contact replaced by the law's element (its tip force 1, its first mode 1)
+    blade = dataclasses.replace(blade, contacts=(_element(law, {"dof": 2}),))
+    return {"one-DOF": one, "3-DOF blade": blade}
+
+
+def _per_point(fn, repeats):
+    t = timings(fn, repeats)
+    return {k: (v / OMEGAS.size if k != "repeats" else v) for k, v in t.items()}
+
+
+def _costs(repeats):
+    table = {}
+    for law in LAWS:
+        for label, model in _models(law).items():
+            tfd.sweep(model, OMEGAS[:2])  # compile, outside the timing
+            tfd.hbm_sweep(model, OMEGAS[:2], harmonics=5)
+            ti = tfd.sweep(model, OMEGAS)
+            row = {
+                "ti": _per_point(lambda m=model: tfd.sweep(m, OMEGAS), repeats),
+                "ti_ok": sum(p.status in ("ok", "unstable") for p in ti),
+            }
+            for H in (5, 15):
+                hb = tfd.hbm_sweep(model, OMEGAS, harmonics=H)
+                row[f"hbm_H{H}"] = _per_point(
+                    lambda m=model, h=H: tfd.hbm_sweep(m, OMEGAS, harmonics=h), repeats
+                )
+                row[f"hbm_H{H}_ok"] = sum(p.status == "ok" for p in hb)
+            table[f"{label}, {law}"] = row
+    return table
+
+
+@njit(cache=True)
+def sampled_gap_force(k, gap, U, H, N, cos_tab, sin_tab, coef):
+    """The NLvib way: u at N samples (cos_tab, sin_tab: cos and sin of h theta_i, N x H), the
+    force there, its coefficients by the discrete Fourier sums (the trapezoid rule)."""
+    coef[:] = 0.0
+    for i in range(N):
+        u = U[0]
+        for h in range(H):
+            u += U[2 * h + 1] * cos_tab[i, h] + U[2 * h + 2] * sin_tab[i, h]
+        f = k * max(0.0, u - gap)
+        coef[0] += f
+        for h in range(H):
+            coef[2 * h + 1] += f * cos_tab[i, h]
+            coef[2 * h + 2] += f * sin_tab[i, h]
+    coef[0] /= N
+    for r in range(1, 2 * H + 1):
+        coef[r] *= 2.0 / N
+
+
+def _median_seconds(fn, n_calls):
+    best = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(n_calls):
+            fn()
+        best.append((time.perf_counter() - t0) / n_calls)
+    return float(np.median(best))
+
+
+def _aft_versus_sampled(H):
+    """Exact against sampled AFT of a stop k max(0, u - gap) along a motion with H harmonics
+    (a decaying spectrum, the stop pressed for about a fifth of the period)."""
+    rng = np.random.default_rng(H)
+    U = np.zeros(2 * H + 1)
+    U[1] = 1.0
+    U[3:] = 0.1 * rng.standard_normal(2 * H - 2) / np.repeat(np.arange(2, H + 1), 2) ** 2
+    k, gap = 3.0, 0.6
+    cp = gap_row(k, gap)
+    pieces, table = aft.workspace(H)
+    coef, jac = np.zeros(2 * H + 1), np.zeros((2 * H + 1, 2 * H + 1))
+    exact = lambda: aft.contact_force(cp, U, H, 0.0, coef, jac, pieces, table)  # noqa: E731
+    exact()
+    t_exact = _median_seconds(exact, 2000)
+    # the reference: the exact pieces' coefficients, checked against a dense midpoint rule
+    ref = coef.copy()
+    rows = []
+    for N in [2**m for m in range(4, 17)]:
+        theta = 2 * math.pi * np.arange(N) / N
+        hs = np.arange(1, H + 1)
+        ct, st = np.cos(np.outer(theta, hs)), np.sin(np.outer(theta, hs))
+        out = np.zeros(2 * H + 1)
+        run = lambda N=N, ct=ct, st=st, out=out: sampled_gap_force(k, gap, U, H, N, ct, st, out)  # noqa: E731
+        run()
+        t = _median_seconds(run, max(20, 200_000 // N))
+        err = float(np.max(np.abs(out - ref)) / np.max(np.abs(ref)))
+        rows.append({"samples": N, "seconds": t, "error": err})
+    cheaper = [r for r in rows if r["seconds"] <= t_exact]
+    at_cost = cheaper[-1] if cheaper else rows[0]
+    needed = next((r["samples"] for r in rows if r["error"] <= 1e-6), None)
+    return {
+        "harmonics": H,
+        "exact_seconds": t_exact,
+        "sampled": rows,
+        "at_equal_cost": at_cost,
+        "samples_for_1e-6": needed,
+    }
+
+
+def run(quick=False):
+    repeats = 1 if quick else 3
+    payload = {
+        "omegas": [float(OMEGAS[0]), float(OMEGAS[-1]), int(OMEGAS.size)],
+        "costs": _costs(repeats),
+        "aft": [_aft_versus_sampled(H) for H in ((5,) if quick else (5, 15))],
+    }
+    return write("laws", payload)
+
+
+def summary(result):
+    lines = [
+        f"Per point along a sweep of {result['omegas'][2]} omegas in [{result['omegas'][0]}, "
+        f"{result['omegas'][1]}] (median of repeats), ms:",
+        "",
+        "| model, law | TI | HBM H 5 | HBM H 15 | converged (TI / H 5 / H 15) |",
+        "|---|---|---|---|---|",
+    ]
+    n = result["omegas"][2]
+    for label, r in result["costs"].items():
+        lines.append(
+            f"| {label} | {1e3 * r['ti']['median']:.3g} | {1e3 * r['hbm_H5']['median']:.3g} | "
+            f"{1e3 * r['hbm_H15']['median']:.3g} | {r['ti_ok']} / {r['hbm_H5_ok']} / {r['hbm_H15_ok']} of {n} |"
+        )
+    lines += [
+        "",
+        "Exact AFT of a stop against a sampled AFT (force at N samples, discrete Fourier sums):",
+        "",
+        "| H | exact, us a call | sampled at equal cost: N, its error | samples for 1e-6 |",
+        "|---|---|---|---|",
+    ]
+    for a in result["aft"]:
+        e = a["at_equal_cost"]
+        lines.append(
+            f"| {a['harmonics']} | {1e6 * a['exact_seconds']:.2f} | {e['samples']}, {e['error']:.1e} | "
+            f"{a['samples_for_1e-6']} |"
+        )
+    return "\n".join(lines)
