@@ -173,13 +173,19 @@ def schema_for(study):
 
 
 # a contact's row of StructureArrays.contact_params: its law and its numbers. A Jenkins joint
-# (tfd.Contact) fills kd, mu_n0, mu_gamma; a gap (tfd.Gap) its stiffness in C_KD and its gap in
-# C_GAP. _kernels/joint.py writes each law's physics once, on these rows.
+# (tfd.Contact) fills kd, mu_n0, mu_gamma; a gap (tfd.Gap) its stiffness in C_KD, its gap in
+# C_GAP. A 2D friction contact (tfd.Contact2D) is two rows, the tangential one and right after
+# it the normal one: the tangential row a Jenkins joint whose limit follows the normal motion v
+# (C_KD kt, C_MU_N0 mu n0, C_LIMIT_V mu kn: L = mu (n0 + kn v)), the normal row a gap on v
+# (C_KD kn, C_GAP -n0 / kn) with the constant force C_OFFSET = -n0 (N - n0 acts, N = max(0, n0 +
+# kn v)). _kernels/joint.py writes each law's physics once, on these rows.
 LAW_JENKINS = 0
 LAW_GAP = 1
 LAW_GAP_TWO_SIDED = 2
-C_KD, C_MU_N0, C_MU_GAMMA, C_LAW, C_GAP = 0, 1, 2, 3, 4
-N_PARAMS = 5
+LAW_2D_TANGENT = 3
+LAW_2D_NORMAL = 4
+C_KD, C_MU_N0, C_MU_GAMMA, C_LAW, C_GAP, C_LIMIT_V, C_OFFSET = 0, 1, 2, 3, 4, 5, 6
+N_PARAMS = 7
 
 
 def jenkins_row(kd, mu_n0, mu_gamma=0.0):
@@ -194,6 +200,14 @@ def gap_row(k, gap, two_sided=False):
     row = np.zeros(N_PARAMS)
     row[C_KD], row[C_GAP], row[C_LAW] = k, gap, LAW_GAP_TWO_SIDED if two_sided else LAW_GAP
     return row
+
+
+def contact2d_rows(kt, kn, mu, n0):
+    """The two parameter rows (tangential, normal) of a 2D friction contact (tfd.Contact2D)."""
+    t, nrm = np.zeros(N_PARAMS), np.zeros(N_PARAMS)
+    t[C_KD], t[C_MU_N0], t[C_LIMIT_V], t[C_LAW] = kt, mu * n0, mu * kn, LAW_2D_TANGENT
+    nrm[C_KD], nrm[C_GAP], nrm[C_OFFSET], nrm[C_LAW] = kn, -n0 / kn, -n0, LAW_2D_NORMAL
+    return t, nrm
 
 
 class StructureArrays(NamedTuple):

@@ -24,6 +24,7 @@ from .joint import (
     C_LAW,
     C_MU_GAMMA,
     C_MU_N0,
+    C_OFFSET,
     LAW_GAP_TWO_SIDED,
     OPEN,
     SLIP_NEG,
@@ -451,6 +452,7 @@ def gap_force(cp, U, H, coef, jac, times, table):
             _add_piece(H, ta, tb, k * g, k, U, table, coef, jac)
             pressed += tb - ta
     _normalise(coef, jac)
+    coef[0] += cp[C_OFFSET]  # a constant force (a 2D contact's normal row: -n0)
     return pressed / two_pi
 
 

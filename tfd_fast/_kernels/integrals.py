@@ -28,7 +28,7 @@ that nothing overflows whatever the time unit; the weights absorb the rest.
 import numpy as np
 from numba import njit
 
-from .joint import force_coeffs, slip_rate_factor
+from .joint import force_coeffs, partner, slip_rates
 
 # integrands (columns of stepper's ints rows): input, viscous, x cos, x sin of the response DOF,
 # then friction per contact
@@ -101,8 +101,8 @@ def factors(coef, nt, dt, modes, ks, resp, P):
         P[m, P_SIN] = power * coef[m, nd + 2]
         P[m, P_X] = power * coef[m, resp]
         for j in range(k):
-            f_u, f_s, f_1 = force_coeffs(modes[j], cp[j])
-            r = slip_rate_factor(modes[j], cp[j])
+            f_u, f_s, f_1, f_v = force_coeffs(modes[j], cp[j])
+            r, r_v = slip_rates(modes[j], cp[j])
             u = 0.0
             ud = 0.0
             for c in range(n):
@@ -110,6 +110,16 @@ def factors(coef, nt, dt, modes, ks, resp, P):
                 ud += W[j, c] * coef[m, n + c]
             P[m, P_CONTACTS + 2 * j] = power * (f_u * u + f_s * coef[m, 2 * n + j] + f_1 * coef[m, nd])
             P[m, P_CONTACTS + 2 * j + 1] = power * r * ud
+            if f_v != 0.0 or r_v != 0.0:
+                # a 2D tangential row: its force and slip rate follow its partner's v
+                p = partner(j, cp[j])
+                v = 0.0
+                vd = 0.0
+                for c in range(n):
+                    v += W[p, c] * coef[m, c]
+                    vd += W[p, c] * coef[m, n + c]
+                P[m, P_CONTACTS + 2 * j] += power * f_v * v
+                P[m, P_CONTACTS + 2 * j + 1] += power * r_v * vd
         power *= dt
 
 

@@ -3,22 +3,32 @@ each law is written down.
 
 In every state of a contact its force, the rate of its internal variable s and both leave
 conditions are linear in the contact's own scalars: its displacement u = w . q, its rate
-u' = w . q', s and the constant 1. This module gives those coefficients; the kernels assemble
-from them, for any combination of contact states, the linear ODE of the augmented state
-(structure.py, stepper.py) and the scalar functions of time whose roots are the transitions.
+u' = w . q', s, the constant 1 and, for the tangential row of a 2D contact, its partner's normal
+displacement v = w_n . q and rate v' (the row right after it: ``partner``; for every other
+contact the coefficients of v and v' are 0). This module gives those coefficients; the kernels
+assemble from them, for any combination of contact states, the linear ODE of the augmented
+state (structure.py, stepper.py) and the scalar functions of time whose roots are the
+transitions.
 
-    fn    = F_U u + F_S s + F_1                 (force_coeffs)
-    s'    = r u'                                 (slip_rate_factor)
-    g_e   = A_U u + A_UD u' + A_S s + A_1 <= 0   while the contact stays in its state (leave_coeffs)
+    fn    = F_U u + F_S s + F_1 + F_V v                          (force_coeffs)
+    s'    = r u' + r_v v'                                         (slip_rates)
+    g_e   = A_U u + A_UD u' + A_S s + A_1 + A_V v + A_VD v' <= 0  while the contact stays in
+                                                                  its state (leave_coeffs)
 
-A contact's parameters are its row of StructureArrays.contact_params, columns C_*: the law
-(C_LAW) and its numbers.
+A contact's parameters are its row of StructureArrays.contact_params, columns C_* (schema.py):
+the law (C_LAW) and its numbers.
 - LAW_JENKINS, the paper's joint (kd, mu_n0, mu_gamma): s the slip; states STICK, SLIP_POS,
   SLIP_NEG, OPEN.
 - LAW_GAP and LAW_GAP_TWO_SIDED, a unilateral spring (tfd.Gap: k in C_KD, the gap in C_GAP):
-  fn = k max(0, u - gap) (+ k min(0, u + gap) two-sided). It has no memory: s is held (r = 0)
-  and never enters its force. Its states reuse the codes: GAP_APART (OPEN), GAP_POS (pressed at
-  +gap, SLIP_POS' code), GAP_NEG (pressed at -gap, SLIP_NEG's).
+  fn = k max(0, u - gap) (+ k min(0, u + gap) two-sided) + C_OFFSET. It has no memory: s is held
+  (r = 0) and never enters its force. Its states reuse the codes: GAP_APART (OPEN), GAP_POS
+  (pressed at +gap, SLIP_POS' code), GAP_NEG (pressed at -gap, SLIP_NEG's).
+- LAW_2D_NORMAL, the normal row of a 2D contact (tfd.Contact2D): a gap on v with the offset
+  -n0, so that fn = N - n0, N = max(0, n0 + kn v); closed is GAP_POS, separated GAP_APART.
+- LAW_2D_TANGENT, its tangential row: a Jenkins joint (kt, limit L = mu n0 + mu kn v, the
+  normal force's) whose separation and closing are its partner's: when the normal row separates
+  it is OPEN (s follows u), when it closes the slider is at u, stuck if |kt u'| <= L' there, else
+  slipping along u' (closing_mode; stepper.switch_contact switches the two together).
 """
 
 import numpy as np
@@ -41,51 +51,90 @@ from ..schema import (  # noqa: E402
     C_GAP,
     C_KD,
     C_LAW,
+    C_LIMIT_V,
     C_MU_GAMMA,
     C_MU_N0,
+    C_OFFSET,
+    LAW_2D_NORMAL,
+    LAW_2D_TANGENT,
+    LAW_GAP,
     LAW_GAP_TWO_SIDED,
-    LAW_JENKINS,
 )
+
+# a leave condition that never fires
+NEVER = (0.0, 0.0, 0.0, -1.0, 0.0, 0.0)
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def is_gap(cp):
-    return cp[C_LAW] != LAW_JENKINS
+    """The contact is a unilateral spring: a tfd.Gap, or the normal row of a 2D contact."""
+    law = cp[C_LAW]
+    return law == LAW_GAP or law == LAW_GAP_TWO_SIDED or law == LAW_2D_NORMAL
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def slip_rate_factor(mode, cp):
-    """ds/du' in each state: s' = factor * u' (DESIGN section 2); a gap holds s."""
+def is_coupled_normal(cp):
+    """The contact is the normal row of a 2D contact: its switches switch the row before it."""
+    return cp[C_LAW] == LAW_2D_NORMAL
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def is_friction(cp):
+    """The contact is a Jenkins slider: a tfd.Contact, or the tangential row of a 2D contact."""
+    return not is_gap(cp)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def partner(j, cp):
+    """The row whose displacement is this contact's v: the next for a 2D tangential row, else
+    its own (its coefficients of v are then 0)."""
+    return j + 1 if cp[C_LAW] == LAW_2D_TANGENT else j
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def slip_rates(mode, cp):
+    """(r, r_v): s' = r u' + r_v v' in each state (DESIGN section 2); a gap holds s. A 2D
+    tangential slip s = u -+ L / kt follows the limit L = mu n0 + mu kn v too."""
     if is_gap(cp):
-        return 0.0
+        return 0.0, 0.0
+    if cp[C_LAW] == LAW_2D_TANGENT:
+        lv_kt = cp[C_LIMIT_V] / cp[C_KD]
+        if mode == SLIP_POS:
+            return 1.0, -lv_kt
+        if mode == SLIP_NEG:
+            return 1.0, lv_kt
+        if mode == OPEN:
+            return 1.0, 0.0
+        return 0.0, 0.0
     mu_gamma = cp[C_MU_GAMMA]
     if mode == SLIP_POS:
-        return 1.0 - mu_gamma
+        return 1.0 - mu_gamma, 0.0
     if mode == SLIP_NEG:
-        return 1.0 + mu_gamma
+        return 1.0 + mu_gamma, 0.0
     if mode == OPEN:
-        return 1.0
-    return 0.0
+        return 1.0, 0.0
+    return 0.0, 0.0
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def force_coeffs(mode, cp):
-    """(F_U, F_S, F_1): the contact force fn = F_U u + F_S s + F_1 in ``mode``."""
+    """(F_U, F_S, F_1, F_V): the contact force fn = F_U u + F_S s + F_1 + F_V v in ``mode``."""
     kd = cp[C_KD]
     if is_gap(cp):
+        f0 = cp[C_OFFSET]
         if mode == GAP_POS:
-            return kd, 0.0, -kd * cp[C_GAP]
+            return kd, 0.0, f0 - kd * cp[C_GAP], 0.0
         if mode == GAP_NEG:
-            return kd, 0.0, kd * cp[C_GAP]
-        return 0.0, 0.0, 0.0
-    mu_n0, mu_gamma = cp[C_MU_N0], cp[C_MU_GAMMA]
+            return kd, 0.0, f0 + kd * cp[C_GAP], 0.0
+        return 0.0, 0.0, f0, 0.0
+    mu_n0, mu_gamma, lv = cp[C_MU_N0], cp[C_MU_GAMMA], cp[C_LIMIT_V]
     if mode == STICK:
-        return kd, -kd, 0.0
+        return kd, -kd, 0.0, 0.0
     if mode == SLIP_POS:
-        return mu_gamma * kd, 0.0, mu_n0
+        return mu_gamma * kd, 0.0, mu_n0, lv
     if mode == SLIP_NEG:
-        return -mu_gamma * kd, 0.0, -mu_n0
-    return 0.0, 0.0, 0.0
+        return -mu_gamma * kd, 0.0, -mu_n0, -lv
+    return 0.0, 0.0, 0.0, 0.0
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -96,48 +145,57 @@ def gap_leave_coeffs(mode, event, cp):
     k, g = cp[C_KD], cp[C_GAP]
     if mode == GAP_APART:
         if event == 0:
-            return k, 0.0, 0.0, -k * g
+            return k, 0.0, 0.0, -k * g, 0.0, 0.0
         if cp[C_LAW] == LAW_GAP_TWO_SIDED:
-            return -k, 0.0, 0.0, -k * g
-        return 0.0, 0.0, 0.0, -1.0
+            return -k, 0.0, 0.0, -k * g, 0.0, 0.0
+        return NEVER
     if event == 1:
-        return 0.0, 0.0, 0.0, -1.0
+        return NEVER
     if mode == GAP_POS:
-        return -k, 0.0, 0.0, k * g
-    return k, 0.0, 0.0, k * g
+        return -k, 0.0, 0.0, k * g, 0.0, 0.0
+    return k, 0.0, 0.0, k * g, 0.0, 0.0
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def leave_coeffs(mode, event, cp):
-    """(A_U, A_UD, A_S, A_1) of leave condition ``event`` (0 or 1) of ``mode``:
-    g = A_U u + A_UD u' + A_S s + A_1, and the contact stays in ``mode`` while g <= 0.
+    """(A_U, A_UD, A_S, A_1, A_V, A_VD) of leave condition ``event`` (0 or 1) of ``mode``:
+    g = A_U u + A_UD u' + A_S s + A_1 + A_V v + A_VD v', and the contact stays in ``mode``
+    while g <= 0.
 
     Jenkins: STICK: fn reaches +L (event 0) or -L (event 1). SLIP_POS / SLIP_NEG: the slip rate
     turns (event 0) or the limit reaches 0, the contact opens (event 1). OPEN: the limit turns
-    positive (event 0); event 1 never fires. A gap: gap_leave_coeffs.
+    positive (event 0); event 1 never fires. A 2D tangential row: the same with L = mu n0 +
+    mu kn v, its opening and closing its partner's (no event of its own). A gap:
+    gap_leave_coeffs.
     """
     if is_gap(cp):
         return gap_leave_coeffs(mode, event, cp)
-    kd, mu_n0, mu_gamma = cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA]
-    lu = mu_gamma * kd  # L = mu_n0 + lu u (unclipped friction limit)
+    kd, mu_n0, mu_gamma, lv = cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA], cp[C_LIMIT_V]
+    two_d = cp[C_LAW] == LAW_2D_TANGENT
+    lu = mu_gamma * kd  # L = mu_n0 + lu u (+ lv v) (unclipped friction limit)
     if mode == STICK:
         if event == 0:
-            return kd - lu, 0.0, -kd, -mu_n0
-        return -kd - lu, 0.0, kd, -mu_n0
+            return kd - lu, 0.0, -kd, -mu_n0, -lv, 0.0
+        return -kd - lu, 0.0, kd, -mu_n0, -lv, 0.0
     if mode == SLIP_POS or mode == SLIP_NEG:
         if event == 0:
-            return 0.0, (-1.0 if mode == SLIP_POS else 1.0), 0.0, 0.0
-        return -lu, 0.0, 0.0, -mu_n0
-    if event == 0:
-        return lu, 0.0, 0.0, mu_n0
-    return 0.0, 0.0, 0.0, -1.0
+            # the slip rate r u' + r_v v' turns: -+(u' -+ lv v' / kd) > 0
+            sg = 1.0 if mode == SLIP_POS else -1.0
+            return 0.0, -sg, 0.0, 0.0, 0.0, lv / kd
+        if two_d:
+            return NEVER
+        return -lu, 0.0, 0.0, -mu_n0, 0.0, 0.0
+    if event == 0 and not two_d:
+        return lu, 0.0, 0.0, mu_n0, 0.0, 0.0
+    return NEVER
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def joint_force(mode, cp, u, ud, s):
+def joint_force(mode, cp, u, ud, s, v, vd):
     """fn and its time derivative fn' in ``mode``."""
-    f_u, f_s, f_1 = force_coeffs(mode, cp)
-    return f_u * u + f_s * s + f_1, (f_u + f_s * slip_rate_factor(mode, cp)) * ud
+    f_u, f_s, f_1, f_v = force_coeffs(mode, cp)
+    r, r_v = slip_rates(mode, cp)
+    return f_u * u + f_s * s + f_1 + f_v * v, f_u * ud + f_s * (r * ud + r_v * vd) + f_v * vd
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -156,11 +214,18 @@ def next_mode(mode, event, ud, cp):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def entered_slip(mode, cp, u, s):
-    """The slip s that makes fn continuous on entering ``mode`` at u (STICK and a gap keep s)."""
+def limit_of(cp, u, v):
+    """The unclipped friction limit of a Jenkins slider at (u, v)."""
+    return cp[C_MU_N0] + cp[C_MU_GAMMA] * cp[C_KD] * u + cp[C_LIMIT_V] * v
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def entered_slip(mode, cp, u, s, v):
+    """The slip s that makes fn continuous on entering ``mode`` at (u, v) (STICK and a gap
+    keep s)."""
     if is_gap(cp):
         return s
-    limit = cp[C_MU_N0] + cp[C_MU_GAMMA] * cp[C_KD] * u
+    limit = limit_of(cp, u, v)
     if mode == SLIP_POS:
         return u - limit / cp[C_KD]
     if mode == SLIP_NEG:
@@ -168,6 +233,15 @@ def entered_slip(mode, cp, u, s):
     if mode == OPEN:
         return u
     return s
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def closing_mode(cp, ud, vd):
+    """The state a 2D tangential row enters where its partner closes (its force 0, the slider
+    at u): stuck if |kt u'| <= L' = mu kn v', else slipping along u'."""
+    if abs(cp[C_KD] * ud) <= cp[C_LIMIT_V] * vd:
+        return STICK
+    return SLIP_POS if ud > 0.0 else SLIP_NEG
 
 
 @njit(cache=True, _nrt=False)
@@ -186,25 +260,28 @@ def gap_mode(mode, cp, u):
 @njit(cache=True, _nrt=False, inline="always")
 def gap_energy(cp, u):
     """The energy stored in a gap's spring at u: k max(0, u - gap)^2 / 2 (+ k min(0, u + gap)^2
-    / 2 two-sided)."""
+    / 2 two-sided), and the work of its constant force, C_OFFSET u."""
     k, g = cp[C_KD], cp[C_GAP]
-    e = 0.5 * k * max(0.0, u - g) ** 2
+    e = 0.5 * k * max(0.0, u - g) ** 2 + cp[C_OFFSET] * u
     if cp[C_LAW] == LAW_GAP_TWO_SIDED:
         e += 0.5 * k * min(0.0, u + g) ** 2
     return e
 
 
 @njit(cache=True, _nrt=False)
-def consistent_mode(mode, cp, u, ud, s):
-    """(state, s): the contact state that (u, u', s) admits, given the hinted ``mode``, and the
-    slip made consistent with it. Used where a state did not come from a located transition:
-    from rest, from a seed, after a Newton update."""
+def consistent_mode(mode, cp, u, ud, s, v, vd):
+    """(state, s): the contact state that (u, u', s; v, v') admits, given the hinted ``mode``,
+    and the slip made consistent with it. Used where a state did not come from a located
+    transition: from rest, from a seed, after a Newton update."""
     if is_gap(cp):
         return gap_mode(mode, cp, u), s
-    limit = cp[C_MU_N0] + cp[C_MU_GAMMA] * cp[C_KD] * u
+    limit = limit_of(cp, u, v)
     if limit <= 0.0:
         mode = OPEN
     elif mode == OPEN:
+        if cp[C_LAW] == LAW_2D_TANGENT:
+            mode = closing_mode(cp, ud, vd)
+            return mode, u if mode == STICK else entered_slip(mode, cp, u, s, v)
         mode = SLIP_POS if ud > 0.0 else SLIP_NEG
     elif mode == STICK:
         fn = cp[C_KD] * (u - s)
@@ -212,12 +289,12 @@ def consistent_mode(mode, cp, u, ud, s):
             mode = SLIP_POS
         elif fn < -limit:
             mode = SLIP_NEG
-    return mode, entered_slip(mode, cp, u, s)
+    return mode, entered_slip(mode, cp, u, s, v)
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def holds(mode, cp):
-    """The contact holds in ``mode``: a Jenkins joint sticks, a gap is pressed (the share of
+    """The contact holds in ``mode``: a Jenkins slider sticks, a gap is pressed (the share of
     the period the results report per contact as stick_fractions)."""
     if is_gap(cp):
         return mode != GAP_APART
@@ -226,8 +303,9 @@ def holds(mode, cp):
 
 @njit(cache=True)
 def rest_modes(contact_params):
-    """Contact states at rest (u = 0, s = 0): a Jenkins joint STICK where mu_n0 > 0, else OPEN;
-    a gap pressed where its gap is negative (an interference fit)."""
+    """Contact states at rest (u = v = 0, s = 0): a Jenkins slider STICK where its limit is
+    positive (mu_n0 > 0), else OPEN; a gap pressed where its gap is negative (an interference
+    fit; a 2D contact's normal row where n0 > 0)."""
     k = contact_params.shape[0]
     modes = np.zeros(k, np.int64)
     for j in range(k):

@@ -15,6 +15,7 @@ from .joint import (
     C_LAW,
     C_MU_GAMMA,
     C_MU_N0,
+    C_OFFSET,
     GAP_APART,
     LAW_GAP_TWO_SIDED,
     OPEN,
@@ -343,7 +344,7 @@ def gap_df(cp, a, u0):
     if cp[C_LAW] == LAW_GAP_TWO_SIDED:
         kr_n, mean_n, km_n = _stop_df(k, -u0 - g, a)
         k_re, mean, k_mean = k_re + kr_n, mean - mean_n, k_mean + km_n
-    return k_re, 0.0, k_mean, mean - k_mean * u0
+    return k_re, 0.0, k_mean, mean - k_mean * u0 + cp[C_OFFSET]
 
 
 @njit(cache=True, _nrt=False)

@@ -18,7 +18,7 @@ from numba import njit
 
 from ..schema import TI_RESULT, TI_STATUSES
 from .dense import copy_vector, matmul_into, solve_small
-from .joint import C_MU_GAMMA, STICK, consistent_mode, gap_energy, is_gap
+from .joint import C_LIMIT_V, C_MU_GAMMA, STICK, consistent_mode, gap_energy, is_gap, partner
 from .stepper import (
     A_EIN,
     A_EVISC,
@@ -181,7 +181,8 @@ def consistent(Z, modes, ks):
     n = ks.MinvK.shape[0]
     for j in range(modes.shape[0]):
         u, ud = contact_motion(W, Z, n, j)
-        modes[j], Z[2 * n + j] = consistent_mode(modes[j], cp[j], u, ud, Z[2 * n + j])
+        v, vd = contact_motion(W, Z, n, partner(j, cp[j]))
+        modes[j], Z[2 * n + j] = consistent_mode(modes[j], cp[j], u, ud, Z[2 * n + j], v, vd)
 
 
 @njit(cache=True, _nrt=False)
@@ -235,7 +236,8 @@ def neutral_directions(acc, modes_b, ks, rigid, held, neutral):
     for r in range(rigid.shape[0]):
         neutral[r] = True
         for j in range(k):
-            if abs(rigid[r, 2 * n + j]) > RIGID_TOUCH and (held[2 * n + j] or cp[j, C_MU_GAMMA] != 0.0):
+            moving_limit = cp[j, C_MU_GAMMA] != 0.0 or cp[j, C_LIMIT_V] != 0.0
+            if abs(rigid[r, 2 * n + j]) > RIGID_TOUCH and (held[2 * n + j] or moving_limit):
                 neutral[r] = False
     return all_stuck
 

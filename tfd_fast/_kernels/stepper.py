@@ -35,15 +35,20 @@ from numba import njit
 from .dense import copy_vector, safeguarded_newton
 from .integrals import I_EIN, I_EVISC, I_HC, I_HS, N_FIXED_INT, end_sums, integral_table, stretch_moved
 from .joint import (
+    GAP_APART,
+    OPEN,
+    closing_mode,
     entered_slip,
     force_coeffs,
     holds,
+    is_coupled_normal,
     joint_force,
     leave_coeffs,
     next_mode,
-    slip_rate_factor,
+    partner,
+    slip_rates,
 )
-from .tangent import piece_tangent, saltation, stretch_tangent
+from .tangent import coupled_saltation, piece_tangent, saltation, stretch_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
 RHO_MAX = 0.5
@@ -62,9 +67,11 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(7)
 GL_NODES = 0.5 * (1.0 + _GL_X)
 GL_WEIGHTS = 0.5 * _GL_W
 
-# the law row of a contact (law_row): leave conditions 0..3 and 4..7, then these
-L_R, L_FU, L_FS, L_F1 = 8, 9, 10, 11
-N_LAW = 12
+# the law row of a contact (law_row): leave conditions 0 and 1, six coefficients each (A_U,
+# A_UD, A_S, A_1, A_V, A_VD at 6 e ...), then these
+L_EVENT = 6
+L_R, L_FU, L_FS, L_F1, L_FV, L_RV = 12, 13, 14, 15, 16, 17
+N_LAW = 18
 
 # the element of workspace() that switches the period integrals and the time stuck on (1) or
 # off (0: for periods whose integrals are not read, Newton's iterations; the state, the extrema
@@ -125,7 +132,8 @@ def build_rates(modes, ks, Av, WAv):
         Av[r, nd + 1] = mfre[r]
         Av[r, nd + 2] = -mfim[r]
     for j in range(k):
-        f_u, f_s, f_1 = force_coeffs(modes[j], cp[j])
+        f_u, f_s, f_1, f_v = force_coeffs(modes[j], cp[j])
+        p = partner(j, cp[j])
         for r in range(n):
             b = MinvWT[r, j]
             if b == 0.0:
@@ -133,6 +141,9 @@ def build_rates(modes, ks, Av, WAv):
             if f_u != 0.0:
                 for c in range(n):
                     Av[r, c] -= b * f_u * W[j, c]
+            if f_v != 0.0:
+                for c in range(n):
+                    Av[r, c] -= b * f_v * W[p, c]
             Av[r, 2 * n + j] -= b * f_s
             Av[r, nd] -= b * f_1
     for j in range(k):
@@ -166,12 +177,19 @@ def taylor(Av, modes, ks, omega, Z, dt, coef):
                 val += Av[i, c] * coef[m - 1, c]
             coef[m, n + i] = val / m
         for j in range(k):
-            r = slip_rate_factor(modes[j], cp[j])
+            r, r_v = slip_rates(modes[j], cp[j])
             val = 0.0
             if r != 0.0:
                 for c in range(n):
                     val += W[j, c] * coef[m - 1, n + c]
-            coef[m, 2 * n + j] = r * val / m
+            val *= r
+            if r_v != 0.0:
+                p = partner(j, cp[j])
+                acc = 0.0
+                for c in range(n):
+                    acc += W[p, c] * coef[m - 1, n + c]
+                val += r_v * acc
+            coef[m, 2 * n + j] = val / m
         coef[m, nd] = 0.0
         coef[m, nd + 1] = -omega * coef[m - 1, nd + 2] / m
         coef[m, nd + 2] = omega * coef[m - 1, nd + 1] / m
@@ -352,10 +370,11 @@ def law_row(mode, cp, row):
     needs no branches: leave conditions 0 and 1 (A_U, A_UD, A_S, A_1 each), slip rate factor,
     force coefficients (F_U, F_S, F_1)."""
     for e in range(2):
-        a_u, a_ud, a_s, a_1 = leave_coeffs(mode, e, cp)
-        row[4 * e], row[4 * e + 1], row[4 * e + 2], row[4 * e + 3] = a_u, a_ud, a_s, a_1
-    row[L_R] = slip_rate_factor(mode, cp)
-    row[L_FU], row[L_FS], row[L_F1] = force_coeffs(mode, cp)
+        a = leave_coeffs(mode, e, cp)
+        for i in range(L_EVENT):
+            row[L_EVENT * e + i] = a[i]
+    row[L_R], row[L_RV] = slip_rates(mode, cp)
+    row[L_FU], row[L_FS], row[L_F1], row[L_FV] = force_coeffs(mode, cp)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -363,18 +382,30 @@ def leave_state(z, LC, W, WAv, n, k, h, gm, ig, im):
     """Leave conditions gm[ig, 2j + e] and their rates times h, gm[im, 2j + e], at z for every
     contact (LC: the law rows of the current combination)."""
     D = z.shape[0]
+    o = L_EVENT
     for j in range(k):
         u, ud = contact_motion(W, z, n, j)
         udd = 0.0
-        if LC[j, 1] != 0.0 or LC[j, 5] != 0.0:
+        if LC[j, 1] != 0.0 or LC[j, o + 1] != 0.0:
             for c in range(D):
                 udd += WAv[j, c] * z[c]
         s = z[2 * n + j]
         r = LC[j, L_R]
         gm[ig, 2 * j] = LC[j, 0] * u + LC[j, 1] * ud + LC[j, 2] * s + LC[j, 3]
         gm[im, 2 * j] = h * ((LC[j, 0] + LC[j, 2] * r) * ud + LC[j, 1] * udd)
-        gm[ig, 2 * j + 1] = LC[j, 4] * u + LC[j, 5] * ud + LC[j, 6] * s + LC[j, 7]
-        gm[im, 2 * j + 1] = h * ((LC[j, 4] + LC[j, 6] * r) * ud + LC[j, 5] * udd)
+        gm[ig, 2 * j + 1] = LC[j, o] * u + LC[j, o + 1] * ud + LC[j, o + 2] * s + LC[j, o + 3]
+        gm[im, 2 * j + 1] = h * ((LC[j, o] + LC[j, o + 2] * r) * ud + LC[j, o + 1] * udd)
+        if LC[j, 4] != 0.0 or LC[j, 5] != 0.0 or LC[j, o + 4] != 0.0 or LC[j, o + 5] != 0.0:
+            # a 2D tangential row's terms in its partner's normal motion v (row j + 1)
+            v, vd = contact_motion(W, z, n, j + 1)
+            vdd = 0.0
+            for c in range(D):
+                vdd += WAv[j + 1, c] * z[c]
+            r_v = LC[j, L_RV]
+            for e in range(2):
+                b = o * e
+                gm[ig, 2 * j + e] += LC[j, b + 4] * v + LC[j, b + 5] * vd
+                gm[im, 2 * j + e] += h * ((LC[j, b + 2] * r_v + LC[j, b + 4]) * vd + LC[j, b + 5] * vdd)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -405,7 +436,12 @@ def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
             continue
         u, ud = contact_motion(W, z, n, j)
         fn = LC[j, L_FU] * u + LC[j, L_FS] * z[2 * n + j] + LC[j, L_F1]
-        out[io, N_FIXED_INT + j] = fn * r * ud
+        if LC[j, L_FV] == 0.0 and LC[j, L_RV] == 0.0:
+            out[io, N_FIXED_INT + j] = fn * r * ud
+            continue
+        # a 2D tangential row: its force and slip rate follow its partner's v (row j + 1)
+        v, vd = contact_motion(W, z, n, j + 1)
+        out[io, N_FIXED_INT + j] = (fn + LC[j, L_FV] * v) * (r * ud + LC[j, L_RV] * vd)
 
 
 @njit(cache=True, _nrt=False)
@@ -480,7 +516,8 @@ def record_row(rec, row, z, modes, ks):
         rec[row, i] = z[i]
     for j in range(k):
         u, ud = contact_motion(W, z, n, j)
-        rec[row, n + j], _ = joint_force(modes[j], cp[j], u, ud, z[2 * n + j])
+        v, vd = contact_motion(W, z, n, partner(j, cp[j]))
+        rec[row, n + j], _ = joint_force(modes[j], cp[j], u, ud, z[2 * n + j], v, vd)
         rec[row, n + k + j] = modes[j]
 
 
@@ -568,43 +605,69 @@ def add_row(acc, efric, f, io):
 def earliest_event(coef, nt, left, z_end, modes, W, cp, n, k, bufs):
     """(tau, contact, event) of the earliest leave condition crossed in (0, left] along the
     Taylor polynomial coef; (left, -1, -1) if none."""
-    a_buf, d_buf, pu, pud = bufs[0], bufs[1], bufs[2], bufs[3]
+    a_buf, d_buf, pu, pud, pv, pvd = bufs[0], bufs[1], bufs[2], bufs[3], bufs[4], bufs[5]
     tau, ev_j, ev_e = left, -1, -1
     for j in range(k):
         projected = False
         for e in range(2):
-            a_u, a_ud, a_s, a_1 = leave_coeffs(modes[j], e, cp[j])
-            if a_u == 0.0 and a_ud == 0.0 and a_s == 0.0:
+            a_u, a_ud, a_s, a_1, a_v, a_vd = leave_coeffs(modes[j], e, cp[j])
+            on_v = a_v != 0.0 or a_vd != 0.0
+            if a_u == 0.0 and a_ud == 0.0 and a_s == 0.0 and not on_v:
                 continue  # a constant: never crosses (it is < 0 where the state is valid)
             if not projected:
-                for mm in range(nt):
-                    acc_u = 0.0
-                    acc_ud = 0.0
-                    for c in range(n):
-                        acc_u += W[j, c] * coef[mm, c]
-                        acc_ud += W[j, c] * coef[mm, n + c]
-                    pu[mm] = acc_u
-                    pud[mm] = acc_ud
+                project(coef, nt, W, j, n, pu, pud)
+                p = partner(j, cp[j])
+                if p != j:
+                    project(coef, nt, W, p, n, pv, pvd)
                 projected = True
             for mm in range(nt):
                 a_buf[mm] = a_u * pu[mm] + a_ud * pud[mm] + a_s * coef[mm, 2 * n + j]
             a_buf[0] += a_1
             u_e, ud_e = contact_motion(W, z_end, n, j)
             g_end = a_u * u_e + a_ud * ud_e + a_s * z_end[2 * n + j] + a_1
+            if on_v:
+                for mm in range(nt):
+                    a_buf[mm] += a_v * pv[mm] + a_vd * pvd[mm]
+                v_e, vd_e = contact_motion(W, z_end, n, partner(j, cp[j]))
+                g_end += a_v * v_e + a_vd * vd_e
             t_e = first_crossing(a_buf, nt, left, g_end, d_buf)
             if t_e < tau:
                 tau, ev_j, ev_e = t_e, j, e
     return tau, ev_j, ev_e
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def project(coef, nt, W, j, n, pu, pud):
+    """pu, pud: the Taylor coefficients of u_j = w_j . q and u_j' = w_j . v."""
+    for mm in range(nt):
+        acc_u = 0.0
+        acc_ud = 0.0
+        for c in range(n):
+            acc_u += W[j, c] * coef[mm, c]
+            acc_ud += W[j, c] * coef[mm, n + c]
+        pu[mm] = acc_u
+        pud[mm] = acc_ud
+
+
 @njit(cache=True, _nrt=False)
 def switch_contact(z, modes, j, e, ks):
-    """Contact j leaves its state by event e at z: new state, fn kept continuous."""
+    """Contact j leaves its state by event e at z: new state, fn kept continuous. The normal row
+    of a 2D contact switches its tangential row (j - 1) with it: separated, the slider follows
+    u; closed, it is at u, stuck or slipping by joint.closing_mode. Returns the row it switched
+    too (-1 if none)."""
     W, cp = ks.W, ks.cp
     n = ks.MinvK.shape[0]
     u, ud = contact_motion(W, z, n, j)
+    v, vd = contact_motion(W, z, n, partner(j, cp[j]))
     modes[j] = next_mode(modes[j], e, ud, cp[j])
-    z[2 * n + j] = entered_slip(modes[j], cp[j], u, z[2 * n + j])
+    z[2 * n + j] = entered_slip(modes[j], cp[j], u, z[2 * n + j], v)
+    if not is_coupled_normal(cp[j]):
+        return -1
+    t = j - 1
+    u_t, ud_t = contact_motion(W, z, n, t)
+    modes[t] = OPEN if modes[j] == GAP_APART else closing_mode(cp[t], ud_t, vd)
+    z[2 * n + t] = u_t  # the slider at u: no tangential force where the normal force is 0
+    return t
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -662,12 +725,18 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
             piece_tangent(tg, Ac, modes, ks, tau)
         if ev_j < 0:
             break
-        switch_contact(Z, modes, ev_j, ev_e, ks)
+        coupled = switch_contact(Z, modes, ev_j, ev_e, ks)
         acc[A_NTRANS] += 1.0
         acc[ntrans + ev_j] += 1.0
+        if coupled >= 0:
+            acc[ntrans + coupled] += 1.0
         slot = lookup(modes, cache, ks, omega, h)
         if tangent:
             saltation(tg[0], modes[ev_j], ev_j, ks)
+            if coupled >= 0:
+                ud_t = contact_motion(W, Z, n, coupled)[1]
+                vd = contact_motion(W, Z, n, ev_j)[1]
+                coupled_saltation(tg[0], modes[coupled], coupled, ks, ud_t, vd)
         if left <= 0.0:
             break
     return slot

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from .dense import copy_into, matmul_into, set_identity
-from .joint import STICK, is_gap, slip_rate_factor
+from .joint import OPEN, STICK, is_gap, partner, slip_rates
 
 # terms of the series exp(A tau) J below this size (relative to the largest entry of J) are
 # dropped; tau * rate <= stepper.RHO_MAX keeps the series short
@@ -54,7 +54,7 @@ def a_times(term, nxt, Av, W, cp, modes, n, nd, f):
         for c in range(nd):
             nxt[n + i, c] = f * nxt[n + i, c]
     for j in range(nd - 2 * n):
-        r = slip_rate_factor(modes[j], cp[j])
+        r, r_v = slip_rates(modes[j], cp[j])
         for c in range(nd):
             nxt[2 * n + j, c] = 0.0
         if r == 0.0:
@@ -66,6 +66,14 @@ def a_times(term, nxt, Av, W, cp, modes, n, nd, f):
                     nxt[2 * n + j, c] += w * term[n + l, c]
         for c in range(nd):
             nxt[2 * n + j, c] = f * r * nxt[2 * n + j, c]
+        if r_v != 0.0:
+            # a 2D tangential slip follows its partner's normal rate too
+            p = partner(j, cp[j])
+            for l in range(n):
+                w = W[p, l]
+                if w != 0.0:
+                    for c in range(nd):
+                        nxt[2 * n + j, c] += f * r_v * w * term[n + l, c]
 
 
 @njit(cache=True, _nrt=False)
@@ -97,7 +105,8 @@ def piece_tangent(tg, Av, modes, ks, tau):
 @njit(cache=True, _nrt=False)
 def consistent_jacobian(modes, ks, J):
     """J = the Jacobian of shooting.consistent at the unknowns, for the states it settled on:
-    the identity, except that a contact that is not stuck has s_j = (ds/du) w_j . q."""
+    the identity, except that a contact that is not stuck has s_j = (ds/du) w_j . q (+ (ds/dv)
+    w_p . q for a 2D tangential row)."""
     W, cp = ks.W, ks.cp
     n = W.shape[1]
     set_identity(J)
@@ -106,9 +115,12 @@ def consistent_jacobian(modes, ks, J):
             continue
         r = 2 * n + j
         J[r, r] = 0.0
-        slope = slip_rate_factor(modes[j], cp[j])
+        slope, slope_v = slip_rates(modes[j], cp[j])
+        p = partner(j, cp[j])
         for c in range(n):
             J[r, c] = slope * W[j, c]
+            if slope_v != 0.0:
+                J[r, c] += slope_v * W[p, c]
 
 
 @njit(cache=True, _nrt=False)
@@ -134,16 +146,46 @@ def stretch_tangent(P, m, tg):
 @njit(cache=True, _nrt=False)
 def saltation(J, new_mode, j, ks):
     """J <- S J at a transition of contact j into ``new_mode``: S = DR, the Jacobian of the
-    reset of s_j (joint.entered_slip; the identity where the contact sticks, and for a gap)."""
-    W, cp = ks.W, ks.cp
+    reset of s_j (joint.entered_slip: ds/dq = r w_j + r_v w_p, its slip rates' factors; the
+    identity where the contact sticks, and for a gap)."""
+    cp = ks.cp
     if new_mode == STICK or is_gap(cp[j]):
         # a gap's force is continuous where it presses or lets go and its s is held: S = I
         return
+    slope, slope_v = slip_rates(new_mode, cp[j])
+    _reset_row(J, j, partner(j, cp[j]), slope, slope_v, ks)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _reset_row(J, j, p, slope, slope_v, ks):
+    """Row s_j of J <- (slope w_j + slope_v w_p) . (q rows of J)."""
+    W = ks.W
     n = W.shape[1]
     r = 2 * n + j
-    slope = slip_rate_factor(new_mode, cp[j])
     for col in range(J.shape[0]):
         acc = 0.0
         for c in range(n):
             acc += W[j, c] * J[c, col]
         J[r, col] = slope * acc
+        if slope_v != 0.0:
+            acc = 0.0
+            for c in range(n):
+                acc += W[p, c] * J[c, col]
+            J[r, col] += slope_v * acc
+
+
+@njit(cache=True, _nrt=False)
+def coupled_saltation(J, new_mode, t, ks, ud, vd):
+    """J <- S J for the tangential row t of a 2D contact switched by its normal row t + 1
+    (stepper.switch_contact; u' = ud, v' = vd there): its slider reset to u (separated, or
+    closing stuck) or to u -+ L / kt (closing slipping, L = 0 there), S = DR, and for a closing
+    into stick also the event's term, (f+ - DR f-) grad g^T / (grad g . f-) with g the normal's
+    kn v + n0: s' jumps from u' to 0 there, so row s_t gains -(u' / v') w_n."""
+    cp = ks.cp
+    if new_mode == STICK:
+        _reset_row(J, t, t + 1, 1.0, -ud / vd if vd != 0.0 else 0.0, ks)
+        return
+    slope, slope_v = slip_rates(new_mode, cp[t])
+    if new_mode == OPEN:  # s = u
+        slope, slope_v = 1.0, 0.0
+    _reset_row(J, t, t + 1, slope, slope_v, ks)

@@ -22,8 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tfd_fast._kernels import hbm as _k
-from tfd_fast._kernels.joint import C_LAW, LAW_JENKINS
-from tfd_fast.schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS  # noqa: F401 (re-export)
+from tfd_fast.schema import C_LAW, DEFAULT_HBM, HBM_MESSAGES, LAW_JENKINS, MAX_HARMONICS  # noqa: F401 (re-export)
 from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.continuation import Bordered, StepControl
 from tfd_fast.solvers.hill import is_stable, largest_multiplier
@@ -262,7 +261,7 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
 
 def _point(model, omega, H, seed, s, sweep="none"):
     pk = packed(model)
-    structure, sa = pk.structure, pk.arrays
+    structure, sa = pk.structure, pk.harmonic_arrays
     q, info, out_c, ok = _solve(sa, omega, H, seed, s)
     return _result(model, structure, sa, omega, H, q, info, out_c, ok, sweep, bool(s.stability))
 
@@ -487,7 +486,7 @@ def hbm_branch(
     H = _check_harmonics(harmonics)
     s = _settings(solver, settings)
     pk = packed(model)
-    structure, sa = pk.structure, pk.arrays
+    structure, sa = pk.structure, pk.harmonic_arrays
     w0, w1 = _check_omega(omega_start), _check_omega(omega_stop)
     if w0 == w1:
         raise ValueError(

@@ -31,9 +31,9 @@ import numpy as np
 
 from tfd_fast._kernels import hbm as _hbm_k
 from tfd_fast._kernels import modes as _k
-from tfd_fast._kernels.joint import C_GAP, C_KD, C_LAW, C_MU_GAMMA, C_MU_N0, LAW_JENKINS, OPEN, rest_modes
+from tfd_fast._kernels.joint import OPEN, rest_modes
 from tfd_fast.errors import is_integer, is_real
-from tfd_fast.schema import MODE_MESSAGES
+from tfd_fast.schema import C_GAP, C_KD, C_LAW, C_MU_GAMMA, C_MU_N0, LAW_JENKINS, MODE_MESSAGES
 from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.continuation import StepControl
 from tfd_fast.solvers.hbm import _check_harmonics
@@ -145,7 +145,7 @@ class _Problem:
     """The packed arrays and settings of one nonlinear-mode computation."""
 
     def __init__(self, s, H, tol, max_iter):
-        arr = packed(s).arrays
+        arr = packed(s).harmonic_arrays
         self.M, self.C, self.K = arr.M, arr.C, arr.K
         self.W, self.cp = arr.W, arr.contact_params
         zero = np.zeros(s.ndof)  # unforced

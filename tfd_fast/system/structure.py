@@ -380,7 +380,7 @@ class Structure(Packable):
         # every law's element packs itself (params_row) and says where it acts (weights)
         if not all(callable(getattr(c, "params_row", None)) for c in contacts):
             raise ParameterTypeError(
-                "contacts", "contacts must be a list of tfd.Contact, tfd.Gap or tfd.Iwan"
+                "contacts", "contacts must be a list of tfd.Contact, tfd.Gap, tfd.Contact2D or tfd.Iwan"
             )
         named = tuple(c if c.name is not None else replace(c, name=f"c{j}") for j, c in enumerate(contacts))
         names = [c.name for c in named]
