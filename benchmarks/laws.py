@@ -1,6 +1,7 @@
 """Contact laws (issue 28): the cost of a point by time integration and harmonic balance for each
 law (the Jenkins joint, the Iwan element of 20 sliders, a one- and a two-sided gap) on a
-one-DOF oscillator and the 3-DOF cantilever blade, and the exact AFT of a gap against an
+one-DOF oscillator and the 3-DOF cantilever blade, by time integration for a 2D contact that
+separates (tfd.Contact2D on a tangential and a normal DOF), and the exact AFT of a gap against an
 NLvib-style sampled AFT (the force at N equally spaced samples of the period, projected on the
 harmonics) at equal cost: the error of the force's coefficients where the two cost the same, and
 the samples the sampled one needs for 1e-6.
@@ -50,8 +51,28 @@ def _per_point(fn, repeats):
     return {k: (v / OMEGAS.size if k != "repeats" else v) for k, v in t.items()}
 
 
+def _pad():
+    """DOF 0 tangential, DOF 1 normal, both forced: the contact sticks, slips and separates in
+    every period over OMEGAS (tests/test_contact2d.py's case)."""
+    pad = tfd.Contact2D(kt=1.0, kn=2.0, mu=0.5, n0=0.3, dof_t=0, dof_n=1, name="pad")
+    return tfd.Structure(
+        M=np.eye(2),
+        K=np.diag([1.0, 2.0]),
+        C=np.diag([0.05, 0.05]),
+        force=[1.0, 0.8 * np.exp(0.5j)],
+        contacts=[pad],
+    )
+
+
 def _costs(repeats):
     table = {}
+    pad = _pad()
+    tfd.sweep(pad, OMEGAS[:2])
+    ti = tfd.sweep(pad, OMEGAS)
+    table["2-DOF pad, contact2d"] = {
+        "ti": _per_point(lambda: tfd.sweep(pad, OMEGAS), repeats),
+        "ti_ok": sum(p.status in ("ok", "unstable") for p in ti),
+    }
     for law in LAWS:
         for label, model in _models(law).items():
             tfd.sweep(model, OMEGAS[:2])  # compile, outside the timing
@@ -146,7 +167,7 @@ def run(quick=False):
         "costs": _costs(repeats),
         "aft": [_aft_versus_sampled(H) for H in ((5,) if quick else (5, 15))],
     }
-    return write("laws", payload)
+    return write("laws", payload), payload
 
 
 def summary(result):
@@ -159,6 +180,9 @@ def summary(result):
     ]
     n = result["omegas"][2]
     for label, r in result["costs"].items():
+        if "hbm_H5" not in r:  # time integration only (a 2D contact)
+            lines.append(f"| {label} | {1e3 * r['ti']['median']:.3g} | - | - | {r['ti_ok']} / - / - of {n} |")
+            continue
         lines.append(
             f"| {label} | {1e3 * r['ti']['median']:.3g} | {1e3 * r['hbm_H5']['median']:.3g} | "
             f"{1e3 * r['hbm_H15']['median']:.3g} | {r['ti_ok']} / {r['hbm_H5_ok']} / {r['hbm_H15_ok']} of {n} |"
