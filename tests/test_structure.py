@@ -5,6 +5,7 @@ import pytest
 import scipy.io
 
 import tfd_fast as tfd
+from tfd_fast.schema import C_LAW, LAW_JENKINS
 from tfd_fast.system.model import ParameterError
 
 FIG11 = dict(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.05, mu_n0=1.0, mu_gamma=0.01, md=0.111, kd1=0.05)
@@ -24,7 +25,9 @@ def test_tunable_to_structure_holds_the_paper_equations():
     np.testing.assert_array_equal(a.K, np.diag([0.9, 0.05]))
     np.testing.assert_array_equal(a.C, np.diag([0.1, 0.0]))
     np.testing.assert_array_equal(a.W, [[1.0, -1.0]])  # u = x - y
-    np.testing.assert_array_equal(a.contact_params, [[0.05, 1.0, 0.01, 0.0, 0.0]])  # law 0: Jenkins
+    # kd, mu_n0, mu_gamma in the Jenkins columns, the law Jenkins (schema.C_LAW), nothing else
+    np.testing.assert_array_equal(a.contact_params[:, :3], [[0.05, 1.0, 0.01]])
+    assert a.contact_params[0, C_LAW] == LAW_JENKINS and not a.contact_params[0, 4:].any()
     np.testing.assert_array_equal(a.force_re, [1.0, 0.0])
     assert s.dof_names == ("blade", "tuner") and s.contact_names == ("joint",)
 

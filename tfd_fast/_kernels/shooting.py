@@ -140,9 +140,11 @@ def spectral_radius(B):
 
 @njit(cache=True)
 def floquet_radius(Jac, held, neutral, rigid):
-    """Largest |multiplier| of the period map D P = Jac + I with the neutral directions left
-    out: the held slips (rows and columns dropped) and the neutral rigid-body directions
-    (projected out; rigid rows are orthonormal)."""
+    """(largest |multiplier|, B) of the period map D P = Jac + I with the neutral directions
+    left out: the held slips (rows and columns dropped) and the neutral rigid-body directions
+    (projected out; rigid rows are orthonormal). B ends as a high power of D P scaled to its
+    largest entry: the projector on the growing directions, whose column c is the share of a
+    kick along state c that grows (kick_along)."""
     nq = Jac.shape[0]
     B = Jac.copy()
     for i in range(nq):
@@ -164,7 +166,7 @@ def floquet_radius(Jac, held, neutral, rigid):
         for i in range(nq):
             for c in range(nq):
                 B[i, c] -= Bn[i] * rigid[r, c]
-    return spectral_radius(B)
+    return spectral_radius(B), B
 
 
 @njit(cache=True, _nrt=False)
@@ -287,15 +289,16 @@ def confirm_periods(floquet):
 
 
 @njit(cache=True, inline="always")
-def confirm_unstable(z1, modes1, ks, resp, omega, n_steps, scale, sv, periods):
-    """(grows, multiplier): disturb the orbit by CONFIRM_KICK of its amplitude and integrate
-    ``periods`` periods (confirm_periods); near grazing the Jacobian of the non-smooth map can
-    mislead. sv: the point's Solver (its step-matrix table, tables, work arrays and spare
-    state)."""
+def confirm_unstable(z1, modes1, ks, resp, omega, n_steps, scale, sv, periods, kick):
+    """(grows, multiplier): disturb the orbit by CONFIRM_KICK of its amplitude (kick_along:
+    at the response DOF, or where that does not reach the growing directions, along them) and
+    integrate ``periods`` periods (confirm_periods); near grazing the Jacobian of the non-smooth
+    map can mislead. sv: the point's Solver (its step-matrix table, tables, work arrays and
+    spare state); kick: floquet_radius's projector on the growing directions."""
     n, k, nd, D = sizes(ks)
     zj, mj = sv.zj, sv.mj
     zj[:] = z1
-    zj[resp] += CONFIRM_KICK * scale
+    kick_along(zj, kick, resp, nd, n, scale, omega)
     mj[:] = modes1
     consistent(zj, mj, ks)
     for _ in range(periods):
@@ -305,6 +308,33 @@ def confirm_unstable(z1, modes1, ks, resp, omega, n_steps, scale, sv, periods):
     if gap > CONFIRM_GROWTH * CONFIRM_KICK:
         return True, math.nan
     return False, (max(gap, 1e-300) / CONFIRM_KICK) ** (1.0 / periods)
+
+
+@njit(cache=True, _nrt=False)
+def kick_along(z, P, resp, nd, n, scale, omega):
+    """z += a disturbance of CONFIRM_KICK of the response scale: at the response DOF, as ever,
+    where CONFIRM_SHARE of that kick grows (column resp of the growing directions' projector P,
+    against its largest, in the state's units); else along P's largest column (a growing mode
+    that the response DOF's kick misses: a 2D contact's normal DOF, uncoupled from its
+    tangential one, repels while the tangential DOF settles)."""
+    best, size_resp = 0, 0.0
+    size_best = 0.0
+    for c in range(nd):
+        size = 0.0
+        for i in range(nd):
+            size = max(size, abs(P[i, c]) * unit(c, n, scale, omega) / unit(i, n, scale, omega))
+        if c == resp:
+            size_resp = size
+        if size > size_best:
+            best, size_best = c, size
+    if size_resp >= CONFIRM_SHARE * size_best:
+        z[resp] += CONFIRM_KICK * scale
+        return
+    big = 0.0
+    for i in range(nd):
+        big = max(big, abs(P[i, best]) / unit(i, n, scale, omega))
+    for i in range(nd):
+        z[i] += CONFIRM_KICK * P[i, best] / big
 
 
 @njit(cache=True, _nrt=False)
@@ -637,12 +667,12 @@ def stability(z1, modes1, ks, resp, omega, n_steps, sv, rigid, all_stuck, scale)
         for c in range(nq):
             Jac[i, c] = J[i, c]
         Jac[i, i] -= 1.0
-    floquet = floquet_radius(Jac, sv.held, sv.neutral, rigid)
+    floquet, growing = floquet_radius(Jac, sv.held, sv.neutral, rigid)
     # a stuck orbit is linear and damped, never repelling
     if not (floquet > 1.0 + UNSTABLE_MARGIN) or all_stuck:
         return OK, floquet, 0
     periods = confirm_periods(floquet)
-    grows, mult = confirm_unstable(z1, modes1, ks, resp, omega, n_steps, scale, sv, periods)
+    grows, mult = confirm_unstable(z1, modes1, ks, resp, omega, n_steps, scale, sv, periods, growing)
     if grows:
         return UNSTABLE, floquet, periods
     # it decayed: the multiplier it shows is the better estimate

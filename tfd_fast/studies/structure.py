@@ -16,12 +16,14 @@
       - {name: tip, dof: tip, kd: 0.03, mu_n0: 0.5, mu_gamma: 0.0}   # one of dof, dofs, w
       # - {name: root, law: iwan, dof: mid, kt: 0.03, fs: 0.5, chi: -0.5, beta: 0.0, sliders: 20}
       # - {name: stop, law: gap, dof: tip, k: 5.0, gap: 0.2, two_sided: false}
+      # - {name: pad, law: contact2d, dof_t: tip, dof_n: mid, kt: 1.0, kn: 2.0, mu: 0.5, n0: 0.3}
     params:                     # grid axes (a number, a list or a range) and fixed values:
       omega: {start: 0.8, stop: 1.2, num: 41}    # required
       force_scale: [0.5, 1.0]                    # multiplies the force vector (default 1)
       tip.mu_n0: [0.2, 0.5, 1.0]                 # <contact>.<kd | mu_n0 | mu_gamma>
                                                  # (an iwan contact: <kt | fs | chi | beta | sliders>,
-                                                 # a gap: <k | gap>)
+                                                 # a gap: <k | gap>, a contact2d:
+                                                 # <kt | kn | mu | n0>)
       all.kd: 0.05                               # every contact (a named one wins over all)
       mistuning: [0.0, 0.02]                     # example: any numeric generator argument
 
@@ -31,7 +33,9 @@ generator argument; per contact ``kd_<c>, mu_n0_<c>, mu_gamma_<c>, e_friction_<c
 stick_fraction_<c>`` (an iwan contact's sliders are contacts ``<c>_0, <c>_1, ...``, and the
 element has ``kt_<c>, fs_<c>, chi_<c>, beta_<c>, sliders_<c>, e_friction_<c>``; a gap has
 ``k_<c>, gap_<c>`` in place of the Jenkins fields, and its stick_fraction_<c> is the share of the
-period it is pressed); per DOF
+period it is pressed; a contact2d has ``kt_<c>, kn_<c>, mu_<c>, n0_<c>, separated_fraction_<c>``
+and its two rows' columns, the tangential ``e_friction_<c>, stick_fraction_<c>`` and the normal
+``e_friction_<c>_n, stick_fraction_<c>_n``, the share closed; time integration only); per DOF
 ``amp_<dof>, offset_<dof>``; ``amp_max, amp_max_dof``: the largest amplitude of any DOF and its
 name (a mistuned disk's worst blade). The paper's columns hold what they mean where a structure
 has it: ``kd, mu_n0, mu_gamma`` where every contact shares the value, ``f0, md, kd1`` where the
@@ -56,6 +60,7 @@ from tfd_fast.errors import suggest as _suggest
 from tfd_fast.schema import SCHEMA
 from tfd_fast.studies.values import axis, named_entries
 from tfd_fast.system import examples
+from tfd_fast.system.contact2d import Contact2D
 from tfd_fast.system.gap import Gap
 from tfd_fast.system.iwan import Iwan
 from tfd_fast.system.structure import (
@@ -83,12 +88,23 @@ COMMON_KEYS = ("dof_names", "response")
 # field can be an axis (<contact>.<field>); a gap's two_sided is a flag of its entry
 IWAN_FIELDS = ("kt", "fs", "chi", "beta", "sliders")
 GAP_FIELDS = ("k", "gap")
-LAWS = {"jenkins": CONTACT_FIELDS, "iwan": IWAN_FIELDS, "gap": GAP_FIELDS}
+CONTACT2D_FIELDS = ("kt", "kn", "mu", "n0")
+LAWS = {"jenkins": CONTACT_FIELDS, "iwan": IWAN_FIELDS, "gap": GAP_FIELDS, "contact2d": CONTACT2D_FIELDS}
 # the entry keys of a law beside its fields: not axes
 LAW_FLAGS = {"gap": ("two_sided",)}
 # the fields an element of the law cannot do without
-REQUIRED = {"jenkins": ("kd", "mu_n0"), "iwan": ("kt", "fs"), "gap": ("k", "gap")}
+REQUIRED = {
+    "jenkins": ("kd", "mu_n0"),
+    "iwan": ("kt", "fs"),
+    "gap": ("k", "gap"),
+    "contact2d": CONTACT2D_FIELDS,
+}
 WHERE_KEYS = ("dof", "dofs", "w")
+# where a law's element acts, if not on one direction: a contact2d on two
+LAW_WHERE = {"contact2d": ("dof_t", "dofs_t", "w_t", "dof_n", "dofs_n", "w_n")}
+# the laws whose elements harmonic balance does not take yet
+TI_ONLY_LAWS = ("contact2d",)
+SEPARATED = "separated_fraction"
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 # the paper's parameter columns a generator argument of the same name fills (schema.PARAM_COLUMNS)
 PAPER_ARGS = ("m", "c", "k", "f0", "md", "kd1")
@@ -106,15 +122,24 @@ class Layout:
     args: tuple  # (name, pyarrow type)
     elements: tuple = ()  # the Iwan elements' names: their fields and summed friction work
     gaps: tuple = ()  # the gaps' names: their fields in place of the Jenkins ones
+    pairs: tuple = ()  # the contact2d elements' names: their fields, their separated share
+
+    def contact_fields(self, c):
+        """The parameter columns of the structure's contact c: its law's fields (a contact2d's
+        on its tangential row, none on its normal row <c>_n)."""
+        if c in self.gaps:
+            return GAP_FIELDS
+        if c in self.pairs:
+            return CONTACT2D_FIELDS
+        if c.endswith("_n") and c[:-2] in self.pairs:
+            return ()
+        return CONTACT_FIELDS
 
     def fields(self):
         out = [(FORCE_SCALE, pa.float64())] + list(self.args)
         out += [(f"{p}_{e}", pa.float64()) for e in self.elements for p in (*IWAN_FIELDS, "e_friction")]
-        out += [
-            (f"{p}_{c}", pa.float64())
-            for c in self.contacts
-            for p in (GAP_FIELDS if c in self.gaps else CONTACT_FIELDS)
-        ]
+        out += [(f"{p}_{c}", pa.float64()) for c in self.contacts for p in self.contact_fields(c)]
+        out += [(f"{SEPARATED}_{c}", pa.float64()) for c in self.pairs]
         # a DOF named tuner fills the paper's amp_tuner, offset_tuner (schema.SCHEMA)
         out += [(f"{p}_{d}", pa.float64()) for d in self.dofs for p in ("amp", "offset") if d != TUNER]
         out += [(f"{p}_{c}", pa.float64()) for c in self.contacts for p in ("e_friction", "stick_fraction")]
@@ -198,7 +223,8 @@ class Source:
                         args.setdefault(name, kind)
         elements = tuple(c[0] for c in self.contacts if c[1].get("law") == "iwan")
         gaps = tuple(c[0] for c in self.contacts if c[1].get("law") == "gap")
-        layout = Layout(tuple(dofs), tuple(contacts), tuple(args.items()), elements, gaps)
+        pairs = tuple(c[0] for c in self.contacts if c[1].get("law") == "contact2d")
+        layout = Layout(tuple(dofs), tuple(contacts), tuple(args.items()), elements, gaps, pairs)
         self._check_names(f, layout)
         return replace(self, layout=layout)
 
@@ -381,7 +407,9 @@ class Source:
             v = args.get(name)
             row[name] = None if v is None else (float(v) if kind == pa.float64() else v)
         contacts = {c.name: c for c in structure.contacts}
-        gaps = set(self.layout.gaps)
+        for name, spec, _ in self.contacts:
+            if spec.get("law") == "contact2d":  # its fields are the element's, not its rows'
+                contacts[name] = _contact2d_of(name, spec, params)
         per_contact = {c: j for j, c in enumerate(structure.contact_names)}
         for name, spec, _ in self.contacts:
             if spec.get("law") == "iwan":
@@ -394,10 +422,13 @@ class Source:
                     if result.e_frictions is None
                     else float(np.sum(np.asarray(result.e_frictions)[sliders]))
                 )
+        for c in self.layout.pairs:
+            closed = _item(result.stick_fractions, per_contact.get(f"{c}_n"))
+            row[f"{SEPARATED}_{c}"] = None if closed is None else 1.0 - closed
         per_dof = {d: i for i, d in enumerate(structure.dof_names)}
         for c in self.layout.contacts:
             j = per_contact.get(c)
-            for p in GAP_FIELDS if c in gaps else CONTACT_FIELDS:
+            for p in self.layout.contact_fields(c):
                 row[f"{p}_{c}"] = getattr(contacts[c], p) if c in contacts else None
             row[f"e_friction_{c}"] = _item(result.e_frictions, j)
             row[f"stick_fraction_{c}"] = _item(result.stick_fractions, j)
@@ -579,8 +610,15 @@ def _gap_of(name, spec, params):
     return Gap(**values, **flags, **{p: spec[p] for p in WHERE_KEYS if p in spec}, name=name)
 
 
+def _contact2d_of(name, spec, params):
+    """The tfd.Contact2D of the contact2d contact ``name`` at these params (as _iwan_of)."""
+    values = {p: params.get(f"{name}.{p}", spec.get(p)) for p in CONTACT2D_FIELDS}
+    where = {p: spec[p] for p in LAW_WHERE["contact2d"] if p in spec}
+    return Contact2D(**values, **where, name=name)
+
+
 # the laws whose element a study builds itself (the Jenkins contact is built inline)
-ELEMENTS = {"iwan": _iwan_of, "gap": _gap_of}
+ELEMENTS = {"iwan": _iwan_of, "gap": _gap_of, "contact2d": _contact2d_of}
 
 
 def _response(spec, names, raw, data_file, f):
@@ -674,7 +712,7 @@ def _contacts(raw, dof_names, f):
         law = c.get("law", "jenkins")
         if law not in LAWS:
             raise StudyError(f, f"{where}.law", f"unknown law {law!r}; the laws are {', '.join(LAWS)}")
-        allowed = ("name", "law", *LAWS[law], *LAW_FLAGS.get(law, ()), *WHERE_KEYS)
+        allowed = ("name", "law", *LAWS[law], *LAW_FLAGS.get(law, ()), *LAW_WHERE.get(law, WHERE_KEYS))
         for key in c:
             if key not in allowed:
                 raise StudyError(
@@ -688,18 +726,20 @@ def _contacts(raw, dof_names, f):
                 f"digits, _) other than {ALL_CONTACTS!r}, got {name!r}",
             )
         spec = {k: v for k, v in c.items() if k != "name"}  # "law" only where given
-        if "dof" in spec:
-            spec["dof"] = _dof_index(spec["dof"], dof_names, f, f"{where}.dof")
-        if "dofs" in spec:
-            d = spec["dofs"]
-            if not isinstance(d, list) or len(d) != 2:
-                raise StudyError(f, f"{where}.dofs", "expected two DOFs, [i, j] (u = q_i - q_j)")
-            spec["dofs"] = tuple(_dof_index(x, dof_names, f, f"{where}.dofs") for x in d)
-        if "w" in spec:
-            try:
-                spec["w"] = np.array(spec["w"], dtype=float)
-            except (TypeError, ValueError):
-                raise StudyError(f, f"{where}.w", "expected a list of numbers") from None
+        for suffix in ("", "_t", "_n"):  # a contact2d's two directions end in _t and _n
+            dof, dofs, w = f"dof{suffix}", f"dofs{suffix}", f"w{suffix}"
+            if dof in spec:
+                spec[dof] = _dof_index(spec[dof], dof_names, f, f"{where}.{dof}")
+            if dofs in spec:
+                d = spec[dofs]
+                if not isinstance(d, list) or len(d) != 2:
+                    raise StudyError(f, f"{where}.{dofs}", "expected two DOFs, [i, j] (u = q_i - q_j)")
+                spec[dofs] = tuple(_dof_index(x, dof_names, f, f"{where}.{dofs}") for x in d)
+            if w in spec:
+                try:
+                    spec[w] = np.array(spec[w], dtype=float)
+                except (TypeError, ValueError):
+                    raise StudyError(f, f"{where}.{w}", "expected a list of numbers") from None
         for p in LAWS[law]:
             if p in spec:
                 spec[p] = (
