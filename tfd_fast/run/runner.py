@@ -18,6 +18,7 @@ import itertools
 import json
 import math
 import os
+import signal
 import sys
 import threading
 import time
@@ -760,6 +761,10 @@ def _log_plan(study, all_chunks, points_todo, tasks, workers, log):
     )
 
 
+# how often a threaded run looks for a Ctrl-C while its threads compute (seconds)
+INTERRUPT_POLL_SECONDS = 0.1
+
+
 def _compute(study, todo, jobs, backend):
     """(chunk index, rows) for each chunk of ``todo``, in the order they finish."""
     import joblib
@@ -777,34 +782,58 @@ def _compute_threads(study, todo, jobs):
     so every thread is busy until the last lines; a chunk's rows are its lines' in line order,
     as compute_chunk's. Closing the generator (an interrupt, an error) stops the threads: each
     ends its line within steady.SWEEP_BLOCK points (time integration; other lines run to their
-    end) and is joined before this returns."""
+    end) and is joined before this returns.
+
+    Ctrl-C (SIGINT, in the main thread) only asks: it is raised as KeyboardInterrupt here,
+    between waits. Raised where the signal lands, it could land inside concurrent.futures'
+    wait while that holds a future's lock, and the pool's shutdown then waited for ever (one
+    interrupted run in three, under load)."""
     lines = ((c, i) for c in todo for i in range(c.first_line, c.stop_line))
     stop = threading.Event()
+    interrupted = threading.Event()
     held = {}  # chunk index -> {line index: its columns} of the chunks not complete yet
-    with ThreadPoolExecutor(jobs, thread_name_prefix="tfd-line") as pool:
-        running = {}
 
-        def submit():
-            for c, i in itertools.islice(lines, jobs * LINES_PER_THREAD - len(running)):
-                running[pool.submit(line_columns, study, i, stop)] = (c, i)
+    def on_sigint(signum, frame):
+        interrupted.set()
+        stop.set()
 
-        try:
-            submit()
-            while running:
-                complete = []
-                for f in wait(running, return_when=FIRST_COMPLETED)[0]:
-                    c, i = running.pop(f)
-                    got = held.setdefault(c.index, {})
-                    got[i] = f.result()
-                    if len(got) == c.stop_line - c.first_line:
-                        del held[c.index]
-                        complete.append((c.index, _join(study, [got[j] for j in sorted(got)])))
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, on_sigint) if main else None
+    if main and previous is None:  # installed outside Python: put Python's back after
+        previous = signal.default_int_handler
+    try:
+        with ThreadPoolExecutor(jobs, thread_name_prefix="tfd-line") as pool:
+            running = {}
+
+            def submit():
+                for c, i in itertools.islice(lines, jobs * LINES_PER_THREAD - len(running)):
+                    running[pool.submit(line_columns, study, i, stop)] = (c, i)
+
+            try:
                 submit()
-                yield from complete
-        finally:
-            stop.set()
-            for f in running:
-                f.cancel()
+                while running:
+                    if interrupted.is_set():
+                        raise KeyboardInterrupt
+                    done, _ = wait(running, timeout=INTERRUPT_POLL_SECONDS, return_when=FIRST_COMPLETED)
+                    complete = []
+                    for f in done:
+                        c, i = running.pop(f)
+                        got = held.setdefault(c.index, {})
+                        got[i] = f.result()
+                        if len(got) == c.stop_line - c.first_line:
+                            del held[c.index]
+                            complete.append((c.index, _join(study, [got[j] for j in sorted(got)])))
+                    submit()
+                    yield from complete
+                if interrupted.is_set():
+                    raise KeyboardInterrupt
+            finally:
+                stop.set()
+                for f in running:
+                    f.cancel()
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
 
 
 def _write_part(table, index, rows, meta, kept):
