@@ -6,12 +6,9 @@ test_contact2d_reference.py."""
 
 import numpy as np
 import pytest
+from test_tangent import map_and_jacobian
 
 import tfd_fast as tfd
-from tfd_fast._kernels import shooting
-from tfd_fast._kernels.stepper import steps_per_period
-from tfd_fast.solvers.packing import packed
-from tfd_fast.solvers.ti import _state_names
 
 M2, K2, C2 = np.eye(2), np.diag([1.0, 2.0]), np.diag([0.05, 0.05])
 # DOF 0 tangential, DOF 1 normal, both forced (the normal load out of phase)
@@ -81,38 +78,11 @@ def test_a_separating_contact_balances_its_energy(n0, omega):
     assert r.e_input == pytest.approx(r.e_viscous + r.e_friction, rel=1e-10)
 
 
-def _jacobians(model, omega, result, eps=1e-5):
-    """(J exact, J by central differences) of the period map at a converged state."""
-    pk = packed(model).ti
-    n_steps = steps_per_period(pk.rate, omega, 256)
-    nd = 2 * pk.n + pk.k
-    z = np.zeros(nd + 3)
-    z[:nd] = result.state
-    names = _state_names(pk.ks.cp)
-    modes = np.array([names[j].index(st) for j, st in enumerate(result.joint_states)], np.int64)
-
-    def image(zz, J):
-        zz, mm = zz.copy(), modes.copy()
-        shooting.period_map(pk.ks, pk.resp, omega, n_steps, pk.slots, zz, mm, J)
-        return zz[:nd]
-
-    J = np.zeros((nd, nd))
-    image(z, J)
-    h = eps * max(np.abs(result.state).max(), 1e-3)
-    J_fd = np.zeros((nd, nd))
-    for j in range(nd):
-        zp, zm = z.copy(), z.copy()
-        zp[j] += h
-        zm[j] -= h
-        J_fd[:, j] = (image(zp, np.zeros((0, 0))) - image(zm, np.zeros((0, 0)))) / (2 * h)
-    return J, J_fd
-
-
 @pytest.mark.parametrize("n0, omega", SEPARATING)
 def test_the_exact_jacobian_through_separation_and_closing(n0, omega):
     model = two_dof(pad(n0=n0))
     r = tfd.steady_state(model, omega)
-    J, J_fd = _jacobians(model, omega, r)
+    J, J_fd = map_and_jacobian(model, omega, r, eps=1e-5)
     # the normal row's s is held (no state of its law): its column is the identity in both
     np.testing.assert_allclose(J, J_fd, atol=1e-6 * max(1.0, np.abs(J_fd).max()))
 

@@ -10,8 +10,8 @@ import pytest
 import tfd_fast as tfd
 from tfd_fast._kernels import shooting
 from tfd_fast._kernels.stepper import steps_per_period
-from tfd_fast.schema import JOINT_STATES
 from tfd_fast.solvers.packing import packed
+from tfd_fast.solvers.ti import _state_names
 from tfd_fast.system.examples import cantilever_blade
 
 FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_gamma=0.1)
@@ -21,14 +21,16 @@ FIG11 = dict(m=1.0, c=0.1, k=0.9, f0=1.0, kd=0.05, kd1=0.05, md=0.111, mu_gamma=
 EPS = 1e-4
 
 
-def map_and_jacobian(model, omega, result):
-    """(J exact, J by central differences) of the period map at a converged state."""
+def map_and_jacobian(model, omega, result, eps=EPS):
+    """(J exact, J by central differences) of the period map at a converged state (every
+    contact law: the states by each contact's names, solvers.ti._state_names)."""
     pk = packed(model).ti
     n_steps = steps_per_period(pk.rate, omega, 256)
     nd = 2 * pk.n + pk.k
     z = np.zeros(nd + 3)
     z[:nd] = result.state
-    modes = np.array([JOINT_STATES.index(s) for s in result.joint_states], np.int64)
+    names = _state_names(pk.ks.cp)
+    modes = np.array([names[j].index(s) for j, s in enumerate(result.joint_states)], np.int64)
 
     def image(zz, J):
         zz, mm = zz.copy(), modes.copy()
@@ -40,7 +42,7 @@ def map_and_jacobian(model, omega, result):
     size = max(np.abs(result.state).max(), 1e-3)
     J_fd = np.zeros((nd, nd))
     for j in range(nd):
-        h = EPS * size
+        h = eps * size
         zp, zm = z.copy(), z.copy()
         zp[j] += h
         zm[j] -= h
