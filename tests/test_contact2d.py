@@ -120,6 +120,7 @@ def test_the_rows_are_named_and_time_history_records_them():
         (dict(kt=0.0), "kt"),
         (dict(kn=-1.0), "kn"),
         (dict(mu=-0.1), "mu"),
+        (dict(mu=0.0), "mu"),
         (dict(dof_n=None), "w_n"),
         (dict(dof_t=None), "w_t"),
     ],
@@ -147,3 +148,10 @@ def test_harmonic_balance_refuses_it_by_name(call):
 def test_its_linear_modes_at_rest_hold_both_springs():
     w, _ = tfd.linear_modes(two_dof(pad(n0=0.3)))
     np.testing.assert_allclose(w, np.sqrt([2.0, 4.0]), rtol=1e-12)
+
+
+def test_a_row_of_a_2d_contact_alone_is_refused():
+    tangent, normal = pad().contacts()
+    for contacts in ([tangent], [normal], [normal, tangent]):
+        with pytest.raises(tfd.ParameterError, match="out of its pair"):
+            tfd.Structure(M=M2, K=K2, force=[1.0, 0.0], contacts=contacts)

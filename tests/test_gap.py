@@ -404,3 +404,19 @@ def test_a_gap_field_is_set_by_name_and_a_jenkins_field_refused():
     assert s.with_contacts({"all.kd": 7.0}).contacts[0].k == 3.0  # no kd: all. leaves it
     with pytest.raises(tfd.ParameterError, match="stop has no field kd: its fields are k, gap"):
         s.with_contacts({"stop.kd": 1.0})
+
+
+def test_a_study_sets_every_gap_through_all(tmp_path):
+    # all.gap sets the field of every contact that has it, the entry's own value beside it
+    import pandas as pd
+
+    from tfd_fast.run import runner
+    from tfd_fast.studies import study as st
+
+    text = GAP_STUDY.replace("k: 10.0, two_sided: false", "k: 10.0, gap: 9.0, two_sided: false")
+    text = text.replace("  stop.gap: [0.5, 2.0]", "  all.gap: [0.5, 2.0]")
+    text = text.replace("method: [ti, hbm]", "method: ti").replace("solver: {harmonics: 15}\n", "")
+    (tmp_path / "s.yaml").write_text(text)
+    df = pd.read_parquet(runner.run(st.load(tmp_path / "s.yaml"), tmp_path / "out", jobs=1).table)
+    assert set(df["gap_stop"]) == {0.5, 2.0}
+    assert df.groupby("gap_stop")["amp"].nunique().sum() == 4  # every line its own response

@@ -215,7 +215,7 @@ class StructureArrays(NamedTuple):
 
     M, C, K: n x n; force_re, force_im: the real and imaginary parts of ``force``
     (Re(force e^{i omega t}) = force_re cos(omega t) - force_im sin(omega t));
-    W: k x n contact weights (u = W q); contact_params: k x 5, a row per contact: its law and its
+    W: k x n contact weights (u = W q); contact_params: k x N_PARAMS, a row per contact: its law and its
     numbers (_kernels/joint.py: columns kd, mu_n0, mu_gamma, law, gap).
     """
 
@@ -231,7 +231,7 @@ class StructureArrays(NamedTuple):
 class StepArrays(NamedTuple):
     """What the time-integration kernels read (float64, C-contiguous; solvers.packing makes
     it): M^-1 K, M^-1 C (n x n), M^-1 W^T (n x k), M^-1 force_re and M^-1 force_im (mfre,
-    mfim), W (k x n), the contact parameters cp (k x 5, as StructureArrays'), C, force_re and
+    mfim), W (k x n), the contact parameters cp (k x N_PARAMS, as StructureArrays'), C, force_re and
     force_im (f_re, f_im), M and K (the stored energy of the energy check)."""
 
     MinvK: np.ndarray

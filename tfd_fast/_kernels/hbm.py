@@ -2,7 +2,7 @@
 
 The structure is the tuple ``sa = (M, C, K, force_re, force_im, W, cp)`` of
 ``Structure.arrays()``: n DOFs, k contacts, float64, C-contiguous (M, C, K n x n; force_re,
-force_im length n; W k x n with u = W q; cp k x 3 rows (kd, mu_n0, mu_gamma)). The balance is
+force_im length n; W k x n with u = W q; cp k rows of schema's contact columns). The balance is
 
     M q'' + C q' + K q + W^T fn(W q) = force_re cos(theta) - force_im sin(theta),  theta = omega t
 

@@ -18,7 +18,19 @@ from numba import njit
 
 from ..schema import TI_RESULT, TI_STATUSES
 from .dense import copy_vector, matmul_into, solve_small
-from .joint import C_LIMIT_V, C_MU_GAMMA, STICK, consistent_mode, gap_energy, is_gap, partner
+from .joint import (
+    C_LIMIT_V,
+    C_MU_GAMMA,
+    GAP_APART,
+    OPEN,
+    STICK,
+    closing_mode,
+    consistent_mode,
+    gap_energy,
+    is_coupled_normal,
+    is_gap,
+    partner,
+)
 from .stepper import (
     A_EIN,
     A_EVISC,
@@ -185,6 +197,18 @@ def consistent(Z, modes, ks):
         u, ud = contact_motion(W, Z, n, j)
         v, vd = contact_motion(W, Z, n, partner(j, cp[j]))
         modes[j], Z[2 * n + j] = consistent_mode(modes[j], cp[j], u, ud, Z[2 * n + j], v, vd)
+    for j in range(modes.shape[0]):
+        if is_coupled_normal(cp[j]):
+            # a 2D contact is open or closed as its normal row says (its tangential row's own
+            # test, mu (n0 + kn v) <= 0, can round the other way on the level)
+            t = j - 1
+            u, ud = contact_motion(W, Z, n, t)
+            v, vd = contact_motion(W, Z, n, j)
+            if modes[j] == GAP_APART:
+                modes[t], Z[2 * n + t] = OPEN, u
+            elif modes[t] == OPEN:
+                modes[t] = closing_mode(cp[t], ud, vd)
+                Z[2 * n + t] = u
 
 
 @njit(cache=True, _nrt=False)
@@ -746,9 +770,9 @@ def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n
     all_held = True
     for j in range(k):
         e_fric += acc[efric + j]
-        t_stick += acc[tstick + j]
         if is_gap(ks.cp[j]):
-            continue  # a gap has no history: it neither makes nor breaks always_stuck
+            continue  # a gap has no history (nor a stuck share): it neither makes nor breaks always_stuck
+        t_stick += acc[tstick + j]
         # A period whose friction work is below tol of the input is stuck to within the
         # solver's tolerance: Newton can land on the edge of the stuck family (any constant
         # slip is steady), where a vanishing slip per period remains. Its offset depends on
@@ -759,7 +783,8 @@ def results(acc, ks, resp, omega, tol, modes_b, status, periods, res, floquet, n
         all_held = all_held and (never_slips or barely_slips)
     always_stuck = friction_contacts > 0 and all_held
     out[R_E_FRICTION] = e_fric
-    out[R_STICK_FRACTION] = t_stick / T / max(k, 1)
+    # the friction contacts' mean (a gap's share is its share pressed: per contact only)
+    out[R_STICK_FRACTION] = t_stick / T / max(friction_contacts, 1)
     out[R_ALWAYS_STUCK] = 1.0 if always_stuck else 0.0
     out[R_PERIODS] = periods
     out[R_STATUS] = status

@@ -366,9 +366,9 @@ def contact_motion(W, z, n, j):
 
 @njit(cache=True, _nrt=False)
 def law_row(mode, cp, row):
-    """The joint law of one contact in ``mode`` as numbers (joint.py), so that the step loop
-    needs no branches: leave conditions 0 and 1 (A_U, A_UD, A_S, A_1 each), slip rate factor,
-    force coefficients (F_U, F_S, F_1)."""
+    """The law of one contact in ``mode`` as numbers (joint.py), so that the step loop needs no
+    branches: leave conditions 0 and 1 (A_U, A_UD, A_S, A_1, A_V, A_VD each, at L_EVENT e), slip
+    rates (L_R, L_RV), force coefficients (L_FU, L_FS, L_F1, L_FV)."""
     for e in range(2):
         a = leave_coeffs(mode, e, cp)
         for i in range(L_EVENT):

@@ -79,6 +79,7 @@ PER_NAME = (
     ("mu_gamma_", r"$\mu\gamma$"),
     ("kd_", r"$K_d$"),
     ("gap_", "gap"),
+    ("separated_fraction_", "share of the period separated"),
 )
 # columns that are names or counts: no unit is said on them
 UNITLESS = {
@@ -114,7 +115,7 @@ def _label(col, units=None):
     prefix = next((p for p, _ in PER_NAME if col.startswith(p)), None) if text is None else None
     if prefix is not None:
         text = f"{dict(PER_NAME)[prefix]} at {col[len(prefix) :]}"
-    unitless = col in UNITLESS or prefix in ("stick_fraction_", "mu_gamma_")
+    unitless = col in UNITLESS or prefix in ("stick_fraction_", "separated_fraction_", "mu_gamma_")
     text = text or col
     return f"{text} ({units})" if units and not unitless else text
 

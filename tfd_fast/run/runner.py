@@ -797,10 +797,13 @@ def _compute_threads(study, todo, jobs):
         interrupted.set()
         stop.set()
 
+    # in the main thread, where Ctrl-C is not ignored (a background job's is)
     main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, on_sigint) if main else None
-    if main and previous is None:  # installed outside Python: put Python's back after
-        previous = signal.default_int_handler
+    previous = signal.getsignal(signal.SIGINT) if main else signal.SIG_IGN
+    if previous is not signal.SIG_IGN:
+        signal.signal(signal.SIGINT, on_sigint)
+        if previous is None:  # installed outside Python: put Python's back after
+            previous = signal.default_int_handler
     try:
         with ThreadPoolExecutor(jobs, thread_name_prefix="tfd-line") as pool:
             running = {}
@@ -815,6 +818,9 @@ def _compute_threads(study, todo, jobs):
                     if interrupted.is_set():
                         raise KeyboardInterrupt
                     done, _ = wait(running, timeout=INTERRUPT_POLL_SECONDS, return_when=FIRST_COMPLETED)
+                    if interrupted.is_set():
+                        # a line that saw the stop ended without its columns (None)
+                        raise KeyboardInterrupt
                     complete = []
                     for f in done:
                         c, i = running.pop(f)
@@ -832,7 +838,7 @@ def _compute_threads(study, todo, jobs):
                 for f in running:
                     f.cancel()
     finally:
-        if previous is not None:
+        if previous is not signal.SIG_IGN:
             signal.signal(signal.SIGINT, previous)
 
 

@@ -178,7 +178,7 @@ def _forced_singular(sa, omega, H, q, out_c, J):
 def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="none", stability=False):
     """The SteadyState of the balance's solution q (floquet and stable by Hill's method where
     ``stability`` and converged; else None)."""
-    n, k = structure.ndof, len(structure.contacts)
+    n = structure.ndof
     nb = 2 * H + 1
     lo, hi = np.zeros(n), np.zeros(n)
     _k.dof_extrema(q, n, H, lo, hi)
@@ -237,7 +237,8 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
         e_input=e_input,
         e_viscous=e_viscous,
         e_friction=float(np.sum(e_frictions)),
-        stick_fraction=float(np.mean(stick_fractions)) if k else None,
+        # the friction contacts' mean (a gap's entry is its share pressed)
+        stick_fraction=float(np.mean(stick_fractions[friction])) if np.any(friction) else None,
         always_stuck=always_stuck,
         periods=int(info[0]),
         converged=status == "ok",

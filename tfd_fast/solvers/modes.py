@@ -74,8 +74,8 @@ def _check_amps(amps):
 def _transition_displacement(cp):
     """How far the contact cp (a contact_params row) moves from rest before it changes state:
     a stuck joint slips, a joint open with a moving limit closes, a gap presses or lets go
-    (a gap of 0 changes state at once in either direction: the bilinear stop is nonlinear at
-    any amplitude, and the two-sided one linear: inf)."""
+    (inf for a gap of 0: one-sided it changes state at any amplitude, two-sided it is the linear
+    spring k; either way no amplitude is linear below a bound)."""
     kd, mu_n0, mg = cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA]
     if cp[C_LAW] != LAW_JENKINS:
         return abs(cp[C_GAP]) if cp[C_GAP] != 0 else math.inf
@@ -85,7 +85,8 @@ def _transition_displacement(cp):
 
 
 def rest_stiffness(structure):
-    """K plus the joint springs of the contacts closed at rest (mu_n0 > 0): the linearisation of
+    """K plus the springs of the contacts closed at rest (a joint stuck, mu_n0 > 0; a gap pressed,
+    gap < 0; a 2D contact preloaded, n0 > 0): the linearisation of
     the structure about rest, whose modes the nonlinear modes start from."""
     arr = packed(structure).arrays
     K = arr.K.copy()
@@ -399,7 +400,8 @@ def _point(prob, amp, z, c_out):
         offsets=0.5 * (ext[:, 1] + ext[:, 0]),
         e_frictions=c_out[:, 0].copy(),
         stick=c_out[:, 1].copy(),
-        slipped=bool(np.any(c_out[:, 2])),
+        # a gap always reports slipped (it holds no history): the friction contacts' say
+        slipped=bool(np.any(c_out[prob.cp[:, C_LAW] == LAW_JENKINS, 2])),
         e_viscous=math.pi * omega * quad(prob.C),
         e_input=math.pi * omega * xi * quad(prob.M),
     )

@@ -18,7 +18,7 @@ import scipy.linalg
 
 from tfd_fast._kernels.stepper import acc_layout, cache_slots
 from tfd_fast.errors import ParameterError
-from tfd_fast.schema import C_LAW, LAW_2D_NORMAL, LAW_2D_TANGENT, StepArrays, StructureArrays
+from tfd_fast.schema import C_LAW, C_LIMIT_V, LAW_2D_NORMAL, LAW_2D_TANGENT, StepArrays, StructureArrays
 from tfd_fast.system.model import OneDof, Tunable
 from tfd_fast.system.structure import Structure
 
@@ -174,6 +174,11 @@ def _fastest_rate(a):
     frequency with every contact stuck (the stiffest case) or the fastest viscous decay."""
     kd = a.contact_params[:, 0]
     K_stuck = a.K + (a.W.T * kd) @ a.W
+    lv = a.contact_params[:, C_LIMIT_V]
+    for j in np.flatnonzero(lv):
+        # a 2D tangential row's slip force +-mu kn v along w_t: a non-symmetric term whose size
+        # mu kn (w_t w_t^T + w_n w_n^T) / 2 bounds
+        K_stuck = K_stuck + 0.5 * abs(lv[j]) * (np.outer(a.W[j], a.W[j]) + np.outer(a.W[j + 1], a.W[j + 1]))
     lam_k = scipy.linalg.eigh(K_stuck, a.M, eigvals_only=True)[-1]
     lam_c = scipy.linalg.eigh(a.C, a.M, eigvals_only=True)[-1]
     return float(max(math.sqrt(max(lam_k, 0.0)), lam_c))

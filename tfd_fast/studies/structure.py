@@ -293,16 +293,12 @@ class Source:
         n = a["M"].shape[0] if np.ndim(a["M"]) == 2 else 1
         contacts = []
         try:
-            changes = contact_changes(
-                [c[0] for c in self.contacts],
-                params,
-                {c[0]: LAWS[c[1].get("law", "jenkins")] for c in self.contacts},
-            )
+            changes = self._changes(params)
         except ParameterError as e:
             raise StudyError(f, origin(e.name), str(e)) from None
         for i, (name, spec, _) in enumerate(self.contacts):
             if spec.get("law") in ELEMENTS:
-                contacts.append(self._element(i, name, spec, params, origin))
+                contacts.append(self._element(i, name, spec, params, changes[name], origin))
                 continue
             values = {p: spec.get(p) for p in ("dof", "dofs", "w", "kd", "mu_n0", "mu_gamma")}
             given = {}
@@ -344,22 +340,28 @@ class Source:
                 raise StudyError(f, "structure.file", f"{self.data_file}: {e}") from None
             raise StudyError(f, f"structure.{e.name}", str(e)) from None
 
-    def _element(self, i, name, spec, params, origin):
-        """The element (tfd.Iwan, tfd.Gap) of contacts[i] at these params: its fields from the
-        study's contact entry, or params <name>.<field> (contact_changes refused a field its law
-        lacks; ``all.`` fields set the contacts that have them)."""
+    def _changes(self, params):
+        """{contact: {field: the params key that sets it}} of the study's own contacts
+        (contact_changes: <contact>.<field>, all.<field> and bare fields, by each law's fields)."""
+        laws = {name: LAWS[spec.get("law", "jenkins")] for name, spec, _ in self.contacts}
+        return contact_changes(list(laws), params, laws)
+
+    def _element(self, i, name, spec, params, changes, origin):
+        """The element (tfd.Iwan, tfd.Gap, tfd.Contact2D) of contacts[i] at these params: each
+        field from the params key that sets it (``changes``: <name>.<field>, all.<field> or the
+        bare field; contact_changes refused a field its law lacks), else the study's entry."""
         law = spec["law"]
         for p in REQUIRED[law]:
-            if p not in spec and f"{name}.{p}" not in params:
+            if p not in spec and p not in changes:
                 raise StudyError(
                     self.path, f"contacts[{i}].{p}", f"missing (give it here or as params {name}.{p})"
                 )
         try:
-            return ELEMENTS[law](name, spec, params)
+            return ELEMENTS[law](name, spec, params, changes)
         except (ParameterError, ParameterTypeError) as e:
-            key = f"{name}.{e.name}"
+            key = changes.get(e.name)
             raise StudyError(
-                self.path, origin(key) if key in params else f"contacts[{i}].{e.name}", str(e)
+                self.path, origin(key) if key is not None else f"contacts[{i}].{e.name}", str(e)
             ) from None
 
     def _set_contacts(self, structure, params, origin):
@@ -407,13 +409,14 @@ class Source:
             v = args.get(name)
             row[name] = None if v is None else (float(v) if kind == pa.float64() else v)
         contacts = {c.name: c for c in structure.contacts}
+        changes = self._changes(params) if self.contacts else {}
         for name, spec, _ in self.contacts:
             if spec.get("law") == "contact2d":  # its fields are the element's, not its rows'
-                contacts[name] = _contact2d_of(name, spec, params)
+                contacts[name] = _contact2d_of(name, spec, params, changes[name])
         per_contact = {c: j for j, c in enumerate(structure.contact_names)}
         for name, spec, _ in self.contacts:
             if spec.get("law") == "iwan":
-                element = _iwan_of(name, spec, params)
+                element = _iwan_of(name, spec, params, changes[name])
                 for p in IWAN_FIELDS:
                     row[f"{p}_{name}"] = float(getattr(element, p))
                 sliders = [per_contact[c] for c in element.slider_names()]
@@ -593,26 +596,32 @@ def _example_source(doc, spec, f):
     return Source(str(f), "example", example=name, fixed_args=fixed)
 
 
-def _iwan_of(name, spec, params):
+def _fields_of(fields, spec, params, changes):
+    """Each field's value: from the params key that sets it (changes, Source._changes), else
+    the study's entry (None where neither gives it)."""
+    return {p: params[changes[p]] if p in changes else spec.get(p) for p in fields}
+
+
+def _iwan_of(name, spec, params, changes):
     """The tfd.Iwan of the iwan contact ``name`` (its study entry ``spec``) at these params: each
-    field from params <name>.<field>, else the entry, else Iwan's default."""
-    values = {p: params.get(f"{name}.{p}", spec.get(p)) for p in IWAN_FIELDS}
+    field as _fields_of, else Iwan's default."""
+    values = _fields_of(IWAN_FIELDS, spec, params, changes)
     values = {p: v for p, v in values.items() if v is not None}
     if isinstance(values.get("sliders"), float) and values["sliders"].is_integer():
         values["sliders"] = int(values["sliders"])  # grid values are floats
     return Iwan(**values, **{p: spec[p] for p in WHERE_KEYS if p in spec}, name=name)
 
 
-def _gap_of(name, spec, params):
+def _gap_of(name, spec, params, changes):
     """The tfd.Gap of the gap contact ``name`` at these params (as _iwan_of)."""
-    values = {p: params.get(f"{name}.{p}", spec.get(p)) for p in GAP_FIELDS}
+    values = _fields_of(GAP_FIELDS, spec, params, changes)
     flags = {p: spec[p] for p in LAW_FLAGS["gap"] if p in spec}
     return Gap(**values, **flags, **{p: spec[p] for p in WHERE_KEYS if p in spec}, name=name)
 
 
-def _contact2d_of(name, spec, params):
+def _contact2d_of(name, spec, params, changes):
     """The tfd.Contact2D of the contact2d contact ``name`` at these params (as _iwan_of)."""
-    values = {p: params.get(f"{name}.{p}", spec.get(p)) for p in CONTACT2D_FIELDS}
+    values = _fields_of(CONTACT2D_FIELDS, spec, params, changes)
     where = {p: spec[p] for p in LAW_WHERE["contact2d"] if p in spec}
     return Contact2D(**values, **where, name=name)
 

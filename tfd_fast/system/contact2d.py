@@ -63,12 +63,13 @@ class Contact2D:
 
     kt : tangential stiffness (force per length), > 0.
     kn : normal stiffness, > 0.
-    mu : friction coefficient, >= 0 (the limit is mu N).
+    mu : friction coefficient, > 0 (the limit is mu N).
     n0 : the preload (force): the normal force at q = 0; negative is a clearance, open at rest
          until v > -n0 / kn.
     Tangential direction: exactly one of ``w_t``, ``dof_t``, ``dofs_t``; normal: one of
     ``w_n``, ``dof_n``, ``dofs_n`` (as tfd.Contact's w, dof, dofs). name: the tangential row's
-    name in results (the normal row is ``<name>_n``).
+    name in results (the normal row is ``<name>_n``; unnamed, the two rows are numbered as any
+    unnamed contact, c<j> and c<j + 1>).
     Time integration only, for now: harmonic balance and nonlinear modes refuse it.
     """
 
@@ -92,8 +93,10 @@ class Contact2D:
         for pname in ("kt", "kn"):
             if getattr(self, pname) <= 0:
                 raise ParameterError(pname, f"{pname} must be > 0, got {getattr(self, pname)!r}")
-        if self.mu < 0:
-            raise ParameterError("mu", f"the friction coefficient mu must be >= 0, got {self.mu!r}")
+        if self.mu <= 0:
+            # mu = 0 has no stuck state (its stick region has no inside): a frictionless
+            # contact is its normal part alone, a tfd.Gap with a preload
+            raise ParameterError("mu", f"the friction coefficient mu must be > 0, got {self.mu!r}")
         self.contacts()  # checks both placements and the name
 
     def contacts(self) -> tuple:

@@ -19,7 +19,7 @@ from typing import ClassVar
 import numpy as np
 
 from tfd_fast.errors import ParameterError, ParameterTypeError, is_integer, is_real, suggest
-from tfd_fast.schema import N_PARAMS, StructureArrays, jenkins_row
+from tfd_fast.schema import C_LAW, LAW_2D_NORMAL, LAW_2D_TANGENT, N_PARAMS, StructureArrays, jenkins_row
 
 # relative tolerance of the symmetry and semi-definiteness checks: a reduced FE model written to
 # a file in single precision is symmetric to about 1e-7 of its largest entry
@@ -256,6 +256,21 @@ def _in_response_coordinates(T, M, C, K, force, contacts, names):
     return congruent(M), congruent(C), congruent(K), S.T @ force, contacts, names, r
 
 
+def _check_pairs(contacts):
+    """A 2D contact's kernel rows come as its pair, tangential then normal (the kernels read the
+    tangential row's normal motion from the row after it): refuse rows out of their pair."""
+    laws = [int(c.params_row()[C_LAW]) for c in contacts] + [None]
+    for j, law in enumerate(laws[:-1]):
+        tangent_alone = law == LAW_2D_TANGENT and laws[j + 1] != LAW_2D_NORMAL
+        normal_alone = law == LAW_2D_NORMAL and (j == 0 or laws[j - 1] != LAW_2D_TANGENT)
+        if tangent_alone or normal_alone:
+            raise ParameterError(
+                "contacts",
+                f"contact {contacts[j].name!r} is one row of a 2D contact out of its pair: pass the "
+                "tfd.Contact2D itself",
+            )
+
+
 class Packable:
     """A model that a solver may attach its packed arrays to (solvers.packing, attribute
     ``_packed``): pickled without them, so a worker packs anew instead of receiving them."""
@@ -388,6 +403,7 @@ class Structure(Packable):
             raise ParameterError("contacts", f"contact names must be distinct, got {names}")
         for c in named:
             c.weights(n)  # checks length, indices and all-zero weights
+        _check_pairs(named)
         return named
 
     @property
