@@ -188,6 +188,13 @@ C_KD, C_MU_N0, C_MU_GAMMA, C_LAW, C_GAP, C_LIMIT_V, C_OFFSET = 0, 1, 2, 3, 4, 5,
 N_PARAMS = 7
 
 
+def friction_rows(contact_params):
+    """Which rows are Jenkins sliders (a tfd.Contact, or a 2D contact's tangential row), the rest
+    being gaps (a tfd.Gap, or a 2D contact's normal row): their states are JOINT_STATES, they
+    stick, slip and hold history."""
+    return np.isin(np.asarray(contact_params)[:, C_LAW], (LAW_JENKINS, LAW_2D_TANGENT))
+
+
 def jenkins_row(kd, mu_n0, mu_gamma=0.0):
     """The parameter row of a Jenkins joint (Structure.arrays, and tests that call a kernel)."""
     row = np.zeros(N_PARAMS)

@@ -211,12 +211,7 @@ def walk(cp, U, H, s0, pieces):
     t_start = t0
     ta = t0
     ua, da = umax, grid_du[i0]
-    # |u''| <= curvature: u at a turning point inside a sample interval lies within
-    # curvature L^2 / 2 of the ends' values (L the interval)
-    curvature = 0.0
-    for h in range(1, H + 1):
-        curvature += h * h * math.hypot(U[2 * h - 1], U[2 * h])
-    reach = 0.5 * curvature * (two_pi / N) ** 2
+    reach = _turning_reach(U, H, N)
     for i in range(1, 2 * N + 1):
         t_sample = t0 + two_pi * i / N
         ub, db = grid_u[(i0 + i) % N], grid_du[(i0 + i) % N]
@@ -383,6 +378,16 @@ def _normalise(coef, jac):
 
 
 @njit(cache=True)
+def _turning_reach(U, H, N):
+    """How far u at a turning point inside a sample interval (N samples a period) can lie from
+    the ends' values: |u''| <= curvature = sum h^2 |U_h|, so within curvature L^2 / 2."""
+    curvature = 0.0
+    for h in range(1, H + 1):
+        curvature += h * h * math.hypot(U[2 * h - 1], U[2 * h])
+    return 0.5 * curvature * (2.0 * math.pi / N) ** 2
+
+
+@njit(cache=True)
 def _level_crossings(U, H, levels, n_levels, times):
     """The times in [0, 2 pi) where u(theta) crosses one of the levels, into ``times`` (sorted);
     returns their count. Each sample interval is cut at a turning point of u where a level is
@@ -390,10 +395,7 @@ def _level_crossings(U, H, levels, n_levels, times):
     level crossed and crossed back inside one interval is found."""
     N = SAMPLES_PER_HARMONIC * max(H, 2)
     two_pi = 2.0 * math.pi
-    curvature = 0.0
-    for h in range(1, H + 1):
-        curvature += h * h * math.hypot(U[2 * h - 1], U[2 * h])
-    reach = 0.5 * curvature * (two_pi / N) ** 2
+    reach = _turning_reach(U, H, N)
     m = 0
     ta = 0.0
     ua, da = trig_both(U, H, ta)
@@ -433,8 +435,7 @@ def gap_force(cp, U, H, coef, jac, times, table):
     closed form. Returns the share of the period it is pressed."""
     k, g = cp[C_KD], cp[C_GAP]
     two_sided = cp[C_LAW] == LAW_GAP_TWO_SIDED
-    levels = np.array((g, -g))
-    m = _level_crossings(U, H, levels, 2 if two_sided else 1, times)
+    m = _level_crossings(U, H, (g, -g), 2 if two_sided else 1, times)
     coef[:] = 0.0
     jac[:, :] = 0.0
     two_pi = 2.0 * math.pi

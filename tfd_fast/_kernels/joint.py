@@ -79,12 +79,6 @@ def is_coupled_normal(cp):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def is_friction(cp):
-    """The contact is a Jenkins slider: a tfd.Contact, or the tangential row of a 2D contact."""
-    return not is_gap(cp)
-
-
-@njit(cache=True, _nrt=False, inline="always")
 def partner(j, cp):
     """The row whose displacement is this contact's v: the next for a 2D tangential row, else
     its own (its coefficients of v are then 0)."""

@@ -21,10 +21,7 @@ from .dense import copy_vector, matmul_into, solve_small
 from .joint import (
     C_LIMIT_V,
     C_MU_GAMMA,
-    GAP_APART,
-    OPEN,
     STICK,
-    closing_mode,
     consistent_mode,
     gap_energy,
     is_coupled_normal,
@@ -40,6 +37,7 @@ from .stepper import (
     acc_layout,
     clear_cache,
     contact_motion,
+    couple_tangent,
     new_cache,
     period,
     phase_tables,
@@ -201,14 +199,7 @@ def consistent(Z, modes, ks):
         if is_coupled_normal(cp[j]):
             # a 2D contact is open or closed as its normal row says (its tangential row's own
             # test, mu (n0 + kn v) <= 0, can round the other way on the level)
-            t = j - 1
-            u, ud = contact_motion(W, Z, n, t)
-            v, vd = contact_motion(W, Z, n, j)
-            if modes[j] == GAP_APART:
-                modes[t], Z[2 * n + t] = OPEN, u
-            elif modes[t] == OPEN:
-                modes[t] = closing_mode(cp[t], ud, vd)
-                Z[2 * n + t] = u
+            couple_tangent(Z, modes, j, ks)
 
 
 @njit(cache=True, _nrt=False)

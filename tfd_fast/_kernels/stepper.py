@@ -70,8 +70,8 @@ GL_WEIGHTS = 0.5 * _GL_W
 # the law row of a contact (law_row): leave conditions 0 and 1, six coefficients each (A_U,
 # A_UD, A_S, A_1, A_V, A_VD at 6 e ...), then these
 L_EVENT = 6
-L_R, L_FU, L_FS, L_F1, L_FV, L_RV = 12, 13, 14, 15, 16, 17
-N_LAW = 18
+L_R, L_FU, L_FS, L_F1, L_FV, L_RV, L_HOLDS = 12, 13, 14, 15, 16, 17, 18
+N_LAW = 19
 
 # the element of workspace() that switches the period integrals and the time stuck on (1) or
 # off (0: for periods whose integrals are not read, Newton's iterations; the state, the extrema
@@ -368,13 +368,15 @@ def contact_motion(W, z, n, j):
 def law_row(mode, cp, row):
     """The law of one contact in ``mode`` as numbers (joint.py), so that the step loop needs no
     branches: leave conditions 0 and 1 (A_U, A_UD, A_S, A_1, A_V, A_VD each, at L_EVENT e), slip
-    rates (L_R, L_RV), force coefficients (L_FU, L_FS, L_F1, L_FV)."""
+    rates (L_R, L_RV), force coefficients (L_FU, L_FS, L_F1, L_FV), and 1 where the state counts
+    to the contact's stuck (a gap: pressed) share (L_HOLDS, joint.holds)."""
     for e in range(2):
         a = leave_coeffs(mode, e, cp)
         for i in range(L_EVENT):
             row[L_EVENT * e + i] = a[i]
     row[L_R], row[L_RV] = slip_rates(mode, cp)
     row[L_FU], row[L_FS], row[L_F1], row[L_FV] = force_coeffs(mode, cp)
+    row[L_HOLDS] = 1.0 if holds(mode, cp) else 0.0
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -663,17 +665,32 @@ def switch_contact(z, modes, j, e, ks):
     z[2 * n + j] = entered_slip(modes[j], cp[j], u, z[2 * n + j], v)
     if not is_coupled_normal(cp[j]):
         return -1
-    t = j - 1
-    u_t, ud_t = contact_motion(W, z, n, t)
-    modes[t] = OPEN if modes[j] == GAP_APART else closing_mode(cp[t], ud_t, vd)
-    z[2 * n + t] = u_t  # the slider at u: no tangential force where the normal force is 0
-    return t
+    couple_tangent(z, modes, j, ks)
+    return j - 1
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def stick_time(acc, tstick, modes, cp, dt):
-    for j in range(modes.shape[0]):
-        if holds(modes[j], cp[j]):
+def couple_tangent(z, modes, j, ks):
+    """The tangential row (j - 1) of the 2D contact whose normal row is j, in the state the
+    normal row's says: separated, OPEN with the slider at u; closed while it was OPEN, closing
+    with the slider at u (no tangential force where the normal force is 0), stuck or slipping by
+    joint.closing_mode; else as it is."""
+    W, cp = ks.W, ks.cp
+    n = ks.MinvK.shape[0]
+    t = j - 1
+    u_t, ud_t = contact_motion(W, z, n, t)
+    if modes[j] == GAP_APART:
+        modes[t], z[2 * n + t] = OPEN, u_t
+    elif modes[t] == OPEN:
+        modes[t] = closing_mode(cp[t], ud_t, contact_motion(W, z, n, j)[1])
+        z[2 * n + t] = u_t
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def stick_time(acc, tstick, LC, dt):
+    """The time each contact holds (its law row's L_HOLDS), dt more."""
+    for j in range(LC.shape[0]):
+        if LC[j, L_HOLDS] != 0.0:
             acc[tstick + j] += dt
 
 
@@ -715,7 +732,7 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
         if ws[EXACT_INTEGRALS][0] != 0.0:
             piece_integrals(coef, nt, tau, LCs, ks, resp, work, ints, 0, 1)
             add_row(acc, efric, ints, 0)
-            stick_time(acc, tstick, modes, cp, tau)
+            stick_time(acc, tstick, LCs, tau)
         for c in range(D):
             Z[c] = zs[c]
         widen_all(acc, qmax, qmin, Z, n)
@@ -778,7 +795,7 @@ def quiet_step(Z, znew, modes, ks, resp, Ac, LCs, omega, h, ws, acc, ia, ib, exa
     if exact:
         integrands(znew, LCs, W, C, f_re, f_im, n, k, resp, ints, ib)
         add_trapezoid(acc, efric, ints, ia, ib, h)
-        stick_time(acc, tstick, modes, ks.cp, h)
+        stick_time(acc, tstick, LCs, h)
     for q in range(n):
         if Z[n + q] * znew[n + q] < 0.0:
             nt = taylor(Ac, modes, ks, omega, Z, h, ws[0])

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from .dense import copy_into, matmul_into, set_identity
-from .joint import OPEN, STICK, is_gap, partner, slip_rates
+from .joint import STICK, is_gap, partner, slip_rates
 
 # terms of the series exp(A tau) J below this size (relative to the largest entry of J) are
 # dropped; tau * rate <= stepper.RHO_MAX keeps the series short
@@ -181,11 +181,7 @@ def coupled_saltation(J, new_mode, t, ks, ud, vd):
     closing stuck) or to u -+ L / kt (closing slipping, L = 0 there), S = DR, and for a closing
     into stick also the event's term, (f+ - DR f-) grad g^T / (grad g . f-) with g the normal's
     kn v + n0: s' jumps from u' to 0 there, so row s_t gains -(u' / v') w_n."""
-    cp = ks.cp
     if new_mode == STICK:
         _reset_row(J, t, t + 1, 1.0, -ud / vd if vd != 0.0 else 0.0, ks)
-        return
-    slope, slope_v = slip_rates(new_mode, cp[t])
-    if new_mode == OPEN:  # s = u
-        slope, slope_v = 1.0, 0.0
-    _reset_row(J, t, t + 1, slope, slope_v, ks)
+    else:
+        saltation(J, new_mode, t, ks)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tfd_fast._kernels import hbm as _k
-from tfd_fast.schema import C_LAW, DEFAULT_HBM, HBM_MESSAGES, LAW_JENKINS, MAX_HARMONICS  # noqa: F401 (re-export)
+from tfd_fast.schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS, friction_rows  # noqa: F401 (re-export)
 from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.continuation import Bordered, StepControl
 from tfd_fast.solvers.hill import is_stable, largest_multiplier
@@ -199,7 +199,7 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
     finite = bool(np.all(np.isfinite(q)))
     status = "ok" if converged and finite else ("diverged" if not finite else "not_converged")
     # a friction contact that never left STICK holds an offset of history (a gap has none)
-    friction = sa.contact_params[:, C_LAW] == LAW_JENKINS
+    friction = friction_rows(sa.contact_params)
     always_stuck = bool(np.any(friction)) and not bool(np.any(out_c[friction, 2]))
     # nothing dissipates (relative to the work scale of the load along the response)
     lossless = e_viscous + float(np.sum(out_c[:, 0])) <= LOSSLESS_RTOL * math.pi * _work_scale(sa, amps)

@@ -33,7 +33,7 @@ from tfd_fast._kernels import hbm as _hbm_k
 from tfd_fast._kernels import modes as _k
 from tfd_fast._kernels.joint import OPEN, rest_modes
 from tfd_fast.errors import is_integer, is_real
-from tfd_fast.schema import C_GAP, C_KD, C_LAW, C_MU_GAMMA, C_MU_N0, LAW_JENKINS, MODE_MESSAGES
+from tfd_fast.schema import C_GAP, C_KD, C_MU_GAMMA, C_MU_N0, MODE_MESSAGES, friction_rows
 from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.continuation import StepControl
 from tfd_fast.solvers.hbm import _check_harmonics
@@ -77,7 +77,7 @@ def _transition_displacement(cp):
     (inf for a gap of 0: one-sided it changes state at any amplitude, two-sided it is the linear
     spring k; either way no amplitude is linear below a bound)."""
     kd, mu_n0, mg = cp[C_KD], cp[C_MU_N0], cp[C_MU_GAMMA]
-    if cp[C_LAW] != LAW_JENKINS:
+    if not friction_rows(cp[None])[0]:
         return abs(cp[C_GAP]) if cp[C_GAP] != 0 else math.inf
     if mu_n0 > 0:
         return abs(mu_n0) / ((1 + abs(mg)) * kd)
@@ -401,7 +401,7 @@ def _point(prob, amp, z, c_out):
         e_frictions=c_out[:, 0].copy(),
         stick=c_out[:, 1].copy(),
         # a gap always reports slipped (it holds no history): the friction contacts' say
-        slipped=bool(np.any(c_out[prob.cp[:, C_LAW] == LAW_JENKINS, 2])),
+        slipped=bool(np.any(c_out[friction_rows(prob.cp), 2])),
         e_viscous=math.pi * omega * quad(prob.C),
         e_input=math.pi * omega * xi * quad(prob.M),
     )

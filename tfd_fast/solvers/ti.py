@@ -22,14 +22,12 @@ from tfd_fast._kernels.joint import rest_modes
 from tfd_fast._kernels.stepper import steps_per_period as steps_per_period_for
 from tfd_fast.errors import is_real
 from tfd_fast.schema import (
-    C_LAW,
     GAP_STATES,
     JOINT_STATES,
-    LAW_2D_TANGENT,
-    LAW_JENKINS,
     OUTPUT_FLOATS,
     TI_MESSAGES,
     TI_STATUSES,
+    friction_rows,
 )
 from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.packing import TIArrays, packed
@@ -232,7 +230,7 @@ def _seed(pk, init):
 
 def _state_names(cp):
     """Per contact, the names of its states by code: a Jenkins joint's, or a gap's."""
-    return [JOINT_STATES if row[C_LAW] in (LAW_JENKINS, LAW_2D_TANGENT) else GAP_STATES for row in cp]
+    return [JOINT_STATES if friction else GAP_STATES for friction in friction_rows(cp)]
 
 
 def _init_orbit(pk, init):
