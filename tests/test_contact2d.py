@@ -131,20 +131,6 @@ def test_bad_contacts_are_refused(kwargs, where):
         tfd.Contact2D(**{**args, **kwargs})
 
 
-@pytest.mark.parametrize(
-    "call",
-    [
-        lambda s: tfd.hbm(s, 1.0, harmonics=3),
-        lambda s: tfd.hbm_branch(s, 0.9, 1.1, harmonics=3),
-        lambda s: tfd.nonlinear_mode(s, [0.1], harmonics=3),
-        lambda s: tfd.peak(s, (0.9, 1.1), method="hbm"),
-    ],
-)
-def test_harmonic_balance_refuses_it_by_name(call):
-    with pytest.raises(tfd.ParameterError, match="tfd.Contact2D is in time integration only"):
-        call(two_dof(pad()))
-
-
 def test_its_linear_modes_at_rest_hold_both_springs():
     w, _ = tfd.linear_modes(two_dof(pad(n0=0.3)))
     np.testing.assert_allclose(w, np.sqrt([2.0, 4.0]), rtol=1e-12)

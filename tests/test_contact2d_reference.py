@@ -93,7 +93,6 @@ def test_a_study_with_a_contact2d_contact(tmp_path):
 @pytest.mark.parametrize(
     "edit, where, message",
     [
-        ("method: ti", "method", "a contact2d is in time integration only"),
         ("kn: 2.0, ", "contacts[0].kn", "missing"),
         ("dof_n: press", "contacts[0].dof_n", "no DOF named"),
     ],
@@ -102,7 +101,7 @@ def test_bad_contact2d_studies_are_refused(tmp_path, edit, where, message):
     from tfd_fast.errors import StudyError
     from tfd_fast.studies import study as st
 
-    replacement = {"method: ti": "method: [ti, hbm]", "kn: 2.0, ": "", "dof_n: press": "dof_n: pres"}
+    replacement = {"kn: 2.0, ": "", "dof_n: press": "dof_n: pres"}
     (tmp_path / "s.yaml").write_text(PAD_STUDY.replace(edit, replacement[edit]))
     with pytest.raises(StudyError, match=message) as e:
         st.load(tmp_path / "s.yaml")

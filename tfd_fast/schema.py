@@ -195,6 +195,12 @@ def friction_rows(contact_params):
     return np.isin(np.asarray(contact_params)[:, C_LAW], (LAW_JENKINS, LAW_2D_TANGENT))
 
 
+def partner_row(j, contact_params):
+    """The row whose displacement is row j's v: the next for a 2D contact's tangential row,
+    else j itself (_kernels/joint.partner, for Python callers)."""
+    return j + 1 if contact_params[j, C_LAW] == LAW_2D_TANGENT else j
+
+
 def jenkins_row(kd, mu_n0, mu_gamma=0.0):
     """The parameter row of a Jenkins joint (Structure.arrays, and tests that call a kernel)."""
     row = np.zeros(N_PARAMS)

@@ -245,6 +245,15 @@ def walk(cp, U, H, s0, pieces):
 
 
 @njit(cache=True)
+def basis_at(j, t):
+    """The basis function j (1, cos 1, sin 1, ..., cos H, sin H) at t."""
+    if j == 0:
+        return 1.0
+    h = (j + 1) // 2
+    return math.cos(h * t) if j % 2 == 1 else math.sin(h * t)
+
+
+@njit(cache=True)
 def _basis_integrals(H, ta, tb, out):
     """out[j, k] = integral over [ta, tb] of phi_j * phi_k for the basis (1, cos 1, sin 1, ...,
     cos H, sin H): a (2H+1)^2 table, from cos and sin of n ta, n tb (n <= 2H) by recurrence."""
@@ -338,11 +347,8 @@ def contact_force(cp, U, H, s0, coef, jac, pieces, table):
         if mode == STICK and not math.isnan(t_set):
             # s was set at the turning point t_set: s = u(t) -+ L(u(t))/kd, so ds/dU_j =
             # (1 -+ mg) phi_j(t_set) (u' = 0 there, so the point's own motion drops out)
-            te = t_set
             for j in range(n):
-                hj = (j + 1) // 2
-                phi = 1.0 if j == 0 else (math.cos(hj * te) if j % 2 == 1 else math.sin(hj * te))
-                dsdu = (1.0 - sigma * mg) * phi
+                dsdu = (1.0 - sigma * mg) * basis_at(j, t_set)
                 for k in range(n):
                     jac[k, j] -= kd * dsdu * table[0, k]
     _normalise(coef, jac)
@@ -355,12 +361,19 @@ def _add_piece(H, ta, tb, alpha, beta, U, table, coef, jac):
     """coef += the projections of fn = alpha + beta u(theta) over [ta, tb] on the basis, jac +=
     their derivatives by U (the piece's ends move with U, but fn is continuous there: they add
     nothing)."""
-    n = 2 * H + 1
     _basis_integrals(H, ta, tb, table)
+    project(H, alpha, beta, U, table, coef, jac)
+
+
+@njit(cache=True)
+def project(H, alpha, beta, X, table, coef, jac):
+    """coef += the basis projections of alpha + beta x(theta) over the piece whose basis
+    integrals are ``table``, jac += beta table (d coef / d X)."""
+    n = 2 * H + 1
     for k in range(n):
         acc = alpha * table[0, k]
         for j in range(n):
-            acc += beta * U[j] * table[j, k]
+            acc += beta * X[j] * table[j, k]
             jac[k, j] += beta * table[j, k]
         coef[k] += acc
 
@@ -369,10 +382,19 @@ def _add_piece(H, ta, tb, alpha, beta, U, table, coef, jac):
 def _normalise(coef, jac):
     """The integrals over the period as Fourier coefficients: the constant by 1/(2 pi), the
     harmonics by 1/pi."""
-    n = coef.shape[0]
+    coef[0] *= 1.0 / (2.0 * math.pi)
+    for k in range(1, coef.shape[0]):
+        coef[k] *= 1.0 / math.pi
+    normalise_rows(jac)
+
+
+@njit(cache=True)
+def normalise_rows(jac):
+    """The rows of a Jacobian of the integrals over the period as those of Fourier coefficients
+    (_normalise)."""
+    n = jac.shape[0]
     for k in range(n):
         f = 1.0 / (2.0 * math.pi) if k == 0 else 1.0 / math.pi
-        coef[k] *= f
         for j in range(n):
             jac[k, j] *= f
 

@@ -9,13 +9,15 @@ force_im length n; W k x n with u = W q; cp k rows of schema's contact columns).
 Unknowns Q (length n (2H+1)), DOF-major: Q[i (2H+1) + r] is coefficient r of DOF i in the
 basis (1, cos theta, sin theta, ..., cos H theta, sin H theta). A contact's joint displacement
 U_j = sum_i W[j, i] Q_i has the same layout, and its force's coefficients come from the exact
-AFT of aft.contact_force, one contact at a time. The residual R (same layout as Q) is the
+AFT of aft.contact_force, one contact at a time (a 2D contact's tangential row, aft2d, reads
+its normal row's motion too: joint.partner). The residual R (same layout as Q) is the
 balance's coefficient of every basis function. Per contact, ``out_c[j]`` receives (friction work
 per cycle, stick share, 1.0 if it ever left STICK, slip at the start of its loop: the next s0).
 
 The reusable pieces (stable signatures; the nonlinear-modes solver calls them with its own C
 and a zero force):
-    residual(sa, omega, H, Q, s0, R, jacs, out_c, ws)   R(Q); jacs[j] = d coef_j / d U_j
+    residual(sa, omega, H, Q, s0, R, jacs, out_c, ws)   R(Q); jacs[j, 0] = d coef_j / d U_j,
+                                                         jacs[j, 1] = d coef_j / d U_partner(j)
     jacobian(sa, omega, H, jacs, J)                      dense dR/dQ from jacs
     omega_derivative(sa, omega, H, Q, out)               dR/domega at fixed Q
     damping_action(D, omega, H, Q, out)                  the term of a damping matrix D in R
@@ -30,7 +32,9 @@ import math
 import numpy as np
 from numba import njit
 
-from .aft import C_KD, MAX_PIECES, contact_force, trig
+from .aft import MAX_PIECES, contact_force, trig
+from .aft2d import contact2d_force
+from .joint import C_KD, C_LAW, LAW_2D_TANGENT, partner
 from .dense import solve_small
 from .newton import next_trial
 
@@ -97,18 +101,25 @@ def contact_motion(W, j, X, nb, out, at):
 
 @njit(cache=True, nogil=True)
 def residual(sa, omega, H, Q, s0, R, jacs, out_c, ws):
-    """The harmonic balance residual R(Q) (module docstring), jacs[j] = d coef_j / d U_j of
-    every contact j (k x (2H+1) x (2H+1)), out_c[j] its (work, stick share, slipped, s start).
-    s0: each contact's slip to start its loop from (length k). ws: workspace(n, k, H)."""
+    """The harmonic balance residual R(Q) (module docstring), jacs[j, 0] = d coef_j / d U_j of
+    every contact j and jacs[j, 1] = d coef_j / d U_partner(j) (0 but for a 2D contact's
+    tangential row; k x 2 x (2H+1) x (2H+1)), out_c[j] its (work, stick share, slipped,
+    s start). s0: each contact's slip to start its loop from (length k). ws: workspace(n, k, H)."""
     W, cp = sa.W, sa.contact_params
     force_re, force_im = sa.force_re, sa.force_im
     n, k = W.shape[1], W.shape[0]
     nb = 2 * H + 1
-    U, coef, pieces, table = ws
+    U, V, coef, pieces, table = ws
     linear_forces(sa, omega, H, Q, R)
     for j in range(k):
         contact_motion(W, j, Q, nb, U, 0)
-        work, stick, slipped, s_start = contact_force(cp[j], U, H, s0[j], coef, jacs[j], pieces, table)
+        if cp[j, C_LAW] == LAW_2D_TANGENT:
+            contact_motion(W, j + 1, Q, nb, V, 0)
+            work, stick, slipped, s_start = contact2d_force(
+                cp[j], cp[j + 1], U, V, H, s0[j], coef, jacs[j, 0], jacs[j, 1], pieces, table
+            )
+        else:
+            work, stick, slipped, s_start = contact_force(cp[j], U, H, s0[j], coef, jacs[j, 0], pieces, table)
         out_c[j, 0], out_c[j, 1] = work, stick
         out_c[j, 2], out_c[j, 3] = (1.0 if slipped else 0.0), s_start
         for i in range(n):
@@ -122,8 +133,9 @@ def residual(sa, omega, H, Q, s0, R, jacs, out_c, ws):
 
 @njit(cache=True, nogil=True)
 def jacobian(sa, omega, H, jacs, J):
-    """Dense dR/dQ: the linear dynamic stiffness plus, per contact j, (w_j w_j^T) (x) jacs[j]."""
-    M, C, K, W = sa.M, sa.C, sa.K, sa.W
+    """Dense dR/dQ: the linear dynamic stiffness plus, per contact j, (w_j w_j^T) (x) jacs[j, 0]
+    and, for a 2D contact's tangential row, (w_j w_p^T) (x) jacs[j, 1] (p its normal row)."""
+    M, C, K, W, cp = sa.M, sa.C, sa.K, sa.W, sa.contact_params
     n, k = W.shape[1], W.shape[0]
     nb = 2 * H + 1
     J[:, :] = 0.0
@@ -139,16 +151,25 @@ def jacobian(sa, omega, H, jacs, J):
                 J[r + 1, c] = -ch
                 J[r + 1, c + 1] = kk
     for j in range(k):
-        for i in range(n):
-            if W[j, i] == 0.0:
+        _add_contact_block(W, j, j, jacs[j, 0], nb, J)
+        if partner(j, cp[j]) != j:
+            _add_contact_block(W, j, partner(j, cp[j]), jacs[j, 1], nb, J)
+
+
+@njit(cache=True)
+def _add_contact_block(W, j, p, jac, nb, J):
+    """J += (w_j w_p^T) (x) jac: row j's force coefficients along the motion of row p."""
+    n = W.shape[1]
+    for i in range(n):
+        if W[j, i] == 0.0:
+            continue
+        for m in range(n):
+            if W[p, m] == 0.0:
                 continue
-            for m in range(n):
-                if W[j, m] == 0.0:
-                    continue
-                w = W[j, i] * W[j, m]
-                for r in range(nb):
-                    for c in range(nb):
-                        J[i * nb + r, m * nb + c] += w * jacs[j, r, c]
+            w = W[j, i] * W[p, m]
+            for r in range(nb):
+                for c in range(nb):
+                    J[i * nb + r, m * nb + c] += w * jac[r, c]
 
 
 @njit(cache=True, nogil=True)
@@ -160,9 +181,10 @@ def omega_derivative(sa, omega, H, Q, out):
 
 @njit(cache=True)
 def workspace(n, k, H):
-    """Scratch for residual: a contact's U and coefficients, the AFT pieces and integrals."""
+    """Scratch for residual: a contact's U (and a 2D contact's normal V) and coefficients, the
+    AFT pieces and integrals."""
     nb = 2 * H + 1
-    return np.zeros(nb), np.zeros(nb), np.zeros((MAX_PIECES, 6)), np.zeros((nb, nb))
+    return np.zeros(nb), np.zeros(nb), np.zeros(nb), np.zeros((MAX_PIECES, 6)), np.zeros((nb, nb))
 
 
 @njit(cache=True)
@@ -312,7 +334,8 @@ def _apply_receptance(cws, H, b, y, n):
 def condensed_solve(sa, H, jacs, cws, b, x):
     """x = J^-1 b with J = dR/dQ, through a system of size k (2H+1) in the contact coordinates:
     J = A' + W^T D' W (A' the linear part with the h = 0 joint springs, D' = jacs less those
-    springs), so by the Woodbury identity x = y - A'^-1 W^T D' z, y = A'^-1 b,
+    springs; block diagonal but for a 2D contact's tangential row's block along its normal row,
+    jacs[j, 1]), so by the Woodbury identity x = y - A'^-1 W^T D' z, y = A'^-1 b,
     (I + G D') z = W y. Needs factor(sa, omega, H, cws) at this omega. False if singular."""
     W, cp = sa.W, sa.contact_params
     k, n = W.shape[0], W.shape[1]
@@ -332,18 +355,25 @@ def condensed_solve(sa, H, jacs, cws, b, x):
                 for c in range(nb):
                     acc = 1.0 if (j == m and r == c) else 0.0
                     for q in range(lo, hi):
-                        d = jacs[m, q, c] - (cp[m, C_KD] if q == 0 and c == 0 else 0.0)
+                        d = jacs[m, 0, q, c] - (cp[m, C_KD] if q == 0 and c == 0 else 0.0)
                         acc += Gr[j * nb + r, m * nb + q] * d
                     T[j * nb + r, m * nb + c] = acc
+    for m in range(k):
+        if partner(m, cp[m]) != m:
+            _add_cross_receptance(Gr, jacs[m, 1], m, partner(m, cp[m]), k, nb, T)
     if not solve_small(T, z):
         return False
     v = np.zeros((k, nb))
     for m in range(k):
+        p = partner(m, cp[m])
         for q in range(nb):
             acc = 0.0
             for c in range(nb):
-                d = jacs[m, q, c] - (cp[m, C_KD] if q == 0 and c == 0 else 0.0)
+                d = jacs[m, 0, q, c] - (cp[m, C_KD] if q == 0 and c == 0 else 0.0)
                 acc += d * z[m * nb + c]
+            if p != m:  # a 2D contact's tangential force along its normal motion
+                for c in range(nb):
+                    acc += jacs[m, 1, q, c] * z[p * nb + c]
             v[m, q] = acc
     for i in range(n):
         acc = 0.0
@@ -357,6 +387,22 @@ def condensed_solve(sa, H, jacs, cws, b, x):
             x[i * nb + 2 * h - 1] -= accc.real
             x[i * nb + 2 * h] += accc.imag
     return True
+
+
+@njit(cache=True)
+def _add_cross_receptance(Gr, jac, m, p, k, nb, T):
+    """T[:, p's block] += Gr[:, m's block] jac: the term of row m's force along row p's motion
+    (a 2D contact's tangential row along its normal row) in I + G D' (Gr is block diagonal in
+    the harmonics, so only the cos and sin of one harmonic meet)."""
+    for j in range(k):
+        for r in range(nb):
+            h = (r + 1) // 2
+            lo, hi = (0, 1) if h == 0 else (2 * h - 1, 2 * h + 1)
+            for c in range(nb):
+                acc = 0.0
+                for q in range(lo, hi):
+                    acc += Gr[j * nb + r, m * nb + q] * jac[q, c]
+                T[j * nb + r, p * nb + c] += acc
 
 
 @njit(cache=True, nogil=True)
@@ -457,7 +503,7 @@ def newton(sa, omega, H, Q, s0, tol, max_iter, condensed, out_c, info):
     N = n * nb
     ws = workspace(n, k, H)
     R, R_try, Q_try, step = np.zeros(N), np.zeros(N), np.zeros(N), np.zeros(N)
-    jacs, jacs_try = np.zeros((k, nb, nb)), np.zeros((k, nb, nb))
+    jacs, jacs_try = np.zeros((k, 2, nb, nb)), np.zeros((k, 2, nb, nb))
     out_try = np.zeros((k, 4))
     J = np.zeros((N, N)) if not condensed else np.zeros((1, 1))
     # the condensation's receptances, empty for the dense solve
@@ -482,7 +528,7 @@ def newton(sa, omega, H, Q, s0, tol, max_iter, condensed, out_c, info):
         if accepted:
             Q[:] = Q_try
             R[:] = R_try
-            jacs[:, :, :] = jacs_try
+            jacs[:, :, :, :] = jacs_try
             out_c[:, :] = out_try
             norm = norm_try
         # a step within tol: Q is that close, whether or not the step was kept

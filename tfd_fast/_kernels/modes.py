@@ -66,7 +66,7 @@ def workspace(n, k, H):
         np.zeros(N),
         np.zeros(N),
         np.zeros((n, n)),
-        np.zeros((k, nh, nh)),
+        np.zeros((k, 2, nh, nh)),
         _hbm.workspace(n, k, H),
     )
 

@@ -439,7 +439,7 @@ class _Arc:
 
     def __init__(self, model, seg, H, tol, count):
         pk = packed(model)
-        self.structure, self.sa = pk.structure, pk.harmonic_arrays
+        self.structure, self.sa = pk.structure, pk.arrays
         self.model, self.H, self.tol, self.count = model, H, tol, count
         N = self.N = self.structure.ndof * (2 * H + 1)
         z = [np.append(r.state[:N], r.omega) for r in seg]

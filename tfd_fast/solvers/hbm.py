@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tfd_fast._kernels import hbm as _k
-from tfd_fast.schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS, friction_rows  # noqa: F401 (re-export)
+from tfd_fast.schema import DEFAULT_HBM, HBM_MESSAGES, MAX_HARMONICS, friction_rows, partner_row  # noqa: F401 (re-export)
 from tfd_fast.solvers.compiling import announce
 from tfd_fast.solvers.continuation import Bordered, StepControl
 from tfd_fast.solvers.hill import is_stable, largest_multiplier
@@ -114,7 +114,15 @@ def _neutral(sa, omega, H, q, out_c):
     singular: a DOF without a spring to ground feels no restoring mean force (its contacts
     slip with mu_gamma = 0, or are open), so its offset is neutral."""
     jacs = _contact_jacobians(sa, omega, H, q, out_c)
-    Ks = sa.K + (sa.W.T * jacs[:, 0, 0]) @ sa.W
+    k = sa.W.shape[0]
+    # the contacts' static stiffness in their coordinates: own rows, and a 2D contact's
+    # tangential row along its normal row
+    D0 = np.diag(jacs[:, 0, 0, 0])
+    for j in range(k):
+        p = partner_row(j, sa.contact_params)
+        if p != j:
+            D0[j, p] += jacs[j, 1, 0, 0]
+    Ks = sa.K + sa.W.T @ D0 @ sa.W
     eig = np.abs(np.linalg.eigvals(Ks))
     return bool(eig.min() <= NEUTRAL_RTOL * eig.max())
 
@@ -137,9 +145,10 @@ def _work_scale(sa, amps):
 
 
 def _contact_jacobians(sa, omega, H, q, out_c):
-    """Each contact's d coef / d U at the solution q (k x (2H+1) x (2H+1))."""
+    """Each contact's d coef / d U at the solution q, and a 2D contact's tangential row's
+    along its normal row's U (k x 2 x (2H+1) x (2H+1), _kernels/hbm.residual)."""
     n, k = sa.W.shape[1], sa.W.shape[0]
-    jacs = np.zeros((k, 2 * H + 1, 2 * H + 1))
+    jacs = np.zeros((k, 2, 2 * H + 1, 2 * H + 1))
     _k.residual(
         sa,
         omega,
@@ -262,7 +271,7 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
 
 def _point(model, omega, H, seed, s, sweep="none"):
     pk = packed(model)
-    structure, sa = pk.structure, pk.harmonic_arrays
+    structure, sa = pk.structure, pk.arrays
     q, info, out_c, ok = _solve(sa, omega, H, seed, s)
     return _result(model, structure, sa, omega, H, q, info, out_c, ok, sweep, bool(s.stability))
 
@@ -487,7 +496,7 @@ def hbm_branch(
     H = _check_harmonics(harmonics)
     s = _settings(solver, settings)
     pk = packed(model)
-    structure, sa = pk.structure, pk.harmonic_arrays
+    structure, sa = pk.structure, pk.arrays
     w0, w1 = _check_omega(omega_start), _check_omega(omega_stop)
     if w0 == w1:
         raise ValueError(

@@ -146,7 +146,7 @@ class _Problem:
     """The packed arrays and settings of one nonlinear-mode computation."""
 
     def __init__(self, s, H, tol, max_iter):
-        arr = packed(s).harmonic_arrays
+        arr = packed(s).arrays
         self.M, self.C, self.K = arr.M, arr.C, arr.K
         self.W, self.cp = arr.W, arr.contact_params
         zero = np.zeros(s.ndof)  # unforced

@@ -18,7 +18,7 @@ import scipy.linalg
 
 from tfd_fast._kernels.stepper import acc_layout, cache_slots
 from tfd_fast.errors import ParameterError
-from tfd_fast.schema import C_LAW, C_LIMIT_V, LAW_2D_NORMAL, LAW_2D_TANGENT, StepArrays, StructureArrays
+from tfd_fast.schema import C_LIMIT_V, StepArrays, StructureArrays
 from tfd_fast.system.model import OneDof, Tunable
 from tfd_fast.system.structure import Structure
 
@@ -72,19 +72,6 @@ class Packed:
     @cached_property
     def arrays(self):
         return StructureArrays(*(np.ascontiguousarray(a, dtype=float) for a in self.structure.arrays()))
-
-    @cached_property
-    def harmonic_arrays(self):
-        """``arrays`` for the harmonic-balance solvers (hbm, its branches, peaks, nonlinear
-        modes), which do not take a 2D contact yet: refused here, by name."""
-        laws = self.arrays.contact_params[:, C_LAW]
-        if np.any((laws == LAW_2D_TANGENT) | (laws == LAW_2D_NORMAL)):
-            raise ParameterError(
-                "contacts",
-                "tfd.Contact2D is in time integration only (steady_state, sweep, time_history, "
-                "peak and optimize with method='ti'); its harmonic balance is not built yet",
-            )
-        return self.arrays
 
     @cached_property
     def load_scale(self):

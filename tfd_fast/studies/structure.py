@@ -102,8 +102,6 @@ REQUIRED = {
 WHERE_KEYS = ("dof", "dofs", "w")
 # where a law's element acts, if not on one direction: a contact2d on two
 LAW_WHERE = {"contact2d": ("dof_t", "dofs_t", "w_t", "dof_n", "dofs_n", "w_n")}
-# the laws whose elements harmonic balance does not take yet
-TI_ONLY_LAWS = ("contact2d",)
 SEPARATED = "separated_fraction"
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 # the paper's parameter columns a generator argument of the same name fills (schema.PARAM_COLUMNS)

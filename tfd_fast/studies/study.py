@@ -245,18 +245,6 @@ def _parse_methods(f, doc, source):
         raise StudyError(
             f, "method", "mode (nonlinear modes, along amp) cannot share a study with ti or hbm (along omega)"
         )
-    from tfd_fast.studies.structure import TI_ONLY_LAWS
-
-    ti_only = [
-        c[0] for c in (source.contacts if source is not None else ()) if c[1].get("law") in TI_ONLY_LAWS
-    ]
-    if "hbm" in methods and ti_only:
-        raise StudyError(
-            f,
-            "method",
-            f"{', '.join(ti_only)}: a contact2d is in time integration only (method: ti); "
-            "its harmonic balance is not built yet",
-        )
     if "mode" in methods and source is not None:
         raise StudyError(
             f,
