@@ -32,10 +32,22 @@ def poly(*terms):
 # (kt, kn, mu, n0), U, V: orbits that stick, slip both ways, separate and close (into stick and
 # into slip), and one that never separates
 MOTIONS = {
-    "separates": ((1.0, 2.0, 0.5, 0.3), poly((1, 1.0, 0.0), (2, 0.1, 0.2)), poly((0, 0.1, 0), (1, 0.4, 0.3), (3, 0.05, 0.0))),
-    "closes_stuck": ((1.0, 2.0, 0.5, 0.3), poly((1, 0.05, 0.3), (3, 0.02, 0.0)), poly((0, 0.0, 0), (1, 0.5, 0.0))),
+    "separates": (
+        (1.0, 2.0, 0.5, 0.3),
+        poly((1, 1.0, 0.0), (2, 0.1, 0.2)),
+        poly((0, 0.1, 0), (1, 0.4, 0.3), (3, 0.05, 0.0)),
+    ),
+    "closes_stuck": (
+        (1.0, 2.0, 0.5, 0.3),
+        poly((1, 0.05, 0.3), (3, 0.02, 0.0)),
+        poly((0, 0.0, 0), (1, 0.5, 0.0)),
+    ),
     "closed": ((2.0, 1.0, 0.3, 1.0), poly((1, 1.0, 0.5), (2, 0.0, 0.1)), poly((1, 0.3, -0.2), (2, 0.1, 0.0))),
-    "harmonics": ((1.0, 5.0, 0.8, 0.5), poly((1, 0.7, 0.0), (3, 0.2, 0.1), (5, 0.05, 0.02)), poly((1, 0.2, 0.1), (2, 0.05, 0.1), (4, 0.03, 0.0))),
+    "harmonics": (
+        (1.0, 5.0, 0.8, 0.5),
+        poly((1, 0.7, 0.0), (3, 0.2, 0.1), (5, 0.05, 0.02)),
+        poly((1, 0.2, 0.1), (2, 0.05, 0.1), (4, 0.03, 0.0)),
+    ),
 }
 
 
@@ -201,7 +213,9 @@ def test_the_condensed_solve_takes_the_cross_term():
     condensed = tfd.hbm(s, 0.9, harmonics=9, condense=True)
     assert dense.status == condensed.status == "ok"
     assert 0.0 < dense.stick_fractions[1] < 1.0  # it separates
-    np.testing.assert_allclose(condensed.state, dense.state, rtol=1e-9, atol=1e-11 * np.abs(dense.state).max())
+    np.testing.assert_allclose(
+        condensed.state, dense.state, rtol=1e-9, atol=1e-11 * np.abs(dense.state).max()
+    )
     ti = tfd.steady_state(s, 0.9)
     assert ti.status == "ok"
     np.testing.assert_allclose(dense.amps, ti.amps, rtol=2e-3)
@@ -211,7 +225,10 @@ def test_the_same_problem_in_other_units_gives_the_same_answer():
     # lengths in mm (x 1000), forces in mN (x 1000): stiffnesses stay, n0 and force scale
     base = two_dof(pad(n0=0.3))
     scaled = tfd.Structure(
-        M=M2, K=K2, C=C2, force=1e3 * FORCE,
+        M=M2,
+        K=K2,
+        C=C2,
+        force=1e3 * FORCE,
         contacts=[tfd.Contact2D(kt=1.0, kn=2.0, mu=0.5, n0=300.0, dof_t=0, dof_n=1, name="pad")],
     )
     a, b = tfd.hbm(base, 1.0, harmonics=9), tfd.hbm(scaled, 1.0, harmonics=9)

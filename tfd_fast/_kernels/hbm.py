@@ -34,8 +34,8 @@ from numba import njit
 
 from .aft import MAX_PIECES, contact_force, trig
 from .aft2d import contact2d_force
-from .joint import C_KD, C_LAW, LAW_2D_TANGENT, partner
 from .dense import solve_small
+from .joint import C_KD, C_LAW, LAW_2D_TANGENT, partner
 from .newton import next_trial
 
 # the Gauss-Jordan pivot below this fraction of the largest entry: the matrix is singular
