@@ -1,10 +1,10 @@
 """Contact laws (issue 28): the cost of a point by time integration and harmonic balance for each
 law (the Jenkins joint, the Iwan element of 20 sliders, a one- and a two-sided gap) on a
-one-DOF oscillator and the 3-DOF cantilever blade, by time integration for a 2D contact that
-separates (tfd.Contact2D on a tangential and a normal DOF), and the exact AFT of a gap against an
-NLvib-style sampled AFT (the force at N equally spaced samples of the period, projected on the
-harmonics) at equal cost: the error of the force's coefficients where the two cost the same, and
-the samples the sampled one needs for 1e-6.
+one-DOF oscillator and the 3-DOF cantilever blade, and for a 2D contact that separates
+(tfd.Contact2D on a tangential and a normal DOF); and the exact AFT of a gap and of a 2D contact
+against an NLvib-style sampled AFT (the law at N equally spaced samples of the period, projected
+on the harmonics) at equal cost: the error of the force's coefficients where the two cost the
+same, and the samples the sampled one needs for 1e-6.
 
 ``python -m benchmarks laws``.
 """
@@ -17,8 +17,8 @@ import numpy as np
 from numba import njit
 
 import tfd_fast as tfd
-from tfd_fast._kernels import aft
-from tfd_fast.schema import gap_row
+from tfd_fast._kernels import aft, aft2d
+from tfd_fast.schema import contact2d_rows, gap_row
 
 from .common import timings, write
 
@@ -66,29 +66,23 @@ def _pad():
 
 def _costs(repeats):
     table = {}
-    pad = _pad()
-    tfd.sweep(pad, OMEGAS[:2])
-    ti = tfd.sweep(pad, OMEGAS)
-    table["2-DOF pad, contact2d"] = {
-        "ti": _per_point(lambda: tfd.sweep(pad, OMEGAS), repeats),
-        "ti_ok": sum(p.status in ("ok", "unstable") for p in ti),
-    }
+    models = {"2-DOF pad, contact2d": _pad()}
     for law in LAWS:
         for label, model in _models(law).items():
-            tfd.sweep(model, OMEGAS[:2])  # compile, outside the timing
-            tfd.hbm_sweep(model, OMEGAS[:2], harmonics=5)
-            ti = tfd.sweep(model, OMEGAS)
-            row = {
-                "ti": _per_point(lambda m=model: tfd.sweep(m, OMEGAS), repeats),
-                "ti_ok": sum(p.status in ("ok", "unstable") for p in ti),
-            }
-            for H in (5, 15):
-                hb = tfd.hbm_sweep(model, OMEGAS, harmonics=H)
-                row[f"hbm_H{H}"] = _per_point(
-                    lambda m=model, h=H: tfd.hbm_sweep(m, OMEGAS, harmonics=h), repeats
-                )
-                row[f"hbm_H{H}_ok"] = sum(p.status == "ok" for p in hb)
-            table[f"{label}, {law}"] = row
+            models[f"{label}, {law}"] = model
+    for name, model in models.items():
+        tfd.sweep(model, OMEGAS[:2])  # compile, outside the timing
+        tfd.hbm_sweep(model, OMEGAS[:2], harmonics=5)
+        ti = tfd.sweep(model, OMEGAS)
+        row = {
+            "ti": _per_point(lambda m=model: tfd.sweep(m, OMEGAS), repeats),
+            "ti_ok": sum(p.status in ("ok", "unstable") for p in ti),
+        }
+        for H in (5, 15):
+            hb = tfd.hbm_sweep(model, OMEGAS, harmonics=H)
+            row[f"hbm_H{H}"] = _per_point(lambda m=model, h=H: tfd.hbm_sweep(m, OMEGAS, harmonics=h), repeats)
+            row[f"hbm_H{H}_ok"] = sum(p.status == "ok" for p in hb)
+        table[name] = row
     return table
 
 
@@ -111,6 +105,38 @@ def sampled_gap_force(k, gap, U, H, N, cos_tab, sin_tab, coef):
         coef[r] *= 2.0 / N
 
 
+@njit(cache=True)
+def sampled_2d_force(kt, kn, mu, n0, U, V, H, N, cos_tab, sin_tab, coef):
+    """The sampled AFT of a 2D contact's tangential force: u, v at N samples, the law by a
+    return map (open: f = 0, the slider at u; else the trial kt (u - s) clipped to mu N) over two
+    periods (the first forgets the start), the second's discrete Fourier sums."""
+    coef[:] = 0.0
+    s = 0.0
+    for p in range(2):
+        for i in range(N):
+            u, v = U[0], V[0]
+            for h in range(H):
+                u += U[2 * h + 1] * cos_tab[i, h] + U[2 * h + 2] * sin_tab[i, h]
+                v += V[2 * h + 1] * cos_tab[i, h] + V[2 * h + 2] * sin_tab[i, h]
+            limit = mu * (n0 + kn * v)
+            f = 0.0
+            if limit <= 0.0:
+                s = u
+            else:
+                f = kt * (u - s)
+                if abs(f) > limit:
+                    f = math.copysign(limit, f)
+                    s = u - f / kt
+            if p == 1:
+                coef[0] += f
+                for h in range(H):
+                    coef[2 * h + 1] += f * cos_tab[i, h]
+                    coef[2 * h + 2] += f * sin_tab[i, h]
+    coef[0] /= N
+    for r in range(1, 2 * H + 1):
+        coef[r] *= 2.0 / N
+
+
 def _median_seconds(fn, n_calls):
     best = []
     for _ in range(5):
@@ -121,29 +147,45 @@ def _median_seconds(fn, n_calls):
     return float(np.median(best))
 
 
-def _aft_versus_sampled(H):
-    """Exact against sampled AFT of a stop k max(0, u - gap) along a motion with H harmonics
-    (a decaying spectrum, the stop pressed for about a fifth of the period)."""
-    rng = np.random.default_rng(H)
+def _motion(H, seed):
+    """A motion with H harmonics: unit first harmonic, a decaying random spectrum above."""
+    rng = np.random.default_rng(seed)
     U = np.zeros(2 * H + 1)
     U[1] = 1.0
     U[3:] = 0.1 * rng.standard_normal(2 * H - 2) / np.repeat(np.arange(2, H + 1), 2) ** 2
-    k, gap = 3.0, 0.6
-    cp = gap_row(k, gap)
+    return U
+
+
+def _aft_versus_sampled(H, law):
+    """Exact against sampled AFT along a motion with H harmonics: a stop k max(0, u - gap)
+    pressed for about a fifth of the period, or a 2D contact (tfd.Contact2D's tangential force)
+    whose normal motion is out of phase, so it sticks, slips both ways and separates."""
+    U = _motion(H, H)
     pieces, table = aft.workspace(H)
     coef, jac = np.zeros(2 * H + 1), np.zeros((2 * H + 1, 2 * H + 1))
-    exact = lambda: aft.contact_force(cp, U, H, 0.0, coef, jac, pieces, table)  # noqa: E731
+    if law == "gap":
+        k, gap = 3.0, 0.6
+        cp = gap_row(k, gap)
+        exact = lambda: aft.contact_force(cp, U, H, 0.0, coef, jac, pieces, table)  # noqa: E731
+        sampled = lambda N, ct, st, out: sampled_gap_force(k, gap, U, H, N, ct, st, out)  # noqa: E731
+    else:
+        kt, kn, mu, n0 = 1.0, 2.0, 0.5, 0.3
+        V = 0.5 * np.roll(_motion(H, H + 1), 1)  # the sin and cos swapped: a quarter out of phase
+        V[0] = 0.1
+        cp_t, cp_n = contact2d_rows(kt, kn, mu, n0)
+        jac_v = np.zeros_like(jac)
+        exact = lambda: aft2d.contact2d_force(cp_t, cp_n, U, V, H, 0.0, coef, jac, jac_v, pieces, table)  # noqa: E731
+        sampled = lambda N, ct, st, out: sampled_2d_force(kt, kn, mu, n0, U, V, H, N, ct, st, out)  # noqa: E731
     exact()
     t_exact = _median_seconds(exact, 2000)
-    # the reference: the exact pieces' coefficients, checked against a dense midpoint rule
-    ref = coef.copy()
+    ref = coef.copy()  # tests/test_gap.py, tests/test_contact2d_hbm.py check it against quadrature
     rows = []
     for N in [2**m for m in range(4, 17)]:
         theta = 2 * math.pi * np.arange(N) / N
         hs = np.arange(1, H + 1)
         ct, st = np.cos(np.outer(theta, hs)), np.sin(np.outer(theta, hs))
         out = np.zeros(2 * H + 1)
-        run = lambda N=N, ct=ct, st=st, out=out: sampled_gap_force(k, gap, U, H, N, ct, st, out)  # noqa: E731
+        run = lambda N=N, ct=ct, st=st, out=out: sampled(N, ct, st, out)  # noqa: E731
         run()
         t = _median_seconds(run, max(20, 200_000 // N))
         err = float(np.max(np.abs(out - ref)) / np.max(np.abs(ref)))
@@ -152,6 +194,7 @@ def _aft_versus_sampled(H):
     at_cost = cheaper[-1] if cheaper else rows[0]
     needed = next((r["samples"] for r in rows if r["error"] <= 1e-6), None)
     return {
+        "law": law,
         "harmonics": H,
         "exact_seconds": t_exact,
         "sampled": rows,
@@ -165,7 +208,9 @@ def run(quick=False):
     payload = {
         "omegas": [float(OMEGAS[0]), float(OMEGAS[-1]), int(OMEGAS.size)],
         "costs": _costs(repeats),
-        "aft": [_aft_versus_sampled(H) for H in ((5,) if quick else (5, 15))],
+        "aft": [
+            _aft_versus_sampled(H, law) for law in ("gap", "contact2d") for H in ((5,) if quick else (5, 15))
+        ],
     }
     return write("laws", payload), payload
 
@@ -180,24 +225,22 @@ def summary(result):
     ]
     n = result["omegas"][2]
     for label, r in result["costs"].items():
-        if "hbm_H5" not in r:  # time integration only (a 2D contact)
-            lines.append(f"| {label} | {1e3 * r['ti']['median']:.3g} | - | - | {r['ti_ok']} / - / - of {n} |")
-            continue
         lines.append(
             f"| {label} | {1e3 * r['ti']['median']:.3g} | {1e3 * r['hbm_H5']['median']:.3g} | "
             f"{1e3 * r['hbm_H15']['median']:.3g} | {r['ti_ok']} / {r['hbm_H5_ok']} / {r['hbm_H15_ok']} of {n} |"
         )
     lines += [
         "",
-        "Exact AFT of a stop against a sampled AFT (force at N samples, discrete Fourier sums):",
+        "Exact AFT against a sampled AFT (the law at N samples, discrete Fourier sums):",
         "",
-        "| H | exact, us a call | sampled at equal cost: N, its error | samples for 1e-6 |",
-        "|---|---|---|---|",
+        "| law | H | exact, us a call | sampled at equal cost: N, its error | samples for 1e-6 |",
+        "|---|---|---|---|---|",
     ]
     for a in result["aft"]:
         e = a["at_equal_cost"]
         lines.append(
-            f"| {a['harmonics']} | {1e6 * a['exact_seconds']:.2f} | {e['samples']}, {e['error']:.1e} | "
+            f"| {a.get('law', 'gap')} | {a['harmonics']} | {1e6 * a['exact_seconds']:.2f} | "
+            f"{e['samples']}, {e['error']:.1e} | "
             f"{a['samples_for_1e-6']} |"
         )
     return "\n".join(lines)

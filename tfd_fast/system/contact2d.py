@@ -16,7 +16,7 @@ The kernels hold the element as two rows (schema.contact2d_rows, _kernels/joint.
 tangential one, named after the element, a Jenkins slider whose limit follows v, and right after
 it the normal one, ``<name>_n``, a gap on v with the constant force -n0; the normal row's
 separation and closing switch the tangential row with it. Every state and transition is exact
-in the time integration. Results per row: the tangential's e_frictions entry is the friction
+in the time integration and in the harmonic balance's AFT (_kernels/aft2d.py). Results per row: the tangential's e_frictions entry is the friction
 work and its stick_fractions entry the share stuck; the normal's stick_fractions entry is the
 share closed (1 - the separated share).
 """
@@ -70,7 +70,6 @@ class Contact2D:
     ``w_n``, ``dof_n``, ``dofs_n`` (as tfd.Contact's w, dof, dofs). name: the tangential row's
     name in results (the normal row is ``<name>_n``; unnamed, the two rows are numbered as any
     unnamed contact, c<j> and c<j + 1>).
-    Time integration only, for now: harmonic balance and nonlinear modes refuse it.
     """
 
     FIELDS: ClassVar[tuple] = ()
