@@ -45,6 +45,8 @@ MAX_EVENTS_PER_SAMPLE = 16
 # differs between the same problem in other units; a graze this close changes the force by
 # about this share, far below any tol
 GRAZE_RTOL = 1e-12
+# a root of the walk's polynomials is located to this share of theta's size (a few ulps)
+ROOT_RTOL = 1e-15
 
 
 @njit(cache=True)
@@ -82,8 +84,13 @@ def _root(U, H, kind, level, ta, tb, ga):
             lo = t
         else:
             hi = t
+        if abs(g) <= ROOT_RTOL * (1.0 + abs(t)) * abs(dg):
+            # Newton's step is below t's resolution: t is the root. (Stepping anyway lands on
+            # the bracket's end t, outside the open bracket, and the safeguard's midpoint then
+            # bisects back for ~40 iterations: most of a walk's cost before.)
+            return t
         new = safeguarded_newton(t, g, dg, lo, hi)
-        if abs(new - t) <= 1e-15 * (1.0 + abs(t)) or hi - lo <= 1e-15 * (1.0 + abs(t)):
+        if abs(new - t) <= ROOT_RTOL * (1.0 + abs(t)) or hi - lo <= ROOT_RTOL * (1.0 + abs(t)):
             return new
         t = new
     return t

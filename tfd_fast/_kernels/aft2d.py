@@ -126,13 +126,13 @@ def _switch(cp, P, H, te, mode, nxt, s, t_set, sigma_set, val, der):
 
 
 @njit(cache=True)
-def _walk_part(cp, v_sep, P, H, pieces, n, second, state, ta, tb, scratch):
-    """The law along (ta, tb], a part on which the three polynomials are monotonic: every switch
-    whose condition holds at tb, the earliest first, located and applied in turn; the pieces that
-    end in the second period go to ``pieces``. state = [mode, s, t_set, sigma_set, t_start] is
-    updated in place; returns the new piece count."""
-    cond, val_a, der_a, val_b, der_b = scratch
-    _evaluate(P, H, tb, val_b, der_b)
+def _walk_part(cp, v_sep, P, H, pieces, n, second, state, ta, tb, val_b, der_b, scratch):
+    """The law along (ta, tb], a part on which the three polynomials are monotonic (val_b, der_b:
+    their values and derivatives at tb): every switch whose condition holds at tb, the earliest
+    first, located and applied in turn; the pieces that end in the second period go to
+    ``pieces``. state = [mode, s, t_set, sigma_set, t_start] is updated in place; returns the new
+    piece count."""
+    cond, val_a, der_a = scratch
     for _ in range(MAX_EVENTS_PER_SAMPLE):
         mode, s = int(state[0]), state[1]
         m = _conditions(cp, v_sep, mode, s, val_b, der_b, cond)
@@ -195,7 +195,8 @@ def walk(cp, v_sep, U, V, H, s0, pieces, P):
         state[0], state[1] = STICK, s0
     state[2], state[3], state[4] = math.nan, 0.0, t0
     second = t0 + two_pi
-    scratch = (np.empty((3, 4)), np.empty(3), np.empty(3), np.empty(3), np.empty(3))
+    scratch = (np.empty((3, 4)), np.empty(3), np.empty(3))
+    val_c, der_c = np.empty(3), np.empty(3)
     cuts = np.empty(4)
     n = 0
     ta = t0
@@ -203,10 +204,12 @@ def walk(cp, v_sep, U, V, H, s0, pieces, P):
         t_sample = t0 + two_pi * i / N
         a, b = grid[(i0 + i - 1) % N], grid[(i0 + i) % N]
         m = _cuts(P, H, ta, t_sample, a[1], b[1], cuts)
-        cuts[m] = t_sample
-        for part in range(m + 1):
-            n = _walk_part(cp, v_sep, P, H, pieces, n, second, state, ta, cuts[part], scratch)
+        for part in range(m):
+            _evaluate(P, H, cuts[part], val_c, der_c)
+            n = _walk_part(cp, v_sep, P, H, pieces, n, second, state, ta, cuts[part], val_c, der_c, scratch)
             ta = cuts[part]
+        n = _walk_part(cp, v_sep, P, H, pieces, n, second, state, ta, t_sample, b[0], b[1], scratch)
+        ta = t_sample
     if n < pieces.shape[0]:
         pieces[n, 0], pieces[n, 1], pieces[n, 2] = max(state[4], second), t0 + 2.0 * two_pi, state[0]
         pieces[n, 3], pieces[n, 4], pieces[n, 5] = state[1], state[2], state[3]
