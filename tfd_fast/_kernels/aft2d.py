@@ -10,9 +10,9 @@ it is stuck at u if |kt u'| <= lv v', else it slips along u'.
 Every transition is a level crossing or a turning point of one of three polynomials:
 p_pos = kt u - lv v (stuck: kt (u - s) reaches +L where p_pos = kt s + mu_n0; a positive slip's
 rate s' = p_pos' / kt ends where p_pos turns), p_neg = kt u + lv v (the same for the negative
-side) and v (separation and closing at v_sep). The walk cuts every sample interval at the
-turning points of all three, so each is monotonic on a part and a level crossed and crossed back
-within an interval shows at the part's end. Between transitions the force is alpha + beta_u u +
+side) and v (separation and closing at v_sep). The walk cuts a sample interval at a turning
+point of one of them where a level is within its reach (as aft.walk), so a level crossed and
+crossed back within an interval shows at a part's end. Between transitions the force is alpha + beta_u u +
 beta_v v (stuck: kt (u - s); slipping: +-(mu_n0 + lv v); separated: 0), integrated on the basis
 in closed form (aft._basis_integrals). The force is continuous at every transition, so the
 moving transition points add nothing to the Jacobian; a stuck piece's s adds its own: s set at a
@@ -32,6 +32,7 @@ from .aft import (
     _basis_integrals,
     _normalise,
     _root,
+    _turning_reach,
     basis_at,
     normalise_rows,
     project,
@@ -158,13 +159,28 @@ def _walk_part(cp, v_sep, P, H, pieces, n, second, state, ta, tb, val_b, der_b, 
 
 
 @njit(cache=True)
-def _cuts(P, H, ta, tb, der_a, der_b, cuts):
-    """The turning points in (ta, tb) of the polynomials whose derivative changes sign between
-    the ends, sorted, into cuts; returns their count."""
+def _cuts(cp, v_sep, P, H, state, ta, tb, a, b, reach, cuts):
+    """The turning points in (ta, tb) where a polynomial's derivative changes sign between the
+    ends (a, b: the grid's values and derivatives there) and a level of the state's could be
+    crossed and crossed back within its reach there (reach[p]: |p''| L^2 / 2, as aft.walk's):
+    v's separation level in any state, p_pos's and p_neg's stick limits while stuck. Sorted into
+    cuts; returns their count. (A slip's end is a turning point, located as such; a stick entered
+    inside the interval has its force far from both limits but where N is nearly 0, and there v's
+    level is near.)"""
     m = 0
+    mode, s = int(state[0]), state[1]
+    kt, mu_n0 = cp[C_KD], cp[C_MU_N0]
     for p in range(3):
-        if der_a[p] * der_b[p] < 0.0:
-            cuts[m] = _root(P[p], H, 1, 0.0, ta, tb, der_a[p])
+        if a[1, p] * b[1, p] >= 0.0:
+            continue
+        if p == P_V:
+            level = v_sep
+        elif mode != STICK:
+            continue
+        else:
+            level = kt * s + mu_n0 if p == P_POS else kt * s - mu_n0
+        if min(a[0, p], b[0, p]) - reach[p] <= level <= max(a[0, p], b[0, p]) + reach[p]:
+            cuts[m] = _root(P[p], H, 1, 0.0, ta, tb, a[1, p])
             m += 1
     cuts[:m].sort()
     return m
@@ -198,12 +214,15 @@ def walk(cp, v_sep, U, V, H, s0, pieces, P):
     scratch = (np.empty((3, 4)), np.empty(3), np.empty(3))
     val_c, der_c = np.empty(3), np.empty(3)
     cuts = np.empty(4)
+    reach = np.empty(3)
+    for p in range(3):
+        reach[p] = _turning_reach(P[p], H, N)
     n = 0
     ta = t0
     for i in range(1, 2 * N + 1):
         t_sample = t0 + two_pi * i / N
         a, b = grid[(i0 + i - 1) % N], grid[(i0 + i) % N]
-        m = _cuts(P, H, ta, t_sample, a[1], b[1], cuts)
+        m = _cuts(cp, v_sep, P, H, state, ta, t_sample, a, b, reach, cuts)
         for part in range(m):
             _evaluate(P, H, cuts[part], val_c, der_c)
             n = _walk_part(cp, v_sep, P, H, pieces, n, second, state, ta, cuts[part], val_c, der_c, scratch)
