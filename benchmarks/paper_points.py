@@ -71,6 +71,31 @@ def dump(path):
     print(f"{len(labels)} points, {len(fields)} fields -> {path}")
 
 
+def _values(entry):
+    """A stored field's numbers (a float's repr, or a per-DOF array's bytes in hex), or None."""
+    try:
+        return np.array([float(entry)])
+    except ValueError:
+        try:
+            return np.frombuffer(bytes.fromhex(entry), dtype=float)
+        except ValueError:
+            return None
+
+
+def _largest_change(a_entries, b_entries):
+    """The largest |a - b| / max(|a|) over the points (None where they are not numbers)."""
+    worst = 0.0
+    for x, y in zip(a_entries, b_entries):
+        u, v = _values(x), _values(y)
+        if u is None or v is None or u.shape != v.shape:
+            return None
+        with np.errstate(invalid="ignore"):
+            scale = np.max(np.abs(u[np.isfinite(u)]), initial=0.0) or 1.0
+            d = np.abs(u - v)[np.isfinite(u) & np.isfinite(v)]
+        worst = max(worst, float(np.max(d, initial=0.0)) / scale)
+    return worst
+
+
 def compare(a_path, b_path):
     a, b = np.load(a_path), np.load(b_path)
     if list(a["labels"]) != list(b["labels"]):
@@ -85,7 +110,11 @@ def compare(a_path, b_path):
         diff = np.flatnonzero(a[name] != b[name])
         if diff.size:
             bad += 1
-            print(f"field {name}: {diff.size} points differ, first {a['labels'][diff[0]]}")
+            worst = _largest_change(a[name][diff], b[name][diff])
+            print(
+                f"field {name}: {diff.size} points differ, first {a['labels'][diff[0]]}"
+                + ("" if worst is None else f", largest change {worst:.2e} of the point's size")
+            )
     print(
         f"{len(a['labels'])} points: "
         + ("every field bit for bit the same" if not bad else f"{bad} fields differ")

@@ -1,7 +1,10 @@
 """Small dense linear algebra by hand: solve_small (Gaussian elimination, for the Newton steps
-of every solver) and, for kernels compiled without the numba runtime (_nrt=False: no reference
-counts, no allocation), copies and products: numba's matmul would need scipy's BLAS, and a
-slice assignment the runtime's allocator (for its overlap check)."""
+of the time integration: the paper's points are pinned bit for bit to its rounding, the offset
+of a stuck orbit to its Newton path), solve_panels (the same elimination in panels of columns,
+for harmonic balance and nonlinear modes, whose systems are larger) and, for kernels compiled
+without the numba runtime (_nrt=False: no reference counts, no allocation), copies and
+products: numba's matmul would need scipy's BLAS, and a slice assignment the runtime's
+allocator (for its overlap check)."""
 
 import numpy as np
 from numba import njit
@@ -81,6 +84,94 @@ def solve_small(A, b):
             acc -= A[r, c] * b[c]
         b[r] = acc / A[r, r]
     return True
+
+
+# solve_panels eliminates PANEL columns at a time: the rows below take the panel's PANEL updates in
+# one pass (a quarter of the passes over the trailing matrix: 1.9x at n = 264, the 24-sector
+# disk's condensed system at H = 5; 1.8x at n = 528)
+PANEL = 4
+
+
+@njit(cache=True)
+def solve_panels(A, b):
+    """Solve A x = b in place (Gaussian elimination, partial pivoting); False if singular, as
+    solve_small, faster on large systems (the harmonic balance's Newton steps).
+
+    The columns are eliminated in panels of PANEL (the LU factors stay in A): within a panel each
+    column first takes the panel's earlier columns (left-looking), is pivoted and scaled; then the
+    panel's rows of U to the right take the panel's earlier rows, and every row below the panel
+    takes the panel's PANEL updates in one pass, through 1-D views indexed from 0 so that LLVM
+    vectorises it. b takes each update as its column is eliminated."""
+    n = b.shape[0]
+    big = np.max(np.abs(A)) + 1e-300
+    for j0 in range(0, n, PANEL):
+        e = min(j0 + PANEL, n)
+        for p in range(j0, e):
+            if not _panel_column(A, b, j0, p, big):
+                return False
+        if e < n:
+            _panel_rows(A, j0, e)
+            _trailing_update(A, j0, e)
+    for r in range(n - 1, -1, -1):
+        acc = b[r]
+        for c in range(r + 1, n):
+            acc -= A[r, c] * b[c]
+        b[r] = acc / A[r, r]
+    return True
+
+
+@njit(cache=True)
+def _panel_column(A, b, j0, p, big):
+    """Column p of the panel from j0: the panel's earlier columns' updates, the pivot (rows
+    swapped in A and b), the multipliers below it and their update of b. False if the pivot is
+    below SINGULAR of the largest entry."""
+    n = b.shape[0]
+    for q in range(j0, p):
+        u = A[q, p]
+        for r in range(q + 1, n):
+            A[r, p] -= A[r, q] * u
+    piv = p
+    for r in range(p + 1, n):
+        if abs(A[r, p]) > abs(A[piv, p]):
+            piv = r
+    if abs(A[piv, p]) <= SINGULAR * big:
+        return False
+    if piv != p:
+        for c in range(n):
+            A[p, c], A[piv, c] = A[piv, c], A[p, c]
+        b[p], b[piv] = b[piv], b[p]
+    d = 1.0 / A[p, p]
+    for r in range(p + 1, n):
+        A[r, p] *= d
+        b[r] -= A[r, p] * b[p]
+    return True
+
+
+@njit(cache=True)
+def _panel_rows(A, j0, e):
+    """The panel's rows of U right of it (columns >= e) take the panel's earlier rows."""
+    m = A.shape[0] - e
+    for p in range(j0 + 1, e):
+        row = A[p, e:]
+        for q in range(j0, p):
+            f = A[p, q]
+            upper = A[q, e:]
+            for c in range(m):
+                row[c] -= f * upper[c]
+
+
+@njit(cache=True)
+def _trailing_update(A, j0, e):
+    """Every row below a whole panel (rows, columns >= e = j0 + PANEL) takes the panel's updates
+    in one pass (only the last panel can be narrower, and nothing is below it)."""
+    n = A.shape[0]
+    m = n - e
+    u0, u1, u2, u3 = A[j0, e:], A[j0 + 1, e:], A[j0 + 2, e:], A[j0 + 3, e:]
+    for r in range(e, n):
+        f0, f1, f2, f3 = A[r, j0], A[r, j0 + 1], A[r, j0 + 2], A[r, j0 + 3]
+        row = A[r, e:]
+        for c in range(m):
+            row[c] -= (f0 * u0[c] + f1 * u1[c]) + (f2 * u2[c] + f3 * u3[c])
 
 
 @njit(cache=True, _nrt=False, inline="always")

@@ -34,7 +34,7 @@ from numba import njit
 
 from .aft import MAX_PIECES, contact_force, trig
 from .aft2d import contact2d_force
-from .dense import solve_small
+from .dense import solve_panels
 from .joint import C_KD, C_LAW, LAW_2D_TANGENT, partner
 from .newton import next_trial
 
@@ -361,7 +361,7 @@ def condensed_solve(sa, H, jacs, cws, b, x):
     for m in range(k):
         if partner(m, cp[m]) != m:
             _add_cross_receptance(Gr, jacs[m, 1], m, partner(m, cp[m]), k, nb, T)
-    if not solve_small(T, z):
+    if not solve_panels(T, z):
         return False
     v = np.zeros((k, nb))
     for m in range(k):
@@ -450,9 +450,9 @@ def _step(sa, omega, H, jacs, R, step, J, cws, condensed):
     else:
         jacobian(sa, omega, H, jacs, J)
         step[:] = -R
-        if solve_small(J, step):
+        if solve_panels(J, step):
             return True
-    jacobian(sa, omega, H, jacs, J)  # solve_small overwrote it
+    jacobian(sa, omega, H, jacs, J)  # solve_panels overwrote it
     x, _, rank, _ = np.linalg.lstsq(J, -R, LSTSQ_RCOND)
     step[:] = x
     return rank > 0 and np.all(np.isfinite(x))

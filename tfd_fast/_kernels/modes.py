@@ -19,7 +19,7 @@ from numba import njit
 
 from ..schema import StructureArrays
 from . import hbm as _hbm
-from .dense import solve_small
+from .dense import solve_panels
 from .newton import next_trial
 
 
@@ -94,7 +94,7 @@ def step_size(step, z, H, resp, Q):
 def scaled_step(J, R, z, H, resp, amp, step):
     """The Newton step J step = -R, solved with the unknowns in their own scales: the Fourier
     coefficients by the prescribed amplitude, omega and xi (rates) by omega. The unknowns
-    carry different units (a length, two rates), so the pivot test of solve_small, relative to
+    carry different units (a length, two rates), so the pivot test of solve_panels, relative to
     the largest entry, is the same in any units only on the scaled columns. False if
     singular."""
     N = z.shape[0]
@@ -103,7 +103,7 @@ def scaled_step(J, R, z, H, resp, amp, step):
     d[ia] = d[ia + 1] = max(abs(z[ia]), 1e-300)
     A = J * d.reshape(1, N)
     step[:] = -R
-    if not solve_small(A, step):
+    if not solve_panels(A, step):
         return False
     step *= d
     return True

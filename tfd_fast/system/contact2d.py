@@ -16,9 +16,9 @@ The kernels hold the element as two rows (schema.contact2d_rows, _kernels/joint.
 tangential one, named after the element, a Jenkins slider whose limit follows v, and right after
 it the normal one, ``<name>_n``, a gap on v with the constant force -n0; the normal row's
 separation and closing switch the tangential row with it. Every state and transition is exact
-in the time integration and in the harmonic balance's AFT (_kernels/aft2d.py). Results per row: the tangential's e_frictions entry is the friction
-work and its stick_fractions entry the share stuck; the normal's stick_fractions entry is the
-share closed (1 - the separated share).
+in the time integration and in the harmonic balance's AFT (_kernels/aft2d.py). Results per
+row: the tangential's e_frictions entry is the friction work and its stick_fractions entry the
+share stuck; the normal's stick_fractions entry is the share closed (1 - the separated share).
 """
 
 from __future__ import annotations

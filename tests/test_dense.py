@@ -1,0 +1,40 @@
+"""The hand-written dense solves of the Newton steps (_kernels/dense.solve_small, and
+solve_panels, eliminated in panels of PANEL columns) against LAPACK's (numpy.linalg.solve), and
+their singular refusal."""
+
+import numpy as np
+import pytest
+
+from tfd_fast._kernels.dense import PANEL, solve_panels, solve_small
+
+SOLVES = [solve_small, solve_panels]
+
+
+@pytest.mark.parametrize("solve", SOLVES)
+@pytest.mark.parametrize("n", [1, 2, 3, PANEL, PANEL + 1, 2 * PANEL - 1, 2 * PANEL, 13, 66, 131])
+def test_it_solves_as_lapack_does(n, solve):
+    rng = np.random.default_rng(n)
+    A, b = rng.standard_normal((n, n)), rng.standard_normal(n)
+    x = np.linalg.solve(A, b)
+    A1, b1 = A.copy(), b.copy()
+    assert solve(A1, b1)
+    # a random matrix's condition number is ~n: the solution to ~n^2 ulps
+    np.testing.assert_allclose(b1, x, rtol=0, atol=1e-12 * np.abs(x).max())
+
+
+@pytest.mark.parametrize("solve", SOLVES)
+def test_it_pivots_past_a_zero_diagonal(solve):
+    A = np.array([[0.0, 1.0, 2.0], [1.0, 0.0, 3.0], [4.0, 5.0, 0.0]])
+    b = np.array([1.0, 2.0, 3.0])
+    x = b.copy()
+    assert solve(A.copy(), x)
+    np.testing.assert_allclose(A @ x, b, rtol=1e-14)
+
+
+@pytest.mark.parametrize("solve", SOLVES)
+@pytest.mark.parametrize("n", [3, 10, 17])
+def test_a_singular_matrix_is_refused(n, solve):
+    rng = np.random.default_rng(n)
+    A = rng.standard_normal((n, n))
+    A[:, n - 1] = 2.0 * A[:, 0] - A[:, 1]  # a column the others make
+    assert not solve(A, np.ones(n))
