@@ -194,6 +194,35 @@ def test_hbm_converges_to_the_time_integration(n0, omega):
     assert r.floquet == pytest.approx(ti.floquet, rel=1e-8)
 
 
+@pytest.mark.parametrize("n0, omega", SEPARATING[:2])
+def test_the_contact_forces_moments_agree_between_the_methods(n0, omega):
+    s = two_dof(pad(n0=n0))
+    ti, hb = tfd.steady_state(s, omega), tfd.hbm(s, omega, harmonics=45)
+    # TI integrates fn, fn cos, fn sin along the orbit; HBM reads the AFT's coefficients
+    np.testing.assert_allclose(hb.force_means, ti.force_means, rtol=1e-5)
+    np.testing.assert_allclose(hb.force_amps_h1, ti.force_amps_h1, rtol=1e-5)
+    assert ti.force_means[1] > 0.0  # separating lifts the mean normal force above n0
+
+
+@pytest.mark.parametrize("method", ["ti", "hbm"])
+def test_the_moments_of_a_contact_that_neither_slips_nor_separates(method):
+    # both springs linear: the normal force's first harmonic is kn |V1|, the tangential kt |U1|,
+    # the normal mean 0 (N's mean is n0); the exact linear response gives U1, V1
+    s = two_dof(pad(n0=50.0, mu=10.0))
+    omega = 1.3
+    r = tfd.steady_state(s, omega) if method == "ti" else tfd.hbm(s, omega, harmonics=5)
+    q1 = np.linalg.solve(K2 + np.diag([1.0, 2.0]) - omega**2 * M2 + 1j * omega * C2, FORCE)
+    np.testing.assert_allclose(r.force_amps_h1, [1.0 * abs(q1[0]), 2.0 * abs(q1[1])], rtol=1e-9)
+    assert abs(r.force_means[1]) <= 1e-9 * r.force_amps_h1[1]
+
+
+def test_a_jenkins_joints_force_moments_agree_between_the_methods():
+    one = tfd.OneDof(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_n0=1.0, mu_gamma=0.1)
+    ti, hb = tfd.steady_state(one, 0.98), tfd.hbm(one, 0.98, harmonics=45)
+    np.testing.assert_allclose(hb.force_amps_h1, ti.force_amps_h1, rtol=1e-5)
+    np.testing.assert_allclose(hb.force_means, ti.force_means, rtol=1e-5)
+
+
 def chain_with_pad(n=5):
     """A chain of n DOFs on springs, a 2D contact between DOF 1 (tangential) and a relative
     normal motion of DOFs 3 and 4."""
@@ -321,3 +350,5 @@ def test_a_study_with_a_contact2d_by_both_methods(tmp_path):
         assert hb["amp"] == pytest.approx(ti["amp"], rel=1e-4)
         assert hb["separated_fraction_pad"] == pytest.approx(ti["separated_fraction_pad"], abs=1e-3)
         assert 0.0 < hb["separated_fraction_pad"] < 1.0
+        assert hb["n_mean_pad"] == pytest.approx(ti["n_mean_pad"], rel=1e-4)
+        assert hb["n_amp_h1_pad"] == pytest.approx(ti["n_amp_h1_pad"], rel=1e-4)

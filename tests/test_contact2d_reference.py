@@ -42,6 +42,8 @@ def test_time_integration_matches_the_event_driven_reference(n0, omega):
     assert r.stick_fractions[0] == pytest.approx(ref["stick_fraction"][0], abs=1e-8)
     assert 1.0 - r.stick_fractions[1] == pytest.approx(ref["separated_fraction"][0], abs=1e-8)
     assert r.e_input == pytest.approx(ref["e_in"], rel=1e-8)
+    # the normal force's mean: its normal row's force is N - n0 (the reference integrates N)
+    assert n0 + r.force_means[1] == pytest.approx(ref["n_mean"][0], rel=1e-8)
 
 
 PAD_STUDY = """
@@ -75,6 +77,7 @@ def test_a_study_with_a_contact2d_contact(tmp_path):
     assert set(df["n0_pad"]) == {0.3, 0.6} and set(df["kn_pad"]) == {2.0}
     assert "kd_pad" not in df.columns and "kt_pad_n" not in df.columns
     np.testing.assert_allclose(df["separated_fraction_pad"], 1.0 - df["stick_fraction_pad_n"])
+    assert (df["n_mean_pad"] > 0.0).all() and (df["n_amp_h1_pad"] > 0.0).all()
     assert (df["e_friction_pad_n"] == 0.0).all()
     row = df[(df.omega == 1.0) & (df.n0_pad == 0.3)].iloc[0]
     s = tfd.Structure(
@@ -87,6 +90,8 @@ def test_a_study_with_a_contact2d_contact(tmp_path):
     r = tfd.steady_state(s, 1.0)
     assert row["amp"] == pytest.approx(r.amp, rel=1e-9)
     assert row["separated_fraction_pad"] == pytest.approx(1.0 - r.stick_fractions[1], abs=1e-9)
+    assert row["n_mean_pad"] == pytest.approx(0.3 + r.force_means[1], rel=1e-9)
+    assert row["n_amp_h1_pad"] == pytest.approx(r.force_amps_h1[1], rel=1e-9)
     assert row["separated_fraction_pad"] > 0.0
 
 

@@ -12,7 +12,8 @@ U_j = sum_i W[j, i] Q_i has the same layout, and its force's coefficients come f
 AFT of aft.contact_force, one contact at a time (a 2D contact's tangential row, aft2d, reads
 its normal row's motion too: joint.partner). The residual R (same layout as Q) is the
 balance's coefficient of every basis function. Per contact, ``out_c[j]`` receives (friction work
-per cycle, stick share, 1.0 if it ever left STICK, slip at the start of its loop: the next s0).
+per cycle, stick share, 1.0 if it ever left STICK, slip at the start of its loop: the next s0,
+then its force's mean and first-harmonic cos and sin coefficients: OUT_C_COLUMNS).
 
 The reusable pieces (stable signatures; the nonlinear-modes solver calls them with its own C
 and a zero force):
@@ -37,6 +38,11 @@ from .aft2d import contact2d_force
 from .dense import solve_panels
 from .joint import C_KD, C_LAW, LAW_2D_TANGENT, partner
 from .newton import next_trial
+
+# each contact's row of out_c (residual): friction work per cycle, stick share, 1.0 if it ever
+# left STICK, the slip at the start of its loop (the next s0), then its force's mean and first
+# harmonic's cos and sin coefficients (the AFT's coef[0:3])
+OUT_C_COLUMNS = 7
 
 # the Gauss-Jordan pivot below this fraction of the largest entry: the matrix is singular
 SINGULAR_PIVOT = 1e-14
@@ -122,6 +128,7 @@ def residual(sa, omega, H, Q, s0, R, jacs, out_c, ws):
             work, stick, slipped, s_start = contact_force(cp[j], U, H, s0[j], coef, jacs[j, 0], pieces, table)
         out_c[j, 0], out_c[j, 1] = work, stick
         out_c[j, 2], out_c[j, 3] = (1.0 if slipped else 0.0), s_start
+        out_c[j, 4], out_c[j, 5], out_c[j, 6] = coef[0], coef[1], coef[2]
         for i in range(n):
             if W[j, i] != 0.0:
                 for r in range(nb):
@@ -504,7 +511,7 @@ def newton(sa, omega, H, Q, s0, tol, max_iter, condensed, out_c, info):
     ws = workspace(n, k, H)
     R, R_try, Q_try, step = np.zeros(N), np.zeros(N), np.zeros(N), np.zeros(N)
     jacs, jacs_try = np.zeros((k, 2, nb, nb)), np.zeros((k, 2, nb, nb))
-    out_try = np.zeros((k, 4))
+    out_try = np.zeros((k, OUT_C_COLUMNS))
     J = np.zeros((N, N)) if not condensed else np.zeros((1, 1))
     # the condensation's receptances, empty for the dense solve
     cws = condensed_workspace(n if condensed else 0, k if condensed else 0, H)

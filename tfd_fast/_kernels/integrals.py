@@ -6,6 +6,7 @@ Every integrand is a sum of products of two linear functionals of the augmented 
     viscous    v . (C v)
     harmonic   x_resp COS,   x_resp SIN             (x_resp: the response DOF)
     friction   fn_j (r_j u_j'),  fn_j = F_U u_j + F_S s_j + F_1 ONE   per contact (joint.py)
+    moments    fn_j ONE,  fn_j COS,  fn_j SIN                          per contact
 
 Inside one combination of contact states Z(t0 + t) = sum_m coef[m] t^m (stepper.taylor), so each
 factor is a polynomial a(t) = sum_m a_m t^m and a product a(t) b(t) has the coefficients
@@ -31,9 +32,11 @@ from numba import njit
 from .joint import force_coeffs, partner, slip_rates
 
 # integrands (columns of stepper's ints rows): input, viscous, x cos, x sin of the response DOF,
-# then friction per contact
+# then friction per contact, then per contact the moments of its force: fn_j, fn_j cos, fn_j sin
+# (its mean and first harmonic; a 2D contact's normal force N - n0 from its normal row's)
 I_EIN, I_EVISC, I_HC, I_HS = range(4)
 N_FIXED_INT = 4
+N_MOMENTS = 3
 
 # columns of the factor table P (row m: Taylor order m): the weight w[m], f_re . v, f_im . v,
 # COS, SIN, x_resp, then per contact fn_j and r_j u_j', then the n velocities and the n entries
@@ -133,8 +136,9 @@ def weighted_sums(P, nt, n_w, n, k, out, io):
     hc = 0.0
     hs = 0.0
     visc = 0.0
-    for j in range(k):
-        out[io, N_FIXED_INT + j] = 0.0
+    mom = N_FIXED_INT + k
+    for c in range(N_FIXED_INT, mom + N_MOMENTS * k):
+        out[io, c] = 0.0
     for i in range(min(nt, n_w)):
         fre, fim, x = P[i, P_FRE], P[i, P_FIM], P[i, P_X]
         for l in range((i + 1) % 2, min(nt, n_w - i), 2):
@@ -148,7 +152,13 @@ def weighted_sums(P, nt, n_w, n, k, out, io):
                 vcv += P[i, iv + c] * P[l, icv + c]
             visc += w * vcv
             for j in range(k):
-                out[io, N_FIXED_INT + j] += w * P[i, P_CONTACTS + 2 * j] * P[l, P_CONTACTS + 2 * j + 1]
+                fn = w * P[i, P_CONTACTS + 2 * j]
+                out[io, N_FIXED_INT + j] += fn * P[l, P_CONTACTS + 2 * j + 1]
+                m = mom + N_MOMENTS * j
+                if l == 0:  # ONE is the constant polynomial
+                    out[io, m] += fn
+                out[io, m + 1] += fn * P[l, P_COS]
+                out[io, m + 2] += fn * P[l, P_SIN]
     out[io, I_EIN] = ein
     out[io, I_EVISC] = visc
     out[io, I_HC] = hc

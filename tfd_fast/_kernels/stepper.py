@@ -33,7 +33,17 @@ import numpy as np
 from numba import njit
 
 from .dense import copy_vector, safeguarded_newton
-from .integrals import I_EIN, I_EVISC, I_HC, I_HS, N_FIXED_INT, end_sums, integral_table, stretch_moved
+from .integrals import (
+    I_EIN,
+    I_EVISC,
+    I_HC,
+    I_HS,
+    N_FIXED_INT,
+    N_MOMENTS,
+    end_sums,
+    integral_table,
+    stretch_moved,
+)
 from .joint import (
     GAP_APART,
     OPEN,
@@ -78,19 +88,22 @@ N_LAW = 19
 # and the transition counts are the same bit for bit either way)
 EXACT_INTEGRALS = 8
 
-# period accumulators: fixed part, then per DOF (max, min) and per contact (friction work,
-# time stuck, transitions); see acc_layout
+# period accumulators: fixed part, then per DOF (max, min) and per contact (friction work, the
+# force's moments, time stuck, transitions); see acc_layout
 A_EIN, A_EVISC, A_HC, A_HS, A_NTRANS = range(5)
 N_FIXED_ACC = 5
 
 
 @njit(cache=True, _nrt=False)
 def acc_layout(n, k):
-    """Offsets in the accumulator vector: (qmax, qmin, e_fric, t_stick, n_trans, size)."""
+    """Offsets in the accumulator vector: (qmax, qmin, e_fric, t_stick, n_trans, size). Right
+    after the k friction works come the contacts' force moments (integrals.N_MOMENTS a contact:
+    the integrals of fn_j, fn_j cos and fn_j sin over the period at e_fric + k + 3 j + m), in
+    the order of the integrand columns, so that one block of columns maps to one block here."""
     qmax = N_FIXED_ACC
     qmin = qmax + n
     efric = qmin + n
-    tstick = efric + k
+    tstick = efric + (1 + N_MOMENTS) * k
     ntrans = tstick + k
     return qmax, qmin, efric, tstick, ntrans, ntrans + k
 
@@ -413,7 +426,8 @@ def leave_state(z, LC, W, WAv, n, k, h, gm, ig, im):
 @njit(cache=True, _nrt=False, inline="always")
 def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
     """Integrands of the period integrals at z: input (force . v), viscous (v C v), x cos and
-    x sin of the response DOF, friction fn_j s_j' per contact."""
+    x sin of the response DOF, friction fn_j s_j' per contact, then the moments fn_j, fn_j cos,
+    fn_j sin per contact."""
     nd = 2 * n + k
     cs, sn = z[nd + 1], z[nd + 2]
     fv_re = 0.0
@@ -433,17 +447,18 @@ def integrands(z, LC, W, C, f_re, f_im, n, k, resp, out, io):
     out[io, I_HS] = z[resp] * sn
     for j in range(k):
         r = LC[j, L_R]
-        if r == 0.0:
-            out[io, N_FIXED_INT + j] = 0.0
-            continue
         u, ud = contact_motion(W, z, n, j)
         fn = LC[j, L_FU] * u + LC[j, L_FS] * z[2 * n + j] + LC[j, L_F1]
         if LC[j, L_FV] == 0.0 and LC[j, L_RV] == 0.0:
-            out[io, N_FIXED_INT + j] = fn * r * ud
-            continue
-        # a 2D tangential row: its force and slip rate follow its partner's v (row j + 1)
-        v, vd = contact_motion(W, z, n, j + 1)
-        out[io, N_FIXED_INT + j] = (fn + LC[j, L_FV] * v) * (r * ud + LC[j, L_RV] * vd)
+            work = fn * r * ud
+        else:
+            # a 2D tangential row: its force and slip rate follow its partner's v (row j + 1)
+            v, vd = contact_motion(W, z, n, j + 1)
+            fn = fn + LC[j, L_FV] * v
+            work = fn * (r * ud + LC[j, L_RV] * vd)
+        out[io, N_FIXED_INT + j] = 0.0 if r == 0.0 else work
+        m = N_FIXED_INT + k + N_MOMENTS * j
+        out[io, m], out[io, m + 1], out[io, m + 2] = fn, fn * cs, fn * sn
 
 
 @njit(cache=True, _nrt=False)
@@ -495,7 +510,7 @@ def workspace(ks):
     the factor table of the period integrals (integrals.py), the start of the current stretch,
     the switch of the period integrals (EXACT_INTEGRALS: 1 on, 0 off)."""
     n, k, nd, D = sizes(ks)
-    ni = N_FIXED_INT + k
+    ni = N_FIXED_INT + (1 + N_MOMENTS) * k
     return (
         np.zeros((TAYLOR_MAX, D)),
         np.zeros((3, D)),

@@ -62,7 +62,7 @@ class Bordered:
         self.ws = _k.workspace(n, k, H)
         self.R, self.J, self.Rw = np.zeros(N), np.zeros((N, N)), np.zeros(N)
         self.jacs = np.zeros((k, 2, 2 * H + 1, 2 * H + 1))
-        self.out_c = np.zeros((k, 4))
+        self.out_c = np.zeros((k, _k.OUT_C_COLUMNS))
         self.scale_z = np.append(np.full(N, Q), W)
 
     def evaluate(self, q, w):

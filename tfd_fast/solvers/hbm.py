@@ -95,7 +95,7 @@ def _newton_from_starts(sa, omega, H, init, s, linear=True):
         starts.append((q, np.zeros(k)))
     condensed = _condensed(sa, s.condense)
     best = None
-    out_c = np.zeros((k, 4))
+    out_c = np.zeros((k, _k.OUT_C_COLUMNS))
     info = np.zeros(2)
     for q0, s0 in starts:
         q = np.array(q0, dtype=float)
@@ -157,7 +157,7 @@ def _contact_jacobians(sa, omega, H, q, out_c):
         out_c[:, 3].copy(),
         np.zeros(q.size),
         jacs,
-        np.zeros((k, 4)),
+        np.zeros((k, _k.OUT_C_COLUMNS)),
         _k.workspace(n, k, H),
     )
     return jacs
@@ -266,6 +266,8 @@ def _result(model, structure, sa, omega, H, q, info, out_c, converged, sweep="no
         e_frictions=e_frictions,
         stick_fractions=stick_fractions,
         stable=is_stable(floquet),
+        force_means=out_c[:, 4].copy(),
+        force_amps_h1=np.hypot(out_c[:, 5], out_c[:, 6]),
     )
 
 

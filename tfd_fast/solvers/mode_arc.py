@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from tfd_fast._kernels import modes as _k
+from tfd_fast._kernels.hbm import OUT_C_COLUMNS
 from tfd_fast.solvers.continuation import StepControl
 
 # arc-length steps in u (dimensionless): the first, the largest, the smallest before giving up
@@ -45,10 +46,10 @@ class ModeArc:
         self.d = np.ones(N)
         self.d[prob.ia : prob.ia + 2] = omega_scale
         self.R, self.J = np.zeros(N), np.zeros((N, N))
-        self.c_out = np.zeros((prob.k, 4))
+        self.c_out = np.zeros((prob.k, OUT_C_COLUMNS))
         # the central difference's residuals and scratch, made once (matrix runs every iteration)
         self.R_up, self.R_down = np.zeros(N), np.zeros(N)
-        self.J_scratch, self.c_scratch = np.zeros((N, N)), np.zeros((prob.k, 4))
+        self.J_scratch, self.c_scratch = np.zeros((N, N)), np.zeros((prob.k, OUT_C_COLUMNS))
 
     def z_of(self, u):
         """(z, a) of u."""

@@ -160,7 +160,7 @@ class _Problem:
     def solve(self, amp, z, s0):
         """Newton at ``amp`` from z (changed in place); returns (ok, iterations, residual: the
         estimated relative state error, contact outputs)."""
-        c_out = np.zeros((self.k, 4))
+        c_out = np.zeros((self.k, _hbm_k.OUT_C_COLUMNS))
         ok, it, res = _k.newton(
             self.sa, self.H, self.resp, float(amp), z, s0, self.tol, self.max_iter, c_out, self.ws
         )
@@ -235,7 +235,7 @@ def _past_the_turn(prob, history, amp, omega_scale):
     seed, turned_at = past_the_turn(prob, history, amp, omega_scale)
     turn = f"; the curve turns back at amplitude {turned_at:.6g}" if turned_at else ""
     if seed is None:
-        return False, history[-1][1], 0, math.inf, np.zeros((prob.k, 4)), turn
+        return False, history[-1][1], 0, math.inf, np.zeros((prob.k, _hbm_k.OUT_C_COLUMNS)), turn
     z = seed[0].copy()
     ok, it, res, c_out = prob.solve(amp, z, seed[1].copy())
     if not ok:

@@ -18,6 +18,7 @@ import numpy as np
 from tfd_fast._kernels import history as _history
 from tfd_fast._kernels import shooting as _shooting
 from tfd_fast._kernels import sweep as _sweep
+from tfd_fast._kernels.integrals import N_MOMENTS
 from tfd_fast._kernels.joint import rest_modes
 from tfd_fast._kernels.stepper import steps_per_period as steps_per_period_for
 from tfd_fast.errors import is_real
@@ -73,7 +74,11 @@ class SteadyState:
     always_stuck means that no contact slips. For a Structure, state is (q, v, s) at phase 0.
     A tfd.Gap has no friction work, its stick_fractions entry is the share of the period it is
     pressed, its joint_states entry one of schema.GAP_STATES (pressed_pos, pressed_neg, open),
-    and it never makes a point always_stuck (it holds no history).
+    and it never makes a point always_stuck (it holds no history). force_means, force_amps_h1
+    (per contact): the mean and the first harmonic's amplitude of each contact's force fn_j
+    over the period, exact in both methods (ti: integrals along the orbit; hbm: the AFT's
+    coefficients); a 2D contact's normal row holds N - n0, so its mean normal force is n0 plus
+    that row's entry and the amplitude of N's first harmonic that row's entry.
     """
 
     omega: float
@@ -106,6 +111,8 @@ class SteadyState:
     stick_fractions: np.ndarray | None = field(default=None, repr=False)
     joint_states: tuple | None = None
     stable: bool | None = None
+    force_means: np.ndarray | None = field(default=None, repr=False)
+    force_amps_h1: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def coefficients(self) -> np.ndarray | None:
@@ -411,6 +418,14 @@ def _statuses(out):
     return codes, stuck, _MESSAGE_TABLE[_message_index(codes, stuck, out[:, R.R_FLOQUET])]
 
 
+def _force_moments(moments, omegas, k):
+    """(mean, first-harmonic amplitude) of each contact's force per point, from the period
+    integrals of fn, fn cos, fn sin (rows: points; stepper.acc_layout's moment block)."""
+    m = moments.reshape(len(moments), k, N_MOMENTS)
+    period_ = (2.0 * np.pi / np.asarray(omegas, dtype=float))[:, None]
+    return m[:, :, 0] / period_, 2.0 * np.hypot(m[:, :, 1], m[:, :, 2]) / period_
+
+
 def _results(pk, raw, sweep="none"):
     """Every point of a _Raw as a SteadyState. The per-DOF and per-contact arrays are taken for
     the whole block at once and each point's scalars read as Python numbers: numpy's per-call
@@ -422,6 +437,9 @@ def _results(pk, raw, sweep="none"):
     amps, offsets = _ranges(pk, raw)
     stick_fractions = raw.dof[:, 2 * n :]
     e_frictions = raw.acc[:, efric : efric + k]
+    force_means, force_amps = _force_moments(
+        raw.acc[:, efric + k : efric + (1 + N_MOMENTS) * k], raw.omegas, k
+    )
     states = raw.z[:, : 2 * n + k]
     tuner = amps[:, 1].tolist() if pk.tuner else None  # only a Tunable has the tuner (DOF 1)
     tuner_offsets = offsets[:, 1].tolist() if pk.tuner else None
@@ -455,6 +473,8 @@ def _results(pk, raw, sweep="none"):
                     offsets=offsets[i],
                     e_frictions=e_frictions[i],
                     stick_fractions=stick_fractions[i],
+                    force_means=force_means[i],
+                    force_amps_h1=force_amps[i],
                     joint_states=joint_states,
                     stable=_stable_of(status),
                 )

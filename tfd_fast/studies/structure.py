@@ -33,9 +33,10 @@ generator argument; per contact ``kd_<c>, mu_n0_<c>, mu_gamma_<c>, e_friction_<c
 stick_fraction_<c>`` (an iwan contact's sliders are contacts ``<c>_0, <c>_1, ...``, and the
 element has ``kt_<c>, fs_<c>, chi_<c>, beta_<c>, sliders_<c>, e_friction_<c>``; a gap has
 ``k_<c>, gap_<c>`` in place of the Jenkins fields, and its stick_fraction_<c> is the share of the
-period it is pressed; a contact2d has ``kt_<c>, kn_<c>, mu_<c>, n0_<c>, separated_fraction_<c>``
-and its two rows' columns, the tangential ``e_friction_<c>, stick_fraction_<c>`` and the normal
-``e_friction_<c>_n, stick_fraction_<c>_n``, the share closed; time integration only); per DOF
+period it is pressed; a contact2d has ``kt_<c>, kn_<c>, mu_<c>, n0_<c>, separated_fraction_<c>``,
+``n_mean_<c>, n_amp_h1_<c>`` (its normal force N's mean and its first harmonic's amplitude over the
+period) and its two rows' columns, the tangential ``e_friction_<c>, stick_fraction_<c>`` and the
+normal ``e_friction_<c>_n, stick_fraction_<c>_n``, the share closed; methods ti and hbm); per DOF
 ``amp_<dof>, offset_<dof>``; ``amp_max, amp_max_dof``: the largest amplitude of any DOF and its
 name (a mistuned disk's worst blade). The paper's columns hold what they mean where a structure
 has it: ``kd, mu_n0, mu_gamma`` where every contact shares the value, ``f0, md, kd1`` where the
@@ -103,6 +104,8 @@ WHERE_KEYS = ("dof", "dofs", "w")
 # where a law's element acts, if not on one direction: a contact2d on two
 LAW_WHERE = {"contact2d": ("dof_t", "dofs_t", "w_t", "dof_n", "dofs_n", "w_n")}
 SEPARATED = "separated_fraction"
+# a contact2d's normal force N over the period: its mean and its first harmonic's amplitude
+NORMAL_FORCE = ("n_mean", "n_amp_h1")
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 # the paper's parameter columns a generator argument of the same name fills (schema.PARAM_COLUMNS)
 PAPER_ARGS = ("m", "c", "k", "f0", "md", "kd1")
@@ -137,7 +140,7 @@ class Layout:
         out = [(FORCE_SCALE, pa.float64())] + list(self.args)
         out += [(f"{p}_{e}", pa.float64()) for e in self.elements for p in (*IWAN_FIELDS, "e_friction")]
         out += [(f"{p}_{c}", pa.float64()) for c in self.contacts for p in self.contact_fields(c)]
-        out += [(f"{SEPARATED}_{c}", pa.float64()) for c in self.pairs]
+        out += [(f"{p}_{c}", pa.float64()) for c in self.pairs for p in (SEPARATED, *NORMAL_FORCE)]
         # a DOF named tuner fills the paper's amp_tuner, offset_tuner (schema.SCHEMA)
         out += [(f"{p}_{d}", pa.float64()) for d in self.dofs for p in ("amp", "offset") if d != TUNER]
         out += [(f"{p}_{c}", pa.float64()) for c in self.contacts for p in ("e_friction", "stick_fraction")]
@@ -424,8 +427,13 @@ class Source:
                     else float(np.sum(np.asarray(result.e_frictions)[sliders]))
                 )
         for c in self.layout.pairs:
-            closed = _item(result.stick_fractions, per_contact.get(f"{c}_n"))
+            normal = per_contact.get(f"{c}_n")
+            closed = _item(result.stick_fractions, normal)
             row[f"{SEPARATED}_{c}"] = None if closed is None else 1.0 - closed
+            # the normal row's force is N - n0: N's mean is n0 more, its first harmonic the same
+            mean, amp = _item(result.force_means, normal), _item(result.force_amps_h1, normal)
+            row[f"{NORMAL_FORCE[0]}_{c}"] = None if mean is None else contacts[c].n0 + mean
+            row[f"{NORMAL_FORCE[1]}_{c}"] = amp
         per_dof = {d: i for i, d in enumerate(structure.dof_names)}
         for c in self.layout.contacts:
             j = per_contact.get(c)
