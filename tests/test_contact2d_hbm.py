@@ -287,6 +287,21 @@ def test_peak_by_hbm_agrees_with_time_integration():
     assert p.omega == pytest.approx(q.omega, rel=1e-4) and p.amp == pytest.approx(q.amp, rel=1e-4)
 
 
+def test_its_fields_are_design_parameters():
+    s = two_dof(pad(n0=0.3))
+    assert s.contact_fields == {"pad": ("kt", "kn", "mu", "n0"), "pad_n": ()}
+    changed = s.with_contacts({"pad.n0": 0.6, "pad.kt": 2.0})
+    rebuilt = two_dof(pad(n0=0.6, kt=2.0))
+    np.testing.assert_array_equal(changed.arrays().contact_params, rebuilt.arrays().contact_params)
+    with pytest.raises(tfd.ParameterError, match="pad_n has no field n0"):
+        s.with_contacts({"pad_n.n0": 0.6})
+    best = tfd.optimize(s, {"pad.n0": (0.1, 1.0)}, omega=(0.9, 1.1), method="hbm", harmonics=3)
+    # the optimum's peak is the peak of the model at the optimum (by the same method)
+    at = tfd.peak(s.with_contacts(best.params), (0.9, 1.1), method="hbm", harmonics=3)
+    assert best.peak_amp == pytest.approx(max(p.amp for p in at.peaks), rel=1e-6)
+    assert best.peak_amp <= max(p.amp for p in tfd.peak(s, (0.9, 1.1), method="hbm", harmonics=3).peaks)
+
+
 def coupled(n0, mu=0.5):
     """Two DOFs coupled by a spring, the 2D contact across them, so both modes move both."""
     K = np.array([[1.5, -0.5], [-0.5, 2.5]])
@@ -343,7 +358,8 @@ def test_a_study_with_a_contact2d_by_both_methods(tmp_path):
     from tfd_fast.studies import study as st
 
     (tmp_path / "s.yaml").write_text(PAD_HBM_STUDY)
-    df = pd.read_parquet(runner.run(st.load(tmp_path / "s.yaml"), tmp_path / "out", jobs=1).table)
+    table = runner.run(st.load(tmp_path / "s.yaml"), tmp_path / "out", jobs=1).table
+    df = pd.read_parquet(table)
     assert len(df) == 4 and set(df["status"]) == {"ok"}
     for omega in (0.8, 1.2):
         ti, hb = (df[(df.omega == omega) & (df.method == m)].iloc[0] for m in ("ti", "hbm"))
@@ -352,3 +368,10 @@ def test_a_study_with_a_contact2d_by_both_methods(tmp_path):
         assert 0.0 < hb["separated_fraction_pad"] < 1.0
         assert hb["n_mean_pad"] == pytest.approx(ti["n_mean_pad"], rel=1e-4)
         assert hb["n_amp_h1_pad"] == pytest.approx(ti["n_amp_h1_pad"], rel=1e-4)
+
+    # the default plot adds the law's panels: the separated share and the mean normal force
+    from tfd_fast.report.plots import figure
+
+    fig = figure(table)
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert any("separated at pad" in t for t in labels) and any("mean normal force" in t for t in labels)

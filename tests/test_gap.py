@@ -300,7 +300,8 @@ def test_a_study_with_a_gap_contact(tmp_path):
     from tfd_fast.studies import study as st
 
     (tmp_path / "s.yaml").write_text(GAP_STUDY)
-    df = pd.read_parquet(runner.run(st.load(tmp_path / "s.yaml"), tmp_path / "out", jobs=1).table)
+    table = runner.run(st.load(tmp_path / "s.yaml"), tmp_path / "out", jobs=1).table
+    df = pd.read_parquet(table)
     assert len(df) == 8 and set(df["status"]) == {"ok"}
     assert set(df["gap_stop"]) == {0.5, 2.0} and set(df["k_stop"]) == {10.0}
     assert "kd_stop" not in df.columns and df["kd"].isna().all()
@@ -311,6 +312,11 @@ def test_a_study_with_a_gap_contact(tmp_path):
     assert row["amp"] == pytest.approx(r.amp, rel=1e-9)
     assert row["stick_fraction_stop"] == pytest.approx(r.stick_fractions[0], abs=1e-9)
     assert row["stick_fraction_stop"] > 0.0
+    # the default plot adds the gap's panel, its pressed share
+    from tfd_fast.report.plots import figure
+
+    labels = [ax.get_ylabel() for ax in figure(table).axes]
+    assert any("pressed" in t and "stop" in t for t in labels)
 
 
 @pytest.mark.parametrize(

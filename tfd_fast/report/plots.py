@@ -80,7 +80,24 @@ PER_NAME = (
     ("kd_", r"$K_d$"),
     ("gap_", "gap"),
     ("separated_fraction_", "share of the period separated"),
+    ("n_mean_", r"mean normal force $N$"),
+    ("n_amp_h1_", r"first harmonic of the normal force $N$"),
+    ("kt_", r"$k_t$"),
+    ("kn_", r"$k_n$"),
+    ("n0_", r"preload $n_0$"),
+    ("mu_", r"$\mu$"),
+    ("k_", r"stiffness $k$"),
+    ("fs_", r"slip force $f_s$"),
+    ("chi_", r"$\chi$"),
+    ("beta_", r"$\beta$"),
 )
+# the panels a structure study's plot adds by default for its contacts' laws (after amp): what
+# each law has that the Jenkins joint has not
+LAW_PANELS = {
+    "contact2d": ("separated_fraction_{}", "n_mean_{}"),
+    "gap": ("stick_fraction_{}",),
+    "iwan": ("e_friction_{}",),
+}
 # columns that are names or counts: no unit is said on them
 UNITLESS = {
     "case",
@@ -115,7 +132,14 @@ def _label(col, units=None):
     prefix = next((p for p, _ in PER_NAME if col.startswith(p)), None) if text is None else None
     if prefix is not None:
         text = f"{dict(PER_NAME)[prefix]} at {col[len(prefix) :]}"
-    unitless = col in UNITLESS or prefix in ("stick_fraction_", "separated_fraction_", "mu_gamma_")
+    unitless = col in UNITLESS or prefix in (
+        "stick_fraction_",
+        "separated_fraction_",
+        "mu_gamma_",
+        "mu_",
+        "chi_",
+        "beta_",
+    )
     text = text or col
     return f"{text} ({units})" if units and not unitless else text
 
@@ -143,12 +167,26 @@ def _spec(meta, df):
     else:
         default = {
             "x": "omega",
-            "panels": ["amp"] + (["amp_tuner"] if meta.get("model") == "tunable" else []),
+            "panels": ["amp"]
+            + (["amp_tuner"] if meta.get("model") == "tunable" else [])
+            + _law_panels(study, df),
         }
     if "curves" not in spec:
         default["curves"] = varying(_filter(df, spec.get("where")), spec.get("x", default["x"]))
         default["curves"] = default["curves"] or None
     return {**default, **spec}
+
+
+def _law_panels(study, df):
+    """The default panels of the study's contacts' laws (LAW_PANELS), those the table has."""
+    out = []
+    for c in study.get("contacts") or ():
+        if isinstance(c, dict):
+            for pattern in LAW_PANELS.get(c.get("law"), ()):
+                col = pattern.format(c.get("name"))
+                if col in df and col not in out:
+                    out.append(col)
+    return out
 
 
 def _lines(g, x, keys):

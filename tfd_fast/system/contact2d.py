@@ -36,19 +36,31 @@ from tfd_fast.system.structure import _number, check_placement, placement_weight
 @dataclass(frozen=True, eq=False)
 class ContactRow:
     """One kernel row of an element made of several (a tfd.Contact2D's tangential or normal
-    part): its parameter row and where it acts. Built by the element; its fields are the
-    element's (FIELDS is empty: change the element, not the row)."""
-
-    FIELDS: ClassVar[tuple] = ()
+    part): its parameter row, where it acts, and the element it belongs to. The element's
+    fields are set through its first row (its name: ``<name>.n0``), which reads them from the
+    element (Structure.with_contact rebuilds both rows); the other rows have none."""
 
     row: tuple
     w: np.ndarray | None = None
     dof: int | None = None
     dofs: tuple[int, int] | None = None
     name: str | None = None
+    element: object = None
+    first: bool = True
 
     def __post_init__(self):
         check_placement(self)
+
+    @property
+    def FIELDS(self) -> tuple:  # noqa: N802 (the name every contact's fields go by)
+        return type(self.element).FIELDS if self.element is not None and self.first else ()
+
+    def __getattr__(self, field):
+        # an element field read through its row (design parameters' current values)
+        element = self.__dict__.get("element")
+        if element is not None and self.__dict__.get("first") and field in type(element).FIELDS:
+            return getattr(element, field)
+        raise AttributeError(field)
 
     def weights(self, n: int) -> np.ndarray:
         return placement_weights(self, n)
@@ -72,7 +84,7 @@ class Contact2D:
     unnamed contact, c<j> and c<j + 1>).
     """
 
-    FIELDS: ClassVar[tuple] = ()
+    FIELDS: ClassVar[tuple] = ("kt", "kn", "mu", "n0")  # what <name>.<field> may set
 
     kt: float
     kn: float
@@ -103,13 +115,22 @@ class Contact2D:
         t_row, n_row = contact2d_rows(self.kt, self.kn, self.mu, self.n0)
         named = self.name is not None
         return (
-            _row(t_row, self.w_t, self.dof_t, self.dofs_t, self.name, "t"),
-            _row(n_row, self.w_n, self.dof_n, self.dofs_n, f"{self.name}_n" if named else None, "n"),
+            _row(t_row, self.w_t, self.dof_t, self.dofs_t, self.name, "t", self, True),
+            _row(
+                n_row,
+                self.w_n,
+                self.dof_n,
+                self.dofs_n,
+                f"{self.name}_n" if named else None,
+                "n",
+                self,
+                False,
+            ),
         )
 
 
-def _row(row, w, dof, dofs, name, which):
+def _row(row, w, dof, dofs, name, which, element, first):
     try:
-        return ContactRow(tuple(row), w=w, dof=dof, dofs=dofs, name=name)
+        return ContactRow(tuple(row), w=w, dof=dof, dofs=dofs, name=name, element=element, first=first)
     except ParameterError as e:
         raise ParameterError(f"{e.name}_{which}", str(e).replace(e.name, f"{e.name}_{which}", 1)) from None

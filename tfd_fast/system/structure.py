@@ -442,7 +442,12 @@ class Structure(Packable):
             raise unknown_contact("contact", contact, self.contact_names)
         j = self.contact_names.index(contact) if isinstance(contact, str) else int(contact)
         contacts = list(self.contacts)
-        contacts[j] = replace(contacts[j], **changes)
+        element = getattr(contacts[j], "element", None)
+        if element is not None:  # an element of several rows (tfd.Contact2D): rebuilt whole
+            rows = replace(element, **changes).contacts()
+            contacts[j : j + len(rows)] = rows
+        else:
+            contacts[j] = replace(contacts[j], **changes)
         return replace(self, contacts=tuple(contacts))
 
     def with_contacts(self, values) -> "Structure":
