@@ -135,6 +135,36 @@ def test_the_aft_jacobians_match_central_differences(case):
         np.testing.assert_allclose(jac, fd, atol=1e-6 * np.max(np.abs(fd)), err_msg=which)
 
 
+def _against_sampled(params, U, V, samples=2**15):
+    coef, _, _, (work, *_) = aft2d_force(params, U, V)
+    c, w = sampled_law(params, U, V, samples)
+    return np.max(np.abs(c - coef)) / np.max(np.abs(coef)), work, w
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_a_slip_just_before_a_separation_in_one_sample_interval(sign):
+    # a small stuck force of either sign whose limit reaches it, and then zero, within one
+    # sample interval: both slip conditions hold at the interval's end (the limit is below 0
+    # there), and the earliest, not the first listed, is the slip
+    params, v_sep, a = (1.0, 2.0, 0.5, 0.3), -0.15, 0.3
+    dt = 2.0 * math.pi / (aft.SAMPLES_PER_HARMONIC * H)
+    phi, b = dt / 2.0, dt / 4.0 * a / 2.0
+    V = poly((0, v_sep, 0), (1, a * math.cos(phi), a * math.sin(phi)))
+    U = poly((1, sign * b * math.sin(phi), -sign * b * math.cos(phi)))
+    error, work, w = _against_sampled(params, U, V)
+    assert error < 1e-6 and work > 0.0 and work == pytest.approx(w, rel=1e-3)
+
+
+def test_a_separation_exactly_at_a_sample_is_located_there():
+    # v = v_sep at theta = 0, a grid point, going down: the contact opens there, not a sample
+    # interval earlier
+    params, v_sep = (1.0, 2.0, 0.5, 0.3), -0.15
+    U = poly((1, 0.4, 0.2), (2, 0.05, 0.0))
+    for shift in (0.0, 1e-13):
+        error, work, w = _against_sampled(params, U, poly((0, v_sep + shift, 0), (1, 0.0, -0.3)))
+        assert error < 2e-8 and work == pytest.approx(w, rel=1e-6)
+
+
 def test_the_cross_jacobian_is_zero_where_the_normal_load_is_fixed_and_stuck():
     # stuck all period and never separating: f = kt (u - s), no dependence on v
     params, U, V = (1.0, 1.0, 5.0, 10.0), poly((1, 0.1, 0.0)), poly((1, 0.1, 0.0))
@@ -245,6 +275,24 @@ def test_the_condensed_solve_takes_the_cross_term():
     np.testing.assert_allclose(
         condensed.state, dense.state, rtol=1e-9, atol=1e-11 * np.abs(dense.state).max()
     )
+    # one Newton solve through the contact coordinates is the dense one (Newton alone would
+    # reach the same state with a Jacobian that missed the cross term, only slower)
+    from tfd_fast._kernels import hbm as kernels
+    from tfd_fast.solvers.hbm import _balance_jacobian, _contact_jacobians
+    from tfd_fast.solvers.packing import packed
+
+    H = 9
+    sa = packed(s).arrays
+    N = s.ndof * (2 * H + 1)
+    q, out_c = dense.state[:N], np.zeros((2, kernels.OUT_C_COLUMNS))
+    out_c[:, 3] = dense.state[N:]
+    J = _balance_jacobian(sa, 0.9, H, q, out_c)
+    b = np.random.default_rng(0).standard_normal(N)
+    cws = kernels.condensed_workspace(s.ndof, 2, H)
+    assert kernels.factor(sa, 0.9, H, cws)
+    x = np.zeros(N)
+    assert kernels.condensed_solve(sa, H, _contact_jacobians(sa, 0.9, H, q, out_c), cws, b.copy(), x)
+    np.testing.assert_allclose(x, np.linalg.solve(J, b), rtol=0, atol=1e-10 * np.abs(x).max())
     ti = tfd.steady_state(s, 0.9)
     assert ti.status == "ok"
     np.testing.assert_allclose(dense.amps, ti.amps, rtol=2e-3)
@@ -295,6 +343,10 @@ def test_its_fields_are_design_parameters():
     np.testing.assert_array_equal(changed.arrays().contact_params, rebuilt.arrays().contact_params)
     with pytest.raises(tfd.ParameterError, match="pad_n has no field n0"):
         s.with_contacts({"pad_n.n0": 0.6})
+    with pytest.raises(tfd.ParameterError, match="pad_n is a row of an element"):
+        s.with_contact("pad_n", n0=0.6)
+    with pytest.raises(tfd.ParameterError, match="pad has no field kd"):
+        s.with_contact("pad", kd=0.6)
     best = tfd.optimize(s, {"pad.n0": (0.1, 1.0)}, omega=(0.9, 1.1), method="hbm", harmonics=3)
     # the optimum's peak is the peak of the model at the optimum (by the same method)
     at = tfd.peak(s.with_contacts(best.params), (0.9, 1.1), method="hbm", harmonics=3)

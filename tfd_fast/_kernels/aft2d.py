@@ -63,15 +63,18 @@ def _polynomials(cp, U, V, P):
 def _conditions(cp, v_sep, mode, s, val, der, out):
     """The leave conditions of ``mode`` that hold at a point where the polynomials have values
     val and derivatives der, into out rows (polynomial, kind: 0 a level / 1 a turning point,
-    level, next state); returns their count. Separation comes first: where two hold at the same
-    point the contact opens (a stick whose force is 0 as the load vanishes)."""
+    level, next state); returns their count (at most 3: out has 3 rows). Separation comes first:
+    where two hold at the same point the contact opens (a stick whose force is 0 as the load
+    vanishes)."""
     m = 0
     if mode == OPEN:
         if val[P_V] > v_sep:
             out[0, 0], out[0, 1], out[0, 2], out[0, 3] = P_V, 0, v_sep, CLOSING
             m = 1
         return m
-    if val[P_V] <= v_sep:
+    # strictly below: a separation that lands exactly on a part's end is located at that end
+    # by the next part (ga = 0), not at the start of this one
+    if val[P_V] < v_sep:
         out[0, 0], out[0, 1], out[0, 2], out[0, 3] = P_V, 0, v_sep, OPEN
         m = 1
     kt, mu_n0, lv = cp[C_KD], cp[C_MU_N0], cp[C_LIMIT_V]
@@ -82,10 +85,12 @@ def _conditions(cp, v_sep, mode, s, val, der, out):
             # the joint's force scale, kt |u| + lv |v| + mu_n0 + kt |s| (u from p_pos, p_neg)
             u = 0.5 * (val[P_POS] + val[P_NEG]) / kt
             graze = GRAZE_RTOL * (abs(mu_n0) + kt * (abs(u) + abs(s)) + lv * abs(val[P_V]))
+            # both may hold where the part ends separated (the limit below 0 there): each is
+            # located and the earliest wins
             if past_pos > graze:
                 out[m, 0], out[m, 1], out[m, 2], out[m, 3] = P_POS, 0, kt * s + mu_n0, SLIP_POS
                 m += 1
-            elif past_neg > graze:
+            if past_neg > graze:
                 out[m, 0], out[m, 1], out[m, 2], out[m, 3] = P_NEG, 0, kt * s - mu_n0, SLIP_NEG
                 m += 1
     elif mode == SLIP_POS and der[P_POS] < 0.0:

@@ -109,8 +109,9 @@ def contact_motion(W, j, X, nb, out, at):
 def residual(sa, omega, H, Q, s0, R, jacs, out_c, ws):
     """The harmonic balance residual R(Q) (module docstring), jacs[j, 0] = d coef_j / d U_j of
     every contact j and jacs[j, 1] = d coef_j / d U_partner(j) (0 but for a 2D contact's
-    tangential row; k x 2 x (2H+1) x (2H+1)), out_c[j] its (work, stick share, slipped,
-    s start). s0: each contact's slip to start its loop from (length k). ws: workspace(n, k, H)."""
+    tangential row; k x 2 x (2H+1) x (2H+1)), out_c[j] its OUT_C_COLUMNS (work, stick share,
+    slipped, s start, its force's mean and first-harmonic cos and sin coefficients). s0: each
+    contact's slip to start its loop from (length k). ws: workspace(n, k, H)."""
     W, cp = sa.W, sa.contact_params
     force_re, force_im = sa.force_re, sa.force_im
     n, k = W.shape[1], W.shape[0]

@@ -444,6 +444,17 @@ class Structure(Packable):
         contacts = list(self.contacts)
         element = getattr(contacts[j], "element", None)
         if element is not None:  # an element of several rows (tfd.Contact2D): rebuilt whole
+            name = self.contact_names[j]
+            if not contacts[j].first:
+                raise ParameterError(
+                    str(contact), f"{name} is a row of an element: change it through its first row"
+                )
+            unknown = sorted(set(changes) - set(type(element).FIELDS))
+            if unknown:
+                raise ParameterError(
+                    str(contact),
+                    f"{name} has no field {unknown[0]}: its fields are {', '.join(type(element).FIELDS)}",
+                )
             rows = replace(element, **changes).contacts()
             contacts[j : j + len(rows)] = rows
         else:
