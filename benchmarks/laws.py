@@ -64,9 +64,24 @@ def _pad():
     )
 
 
+def _blade_pad():
+    """The 3-DOF blade with a platform: a fourth DOF, the platform's normal motion (unit mass on a
+    spring of 2, forced out of phase with the tip), pressed against the tip by a Contact2D
+    (tangential: the tip; normal: the platform), so the tip's damper sticks, slips and
+    separates."""
+    blade = tfd.examples.cantilever_blade()
+    n = blade.ndof
+    M, K, C = (np.zeros((n + 1, n + 1)) for _ in range(3))
+    M[:n, :n], K[:n, :n], C[:n, :n] = blade.M, blade.K, blade.C
+    M[n, n], K[n, n], C[n, n] = 1.0, 2.0, 0.05
+    force = np.append(blade.force, 0.5 * np.exp(0.5j))
+    pad = tfd.Contact2D(kt=0.3, kn=2.0, mu=0.5, n0=0.3, dof_t=n - 1, dof_n=n, name="pad")
+    return tfd.Structure(M=M, K=K, C=C, force=force, contacts=[pad], response=n - 1)
+
+
 def _costs(repeats):
     table = {}
-    models = {"2-DOF pad, contact2d": _pad()}
+    models = {"2-DOF pad, contact2d": _pad(), "3-DOF blade + platform, contact2d": _blade_pad()}
     for law in LAWS:
         for label, model in _models(law).items():
             models[f"{label}, {law}"] = model
