@@ -110,11 +110,22 @@ def sampled_gap_force(k, gap, U, H, N, cos_tab, sin_tab, coef):
         u = U[0]
         for h in range(H):
             u += U[2 * h + 1] * cos_tab[i, h] + U[2 * h + 2] * sin_tab[i, h]
-        f = k * max(0.0, u - gap)
-        coef[0] += f
-        for h in range(H):
-            coef[2 * h + 1] += f * cos_tab[i, h]
-            coef[2 * h + 2] += f * sin_tab[i, h]
+        _add_sample(coef, k * max(0.0, u - gap), cos_tab, sin_tab, i, H)
+    _fourier_sums(coef, N, H)
+
+
+@njit(cache=True)
+def _add_sample(coef, f, cos_tab, sin_tab, i, H):
+    """coef += the sample i's force f times each basis function there."""
+    coef[0] += f
+    for h in range(H):
+        coef[2 * h + 1] += f * cos_tab[i, h]
+        coef[2 * h + 2] += f * sin_tab[i, h]
+
+
+@njit(cache=True)
+def _fourier_sums(coef, N, H):
+    """The sums of N samples as Fourier coefficients (the trapezoid rule)."""
     coef[0] /= N
     for r in range(1, 2 * H + 1):
         coef[r] *= 2.0 / N
@@ -143,13 +154,8 @@ def sampled_2d_force(kt, kn, mu, n0, U, V, H, N, cos_tab, sin_tab, coef):
                     f = math.copysign(limit, f)
                     s = u - f / kt
             if p == 1:
-                coef[0] += f
-                for h in range(H):
-                    coef[2 * h + 1] += f * cos_tab[i, h]
-                    coef[2 * h + 2] += f * sin_tab[i, h]
-    coef[0] /= N
-    for r in range(1, 2 * H + 1):
-        coef[r] *= 2.0 / N
+                _add_sample(coef, f, cos_tab, sin_tab, i, H)
+    _fourier_sums(coef, N, H)
 
 
 def _median_seconds(fn, n_calls):

@@ -57,16 +57,8 @@ def solve_small(A, b):
     n = b.shape[0]
     big = np.max(np.abs(A)) + 1e-300
     for col in range(n):
-        piv = col
-        for r in range(col + 1, n):
-            if abs(A[r, col]) > abs(A[piv, col]):
-                piv = r
-        if abs(A[piv, col]) <= SINGULAR * big:
+        if not _pivot(A, b, col, big):
             return False
-        if piv != col:
-            for c in range(n):
-                A[col, c], A[piv, c] = A[piv, c], A[col, c]
-            b[col], b[piv] = b[piv], b[col]
         # the update of each row below through 1-D views indexed from 0: LLVM then vectorises
         # it (3x at n = 264, the 24-sector disk's condensed system at H = 5); the column below
         # the pivot is never read again, so it is left as it is
@@ -83,6 +75,24 @@ def solve_small(A, b):
         for c in range(r + 1, n):
             acc -= A[r, c] * b[c]
         b[r] = acc / A[r, r]
+    return True
+
+
+@njit(cache=True, inline="always")
+def _pivot(A, b, col, big):
+    """Partial pivoting at column col: the row (col or below) of the largest |A[r, col]| swapped
+    into row col, in A and b; False if that entry is below SINGULAR of big."""
+    n = b.shape[0]
+    piv = col
+    for r in range(col + 1, n):
+        if abs(A[r, col]) > abs(A[piv, col]):
+            piv = r
+    if abs(A[piv, col]) <= SINGULAR * big:
+        return False
+    if piv != col:
+        for c in range(n):
+            A[col, c], A[piv, c] = A[piv, c], A[col, c]
+        b[col], b[piv] = b[piv], b[col]
     return True
 
 
@@ -130,16 +140,8 @@ def _panel_column(A, b, j0, p, big):
         u = A[q, p]
         for r in range(q + 1, n):
             A[r, p] -= A[r, q] * u
-    piv = p
-    for r in range(p + 1, n):
-        if abs(A[r, p]) > abs(A[piv, p]):
-            piv = r
-    if abs(A[piv, p]) <= SINGULAR * big:
+    if not _pivot(A, b, p, big):
         return False
-    if piv != p:
-        for c in range(n):
-            A[p, c], A[piv, c] = A[piv, c], A[p, c]
-        b[p], b[piv] = b[piv], b[p]
     d = 1.0 / A[p, p]
     for r in range(p + 1, n):
         A[r, p] *= d
