@@ -222,6 +222,46 @@ def test_columns_per_dof_and_contact(tmp_path, monkeypatch):
     np.testing.assert_array_equal(df.mu_n0, df.mu_n0_tip)  # one contact: shared
     assert df.m.isna().all() and (df.kd == 0.03).all()
     assert df.dtypes["mu_n0_tip"] == "float64" and df.dtypes["amp_tip"] == "float64"
+    # every DOF's amplitude and offset in list columns too, in the layout's DOF order (the
+    # tuner's null where a case has none)
+    amps, offsets = np.stack(df.amps), np.stack(df.offsets)
+    np.testing.assert_array_equal(amps[:, :3], df[["amp_inner", "amp_mid", "amp_tip"]].to_numpy())
+    np.testing.assert_array_equal(offsets[:, :3], df[["offset_inner", "offset_mid", "offset_tip"]].to_numpy())
+    np.testing.assert_array_equal(amps[:, 3], df.amp_tuner.to_numpy(dtype=float))
+
+
+BIG = """study: big
+model: structure
+method: hbm
+structure: {example: fe_beam, n_elements: 33}
+params:
+  omega: [80.0, 90.0]
+solver: {harmonics: 1}
+"""
+
+
+def test_a_model_of_many_dofs_keeps_them_in_list_columns(tmp_path):
+    import pyarrow.parquet as pq
+
+    from tfd_fast.run.table import table_metadata
+    from tfd_fast.studies.structure import MAX_NAMED_DOFS
+    from tfd_fast.system.examples import fe_beam
+
+    s = st.load(write(tmp_path, BIG))
+    table = runner.run(s, tmp_path / "out", jobs=1).table
+    df = pq.read_table(table).to_pandas()
+    model = fe_beam(n_elements=33)
+    assert model.ndof == 66 > MAX_NAMED_DOFS
+    # no 132 per-DOF columns: the two lists, in the order the metadata names
+    assert not [c for c in df.columns if c.startswith(("amp_w", "offset_w"))]
+    assert table_metadata(table)["dof_names"] == list(model.dof_names)
+    import tfd_fast as tfd
+
+    for _, row in df.iterrows():
+        r = tfd.hbm(model, row.omega, harmonics=1)
+        np.testing.assert_allclose(row.amps, r.amps, rtol=1e-9)
+        np.testing.assert_allclose(row.offsets, r.offsets, rtol=1e-9, atol=1e-12 * r.amps.max())
+        assert row.amp_max == pytest.approx(r.amps.max(), rel=1e-9)
 
 
 def test_paper_columns_are_null_where_contacts_differ(tmp_path, monkeypatch):

@@ -169,7 +169,11 @@ def metadata(study):
                 "study_text": study.text,
                 "study_file": study.path,
                 "fingerprint": fingerprint(study),
-                **({"structure": study.source.fingerprint()} if study.source is not None else {}),
+                **(
+                    {"structure": study.source.fingerprint(), "dof_names": list(study.source.layout.dofs)}
+                    if study.source is not None
+                    else {}
+                ),
                 "versions": versions(),
             }
         )
@@ -581,7 +585,10 @@ def _warm_up(study):
     if study.methods == ("mode",):
         _mode_line(model, study.omega[:2], study.hbm["harmonics"], 1)
         return
-    sweep(model, study.omega[:1], max_periods=2)
+    # only the methods the study runs: a time-integration point of a stiff FE model costs
+    # minutes (steps follow its highest mode) where its harmonic balance costs milliseconds
+    if "ti" in study.methods or study.history:
+        sweep(model, study.omega[:1], max_periods=2)
     if "hbm" in study.methods:
         hbm_sweep(model, study.omega[:1], harmonics=study.hbm["harmonics"], max_iter=1)
 

@@ -37,7 +37,9 @@ period it is pressed; a contact2d has ``kt_<c>, kn_<c>, mu_<c>, n0_<c>, separate
 ``n_mean_<c>, n_amp_h1_<c>`` (its normal force N's mean and its first harmonic's amplitude over the
 period) and its two rows' columns, the tangential ``e_friction_<c>, stick_fraction_<c>`` and the
 normal ``e_friction_<c>_n, stick_fraction_<c>_n``, the share closed; methods ti and hbm); per DOF
-``amp_<dof>, offset_<dof>``; ``amp_max, amp_max_dof``: the largest amplitude of any DOF and its
+``amp_<dof>, offset_<dof>`` (up to MAX_NAMED_DOFS DOFs), and for every model the list columns
+``amps, offsets`` (every DOF's, in the order of the table metadata's ``dof_names``);
+``amp_max, amp_max_dof``: the largest amplitude of any DOF and its
 name (a mistuned disk's worst blade). The paper's columns hold what they mean where a structure
 has it: ``kd, mu_n0, mu_gamma`` where every contact shares the value, ``f0, md, kd1`` where the
 study gives a generator argument of that name, ``amp_tuner, offset_tuner`` of a DOF named
@@ -111,6 +113,12 @@ NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 PAPER_ARGS = ("m", "c", "k", "f0", "md", "kd1")
 AMP_MAX = "amp_max"
 TUNER = "tuner"  # the DOF whose amplitude is the paper's amp_tuner column
+# every DOF's amplitude and offset in one list column each, in the layout's DOF order (the
+# table's metadata says it: runner.metadata's dof_names); a structure of at most
+# MAX_NAMED_DOFS DOFs also has its amp_<dof>, offset_<dof> columns (a 200-DOF model's 400
+# columns would be most of its table: issue 27)
+DOF_LISTS = ("amps", "offsets")
+MAX_NAMED_DOFS = 64
 
 
 @dataclass(frozen=True)
@@ -124,6 +132,11 @@ class Layout:
     elements: tuple = ()  # the Iwan elements' names: their fields and summed friction work
     gaps: tuple = ()  # the gaps' names: their fields in place of the Jenkins ones
     pairs: tuple = ()  # the contact2d elements' names: their fields, their separated share
+
+    @property
+    def named_dofs(self):
+        """The DOFs with their own amp_<dof>, offset_<dof> columns: all, up to MAX_NAMED_DOFS."""
+        return self.dofs if len(self.dofs) <= MAX_NAMED_DOFS else ()
 
     def contact_fields(self, c):
         """The parameter columns of the structure's contact c: its law's fields (a contact2d's
@@ -142,7 +155,8 @@ class Layout:
         out += [(f"{p}_{c}", pa.float64()) for c in self.contacts for p in self.contact_fields(c)]
         out += [(f"{p}_{c}", pa.float64()) for c in self.pairs for p in (SEPARATED, *NORMAL_FORCE)]
         # a DOF named tuner fills the paper's amp_tuner, offset_tuner (schema.SCHEMA)
-        out += [(f"{p}_{d}", pa.float64()) for d in self.dofs for p in ("amp", "offset") if d != TUNER]
+        out += [(f"{p}_{d}", pa.float64()) for d in self.named_dofs for p in ("amp", "offset") if d != TUNER]
+        out += [(name, pa.list_(pa.float64())) for name in DOF_LISTS]
         out += [(f"{p}_{c}", pa.float64()) for c in self.contacts for p in ("e_friction", "stick_fraction")]
         # the largest amplitude of any DOF and its name: a mistuned disk's worst blade
         return out + [(AMP_MAX, pa.float64()), (AMP_MAX + "_dof", pa.string())]
@@ -441,10 +455,12 @@ class Source:
                 row[f"{p}_{c}"] = getattr(contacts[c], p) if c in contacts else None
             row[f"e_friction_{c}"] = _item(result.e_frictions, j)
             row[f"stick_fraction_{c}"] = _item(result.stick_fractions, j)
-        for d in self.layout.dofs:
+        for d in self.layout.named_dofs:
             i = per_dof.get(d)
             row[f"amp_{d}"] = _item(result.amps, i)  # amp_tuner for the DOF tuner
             row[f"offset_{d}"] = _item(result.offsets, i)
+        for name, values in zip(DOF_LISTS, (result.amps, result.offsets)):
+            row[name] = None if values is None else [_item(values, per_dof.get(d)) for d in self.layout.dofs]
         worst = None if result.amps is None else int(np.argmax(result.amps))
         row[AMP_MAX] = _item(result.amps, worst)
         row[AMP_MAX + "_dof"] = None if worst is None else structure.dof_names[worst]

@@ -24,6 +24,11 @@ from tfd_fast.schema import C_LAW, LAW_2D_NORMAL, LAW_2D_TANGENT, N_PARAMS, Stru
 # relative tolerance of the symmetry and semi-definiteness checks: a reduced FE model written to
 # a file in single precision is symmetric to about 1e-7 of its largest entry
 SYMMETRY_RTOL = 1e-6
+# M is positive definite where its smallest eigenvalue is above this share of its largest entry:
+# far above the eigensolver's rounding (n eps of the scale), far below a real model's spread (an
+# FE beam's rotary inertias in SI: 7.5e-8 of its largest entry at 40 elements, refused by
+# SYMMETRY_RTOL before); a massless DOF's zero eigenvalue stays refused
+DEFINITE_RTOL = 1e-12
 MATRIX_NAMES = ("M", "K", "C", "force")
 # a contact's parameters, each settable per contact as "<contact>.<field>"
 CONTACT_FIELDS = ("kd", "mu_n0", "mu_gamma")
@@ -303,7 +308,7 @@ def _square(name, a, n=None):
 def _check_definite(name, a, strict):
     scale = np.max(np.abs(a))
     eig = np.linalg.eigvalsh(a)
-    if strict and not (eig[0] > SYMMETRY_RTOL * scale > 0):
+    if strict and not (eig[0] > DEFINITE_RTOL * scale > 0):
         raise ParameterError(name, f"{name} is not positive definite (smallest eigenvalue {eig[0]:.3g})")
     if not strict and eig[0] < -SYMMETRY_RTOL * scale:
         raise ParameterError(name, f"{name} is not positive semi-definite (smallest eigenvalue {eig[0]:.3g})")
