@@ -139,12 +139,15 @@ def _walk_part(cp, v_sep, P, H, pieces, n, second, state, ta, tb, val_b, der_b, 
     ``pieces``. state = [mode, s, t_set, sigma_set, t_start] is updated in place; returns the new
     piece count."""
     cond, val_a, der_a = scratch
+    evaluated = False  # val_a, der_a at ta: computed when a condition holds, then by each switch
     for _ in range(MAX_EVENTS_PER_SAMPLE):
         mode, s = int(state[0]), state[1]
         m = _conditions(cp, v_sep, mode, s, val_b, der_b, cond)
         if m == 0:
             break
-        _evaluate(P, H, ta, val_a, der_a)
+        if not evaluated:
+            _evaluate(P, H, ta, val_a, der_a)
+            evaluated = True
         te, nxt = math.inf, -1
         for c in range(m):
             p, kind, level = int(cond[c, 0]), int(cond[c, 1]), cond[c, 2]

@@ -70,12 +70,18 @@ def solve_small(A, b):
             for c in range(m):
                 row[c] -= f * pivot_row[c]
             b[r] -= f * b[col]
-    for r in range(n - 1, -1, -1):
+    _back_substitute(A, b)
+    return True
+
+
+@njit(cache=True, inline="always")
+def _back_substitute(A, b):
+    """b = U^-1 b in place, U the upper triangle of A (both solves' last step)."""
+    for r in range(b.shape[0] - 1, -1, -1):
         acc = b[r]
-        for c in range(r + 1, n):
+        for c in range(r + 1, b.shape[0]):
             acc -= A[r, c] * b[c]
         b[r] = acc / A[r, r]
-    return True
 
 
 @njit(cache=True, inline="always")
@@ -122,11 +128,7 @@ def solve_panels(A, b):
         if e < n:
             _panel_rows(A, j0, e)
             _trailing_update(A, j0, e)
-    for r in range(n - 1, -1, -1):
-        acc = b[r]
-        for c in range(r + 1, n):
-            acc -= A[r, c] * b[c]
-        b[r] = acc / A[r, r]
+    _back_substitute(A, b)
     return True
 
 
