@@ -279,7 +279,7 @@ FIG4 = dict(m=1.0, c=0.01, k=0.9, f0=1.0, kd=0.1, mu_gamma=0.1)
 @njit
 def setup(ks, n_steps, slots, reps):
     for _ in range(reps):
-        sh.Solver_for(ks, n_steps, slots, 0, 12)
+        sh.Solver_for(ks, n_steps, 0, slots, 0, 12)
 
 # the parts as the kernels run them: without numba's runtime (no reference counts, _nrt=False)
 @njit(_nrt=False)
@@ -302,7 +302,7 @@ def per_call(which, model, z, modes, omega, n_steps, J, exact=1.0, reps=3000):
     """Median seconds of one call of part ``which`` (0 set-up, 1 step-matrix miss, 2 period;
     exact: the period's integrals taken (the final period) or not (Newton's iterations))."""
     pk = packed(model).ti
-    sv = sh.Solver_for(pk.ks, n_steps, pk.slots, 0, 12)
+    sv = sh.Solver_for(pk.ks, n_steps, 0, pk.slots, 0, 12)
     tg = sv.no_tg if J.shape[0] == 0 else sv.tg
     if which == 0:
         run = lambda n: setup(pk.ks, n_steps, pk.slots, n)
@@ -329,7 +329,7 @@ zo = np.concatenate([tfd.steady_state(open_, 0.98).state, PHASE_0])
 
 @njit
 def transitions(ks, z, modes, slots, omega, n_steps):
-    sv = sh.Solver_for(ks, n_steps, slots, 0, 12)
+    sv = sh.Solver_for(ks, n_steps, 0, slots, 0, 12)
     st.period(z.copy(), modes.copy(), ks, 0, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc,
               sv.no_rec, sv.no_tg)
     return int(sv.acc[st.A_NTRANS])

@@ -23,7 +23,6 @@ from .joint import (
     C_MU_GAMMA,
     STICK,
     consistent_mode,
-    gap_energy,
     is_coupled_normal,
     is_gap,
     partner,
@@ -39,6 +38,7 @@ from .stepper import (
     contact_motion,
     couple_tangent,
     new_cache,
+    stored_energy,
     period,
     phase_tables,
     sizes,
@@ -390,11 +390,12 @@ Solver = namedtuple(
 
 
 @njit(cache=True)
-def Solver_for(ks, n_steps, slots, nr, n_acc):
-    """The Solver workspace of one point (nr rigid-body directions, n_acc accumulators)."""
+def Solver_for(ks, n_steps, levels, slots, nr, n_acc):
+    """The Solver workspace of one point on the grid (n_steps, levels) of stepper.step_grid (nr
+    rigid-body directions, n_acc accumulators)."""
     n, k, nd, D = sizes(ks)
     return Solver(
-        new_cache(ks, slots),
+        new_cache(ks, slots, levels),
         phase_tables(n_steps),
         workspace(ks),
         tangent_workspace(nd, D, True),
@@ -591,7 +592,7 @@ def iterate(ks, resp, omega, n_steps, tol, max_periods, zb, modes_b, z1, modes1,
         set_from(zb, modes_b, zb, modes1, ks)
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, inline="always")
 def take_period(ks, resp, omega, n_steps, zb, modes_b, z1, modes1, with_jac, rigid, sv):
     """z1 = P(zb) (with the Jacobian in sv.tg[0] if with_jac); returns (finite, residual,
     response scale, every contact stuck all period), the neutral directions set in sv."""
@@ -634,7 +635,7 @@ def set_from(zb, modes_b, z, modes, ks):
     consistent(zb, modes_b, ks)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True)
 def plain_period(z, modes, ks, resp, omega, n_steps, sv):
     """One period without the Jacobian, in place, back at phase 0."""
     period(z, modes, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec, sv.no_tg)
@@ -692,26 +693,6 @@ def stability(z1, modes1, ks, resp, omega, n_steps, sv, rigid, all_stuck, scale)
         return UNSTABLE, floquet, periods
     # it decayed: the multiplier it shows is the better estimate
     return OK, mult, periods
-
-
-@njit(cache=True, _nrt=False)
-def stored_energy(z, ks):
-    """Kinetic, strain and joint-spring energy at z: v M v / 2 + q K q / 2 + sum_j kd_j (u_j -
-    s_j)^2 / 2 (the joint force is kd (u - s) in every joint state), a gap's its spring's
-    (joint.gap_energy)."""
-    n, k, nd, D = sizes(ks)
-    W, cp, M, K = ks.W, ks.cp, ks.M, ks.K
-    e = 0.0
-    for i in range(n):
-        for c in range(n):
-            e += 0.5 * (z[n + i] * M[i, c] * z[n + c] + z[i] * K[i, c] * z[c])
-    for j in range(k):
-        u, ud = contact_motion(W, z, n, j)
-        if is_gap(cp[j]):
-            e += gap_energy(cp[j], u)
-        else:
-            e += 0.5 * cp[j, 0] * (u - z[2 * n + j]) ** 2
-    return e
 
 
 @njit(cache=True, _nrt=False)
@@ -806,7 +787,7 @@ def period_map(ks, resp, omega, n_steps, slots, z, modes, J):
     Jacobian dz(T)/dz (tangent.py), consistent() included. For tests and callers that iterate
     the map themselves."""
     n, k, nd, D = sizes(ks)
-    sv = Solver_for(ks, n_steps, slots, 0, acc_layout(n, k)[5])
+    sv = Solver_for(ks, n_steps, 0, slots, 0, acc_layout(n, k)[5])
     phase_zero(z, nd)
     consistent(z, modes, ks)
     tg = sv.no_tg

@@ -50,7 +50,9 @@ from .joint import (
     closing_mode,
     entered_slip,
     force_coeffs,
+    gap_energy,
     holds,
+    is_gap,
     is_coupled_normal,
     joint_force,
     leave_coeffs,
@@ -58,6 +60,7 @@ from .joint import (
     partner,
     slip_rates,
 )
+from .levels import build_levels, certify, level_sizes, may_graze
 from .tangent import coupled_saltation, piece_tangent, saltation, stretch_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
@@ -114,6 +117,14 @@ def steps_per_period(rate, omega, n_min):
     period_ = 2.0 * math.pi / omega
     n = int(math.ceil(period_ * max(rate, omega) / RHO_MAX))
     return max(n, n_min)
+
+
+@njit(cache=True)
+def step_grid(rate, omega, n_min):
+    """(n_steps, levels): the grid of a period, n_steps steps of 2^levels fine steps each, the
+    fine step no longer than steps_per_period's (levels.level_sizes: 0 unless the model is
+    stiff)."""
+    return level_sizes(rate, omega, steps_per_period(rate, omega, n_min), n_min)
 
 
 @njit(cache=True, _nrt=False)
@@ -226,13 +237,39 @@ def taylor_eval(coef, n_terms, tau, out):
 
 
 @njit(cache=True)
-def new_cache(ks, slots):
-    """The table of step matrices: (codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs); LC the
-    joint law's coefficients per contact (law_row), meta = clock, misses; coef and vecs the
-    scratch of a miss (Taylor coefficients, two state vectors)."""
+def new_cache(ks, slots, levels):
+    """The table of step matrices: (codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs, lv); LC
+    the joint law's coefficients per contact (law_row), meta = clock, misses, levels; coef and
+    vecs the scratch of a miss (Taylor coefficients, two state vectors); lv the arrays of the
+    coarser steps (levels.build_levels; empty without levels): per slot and level the step
+    matrix, the harmonic rows (real, imaginary), the contact forces' rows,
+    then per slot the eigenvalues, V, V^-1, the leave conditions along V, e^(lam h) and the
+    fast-mode count per level (0..levels), and whether the levels may be used. With levels the
+    table holds fewer combinations, as many as CACHE_BYTES allows (at least 2)."""
     n, k, nd, D = sizes(ks)
+    P = levels
+    if P > 0:
+        per_slot = 8 * (P * nd * D + 2 * P * (3 + k) * D + P * k * D + D * (nd + n + k))
+        per_slot += 16 * (D + 2 * D * D + 2 * k * D + (P + 1) * D)
+        slots = max(2, min(slots, CACHE_BYTES // per_slot))
+    ls = slots if P > 0 else 0
     codes = np.full(slots, -1, np.int64)
     stamps = np.zeros(slots, np.int64)
+    meta = np.zeros(8, np.int64)
+    meta[2] = P
+    lv = (
+        np.zeros((ls, P, nd, D)),
+        np.zeros((ls, P, 3 + k, D)),
+        np.zeros((ls, P, 3 + k, D)),
+        np.zeros((ls, P, k, D)),
+        np.zeros((ls, D), np.complex128),
+        np.zeros((ls, D, D), np.complex128),
+        np.zeros((ls, D, D), np.complex128),
+        np.zeros((ls, 2 * k, D), np.complex128),
+        np.zeros((ls, P + 1, D), np.complex128),
+        np.zeros((ls, P + 1), np.int64),
+        np.zeros(ls, np.int64),
+    )
     return (
         codes,
         stamps,
@@ -240,9 +277,10 @@ def new_cache(ks, slots):
         np.zeros((slots, n, D)),
         np.zeros((slots, k, D)),
         np.zeros((slots, k, N_LAW)),
-        np.zeros(2, np.int64),
+        meta,
         np.zeros((TAYLOR_MAX, D)),
         np.zeros((2, D)),
+        lv,
     )
 
 
@@ -264,11 +302,12 @@ def cache_slots(n, k):
     return int(max(2, min(4 ** min(k, 30), CACHE_BYTES // per_slot)))
 
 
-@njit(cache=True, _nrt=False)
-def lookup(modes, cache, ks, omega, h):
-    """Slot of the combination ``modes`` in the table; computes Phi = exp(A h) on a miss,
-    evicting the least recently used combination when the table is full."""
-    codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs = cache
+@njit(cache=True)
+def lookup(modes, cache, ks, omega, h, resp):
+    """Slot of the combination ``modes`` in the table; computes Phi = exp(A h) on a miss (and,
+    where the table has levels, the coarser steps' arrays: build_slot_levels), evicting the
+    least recently used combination when the table is full."""
+    codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs = cache[:9]
     code = combination_code(modes)
     meta[0] += 1
     victim = 0
@@ -286,6 +325,10 @@ def lookup(modes, cache, ks, omega, h):
     for j in range(modes.shape[0]):
         law_row(modes[j], cp[j], LC[victim, j])
     n, k, nd, D = sizes(ks)
+    P = meta[2]
+    # with levels: exp(A t) whole (forcing rows too) at h and at the Gauss-Legendre nodes
+    Phi0 = np.zeros((D, D) if P > 0 else (0, 0))
+    PhiG = np.zeros((GL_NODES.shape[0], D, D) if P > 0 else (0, 0, 0))
     unit, work = vecs[0], vecs[1]
     for c in range(D):
         # column c: the Taylor series of exp(A h) e_c
@@ -296,7 +339,65 @@ def lookup(modes, cache, ks, omega, h):
         taylor_eval(coef, nt, h, work)
         for r in range(nd):
             Phi[victim, r, c] = work[r]
+        if P > 0:
+            for r in range(D):
+                Phi0[r, c] = work[r]
+            for g in range(GL_NODES.shape[0]):
+                taylor_eval(coef, nt, GL_NODES[g] * h, work)
+                for r in range(D):
+                    PhiG[g, r, c] = work[r]
+    if P > 0:
+        build_slot_levels(victim, cache, ks, modes, omega, h, resp, Phi0, PhiG)
     return victim
+
+
+@njit(cache=True)
+def build_slot_levels(slot, cache, ks, modes, omega, h, resp, Phi0, PhiG):
+    """The coarser steps' arrays of a slot (levels.build_levels) from its fine step: the
+    combination's A whole, the functionals of the period integrals and of the leave
+    conditions as vectors on Z."""
+    n, k, nd, D = sizes(ks)
+    Av, LC = cache[3][slot], cache[5][slot]
+    W, cp = ks.W, ks.cp
+    A = np.zeros((D, D))
+    for i in range(n):
+        A[i, n + i] = 1.0
+        for c in range(D):
+            A[n + i, c] = Av[i, c]
+    for j in range(k):
+        r, r_v = slip_rates(modes[j], cp[j])
+        p = partner(j, cp[j])
+        for c in range(n):
+            A[2 * n + j, n + c] = r * W[j, c] + r_v * W[p, c]
+    A[nd + 1, nd + 2] = -omega
+    A[nd + 2, nd + 1] = omega
+    # the functionals f_re . v, f_im . v, q_resp, fn_j; the leave conditions' vectors
+    Fa = np.zeros((3 + k, D))
+    Gv = np.zeros((2 * k, D))
+    linear_work = True
+    for i in range(n):
+        Fa[0, n + i] = ks.f_re[i]
+        Fa[1, n + i] = ks.f_im[i]
+    Fa[2, resp] = 1.0
+    for j in range(k):
+        row = LC[j]
+        p = partner(j, cp[j])
+        for c in range(n):
+            Fa[3 + j, c] = row[L_FU] * W[j, c] + row[L_FV] * W[p, c]
+        Fa[3 + j, 2 * n + j] = row[L_FS]
+        Fa[3 + j, nd] = row[L_F1]
+        if (row[L_R] != 0.0 or row[L_RV] != 0.0) and (row[L_FU] != 0.0 or row[L_FS] != 0.0 or row[L_FV] != 0.0):
+            linear_work = False
+        for e in range(2):
+            b = L_EVENT * e
+            for c in range(n):
+                Gv[2 * j + e, c] = row[b] * W[j, c] + row[b + 4] * W[p, c]
+                Gv[2 * j + e, n + c] = row[b + 1] * W[j, c] + row[b + 5] * W[p, c]
+            Gv[2 * j + e, 2 * n + j] = row[b + 2]
+            Gv[2 * j + e, nd] = row[b + 3]
+    build_levels(
+        slot, cache[9], Phi0, PhiG, A, Fa, Gv, GL_WEIGHTS, GL_NODES, h, omega, n, k, nd, linear_work, RHO_MAX
+    )
 
 
 @njit(cache=True, _nrt=False)
@@ -352,18 +453,6 @@ def first_crossing(a, n_terms, dt, g_end, d_buf):
     if g_max <= 1e-12 * size:
         return math.inf
     return poly_root(a, n_terms, t_max)
-
-
-@njit(cache=True, _nrt=False, inline="always")
-def may_graze(ga, gb, ma, mb):
-    """Could g, inside at both ends of a step (ga, gb <= 0) with slopes*h ma, mb, have poked
-    outside in between? A cheap screen: the maximum of the quadratic through the end slopes,
-    with a margin of a quarter of the slopes (the cubic term it misses is of relative size
-    omega h, a few per cent)."""
-    if ma <= 0.0 or mb >= 0.0:
-        return False
-    t_star = ma / (ma - mb)
-    return ga + 0.5 * ma * t_star > -0.25 * (ma - mb)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -715,7 +804,7 @@ def widen_all(acc, qmax, qmin, z, n):
         widen(acc, qmax + i, qmin + i, z[i])
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True)
 def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
     """Integrate one step of length h from Z through every transition inside it, in place;
     returns the slot of the final combination. If tg[0] is not empty, the tangent J = tg[0]
@@ -762,7 +851,7 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
         acc[ntrans + ev_j] += 1.0
         if coupled >= 0:
             acc[ntrans + coupled] += 1.0
-        slot = lookup(modes, cache, ks, omega, h)
+        slot = lookup(modes, cache, ks, omega, h, resp)
         if tangent:
             saltation(tg[0], modes[ev_j], ev_j, ks)
             if coupled >= 0:
@@ -831,7 +920,7 @@ def start_period(Z, n, k, acc):
         acc[qmin + i] = Z[i]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True)
 def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     """Integrate one forcing period from phase 0, in place on Z and the contact states modes.
 
@@ -847,6 +936,9 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     at its transitions (split_step); the integrals' trapezoid over a stretch of whole steps is
     made exact at the stretch's ends (start_stretch, close_stretch).
     """
+    if cache[6][2] > 0:
+        level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg)
+        return
     n, k, nd, D = sizes(ks)
     h = 2.0 * math.pi / omega / n_steps
     Phi, Av, WAv, LC = cache[2], cache[3], cache[4], cache[5]
@@ -859,7 +951,7 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     record = rec.shape[0] > n_steps
     if record:
         record_row(rec, 0, Z, modes, ks)
-    slot = lookup(modes, cache, ks, omega, h)
+    slot = lookup(modes, cache, ks, omega, h, resp)
     # the current combination's arrays, taken again only where a split step changed it
     P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
     tangent = tg[0].shape[0] > 0
@@ -888,3 +980,221 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     close_stretch(Z, modes, ks, resp, Ac, omega, h, ws, acc, efric)
     if tangent and pending > 0:
         stretch_tangent(P, pending, tg)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def phase_at(z, nd, j, n_fine):
+    """The forcing entries of z at fine grid point j of n_fine (the phase tables' arithmetic:
+    at a coarse point, their values)."""
+    z[nd] = 1.0
+    if j == n_fine:
+        z[nd + 1] = 1.0
+        z[nd + 2] = 0.0
+    else:
+        z[nd + 1] = math.cos(2.0 * math.pi * j / n_fine)
+        z[nd + 2] = math.sin(2.0 * math.pi * j / n_fine)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def propagate_at(P, Z, znew, nd, j, steps, n_fine):
+    """znew = Phi Z over ``steps`` fine steps from fine grid point j (P: that step's matrix)."""
+    for r in range(nd):
+        val = 0.0
+        for c in range(Z.shape[0]):
+            val += P[r, c] * Z[c]
+        znew[r] = val
+    phase_at(znew, nd, j + steps, n_fine)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def harmonic_row(LRre, LRim, f, Z, c0, s0):
+    """(int (a . z) cos, int (a . z) sin) over a whole step from Z for the functional f of a
+    level's harmonic rows, the step starting at the phase (c0, s0) = (cos, sin)."""
+    a = 0.0
+    b = 0.0
+    for c in range(Z.shape[0]):
+        a += LRre[f, c] * Z[c]
+        b += LRim[f, c] * Z[c]
+    return c0 * a - s0 * b, s0 * a + c0 * b
+
+
+@njit(cache=True, _nrt=False)
+def stored_energy(z, ks):
+    """Kinetic, strain and joint-spring energy at z: v M v / 2 + q K q / 2 + sum_j kd_j (u_j -
+    s_j)^2 / 2 (the joint force is kd (u - s) in every joint state), a gap's its spring's
+    (joint.gap_energy)."""
+    n, k, nd, D = sizes(ks)
+    W, cp, M, K = ks.W, ks.cp, ks.M, ks.K
+    e = 0.0
+    for i in range(n):
+        for c in range(n):
+            e += 0.5 * (z[n + i] * M[i, c] * z[n + c] + z[i] * K[i, c] * z[c])
+    for j in range(k):
+        u, ud = contact_motion(W, z, n, j)
+        if is_gap(cp[j]):
+            e += gap_energy(cp[j], u)
+        else:
+            e += 0.5 * cp[j, 0] * (u - z[2 * n + j]) ** 2
+    return e
+
+
+@njit(cache=True, _nrt=False)
+def coarse_integrals(Z, znew, lv, slot, p, LCs, ks, acc, tau):
+    """acc += the period integrals over a whole step of level p (its forms lv, levels.py) from
+    Z to znew; the time each contact holds."""
+    n, k, nd, D = sizes(ks)
+    LRre, LRim, LR0 = lv[1][slot, p - 1], lv[2][slot, p - 1], lv[3][slot, p - 1]
+    W, cp = ks.W, ks.cp
+    efric, tstick = acc_layout(n, k)[2], acc_layout(n, k)[3]
+    c0, s0 = Z[nd + 1], Z[nd + 2]
+    ein_re = harmonic_row(LRre, LRim, 0, Z, c0, s0)[0]
+    ein_im = harmonic_row(LRre, LRim, 1, Z, c0, s0)[1]
+    acc[A_EIN] += ein_re - ein_im
+    hc, hs = harmonic_row(LRre, LRim, 2, Z, c0, s0)
+    acc[A_HC] += hc
+    acc[A_HS] += hs
+    work = 0.0
+    for j in range(k):
+        m = efric + k + N_MOMENTS * j
+        mean = 0.0
+        for c in range(D):
+            mean += LR0[j, c] * Z[c]
+        fc, fs = harmonic_row(LRre, LRim, 3 + j, Z, c0, s0)
+        acc[m] += mean
+        acc[m + 1] += fc
+        acc[m + 2] += fs
+        r, r_v = LCs[j, L_R], LCs[j, L_RV]
+        if r != 0.0 or r_v != 0.0:
+            # a constant slip force (levels.build_levels refuses the others): its work is the
+            # force times the slip
+            p_ = partner(j, cp[j])
+            du = 0.0
+            dv = 0.0
+            for c in range(n):
+                du += W[j, c] * (znew[c] - Z[c])
+                dv += W[p_, c] * (znew[c] - Z[c])
+            acc[efric + j] += LCs[j, L_F1] * (r * du + r_v * dv)
+            work += LCs[j, L_F1] * (r * du + r_v * dv)
+    # the viscous loss from the energy balance of the step, exact within one combination (the
+    # contact forces do work on the stored energy and the friction work only): a Gramian of
+    # v C v, whose entries grow with the stiffest mode, loses digits to cancellation on a
+    # slow state (1e-8 on an FE beam), the stored energy does not
+    acc[A_EVISC] += ein_re - ein_im - work - (stored_energy(znew, ks) - stored_energy(Z, ks))
+    stick_time(acc, tstick, LCs, tau)
+
+
+@njit(cache=True)
+def coarse_step(Z, znew, y, slot, p, j, n_fine, hf, modes, ks, cache, gm, acc, exact):
+    """Take the whole step of level p from fine grid point j if levels.certify allows it (Z
+    becomes its end, the ranges and, if ``exact``, the integrals follow); False if not, Z as
+    it was."""
+    n, k, nd, D = sizes(ks)
+    WAv, LC, lv = cache[4], cache[5], cache[9]
+    qmax, qmin = acc_layout(n, k)[:2]
+    propagate_at(lv[0][slot, p - 1], Z, znew, nd, j, 1 << p, n_fine)
+    tau = hf * (1 << p)
+    leave_state(Z, LC[slot], ks.W, WAv[slot], n, k, tau, gm, 0, 2)
+    leave_state(znew, LC[slot], ks.W, WAv[slot], n, k, tau, gm, 1, 3)
+    V, Vi, lam, Gam = lv[5][slot], lv[6][slot], lv[4][slot], lv[7][slot]
+    if not certify(Z, znew, gm, y, V, Vi, lam, lv[8][slot, p], lv[9][slot, p], Gam, n, k, tau, acc, qmax, qmin):
+        return False
+    if exact:
+        coarse_integrals(Z, znew, lv, slot, p, LC[slot], ks, acc, tau)
+    copy_vector(Z, znew)
+    widen_all(acc, qmax, qmin, Z, n)
+    return True
+
+
+@njit(cache=True)
+def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
+    """period() on a grid of n_steps coarse steps of 2^P fine steps (the table's levels, P > 0):
+    each coarse step is taken whole where levels.certify says no transition and no unresolved
+    turning point lies inside it, else as its two halves one level down, and at the fine level
+    as period() takes a step (whole, or split at its transitions). The fine steps between
+    coarser ones form stretches as in period() (their integrals' end corrections, their
+    tangent by repeated squaring)."""
+    n, k, nd, D = sizes(ks)
+    P = cache[6][2]
+    n_fine = n_steps << P
+    hf = 2.0 * math.pi / omega / n_fine
+    Phi, Av, WAv, LC, lv = cache[2], cache[3], cache[4], cache[5], cache[9]
+    LPhi, Lok = lv[0], lv[10]
+    W, gm, znew = ks.W, ws[3], ws[1][0]
+    efric = acc_layout(n, k)[2]
+    exact = ws[EXACT_INTEGRALS][0] != 0.0
+    tangent = tg[0].shape[0] > 0
+    start_period(Z, n, k, acc)
+    record = rec.shape[0] > n_steps
+    if record:
+        record_row(rec, 0, Z, modes, ks)
+    slot = lookup(modes, cache, ks, omega, hf, resp)
+    y = np.zeros(D, np.complex128)
+    # the pending steps' matrix for the tangent (slot * (P + 1) + level) and their count
+    pend_id = -1
+    pend_count = 0
+    pend_P = Phi[slot]
+    in_stretch = False
+    ia = 0
+    # each level leaves at most one half waiting
+    stack = np.zeros((P + 2, 2), np.int64)
+    for i in range(n_steps):
+        top = 0
+        stack[0, 0] = P
+        stack[0, 1] = i << P
+        while top >= 0:
+            p, j = stack[top, 0], stack[top, 1]
+            top -= 1
+            if p > 0:
+                if Lok[slot] == 1:
+                    if in_stretch:
+                        close_stretch(Z, modes, ks, resp, Av[slot], omega, hf, ws, acc, efric)
+                        in_stretch = False
+                    cache[6][3] += 1
+                    if coarse_step(Z, znew, y, slot, p, j, n_fine, hf, modes, ks, cache, gm, acc, exact):
+                        cache[6][4] += 1
+                        if tangent:
+                            step_id = slot * (P + 1) + p
+                            if step_id != pend_id and pend_count > 0:
+                                stretch_tangent(pend_P, pend_count, tg)
+                                pend_count = 0
+                            pend_id, pend_P = step_id, LPhi[slot, p - 1]
+                            pend_count += 1
+                        continue
+                # its two halves one level down (a combination without levels: down to its
+                # fine steps)
+                half = 1 << (p - 1)
+                stack[top + 1, 0], stack[top + 1, 1] = p - 1, j + half
+                stack[top + 2, 0], stack[top + 2, 1] = p - 1, j
+                top += 2
+                continue
+            # a fine step, as period() takes it
+            if tangent and pend_count > 0 and pend_id != slot * (P + 1):
+                stretch_tangent(pend_P, pend_count, tg)
+                pend_count = 0
+            pend_id, pend_P = slot * (P + 1), Phi[slot]
+            if not in_stretch:
+                ia = 0
+                start_stretch(Z, modes, ks, resp, Av[slot], WAv[slot], LC[slot], omega, hf, ws, ia)
+                in_stretch = True
+            ib = 1 - ia
+            cache[6][5] += 1
+            propagate_at(Phi[slot], Z, znew, nd, j, 1, n_fine)
+            if stays_quiet(znew, LC[slot], W, WAv[slot], n, k, hf, gm, ia, ib):
+                quiet_step(Z, znew, modes, ks, resp, Av[slot], LC[slot], omega, hf, ws, acc, ia, ib, exact)
+                pend_count += 1
+                ia = ib
+            else:
+                if tangent and pend_count > 0:
+                    stretch_tangent(pend_P, pend_count, tg)
+                pend_count = 0
+                slot = split_step(Z, modes, ks, resp, omega, hf, slot, cache, ws, acc, tg)
+                pend_id, pend_P = slot * (P + 1), Phi[slot]
+                phase_at(Z, nd, j + 1, n_fine)
+                ia = 0
+                start_stretch(Z, modes, ks, resp, Av[slot], WAv[slot], LC[slot], omega, hf, ws, ia)
+        if record:
+            record_row(rec, i + 1, Z, modes, ks)
+    if in_stretch:
+        close_stretch(Z, modes, ks, resp, Av[slot], omega, hf, ws, acc, efric)
+    if tangent and pend_count > 0:
+        stretch_tangent(pend_P, pend_count, tg)

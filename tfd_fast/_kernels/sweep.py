@@ -16,7 +16,7 @@ from .shooting import (
     finite,
     steady_state,
 )
-from .stepper import acc_layout, sizes, steps_per_period
+from .stepper import acc_layout, sizes, step_grid
 
 
 @njit(cache=True, nogil=True)
@@ -59,7 +59,7 @@ def sweep_rows(
     - a later point: continued from the point before, without warm-up;
     - after a diverged point: from rest with ``warmup`` plain periods;
     - after a non-finite final state: from rest without warm-up.
-    rate, n_min: the step count at each omega is stepper.steps_per_period(rate, omega, n_min);
+    rate, n_min: the step grid at each omega is stepper.step_grid(rate, omega, n_min);
     the other arguments as steady_state's.
     """
     n, k, nd, D = sizes(ks)
@@ -68,7 +68,8 @@ def sweep_rows(
     z_rest = np.zeros(D)
     # one workspace for the points of the block, made again only where the step count (that of
     # its phase tables) changes
-    sv = Solver_for(ks, steps_per_period(rate, omegas[first], n_min), slots, rigid.shape[0], acc_out.shape[1])
+    n_steps, levels = step_grid(rate, omegas[first], n_min)
+    sv = Solver_for(ks, n_steps, levels, slots, rigid.shape[0], acc_out.shape[1])
     for i in range(first, stop):
         periods0 = warmup0 if i == 0 else 0
         if i == 0 and not from_rest0:
@@ -97,9 +98,9 @@ def sweep_rows(
             if i > 0 and out[i - 1, R_STATUS] == DIVERGED:
                 periods0 = warmup
             modes, closes = rest_seed(ks, omegas[i], z)
-        n_steps = steps_per_period(rate, omegas[i], n_min)
-        if n_steps != sv.tabs[0].shape[0] - 1:
-            sv = Solver_for(ks, n_steps, slots, rigid.shape[0], acc_out.shape[1])
+        n_steps, levels = step_grid(rate, omegas[i], n_min)
+        if n_steps != sv.tabs[0].shape[0] - 1 or levels != sv.cache[6][2]:
+            sv = Solver_for(ks, n_steps, levels, slots, rigid.shape[0], acc_out.shape[1])
         steady_state(
             ks,
             resp,
