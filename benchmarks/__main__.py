@@ -24,6 +24,7 @@ from . import (
     paper,
     runner,
     scale,
+    stiff,
     structures,
 )
 from .common import machine
@@ -46,6 +47,7 @@ ON_REQUEST = {
     "accuracy_energies": accuracy.energies,
     "scale": scale,
     "laws": laws,
+    "stiff": stiff,
 }
 
 

@@ -43,9 +43,14 @@ from .dense import safeguarded_newton
 # LEVELS_FROM fine steps, so that the paper's models keep their single grid bit for bit
 COARSE_STEPS = 256
 LEVELS_FROM = 2048
-# the decomposition, which only bounds (no result is read from it), is trusted up to this
-# condition number of V (equilibrated): y = V^-1 z to about cond * eps
-COND_MAX = 1e10
+# the decomposition, which only bounds (no result is read from it), is used up to this
+# condition number of V (equilibrated), its y = V^-1 z good to about cond * eps, which the
+# bounds add (certify's noise). Clusters of nearly equal eigenvalues make it large without
+# making the bound unsafe: their modes' |V_i y_i| overstate what their sum moves (an FE beam's
+# overdamped high modes all near -omega_1 / (2 zeta) under stiffness-proportional damping:
+# 1.6e8 on 8 elements, 4e10 on 40)
+COND_MAX = 1e12
+EPS = 2.0**-52
 # the fast part's bound, times this, must clear a leave condition's slow part: the bound is
 # computed from eigenvectors accurate to cond * eps, and a graze is screened at the fine step's
 # quarter-slope margin
@@ -146,7 +151,7 @@ def build_levels(slot, lv, Phi0, PhiG, A, Fa, Gv, weights, nodes, h, omega, n, k
     functionals Fa (f_re . v, f_im . v, q_resp, fn_j) and the leave conditions' vectors Gv
     (2k x D). linear_work: every slipping contact's force is constant (its friction work over a
     step follows from the end states)."""
-    LPhi, LRre, LRim, LR0, Lam, LV, LVi, LGam, Ldec, Lnf, Lok = lv
+    LPhi, LRre, LRim, LR0, Lam, LV, LVi, LGam, Ldec, Lnf, Lok, Lnoise = lv
     P = LPhi.shape[1]
     R_re, R_im, R0 = level_zero_forms(PhiG, weights, nodes, h, omega, Fa, k)
     Phi = Phi0.copy()
@@ -173,6 +178,7 @@ def build_levels(slot, lv, Phi0, PhiG, A, Fa, Gv, weights, nodes, h, omega, n, k
     Vi = np.linalg.inv(V)
     cond = equilibrated_condition(V, Vi)
     Lok[slot] = 1 if (regular and linear_work and np.isfinite(cond) and cond <= COND_MAX) else 0
+    Lnoise[slot] = cond * EPS
     Lam[slot] = lam
     LV[slot] = V
     LVi[slot] = Vi
@@ -274,15 +280,20 @@ def eigen_basis(A, n, nd, omega):
 
 
 @njit(cache=True)
-def certify(Z, znew, gm, y, V, Vi, lam, dec, nf, Gam, n, k, h, acc, qmax, qmin):
-    """True if the whole step of length h (a level's) from Z to znew can be taken: no contact
-    can have left its state, no DOF's slow part turns inside it, and every DOF's range over
-    it is its ends' to within 2 EXT_RTOL of its scale. gm: the leave conditions (rows 0,
+def certify(Z, znew, gm, y, V, Vi, lam, dec, nf, Gam, noise, n, k, h, omega, acc, qmax, qmin, ranges):
+    """0 if the whole step of length h (a level's) from Z to znew can be taken: no contact can
+    have left its state (else 1); where the DOFs' ranges are read (``ranges``: a period whose
+    integrals are read), also no DOF's slow part turns inside it (else 2) and every DOF's
+    range over it is its ends' to within 2 EXT_RTOL of its scale (else 3). Newton's other
+    periods read the ranges only as the residual's scale, to which the ends' range is as
+    good (within (omega h)^2 / 8). gm: the leave conditions (rows 0,
     1) and their rates times h (rows 2, 3) at Z and znew; y: scratch for V^-1 Z; nf the
-    number of fast modes (the first of V's columns); dec = e^(lam h). The ranges are the
+    number of fast modes (the first of V's columns); dec = e^(lam h); noise: the relative
+    error of y (cond * eps), by which the fast part's size is widened. The ranges are the
     caller's to widen by znew."""
     D = Z.shape[0]
-    for i in range(D):
+    # only the fast modes' coordinates enter
+    for i in range(nf):
         acc_y = 0j
         for c in range(D):
             acc_y += Vi[i, c] * Z[c]
@@ -301,23 +312,41 @@ def certify(Z, znew, gm, y, V, Vi, lam, dec, nf, Gam, n, k, h, acc, qmax, qmin):
             r0 += (a * lam[i]).real
             r1 += (b * lam[i]).real
             bound += abs(a) * max(1.0, abs(dec[i]))
-        bound *= BOUND_SAFETY
+        bound = BOUND_SAFETY * bound * (1.0 + noise)
         gs0 = gm[0, e] - f0 + bound
         gs1 = gm[1, e] - f1 + bound
         if gs0 > 0.0 or gs1 > 0.0 or may_graze(gs0, gs1, gm[2, e] - h * r0, gm[3, e] - h * r1):
-            return False
+            return 1
+    if not ranges:
+        return 0
     for q in range(n):
         bound = 0.0
+        v_bound = 0.0
         v0 = Z[n + q]
         v1 = znew[n + q]
         for i in range(nf):
             a = y[i]
             bound += abs(V[q, i] * a) * max(1.0, abs(dec[i]))
+            v_bound += abs(V[n + q, i] * a) * max(1.0, abs(dec[i]))
             v0 -= (V[n + q, i] * a).real
             v1 -= (V[n + q, i] * a * dec[i]).real
-        scale = max(acc[qmax + q] - acc[qmin + q], abs(Z[q]), abs(znew[q]))
-        # a turning point of the slow part is located at the fine step, exactly; elsewhere the
-        # ends bound the range to within twice the fast part's bound
-        if v0 * v1 <= 0.0 or bound > EXT_RTOL * scale:
-            return False
-    return True
+        scale = dof_scale(acc, qmax, qmin, Z, znew, n, q, omega)
+        # a turning point of the slow part (or one the decomposition's noise on the fast part
+        # may hide): located at the fine step, exactly
+        margin = BOUND_SAFETY * noise * v_bound
+        if v0 * v1 <= 0.0 or min(abs(v0), abs(v1)) <= margin:
+            return 2
+        if bound * (1.0 + noise) > EXT_RTOL * scale:
+            return 3
+    return 0
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def dof_scale(acc, qmax, qmin, Z, znew, n, q, omega):
+    """The size of DOF q: its range so far, or what a motion at omega through either end
+    would have as its amplitude (the range is empty at the period's start)."""
+    return max(
+        acc[qmax + q] - acc[qmin + q],
+        math.hypot(Z[q], Z[n + q] / omega),
+        math.hypot(znew[q], znew[n + q] / omega),
+    )

@@ -32,7 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .dense import copy_vector, safeguarded_newton
+from .dense import copy_into, copy_vector, matmul_into, safeguarded_newton
 from .integrals import (
     I_EIN,
     I_EVISC,
@@ -244,18 +244,19 @@ def new_cache(ks, slots, levels):
     coarser steps (levels.build_levels; empty without levels): per slot and level the step
     matrix, the harmonic rows (real, imaginary), the contact forces' rows,
     then per slot the eigenvalues, V, V^-1, the leave conditions along V, e^(lam h) and the
-    fast-mode count per level (0..levels), and whether the levels may be used. With levels the
+    fast-mode count per level (0..levels), whether the levels may be used, and the relative
+    error of the decomposition's y (levels.certify's noise). With levels the
     table holds fewer combinations, as many as CACHE_BYTES allows (at least 2)."""
     n, k, nd, D = sizes(ks)
     P = levels
     if P > 0:
         per_slot = 8 * (P * nd * D + 2 * P * (3 + k) * D + P * k * D + D * (nd + n + k))
-        per_slot += 16 * (D + 2 * D * D + 2 * k * D + (P + 1) * D)
+        per_slot += 16 * (D + 2 * D * D + 2 * k * D + (P + 1) * D) + 8 * (P + 3)
         slots = max(2, min(slots, CACHE_BYTES // per_slot))
     ls = slots if P > 0 else 0
     codes = np.full(slots, -1, np.int64)
     stamps = np.zeros(slots, np.int64)
-    meta = np.zeros(8, np.int64)
+    meta = np.zeros(8 + 256, np.int64)
     meta[2] = P
     lv = (
         np.zeros((ls, P, nd, D)),
@@ -269,6 +270,7 @@ def new_cache(ks, slots, levels):
         np.zeros((ls, P + 1, D), np.complex128),
         np.zeros((ls, P + 1), np.int64),
         np.zeros(ls, np.int64),
+        np.zeros(ls),
     )
     return (
         codes,
@@ -1084,7 +1086,7 @@ def coarse_integrals(Z, znew, lv, slot, p, LCs, ks, acc, tau):
 
 
 @njit(cache=True)
-def coarse_step(Z, znew, y, slot, p, j, n_fine, hf, modes, ks, cache, gm, acc, exact):
+def coarse_step(Z, znew, y, slot, p, j, n_fine, hf, omega, modes, ks, cache, gm, acc, exact):
     """Take the whole step of level p from fine grid point j if levels.certify allows it (Z
     becomes its end, the ranges and, if ``exact``, the integrals follow); False if not, Z as
     it was."""
@@ -1096,7 +1098,9 @@ def coarse_step(Z, znew, y, slot, p, j, n_fine, hf, modes, ks, cache, gm, acc, e
     leave_state(Z, LC[slot], ks.W, WAv[slot], n, k, tau, gm, 0, 2)
     leave_state(znew, LC[slot], ks.W, WAv[slot], n, k, tau, gm, 1, 3)
     V, Vi, lam, Gam = lv[5][slot], lv[6][slot], lv[4][slot], lv[7][slot]
-    if not certify(Z, znew, gm, y, V, Vi, lam, lv[8][slot, p], lv[9][slot, p], Gam, n, k, tau, acc, qmax, qmin):
+    why = certify(Z, znew, gm, y, V, Vi, lam, lv[8][slot, p], lv[9][slot, p], Gam, lv[11][slot], n, k, tau, omega, acc, qmax, qmin, exact)
+    cache[6][100 + 4 * p + why] += 1
+    if why != 0:
         return False
     if exact:
         coarse_integrals(Z, znew, lv, slot, p, LC[slot], ks, acc, tau)
@@ -1106,11 +1110,31 @@ def coarse_step(Z, znew, y, slot, p, j, n_fine, hf, modes, ks, cache, gm, acc, e
 
 
 @njit(cache=True)
+def level_tangent(tg, P0, LP, m):
+    """J <- exp(A m h) J for m fine steps of one combination: P0 its fine step matrix, LP its
+    levels' (LP[b - 1] the step of 2^b fine steps), one product per bit of m below the top
+    level, the top level's repeated squaring for the rest."""
+    if m == 0:
+        return
+    levels = LP.shape[0]
+    top = m >> levels
+    if top > 0:
+        stretch_tangent(LP[levels - 1], top, tg)
+    J, Jt = tg[0], tg[1]
+    nd = J.shape[0]
+    for b in range(levels):
+        if (m >> b) & 1:
+            matmul_into(Jt, P0 if b == 0 else LP[b - 1], J, nd)
+            copy_into(J, Jt)
+
+
+@njit(cache=True)
 def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
     """period() on a grid of n_steps coarse steps of 2^P fine steps (the table's levels, P > 0):
-    each coarse step is taken whole where levels.certify says no transition and no unresolved
-    turning point lies inside it, else as its two halves one level down, and at the fine level
-    as period() takes a step (whole, or split at its transitions). The fine steps between
+    each coarse step is taken whole where levels.certify says no transition (and, where the
+    integrals are read, no turning point and no fast mode that could widen a DOF's range by
+    EXT_RTOL) lies inside it, else as its two halves one level down, and at the fine level as
+    period() takes a step (whole, or split at its transitions). The fine steps between
     coarser ones form stretches as in period() (their integrals' end corrections, their
     tangent by repeated squaring)."""
     n, k, nd, D = sizes(ks)
@@ -1129,10 +1153,10 @@ def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
         record_row(rec, 0, Z, modes, ks)
     slot = lookup(modes, cache, ks, omega, hf, resp)
     y = np.zeros(D, np.complex128)
-    # the pending steps' matrix for the tangent (slot * (P + 1) + level) and their count
-    pend_id = -1
-    pend_count = 0
-    pend_P = Phi[slot]
+    # the tangent's pending steps: their combination and how many fine steps they make (the
+    # steps of one combination commute: one product of its levels' matrices, level_tangent)
+    pend_slot = slot
+    pend_fine = 0
     in_stretch = False
     ia = 0
     # each level leaves at most one half waiting
@@ -1150,15 +1174,15 @@ def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
                         close_stretch(Z, modes, ks, resp, Av[slot], omega, hf, ws, acc, efric)
                         in_stretch = False
                     cache[6][3] += 1
-                    if coarse_step(Z, znew, y, slot, p, j, n_fine, hf, modes, ks, cache, gm, acc, exact):
+                    cache[6][8 + 2 * p] += 1
+                    if coarse_step(Z, znew, y, slot, p, j, n_fine, hf, omega, modes, ks, cache, gm, acc, exact):
                         cache[6][4] += 1
+                        cache[6][9 + 2 * p] += 1
                         if tangent:
-                            step_id = slot * (P + 1) + p
-                            if step_id != pend_id and pend_count > 0:
-                                stretch_tangent(pend_P, pend_count, tg)
-                                pend_count = 0
-                            pend_id, pend_P = step_id, LPhi[slot, p - 1]
-                            pend_count += 1
+                            if pend_slot != slot:
+                                level_tangent(tg, Phi[pend_slot], LPhi[pend_slot], pend_fine)
+                                pend_slot, pend_fine = slot, 0
+                            pend_fine += 1 << p
                         continue
                 # its two halves one level down (a combination without levels: down to its
                 # fine steps)
@@ -1168,10 +1192,9 @@ def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
                 top += 2
                 continue
             # a fine step, as period() takes it
-            if tangent and pend_count > 0 and pend_id != slot * (P + 1):
-                stretch_tangent(pend_P, pend_count, tg)
-                pend_count = 0
-            pend_id, pend_P = slot * (P + 1), Phi[slot]
+            if tangent and pend_slot != slot:
+                level_tangent(tg, Phi[pend_slot], LPhi[pend_slot], pend_fine)
+                pend_slot, pend_fine = slot, 0
             if not in_stretch:
                 ia = 0
                 start_stretch(Z, modes, ks, resp, Av[slot], WAv[slot], LC[slot], omega, hf, ws, ia)
@@ -1181,14 +1204,13 @@ def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
             propagate_at(Phi[slot], Z, znew, nd, j, 1, n_fine)
             if stays_quiet(znew, LC[slot], W, WAv[slot], n, k, hf, gm, ia, ib):
                 quiet_step(Z, znew, modes, ks, resp, Av[slot], LC[slot], omega, hf, ws, acc, ia, ib, exact)
-                pend_count += 1
+                pend_fine += 1
                 ia = ib
             else:
-                if tangent and pend_count > 0:
-                    stretch_tangent(pend_P, pend_count, tg)
-                pend_count = 0
+                if tangent:
+                    level_tangent(tg, Phi[pend_slot], LPhi[pend_slot], pend_fine)
                 slot = split_step(Z, modes, ks, resp, omega, hf, slot, cache, ws, acc, tg)
-                pend_id, pend_P = slot * (P + 1), Phi[slot]
+                pend_slot, pend_fine = slot, 0
                 phase_at(Z, nd, j + 1, n_fine)
                 ia = 0
                 start_stretch(Z, modes, ks, resp, Av[slot], WAv[slot], LC[slot], omega, hf, ws, ia)
@@ -1196,5 +1218,5 @@ def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
             record_row(rec, i + 1, Z, modes, ks)
     if in_stretch:
         close_stretch(Z, modes, ks, resp, Av[slot], omega, hf, ws, acc, efric)
-    if tangent and pend_count > 0:
-        stretch_tangent(pend_P, pend_count, tg)
+    if tangent:
+        level_tangent(tg, Phi[pend_slot], LPhi[pend_slot], pend_fine)

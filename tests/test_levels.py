@@ -1,0 +1,72 @@
+"""Time integration in levels of step (issue 27 item 1, _kernels/levels.py): a stiff model's
+period on a coarse grid, each coarse step taken whole where a bound of its fast modes says no
+transition and no turning point lies inside it.
+
+The references: the same model on the fine grid alone (steps_per_period at the fine count, which
+leaves no levels: the engine as it was, itself checked against the event-driven reference on
+the paper's models), and the event-driven reference (tests/reference.py, DOP853) on a beam stiff
+enough to get levels and soft enough for an explicit integrator.
+"""
+
+import numpy as np
+import pytest
+
+import tfd_fast as tfd
+from tfd_fast._kernels.levels import COARSE_STEPS, LEVELS_FROM
+from tfd_fast._kernels.stepper import step_grid, steps_per_period
+from tfd_fast.solvers.packing import packed
+
+from reference import reference_structure_steady_state
+
+
+def _fine_count(model, omega):
+    return steps_per_period(packed(model).ti.rate, omega, 64)
+
+
+def _assert_same_orbit(a, b, rtol):
+    """Amplitudes of every DOF, offsets, the energies and the stuck share of two results."""
+    assert a.status == b.status == "ok"
+    np.testing.assert_allclose(a.amps, b.amps, rtol=rtol)
+    scale = np.abs(b.amps).max()
+    np.testing.assert_allclose(a.offsets, b.offsets, rtol=0, atol=rtol * scale)
+    for name in ("e_input", "e_viscous", "e_friction", "amp_h1"):
+        assert getattr(a, name) == pytest.approx(getattr(b, name), rel=rtol), name
+    assert a.stick_fraction == pytest.approx(b.stick_fraction, abs=rtol)
+
+
+@pytest.mark.parametrize("mu_n0", [0.5, 3.0])
+def test_a_stiff_fe_beam_on_levels_is_its_fine_grid_orbit(mu_n0):
+    """The 16-DOF FE beam in SI (144,108 fine steps a period at 0.9 of its stuck first mode):
+    256 coarse steps, the fine grid's amplitudes, offsets, energies and stuck share within
+    1e-8 (measured 3e-11 to 1e-9; both converged to tol 1e-11), slipping part of the period
+    (mu_n0 0.5) or most of it (3.0)."""
+    beam = tfd.examples.fe_beam(8, mu_n0=mu_n0)
+    omega = 0.9 * tfd.linear_modes(beam)[0][0]
+    n_fine = _fine_count(beam, omega)
+    assert n_fine > LEVELS_FROM
+    n_steps, levels = step_grid(packed(beam).ti.rate, omega, 64)
+    assert (n_steps, levels > 0) == (COARSE_STEPS, True) and n_steps << levels >= n_fine
+    coarse = tfd.steady_state(beam, omega, tol=1e-11)
+    fine = tfd.steady_state(beam, omega, tol=1e-11, steps_per_period=n_fine)
+    assert coarse.steps_per_period == COARSE_STEPS <= 512 and fine.steps_per_period == n_fine
+    assert 0.0 < fine.stick_fraction < 1.0
+    _assert_same_orbit(coarse, fine, 1e-8)
+
+
+@pytest.mark.slow
+def test_levels_against_the_event_driven_reference():
+    """A 4-element FE beam (8 DOFs, its stiffest mode 260 times the forcing frequency: 3,253
+    fine steps, so 256 coarse steps of 16) against the event-driven reference: amplitudes,
+    energies, stuck share within 1e-8 (the reference's DOP853 takes some 40 s: slow)."""
+    beam = tfd.examples.fe_beam(4, mu_n0=0.5)
+    omega = 0.95 * tfd.linear_modes(beam)[0][0]
+    assert step_grid(packed(beam).ti.rate, omega, 64)[1] > 0
+    r = tfd.steady_state(beam, omega, tol=1e-11)
+    a = beam.arrays()
+    ref = reference_structure_steady_state(a.M, a.K, a.C, a.force_re + 1j * a.force_im, a.W, a.contact_params, omega)
+    assert r.status == "ok" and 0.0 < r.stick_fraction < 1.0
+    np.testing.assert_allclose(r.amps, ref["amps"], rtol=1e-8)
+    assert r.e_input == pytest.approx(ref["e_input"], rel=1e-8)
+    assert r.e_viscous == pytest.approx(ref["e_viscous"], rel=1e-8)
+    assert r.e_frictions[0] == pytest.approx(ref["e_frictions"][0], rel=1e-8)
+    assert r.stick_fraction == pytest.approx(ref["stick_fractions"][0], abs=1e-8)
