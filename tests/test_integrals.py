@@ -16,9 +16,9 @@ from reference import STATE_NAMES, reference_steady_state, reference_structure_s
 
 import tfd_fast as tfd
 from tfd_fast._kernels import shooting, stepper
+from tfd_fast._kernels.stepper import steps_per_period as steps_per_period_for
 from tfd_fast._kernels.tangent import tangent_workspace
 from tfd_fast.solvers.packing import packed
-from tfd_fast.solvers.ti import steps_per_period_for
 from tfd_fast.system.examples import cantilever_blade
 
 # one period from the same state: the integrals to this share of e_input (the reference's
@@ -41,7 +41,7 @@ def one_period(model, omega, z0, modes0, n_min=256):
     n, k = pk.n, pk.k
     nd = 2 * n + k
     n_steps = steps_per_period_for(pk.rate, omega, n_min)
-    cache = stepper.new_cache(pk.ks, pk.slots)
+    cache = stepper.new_cache(pk.ks, pk.slots, 0)
     acc = np.zeros(stepper.acc_layout(n, k)[5])
     Z = np.zeros(nd + 3)
     Z[:nd] = z0

@@ -10,13 +10,12 @@ enough to get levels and soft enough for an explicit integrator.
 
 import numpy as np
 import pytest
+from reference import reference_structure_steady_state
 
 import tfd_fast as tfd
 from tfd_fast._kernels.levels import COARSE_STEPS, LEVELS_FROM
 from tfd_fast._kernels.stepper import step_grid, steps_per_period
 from tfd_fast.solvers.packing import packed
-
-from reference import reference_structure_steady_state
 
 
 def _fine_count(model, omega):
@@ -63,10 +62,36 @@ def test_levels_against_the_event_driven_reference():
     assert step_grid(packed(beam).ti.rate, omega, 64)[1] > 0
     r = tfd.steady_state(beam, omega, tol=1e-11)
     a = beam.arrays()
-    ref = reference_structure_steady_state(a.M, a.K, a.C, a.force_re + 1j * a.force_im, a.W, a.contact_params, omega)
+    ref = reference_structure_steady_state(
+        a.M, a.K, a.C, a.force_re + 1j * a.force_im, a.W, a.contact_params, omega
+    )
     assert r.status == "ok" and 0.0 < r.stick_fraction < 1.0
     np.testing.assert_allclose(r.amps, ref["amps"], rtol=1e-8)
     assert r.e_input == pytest.approx(ref["e_input"], rel=1e-8)
     assert r.e_viscous == pytest.approx(ref["e_viscous"], rel=1e-8)
     assert r.e_frictions[0] == pytest.approx(ref["e_frictions"][0], rel=1e-8)
     assert r.stick_fraction == pytest.approx(ref["stick_fractions"][0], abs=1e-8)
+
+
+@pytest.mark.parametrize("below", [1e-2, 1e-4])
+def test_a_grazing_slip_is_not_missed(below):
+    """The 8-element beam with its contact's limit just below the largest force of its stuck
+    orbit (by 1e-2 and 1e-4 of it): the contact slips for a sliver of the period, which the
+    coarse steps' bounds must find as the fine grid does (same stuck share and friction work
+    within 1e-8 of the input work; the always-stuck orbit 1e-4 above the limit stays stuck)."""
+    beam = tfd.examples.fe_beam(8, mu_n0=1e6)
+    omega = 0.9 * tfd.linear_modes(beam)[0][0]
+    stuck = tfd.steady_state(beam, omega)
+    assert stuck.always_stuck and stuck.stick_fraction == pytest.approx(1.0, abs=1e-12)
+    # the stuck orbit is linear: its force is its mean plus its first harmonic
+    peak = abs(stuck.force_means[0]) + stuck.force_amps_h1[0]
+    n_fine = _fine_count(beam, omega)
+    for limit, slips in ((peak * (1.0 - below), True), (peak * (1.0 + 1e-4), False)):
+        model = tfd.examples.fe_beam(8, mu_n0=limit)
+        coarse = tfd.steady_state(model, omega, tol=1e-11)
+        fine = tfd.steady_state(model, omega, tol=1e-11, steps_per_period=n_fine)
+        assert coarse.status == fine.status == "ok"
+        assert (coarse.stick_fraction < 1.0) is (fine.stick_fraction < 1.0) is slips
+        assert coarse.stick_fraction == pytest.approx(fine.stick_fraction, abs=1e-8)
+        assert coarse.e_friction == pytest.approx(fine.e_friction, abs=1e-8 * fine.e_input)
+        np.testing.assert_allclose(coarse.amps, fine.amps, rtol=1e-8)

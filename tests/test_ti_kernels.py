@@ -44,11 +44,11 @@ def test_step_matrices_are_exact_and_cached_least_recently_used():
     pk = packed(s).ti
     omega, n_steps = 1.3, 64
     h = 2 * math.pi / omega / n_steps
-    cache = stepper.new_cache(pk.ks, 2)
+    cache = stepper.new_cache(pk.ks, 2, 0)
     codes, stamps, Phi, Av, WAv, LC, meta = cache[:7]
 
     def look(modes):
-        return stepper.lookup(np.array(modes, np.int64), cache, pk.ks, omega, h)
+        return stepper.lookup(np.array(modes, np.int64), cache, pk.ks, omega, h, pk.resp)
 
     a = look([0, 0, 0])
     b = look([1, 3, 2])

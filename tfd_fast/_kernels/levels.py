@@ -37,8 +37,6 @@ import math
 import numpy as np
 from numba import njit
 
-from .dense import safeguarded_newton
-
 # the least steps a period of the coarse grid; finer grids (a stiff model) get levels only above
 # LEVELS_FROM fine steps, so that the paper's models keep their single grid bit for bit
 COARSE_STEPS = 256

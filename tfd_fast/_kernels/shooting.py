@@ -38,10 +38,10 @@ from .stepper import (
     contact_motion,
     couple_tangent,
     new_cache,
-    stored_energy,
     period,
     phase_tables,
     sizes,
+    stored_energy,
     workspace,
 )
 from .tangent import consistent_jacobian, tangent_workspace

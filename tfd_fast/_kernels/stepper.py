@@ -52,8 +52,8 @@ from .joint import (
     force_coeffs,
     gap_energy,
     holds,
-    is_gap,
     is_coupled_normal,
+    is_gap,
     joint_force,
     leave_coeffs,
     next_mode,
@@ -256,7 +256,7 @@ def new_cache(ks, slots, levels):
     ls = slots if P > 0 else 0
     codes = np.full(slots, -1, np.int64)
     stamps = np.zeros(slots, np.int64)
-    meta = np.zeros(8 + 256, np.int64)
+    meta = np.zeros(3, np.int64)
     meta[2] = P
     lv = (
         np.zeros((ls, P, nd, D)),
@@ -388,7 +388,9 @@ def build_slot_levels(slot, cache, ks, modes, omega, h, resp, Phi0, PhiG):
             Fa[3 + j, c] = row[L_FU] * W[j, c] + row[L_FV] * W[p, c]
         Fa[3 + j, 2 * n + j] = row[L_FS]
         Fa[3 + j, nd] = row[L_F1]
-        if (row[L_R] != 0.0 or row[L_RV] != 0.0) and (row[L_FU] != 0.0 or row[L_FS] != 0.0 or row[L_FV] != 0.0):
+        if (row[L_R] != 0.0 or row[L_RV] != 0.0) and (
+            row[L_FU] != 0.0 or row[L_FS] != 0.0 or row[L_FV] != 0.0
+        ):
             linear_work = False
         for e in range(2):
             b = L_EVENT * e
@@ -1086,7 +1088,7 @@ def coarse_integrals(Z, znew, lv, slot, p, LCs, ks, acc, tau):
 
 
 @njit(cache=True)
-def coarse_step(Z, znew, y, slot, p, j, n_fine, hf, omega, modes, ks, cache, gm, acc, exact):
+def coarse_step(Z, znew, y, slot, p, j, n_fine, hf, omega, ks, cache, gm, acc, exact):
     """Take the whole step of level p from fine grid point j if levels.certify allows it (Z
     becomes its end, the ranges and, if ``exact``, the integrals follow); False if not, Z as
     it was."""
@@ -1098,8 +1100,8 @@ def coarse_step(Z, znew, y, slot, p, j, n_fine, hf, omega, modes, ks, cache, gm,
     leave_state(Z, LC[slot], ks.W, WAv[slot], n, k, tau, gm, 0, 2)
     leave_state(znew, LC[slot], ks.W, WAv[slot], n, k, tau, gm, 1, 3)
     V, Vi, lam, Gam = lv[5][slot], lv[6][slot], lv[4][slot], lv[7][slot]
-    why = certify(Z, znew, gm, y, V, Vi, lam, lv[8][slot, p], lv[9][slot, p], Gam, lv[11][slot], n, k, tau, omega, acc, qmax, qmin, exact)
-    cache[6][100 + 4 * p + why] += 1
+    dec, nf, noise = lv[8][slot, p], lv[9][slot, p], lv[11][slot]
+    why = certify(Z, znew, gm, y, V, Vi, lam, dec, nf, Gam, noise, n, k, tau, omega, acc, qmax, qmin, exact)
     if why != 0:
         return False
     if exact:
@@ -1173,11 +1175,7 @@ def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
                     if in_stretch:
                         close_stretch(Z, modes, ks, resp, Av[slot], omega, hf, ws, acc, efric)
                         in_stretch = False
-                    cache[6][3] += 1
-                    cache[6][8 + 2 * p] += 1
-                    if coarse_step(Z, znew, y, slot, p, j, n_fine, hf, omega, modes, ks, cache, gm, acc, exact):
-                        cache[6][4] += 1
-                        cache[6][9 + 2 * p] += 1
+                    if coarse_step(Z, znew, y, slot, p, j, n_fine, hf, omega, ks, cache, gm, acc, exact):
                         if tangent:
                             if pend_slot != slot:
                                 level_tangent(tg, Phi[pend_slot], LPhi[pend_slot], pend_fine)
@@ -1200,7 +1198,6 @@ def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
                 start_stretch(Z, modes, ks, resp, Av[slot], WAv[slot], LC[slot], omega, hf, ws, ia)
                 in_stretch = True
             ib = 1 - ia
-            cache[6][5] += 1
             propagate_at(Phi[slot], Z, znew, nd, j, 1, n_fine)
             if stays_quiet(znew, LC[slot], W, WAv[slot], n, k, hf, gm, ia, ib):
                 quiet_step(Z, znew, modes, ks, resp, Av[slot], LC[slot], omega, hf, ws, acc, ia, ib, exact)

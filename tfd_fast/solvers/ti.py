@@ -21,7 +21,6 @@ from tfd_fast._kernels import sweep as _sweep
 from tfd_fast._kernels.integrals import N_MOMENTS
 from tfd_fast._kernels.joint import rest_modes
 from tfd_fast._kernels.stepper import step_grid
-from tfd_fast._kernels.stepper import steps_per_period as steps_per_period_for
 from tfd_fast.errors import is_real
 from tfd_fast.schema import (
     GAP_STATES,
@@ -644,7 +643,17 @@ def time_history(
     n, k = pk.n, pk.k
     rec = np.zeros((periods * n_steps + 1, n + 2 * k))
     _history.time_history(
-        pk.ks, pk.resp, omega, n_steps, levels, z0, modes0, pk.slots, rec, np.zeros_like(z0), np.zeros(k, np.int64)
+        pk.ks,
+        pk.resp,
+        omega,
+        n_steps,
+        levels,
+        z0,
+        modes0,
+        pk.slots,
+        rec,
+        np.zeros_like(z0),
+        np.zeros(k, np.int64),
     )
     t = np.arange(periods * n_steps + 1) * (2.0 * math.pi / omega / n_steps)
     q, fns, states = rec[:, :n].copy(), rec[:, n : n + k].copy(), rec[:, n + k :].astype(np.int8)
