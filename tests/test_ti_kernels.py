@@ -48,7 +48,7 @@ def test_step_matrices_are_exact_and_cached_least_recently_used():
     codes, stamps, Phi, Av, WAv, LC, meta = cache[:7]
 
     def look(modes):
-        return stepper.lookup(np.array(modes, np.int64), cache, pk.ks, omega, h, pk.resp)
+        return stepper.lookup(np.array(modes, np.int64), cache, pk.ks, omega, h)
 
     a = look([0, 0, 0])
     b = look([1, 3, 2])

@@ -4,7 +4,7 @@ import numpy as np
 from numba import njit
 
 from .shooting import consistent, phase_zero
-from .stepper import A_NTRANS, acc_layout, new_cache, period, phase_tables, sizes, workspace
+from .stepper import A_NTRANS, acc_layout, any_period, new_cache, phase_tables, sizes, workspace
 from .tangent import tangent_workspace
 
 
@@ -38,7 +38,7 @@ def time_history(ks, resp, omega, n, levels, z0, modes0, slots, rec, z_out, mode
     cache, tabs, ws, no_tg, acc, nd, z, modes = _integrator(ks, slots, n, levels, z0, modes0)
     periods = (rec.shape[0] - 1) // n
     for p in range(periods):
-        period(z, modes, ks, resp, omega, n, cache, tabs, ws, acc, rec[p * n : (p + 1) * n + 1], no_tg)
+        any_period(z, modes, ks, resp, omega, n, cache, tabs, ws, acc, rec[p * n : (p + 1) * n + 1], no_tg)
         phase_zero(z, nd)
     z_out[:] = z
     modes_out[:] = modes
@@ -52,7 +52,7 @@ def free_run(ks, resp, omega, n, periods, z0, modes0, slots, z_out):
     no_rec = np.zeros((0, 1))
     transitions = 0
     for _ in range(periods):
-        period(z, modes, ks, resp, omega, n, cache, tabs, ws, acc, no_rec, no_tg)
+        any_period(z, modes, ks, resp, omega, n, cache, tabs, ws, acc, no_rec, no_tg)
         transitions += int(acc[A_NTRANS])
         phase_zero(z, nd)
     z_out[:] = z

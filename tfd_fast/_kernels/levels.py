@@ -149,7 +149,7 @@ def build_levels(slot, lv, Phi0, PhiG, A, Fa, Gv, weights, nodes, h, omega, n, k
     functionals Fa (f_re . v, f_im . v, q_resp, fn_j) and the leave conditions' vectors Gv
     (2k x D). linear_work: every slipping contact's force is constant (its friction work over a
     step follows from the end states)."""
-    LPhi, LRre, LRim, LR0, Lam, LV, LVi, LGam, Ldec, Lnf, Lok, Lnoise = lv
+    LPhi, LRre, LRim, LR0, Lam, LV, LVi, LGam, Ldec, Lnf, Lok, Lnoise = lv[:12]
     P = LPhi.shape[1]
     R_re, R_im, R0 = level_zero_forms(PhiG, weights, nodes, h, omega, Fa, k)
     Phi = Phi0.copy()

@@ -34,11 +34,11 @@ from .stepper import (
     A_HS,
     EXACT_INTEGRALS,
     acc_layout,
+    any_period,
     clear_cache,
     contact_motion,
     couple_tangent,
     new_cache,
-    period,
     phase_tables,
     sizes,
     stored_energy,
@@ -317,7 +317,7 @@ def confirm_unstable(z1, modes1, ks, resp, omega, n_steps, scale, sv, periods, k
     mj[:] = modes1
     consistent(zj, mj, ks)
     for _ in range(periods):
-        period(zj, mj, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc_fd, sv.no_rec, sv.no_tg)
+        any_period(zj, mj, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc_fd, sv.no_rec, sv.no_tg)
         phase_zero(zj, nd)
     gap = residual(zj, z1, nd, n, scale, omega)
     if gap > CONFIRM_GROWTH * CONFIRM_KICK:
@@ -601,7 +601,7 @@ def take_period(ks, resp, omega, n_steps, zb, modes_b, z1, modes1, with_jac, rig
     copy_vector(modes1, modes_b)
     if with_jac:
         consistent_jacobian(modes_b, ks, sv.tg[0])
-    period(
+    any_period(
         z1,
         modes1,
         ks,
@@ -638,7 +638,7 @@ def set_from(zb, modes_b, z, modes, ks):
 @njit(cache=True)
 def plain_period(z, modes, ks, resp, omega, n_steps, sv):
     """One period without the Jacobian, in place, back at phase 0."""
-    period(z, modes, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec, sv.no_tg)
+    any_period(z, modes, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec, sv.no_tg)
     phase_zero(z, sizes(ks)[2])
 
 
@@ -794,5 +794,5 @@ def period_map(ks, resp, omega, n_steps, slots, z, modes, J):
     if J.shape[0] == nd:
         tg = (J, sv.tg[1], sv.tg[2], sv.tg[3])
         consistent_jacobian(modes, ks, J)
-    period(z, modes, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec, tg)
+    any_period(z, modes, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec, tg)
     phase_zero(z, nd)

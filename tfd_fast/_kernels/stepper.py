@@ -244,8 +244,9 @@ def new_cache(ks, slots, levels):
     coarser steps (levels.build_levels; empty without levels): per slot and level the step
     matrix, the harmonic rows (real, imaginary), the contact forces' rows,
     then per slot the eigenvalues, V, V^-1, the leave conditions along V, e^(lam h) and the
-    fast-mode count per level (0..levels), whether the levels may be used, and the relative
-    error of the decomposition's y (levels.certify's noise). With levels the
+    fast-mode count per level (0..levels), whether the levels may be used, the relative
+    error of the decomposition's y (levels.certify's noise), and the combination's code for
+    which they were built (ensure_levels). With levels the
     table holds fewer combinations, as many as CACHE_BYTES allows (at least 2)."""
     n, k, nd, D = sizes(ks)
     P = levels
@@ -271,6 +272,7 @@ def new_cache(ks, slots, levels):
         np.zeros((ls, P + 1), np.int64),
         np.zeros(ls, np.int64),
         np.zeros(ls),
+        np.full(ls, -1, np.int64),
     )
     return (
         codes,
@@ -304,11 +306,11 @@ def cache_slots(n, k):
     return int(max(2, min(4 ** min(k, 30), CACHE_BYTES // per_slot)))
 
 
-@njit(cache=True)
-def lookup(modes, cache, ks, omega, h, resp):
-    """Slot of the combination ``modes`` in the table; computes Phi = exp(A h) on a miss (and,
-    where the table has levels, the coarser steps' arrays: build_slot_levels), evicting the
-    least recently used combination when the table is full."""
+@njit(cache=True, _nrt=False)
+def lookup(modes, cache, ks, omega, h):
+    """Slot of the combination ``modes`` in the table; computes Phi = exp(A h) on a miss,
+    evicting the least recently used combination when the table is full (its levels, where
+    the table has them, are built by ensure_levels)."""
     codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs = cache[:9]
     code = combination_code(modes)
     meta[0] += 1
@@ -327,10 +329,6 @@ def lookup(modes, cache, ks, omega, h, resp):
     for j in range(modes.shape[0]):
         law_row(modes[j], cp[j], LC[victim, j])
     n, k, nd, D = sizes(ks)
-    P = meta[2]
-    # with levels: exp(A t) whole (forcing rows too) at h and at the Gauss-Legendre nodes
-    Phi0 = np.zeros((D, D) if P > 0 else (0, 0))
-    PhiG = np.zeros((GL_NODES.shape[0], D, D) if P > 0 else (0, 0, 0))
     unit, work = vecs[0], vecs[1]
     for c in range(D):
         # column c: the Taylor series of exp(A h) e_c
@@ -341,16 +339,34 @@ def lookup(modes, cache, ks, omega, h, resp):
         taylor_eval(coef, nt, h, work)
         for r in range(nd):
             Phi[victim, r, c] = work[r]
-        if P > 0:
-            for r in range(D):
-                Phi0[r, c] = work[r]
-            for g in range(GL_NODES.shape[0]):
-                taylor_eval(coef, nt, GL_NODES[g] * h, work)
-                for r in range(D):
-                    PhiG[g, r, c] = work[r]
-    if P > 0:
-        build_slot_levels(victim, cache, ks, modes, omega, h, resp, Phi0, PhiG)
     return victim
+
+
+@njit(cache=True)
+def ensure_levels(slot, modes, cache, ks, omega, h, resp):
+    """Build the levels of the slot's combination (build_slot_levels) unless they are built:
+    exp(A t) whole (forcing rows too) at h and at the Gauss-Legendre nodes, column by column
+    as lookup takes Phi."""
+    codes, Av, coef, lv = cache[0], cache[3], cache[7], cache[9]
+    built = lv[12]
+    if built[slot] == codes[slot]:
+        return
+    built[slot] = codes[slot]
+    n, k, nd, D = sizes(ks)
+    Phi0 = np.zeros((D, D))
+    PhiG = np.zeros((GL_NODES.shape[0], D, D))
+    unit = np.zeros(D)
+    work = np.zeros(D)
+    for c in range(D):
+        unit[:] = 0.0
+        unit[c] = 1.0
+        nt = taylor(Av[slot], modes, ks, omega, unit, h, coef)
+        taylor_eval(coef, nt, h, work)
+        Phi0[:, c] = work
+        for g in range(GL_NODES.shape[0]):
+            taylor_eval(coef, nt, GL_NODES[g] * h, work)
+            PhiG[g, :, c] = work
+    build_slot_levels(slot, cache, ks, modes, omega, h, resp, Phi0, PhiG)
 
 
 @njit(cache=True)
@@ -808,7 +824,7 @@ def widen_all(acc, qmax, qmin, z, n):
         widen(acc, qmax + i, qmin + i, z[i])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
     """Integrate one step of length h from Z through every transition inside it, in place;
     returns the slot of the final combination. If tg[0] is not empty, the tangent J = tg[0]
@@ -855,7 +871,7 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
         acc[ntrans + ev_j] += 1.0
         if coupled >= 0:
             acc[ntrans + coupled] += 1.0
-        slot = lookup(modes, cache, ks, omega, h, resp)
+        slot = lookup(modes, cache, ks, omega, h)
         if tangent:
             saltation(tg[0], modes[ev_j], ev_j, ks)
             if coupled >= 0:
@@ -925,6 +941,15 @@ def start_period(Z, n, k, acc):
 
 
 @njit(cache=True)
+def any_period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
+    """period(), or level_period() where the table has levels (a stiff model's grid)."""
+    if cache[6][2] > 0:
+        level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg)
+    else:
+        period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg)
+
+
+@njit(cache=True, _nrt=False)
 def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     """Integrate one forcing period from phase 0, in place on Z and the contact states modes.
 
@@ -940,9 +965,6 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     at its transitions (split_step); the integrals' trapezoid over a stretch of whole steps is
     made exact at the stretch's ends (start_stretch, close_stretch).
     """
-    if cache[6][2] > 0:
-        level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg)
-        return
     n, k, nd, D = sizes(ks)
     h = 2.0 * math.pi / omega / n_steps
     Phi, Av, WAv, LC = cache[2], cache[3], cache[4], cache[5]
@@ -955,7 +977,7 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
     record = rec.shape[0] > n_steps
     if record:
         record_row(rec, 0, Z, modes, ks)
-    slot = lookup(modes, cache, ks, omega, h, resp)
+    slot = lookup(modes, cache, ks, omega, h)
     # the current combination's arrays, taken again only where a split step changed it
     P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
     tangent = tg[0].shape[0] > 0
@@ -1153,7 +1175,8 @@ def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
     record = rec.shape[0] > n_steps
     if record:
         record_row(rec, 0, Z, modes, ks)
-    slot = lookup(modes, cache, ks, omega, hf, resp)
+    slot = lookup(modes, cache, ks, omega, hf)
+    ensure_levels(slot, modes, cache, ks, omega, hf, resp)
     y = np.zeros(D, np.complex128)
     # the tangent's pending steps: their combination and how many fine steps they make (the
     # steps of one combination commute: one product of its levels' matrices, level_tangent)
@@ -1207,6 +1230,7 @@ def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
                 if tangent:
                     level_tangent(tg, Phi[pend_slot], LPhi[pend_slot], pend_fine)
                 slot = split_step(Z, modes, ks, resp, omega, hf, slot, cache, ws, acc, tg)
+                ensure_levels(slot, modes, cache, ks, omega, hf, resp)
                 pend_slot, pend_fine = slot, 0
                 phase_at(Z, nd, j + 1, n_fine)
                 ia = 0
