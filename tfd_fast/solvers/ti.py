@@ -63,7 +63,8 @@ class SteadyState:
     from the balance's Jacobian, solvers/hill.py, None where not converged or too large to
     compute). stable: no disturbance grows (ti: the point settled, ok, or repels, unstable;
     hbm: floquet at most 1 + 1e-6), None where not known. steps_per_period: the steps of the
-    final period (None for hbm).
+    final period's grid (a stiff model's coarse steps, each of 2^P fine steps where no
+    transition lies inside it: _kernels/levels.py; None for hbm).
     method: "ti" (time integration) or "hbm"; harmonics: the harmonic count of hbm (None for
     ti).
     Per DOF and per contact (DESIGN section 7; every model, the paper's included): amps, offsets
