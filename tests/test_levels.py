@@ -95,3 +95,16 @@ def test_a_grazing_slip_is_not_missed(below):
         assert coarse.stick_fraction == pytest.approx(fine.stick_fraction, abs=1e-8)
         assert coarse.e_friction == pytest.approx(fine.e_friction, abs=1e-8 * fine.e_input)
         np.testing.assert_allclose(coarse.amps, fine.amps, rtol=1e-8)
+
+
+def test_a_sweep_on_levels_is_its_points_from_rest():
+    """Along a sweep the points share one step-matrix table, emptied at every omega with its
+    levels (a level built at the omega before, for its step, was once kept when the same
+    combination came back in the same slot: wrong coarse steps at the third point). Each point
+    of the sweep is the steady state from rest at its omega (amplitudes, energies 1e-8)."""
+    beam = tfd.examples.fe_beam(8, mu_n0=0.2)
+    omegas = [70.0, 86.0, 102.0, 118.0]
+    swept = tfd.sweep(beam, omegas, tol=1e-11)
+    for r in swept:
+        alone = tfd.steady_state(beam, r.omega, tol=1e-11)
+        _assert_same_orbit(r, alone, 1e-8)

@@ -290,11 +290,14 @@ def new_cache(ks, slots, levels):
 
 @njit(cache=True, _nrt=False)
 def clear_cache(cache):
-    """Empty the step-matrix table (new_cache) for another omega: its matrices hold one h."""
-    codes, stamps, meta = cache[0], cache[1], cache[6]
+    """Empty the step-matrix table (new_cache) for another omega: its matrices hold one h, and
+    so do its levels (none is built)."""
+    codes, stamps, meta, built = cache[0], cache[1], cache[6], cache[9][12]
     for i in range(codes.shape[0]):
         codes[i] = -1
         stamps[i] = 0
+    for i in range(built.shape[0]):
+        built[i] = -1
     meta[0] = 0
     meta[1] = 0
 
