@@ -19,17 +19,18 @@ contact states keeps, besides its fine step matrix exp(A h), the matrices of the
   sum |c . V_i| |y_i| max(1, |e^(lam_i tau)|) (y = V^-1 z).
 
 A step of level p is taken whole where the bound certifies it (certify): every leave
-condition's slow part, moved out by the bound of its fast part, stays inside at both ends and
-passes the fine step's graze screen (stepper.may_graze); every DOF's fast part is below
-EXT_RTOL of its scale, and a turning point of a DOF's slow part is located on the slow modal
-sum. Otherwise its two halves are tried at level p - 1, down to the fine step, where a
-transition is located exactly as before. A transition therefore costs about 2 P steps, and a
-high mode that moves a contact by less than its distance to the limit causes no split.
+condition's slow part, moved out by twice the bound of its fast part, stays inside at both ends
+and passes the fine step's graze screen (may_graze); in a period whose integrals are read, no
+DOF's slow velocity changes sign inside it and every DOF's fast part is below EXT_RTOL of its
+size. Otherwise its two halves are tried at level p - 1, down to the fine step, where a
+transition or turning point is located exactly as before. A transition therefore costs about
+2 P steps, and a high mode that moves a contact by less than its distance to the limit causes
+no split. Nothing is read from the decomposition: it only bounds.
 
-A combination whose decomposition is ill-conditioned (a defective A: a free mass while a
-contact slips, or the forcing at an undamped natural frequency), or whose friction work is not
-linear in the state over a step (a slip force that moves with u, s or v: mu_gamma, a
-Contact2D slipping), keeps the fine step (LEVEL_OK 0).
+A combination whose decomposition is not regular (a free mass while a contact slips, the
+forcing at a natural frequency) or too ill-conditioned (COND_MAX), or whose friction work is
+not linear in the state over a step (a slip force that moves with u, s or v: mu_gamma, a
+Contact2D slipping), keeps the fine step (its level flag 0).
 """
 
 import math
