@@ -73,7 +73,7 @@ def may_graze(ga, gb, ma, mb):
 
 
 @njit(cache=True)
-def level_sizes(rate, omega, n_fine, n_min):
+def level_sizes(n_fine, n_min):
     """(n_coarse, P): the step grid of a period that needs ``n_fine`` fine steps (rate * h <=
     RHO_MAX): where that is at most LEVELS_FROM, the single grid (n_fine, 0); else
     max(n_min, COARSE_STEPS) coarse steps of 2^P fine steps each, 2^P the least power of two

@@ -124,7 +124,7 @@ def step_grid(rate, omega, n_min):
     """(n_steps, levels): the grid of a period, n_steps steps of 2^levels fine steps each, the
     fine step no longer than steps_per_period's (levels.level_sizes: 0 unless the model is
     stiff)."""
-    return level_sizes(rate, omega, steps_per_period(rate, omega, n_min), n_min)
+    return level_sizes(steps_per_period(rate, omega, n_min), n_min)
 
 
 @njit(cache=True, _nrt=False)
@@ -1074,7 +1074,7 @@ def coarse_integrals(Z, znew, lv, slot, p, LCs, ks, acc, tau):
     n, k, nd, D = sizes(ks)
     LRre, LRim, LR0 = lv[1][slot, p - 1], lv[2][slot, p - 1], lv[3][slot, p - 1]
     W, cp = ks.W, ks.cp
-    efric, tstick = acc_layout(n, k)[2], acc_layout(n, k)[3]
+    efric, tstick = acc_layout(n, k)[2:4]
     c0, s0 = Z[nd + 1], Z[nd + 2]
     ein_re = harmonic_row(LRre, LRim, 0, Z, c0, s0)[0]
     ein_im = harmonic_row(LRre, LRim, 1, Z, c0, s0)[1]
