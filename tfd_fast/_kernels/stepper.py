@@ -61,6 +61,7 @@ from .joint import (
     slip_rates,
 )
 from .levels import build_levels, certify, level_sizes, may_graze
+from .step_matrix import build_columns, rank_terms, scratch, taylor, taylor_eval, update_from, update_pays
 from .tangent import coupled_saltation, piece_tangent, saltation, stretch_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
@@ -178,64 +179,6 @@ def build_rates(modes, ks, Av, WAv):
             WAv[j, c] = acc
 
 
-@njit(cache=True, _nrt=False)
-def taylor(Av, modes, ks, omega, Z, dt, coef):
-    """Fill coef[m] = A^m Z / m! (A the combination whose v' rows are Av); returns how many
-    terms matter over an interval dt."""
-    W, cp = ks.W, ks.cp
-    n = Av.shape[0]
-    k = W.shape[0]
-    nd = 2 * n + k
-    D = Z.shape[0]
-    scale = 1e-300
-    for i in range(D):
-        coef[0, i] = Z[i]
-        scale = max(scale, abs(Z[i]))
-    n_terms = 1
-    for m in range(1, coef.shape[0]):
-        # coef[m] = A coef[m - 1] / m
-        for i in range(n):
-            coef[m, i] = coef[m - 1, n + i] / m
-            val = 0.0
-            for c in range(D):
-                val += Av[i, c] * coef[m - 1, c]
-            coef[m, n + i] = val / m
-        for j in range(k):
-            r, r_v = slip_rates(modes[j], cp[j])
-            val = 0.0
-            if r != 0.0:
-                for c in range(n):
-                    val += W[j, c] * coef[m - 1, n + c]
-            val *= r
-            if r_v != 0.0:
-                p = partner(j, cp[j])
-                acc = 0.0
-                for c in range(n):
-                    acc += W[p, c] * coef[m - 1, n + c]
-                val += r_v * acc
-            coef[m, 2 * n + j] = val / m
-        coef[m, nd] = 0.0
-        coef[m, nd + 1] = -omega * coef[m - 1, nd + 2] / m
-        coef[m, nd + 2] = omega * coef[m - 1, nd + 1] / m
-        big = 0.0
-        for i in range(D):
-            big = max(big, abs(coef[m, i]))
-        n_terms = m + 1
-        if big * dt**m <= 1e-18 * scale:
-            break
-    return n_terms
-
-
-@njit(cache=True, _nrt=False)
-def taylor_eval(coef, n_terms, tau, out):
-    """out = sum_m coef[m] tau^m (Horner)."""
-    for i in range(out.shape[0]):
-        out[i] = coef[n_terms - 1, i]
-    for m in range(n_terms - 2, -1, -1):
-        for i in range(out.shape[0]):
-            out[i] = out[i] * tau + coef[m, i]
-
-
 @njit(cache=True)
 def new_cache(ks, slots, levels):
     """The table of step matrices: (codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs, lv); LC
@@ -285,6 +228,7 @@ def new_cache(ks, slots, levels):
         np.zeros((TAYLOR_MAX, D)),
         np.zeros((2, D)),
         lv,
+        scratch(D, TAYLOR_MAX),
     )
 
 
@@ -313,36 +257,64 @@ def cache_slots(n, k):
 def lookup(modes, cache, ks, omega, h):
     """Slot of the combination ``modes`` in the table; computes Phi = exp(A h) on a miss,
     evicting the least recently used combination when the table is full (its levels, where
-    the table has them, are built by ensure_levels)."""
+    the table has them, are built by ensure_levels). Phi is updated from the nearest
+    combination in the table (fewest rank-one terms apart, step_matrix.update_from) where that
+    pays, else built column by column."""
     codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs = cache[:9]
     code = combination_code(modes)
     meta[0] += 1
-    victim = 0
     for i in range(codes.shape[0]):
         if codes[i] == code:
             stamps[i] = meta[0]
             return i
-        if stamps[i] < stamps[victim]:
-            victim = i
     meta[1] += 1
+    n, k, nd, D = sizes(ks)
+    cp = ks.cp
+    parent = nearest(codes, stamps, modes, cp)
+    if parent >= 0 and not update_pays(rank_terms(codes[parent], modes, cp), n, k):
+        parent = -1
+    victim = 0
+    for i in range(codes.shape[0]):
+        if i != parent and (stamps[i] < stamps[victim] or victim == parent):
+            victim = i
     codes[victim] = code
     stamps[victim] = meta[0]
     build_rates(modes, ks, Av[victim], WAv[victim])
-    cp = ks.cp
     for j in range(modes.shape[0]):
         law_row(modes[j], cp[j], LC[victim, j])
-    n, k, nd, D = sizes(ks)
-    unit, work = vecs[0], vecs[1]
-    for c in range(D):
-        # column c: the Taylor series of exp(A h) e_c
-        for r in range(D):
-            unit[r] = 0.0
-        unit[c] = 1.0
-        nt = taylor(Av[victim], modes, ks, omega, unit, h, coef)
-        taylor_eval(coef, nt, h, work)
-        for r in range(nd):
-            Phi[victim, r, c] = work[r]
+    if parent >= 0:
+        uv, work = cache[10]
+        update_from(
+            Phi[victim],
+            Phi[parent],
+            Av[victim],
+            modes,
+            Av[parent],
+            codes[parent],
+            ks,
+            omega,
+            h,
+            uv[0],
+            uv[1],
+            work,
+        )
+    else:
+        build_columns(Phi[victim], Av[victim], modes, ks, omega, h, coef, vecs)
     return victim
+
+
+@njit(cache=True, _nrt=False)
+def nearest(codes, stamps, modes, cp):
+    """The slot whose combination is fewest rank-one terms from ``modes`` (the most recently
+    used among equals); -1 if the table is empty."""
+    best, best_terms = -1, 1 << 30
+    for i in range(codes.shape[0]):
+        if codes[i] < 0:
+            continue
+        t = rank_terms(codes[i], modes, cp)
+        if t < best_terms or (t == best_terms and stamps[i] > stamps[best]):
+            best, best_terms = i, t
+    return best
 
 
 @njit(cache=True)

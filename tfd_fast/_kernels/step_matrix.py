@@ -1,0 +1,265 @@
+"""The step matrix Phi = exp(A h) of a combination of contact states (issue 27 item 3).
+
+A combination's A (stepper's module docstring) differs from another's only where a contact's
+state differs: its force row fn_j = F_U u + F_S s + F_1 + F_V v enters the v' rows through the
+column M^-1 w_j, and its slip rate enters the row s_j' = r u' + r_v v'. Two combinations that
+differ in d contacts therefore differ by A' - A = sum_r u_r v_r^T with at most 2 d terms
+(rank_terms), and
+
+    exp(A' h) - exp(A h) = int_0^h exp(A' (h - t)) (A' - A) exp(A t) dt
+                         = h sum_{i,j} w_ij a_i b_j,   w_ij = i! j! / (i + j + 1)!
+
+with a_i = (A' h)^i u / i! and b_j = v^T (A h)^j / j! (expand both exponentials and integrate
+(h - t)^i t^j). Both series are the Taylor series the columns of Phi are built from, of one
+vector each, so a new combination next to one in the table costs about 2 d series and
+2 d rank-one sums of (nd x D) instead of D series (update_from): the 24-sector disk meets
+about a hundred combinations a period, each one contact away from the one before.
+
+Every term is exact to rounding (|A h| <= RHO_MAX, both series summed to 1e-18 of their first
+term, as the columns' are), so the update is the full build's matrix to rounding; it adds the
+rounding of the table's matrix it starts from, which is itself a build or an update.
+"""
+
+import numpy as np
+from numba import njit
+
+from .joint import force_coeffs, partner, slip_rates
+
+# an update is taken where its estimated cost (rank_terms terms, each two series and a
+# rank-one sum) is below the full build's (D series) by this factor: near equal costs the full
+# build is kept, which also keeps the small models (the paper's) on the build they had
+UPDATE_GAIN = 2.0
+# terms of a Taylor series of one vector over h at |A h| <= RHO_MAX, for the cost estimate
+TYPICAL_TERMS = 20
+
+
+@njit(cache=True, _nrt=False)
+def taylor(Av, modes, ks, omega, Z, dt, coef):
+    """Fill coef[m] = A^m Z / m! (A the combination whose v' rows are Av); returns how many
+    terms matter over an interval dt."""
+    W, cp = ks.W, ks.cp
+    n = Av.shape[0]
+    k = W.shape[0]
+    nd = 2 * n + k
+    D = Z.shape[0]
+    scale = 1e-300
+    for i in range(D):
+        coef[0, i] = Z[i]
+        scale = max(scale, abs(Z[i]))
+    n_terms = 1
+    for m in range(1, coef.shape[0]):
+        # coef[m] = A coef[m - 1] / m
+        for i in range(n):
+            coef[m, i] = coef[m - 1, n + i] / m
+            val = 0.0
+            for c in range(D):
+                val += Av[i, c] * coef[m - 1, c]
+            coef[m, n + i] = val / m
+        for j in range(k):
+            r, r_v = slip_rates(modes[j], cp[j])
+            val = 0.0
+            if r != 0.0:
+                for c in range(n):
+                    val += W[j, c] * coef[m - 1, n + c]
+            val *= r
+            if r_v != 0.0:
+                p = partner(j, cp[j])
+                acc = 0.0
+                for c in range(n):
+                    acc += W[p, c] * coef[m - 1, n + c]
+                val += r_v * acc
+            coef[m, 2 * n + j] = val / m
+        coef[m, nd] = 0.0
+        coef[m, nd + 1] = -omega * coef[m - 1, nd + 2] / m
+        coef[m, nd + 2] = omega * coef[m - 1, nd + 1] / m
+        big = 0.0
+        for i in range(D):
+            big = max(big, abs(coef[m, i]))
+        n_terms = m + 1
+        if big * dt**m <= 1e-18 * scale:
+            break
+    return n_terms
+
+
+@njit(cache=True, _nrt=False)
+def taylor_eval(coef, n_terms, tau, out):
+    """out = sum_m coef[m] tau^m (Horner)."""
+    for i in range(out.shape[0]):
+        out[i] = coef[n_terms - 1, i]
+    for m in range(n_terms - 2, -1, -1):
+        for i in range(out.shape[0]):
+            out[i] = out[i] * tau + coef[m, i]
+
+
+@njit(cache=True, _nrt=False)
+def build_columns(Phi, Av, modes, ks, omega, h, coef, vecs):
+    """Phi (nd x D) = the dynamic rows of exp(A h), column c the Taylor series of exp(A h) e_c."""
+    nd, D = Phi.shape
+    unit, work = vecs[0], vecs[1]
+    for c in range(D):
+        for r in range(D):
+            unit[r] = 0.0
+        unit[c] = 1.0
+        nt = taylor(Av, modes, ks, omega, unit, h, coef)
+        taylor_eval(coef, nt, h, work)
+        for r in range(nd):
+            Phi[r, c] = work[r]
+
+
+@njit(cache=True, _nrt=False)
+def taylor_rows(Av, code, ks, omega, v, dt, coef, top):
+    """Fill coef[m] = v^T A^m / m! (a row vector; A the combination whose v' rows are Av and
+    whose contact states the code holds, stepper.combination_code); returns how many terms
+    matter over dt. The transpose of taylor: A's rows are q' = v, the v' rows Av,
+    s_j' = r_j w_j . v + r_v w_p . v, COS' = -omega SIN, SIN' = omega COS.
+
+    Summed until every column's term is below 1e-18 of that column's largest (top: scratch):
+    the columns are Phi's, in the units of their state (a displacement, a velocity, ONE), which
+    differ by far more than the 1e-18 of taylor's one scale (the slip force's column against a
+    stiffness's in SI)."""
+    W, cp = ks.W, ks.cp
+    n = Av.shape[0]
+    k = W.shape[0]
+    nd = 2 * n + k
+    D = v.shape[0]
+    for c in range(D):
+        coef[0, c] = v[c]
+        top[c] = abs(v[c])
+    n_terms = 1
+    for m in range(1, coef.shape[0]):
+        for c in range(D):
+            coef[m, c] = 0.0
+        for i in range(n):
+            coef[m, n + i] += coef[m - 1, i]
+            b = coef[m - 1, n + i]
+            if b != 0.0:
+                for c in range(D):
+                    coef[m, c] += b * Av[i, c]
+        for j in range(k):
+            b = coef[m - 1, 2 * n + j]
+            if b == 0.0:
+                continue
+            r, r_v = slip_rates((code >> (2 * j)) & 3, cp[j])
+            p = partner(j, cp[j])
+            for c in range(n):
+                coef[m, n + c] += b * (r * W[j, c] + r_v * W[p, c])
+        coef[m, nd + 2] -= omega * coef[m - 1, nd + 1]
+        coef[m, nd + 1] += omega * coef[m - 1, nd + 2]
+        resolved = True
+        hm = dt**m
+        for c in range(D):
+            coef[m, c] /= m
+            term = abs(coef[m, c]) * hm
+            top[c] = max(top[c], term)
+            resolved = resolved and term <= 1e-18 * top[c]
+        n_terms = m + 1
+        if resolved:
+            break
+    return n_terms
+
+
+@njit(cache=True, _nrt=False)
+def rank_terms(code_from, modes, cp):
+    """How many rank-one terms A' - A has (rank_term), A' the combination ``modes`` and A the
+    one with code ``code_from``: per contact in another state, one where its force row
+    changes and one where its slip rate does."""
+    terms = 0
+    for j in range(modes.shape[0]):
+        old = (code_from >> (2 * j)) & 3
+        if old == modes[j]:
+            continue
+        f_new, f_old = force_coeffs(modes[j], cp[j]), force_coeffs(old, cp[j])
+        if f_new[0] != f_old[0] or f_new[1] != f_old[1] or f_new[2] != f_old[2] or f_new[3] != f_old[3]:
+            terms += 1
+        r_new, r_old = slip_rates(modes[j], cp[j]), slip_rates(old, cp[j])
+        if r_new[0] != r_old[0] or r_new[1] != r_old[1]:
+            terms += 1
+    return terms
+
+
+@njit(cache=True, _nrt=False)
+def update_pays(terms, n, k):
+    """Whether an update with ``terms`` rank-one terms costs less than UPDATE_GAIN times less
+    than the full build: D series of n x D products against, per term, two such series and a
+    rank-one sum over the nd x D matrix."""
+    nd = 2 * n + k
+    D = nd + 3
+    full = D * n * D * TYPICAL_TERMS
+    update = terms * (2 * n * D + nd * D) * TYPICAL_TERMS
+    return terms > 0 and UPDATE_GAIN * update < full
+
+
+@njit(cache=True, _nrt=False)
+def add_term(Phi, Av_new, modes, Av_old, code_old, ks, omega, h, u, v, work):
+    """Phi += int_0^h exp(A' (h - t)) u v^T exp(A t) dt (the module docstring's double sum).
+    work: (2 TAYLOR_MAX + 2, D) scratch (the two series, then two rows)."""
+    nd, D = Phi.shape
+    rows = (work.shape[0] - 2) // 2
+    ca, cb, g = work[:rows], work[rows : 2 * rows], work[2 * rows]
+    na = taylor(Av_new, modes, ks, omega, u, h, ca)
+    nb = taylor_rows(Av_old, code_old, ks, omega, v, h, cb, work[2 * rows + 1])
+    hi = h  # h^(i + 1): the i-th term's power of h and the integral's h
+    for i in range(na):
+        # g = sum_j w_ij h^j coef_b[j], w_i0 = 1 / (i + 1), w_i,j+1 = w_ij (j + 1) / (i + j + 2)
+        for c in range(D):
+            g[c] = 0.0
+        w = 1.0 / (i + 1)
+        hj = 1.0
+        for j in range(nb):
+            s = w * hj
+            for c in range(D):
+                g[c] += s * cb[j, c]
+            w *= (j + 1) / (i + j + 2)
+            hj *= h
+        for r in range(nd):
+            a = hi * ca[i, r]
+            if a != 0.0:
+                for c in range(D):
+                    Phi[r, c] += a * g[c]
+        hi *= h
+
+
+@njit(cache=True, _nrt=False)
+def update_from(Phi, Phi_old, Av_new, modes, Av_old, code_old, ks, omega, h, u, v, work):
+    """Phi = exp(A' h) (dynamic rows) from Phi_old = exp(A h) of the combination code_old, by
+    the rank-one terms of A' - A (module docstring); u, v: D-vectors of scratch."""
+    MinvWT, W, cp = ks.MinvWT, ks.W, ks.cp
+    n, k = MinvWT.shape[0], W.shape[0]
+    nd, D = Phi.shape
+    for r in range(nd):
+        for c in range(D):
+            Phi[r, c] = Phi_old[r, c]
+    for j in range(k):
+        old = (code_old >> (2 * j)) & 3
+        if old == modes[j]:
+            continue
+        p = partner(j, cp[j])
+        fu1, fs1, f11, fv1 = force_coeffs(modes[j], cp[j])
+        fu0, fs0, f10, fv0 = force_coeffs(old, cp[j])
+        if fu1 != fu0 or fs1 != fs0 or f11 != f10 or fv1 != fv0:
+            # v' rows: -M^-1 w_j (the change of fn_j's row)
+            u[:] = 0.0
+            v[:] = 0.0
+            for r in range(n):
+                u[n + r] = MinvWT[r, j]
+            for c in range(n):
+                v[c] = -((fu1 - fu0) * W[j, c] + (fv1 - fv0) * W[p, c])
+            v[2 * n + j] = -(fs1 - fs0)
+            v[nd] = -(f11 - f10)
+            add_term(Phi, Av_new, modes, Av_old, code_old, ks, omega, h, u, v, work)
+        r1, rv1 = slip_rates(modes[j], cp[j])
+        r0, rv0 = slip_rates(old, cp[j])
+        if r1 != r0 or rv1 != rv0:
+            # the row s_j' = r w_j . v + r_v w_p . v
+            u[:] = 0.0
+            v[:] = 0.0
+            u[2 * n + j] = 1.0
+            for c in range(n):
+                v[n + c] = (r1 - r0) * W[j, c] + (rv1 - rv0) * W[p, c]
+            add_term(Phi, Av_new, modes, Av_old, code_old, ks, omega, h, u, v, work)
+
+
+@njit(cache=True)
+def scratch(D, taylor_max):
+    """update_from's scratch: u, v, and add_term's work rows."""
+    return np.zeros((2, D)), np.zeros((2 * taylor_max + 2, D))
