@@ -33,10 +33,31 @@ UPDATE_GAIN = 2.0
 TYPICAL_TERMS = 20
 
 
+# sums over a state of at least this size are vectorised (REASSOC: LLVM may reorder them, the
+# same sums rounded in another order, four to five times faster at 130 to 400 states); the
+# paper's models (at most 11 states) keep the order their points are pinned to bit for bit
+REASSOC_FROM = 24
+REASSOC = {"reassoc", "contract"}
+
+
 @njit(cache=True, _nrt=False)
 def taylor(Av, modes, ks, omega, Z, dt, coef):
     """Fill coef[m] = A^m Z / m! (A the combination whose v' rows are Av); returns how many
     terms matter over an interval dt."""
+    if Z.shape[0] >= REASSOC_FROM:
+        return taylor_reassoc(Av, modes, ks, omega, Z, dt, coef)
+    return taylor_body(Av, modes, ks, omega, Z, dt, coef)
+
+
+@njit(cache=True, _nrt=False, fastmath=REASSOC)
+def taylor_reassoc(Av, modes, ks, omega, Z, dt, coef):
+    """taylor with its sums vectorised (REASSOC_FROM)."""
+    return taylor_body(Av, modes, ks, omega, Z, dt, coef)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def taylor_body(Av, modes, ks, omega, Z, dt, coef):
+    """taylor's series, inlined into its two compilations."""
     W, cp = ks.W, ks.cp
     n = Av.shape[0]
     k = W.shape[0]

@@ -61,7 +61,17 @@ from .joint import (
     slip_rates,
 )
 from .levels import build_levels, certify, level_sizes, may_graze
-from .step_matrix import build_columns, rank_terms, scratch, taylor, taylor_eval, update_from, update_pays
+from .step_matrix import (
+    REASSOC,
+    REASSOC_FROM,
+    build_columns,
+    rank_terms,
+    scratch,
+    taylor,
+    taylor_eval,
+    update_from,
+    update_pays,
+)
 from .tangent import coupled_saltation, piece_tangent, saltation, stretch_tangent
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
@@ -861,6 +871,21 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
 @njit(cache=True, _nrt=False, inline="always")
 def propagate(P, Z, znew, nd, i, cos_tab, sin_tab):
     """znew = Phi Z over the whole step i of the grid in one combination (P: its Phi)."""
+    if nd + 3 >= REASSOC_FROM:
+        propagate_reassoc(P, Z, znew, nd, i, cos_tab, sin_tab)
+    else:
+        propagate_body(P, Z, znew, nd, i, cos_tab, sin_tab)
+
+
+@njit(cache=True, _nrt=False, fastmath=REASSOC)
+def propagate_reassoc(P, Z, znew, nd, i, cos_tab, sin_tab):
+    """propagate with its sums vectorised (step_matrix.REASSOC_FROM)."""
+    propagate_body(P, Z, znew, nd, i, cos_tab, sin_tab)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def propagate_body(P, Z, znew, nd, i, cos_tab, sin_tab):
+    """propagate's product, inlined into its two compilations."""
     for r in range(nd):
         val = P[r, nd] + P[r, nd + 1] * cos_tab[i] + P[r, nd + 2] * sin_tab[i]
         for c in range(nd):
