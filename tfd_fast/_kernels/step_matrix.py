@@ -134,10 +134,12 @@ def taylor_rows(Av, code, ks, omega, v, dt, coef, top):
     matter over dt. The transpose of taylor: A's rows are q' = v, the v' rows Av,
     s_j' = r_j w_j . v + r_v w_p . v, COS' = -omega SIN, SIN' = omega COS.
 
-    Summed until every column's term is below 1e-18 of that column's largest (top: scratch):
-    the columns are Phi's, in the units of their state (a displacement, a velocity, ONE), which
-    differ by far more than the 1e-18 of taylor's one scale (the slip force's column against a
-    stiffness's in SI)."""
+    Summed until every column's term is below 1e-18 of top[c], the larger of that column's
+    largest term and the top[c] given (add_term: the size of a term that would move Phi's
+    column by its own size): the columns are Phi's, in the units of their state (a displacement, a velocity,
+    ONE), which differ by far more than the 1e-18 of taylor's one scale (the slip force's column
+    against a stiffness's in SI); the given floor keeps the columns a banded structure reaches late, tiny
+    against Phi's, from being resolved to their own 1e-18 (35 terms against 16 on the disk)."""
     W, cp = ks.W, ks.cp
     n = Av.shape[0]
     k = W.shape[0]
@@ -145,7 +147,7 @@ def taylor_rows(Av, code, ks, omega, v, dt, coef, top):
     D = v.shape[0]
     for c in range(D):
         coef[0, c] = v[c]
-        top[c] = abs(v[c])
+        top[c] = max(abs(v[c]), top[c])
     n_terms = 1
     for m in range(1, coef.shape[0]):
         for c in range(D):
@@ -213,31 +215,48 @@ def update_pays(terms, n, k):
 @njit(cache=True, _nrt=False)
 def add_term(Phi, Av_new, modes, Av_old, code_old, ks, omega, h, u, v, work):
     """Phi += int_0^h exp(A' (h - t)) u v^T exp(A t) dt (the module docstring's double sum).
-    work: (2 TAYLOR_MAX + 2, D) scratch (the two series, then two rows)."""
+    work: (3 TAYLOR_MAX + 1, D) scratch (the two series, the rows g_i, one row)."""
     nd, D = Phi.shape
-    rows = (work.shape[0] - 2) // 2
-    ca, cb, g = work[:rows], work[rows : 2 * rows], work[2 * rows]
+    rows = (work.shape[0] - 1) // 3
+    ca, cb, g, top = work[:rows], work[rows : 2 * rows], work[2 * rows : 3 * rows], work[3 * rows]
     na = taylor(Av_new, modes, ks, omega, u, h, ca)
-    nb = taylor_rows(Av_old, code_old, ks, omega, v, h, cb, work[2 * rows + 1])
+    # a term b of v's series changes column c of Phi by about h |u| |b[c]|: below 1e-18 of the
+    # column's size where |b[c]| <= 1e-18 |Phi[:, c]| / (h |u|)
+    u_max = 0.0
+    for r in range(u.shape[0]):
+        u_max = max(u_max, abs(u[r]))
+    if u_max == 0.0:
+        return
+    for c in range(D):
+        top[c] = 0.0
+    for r in range(nd):
+        for c in range(D):
+            top[c] = max(top[c], abs(Phi[r, c]))
+    for c in range(D):
+        top[c] /= h * u_max
+    nb = taylor_rows(Av_old, code_old, ks, omega, v, h, cb, top)
     hi = h  # h^(i + 1): the i-th term's power of h and the integral's h
     for i in range(na):
-        # g = sum_j w_ij h^j coef_b[j], w_i0 = 1 / (i + 1), w_i,j+1 = w_ij (j + 1) / (i + j + 2)
+        # g_i = h^(i + 1) sum_j w_ij h^j coef_b[j], w_i0 = 1 / (i + 1),
+        # w_i,j+1 = w_ij (j + 1) / (i + j + 2)
         for c in range(D):
-            g[c] = 0.0
+            g[i, c] = 0.0
         w = 1.0 / (i + 1)
-        hj = 1.0
+        hj = hi
         for j in range(nb):
             s = w * hj
             for c in range(D):
-                g[c] += s * cb[j, c]
+                g[i, c] += s * cb[j, c]
             w *= (j + 1) / (i + j + 2)
             hj *= h
-        for r in range(nd):
-            a = hi * ca[i, r]
+        hi *= h
+    # Phi += sum_i coef_a[i] g_i, row by row: a row of Phi and the g_i stay in the cache
+    for r in range(nd):
+        for i in range(na):
+            a = ca[i, r]
             if a != 0.0:
                 for c in range(D):
-                    Phi[r, c] += a * g[c]
-        hi *= h
+                    Phi[r, c] += a * g[i, c]
 
 
 @njit(cache=True, _nrt=False)
@@ -283,4 +302,4 @@ def update_from(Phi, Phi_old, Av_new, modes, Av_old, code_old, ks, omega, h, u, 
 @njit(cache=True)
 def scratch(D, taylor_max):
     """update_from's scratch: u, v, and add_term's work rows."""
-    return np.zeros((2, D)), np.zeros((2 * taylor_max + 2, D))
+    return np.zeros((2, D)), np.zeros((3 * taylor_max + 1, D))

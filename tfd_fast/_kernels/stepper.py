@@ -227,13 +227,16 @@ def new_cache(ks, slots, levels):
         np.zeros(ls),
         np.full(ls, -1, np.int64),
     )
+    # the per-slot arrays are written whole on a miss before they are read (build_rates,
+    # law_row, build_columns or update_from): left unfilled, only the slots a point meets are
+    # touched (np.zeros filled the 32 MiB table, 20 ms a point on the 24-sector disk)
     return (
         codes,
         stamps,
-        np.zeros((slots, nd, D)),
-        np.zeros((slots, n, D)),
-        np.zeros((slots, k, D)),
-        np.zeros((slots, k, N_LAW)),
+        np.empty((slots, nd, D)),
+        np.empty((slots, n, D)),
+        np.empty((slots, k, D)),
+        np.empty((slots, k, N_LAW)),
         meta,
         np.zeros((TAYLOR_MAX, D)),
         np.zeros((2, D)),
