@@ -57,9 +57,37 @@ def mixed_chain():
     )
 
 
+# each model with its contacts' states (the mixed chain's 2D contact is two rows)
+MODELS = [
+    (jenkins_chain, [(STICK, SLIP_POS, SLIP_NEG)] * 4),
+    (
+        mixed_chain,
+        [
+            (STICK, SLIP_POS, SLIP_NEG),
+            (GAP_APART, GAP_POS, SLIP_NEG),
+            (STICK, SLIP_POS, SLIP_NEG, OPEN),
+            (GAP_POS, GAP_APART),
+        ],
+    ),
+]
+
+
 def step_of(structure, omega, n_steps):
     pk = packed(structure).ti
     return pk, 2 * math.pi / omega / n_steps
+
+
+OMEGA = 0.3
+
+
+def walked(make, states, steps, seed):
+    """The model, its kernel arrays, its step at OMEGA, one table, and per combination of a
+    random walk (walk) the combination and its slot, looked up in the walk's order."""
+    s = make()
+    pk, h = step_of(s, OMEGA, 64)
+    cache = stepper.new_cache(pk.ks, 128, 0)
+    for modes in walk(states, len(states), steps, seed):
+        yield s, pk, h, cache, modes, stepper.lookup(modes, cache, pk.ks, OMEGA, h)
 
 
 def walk(states, k, steps, seed):
@@ -114,31 +142,11 @@ def test_updated_step_matrices_are_exp_of_the_references_A():
     assert cache[6][1] == len({tuple(m) for m in walk(states, 4, 30, seed=1)})
 
 
-@pytest.mark.parametrize(
-    "make, states",
-    [
-        (jenkins_chain, [(STICK, SLIP_POS, SLIP_NEG)] * 4),
-        (
-            mixed_chain,
-            [
-                (STICK, SLIP_POS, SLIP_NEG),
-                (GAP_APART, GAP_POS, SLIP_NEG),
-                (STICK, SLIP_POS, SLIP_NEG, OPEN),
-                (GAP_POS, GAP_APART),
-            ],
-        ),
-    ],
-)
+@pytest.mark.parametrize("make, states", MODELS)
 def test_updated_step_matrices_equal_the_full_build(make, states):
-    s = make()
-    omega = 0.3
-    pk, h = step_of(s, omega, 64)
-    k = len(states)
-    cache = stepper.new_cache(pk.ks, 64, 0)
-    for modes in walk(states, k, 40, seed=2):
-        slot = stepper.lookup(modes, cache, pk.ks, omega, h)
+    for s, pk, h, cache, modes, slot in walked(make, states, 40, seed=2):
         alone = stepper.new_cache(pk.ks, 2, 0)  # an empty table: the full build
-        full = alone[2][stepper.lookup(modes, alone, pk.ks, omega, h)]
+        full = alone[2][stepper.lookup(modes, alone, pk.ks, OMEGA, h)]
         assert state_error(full, cache[2][slot], 16, pk.k) < 1e-12
 
 
@@ -159,31 +167,11 @@ def dense_A(cache, slot, structure, omega):
     return A
 
 
-@pytest.mark.parametrize(
-    "make, states",
-    [
-        (jenkins_chain, [(STICK, SLIP_POS, SLIP_NEG)] * 4),
-        (
-            mixed_chain,
-            [
-                (STICK, SLIP_POS, SLIP_NEG),
-                (GAP_APART, GAP_POS, SLIP_NEG),
-                (STICK, SLIP_POS, SLIP_NEG, OPEN),
-                (GAP_POS, GAP_APART),
-            ],
-        ),
-    ],
-)
+@pytest.mark.parametrize("make, states", MODELS)
 def test_rank_terms_bound_the_rank_of_the_change_of_A(make, states):
-    s = make()
-    omega = 0.3
-    pk, h = step_of(s, omega, 64)
-    k = len(states)
-    cache = stepper.new_cache(pk.ks, 128, 0)
     seen = []
-    for modes in walk(states, k, 25, seed=3):
-        slot = stepper.lookup(modes, cache, pk.ks, omega, h)
-        A = dense_A(cache, slot, s, omega)
+    for s, pk, h, cache, modes, slot in walked(make, states, 25, seed=3):
+        A = dense_A(cache, slot, s, OMEGA)
         for old_modes, A_old in seen:
             code_old = stepper.combination_code(old_modes)
             terms = step_matrix.rank_terms(code_old, modes, pk.ks.cp)

@@ -13,7 +13,8 @@ Z' = A Z with
 
 so a full step of size h is Phi = exp(A h), computed when the combination (code sum_j mode_j
 4^j) is first met and kept in a bounded least-recently-used table (4^k combinations cannot all
-be stored for large k). When a leave condition of any contact changes sign inside a step, the
+be stored for large k); step_matrix.py builds it column by column, or, on a model large enough,
+updates it from the table's nearest combination through the rank-one terms of A' - A. When a leave condition of any contact changes sign inside a step, the
 trajectory inside that step is the Taylor series of exp(A tau) Z, a polynomial in tau whose
 projections on each contact's leave conditions are root-found to machine precision; the step is
 split at the earliest root, that contact changes state, and the step continues in the new
