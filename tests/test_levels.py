@@ -108,3 +108,15 @@ def test_a_sweep_on_levels_is_its_points_from_rest():
     for r in swept:
         alone = tfd.steady_state(beam, r.omega, tol=1e-11)
         _assert_same_orbit(r, alone, 1e-8)
+
+
+def test_the_stiffest_beam_balances_its_energy():
+    """The 40-element FE beam (80 DOFs, 83.8 million fine steps a period: no fine grid to compare
+    with) closes its period's energy balance, which weighs the state's share in the highest modes
+    by their stiffness (1e14 times the first mode's): its step matrices updated from a
+    neighbouring combination (step_matrix.update_from) left it 5e-8 off, an energy_mismatch."""
+    beam = tfd.examples.fe_beam(40)
+    omega = 0.9 * float(tfd.linear_modes(beam)[0][0])
+    # "ok" includes shooting.energy_check: input - viscous - friction = the change of the stored
+    # energy over the period, to 1e-9 of the energies
+    assert tfd.steady_state(beam, omega).status == "ok"

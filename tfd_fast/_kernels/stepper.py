@@ -14,12 +14,13 @@ Z' = A Z with
 so a full step of size h is Phi = exp(A h), computed when the combination (code sum_j mode_j
 4^j) is first met and kept in a bounded least-recently-used table (4^k combinations cannot all
 be stored for large k); step_matrix.py builds it column by column, or, on a model large enough,
-updates it from the table's nearest combination through the rank-one terms of A' - A. When a leave condition of any contact changes sign inside a step, the
-trajectory inside that step is the Taylor series of exp(A tau) Z, a polynomial in tau whose
-projections on each contact's leave conditions are root-found to machine precision; the step is
-split at the earliest root, that contact changes state, and the step continues in the new
-combination (several contacts may change in one step). Extrema of every DOF are located the
-same way (roots of q_i'), so the amplitudes are exact to rounding.
+updates it from the table's nearest combination through the rank-one terms of A' - A. When a
+leave condition of any contact changes sign inside a step, the trajectory inside that step is
+the Taylor series of exp(A tau) Z, a polynomial in tau whose projections on each contact's
+leave conditions are root-found to machine precision; the step is split at the earliest root,
+that contact changes state, and the step continues in the new combination (several contacts
+may change in one step). Extrema of every DOF are located the same way (roots of q_i'), so the
+amplitudes are exact to rounding.
 
 The period integrals (energies, first harmonic of the response DOF) are exact to rounding: on a
 piece of a step split at transitions, a Gauss-Legendre rule on the piece's Taylor polynomial
@@ -273,7 +274,7 @@ def lookup(modes, cache, ks, omega, h):
     evicting the least recently used combination when the table is full (its levels, where
     the table has them, are built by ensure_levels). Phi is updated from the nearest
     combination in the table (fewest rank-one terms apart, step_matrix.update_from) where that
-    pays, else built column by column."""
+    pays and the table has no levels, else built column by column."""
     codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs = cache[:9]
     code = combination_code(modes)
     meta[0] += 1
@@ -284,7 +285,12 @@ def lookup(modes, cache, ks, omega, h):
     meta[1] += 1
     n, k, nd, D = sizes(ks)
     cp = ks.cp
-    parent = nearest(codes, stamps, modes, cp)
+    # a stiff model (a table with levels) keeps the full build: its energies weigh the state's
+    # share in the highest modes by their stiffness (the 40-element FE beam's by 1e14 times the
+    # first mode's), where the update's rounding, relative to the rank-one terms (a 5e7 N/m
+    # contact) rather than to Phi's entries, left the period's energy balance 5e-8 off, an
+    # energy_mismatch (1.4e-9 built whole)
+    parent = -1 if meta[2] > 0 else nearest(codes, stamps, modes, cp)
     if parent >= 0 and not update_pays(rank_terms(codes[parent], modes, cp), n, k):
         parent = -1
     victim = 0
