@@ -1,6 +1,7 @@
 """Harmonic balance of general structures (issue 10): time per point (H = 1, 5) for the 3-DOF
 blade (one and two contacts), the 4-sector and the 24-sector bladed disk, dense against
-condensed Newton solves, and tfd-fast against pyHarm on the 4-sector disk at equal harmonics.
+condensed Newton solves, and tfd-fast against pyHarm on the 4-sector and the 24-sector disk at
+equal harmonics (PEER_CASES).
 
 On request: ``python -m benchmarks hbm_structures`` (pyHarm goes through benchmarks/peer_pyharm's
 separate venv; install once, minutes).
@@ -30,6 +31,33 @@ HARMONICS = (1, 5)
 SWEEP = OMEGA + 0.01 * np.arange(5)
 PEER_OMEGAS = (0.95, 1.0, 1.05)
 PEER_CONFIGS = ((1, 64), (1, 256), (5, 64), (5, 256))  # (harmonics, pyHarm time samples)
+# One thread for BLAS, OpenMP and XLA in pyHarm's process: the single-process timings of the
+# 24-sector disk on a shared machine.
+PYHARM_ONE_THREAD = {
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1",
+}
+PEER_CASES = {
+    # disk_4: all points in one pyHarm process, the environment as it is (as recorded before).
+    "disk_4": {
+        "configs": PEER_CONFIGS,
+        "point_timeout": None,
+        "env": {},
+        "target": 10.0,
+        "label": "the 4-sector disk (8 DOFs, 4 under-platform dampers, engine order 1)",
+    },
+    # disk_24 (issue 27 item 4: >= 20x): one pyHarm process per point, each with its timeout,
+    # one thread.
+    "disk_24": {
+        "configs": PEER_CONFIGS,
+        "point_timeout": 300.0,
+        "env": PYHARM_ONE_THREAD,
+        "target": 20.0,
+        "label": "the 24-sector disk (48 DOFs, 24 under-platform dampers, engine order 3)",
+    },
+}
 PEER_SCRIPT = Path(__file__).resolve().parent / "peer" / "run_pyharm_structure.py"
 
 
@@ -50,8 +78,11 @@ def per_point(s, H, repeats):
     return row
 
 
-def run_pyharm(s, timeout=1800):
-    """pyHarm on structure s (every contact between two DOFs or to ground, mu_gamma = 0)."""
+def run_pyharm(s, timeout=1800, omegas=PEER_OMEGAS, configs=PEER_CONFIGS, env=None):
+    """pyHarm on structure s (every contact between two DOFs or to ground, mu_gamma = 0) at
+    every omega of ``omegas`` for every (harmonics, samples) of ``configs``, in one process
+    that gets ``timeout`` seconds (install included); ``env``: variables set in its
+    environment on top of this one's."""
     a = s.arrays()
     if np.any(a.contact_params[:, 2] != 0.0):
         return {"ok": False, "stage": "setup", "reason": "pyHarm's Jenkins has a constant limit"}
@@ -65,7 +96,7 @@ def run_pyharm(s, timeout=1800):
     with tempfile.TemporaryDirectory(prefix="tfd-peer-structure-") as work:
         work = Path(work)
         (work / "home").mkdir()
-        env = peer._peer_env(work / "home")
+        env = {**peer._peer_env(work / "home"), **(env or {})}
         reused, install_seconds, failure = peer._install(deadline, timeout, env, work)
         if failure:
             return failure
@@ -78,8 +109,8 @@ def run_pyharm(s, timeout=1800):
             pairs=np.array(pairs),
             kd=a.contact_params[:, 0],
             mu_n0=a.contact_params[:, 1],
-            omegas=np.array(PEER_OMEGAS),
-            configs=np.array(PEER_CONFIGS),
+            omegas=np.array(omegas),
+            configs=np.array(configs),
             repeats=3,
         )
         try:
@@ -105,21 +136,67 @@ def run_pyharm(s, timeout=1800):
         }
 
 
-def against_pyharm(quick):
-    s = CASES["disk_4"]()
-    res = run_pyharm(s)
+def pyharm_point_by_point(s, configs, point_timeout, env):
+    """run_pyharm on s once per point (each its own process and ``point_timeout`` seconds), in
+    the order of run_pyharm's points; a point whose run failed or timed out is kept as not
+    converged, with the reason as its message. Stops at a failed install or import."""
+    res, points = None, []
+    for H, samples in configs:
+        for omega in PEER_OMEGAS:
+            t0 = time.monotonic()
+            one = run_pyharm(s, point_timeout, omegas=(omega,), configs=((H, samples),), env=env)
+            if not one.get("ok") and one.get("stage") in ("setup", "install", "import"):
+                return one
+            if one.get("ok"):
+                res = res or one
+                points += one["points"]
+            else:
+                points.append(_failed_point(omega, H, samples, f"{one['stage']}: {one['reason']}"))
+            points[-1]["process_seconds"] = time.monotonic() - t0
+    if res is None:
+        return {"ok": False, "stage": "run", "reason": "no pyHarm point ran", "points": points}
+    return {**res, "points": points, "point_timeout": point_timeout, "env": env}
+
+
+def _failed_point(omega, H, samples, message):
+    """A point of run_pyharm's form for a pyHarm process that gave none."""
+    return {
+        "omega": omega,
+        "harmonics": H,
+        "samples": samples,
+        "amps": None,
+        "seconds_median": None,
+        "seconds_all": [],
+        "converged": False,
+        "message": message,
+    }
+
+
+def add_tfd(s, p, repeats):
+    """tfd-fast's HBM at pyHarm's point p (omega, harmonics): its warm median seconds over
+    ``repeats`` calls, amplitudes and status, and, where pyHarm converged, the time ratio
+    pyHarm / tfd-fast and the largest relative amplitude difference over the DOFs."""
+    r = tfd.hbm(s, p["omega"], harmonics=p["harmonics"])
+    p["tfd_seconds"] = timings(lambda: tfd.hbm(s, p["omega"], harmonics=p["harmonics"]), repeats)["median"]
+    p["tfd_amps"] = r.amps.tolist()
+    p["tfd_status"] = r.status
+    if p["converged"] and p["seconds_median"]:
+        p["ratio"] = p["seconds_median"] / p["tfd_seconds"]
+        p["amp_rel_diff"] = float(np.max(np.abs(np.array(p["amps"]) - r.amps) / r.amps))
+
+
+def against_pyharm(quick, case="disk_4"):
+    """pyHarm against tfd-fast on the structure CASES[case] as PEER_CASES[case] says."""
+    spec = PEER_CASES[case]
+    s = CASES[case]()
+    if spec["point_timeout"] is None:
+        res = run_pyharm(s, configs=spec["configs"], env=spec["env"])
+    else:
+        res = pyharm_point_by_point(s, spec["configs"], spec["point_timeout"], spec["env"])
     if not res.get("ok"):
         return res
     for p in res["points"]:
-        r = tfd.hbm(s, p["omega"], harmonics=p["harmonics"])
-        p["tfd_seconds"] = timings(
-            lambda: tfd.hbm(s, p["omega"], harmonics=p["harmonics"]), 3 if quick else 10
-        )["median"]
-        p["tfd_amps"] = r.amps.tolist()
-        p["tfd_status"] = r.status
-        if p["converged"] and p["seconds_median"]:
-            p["ratio"] = p["seconds_median"] / p["tfd_seconds"]
-            p["amp_rel_diff"] = float(np.max(np.abs(np.array(p["amps"]) - r.amps) / r.amps))
+        add_tfd(s, p, 3 if quick else 10)
     return res
 
 
@@ -130,7 +207,11 @@ def run(quick=False):
     table = {
         f"{name} H={H}": per_point(make(), H, repeats) for name, make in CASES.items() for H in HARMONICS
     }
-    result = {"per_point": table, "pyharm_disk_4": against_pyharm(quick), "targets": {"pyharm_ratio": 10.0}}
+    result = {
+        "per_point": table,
+        **{f"pyharm_{case}": against_pyharm(quick, case) for case in PEER_CASES},
+        "targets": {"pyharm_ratio": 10.0, "pyharm_ratio_disk_24": PEER_CASES["disk_24"]["target"]},
+    }
     return write("hbm_structures", result), result
 
 
@@ -148,14 +229,22 @@ def summary(result):
             f"{r['auto']['newton_iterations']} | {r['sweep_seconds_per_point'] * 1e3:.2f} "
             f"| {r['auto']['status']} |"
         )
-    peer_res = result["pyharm_disk_4"]
-    lines.append("")
+    for case in PEER_CASES:
+        if f"pyharm_{case}" in result:
+            lines += [""] + peer_summary(result[f"pyharm_{case}"], case)
+    return "\n".join(lines)
+
+
+def peer_summary(peer_res, case):
+    """Lines of the pyHarm against tfd-fast table of one PEER_CASES structure, and the median
+    ratio per H against the case's target."""
+    spec = PEER_CASES[case]
     if not peer_res.get("ok"):
-        lines.append(f"pyHarm: not run ({peer_res.get('stage')}: {peer_res.get('reason')})")
-        return "\n".join(lines)
-    lines += [
-        f"pyHarm {peer_res['pyharm_version']} against tfd-fast HBM on the 4-sector disk "
-        "(8 DOFs, 4 under-platform dampers, engine order 1), each point independent:",
+        where = "" if case == "disk_4" else f" on {spec['label']}"
+        return [f"pyHarm{where}: not run ({peer_res.get('stage')}: {peer_res.get('reason')})"]
+    lines = [
+        f"pyHarm {peer_res['pyharm_version']} against tfd-fast HBM on {spec['label']}, each point "
+        "independent:",
         "",
         "| omega | H | pyHarm samples | pyHarm s | tfd-fast s | ratio | max amp rel. diff | |",
         "|---|---|---|---|---|---|---|---|",
@@ -175,9 +264,11 @@ def summary(result):
             f"{p['amp_rel_diff']:.1e} | |"
         )
     lines.append("")
+    target = spec["target"]
     for H, rs in ratios.items():
         med = float(np.median(rs))
         lines.append(
-            f"- H = {H}: median ratio {med:.0f}x (target >= 10x: {'met' if med >= 10 else 'not met'})"
+            f"- H = {H}: median ratio {med:.0f}x "
+            f"(target >= {target:.0f}x: {'met' if med >= target else 'not met'})"
         )
-    return "\n".join(lines)
+    return lines
