@@ -195,3 +195,21 @@ def test_updates_in_other_units_give_the_same_matrices():
         P0 = c0[2][stepper.lookup(modes, c0, pk0.ks, omega, h0)]
         P1 = c1[2][stepper.lookup(modes, c1, pk1.ks, omega * 1e3, h1)]
         assert state_error(P0, P1, n, 4, units) < 1e-12
+
+
+def test_a_stiff_contact_that_slips_again_is_built_whole():
+    """A contact spring 3000 times the chain's: from its stuck combination to one where it slips,
+    the new matrix's columns are far smaller than the old one's, where the update would keep the
+    old one's rounding (1.2e-14 off against 7.5e-17 built whole): step_matrix.UPDATE_LOSS builds
+    such a matrix whole, and every one of the walk is exp(A h) to 1e-15."""
+    s = chain(
+        32,
+        [tfd.Contact(3000.0, 0.5, 0.0, dof=d, name=f"c{j}") for j, d in enumerate((31, 21, 10, 0))],
+    )
+    omega = 0.3
+    pk, h = step_of(s, omega, 4096)  # h * rate <= RHO_MAX with the stuck springs
+    cache = stepper.new_cache(pk.ks, 128, 0)
+    for modes in walk([(STICK, SLIP_POS, SLIP_NEG)] * 4, 4, 40, seed=1):
+        slot = stepper.lookup(modes, cache, pk.ks, omega, h)
+        exact = expm(augmented_matrix(s, modes, omega) * h)[: 2 * 32 + 4]
+        assert state_error(exact, cache[2][slot], 32, 4) < 2e-15

@@ -20,6 +20,8 @@ term, as the columns' are), so the update is the full build's matrix to rounding
 rounding of the table's matrix it starts from, which is itself a build or an update.
 """
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -31,6 +33,11 @@ from .joint import force_coeffs, partner, slip_rates
 UPDATE_GAIN = 2.0
 # terms of a Taylor series of one vector over h at |A h| <= RHO_MAX, for the cost estimate
 TYPICAL_TERMS = 20
+# The update's rounding is about eps times the entries of the matrix it starts from. Where the
+# new matrix's columns are smaller than the old ones' by more than this factor (column_loss: a
+# stiff contact that stuck now slips, the 3000-fold contact spring of a chain: 1.2e-14 off
+# against 7.5e-17 built whole), the matrix is built whole instead.
+UPDATE_LOSS = 4.0
 
 
 # sums over a state of at least this size are vectorised (REASSOC: LLVM may reorder them, the
@@ -297,6 +304,25 @@ def update_from(Phi, Phi_old, Av_new, modes, Av_old, code_old, ks, omega, h, u, 
             for c in range(n):
                 v[n + c] = (r1 - r0) * W[j, c] + (rv1 - rv0) * W[p, c]
             add_term(Phi, Av_new, modes, Av_old, code_old, ks, omega, h, u, v, work)
+
+
+@njit(cache=True, _nrt=False)
+def column_loss(Phi, Phi_old, top_old, top_new):
+    """The largest ratio over the columns of Phi_old's largest entry to Phi's (at least 1; inf
+    where a column of Phi is 0 and Phi_old's is not); top_old, top_new: D-vectors of scratch."""
+    nd, D = Phi.shape
+    for c in range(D):
+        top_old[c] = 0.0
+        top_new[c] = 0.0
+    for r in range(nd):
+        for c in range(D):
+            top_old[c] = max(top_old[c], abs(Phi_old[r, c]))
+            top_new[c] = max(top_new[c], abs(Phi[r, c]))
+    loss = 1.0
+    for c in range(D):
+        if top_old[c] > loss * top_new[c]:
+            loss = math.inf if top_new[c] == 0.0 else top_old[c] / top_new[c]
+    return loss
 
 
 @njit(cache=True)

@@ -66,7 +66,9 @@ from .levels import build_levels, certify, level_sizes, may_graze
 from .step_matrix import (
     REASSOC,
     REASSOC_FROM,
+    UPDATE_LOSS,
     build_columns,
+    column_loss,
     rank_terms,
     scratch,
     taylor,
@@ -302,8 +304,8 @@ def lookup(modes, cache, ks, omega, h):
     build_rates(modes, ks, Av[victim], WAv[victim])
     for j in range(modes.shape[0]):
         law_row(modes[j], cp[j], LC[victim, j])
+    uv, work = cache[10]
     if parent >= 0:
-        uv, work = cache[10]
         update_from(
             Phi[victim],
             Phi[parent],
@@ -318,7 +320,7 @@ def lookup(modes, cache, ks, omega, h):
             uv[1],
             work,
         )
-    else:
+    if parent < 0 or column_loss(Phi[victim], Phi[parent], uv[0], uv[1]) > UPDATE_LOSS:
         build_columns(Phi[victim], Av[victim], modes, ks, omega, h, coef, vecs)
     return victim
 
