@@ -169,7 +169,7 @@ def taylor_rows(Av, code, ks, omega, v, dt, coef, top):
             b = coef[m - 1, 2 * n + j]
             if b == 0.0:
                 continue
-            r, r_v = slip_rates((code >> (2 * j)) & 3, cp[j])
+            r, r_v = slip_rates(mode_of(code, j), cp[j])
             p = partner(j, cp[j])
             for c in range(n):
                 coef[m, n + c] += b * (r * W[j, c] + r_v * W[p, c])
@@ -188,29 +188,38 @@ def taylor_rows(Av, code, ks, omega, v, dt, coef, top):
     return n_terms
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def mode_of(code, j):
+    """Contact j's state in the combination ``code`` (stepper.combination_code)."""
+    return (code >> (2 * j)) & 3
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def changes(old, new, cp):
+    """(force row changes, slip rate changes) of a contact going from state old to new: A' - A's
+    rank-one terms for it (update_from)."""
+    f1, f0 = force_coeffs(new, cp), force_coeffs(old, cp)
+    r1, r0 = slip_rates(new, cp), slip_rates(old, cp)
+    force = f1[0] != f0[0] or f1[1] != f0[1] or f1[2] != f0[2] or f1[3] != f0[3]
+    return force, r1[0] != r0[0] or r1[1] != r0[1]
+
+
 @njit(cache=True, _nrt=False)
 def rank_terms(code_from, modes, cp):
-    """How many rank-one terms A' - A has (rank_term), A' the combination ``modes`` and A the
-    one with code ``code_from``: per contact in another state, one where its force row
-    changes and one where its slip rate does."""
+    """How many rank-one terms A' - A has (update_from's add_term calls), A' the combination
+    ``modes`` and A the one with code ``code_from``: per contact in another state, one where
+    its force row changes and one where its slip rate does."""
     terms = 0
     for j in range(modes.shape[0]):
-        old = (code_from >> (2 * j)) & 3
-        if old == modes[j]:
-            continue
-        f_new, f_old = force_coeffs(modes[j], cp[j]), force_coeffs(old, cp[j])
-        if f_new[0] != f_old[0] or f_new[1] != f_old[1] or f_new[2] != f_old[2] or f_new[3] != f_old[3]:
-            terms += 1
-        r_new, r_old = slip_rates(modes[j], cp[j]), slip_rates(old, cp[j])
-        if r_new[0] != r_old[0] or r_new[1] != r_old[1]:
-            terms += 1
+        force, rate = changes(mode_of(code_from, j), modes[j], cp[j])
+        terms += int(force) + int(rate)
     return terms
 
 
 @njit(cache=True, _nrt=False)
 def update_pays(terms, n, k):
-    """Whether an update with ``terms`` rank-one terms costs less than UPDATE_GAIN times less
-    than the full build: D series of n x D products against, per term, two such series and a
+    """Whether an update with ``terms`` rank-one terms costs less than the full build by the
+    factor UPDATE_GAIN: D series of n x D products against, per term, two such series and a
     rank-one sum over the nd x D matrix."""
     nd = 2 * n + k
     D = nd + 3
@@ -277,13 +286,12 @@ def update_from(Phi, Phi_old, Av_new, modes, Av_old, code_old, ks, omega, h, u, 
         for c in range(D):
             Phi[r, c] = Phi_old[r, c]
     for j in range(k):
-        old = (code_old >> (2 * j)) & 3
-        if old == modes[j]:
-            continue
+        old = mode_of(code_old, j)
+        force, rate = changes(old, modes[j], cp[j])
         p = partner(j, cp[j])
-        fu1, fs1, f11, fv1 = force_coeffs(modes[j], cp[j])
-        fu0, fs0, f10, fv0 = force_coeffs(old, cp[j])
-        if fu1 != fu0 or fs1 != fs0 or f11 != f10 or fv1 != fv0:
+        if force:
+            fu1, fs1, f11, fv1 = force_coeffs(modes[j], cp[j])
+            fu0, fs0, f10, fv0 = force_coeffs(old, cp[j])
             # v' rows: -M^-1 w_j (the change of fn_j's row)
             u[:] = 0.0
             v[:] = 0.0
@@ -294,9 +302,9 @@ def update_from(Phi, Phi_old, Av_new, modes, Av_old, code_old, ks, omega, h, u, 
             v[2 * n + j] = -(fs1 - fs0)
             v[nd] = -(f11 - f10)
             add_term(Phi, Av_new, modes, Av_old, code_old, ks, omega, h, u, v, work)
-        r1, rv1 = slip_rates(modes[j], cp[j])
-        r0, rv0 = slip_rates(old, cp[j])
-        if r1 != r0 or rv1 != rv0:
+        if rate:
+            r1, rv1 = slip_rates(modes[j], cp[j])
+            r0, rv0 = slip_rates(old, cp[j])
             # the row s_j' = r w_j . v + r_v w_p . v
             u[:] = 0.0
             v[:] = 0.0

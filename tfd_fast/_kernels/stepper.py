@@ -273,10 +273,11 @@ def cache_slots(n, k):
 @njit(cache=True, _nrt=False)
 def lookup(modes, cache, ks, omega, h):
     """Slot of the combination ``modes`` in the table; computes Phi = exp(A h) on a miss,
-    evicting the least recently used combination when the table is full (its levels, where
-    the table has them, are built by ensure_levels). Phi is updated from the nearest
-    combination in the table (fewest rank-one terms apart, step_matrix.update_from) where that
-    pays and the table has no levels, else built column by column."""
+    evicting the least recently used combination when the table is full. Phi is updated from
+    the nearest combination in the table (fewest rank-one terms apart, step_matrix.update_from)
+    where that pays, else built column by column. In a table with levels, Phi is left to
+    ensure_levels, which builds it with the levels from the same columns (the combinations met
+    only inside a split step, by their Taylor series, never need it)."""
     codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs = cache[:9]
     code = combination_code(modes)
     meta[0] += 1
@@ -292,8 +293,9 @@ def lookup(modes, cache, ks, omega, h):
     # first mode's), where the update's rounding, relative to the rank-one terms (a 5e7 N/m
     # contact) rather than to Phi's entries, left the period's energy balance 5e-8 off, an
     # energy_mismatch (1.4e-9 built whole)
-    parent = -1 if meta[2] > 0 else nearest(codes, stamps, modes, cp)
-    if parent >= 0 and not update_pays(rank_terms(codes[parent], modes, cp), n, k):
+    levels = meta[2] > 0
+    parent, terms = (-1, 0) if levels else nearest(codes, stamps, modes, cp)
+    if parent >= 0 and not update_pays(terms, n, k):
         parent = -1
     victim = 0
     for i in range(codes.shape[0]):
@@ -304,6 +306,8 @@ def lookup(modes, cache, ks, omega, h):
     build_rates(modes, ks, Av[victim], WAv[victim])
     for j in range(modes.shape[0]):
         law_row(modes[j], cp[j], LC[victim, j])
+    if levels:
+        return victim
     uv, work = cache[10]
     if parent >= 0:
         update_from(
@@ -327,8 +331,8 @@ def lookup(modes, cache, ks, omega, h):
 
 @njit(cache=True, _nrt=False)
 def nearest(codes, stamps, modes, cp):
-    """The slot whose combination is fewest rank-one terms from ``modes`` (the most recently
-    used among equals); -1 if the table is empty."""
+    """(slot, terms): the slot whose combination is fewest rank-one terms from ``modes`` (the
+    most recently used among equals) and that count; slot -1 if the table is empty."""
     best, best_terms = -1, 1 << 30
     for i in range(codes.shape[0]):
         if codes[i] < 0:
@@ -336,15 +340,15 @@ def nearest(codes, stamps, modes, cp):
         t = rank_terms(codes[i], modes, cp)
         if t < best_terms or (t == best_terms and stamps[i] > stamps[best]):
             best, best_terms = i, t
-    return best
+    return best, best_terms
 
 
 @njit(cache=True)
 def ensure_levels(slot, modes, cache, ks, omega, h, resp):
-    """Build the levels of the slot's combination (build_slot_levels) unless they are built:
-    exp(A t) whole (forcing rows too) at h and at the Gauss-Legendre nodes, column by column
-    as lookup takes Phi."""
-    codes, Av, coef, lv = cache[0], cache[3], cache[7], cache[9]
+    """Build the slot's Phi and its levels (build_slot_levels) unless they are built: exp(A t)
+    whole (forcing rows too) at h and at the Gauss-Legendre nodes, column by column as
+    step_matrix.build_columns takes Phi (lookup leaves it to this in a table with levels)."""
+    codes, Phi, Av, coef, lv = cache[0], cache[2], cache[3], cache[7], cache[9]
     built = lv[12]
     if built[slot] == codes[slot]:
         return
@@ -360,6 +364,7 @@ def ensure_levels(slot, modes, cache, ks, omega, h, resp):
         nt = taylor(Av[slot], modes, ks, omega, unit, h, coef)
         taylor_eval(coef, nt, h, work)
         Phi0[:, c] = work
+        Phi[slot, :, c] = work[:nd]
         for g in range(GL_NODES.shape[0]):
             taylor_eval(coef, nt, GL_NODES[g] * h, work)
             PhiG[g, :, c] = work
