@@ -240,8 +240,7 @@ def peer_summary(peer_res, case):
     ratio per H against the case's target."""
     spec = PEER_CASES[case]
     if not peer_res.get("ok"):
-        where = "" if case == "disk_4" else f" on {spec['label']}"
-        return [f"pyHarm{where}: not run ({peer_res.get('stage')}: {peer_res.get('reason')})"]
+        return [f"pyHarm on {spec['label']}: not run ({peer_res.get('stage')}: {peer_res.get('reason')})"]
     lines = [
         f"pyHarm {peer_res['pyharm_version']} against tfd-fast HBM on {spec['label']}, each point "
         "independent:",

@@ -1,8 +1,8 @@
 """Stiff FE models by time integration (issue 27 item 1): the clamped FE beam in SI units
 (examples.fe_beam, the contact at node 2) of 8 to 40 elements at 0.9 of its stuck first
 bending frequency, one steady state from rest a point, on levels of step (the default) and,
-where it takes less than STIFF_FINE_MAX_S, on the fine grid alone (steps_per_period at the
-fine count: no levels, the engine's stepping as it was before them), in one run; the steps a
+for FINE_ELEMENTS, on the fine grid alone (steps_per_period at the fine count: no levels, the
+engine's stepping as it was before them), in one run; the steps a
 period of each, the largest difference of the amplitudes and energies between the two.
 
 ``python -m benchmarks stiff``.
