@@ -1,11 +1,33 @@
 """The hand-written dense solves of the Newton steps (_kernels/dense.solve_small, and
 solve_panels, eliminated in panels of PANEL columns) against LAPACK's (numpy.linalg.solve), and
-their singular refusal."""
+their singular refusal; the products (product_into: BLAS from BLAS_FROM, by hand below)
+against numpy's."""
 
 import numpy as np
 import pytest
+from numba import njit
 
-from tfd_fast._kernels.dense import PANEL, solve_panels, solve_small
+from tfd_fast._kernels.dense import BLAS_FROM, PANEL, product_into, solve_panels, solve_small
+
+
+@njit(_nrt=False)
+def _product_without_runtime(out, A, B, m):
+    product_into(out, A, B, m)
+
+
+@pytest.mark.parametrize("m", [1, 5, BLAS_FROM - 1, BLAS_FROM, 67, 132])
+@pytest.mark.parametrize("extra", [0, 3])
+def test_products_match_numpy_on_the_leading_block(m, extra):
+    # the stepper multiplies the dynamic block of a larger step matrix: rows longer than m
+    rng = np.random.default_rng(m + extra)
+    A, B = rng.standard_normal((m + extra, m + extra)), rng.standard_normal((m + extra, m + extra))
+    out = np.full((m + extra, m + extra), 7.0)
+    _product_without_runtime(out, A, B, m)
+    expected = A[:m, :m] @ B[:m, :m]
+    np.testing.assert_allclose(out[:m, :m], expected, rtol=0, atol=1e-13 * m * np.abs(expected).max())
+    # nothing outside the block is written
+    assert np.all(out[m:, :] == 7.0) and np.all(out[:, m:] == 7.0)
+
 
 SOLVES = [solve_small, solve_panels]
 

@@ -7,7 +7,11 @@ products: numba's matmul would need scipy's BLAS, and a slice assignment the run
 allocator (for its overlap check)."""
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.core.extending import intrinsic, overload
+from numba.np.linalg import ensure_blas
 
 # pivots below this share of the largest entry make the Newton matrix singular (resonance at
 # c = 0; a neutral direction not bordered)
@@ -42,6 +46,82 @@ def matmul_into(out, A, B, m):
             if a != 0.0:
                 for c in range(m):
                     out[r, c] += a * B[l, c]
+
+
+# products of matrices of at least this order go to BLAS (product_into): on this 2-core machine
+# dgemm runs 3x the hand loop at order 132 (the chain n = 64 with 4 contacts) and 4x at 404 (n =
+# 200); below it the hand loop's rounding is kept (the paper's models, at most 11 states, stay
+# bit for bit: stepper.REASSOC_FROM draws the same line)
+BLAS_FROM = 24
+
+
+def gemm_into(out, a, b, m):
+    """out[:m, :m] = a[:m, :m] b[:m, :m] by BLAS dgemm (2-D C-contiguous float64 arrays); in
+    compiled kernels through _dgemm, here (NUMBA_DISABLE_JIT) by numpy."""
+    out[:m, :m] = a[:m, :m] @ b[:m, :m]
+
+
+@overload(gemm_into)
+def _gemm_into_compiled(out, a, b, m):
+    return lambda out, a, b, m: _dgemm(out, a, b, m)
+
+
+@intrinsic
+def _dgemm(typingctx, out, a, b, m):
+    """gemm_into compiled: numba's own binding of scipy's dgemm, numba_xxgemm, resolved by name
+    so that the cached machine code stays valid. Needs no runtime (no allocation): callable from
+    kernels compiled with _nrt=False. (A matrix-vector product gains nothing: the stepper's hand
+    loop, memory-bound, runs as fast as dgemv at order 401.)"""
+    for arg in (out, a, b):
+        if not (isinstance(arg, types.Array) and arg.ndim == 2 and arg.layout == "C"):
+            return None
+        if arg.dtype != types.float64:
+            return None
+    ensure_blas()
+
+    def codegen(context, builder, sig, args):
+        char = ir.IntType(8)
+        void_p = char.as_pointer()
+        data, lead = [], []
+        for ty, value in zip(sig.args[:3], args[:3]):
+            ary = context.make_array(ty)(context, builder, value)
+            data.append(builder.bitcast(ary.data, void_p))
+            lead.append(cgutils.unpack_tuple(builder, ary.shape, 2)[1])  # lda: the row length
+        one = cgutils.alloca_once_value(builder, context.get_constant(types.float64, 1.0))
+        zero = cgutils.alloca_once_value(builder, context.get_constant(types.float64, 0.0))
+        size, no_trans = args[3], ir.Constant(char, ord("n"))
+        # read column-major, out, a and b are their transposes: out^T = b^T a^T, dgemm on (b, a)
+        call_args = (
+            ir.Constant(char, ord("d")),
+            no_trans,
+            no_trans,
+            size,
+            size,
+            size,
+            builder.bitcast(one, void_p),
+            data[2],
+            lead[2],
+            data[1],
+            lead[1],
+            builder.bitcast(zero, void_p),
+            data[0],
+            lead[0],
+        )
+        fnty = ir.FunctionType(ir.IntType(32), [v.type for v in call_args])
+        builder.call(cgutils.get_or_insert_function(builder.module, fnty, "numba_xxgemm"), call_args)
+        return context.get_dummy_value()
+
+    return types.none(out, a, b, types.intp), codegen
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def product_into(out, A, B, m):
+    """out[:m, :m] = A[:m, :m] B[:m, :m]: by BLAS from order BLAS_FROM, else by hand (matmul_into,
+    whose rounding the small models keep)."""
+    if m >= BLAS_FROM:
+        gemm_into(out, A, B, m)
+    else:
+        matmul_into(out, A, B, m)
 
 
 @njit(cache=True, _nrt=False, inline="always")

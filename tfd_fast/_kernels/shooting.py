@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from ..schema import TI_RESULT, TI_STATUSES
-from .dense import copy_vector, matmul_into, solve_small
+from .dense import copy_vector, product_into, solve_small
 from .joint import (
     C_LIMIT_V,
     C_MU_GAMMA,
@@ -44,7 +44,7 @@ from .stepper import (
     stored_energy,
     workspace,
 )
-from .tangent import consistent_jacobian, tangent_workspace
+from .tangent import clear_powers, consistent_jacobian, tangent_workspace
 
 # result vector layout (steady.py turns it into a SteadyState): the index of each name in
 # schema.TI_RESULT; status codes: the index of each name in schema.TI_STATUSES (steady.MESSAGES
@@ -134,7 +134,7 @@ def spectral_radius(B):
     power = 1.0
     C = np.zeros((n, n))
     for _ in range(40):
-        matmul_into(C, B, B, n)
+        product_into(C, B, B, n)
         nb = largest_abs(C)
         if nb == 0.0:
             return 0.0
@@ -394,11 +394,15 @@ def Solver_for(ks, n_steps, levels, slots, nr, n_acc):
     """The Solver workspace of one point on the grid (n_steps, levels) of stepper.step_grid (nr
     rigid-body directions, n_acc accumulators)."""
     n, k, nd, D = sizes(ks)
+    cache = new_cache(ks, slots, levels)
+    # the tangent's powers table, for the combinations of the table (a stiff model's levels
+    # take their own powers: none)
+    combinations = 0 if levels > 0 else cache[0].shape[0]
     return Solver(
-        new_cache(ks, slots, levels),
+        cache,
         phase_tables(n_steps),
         workspace(ks),
-        tangent_workspace(nd, D, True),
+        tangent_workspace(nd, D, True, combinations, n_steps),
         tangent_workspace(nd, D, False),
         np.zeros(n_acc),
         np.zeros(n_acc),
@@ -449,6 +453,7 @@ def steady_state(
     ``max_periods`` counts every integrated period.
     """
     clear_cache(sv.cache)
+    clear_powers(sv.tg)
     sv.ws[EXACT_INTEGRALS][0] = 0.0  # exact integrals near convergence only (iterate)
     zb = z0.copy()
     modes_b = modes0.copy()
@@ -792,7 +797,7 @@ def period_map(ks, resp, omega, n_steps, slots, z, modes, J):
     consistent(z, modes, ks)
     tg = sv.no_tg
     if J.shape[0] == nd:
-        tg = (J, sv.tg[1], sv.tg[2], sv.tg[3])
+        tg = (J,) + sv.tg[1:]
         consistent_jacobian(modes, ks, J)
     any_period(z, modes, ks, resp, omega, n_steps, sv.cache, sv.tabs, sv.ws, sv.acc, sv.no_rec, tg)
     phase_zero(z, nd)

@@ -34,7 +34,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .dense import copy_into, copy_vector, matmul_into, safeguarded_newton
+from .dense import copy_into, copy_vector, product_into, safeguarded_newton
 from .integrals import (
     I_EIN,
     I_EVISC,
@@ -1010,7 +1010,7 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
             ia = ib
         else:
             if tangent and pending > 0:
-                stretch_tangent(P, pending, tg)
+                stretch_tangent(P, pending, tg, cache[0][slot])
             pending = 0
             slot = split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg)
             P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
@@ -1022,7 +1022,7 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
             record_row(rec, i + 1, Z, modes, ks)
     close_stretch(Z, modes, ks, resp, Ac, omega, h, ws, acc, efric)
     if tangent and pending > 0:
-        stretch_tangent(P, pending, tg)
+        stretch_tangent(P, pending, tg, cache[0][slot])
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -1160,12 +1160,12 @@ def level_tangent(tg, P0, LP, m):
     levels = LP.shape[0]
     top = m >> levels
     if top > 0:
-        stretch_tangent(LP[levels - 1], top, tg)
+        stretch_tangent(LP[levels - 1], top, tg, -1)
     J, Jt = tg[0], tg[1]
     nd = J.shape[0]
     for b in range(levels):
         if (m >> b) & 1:
-            matmul_into(Jt, P0 if b == 0 else LP[b - 1], J, nd)
+            product_into(Jt, P0 if b == 0 else LP[b - 1], J, nd)
             copy_into(J, Jt)
 
 

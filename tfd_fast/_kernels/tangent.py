@@ -20,7 +20,7 @@ At the start, J is the Jacobian of shooting.consistent (a slipping contact's s f
 import numpy as np
 from numba import njit
 
-from .dense import copy_into, matmul_into, set_identity
+from .dense import copy_into, product_into, set_identity
 from .joint import STICK, is_gap, partner, slip_rates
 
 # terms of the series exp(A tau) J below this size (relative to the largest entry of J) are
@@ -29,12 +29,69 @@ SERIES_TOL = 1e-18
 SERIES_MAX = 60
 
 
+# memory allowed to the powers Phi^(2^i) kept per combination (stretch_tangent): about 2 MiB a
+# combination on the chain n = 64 with 4 contacts, 14 MiB on n = 200 (11 powers of 401 x 401)
+POWER_BYTES = 64 * 2**20
+
+
 @njit(cache=True)
-def tangent_workspace(nd, D, want):
-    """(J, and three nd x nd scratch matrices): for a period with its Jacobian; or empty arrays
-    (want False: a period without one)."""
+def tangent_workspace(nd, D, want, combinations=0, n_steps=0):
+    """(J, three nd x nd scratch matrices, then the powers table: powers[e, i] = Phi^(2^i) of the
+    combination codes[e] (filled[e] of them made), stamps[e] its last use and clock[0] the
+    uses, for the stretches of up to n_steps steps of at most ``combinations`` combinations, as
+    many as POWER_BYTES allows); or empty arrays (want False: a period without a Jacobian)."""
     m = nd if want else 0
-    return (np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m)))
+    n_powers = 1  # the bit length of n_steps, the longest stretch
+    while (n_steps >> n_powers) > 0:
+        n_powers += 1
+    fit = POWER_BYTES // (8 * n_powers * max(nd * nd, 1))
+    entries = min(combinations, fit) if want else 0
+    return (
+        np.zeros((m, m)),
+        np.zeros((m, m)),
+        np.zeros((m, m)),
+        np.zeros((m, m)),
+        # left unfilled (a power is written before it is read: filled): numba's zeros would
+        # write the whole table, up to POWER_BYTES, on every point
+        np.empty((entries, n_powers if entries > 0 else 0, m, m)),
+        np.full(entries, -1, np.int64),
+        np.zeros(entries, np.int64),
+        np.zeros(entries, np.int64),
+        np.zeros(1, np.int64),
+    )
+
+
+@njit(cache=True, _nrt=False)
+def clear_powers(tg):
+    """Forget the powers table's combinations (another omega: another step)."""
+    codes = tg[5]
+    for e in range(codes.shape[0]):
+        codes[e] = -1
+        tg[6][e] = 0
+        tg[7][e] = 0
+    tg[8][0] = 0
+
+
+@njit(cache=True, _nrt=False)
+def power_entry(code, tg):
+    """The powers table's entry of the combination ``code`` (taken over from the least recently
+    used one, emptied, if it has none); -1 where there is no table or code < 0 (a matrix not
+    of the table: a level's step)."""
+    codes, filled, stamps, clock = tg[5], tg[6], tg[7], tg[8]
+    if code < 0 or codes.shape[0] == 0:
+        return -1
+    clock[0] += 1
+    oldest = 0
+    for e in range(codes.shape[0]):
+        if codes[e] == code:
+            stamps[e] = clock[0]
+            return e
+        if stamps[e] < stamps[oldest]:
+            oldest = e
+    codes[oldest] = code
+    filled[oldest] = 0
+    stamps[oldest] = clock[0]
+    return oldest
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -123,24 +180,46 @@ def consistent_jacobian(modes, ks, J):
                 J[r, c] += slope_v * W[p, c]
 
 
-@njit(cache=True, _nrt=False)
-def stretch_tangent(P, m, tg):
-    """J <- P^m J for a stretch of m whole steps in one combination (P: its step matrix, the
-    dynamic block used), by repeated squaring: about 2 log2(m) products instead of m."""
-    J, Jt, R, R2 = tg[0], tg[1], tg[2], tg[3]
-    nd = J.shape[0]
+@njit(cache=True, _nrt=False, inline="always")
+def copy_block(dst, P, nd):
+    """dst = P[:nd, :nd]."""
     for r in range(nd):
         for c in range(nd):
-            R[r, c] = P[r, c]
+            dst[r, c] = P[r, c]
+
+
+@njit(cache=True, _nrt=False)
+def stretch_tangent(P, m, tg, code):
+    """J <- P^m J for a stretch of m whole steps in one combination (P: its step matrix, the
+    dynamic block used; code: its combination_code, -1 for a matrix the powers table does not
+    keep), by repeated squaring: about 2 log2(m) products instead of m. The squares P^(2^i) are
+    kept in the powers table (tangent_workspace), so that later stretches of the combination,
+    in this period and in the Newton iterations after it, take only the products with J (the
+    same products in the same order: the same J bit for bit)."""
+    J, Jt, R, R2 = tg[0], tg[1], tg[2], tg[3]
+    nd = J.shape[0]
+    e = power_entry(code, tg)
+    powers, filled = tg[4], tg[6]
+    if e < 0:
+        copy_block(R, P, nd)
+    elif filled[e] == 0:
+        copy_block(powers[e, 0], P, nd)
+        filled[e] = 1
+    i = 0
     while True:
         if m & 1:
-            matmul_into(Jt, R, J, nd)
+            product_into(Jt, R if e < 0 else powers[e, i], J, nd)
             copy_into(J, Jt)
         m >>= 1
         if m == 0:
             return
-        matmul_into(R2, R, R, nd)
-        copy_into(R, R2)
+        if e < 0:
+            product_into(R2, R, R, nd)
+            copy_into(R, R2)
+        elif filled[e] == i + 1:
+            product_into(powers[e, i + 1], powers[e, i], powers[e, i], nd)
+            filled[e] = i + 2
+        i += 1
 
 
 @njit(cache=True, _nrt=False)
