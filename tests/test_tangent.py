@@ -103,3 +103,19 @@ def test_from_rest_a_stiff_slipping_damper_finds_the_orbit_rest_leads_to(mu_n0, 
     ref = reference_steady_state(params, omega)
     assert r.status == "ok"
     assert r.amp == pytest.approx(ref["amp"], rel=1e-6)
+
+
+def test_a_sweep_keeps_no_powers_of_the_omega_before():
+    """Along a sweep the points share one tangent workspace, whose powers table keeps each
+    combination's Phi^(2^i) for one step h (stretch_tangent): it is emptied at every omega, as
+    the step matrices are. A power kept from the omega before would give a wrong Jacobian there:
+    a wrong Floquet multiplier (and a slower Newton). Each point of the sweep (a 6-sector disk:
+    30 states, through BLAS) has the multiplier and the orbit of its own solve from rest."""
+    disk = tfd.examples.bladed_disk(6, engine_order=1)
+    omegas = [0.96, 0.98, 1.0, 1.02]
+    swept = tfd.sweep(disk, omegas, tol=1e-10)
+    for r in swept:
+        alone = tfd.steady_state(disk, r.omega, tol=1e-10)
+        assert r.status == alone.status == "ok"
+        assert r.floquet == pytest.approx(alone.floquet, rel=1e-6)
+        np.testing.assert_allclose(r.amps, alone.amps, rtol=1e-8)
