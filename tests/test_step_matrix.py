@@ -213,3 +213,31 @@ def test_a_stiff_contact_that_slips_again_is_built_whole():
         slot = stepper.lookup(modes, cache, pk.ks, omega, h)
         exact = expm(augmented_matrix(s, modes, omega) * h)[: 2 * 32 + 4]
         assert state_error(exact, cache[2][slot], 32, 4) < 2e-15
+
+
+@pytest.mark.parametrize("make, states", MODELS)
+@pytest.mark.parametrize("scale", [1.0, 1e6])
+def test_the_matrix_series_is_the_column_build_and_exp(make, states, scale):
+    """From BLAS_FROM states a step matrix is built whole as one matrix series (build_series,
+    its v' rows by BLAS) rather than column by column (build_columns): the same matrix for every
+    contact law's states, in any units (the stiffness and the step 1e6 and 1e-3 times larger:
+    each column's series stops at its unit start), and the Jenkins chain's is expm's of the
+    reference's A (test_updated_step_matrices_are_exp_of_the_references_A's)."""
+    s = make() if scale == 1.0 else make(K_scale=scale) if make is jenkins_chain else make()
+    omega = OMEGA * math.sqrt(scale)
+    pk, h = step_of(s, omega, 64)
+    n, k = pk.n, pk.k
+    nd, D = 2 * n + k, 2 * n + k + 3
+    assert D >= step_matrix.BLAS_FROM
+    coef, vecs = np.zeros((stepper.TAYLOR_MAX, D)), np.zeros((2, D))
+    series = step_matrix.scratch(n, D, stepper.TAYLOR_MAX)[2]
+    Av, WAv = np.zeros((n, D)), np.zeros((k, D))
+    for modes in walk(states, len(states), 12, seed=5):
+        stepper.build_rates(modes, pk.ks, Av, WAv)
+        by_series, by_columns = np.zeros((nd, D)), np.zeros((nd, D))
+        step_matrix.build_series(by_series, Av, modes, pk.ks, omega, h, series, stepper.TAYLOR_MAX)
+        step_matrix.build_columns(by_columns, Av, modes, pk.ks, omega, h, coef, vecs)
+        assert state_error(by_columns, by_series, n, k) < 1e-14
+        if make is jenkins_chain:
+            exact = expm(augmented_matrix(s, modes, omega) * h)[:nd]
+            assert state_error(exact, by_series, n, k) < 1e-13

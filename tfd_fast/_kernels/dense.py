@@ -55,19 +55,19 @@ def matmul_into(out, A, B, m):
 BLAS_FROM = 24
 
 
-def gemm_into(out, a, b, m):
-    """out[:m, :m] = a[:m, :m] b[:m, :m] by BLAS dgemm (2-D C-contiguous float64 arrays); in
-    compiled kernels through _dgemm, here (NUMBA_DISABLE_JIT) by numpy."""
-    out[:m, :m] = a[:m, :m] @ b[:m, :m]
+def gemm_into(out, a, b, rows, inner, cols):
+    """out[:rows, :cols] = a[:rows, :inner] b[:inner, :cols] by BLAS dgemm (2-D C-contiguous
+    float64 arrays); in compiled kernels through _dgemm, here (NUMBA_DISABLE_JIT) by numpy."""
+    out[:rows, :cols] = a[:rows, :inner] @ b[:inner, :cols]
 
 
 @overload(gemm_into)
-def _gemm_into_compiled(out, a, b, m):
-    return lambda out, a, b, m: _dgemm(out, a, b, m)
+def _gemm_into_compiled(out, a, b, rows, inner, cols):
+    return lambda out, a, b, rows, inner, cols: _dgemm(out, a, b, rows, inner, cols)
 
 
 @intrinsic
-def _dgemm(typingctx, out, a, b, m):
+def _dgemm(typingctx, out, a, b, rows, inner, cols):
     """gemm_into compiled: numba's own binding of scipy's dgemm, numba_xxgemm, resolved by name
     so that the cached machine code stays valid. Needs no runtime (no allocation): callable from
     kernels compiled with _nrt=False. (A matrix-vector product gains nothing: the stepper's hand
@@ -89,15 +89,16 @@ def _dgemm(typingctx, out, a, b, m):
             lead.append(cgutils.unpack_tuple(builder, ary.shape, 2)[1])  # lda: the row length
         one = cgutils.alloca_once_value(builder, context.get_constant(types.float64, 1.0))
         zero = cgutils.alloca_once_value(builder, context.get_constant(types.float64, 0.0))
-        size, no_trans = args[3], ir.Constant(char, ord("n"))
+        rows, inner, cols = args[3:]
+        no_trans = ir.Constant(char, ord("n"))
         # read column-major, out, a and b are their transposes: out^T = b^T a^T, dgemm on (b, a)
         call_args = (
             ir.Constant(char, ord("d")),
             no_trans,
             no_trans,
-            size,
-            size,
-            size,
+            cols,
+            rows,
+            inner,
             builder.bitcast(one, void_p),
             data[2],
             lead[2],
@@ -111,7 +112,7 @@ def _dgemm(typingctx, out, a, b, m):
         builder.call(cgutils.get_or_insert_function(builder.module, fnty, "numba_xxgemm"), call_args)
         return context.get_dummy_value()
 
-    return types.none(out, a, b, types.intp), codegen
+    return types.none(out, a, b, types.intp, types.intp, types.intp), codegen
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -119,7 +120,7 @@ def product_into(out, A, B, m):
     """out[:m, :m] = A[:m, :m] B[:m, :m]: by BLAS from order BLAS_FROM, else by hand (matmul_into,
     whose rounding the small models keep)."""
     if m >= BLAS_FROM:
-        gemm_into(out, A, B, m)
+        gemm_into(out, A, B, m, m, m)
     else:
         matmul_into(out, A, B, m)
 

@@ -25,6 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .dense import BLAS_FROM, gemm_into, set_identity
 from .joint import force_coeffs, partner, slip_rates
 
 # an update is taken where its estimated cost (rank_terms terms, each two series and a
@@ -104,7 +105,7 @@ def taylor_body(Av, modes, ks, omega, Z, dt, coef):
         for i in range(D):
             big = max(big, abs(coef[m, i]))
         n_terms = m + 1
-        if big * dt**m <= 1e-18 * scale:
+        if big * dt**m <= SERIES_STOP * scale:
             break
     return n_terms
 
@@ -117,6 +118,80 @@ def taylor_eval(coef, n_terms, tau, out):
     for m in range(n_terms - 2, -1, -1):
         for i in range(out.shape[0]):
             out[i] = out[i] * tau + coef[m, i]
+
+
+# terms of a Taylor series below this share of its start are dropped (taylor's stop; the start
+# of a column's series is a unit vector)
+SERIES_STOP = 1e-18
+
+
+@njit(cache=True, _nrt=False)
+def build_whole(Phi, Av, modes, ks, omega, h, coef, vecs, series):
+    """Phi (nd x D) = the dynamic rows of exp(A h) of the combination ``modes`` (v' rows Av):
+    from BLAS_FROM states as one matrix series (build_series), below it column by column
+    (build_columns, whose rounding the paper's models keep)."""
+    if Phi.shape[1] >= BLAS_FROM:
+        build_series(Phi, Av, modes, ks, omega, h, series, coef.shape[0])
+    else:
+        build_columns(Phi, Av, modes, ks, omega, h, coef, vecs)
+
+
+@njit(cache=True, _nrt=False)
+def build_series(Phi, Av, modes, ks, omega, h, series, max_terms):
+    """Phi = the dynamic rows of sum_m (A h)^m / m!: build_columns' series of every column at
+    once, T_m = (h / m) A T_(m-1) from T_0 = I, the v' rows of each term one BLAS product (Av
+    T, n x D x D: 20 ms against 200 ms column by column on the chain n = 200), summed until
+    every column's term is below SERIES_STOP (of its unit start, taylor's stop) or max_terms
+    are taken (taylor's). series: the scratch (T, T_next (D x D), Av T (n x D))."""
+    W, cp = ks.W, ks.cp
+    n, k = Av.shape[0], W.shape[0]
+    nd, D = Phi.shape
+    T, T_next, AT = series
+    set_identity(T)
+    for r in range(nd):
+        for c in range(D):
+            Phi[r, c] = T[r, c]
+    for m in range(1, max_terms):
+        f = h / m
+        gemm_into(AT, Av, T, n, D, D)
+        for i in range(n):
+            for c in range(D):
+                T_next[i, c] = f * T[n + i, c]
+                T_next[n + i, c] = f * AT[i, c]
+        for j in range(k):
+            slip_rows(T_next, T, j, modes[j], cp, W, n, f)
+        for c in range(D):
+            T_next[nd, c] = 0.0
+            T_next[nd + 1, c] = -omega * f * T[nd + 2, c]
+            T_next[nd + 2, c] = omega * f * T[nd + 1, c]
+        big = 0.0
+        for r in range(D):
+            for c in range(D):
+                big = max(big, abs(T_next[r, c]))
+        for r in range(nd):
+            for c in range(D):
+                Phi[r, c] += T_next[r, c]
+        T, T_next = T_next, T
+        if big <= SERIES_STOP:
+            break
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def slip_rows(T_next, T, j, mode, cp, W, n, f):
+    """Row s_j of T_next = f (A T)'s: s_j' = r w_j . v + r_v w_p . v (taylor's slip rows)."""
+    r, r_v = slip_rates(mode, cp[j])
+    p = partner(j, cp[j])
+    row = 2 * n + j
+    D = T.shape[1]
+    for c in range(D):
+        T_next[row, c] = 0.0
+    for l in range(n):
+        w = r * W[j, l] + r_v * W[p, l]
+        if w != 0.0:
+            for c in range(D):
+                T_next[row, c] += w * T[n + l, c]
+    for c in range(D):
+        T_next[row, c] *= f
 
 
 @njit(cache=True, _nrt=False)
@@ -334,6 +409,9 @@ def column_loss(Phi, Phi_old, top_old, top_new):
 
 
 @njit(cache=True)
-def scratch(D, taylor_max):
-    """update_from's scratch: u, v, and add_term's work rows."""
-    return np.zeros((2, D)), np.zeros((3 * taylor_max + 1, D))
+def scratch(n, D, taylor_max):
+    """update_from's scratch (u, v, and add_term's work rows) and build_series' (two D x D terms
+    and an n x D product; empty below BLAS_FROM states, which build column by column)."""
+    m = D if D >= BLAS_FROM else 0
+    series = (np.empty((m, m)), np.empty((m, m)), np.empty((n if m else 0, m)))
+    return np.zeros((2, D)), np.zeros((3 * taylor_max + 1, D)), series

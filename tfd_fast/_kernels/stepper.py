@@ -67,7 +67,7 @@ from .step_matrix import (
     REASSOC,
     REASSOC_FROM,
     UPDATE_LOSS,
-    build_columns,
+    build_whole,
     column_loss,
     rank_terms,
     scratch,
@@ -245,7 +245,7 @@ def new_cache(ks, slots, levels):
         np.zeros((TAYLOR_MAX, D)),
         np.zeros((2, D)),
         lv,
-        scratch(D, TAYLOR_MAX),
+        scratch(n, D, TAYLOR_MAX),
     )
 
 
@@ -308,7 +308,7 @@ def lookup(modes, cache, ks, omega, h):
         law_row(modes[j], cp[j], LC[victim, j])
     if levels:
         return victim
-    uv, work = cache[10]
+    uv, work, series = cache[10]
     if parent >= 0:
         update_from(
             Phi[victim],
@@ -325,7 +325,7 @@ def lookup(modes, cache, ks, omega, h):
             work,
         )
     if parent < 0 or column_loss(Phi[victim], Phi[parent], uv[0], uv[1]) > UPDATE_LOSS:
-        build_columns(Phi[victim], Av[victim], modes, ks, omega, h, coef, vecs)
+        build_whole(Phi[victim], Av[victim], modes, ks, omega, h, coef, vecs, series)
     return victim
 
 
