@@ -50,6 +50,35 @@ def map_and_jacobian(model, omega, result, eps=EPS):
     return J, J_fd
 
 
+def dense_structure(n=12):
+    """A chain of n unit masses turned by a random rotation: every entry of K and C nonzero (a
+    reduced FE model's), two contacts; 2n + 2 >= BLAS_FROM states, so that the tangent's products
+    (tangent.dense_rows, dense.product_into) go to BLAS."""
+    K = 2.0 * np.eye(n) - np.eye(n, k=1) - np.eye(n, k=-1)
+    K[-1, -1] = 1.0
+    Q, _ = np.linalg.qr(np.random.default_rng(7).standard_normal((n, n)))
+    K = Q.T @ K @ Q
+    K = 0.5 * (K + K.T)
+    force = Q.T @ np.eye(n)[-1]
+    contacts = [tfd.Contact(0.3, 0.02, 0.1, dof=n - 1), tfd.Contact(0.2, 0.03, 0.0, dof=n // 2)]
+    return tfd.Structure(np.eye(n), K, C=0.02 * K + 0.01 * np.eye(n), force=force, contacts=contacts)
+
+
+def test_the_dense_structure_takes_the_blas_products():
+    from tfd_fast._kernels.dense import BLAS_FROM
+    from tfd_fast._kernels.tangent import dense_rows
+
+    pk = packed(dense_structure()).ti
+    n, nd = pk.n, 2 * pk.n + pk.k
+    Av = np.zeros((n, nd + 3))  # the v' rows: -M^-1 K, -M^-1 C (the contacts' columns aside)
+    Av[:, :n], Av[:, n : 2 * n] = -pk.ks.MinvK, -pk.ks.MinvC
+    assert nd >= BLAS_FROM and dense_rows(Av, nd)
+    # a chain's tridiagonal rows keep the hand loop, which skips their zeros
+    Av[:, :n] = np.eye(n) + np.eye(n, k=1) + np.eye(n, k=-1)
+    Av[:, n : 2 * n] = 0.0
+    assert not dense_rows(Av, nd)
+
+
 CASES = [
     ("one-DOF slipping", tfd.OneDof(**FIG4, mu_n0=1.0), 0.96),
     ("one-DOF strong coupling", tfd.OneDof(**{**FIG4, "mu_gamma": 0.6}, mu_n0=0.1), 0.97),
@@ -64,6 +93,19 @@ def test_exact_jacobian_matches_central_differences(name, model, omega):
     assert r.status == "ok"
     assert r.stick_fraction < 0.999, "the case must slip, or the saltations go untested"
     J, J_fd = map_and_jacobian(model, omega, r)
+    assert np.abs(J - J_fd).max() <= 1e-7 * max(1.0, np.abs(J_fd).max())
+
+
+@pytest.mark.parametrize("omega", [0.2, 0.3])
+def test_the_dense_structures_jacobian_through_blas_matches_central_differences(omega):
+    """The dense structure (its tangent's products through BLAS). Differences at 1e-6 of the
+    state: at EPS (1e-4) its perturbed periods cross a near-graze (the differences, not the
+    Jacobian, are off: 1e-6 to 5e-2 at EPS, 1e-9 at 1e-6, alike before the products went to
+    BLAS)."""
+    model = dense_structure()
+    r = tfd.steady_state(model, omega)
+    assert r.status == "ok" and r.stick_fraction < 0.999
+    J, J_fd = map_and_jacobian(model, omega, r, eps=1e-6)
     assert np.abs(J - J_fd).max() <= 1e-7 * max(1.0, np.abs(J_fd).max())
 
 

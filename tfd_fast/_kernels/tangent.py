@@ -20,7 +20,7 @@ At the start, J is the Jacobian of shooting.consistent (a slipping contact's s f
 import numpy as np
 from numba import njit
 
-from .dense import copy_into, product_into, set_identity
+from .dense import BLAS_FROM, copy_into, gemm_into, product_into, set_identity
 from .joint import STICK, is_gap, partner, slip_rates
 
 # terms of the series exp(A tau) J below this size (relative to the largest entry of J) are
@@ -95,13 +95,21 @@ def power_entry(code, tg):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def a_times(term, nxt, Av, W, cp, modes, n, nd, f):
+def a_times(term, nxt, Av, W, cp, modes, n, nd, f, AT, dense):
     """nxt = f A term for the dynamic block of the combination ``modes`` (q' = v, v' = Av,
     s_j' = r_j w_j . v; term and nxt nd x nd), row by row so that the inner loops run along
-    contiguous rows and skip the zeros of a sparse structure."""
+    contiguous rows and skip the zeros of a sparse structure; where Av is ``dense``
+    (dense_rows) the v' rows are one BLAS product into AT (n x nd at least)."""
+    if dense:
+        gemm_into(AT, Av, term, n, nd, nd)
     for i in range(n):
         for c in range(nd):
             nxt[i, c] = f * term[n + i, c]
+        if dense:
+            for c in range(nd):
+                nxt[n + i, c] = f * AT[i, c]
+            continue
+        for c in range(nd):
             nxt[n + i, c] = 0.0
         for l in range(nd):
             a = Av[i, l]
@@ -133,22 +141,44 @@ def a_times(term, nxt, Av, W, cp, modes, n, nd, f):
                         nxt[2 * n + j, c] += f * r_v * w * term[n + l, c]
 
 
+# the v' rows' product goes to BLAS where at least this share of Av's dynamic block is nonzero
+# (and from BLAS_FROM states): BLAS runs the dense product 10-20 times faster a flop than the
+# hand loop, which skips the zeros (a chain's tridiagonal rows: 1.5x slower a point through BLAS
+# on n = 64 with 4 contacts; a dense reduced model of the same size 1.9x faster)
+DENSE_SHARE = 1.0 / 8.0
+
+
+@njit(cache=True, _nrt=False)
+def dense_rows(Av, nd):
+    """Whether the product with Av's dynamic block (its first nd columns) goes to BLAS."""
+    n = Av.shape[0]
+    if nd < BLAS_FROM:
+        return False
+    nonzero = 0
+    for i in range(n):
+        for c in range(nd):
+            if Av[i, c] != 0.0:
+                nonzero += 1
+    return nonzero >= DENSE_SHARE * n * nd
+
+
 @njit(cache=True, _nrt=False)
 def piece_tangent(tg, Av, modes, ks, tau):
     """J <- exp(A tau) J over a piece of a step in the combination ``modes`` (Av: its v' rows),
     as the series sum_m (A tau)^m J / m! of the dynamic block of A (q' = v, v' = Av,
     s_j' = r_j w_j . v), each term from the one before."""
-    J, term, nxt = tg[0], tg[1], tg[2]
+    J, term, nxt, AT = tg[0], tg[1], tg[2], tg[3]
     W, cp = ks.W, ks.cp
     n = Av.shape[0]
     nd = J.shape[0]
+    dense = dense_rows(Av, nd)
     copy_into(term, J)
     size = 1e-300
     for i in range(nd):
         for c in range(nd):
             size = max(size, abs(J[i, c]))
     for m in range(1, SERIES_MAX):
-        a_times(term, nxt, Av, W, cp, modes, n, nd, tau / m)
+        a_times(term, nxt, Av, W, cp, modes, n, nd, tau / m, AT, dense)
         big = 0.0
         for i in range(nd):
             for c in range(nd):
