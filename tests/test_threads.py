@@ -193,3 +193,15 @@ def test_ctrl_c_stops_a_threaded_run_with_130_and_the_rerun_completes_it(tmp_pat
     # the resumed table is an uninterrupted run's
     whole = runner.run(st.load(path), tmp_path / "whole", jobs=1)
     assert parts(table) == parts(whole.table)
+
+
+def test_the_kernels_blas_runs_on_one_thread():
+    """The kernels' BLAS products (from 24 states) run on one thread: BLAS's own threads fought
+    the grid's workers for the cores (a 51-point study of the 24-sector disk took 18.1 s on two
+    jobs against 17.0 s on one; 8.4 s against 12.9 s with BLAS on one thread)."""
+    import threadpoolctl
+
+    import tfd_fast._kernels  # noqa: F401  (the limit is set where the kernels load)
+
+    blas = [lib for lib in threadpoolctl.threadpool_info() if lib["user_api"] == "blas"]
+    assert blas and all(lib["num_threads"] == 1 for lib in blas)
