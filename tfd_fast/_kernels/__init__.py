@@ -17,7 +17,6 @@ code below it once more. The layers of the shooting solver with one caller each
 inlined (same run-time speed). Inlining the harmonic balance's single-caller helpers the same way
 made its first call slower (24 -> 31 s: the AFT's walk grew inside every residual), so they stay.
 
-
 BLAS threads (dense.product_into, step_matrix.build_series): the kernels call scipy's BLAS for
 products of 24 states or more, each of a few milliseconds at most. BLAS's own threads there
 spin on the second core for a few per cent (the 24-sector disk's 51-point study: 17.0 s on one

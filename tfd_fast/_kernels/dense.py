@@ -3,8 +3,9 @@ of the time integration: the paper's points are pinned bit for bit to its roundi
 of a stuck orbit to its Newton path), solve_panels (the same elimination in panels of columns,
 for harmonic balance and nonlinear modes, whose systems are larger) and, for kernels compiled
 without the numba runtime (_nrt=False: no reference counts, no allocation), copies and
-products: numba's matmul would need scipy's BLAS, and a slice assignment the runtime's
-allocator (for its overlap check)."""
+products: numba's matmul needs the runtime, and a slice assignment the runtime's allocator (for
+its overlap check). Products of BLAS_FROM states or more go to BLAS all the same (product_into,
+gemm_into), through numba's own dgemm binding called from an intrinsic."""
 
 import numpy as np
 from llvmlite import ir

@@ -35,6 +35,7 @@ from .stepper import (
     EXACT_INTEGRALS,
     acc_layout,
     any_period,
+    build_rates,
     clear_cache,
     contact_motion,
     couple_tangent,
@@ -44,7 +45,7 @@ from .stepper import (
     stored_energy,
     workspace,
 )
-from .tangent import clear_powers, consistent_jacobian, tangent_workspace
+from .tangent import clear_powers, consistent_jacobian, dense_rows, tangent_workspace
 
 # result vector layout (steady.py turns it into a SteadyState): the index of each name in
 # schema.TI_RESULT; status codes: the index of each name in schema.TI_STATUSES (steady.MESSAGES
@@ -398,11 +399,14 @@ def Solver_for(ks, n_steps, levels, slots, nr, n_acc):
     # the tangent's powers table, for the combinations of the table (a stiff model's levels
     # take their own powers: none)
     combinations = 0 if levels > 0 else cache[0].shape[0]
+    # whether the tangent's series take their v' rows from BLAS: from the all-stuck rows
+    Av, WAv = np.zeros((n, D)), np.zeros((k, D))
+    build_rates(np.zeros(k, np.int64), ks, Av, WAv)
     return Solver(
         cache,
         phase_tables(n_steps),
         workspace(ks),
-        tangent_workspace(nd, D, True, combinations, n_steps),
+        tangent_workspace(nd, D, True, combinations, n_steps, dense_rows(Av, nd)),
         tangent_workspace(nd, D, False),
         np.zeros(n_acc),
         np.zeros(n_acc),

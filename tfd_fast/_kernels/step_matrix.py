@@ -41,6 +41,10 @@ TYPICAL_TERMS = 20
 UPDATE_LOSS = 4.0
 
 
+# terms of a Taylor series below this share of its start are dropped (taylor's stop; the start
+# of a column's series is a unit vector)
+SERIES_STOP = 1e-18
+
 # sums over a state of at least this size are vectorised (REASSOC: LLVM may reorder them, the
 # same sums rounded in another order, four to five times faster at 130 to 400 states); the
 # paper's models (at most 11 states) keep the order their points are pinned to bit for bit
@@ -120,11 +124,6 @@ def taylor_eval(coef, n_terms, tau, out):
             out[i] = out[i] * tau + coef[m, i]
 
 
-# terms of a Taylor series below this share of its start are dropped (taylor's stop; the start
-# of a column's series is a unit vector)
-SERIES_STOP = 1e-18
-
-
 @njit(cache=True, _nrt=False)
 def build_whole(Phi, Av, modes, ks, omega, h, coef, vecs, series):
     """Phi (nd x D) = the dynamic rows of exp(A h) of the combination ``modes`` (v' rows Av):
@@ -140,7 +139,7 @@ def build_whole(Phi, Av, modes, ks, omega, h, coef, vecs, series):
 def build_series(Phi, Av, modes, ks, omega, h, series, max_terms):
     """Phi = the dynamic rows of sum_m (A h)^m / m!: build_columns' series of every column at
     once, T_m = (h / m) A T_(m-1) from T_0 = I, the v' rows of each term one BLAS product (Av
-    T, n x D x D: 20 ms against 200 ms column by column on the chain n = 200), summed until
+    T, n x D x D: 27 ms against 72 ms column by column on the chain n = 200), summed until
     every column's term is below SERIES_STOP (of its unit start, taylor's stop) or max_terms
     are taken (taylor's). series: the scratch (T, T_next (D x D), Av T (n x D))."""
     W, cp = ks.W, ks.cp
@@ -177,21 +176,32 @@ def build_series(Phi, Av, modes, ks, omega, h, series, max_terms):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def slip_rows(T_next, T, j, mode, cp, W, n, f):
-    """Row s_j of T_next = f (A T)'s: s_j' = r w_j . v + r_v w_p . v (taylor's slip rows)."""
+def slip_rows(nxt, term, j, mode, cp, W, n, f):
+    """Row s_j of nxt = f (A term)'s, s_j' = r w_j . v + r_v w_p . v over term's columns (the
+    matrix series here, the tangent's series: tangent.a_times), its sums in the order the
+    tangent's rounding is pinned to (r_v != 0 only where r = 1: a 2D tangential slip)."""
     r, r_v = slip_rates(mode, cp[j])
-    p = partner(j, cp[j])
     row = 2 * n + j
-    D = T.shape[1]
-    for c in range(D):
-        T_next[row, c] = 0.0
+    cols = term.shape[1]
+    for c in range(cols):
+        nxt[row, c] = 0.0
+    if r == 0.0:
+        return
     for l in range(n):
-        w = r * W[j, l] + r_v * W[p, l]
+        w = W[j, l]
         if w != 0.0:
-            for c in range(D):
-                T_next[row, c] += w * T[n + l, c]
-    for c in range(D):
-        T_next[row, c] *= f
+            for c in range(cols):
+                nxt[row, c] += w * term[n + l, c]
+    for c in range(cols):
+        nxt[row, c] = f * r * nxt[row, c]
+    if r_v != 0.0:
+        # a 2D tangential slip follows its partner's normal rate too
+        p = partner(j, cp[j])
+        for l in range(n):
+            w = W[p, l]
+            if w != 0.0:
+                for c in range(cols):
+                    nxt[row, c] += f * r_v * w * term[n + l, c]
 
 
 @njit(cache=True, _nrt=False)

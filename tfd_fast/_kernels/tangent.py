@@ -22,6 +22,7 @@ from numba import njit
 
 from .dense import BLAS_FROM, copy_into, gemm_into, product_into, set_identity
 from .joint import STICK, is_gap, partner, slip_rates
+from .step_matrix import slip_rows
 
 # terms of the series exp(A tau) J below this size (relative to the largest entry of J) are
 # dropped; tau * rate <= stepper.RHO_MAX keeps the series short
@@ -29,17 +30,19 @@ SERIES_TOL = 1e-18
 SERIES_MAX = 60
 
 
-# memory allowed to the powers Phi^(2^i) kept per combination (stretch_tangent): about 2 MiB a
-# combination on the chain n = 64 with 4 contacts, 14 MiB on n = 200 (11 powers of 401 x 401)
+# memory allowed to the powers Phi^(2^i) kept per combination (stretch_tangent): 1.1 MiB a
+# combination on the chain n = 64 with 4 contacts (8 powers of 132 x 132), 14 MiB on n = 200
+# (11 powers of 401 x 401)
 POWER_BYTES = 64 * 2**20
 
 
 @njit(cache=True)
-def tangent_workspace(nd, D, want, combinations=0, n_steps=0):
+def tangent_workspace(nd, D, want, combinations=0, n_steps=0, dense=False):
     """(J, three nd x nd scratch matrices, then the powers table: powers[e, i] = Phi^(2^i) of the
     combination codes[e] (filled[e] of them made), stamps[e] its last use and clock[0] the
     uses, for the stretches of up to n_steps steps of at most ``combinations`` combinations, as
-    many as POWER_BYTES allows); or empty arrays (want False: a period without a Jacobian)."""
+    many as POWER_BYTES allows; last whether the model's v' rows are dense, dense_rows, for
+    piece_tangent); or empty arrays (want False: a period without a Jacobian)."""
     m = nd if want else 0
     n_powers = 1  # the bit length of n_steps, the longest stretch
     while (n_steps >> n_powers) > 0:
@@ -58,6 +61,7 @@ def tangent_workspace(nd, D, want, combinations=0, n_steps=0):
         np.zeros(entries, np.int64),
         np.zeros(entries, np.int64),
         np.zeros(1, np.int64),
+        np.full(1, dense and want),
     )
 
 
@@ -119,26 +123,7 @@ def a_times(term, nxt, Av, W, cp, modes, n, nd, f, AT, dense):
         for c in range(nd):
             nxt[n + i, c] = f * nxt[n + i, c]
     for j in range(nd - 2 * n):
-        r, r_v = slip_rates(modes[j], cp[j])
-        for c in range(nd):
-            nxt[2 * n + j, c] = 0.0
-        if r == 0.0:
-            continue
-        for l in range(n):
-            w = W[j, l]
-            if w != 0.0:
-                for c in range(nd):
-                    nxt[2 * n + j, c] += w * term[n + l, c]
-        for c in range(nd):
-            nxt[2 * n + j, c] = f * r * nxt[2 * n + j, c]
-        if r_v != 0.0:
-            # a 2D tangential slip follows its partner's normal rate too
-            p = partner(j, cp[j])
-            for l in range(n):
-                w = W[p, l]
-                if w != 0.0:
-                    for c in range(nd):
-                        nxt[2 * n + j, c] += f * r_v * w * term[n + l, c]
+        slip_rows(nxt, term, j, modes[j], cp, W, n, f)
 
 
 # the v' rows' product goes to BLAS where at least this share of Av's dynamic block is nonzero
@@ -150,7 +135,9 @@ DENSE_SHARE = 1.0 / 8.0
 
 @njit(cache=True, _nrt=False)
 def dense_rows(Av, nd):
-    """Whether the product with Av's dynamic block (its first nd columns) goes to BLAS."""
+    """Whether the product with Av's dynamic block (its first nd columns) goes to BLAS: a
+    property of the model, taken once per Solver (shooting.Solver_for) from one combination's
+    rows (the contacts change a few entries, not the pattern)."""
     n = Av.shape[0]
     if nd < BLAS_FROM:
         return False
@@ -171,7 +158,7 @@ def piece_tangent(tg, Av, modes, ks, tau):
     W, cp = ks.W, ks.cp
     n = Av.shape[0]
     nd = J.shape[0]
-    dense = dense_rows(Av, nd)
+    dense = tg[9][0]
     copy_into(term, J)
     size = 1e-300
     for i in range(nd):
@@ -210,14 +197,6 @@ def consistent_jacobian(modes, ks, J):
                 J[r, c] += slope_v * W[p, c]
 
 
-@njit(cache=True, _nrt=False, inline="always")
-def copy_block(dst, P, nd):
-    """dst = P[:nd, :nd]."""
-    for r in range(nd):
-        for c in range(nd):
-            dst[r, c] = P[r, c]
-
-
 @njit(cache=True, _nrt=False)
 def stretch_tangent(P, m, tg, code):
     """J <- P^m J for a stretch of m whole steps in one combination (P: its step matrix, the
@@ -230,10 +209,11 @@ def stretch_tangent(P, m, tg, code):
     nd = J.shape[0]
     e = power_entry(code, tg)
     powers, filled = tg[4], tg[6]
+    # copy_into copies the destination's shape: P's dynamic block
     if e < 0:
-        copy_block(R, P, nd)
+        copy_into(R, P)
     elif filled[e] == 0:
-        copy_block(powers[e, 0], P, nd)
+        copy_into(powers[e, 0], P)
         filled[e] = 1
     i = 0
     while True:
