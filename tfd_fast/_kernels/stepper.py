@@ -77,6 +77,7 @@ from .step_matrix import (
     update_pays,
 )
 from .tangent import coupled_saltation, piece_tangent, saltation, stretch_tangent
+from .turning import clear_turns, forget_slot, turn_series, turn_table
 
 # largest h * (fastest rate) for which the Taylor series is used; keeps it short and exact
 RHO_MAX = 0.5
@@ -195,7 +196,8 @@ def build_rates(modes, ks, Av, WAv):
 
 @njit(cache=True)
 def new_cache(ks, slots, levels):
-    """The table of step matrices: (codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs, lv); LC
+    """The table of step matrices: (codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs, lv,
+    series, turns); LC
     the joint law's coefficients per contact (law_row), meta = clock, misses, levels; coef and
     vecs the scratch of a miss (Taylor coefficients, two state vectors); lv the arrays of the
     coarser steps (levels.build_levels; empty without levels): per slot and level the step
@@ -204,7 +206,9 @@ def new_cache(ks, slots, levels):
     fast-mode count per level (0..levels), whether the levels may be used, the relative
     error of the decomposition's y (levels.certify's noise), and the combination's code for
     which they were built (ensure_levels). With levels the
-    table holds fewer combinations, as many as CACHE_BYTES allows (at least 2)."""
+    table holds fewer combinations, as many as CACHE_BYTES allows (at least 2). series: the
+    scratch of a whole build (step_matrix.scratch); turns: the DOFs' kept row series
+    (turning.turn_table)."""
     n, k, nd, D = sizes(ks)
     P = levels
     if P > 0:
@@ -246,6 +250,7 @@ def new_cache(ks, slots, levels):
         np.zeros((2, D)),
         lv,
         scratch(n, D, TAYLOR_MAX),
+        turn_table(slots, n, D),
     )
 
 
@@ -261,6 +266,7 @@ def clear_cache(cache):
         built[i] = -1
     meta[0] = 0
     meta[1] = 0
+    clear_turns(cache[11])
 
 
 def cache_slots(n, k):
@@ -303,6 +309,7 @@ def lookup(modes, cache, ks, omega, h):
             victim = i
     codes[victim] = code
     stamps[victim] = meta[0]
+    forget_slot(cache[11], victim)
     build_rates(modes, ks, Av[victim], WAv[victim])
     for j in range(modes.shape[0]):
         law_row(modes[j], cp[j], LC[victim, j])
@@ -924,26 +931,75 @@ def stays_quiet(znew, LCs, W, WA, n, k, h, gm, ia, ib):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def quiet_step(Z, znew, modes, ks, resp, Ac, LCs, omega, h, ws, acc, ia, ib, exact):
-    """Z = znew at the end of a step without transitions: the extrema (turning points inside
-    the step located) and, if ``exact`` (the period's integrals are read), the trapezoid of the
-    period integrals (integrands at znew into row ib of ws[4]; the stretch's end correction
-    comes in close_stretch) and the time stuck."""
+def quiet_step(Z, znew, modes, ks, resp, slot, cache, omega, h, ws, acc, ia, ib, exact):
+    """Z = znew at the end of a step without transitions in the combination of ``slot``: the
+    extrema (turning points inside the step located) and, if ``exact`` (the period's integrals
+    are read), the trapezoid of the period integrals (integrands at znew into row ib of ws[4];
+    the stretch's end correction comes in close_stretch) and the time stuck."""
     n, k, nd, D = sizes(ks)
     W, C, f_re, f_im = ks.W, ks.C, ks.f_re, ks.f_im
+    Ac, LCs = cache[3][slot], cache[5][slot]
     ints = ws[4]
     qmax, qmin, efric, tstick, ntrans, _ = acc_layout(n, k)
     if exact:
         integrands(znew, LCs, W, C, f_re, f_im, n, k, resp, ints, ib)
         add_trapezoid(acc, efric, ints, ia, ib, h)
         stick_time(acc, tstick, LCs, h)
-    for q in range(n):
-        if Z[n + q] * znew[n + q] < 0.0:
-            nt = taylor(Ac, modes, ks, omega, Z, h, ws[0])
-            extrema_inside(ws[0], nt, ws[2][0], Z, znew, h, n, ws[1][2], acc, qmax, qmin)
-            break
+    if turns_inside(Z, znew, n) > 0 and not turns_from_rows(
+        Z, znew, modes, ks, slot, cache, omega, h, ws, acc
+    ):
+        # the whole state's series gives every turning point of the step
+        nt = taylor(Ac, modes, ks, omega, Z, h, ws[0])
+        extrema_inside(ws[0], nt, ws[2][0], Z, znew, h, n, ws[1][2], acc, qmax, qmin)
     copy_vector(Z, znew)
     widen_all(acc, qmax, qmin, Z, n)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def turns_inside(Z, znew, n):
+    """How many DOFs turn inside the step from Z to znew (their velocity changes sign)."""
+    turns = 0
+    for q in range(n):
+        if Z[n + q] * znew[n + q] < 0.0:
+            turns += 1
+    return turns
+
+
+@njit(cache=True, _nrt=False)
+def turns_from_rows(Z, znew, modes, ks, slot, cache, omega, h, ws, acc):
+    """Widen the ranges of the DOFs that turn inside the step by their turning points from
+    their kept row series (turning.py); False where the whole series is to give them: below
+    TURN_FROM states, where the table is full, or where more than one of them has no kept rows
+    yet (a row's first build costs about what the whole series costs: the 24-sector disk's
+    blades turn together, 24 in one step, each in a combination met once a period)."""
+    tt = cache[11]
+    n = cache[3].shape[1]
+    if tt[0].shape[0] == 0:
+        return False
+    new = 0
+    for q in range(n):
+        if Z[n + q] * znew[n + q] < 0.0 and tt[2][slot, q] < 0:
+            new += 1
+    if new > 1:
+        return False
+    qmax, qmin = acc_layout(n, ks.W.shape[0])[:2]
+    c, a = ws[2][0], ws[2][1]
+    for q in range(n):
+        if not Z[n + q] * znew[n + q] < 0.0:
+            continue
+        nt = turn_series(tt, slot, q, cache[3][slot], modes, ks, omega, Z, h, c)
+        if nt == 0:
+            return False
+        sign = 1.0 if Z[n + q] < 0.0 else -1.0
+        for m in range(nt):
+            a[m] = sign * c[m]
+        tau = poly_root(a, nt, h)
+        # q by Horner on its coefficients Z_q, c_(m-1) / m (m = 1 .. nt)
+        val = c[nt - 1] / nt
+        for m in range(nt - 1, 0, -1):
+            val = val * tau + c[m - 1] / m
+        widen(acc, qmax + q, qmin + q, val * tau + Z[q])
+    return True
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -1005,7 +1061,7 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
         ib = 1 - ia
         propagate(P, Z, znew, nd, i, cos_tab, sin_tab)
         if stays_quiet(znew, LCs, W, WA, n, k, h, gm, ia, ib):
-            quiet_step(Z, znew, modes, ks, resp, Ac, LCs, omega, h, ws, acc, ia, ib, exact)
+            quiet_step(Z, znew, modes, ks, resp, slot, cache, omega, h, ws, acc, ia, ib, exact)
             pending += 1
             ia = ib
         else:
@@ -1240,7 +1296,7 @@ def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
             ib = 1 - ia
             propagate_at(Phi[slot], Z, znew, nd, j, 1, n_fine)
             if stays_quiet(znew, LC[slot], W, WAv[slot], n, k, hf, gm, ia, ib):
-                quiet_step(Z, znew, modes, ks, resp, Av[slot], LC[slot], omega, hf, ws, acc, ia, ib, exact)
+                quiet_step(Z, znew, modes, ks, resp, slot, cache, omega, hf, ws, acc, ia, ib, exact)
                 pend_fine += 1
                 ia = ib
             else:
