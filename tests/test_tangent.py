@@ -161,3 +161,28 @@ def test_a_sweep_keeps_no_powers_of_the_omega_before():
         assert r.status == alone.status == "ok"
         assert r.floquet == pytest.approx(alone.floquet, rel=1e-6)
         np.testing.assert_allclose(r.amps, alone.amps, rtol=1e-8)
+
+
+def test_kept_stretch_powers_are_the_powers_of_the_step_matrix():
+    """From BLAS_FROM states a stretch's P^m is kept per (combination, m) and a stretch met
+    again takes one product: J <- P^m J against numpy's matrix power, made and then kept, for
+    several m of one combination and for another combination."""
+    from tfd_fast._kernels.tangent import stretch_tangent, tangent_workspace
+
+    nd = 30
+    rng = np.random.default_rng(3)
+    tg = tangent_workspace(nd, nd + 3, True, 4, 1024)
+    assert tg[10].shape[0] > 0
+    for code in (5, 9):
+        # a step matrix's dynamic block: a contraction (its powers stay of order one)
+        Q = np.linalg.qr(rng.standard_normal((nd, nd)))[0]
+        P = rng.standard_normal((nd, nd + 3))
+        P[:, :nd] = 0.995 * Q
+        Pd = P[:, :nd]
+        for m in (2, 7, 300, 7):
+            J0 = rng.standard_normal((nd, nd))
+            tg[0][:] = J0
+            stretch_tangent(P, m, tg, code)
+            expected = np.linalg.matrix_power(Pd, m) @ J0
+            assert np.abs(tg[0] - expected).max() <= 1e-11 * np.abs(expected).max()
+    assert set(tg[12][tg[11] >= 0]) == {2, 7, 300}

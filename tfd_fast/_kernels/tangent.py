@@ -34,6 +34,11 @@ SERIES_MAX = 60
 # combination on the chain n = 64 with 4 contacts (8 powers of 132 x 132), 14 MiB on n = 200
 # (11 powers of 401 x 401)
 POWER_BYTES = 64 * 2**20
+# memory allowed to the stretches' whole powers Phi^m, kept per (combination, m) from BLAS_FROM
+# states (stretch_tangent): a Newton iteration near convergence meets the stretches of the one
+# before, and takes one product each instead of one per bit of m (the 200-DOF chain: 5 stretches
+# a period, 22 products; 24 entries of 401 x 401)
+STRETCH_BYTES = 32 * 2**20
 
 
 @njit(cache=True)
@@ -41,14 +46,19 @@ def tangent_workspace(nd, D, want, combinations=0, n_steps=0, dense=False):
     """(J, three nd x nd scratch matrices, then the powers table: powers[e, i] = Phi^(2^i) of the
     combination codes[e] (filled[e] of them made), stamps[e] its last use and clock[0] the
     uses, for the stretches of up to n_steps steps of at most ``combinations`` combinations, as
-    many as POWER_BYTES allows; last whether the model's v' rows are dense, dense_rows, for
-    piece_tangent); or empty arrays (want False: a period without a Jacobian)."""
+    many as POWER_BYTES allows; whether the model's v' rows are dense, dense_rows, for
+    piece_tangent; then the stretch table from BLAS_FROM states: whole[s] = Phi^ms[s] of the
+    combination scodes[s], sstamps[s] its last use, as many as STRETCH_BYTES allows); or empty
+    arrays (want False: a period without a Jacobian)."""
     m = nd if want else 0
     n_powers = 1  # the bit length of n_steps, the longest stretch
     while (n_steps >> n_powers) > 0:
         n_powers += 1
     fit = POWER_BYTES // (8 * n_powers * max(nd * nd, 1))
     entries = min(combinations, fit) if want else 0
+    stretches = 0
+    if entries > 0 and nd >= BLAS_FROM:
+        stretches = STRETCH_BYTES // (8 * nd * nd)
     return (
         np.zeros((m, m)),
         np.zeros((m, m)),
@@ -62,6 +72,10 @@ def tangent_workspace(nd, D, want, combinations=0, n_steps=0, dense=False):
         np.zeros(entries, np.int64),
         np.zeros(1, np.int64),
         np.full(1, dense and want),
+        np.empty((stretches, m, m)),
+        np.full(stretches, -1, np.int64),
+        np.zeros(stretches, np.int64),
+        np.zeros(stretches, np.int64),
     )
 
 
@@ -74,6 +88,9 @@ def clear_powers(tg):
         tg[6][e] = 0
         tg[7][e] = 0
     tg[8][0] = 0
+    for s in range(tg[11].shape[0]):
+        tg[11][s] = -1
+        tg[13][s] = 0
 
 
 @njit(cache=True, _nrt=False)
@@ -204,10 +221,20 @@ def stretch_tangent(P, m, tg, code):
     keep), by repeated squaring: about 2 log2(m) products instead of m. The squares P^(2^i) are
     kept in the powers table (tangent_workspace), so that later stretches of the combination,
     in this period and in the Newton iterations after it, take only the products with J (the
-    same products in the same order: the same J bit for bit)."""
-    J, Jt, R, R2 = tg[0], tg[1], tg[2], tg[3]
+    same products in the same order: the same J bit for bit). From BLAS_FROM states P^m itself
+    is kept too (the stretch table), and a stretch met again takes one product."""
+    J, Jt = tg[0], tg[1]
     nd = J.shape[0]
     e = power_entry(code, tg)
+    if e >= 0 and m > 1 and tg[10].shape[0] > 0:
+        s = stretch_entry(code, m, tg)
+        if tg[12][s] != m:
+            power_into(tg[10][s], P, m, tg, e)
+            tg[12][s] = m
+        product_into(Jt, tg[10][s], J, nd)
+        copy_into(J, Jt)
+        return
+    R, R2 = tg[2], tg[3]
     powers, filled = tg[4], tg[6]
     # copy_into copies the destination's shape: P's dynamic block
     if e < 0:
@@ -229,6 +256,50 @@ def stretch_tangent(P, m, tg, code):
         elif filled[e] == i + 1:
             product_into(powers[e, i + 1], powers[e, i], powers[e, i], nd)
             filled[e] = i + 2
+        i += 1
+
+
+@njit(cache=True, _nrt=False)
+def stretch_entry(code, m, tg):
+    """The stretch table's entry of (combination ``code``, m), or the least recently used one
+    (its m set to 0: to be made)."""
+    scodes, sm, sstamps, clock = tg[11], tg[12], tg[13], tg[8]
+    oldest = 0
+    for s in range(scodes.shape[0]):
+        if scodes[s] == code and sm[s] == m:
+            sstamps[s] = clock[0]
+            return s
+        if sstamps[s] < sstamps[oldest]:
+            oldest = s
+    scodes[oldest] = code
+    sm[oldest] = 0
+    sstamps[oldest] = clock[0]
+    return oldest
+
+
+@njit(cache=True, _nrt=False)
+def power_into(out, P, m, tg, e):
+    """out = P^m, the product of the squares P^(2^i) of m's bits (the powers table's entry e,
+    filled as needed); out must not be one of them."""
+    powers, filled = tg[4], tg[6]
+    R = tg[2]
+    if filled[e] == 0:
+        copy_into(powers[e, 0], P)
+        filled[e] = 1
+    first = True
+    i = 0
+    while m > 0:
+        if filled[e] == i:
+            product_into(powers[e, i], powers[e, i - 1], powers[e, i - 1], out.shape[0])
+            filled[e] = i + 1
+        if m & 1:
+            if first:
+                copy_into(out, powers[e, i])
+                first = False
+            else:
+                product_into(R, powers[e, i], out, out.shape[0])
+                copy_into(out, R)
+        m >>= 1
         i += 1
 
 
