@@ -3,11 +3,13 @@ solve_panels, eliminated in panels of PANEL columns) against LAPACK's (numpy.lin
 their singular refusal; the products (product_into: BLAS from BLAS_FROM, by hand below)
 against numpy's."""
 
+import math
+
 import numpy as np
 import pytest
 from numba import njit
 
-from tfd_fast._kernels.dense import BLAS_FROM, PANEL, product_into, solve_panels, solve_small
+from tfd_fast._kernels.dense import BLAS_FROM, PANEL, eigen_radius, product_into, solve_panels, solve_small
 
 
 @njit(_nrt=False)
@@ -60,3 +62,32 @@ def test_a_singular_matrix_is_refused(n, solve):
     A = rng.standard_normal((n, n))
     A[:, n - 1] = 2.0 * A[:, 0] - A[:, 1]  # a column the others make
     assert not solve(A, np.ones(n))
+
+
+@pytest.mark.parametrize("n", [2, 7, 130])
+def test_the_eigen_radius_is_numpys_largest_eigenvalue(n):
+    """Real matrices with complex pairs (rotations) and a real dominant eigenvalue or a pair."""
+    rng = np.random.default_rng(n)
+    for _ in range(3):
+        B = rng.standard_normal((n, n)) / math.sqrt(n)
+        expected = np.abs(np.linalg.eigvals(B)).max()
+        assert eigen_radius(B.copy()) == pytest.approx(expected, rel=1e-12)
+    rotation = np.array([[0.0, 2.0], [-2.0, 0.0]])
+    assert eigen_radius(rotation) == pytest.approx(2.0, rel=1e-14)
+
+
+def test_the_floquet_radius_of_a_large_map_is_its_eigenvalues():
+    """From EIG_FROM unknowns a stable map's multiplier comes from LAPACK, an unstable one's
+    from the squarings: both the largest |eigenvalue| of D P with the held states dropped."""
+    from tfd_fast._kernels.shooting import EIG_FROM, floquet_radius
+
+    n = EIG_FROM + 3
+    rng = np.random.default_rng(1)
+    for size in (0.7, 1.3):
+        DP = size * rng.standard_normal((n, n)) / math.sqrt(n)
+        held = np.zeros(n, bool)
+        held[5] = True
+        kept = ~held
+        expected = np.abs(np.linalg.eigvals(DP[np.ix_(kept, kept)])).max()
+        radius, _ = floquet_radius(DP - np.eye(n), held, np.zeros(1, bool), np.zeros((0, n)))
+        assert radius == pytest.approx(expected, rel=1e-9)

@@ -12,7 +12,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
 from numba.core.extending import intrinsic, overload
-from numba.np.linalg import ensure_blas
+from numba.np.linalg import _LAPACK, ensure_blas, ensure_lapack
 
 # pivots below this share of the largest entry make the Newton matrix singular (resonance at
 # c = 0; a neutral direction not bordered)
@@ -268,3 +268,32 @@ def safeguarded_newton(x, f, df, lo, hi):
     if not (lo < new < hi):
         new = 0.5 * (lo + hi)
     return new
+
+
+# numba's own binding of LAPACK's real dgeev (numba's np.linalg.eigvals refuses a real matrix
+# with complex eigenvalues under numpy < 2.5: a Floquet multiplier pair is one)
+ensure_lapack()
+_rgeev = _LAPACK().numba_ez_rgeev(types.float64)
+_KIND = ord("d")
+_NO_VECTORS = ord("N")
+
+
+@njit(cache=True)
+def eigen_radius(B):
+    """Largest |eigenvalue| of the square B (overwritten) by LAPACK's dgeev; nan where it does
+    not converge. B is read as its transpose (C order), which has the same eigenvalues."""
+    n = B.shape[0]
+    wr = np.empty(n)
+    wi = np.empty(n)
+    vl = np.empty(1)
+    vr = np.empty(1)
+    info = _rgeev(
+        _KIND, _NO_VECTORS, _NO_VECTORS, n, B.ctypes, n, wr.ctypes, wi.ctypes, vl.ctypes, 1, vr.ctypes, 1
+    )
+    # the arrays went as bare pointers: read after the call, so that they live through it
+    if info != 0 or vl.shape[0] + vr.shape[0] == 0:
+        return np.nan
+    big = 0.0
+    for i in range(n):
+        big = max(big, np.hypot(wr[i], wi[i]))
+    return big

@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from ..schema import TI_RESULT, TI_STATUSES
-from .dense import copy_vector, product_into, solve_small
+from .dense import copy_vector, eigen_radius, product_into, solve_small
 from .joint import (
     C_LIMIT_V,
     C_MU_GAMMA,
@@ -110,6 +110,10 @@ ENERGY_TOL = 1e-9
 # a closed period map whose stored energy still changes by more than this share of the energies
 # per period is no steady state (the change follows the residual: 3e-5 measured at tol 1e-3)
 BALANCE_TOL = 1e-3
+# from this many unknowns the largest multiplier comes from LAPACK's eigenvalues (floquet_radius):
+# 50 ms against 124-175 ms of 40 squarings at 401 (the 200-DOF chain), about even at 123 (the
+# 24-sector disk); the squarings' power stays where a multiplier grows (kick_along reads it)
+EIG_FROM = 128
 # a weight of a rigid-body mode on a contact below this is no coupling
 RIGID_TOUCH = 1e-12
 
@@ -155,7 +159,8 @@ def floquet_radius(Jac, held, neutral, rigid):
     left out: the held slips (rows and columns dropped) and the neutral rigid-body directions
     (projected out; rigid rows are orthonormal). B ends as a high power of D P scaled to its
     largest entry: the projector on the growing directions, whose column c is the share of a
-    kick along state c that grows (kick_along)."""
+    kick along state c that grows (kick_along). From EIG_FROM unknowns a stable map's
+    multiplier comes from its eigenvalues instead, and B is left unscaled (not read there)."""
     nq = Jac.shape[0]
     B = Jac.copy()
     for i in range(nq):
@@ -177,6 +182,10 @@ def floquet_radius(Jac, held, neutral, rigid):
         for i in range(nq):
             for c in range(nq):
                 B[i, c] -= Bn[i] * rigid[r, c]
+    if nq >= EIG_FROM:
+        radius = eigen_radius(B.copy())
+        if radius <= 1.0 + UNSTABLE_MARGIN:
+            return radius, B
     return spectral_radius(B), B
 
 
