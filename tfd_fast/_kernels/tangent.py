@@ -102,17 +102,28 @@ def power_entry(code, tg):
     if code < 0 or codes.shape[0] == 0:
         return -1
     clock[0] += 1
+    e, found = table_entry(codes, codes, code, code, stamps, clock[0])
+    if not found:
+        filled[e] = 0
+    return e
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def table_entry(codes, keys, code, key, stamps, stamp):
+    """(entry, found) in a table keyed by (codes, keys): the entry of (code, key), stamped; else
+    the least recently used one, taken over for it (found False: its contents are to be made).
+    The powers table keys by its codes alone (keys = codes), the stretch table by (code, m)."""
     oldest = 0
     for e in range(codes.shape[0]):
-        if codes[e] == code:
-            stamps[e] = clock[0]
-            return e
+        if codes[e] == code and keys[e] == key:
+            stamps[e] = stamp
+            return e, True
         if stamps[e] < stamps[oldest]:
             oldest = e
     codes[oldest] = code
-    filled[oldest] = 0
-    stamps[oldest] = clock[0]
-    return oldest
+    keys[oldest] = key
+    stamps[oldest] = stamp
+    return oldest, False
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -227,10 +238,9 @@ def stretch_tangent(P, m, tg, code):
     nd = J.shape[0]
     e = power_entry(code, tg)
     if e >= 0 and m > 1 and tg[10].shape[0] > 0:
-        s = stretch_entry(code, m, tg)
-        if tg[12][s] != m:
+        s, made = table_entry(tg[11], tg[12], code, m, tg[13], tg[8][0])
+        if not made:
             power_into(tg[10][s], P, m, tg, e)
-            tg[12][s] = m
         product_into(Jt, tg[10][s], J, nd)
         copy_into(J, Jt)
         return
@@ -257,24 +267,6 @@ def stretch_tangent(P, m, tg, code):
             product_into(powers[e, i + 1], powers[e, i], powers[e, i], nd)
             filled[e] = i + 2
         i += 1
-
-
-@njit(cache=True, _nrt=False)
-def stretch_entry(code, m, tg):
-    """The stretch table's entry of (combination ``code``, m), or the least recently used one
-    (its m set to 0: to be made)."""
-    scodes, sm, sstamps, clock = tg[11], tg[12], tg[13], tg[8]
-    oldest = 0
-    for s in range(scodes.shape[0]):
-        if scodes[s] == code and sm[s] == m:
-            sstamps[s] = clock[0]
-            return s
-        if sstamps[s] < sstamps[oldest]:
-            oldest = s
-    scodes[oldest] = code
-    sm[oldest] = 0
-    sstamps[oldest] = clock[0]
-    return oldest
 
 
 @njit(cache=True, _nrt=False)
