@@ -39,6 +39,7 @@ KERNEL_TESTS = (
     "tests/test_integrals.py",
     "tests/test_ti_kernels.py",
     "tests/test_tangent.py",
+    "tests/test_dense.py::test_the_eigen_radius_is_numpys_largest_eigenvalue",
     "tests/test_hbm.py::test_jenkins_describing_function",
     "tests/test_hbm.py::test_energy_per_cycle_with_coupling",
     "tests/test_hbm.py::test_aft_jacobian_matches_finite_differences",

@@ -278,10 +278,24 @@ _KIND = ord("d")
 _NO_VECTORS = ord("N")
 
 
-@njit(cache=True)
 def eigen_radius(B):
-    """Largest |eigenvalue| of the square B (overwritten) by LAPACK's dgeev; nan where it does
-    not converge. B is read as its transpose (C order), which has the same eigenvalues."""
+    """Largest |eigenvalue| of the square B (overwritten); nan where LAPACK's dgeev does not
+    converge. In compiled kernels through _eigen_radius (dgeev on B read as its transpose, C
+    order, which has the same eigenvalues), here (NUMBA_DISABLE_JIT) by numpy."""
+    try:
+        return float(np.abs(np.linalg.eigvals(B)).max(initial=0.0))
+    except np.linalg.LinAlgError:
+        return np.nan
+
+
+@overload(eigen_radius)
+def _eigen_radius_compiled(B):
+    return lambda B: _eigen_radius(B)
+
+
+@njit(cache=True)
+def _eigen_radius(B):
+    """eigen_radius compiled: numba's own binding of dgeev, numba_ez_rgeev."""
     n = B.shape[0]
     wr = np.empty(n)
     wi = np.empty(n)
