@@ -945,9 +945,7 @@ def quiet_step(Z, znew, modes, ks, resp, slot, cache, omega, h, ws, acc, ia, ib,
         integrands(znew, LCs, W, C, f_re, f_im, n, k, resp, ints, ib)
         add_trapezoid(acc, efric, ints, ia, ib, h)
         stick_time(acc, tstick, LCs, h)
-    if turns_inside(Z, znew, n) > 0 and not turns_from_rows(
-        Z, znew, modes, ks, slot, cache, omega, h, ws, acc
-    ):
+    if any_turn(Z, znew, n) and not turns_from_rows(Z, znew, modes, ks, slot, cache, omega, h, ws, acc):
         # the whole state's series gives every turning point of the step
         nt = taylor(Ac, modes, ks, omega, Z, h, ws[0])
         extrema_inside(ws[0], nt, ws[2][0], Z, znew, h, n, ws[1][2], acc, qmax, qmin)
@@ -956,13 +954,12 @@ def quiet_step(Z, znew, modes, ks, resp, slot, cache, omega, h, ws, acc, ia, ib,
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def turns_inside(Z, znew, n):
-    """How many DOFs turn inside the step from Z to znew (their velocity changes sign)."""
-    turns = 0
+def any_turn(Z, znew, n):
+    """Whether a DOF turns inside the step from Z to znew (its velocity changes sign)."""
     for q in range(n):
         if Z[n + q] * znew[n + q] < 0.0:
-            turns += 1
-    return turns
+            return True
+    return False
 
 
 @njit(cache=True, _nrt=False)
@@ -973,7 +970,7 @@ def turns_from_rows(Z, znew, modes, ks, slot, cache, omega, h, ws, acc):
     yet (a row's first build costs about what the whole series costs: the 24-sector disk's
     blades turn together, 24 in one step, each in a combination met once a period)."""
     tt = cache[11]
-    n = cache[3].shape[1]
+    n, k = sizes(ks)[:2]
     if tt[0].shape[0] == 0:
         return False
     new = 0
@@ -982,7 +979,7 @@ def turns_from_rows(Z, znew, modes, ks, slot, cache, omega, h, ws, acc):
             new += 1
     if new > 1:
         return False
-    qmax, qmin = acc_layout(n, ks.W.shape[0])[:2]
+    qmax, qmin = acc_layout(n, k)[:2]
     c, a = ws[2][0], ws[2][1]
     for q in range(n):
         if not Z[n + q] * znew[n + q] < 0.0:

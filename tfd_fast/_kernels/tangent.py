@@ -244,17 +244,14 @@ def stretch_tangent(P, m, tg, code):
         product_into(Jt, tg[10][s], J, nd)
         copy_into(J, Jt)
         return
-    R, R2 = tg[2], tg[3]
-    powers, filled = tg[4], tg[6]
-    # copy_into copies the destination's shape: P's dynamic block
+    R, R2, powers = tg[2], tg[3], tg[4]
     if e < 0:
-        copy_into(R, P)
-    elif filled[e] == 0:
-        copy_into(powers[e, 0], P)
-        filled[e] = 1
+        copy_into(R, P)  # copy_into copies the destination's shape: P's dynamic block
     i = 0
     while True:
         if m & 1:
+            if e >= 0:
+                square(tg, e, i, P)
             product_into(Jt, R if e < 0 else powers[e, i], J, nd)
             copy_into(J, Jt)
         m >>= 1
@@ -263,28 +260,33 @@ def stretch_tangent(P, m, tg, code):
         if e < 0:
             product_into(R2, R, R, nd)
             copy_into(R, R2)
-        elif filled[e] == i + 1:
-            product_into(powers[e, i + 1], powers[e, i], powers[e, i], nd)
-            filled[e] = i + 2
         i += 1
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def square(tg, e, i, P):
+    """Make the powers table's P^(2^i) of entry e where it is not yet: each square from the one
+    below it, in order (the same products whenever they are made)."""
+    powers, filled = tg[4], tg[6]
+    if filled[e] == 0:
+        copy_into(powers[e, 0], P)  # copy_into copies the destination's shape: P's dynamic block
+        filled[e] = 1
+    while filled[e] <= i:
+        f = filled[e]
+        product_into(powers[e, f], powers[e, f - 1], powers[e, f - 1], powers.shape[2])
+        filled[e] = f + 1
 
 
 @njit(cache=True, _nrt=False)
 def power_into(out, P, m, tg, e):
     """out = P^m, the product of the squares P^(2^i) of m's bits (the powers table's entry e,
-    filled as needed); out must not be one of them."""
-    powers, filled = tg[4], tg[6]
-    R = tg[2]
-    if filled[e] == 0:
-        copy_into(powers[e, 0], P)
-        filled[e] = 1
+    made as needed); out must not be one of them."""
+    powers, R = tg[4], tg[2]
     first = True
     i = 0
     while m > 0:
-        if filled[e] == i:
-            product_into(powers[e, i], powers[e, i - 1], powers[e, i - 1], out.shape[0])
-            filled[e] = i + 1
         if m & 1:
+            square(tg, e, i, P)
             if first:
                 copy_into(out, powers[e, i])
                 first = False
