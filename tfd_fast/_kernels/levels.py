@@ -21,8 +21,9 @@ contact states keeps, besides its fine step matrix exp(A h), the matrices of the
 A step of level p is taken whole where the bound certifies it (certify): every leave
 condition's slow part, moved out by twice the bound of its fast part, stays inside at both ends
 and passes the fine step's graze screen (may_graze); in a period whose integrals are read, no
-DOF's slow velocity changes sign inside it and every DOF's fast part is below EXT_RTOL of its
-size. Otherwise its two halves are tried at level p - 1, down to the fine step, where a
+DOF's slow velocity changes sign inside it and every DOF either moves monotonically over it (its
+slow velocity, less its chord's dip, outruns its fast part's) or has a fast part below EXT_RTOL
+of its size. Otherwise its two halves are tried at level p - 1, down to the fine step, where a
 transition or turning point is located exactly as before. A transition therefore costs about
 2 P steps, and a high mode that moves a contact by less than its distance to the limit causes
 no split. Nothing is read from the decomposition: it only bounds.
@@ -151,6 +152,7 @@ def build_levels(slot, lv, Phi0, PhiG, A, Fa, Gv, weights, nodes, h, omega, n, k
     (2k x D). linear_work: every slipping contact's force is constant (its friction work over a
     step follows from the end states)."""
     LPhi, LRre, LRim, LR0, Lam, LV, LVi, LGam, Ldec, Lnf, Lok, Lnoise = lv[:12]
+    LaV, LaGam, Lmdec = lv[13:16]
     P = LPhi.shape[1]
     R_re, R_im, R0 = level_zero_forms(PhiG, weights, nodes, h, omega, Fa, k)
     Phi = Phi0.copy()
@@ -182,11 +184,15 @@ def build_levels(slot, lv, Phi0, PhiG, A, Fa, Gv, weights, nodes, h, omega, n, k
     LV[slot] = V
     LVi[slot] = Vi
     LGam[slot] = np.dot(Gv.astype(np.complex128), V)
+    # the magnitudes the bounds sum (certify), taken once
+    LaV[slot] = np.abs(V)
+    LaGam[slot] = np.abs(LGam[slot])
     tau = h
     for p in range(P + 1):
         nf = 0
         for i in range(lam.shape[0]):
             Ldec[slot, p, i] = np.exp(lam[i] * tau)
+            Lmdec[slot, p, i] = max(1.0, abs(Ldec[slot, p, i]))
             if abs(lam[i]) * tau > rho:
                 nf += 1
         Lnf[slot, p] = nf
@@ -279,24 +285,22 @@ def eigen_basis(A, n, nd, omega):
 
 
 @njit(cache=True)
-def certify(Z, znew, gm, y, V, Vi, lam, dec, nf, Gam, noise, n, k, h, omega, acc, qmax, qmin, ranges):
-    """0 if the whole step of length h (a level's) from Z to znew can be taken: no contact can
-    have left its state (else 1); where the DOFs' ranges are read (``ranges``: a period whose
-    integrals are read), also no DOF's slow part turns inside it (else 2) and every DOF's
-    range over it is its ends' to within 2 EXT_RTOL of its scale (else 3). Newton's other
-    periods read the ranges only as the residual's scale, to which the ends' range is as
-    good (within (omega h)^2 / 8). gm: the leave conditions (rows 0,
-    1) and their rates times h (rows 2, 3) at Z and znew; y: scratch for V^-1 Z; nf the
-    number of fast modes (the first of V's columns); dec = e^(lam h); noise: the relative
-    error of y (cond * eps), by which the fast part's size is widened. The ranges are the
-    caller's to widen by znew."""
-    D = Z.shape[0]
-    # only the fast modes' coordinates enter
-    for i in range(nf):
-        acc_y = 0j
-        for c in range(D):
-            acc_y += Vi[i, c] * Z[c]
-        y[i] = acc_y
+def certify(Z, znew, gm, y, w, lv, slot, p, n, k, h, omega, acc, qmax, qmin, ranges):
+    """0 if the whole step of level p (length h) of the table's ``slot`` (its level arrays
+    ``lv``: build_levels) from Z to znew can be taken: no contact can have left its state (else
+    1); where the DOFs' ranges are read (``ranges``: a period whose integrals are read), also no
+    DOF's slow part turns inside it (else 2) and every DOF's range over it is its ends' (it
+    moves monotonically) or within 2 EXT_RTOL of its scale of them (else 3). Newton's other
+    periods read the ranges only as the residual's scale, to which the ends' range is as good
+    (within (omega h)^2 / 8). gm: the leave conditions (rows 0, 1) and their rates times h
+    (rows 2, 3) at Z and znew; y (2 x D, complex), w (D): scratch for the modal coordinates
+    (modal_coordinates). The decomposition's relative error (cond * eps, the slot's noise)
+    widens every bound. The ranges are the caller's to widen by znew."""
+    V, Vi, lam, Gam = lv[5][slot], lv[6][slot], lv[4][slot], lv[7][slot]
+    dec, nf, noise = lv[8][slot, p], lv[9][slot, p], lv[11][slot]
+    aV, aGam, mdec = lv[13][slot], lv[14][slot], lv[15][slot, p]
+    # only the fast modes' coordinates enter, but where a DOF's range needs its slow part
+    modal_coordinates(Z, Vi, dec, mdec, y, w, 0, nf)
     for e in range(2 * k):
         f0 = 0.0
         f1 = 0.0
@@ -304,13 +308,13 @@ def certify(Z, znew, gm, y, V, Vi, lam, dec, nf, Gam, noise, n, k, h, omega, acc
         r1 = 0.0
         bound = 0.0
         for i in range(nf):
-            a = Gam[e, i] * y[i]
-            b = a * dec[i]
+            a = Gam[e, i] * y[0, i]
+            b = Gam[e, i] * y[1, i]
             f0 += a.real
             f1 += b.real
             r0 += (a * lam[i]).real
             r1 += (b * lam[i]).real
-            bound += abs(a) * max(1.0, abs(dec[i]))
+            bound += aGam[e, i] * w[i]
         bound = BOUND_SAFETY * bound * (1.0 + noise)
         gs0 = gm[0, e] - f0 + bound
         gs1 = gm[1, e] - f1 + bound
@@ -318,17 +322,17 @@ def certify(Z, znew, gm, y, V, Vi, lam, dec, nf, Gam, noise, n, k, h, omega, acc
             return 1
     if not ranges:
         return 0
+    slow_known = False
     for q in range(n):
         bound = 0.0
         v_bound = 0.0
         v0 = Z[n + q]
         v1 = znew[n + q]
         for i in range(nf):
-            a = y[i]
-            bound += abs(V[q, i] * a) * max(1.0, abs(dec[i]))
-            v_bound += abs(V[n + q, i] * a) * max(1.0, abs(dec[i]))
-            v0 -= (V[n + q, i] * a).real
-            v1 -= (V[n + q, i] * a * dec[i]).real
+            bound += aV[q, i] * w[i]
+            v_bound += aV[n + q, i] * w[i]
+            v0 -= (V[n + q, i] * y[0, i]).real
+            v1 -= (V[n + q, i] * y[1, i]).real
         scale = dof_scale(acc, qmax, qmin, Z, znew, n, q, omega)
         # a turning point of the slow part (or one the decomposition's noise on the fast part
         # may hide): located at the fine step, exactly
@@ -336,8 +340,43 @@ def certify(Z, znew, gm, y, V, Vi, lam, dec, nf, Gam, noise, n, k, h, omega, acc
         if v0 * v1 <= 0.0 or min(abs(v0), abs(v1)) <= margin:
             return 2
         if bound * (1.0 + noise) > EXT_RTOL * scale:
-            return 3
+            if not slow_known:
+                modal_coordinates(Z, Vi, dec, mdec, y, w, nf, Z.shape[0])
+                slow_known = True
+            if not moves_monotonically(aV, w, lam, nf, n, q, h, v0, v1, v_bound, noise):
+                return 3
     return 0
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def modal_coordinates(Z, Vi, dec, mdec, y, w, lo, hi):
+    """For the modes lo..hi - 1: y[0] = (V^-1 Z)_i, y[1] = y[0] e^(lam_i h) (the step's end),
+    w = |y_i| max(1, |e^(lam_i h)|), the mode's largest size over the step."""
+    D = Z.shape[0]
+    for i in range(lo, hi):
+        acc_y = 0j
+        for c in range(D):
+            acc_y += Vi[i, c] * Z[c]
+        y[0, i] = acc_y
+        y[1, i] = acc_y * dec[i]
+        w[i] = abs(acc_y) * mdec[i]
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def moves_monotonically(aV, w, lam, nf, n, q, h, v0, v1, v_bound, noise):
+    """Whether DOF q's velocity keeps its sign over the step of length h, so that its range
+    over the step is its ends' whatever its fast part (a ringing mode rings for many coarse steps
+    after a transition; its share of the DOF is above EXT_RTOL for most of them, but moves it
+    monotonically wherever the slow velocity outruns it). v0, v1: the slow part's velocity at the
+    ends (of one sign), v_bound: the fast part's velocity bound over the step, w the modes' sizes
+    (modal_coordinates, the slow ones' too). The slow velocity lies within its chord's dip of
+    the chord: h^2 / 8 max |v_s''|, and v_s'' = sum lam_i^2 V_i y_i e^(lam_i t) over the slow
+    modes."""
+    dip = 0.0
+    for i in range(nf, aV.shape[1]):
+        dip += (lam[i].real ** 2 + lam[i].imag ** 2) * h * h * aV[n + q, i] * w[i]
+    dip *= 0.125 * (1.0 + noise)
+    return min(abs(v0), abs(v1)) - dip > BOUND_SAFETY * (1.0 + 2.0 * noise) * v_bound
 
 
 @njit(cache=True, _nrt=False, inline="always")

@@ -204,8 +204,9 @@ def new_cache(ks, slots, levels):
     matrix, the harmonic rows (real, imaginary), the contact forces' rows,
     then per slot the eigenvalues, V, V^-1, the leave conditions along V, e^(lam h) and the
     fast-mode count per level (0..levels), whether the levels may be used, the relative
-    error of the decomposition's y (levels.certify's noise), and the combination's code for
-    which they were built (ensure_levels). With levels the
+    error of the decomposition's y (levels.certify's noise), the combination's code for
+    which they were built (ensure_levels), and |V|, |leave conditions along V|,
+    max(1, |e^(lam h)|) per level (the magnitudes certify's bounds sum). With levels the
     table holds fewer combinations, as many as CACHE_BYTES allows (at least 2). series: the
     scratch of a whole build (step_matrix.scratch); turns: the DOFs' kept row series
     (turning.turn_table)."""
@@ -214,6 +215,7 @@ def new_cache(ks, slots, levels):
     if P > 0:
         per_slot = 8 * (P * nd * D + 2 * P * (3 + k) * D + P * k * D + D * (nd + n + k))
         per_slot += 16 * (D + 2 * D * D + 2 * k * D + (P + 1) * D) + 8 * (P + 3)
+        per_slot += 8 * (D * D + 2 * k * D + (P + 1) * D)
         slots = max(2, min(slots, CACHE_BYTES // per_slot))
     ls = slots if P > 0 else 0
     codes = np.full(slots, -1, np.int64)
@@ -234,6 +236,9 @@ def new_cache(ks, slots, levels):
         np.zeros(ls, np.int64),
         np.zeros(ls),
         np.full(ls, -1, np.int64),
+        np.zeros((ls, D, D)),
+        np.zeros((ls, 2 * k, D)),
+        np.zeros((ls, P + 1, D)),
     )
     # the per-slot arrays are written whole on a miss before they are read (build_rates,
     # law_row, build_columns or update_from): left unfilled, only the slots a point meets are
@@ -1180,7 +1185,7 @@ def coarse_integrals(Z, znew, lv, slot, p, LCs, ks, acc, tau):
 
 
 @njit(cache=True)
-def coarse_step(Z, znew, y, slot, p, j, n_fine, hf, omega, ks, cache, gm, acc, exact):
+def coarse_step(Z, znew, y, w, slot, p, j, n_fine, hf, omega, ks, cache, gm, acc, exact):
     """Take the whole step of level p from fine grid point j if levels.certify allows it (Z
     becomes its end, the ranges and, if ``exact``, the integrals follow); False if not, Z as
     it was."""
@@ -1191,9 +1196,7 @@ def coarse_step(Z, znew, y, slot, p, j, n_fine, hf, omega, ks, cache, gm, acc, e
     tau = hf * (1 << p)
     leave_state(Z, LC[slot], ks.W, WAv[slot], n, k, tau, gm, 0, 2)
     leave_state(znew, LC[slot], ks.W, WAv[slot], n, k, tau, gm, 1, 3)
-    V, Vi, lam, Gam = lv[5][slot], lv[6][slot], lv[4][slot], lv[7][slot]
-    dec, nf, noise = lv[8][slot, p], lv[9][slot, p], lv[11][slot]
-    why = certify(Z, znew, gm, y, V, Vi, lam, dec, nf, Gam, noise, n, k, tau, omega, acc, qmax, qmin, exact)
+    why = certify(Z, znew, gm, y, w, lv, slot, p, n, k, tau, omega, acc, qmax, qmin, exact)
     if why != 0:
         return False
     if exact:
@@ -1247,7 +1250,9 @@ def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
         record_row(rec, 0, Z, modes, ks)
     slot = lookup(modes, cache, ks, omega, hf)
     ensure_levels(slot, modes, cache, ks, omega, hf, resp)
-    y = np.zeros(D, np.complex128)
+    # certify's scratch: the modal coordinates at the step's ends and the modes' sizes
+    y = np.zeros((2, D), np.complex128)
+    w = np.zeros(D)
     # the tangent's pending steps: their combination and how many fine steps they make (the
     # steps of one combination commute: one product of its levels' matrices, level_tangent)
     pend_slot = slot
@@ -1268,7 +1273,7 @@ def level_period(Z, modes, ks, resp, omega, n_steps, cache, ws, acc, rec, tg):
                     if in_stretch:
                         close_stretch(Z, modes, ks, resp, Av[slot], omega, hf, ws, acc, efric)
                         in_stretch = False
-                    if coarse_step(Z, znew, y, slot, p, j, n_fine, hf, omega, ks, cache, gm, acc, exact):
+                    if coarse_step(Z, znew, y, w, slot, p, j, n_fine, hf, omega, ks, cache, gm, acc, exact):
                         if tangent:
                             if pend_slot != slot:
                                 level_tangent(tg, Phi[pend_slot], LPhi[pend_slot], pend_fine)
