@@ -10,6 +10,7 @@ enough to get levels and soft enough for an explicit integrator.
 
 import numpy as np
 import pytest
+import scipy.linalg
 from reference import reference_structure_steady_state
 
 import tfd_fast as tfd
@@ -95,6 +96,71 @@ def test_a_grazing_slip_is_not_missed(below):
         assert coarse.stick_fraction == pytest.approx(fine.stick_fraction, abs=1e-8)
         assert coarse.e_friction == pytest.approx(fine.e_friction, abs=1e-8 * fine.e_input)
         np.testing.assert_allclose(coarse.amps, fine.amps, rtol=1e-8)
+
+
+def _modally_damped_beam(mu_n0, zeta_high):
+    """The 8-element beam with modal damping, as a reduced FE model often has: 0.5 % in the first
+    mode, ``zeta_high`` in every other, C = M V diag(2 zeta_i w_i) V^T M (V from eigh(K, M),
+    mass-normalised). Its high modes ring after every transition."""
+    beam = tfd.examples.fe_beam(8, mu_n0=mu_n0)
+    a = beam.arrays()
+    w2, V = scipy.linalg.eigh(a.K, a.M)
+    zeta = np.full(w2.size, zeta_high)
+    zeta[0] = 0.005
+    C = a.M @ V @ np.diag(2.0 * zeta * np.sqrt(w2)) @ V.T @ a.M
+    return tfd.Structure(
+        a.M,
+        a.K,
+        C=0.5 * (C + C.T),
+        force=a.force_re,
+        contacts=beam.contacts,
+        dof_names=beam.dof_names,
+        response=beam.dof_names[beam.response],
+    )
+
+
+def _stick_intervals(model, result, omega, n_steps):
+    """Stick intervals a period of ``result``'s orbit, sampled on the grid of n_steps."""
+    stuck = (
+        tfd.time_history(model, omega, 1, init=result, steps_per_period=n_steps).joint_state[:n_steps] == 0
+    )
+    return int(np.count_nonzero(stuck & ~np.roll(stuck, 1)))
+
+
+# Each pair brackets, within 1e-6 of mu_n0 (N), where the fine grid's orbit of the beam with 2 %
+# modal damping above its first mode gains a transition pair (found by bisection on the fine grid):
+# a ringing peak of the stuck contact's force (its high modes, some 130 fine steps a ringing
+# period) just reaching the limit, a slip of about one fine step below the upper value; and the
+# slip's velocity, ringing, just reaching zero, a stick of about one fine step above the lower.
+RINGING_GRAZES = {
+    "force reaches the limit": (2.740234375, 2.740236282348633),
+    "slip velocity reaches zero": (1.2857294082641602, 1.2857303619384766),
+}
+
+
+@pytest.mark.parametrize("graze", RINGING_GRAZES)
+def test_a_ringing_high_mode_that_just_reaches_the_limit_is_not_missed(graze):
+    """Where a ringing high mode just reaches a transition (RINGING_GRAZES), on both sides of it
+    the coarse steps' orbit is the fine grid's: the stuck share within 1e-8 (the transition pair
+    that one side has and the other lacks moves it by 3.5e-6 and 1.0e-4: measured, so a missed
+    pair shows), the friction work within 1e-8 of the input's, every DOF's amplitude 1e-8
+    (measured 1e-10 and 2e-11)."""
+    shares = []
+    for mu_n0 in RINGING_GRAZES[graze]:
+        beam = _modally_damped_beam(mu_n0, 0.02)
+        omega = 0.9 * tfd.linear_modes(beam)[0][0]
+        n_fine = _fine_count(beam, omega)
+        coarse = tfd.steady_state(beam, omega, tol=1e-11)
+        fine = tfd.steady_state(beam, omega, tol=1e-11, steps_per_period=n_fine)
+        assert coarse.steps_per_period == COARSE_STEPS and fine.steps_per_period == n_fine > LEVELS_FROM
+        assert coarse.status == fine.status == "ok"
+        assert coarse.stick_fraction == pytest.approx(fine.stick_fraction, abs=1e-8)
+        assert coarse.e_friction == pytest.approx(fine.e_friction, abs=1e-8 * fine.e_input)
+        np.testing.assert_allclose(coarse.amps, fine.amps, rtol=1e-8)
+        shares.append((fine.stick_fraction, _stick_intervals(beam, fine, omega, n_fine)))
+    # the premise: the two sides' fine orbits differ by a transition pair a half period
+    (share_lo, sticks_lo), (share_hi, sticks_hi) = shares
+    assert abs(sticks_lo - sticks_hi) == 2 and abs(share_lo - share_hi) > 1e-6
 
 
 def test_a_sweep_on_levels_is_its_points_from_rest():
