@@ -55,10 +55,11 @@ def test_a_stiff_fe_beam_on_levels_is_its_fine_grid_orbit(mu_n0):
 
 @pytest.mark.slow
 def test_levels_against_the_event_driven_reference():
-    """A 4-element FE beam (8 DOFs, its stiffest mode 260 times the forcing frequency: 3,253
-    fine steps, so 256 coarse steps of 16) against the event-driven reference: amplitudes,
-    energies, stuck share within 1e-8 (the reference's DOP853 takes some 40 s: slow)."""
-    beam = tfd.examples.fe_beam(4, mu_n0=0.5)
+    """A 2-element FE beam (4 DOFs) with a stiff contact (kd 1e10 N/m: 23,488 fine steps a
+    period, so 256 coarse steps of 128; a model small enough for an explicit integrator at that
+    stiffness) against the event-driven reference: amplitudes, energies, stuck share within
+    1e-8 (measured 5e-11, 2e-11, 9e-11; the reference's DOP853 takes some 2-3 minutes: slow)."""
+    beam = tfd.examples.fe_beam(2, kd=1e10, mu_n0=0.05)
     omega = 0.95 * tfd.linear_modes(beam)[0][0]
     assert step_grid(packed(beam).ti.rate, omega, 64)[1] > 0
     r = tfd.steady_state(beam, omega, tol=1e-11)
@@ -98,11 +99,11 @@ def test_a_grazing_slip_is_not_missed(below):
         np.testing.assert_allclose(coarse.amps, fine.amps, rtol=1e-8)
 
 
-def _modally_damped_beam(mu_n0, zeta_high):
-    """The 8-element beam with modal damping, as a reduced FE model often has: 0.5 % in the first
-    mode, ``zeta_high`` in every other, C = M V diag(2 zeta_i w_i) V^T M (V from eigh(K, M),
+def _modally_damped_beam(n_elements, mu_n0, zeta_high):
+    """The FE beam with modal damping, as a reduced FE model often has: 0.5 % in the first mode,
+    ``zeta_high`` in every other, C = M V diag(2 zeta_i w_i) V^T M (V from eigh(K, M),
     mass-normalised). Its high modes ring after every transition."""
-    beam = tfd.examples.fe_beam(8, mu_n0=mu_n0)
+    beam = tfd.examples.fe_beam(n_elements, mu_n0=mu_n0)
     a = beam.arrays()
     w2, V = scipy.linalg.eigh(a.K, a.M)
     zeta = np.full(w2.size, zeta_high)
@@ -127,40 +128,44 @@ def _stick_intervals(model, result, omega, n_steps):
     return int(np.count_nonzero(stuck & ~np.roll(stuck, 1)))
 
 
-# Each pair brackets, within 1e-6 of mu_n0 (N), where the fine grid's orbit of the beam with 2 %
-# modal damping above its first mode gains a transition pair (found by bisection on the fine grid):
-# a ringing peak of the stuck contact's force (its high modes, some 130 fine steps a ringing
-# period) just reaching the limit, a slip of about one fine step below the upper value; and the
-# slip's velocity, ringing, just reaching zero, a stick of about one fine step above the lower.
+# Each pair brackets, within 1e-6 of mu_n0 (N), where the fine grid's orbit of the 12-element beam
+# (26,102 fine steps a period) with 2 % modal damping above its first mode gains a transition
+# pair (found by bisection on the fine grid): a ringing peak of the stuck contact's force (its
+# high modes) just reaching the limit, a slip of about one fine step below the upper value; and
+# the slip's velocity, ringing, just reaching zero, a stick of about one fine step above the
+# lower. With each, the stuck share's tolerance: a stick just born at a velocity's tangency moves
+# with the square root of the state's error (both orbits converged to tol 1e-11: measured 5e-8
+# apart there, 2e-9 at the force's graze), while the pair it adds moves the share by 4.7e-5.
 RINGING_GRAZES = {
-    "force reaches the limit": (2.740234375, 2.740236282348633),
-    "slip velocity reaches zero": (1.2857294082641602, 1.2857303619384766),
+    "force reaches the limit": ((7.463275146484376, 7.4632812500000005), 1e-8),
+    "slip velocity reaches zero": ((4.000495910644531, 4.000499725341797), 1e-6),
 }
 
 
 @pytest.mark.parametrize("graze", RINGING_GRAZES)
 def test_a_ringing_high_mode_that_just_reaches_the_limit_is_not_missed(graze):
     """Where a ringing high mode just reaches a transition (RINGING_GRAZES), on both sides of it
-    the coarse steps' orbit is the fine grid's: the stuck share within 1e-8 (the transition pair
-    that one side has and the other lacks moves it by 3.5e-6 and 1.0e-4: measured, so a missed
-    pair shows), the friction work within 1e-8 of the input's, every DOF's amplitude 1e-8
-    (measured 1e-10 and 2e-11)."""
-    shares = []
-    for mu_n0 in RINGING_GRAZES[graze]:
-        beam = _modally_damped_beam(mu_n0, 0.02)
+    the coarse steps' orbit is the fine grid's: the stuck share (the transition pair that one
+    side has and the other lacks moves it by 2.5e-5 and 4.7e-5: measured, so a missed pair
+    shows), the friction work within 1e-8 of the input's, every DOF's amplitude 1e-8 (measured
+    2e-11 and 2e-10). With the fast modes' bound left out of certify's leave conditions the
+    force's graze is 1e-4 off in the stuck share (checked by hand: a mutation)."""
+    (brackets, share_tol), shares = RINGING_GRAZES[graze], []
+    for mu_n0 in brackets:
+        beam = _modally_damped_beam(12, mu_n0, 0.02)
         omega = 0.9 * tfd.linear_modes(beam)[0][0]
         n_fine = _fine_count(beam, omega)
         coarse = tfd.steady_state(beam, omega, tol=1e-11)
         fine = tfd.steady_state(beam, omega, tol=1e-11, steps_per_period=n_fine)
         assert coarse.steps_per_period == COARSE_STEPS and fine.steps_per_period == n_fine > LEVELS_FROM
         assert coarse.status == fine.status == "ok"
-        assert coarse.stick_fraction == pytest.approx(fine.stick_fraction, abs=1e-8)
+        assert coarse.stick_fraction == pytest.approx(fine.stick_fraction, abs=share_tol)
         assert coarse.e_friction == pytest.approx(fine.e_friction, abs=1e-8 * fine.e_input)
         np.testing.assert_allclose(coarse.amps, fine.amps, rtol=1e-8)
         shares.append((fine.stick_fraction, _stick_intervals(beam, fine, omega, n_fine)))
     # the premise: the two sides' fine orbits differ by a transition pair a half period
     (share_lo, sticks_lo), (share_hi, sticks_hi) = shares
-    assert abs(sticks_lo - sticks_hi) == 2 and abs(share_lo - share_hi) > 1e-6
+    assert abs(sticks_lo - sticks_hi) == 2 and abs(share_lo - share_hi) > 20 * share_tol
 
 
 def test_a_sweep_on_levels_is_its_points_from_rest():

@@ -40,9 +40,13 @@ import numpy as np
 from numba import njit
 
 # the least steps a period of the coarse grid; finer grids (a stiff model) get levels only above
-# LEVELS_FROM fine steps, so that the paper's models keep their single grid bit for bit
+# LEVELS_FROM fine steps, where they pay: measured (a point from rest, fine grid against levels),
+# the FE beam with stiffness-proportional damping 0.8x at 3,253 fine steps, 1.8x at 10,358, 3.7x
+# at 25,021; with modal damping (its fast modes ring after every transition, so fewer coarse
+# steps certify) 0.18-0.59x at 9,904 (0.1-2 %), 0.89-1.6x at 26,102, 1.8-3x at 49,967. The
+# paper's models (under 2048) keep their single grid bit for bit.
 COARSE_STEPS = 256
-LEVELS_FROM = 2048
+LEVELS_FROM = 16384
 # the decomposition, which only bounds (no result is read from it), is used up to this
 # condition number of V (equilibrated), its y = V^-1 z good to about cond * eps, which the
 # bounds add (certify's noise). Clusters of nearly equal eigenvalues make it large without

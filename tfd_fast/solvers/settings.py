@@ -95,7 +95,7 @@ class TISettings(_Settings):
     """Settings of time integration (steady_state, sweep).
 
     steps_per_period: the least steps per period (>= 8; raised where the model is stiff, so
-    that h times the fastest rate stays small; where that would be more than 2048 fine steps,
+    that h times the fastest rate stays small; where that would be more than 16384 fine steps,
     at least 256 coarse steps, each halved only where a transition or turning point may lie,
     _kernels/levels.py). tol: the period-map residual that ends the
     shooting iteration: the largest |z(T) - z(0)| over the state (displacements and slips
