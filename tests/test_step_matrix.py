@@ -142,6 +142,32 @@ def test_updated_step_matrices_are_exp_of_the_references_A():
     assert cache[6][1] == len({tuple(m) for m in walk(states, 4, 30, seed=1)})
 
 
+def test_a_combination_met_inside_a_split_step_gets_its_matrix_only_when_a_whole_step_needs_it():
+    """stepper.find_slot (a split step's pieces) makes a combination's v' rows and law, not its
+    Phi; stepper.lookup makes Phi, updated only from neighbours whose Phi is made (an unmade
+    one's is np.empty's garbage): every matrix of a walk whose every other combination was only
+    found is exp(A h) once looked up, and the found ones are not made before."""
+    s = jenkins_chain()
+    pk, h = step_of(s, OMEGA, 64)
+    cache = stepper.new_cache(pk.ks, 64, 0)
+    codes, made = cache[0], cache[9][12]
+    combos = walk([(STICK, SLIP_POS, SLIP_NEG)] * 4, 4, 30, seed=5)
+    looked_up = set()  # 30 steps, 64 slots: nothing is evicted
+    for i, modes in enumerate(combos):
+        code = stepper.combination_code(modes)
+        if i % 2 == 0:
+            slot = stepper.find_slot(modes, cache, pk.ks)
+            assert bool(made[slot] == codes[slot]) == (code in looked_up)
+        else:
+            slot = stepper.lookup(modes, cache, pk.ks, OMEGA, h)
+            looked_up.add(code)
+            assert made[slot] == codes[slot]
+    for modes in combos[::2]:
+        slot = stepper.lookup(modes, cache, pk.ks, OMEGA, h)
+        exact = expm(augmented_matrix(s, modes, OMEGA) * h)[: 2 * 16 + 4]
+        assert made[slot] == codes[slot] and state_error(exact, cache[2][slot], 16, 4) < 1e-12
+
+
 @pytest.mark.parametrize("make, states", MODELS)
 def test_updated_step_matrices_equal_the_full_build(make, states):
     for s, pk, h, cache, modes, slot in walked(make, states, 40, seed=2):

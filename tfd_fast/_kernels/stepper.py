@@ -186,12 +186,17 @@ def build_rates(modes, ks, Av, WAv):
                     Av[r, c] -= b * f_v * W[p, c]
             Av[r, 2 * n + j] -= b * f_s
             Av[r, nd] -= b * f_1
+    # W is sparse (a contact weighs a DOF or a few): only its nonzero entries are summed, in
+    # the same order (a zero's product adds nothing): k x D x n multiply-adds otherwise, a fifth
+    # of the 24-sector disk's point (sampled), which meets some 270 new combinations
+    WAv[:, :] = 0.0
     for j in range(k):
-        for c in range(D):
-            acc = 0.0
-            for r in range(n):
-                acc += W[j, r] * Av[r, c]
-            WAv[j, c] = acc
+        for r in range(n):
+            w = W[j, r]
+            if w == 0.0:
+                continue
+            for c in range(D):
+                WAv[j, c] += w * Av[r, c]
 
 
 @njit(cache=True)
@@ -204,8 +209,9 @@ def new_cache(ks, slots, levels):
     matrix, the harmonic rows (real, imaginary), the contact forces' rows,
     then per slot the eigenvalues, V, V^-1, the leave conditions along V, e^(lam h) and the
     fast-mode count per level (0..levels), whether the levels may be used, the relative
-    error of the decomposition's y (levels.certify's noise), the combination's code for
-    which they were built (ensure_levels), and |V|, |leave conditions along V|,
+    error of the decomposition's y (levels.certify's noise), per slot (with levels or not)
+    the combination's code for which Phi (and the levels) were made (ensure_phi,
+    ensure_levels), and |V|, |leave conditions along V|,
     max(1, |e^(lam h)|) per level (the magnitudes certify's bounds sum). With levels the
     table holds fewer combinations, as many as CACHE_BYTES allows (at least 2). series: the
     scratch of a whole build (step_matrix.scratch); turns: the DOFs' kept row series
@@ -235,7 +241,7 @@ def new_cache(ks, slots, levels):
         np.zeros((ls, P + 1), np.int64),
         np.zeros(ls, np.int64),
         np.zeros(ls),
-        np.full(ls, -1, np.int64),
+        np.full(slots, -1, np.int64),
         np.zeros((ls, D, D)),
         np.zeros((ls, 2 * k, D)),
         np.zeros((ls, P + 1, D)),
@@ -283,13 +289,21 @@ def cache_slots(n, k):
 
 @njit(cache=True, _nrt=False)
 def lookup(modes, cache, ks, omega, h):
-    """Slot of the combination ``modes`` in the table; computes Phi = exp(A h) on a miss,
-    evicting the least recently used combination when the table is full. Phi is updated from
-    the nearest combination in the table (fewest rank-one terms apart, step_matrix.update_from)
-    where that pays, else built column by column. In a table with levels, Phi is left to
-    ensure_levels, which builds it with the levels from the same columns (the combinations met
-    only inside a split step, by their Taylor series, never need it)."""
-    codes, stamps, Phi, Av, WAv, LC, meta, coef, vecs = cache[:9]
+    """Slot of the combination ``modes`` in the table with its step matrix Phi = exp(A h) made
+    (find_slot, ensure_phi); in a table with levels, ensure_levels makes Phi with the levels."""
+    slot = find_slot(modes, cache, ks)
+    if cache[6][2] == 0:
+        ensure_phi(slot, modes, cache, ks, omega, h)
+    return slot
+
+
+@njit(cache=True, _nrt=False)
+def find_slot(modes, cache, ks):
+    """Slot of the combination ``modes`` in the table; on a miss its v' rows and joint law are
+    made, evicting the least recently used combination when the table is full, and not its
+    Phi: a combination met only inside a split step, by its Taylor series, never needs it (the
+    24-sector disk: all but 8 of the 251 a point meets)."""
+    codes, stamps, Av, WAv, LC, meta = cache[0], cache[1], cache[3], cache[4], cache[5], cache[6]
     code = combination_code(modes)
     meta[0] += 1
     for i in range(codes.shape[0]):
@@ -297,20 +311,10 @@ def lookup(modes, cache, ks, omega, h):
             stamps[i] = meta[0]
             return i
     meta[1] += 1
-    n, k, nd, D = sizes(ks)
     cp = ks.cp
-    # a stiff model (a table with levels) keeps the full build: its energies weigh the state's
-    # share in the highest modes by their stiffness (the 40-element FE beam's by 1e14 times the
-    # first mode's), where the update's rounding, relative to the rank-one terms (a 5e7 N/m
-    # contact) rather than to Phi's entries, left the period's energy balance 5e-8 off, an
-    # energy_mismatch (1.4e-9 built whole)
-    levels = meta[2] > 0
-    parent, terms = (-1, 0) if levels else nearest(codes, stamps, modes, cp)
-    if parent >= 0 and not update_pays(terms, n, k):
-        parent = -1
     victim = 0
     for i in range(codes.shape[0]):
-        if i != parent and (stamps[i] < stamps[victim] or victim == parent):
+        if stamps[i] < stamps[victim]:
             victim = i
     codes[victim] = code
     stamps[victim] = meta[0]
@@ -318,14 +322,35 @@ def lookup(modes, cache, ks, omega, h):
     build_rates(modes, ks, Av[victim], WAv[victim])
     for j in range(modes.shape[0]):
         law_row(modes[j], cp[j], LC[victim, j])
-    if levels:
-        return victim
+    return victim
+
+
+@njit(cache=True, _nrt=False)
+def ensure_phi(slot, modes, cache, ks, omega, h):
+    """Make the slot's Phi (a table without levels) unless it is made for its combination
+    ``modes``: updated from the nearest combination whose Phi is made (fewest rank-one terms
+    apart, step_matrix.update_from) where that pays, else built column by column."""
+    codes, stamps, Phi, Av, coef, vecs, built = (
+        cache[0],
+        cache[1],
+        cache[2],
+        cache[3],
+        cache[7],
+        cache[8],
+        cache[9][12],
+    )
+    if built[slot] == codes[slot]:
+        return
+    n, k, nd, D = sizes(ks)
+    parent, terms = nearest(codes, stamps, built, modes, ks.cp)
+    if parent >= 0 and not update_pays(terms, n, k):
+        parent = -1
     uv, work, series = cache[10]
     if parent >= 0:
         update_from(
-            Phi[victim],
+            Phi[slot],
             Phi[parent],
-            Av[victim],
+            Av[slot],
             modes,
             Av[parent],
             codes[parent],
@@ -336,18 +361,19 @@ def lookup(modes, cache, ks, omega, h):
             uv[1],
             work,
         )
-    if parent < 0 or column_loss(Phi[victim], Phi[parent], uv[0], uv[1]) > UPDATE_LOSS:
-        build_whole(Phi[victim], Av[victim], modes, ks, omega, h, coef, vecs, series)
-    return victim
+    if parent < 0 or column_loss(Phi[slot], Phi[parent], uv[0], uv[1]) > UPDATE_LOSS:
+        build_whole(Phi[slot], Av[slot], modes, ks, omega, h, coef, vecs, series)
+    built[slot] = codes[slot]
 
 
 @njit(cache=True, _nrt=False)
-def nearest(codes, stamps, modes, cp):
-    """(slot, terms): the slot whose combination is fewest rank-one terms from ``modes`` (the
-    most recently used among equals) and that count; slot -1 if the table is empty."""
+def nearest(codes, stamps, built, modes, cp):
+    """(slot, terms): the slot with its Phi made (built) whose combination is fewest rank-one
+    terms from ``modes`` (the most recently used among equals) and that count; slot -1 if
+    there is none."""
     best, best_terms = -1, 1 << 30
     for i in range(codes.shape[0]):
-        if codes[i] < 0:
+        if codes[i] < 0 or built[i] != codes[i]:
             continue
         t = rank_terms(codes[i], modes, cp)
         if t < best_terms or (t == best_terms and stamps[i] > stamps[best]):
@@ -885,7 +911,7 @@ def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
         acc[ntrans + ev_j] += 1.0
         if coupled >= 0:
             acc[ntrans + coupled] += 1.0
-        slot = lookup(modes, cache, ks, omega, h)
+        slot = find_slot(modes, cache, ks)
         if tangent:
             saltation(tg[0], modes[ev_j], ev_j, ks)
             if coupled >= 0:
@@ -1071,6 +1097,7 @@ def period(Z, modes, ks, resp, omega, n_steps, cache, tabs, ws, acc, rec, tg):
                 stretch_tangent(P, pending, tg, cache[0][slot])
             pending = 0
             slot = split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg)
+            ensure_phi(slot, modes, cache, ks, omega, h)
             P, Ac, WA, LCs = Phi[slot], Av[slot], WAv[slot], LC[slot]
             # back on the grid, where the forcing phase is known exactly
             set_phase(Z, nd, i + 1, cos_tab, sin_tab)
