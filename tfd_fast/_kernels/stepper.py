@@ -246,8 +246,8 @@ def new_cache(ks, slots, levels):
         np.zeros((ls, 2 * k, D)),
         np.zeros((ls, P + 1, D)),
     )
-    # the per-slot arrays are written whole on a miss before they are read (build_rates,
-    # law_row, build_columns or update_from): left unfilled, only the slots a point meets are
+    # the per-slot arrays are written whole before they are read (build_rates and law_row on a
+    # miss, build_columns or update_from where Phi is made): left unfilled, only the slots a point meets are
     # touched (np.zeros filled the 32 MiB table, 20 ms a point on the 24-sector disk)
     return (
         codes,
@@ -292,6 +292,11 @@ def lookup(modes, cache, ks, omega, h):
     """Slot of the combination ``modes`` in the table with its step matrix Phi = exp(A h) made
     (find_slot, ensure_phi); in a table with levels, ensure_levels makes Phi with the levels."""
     slot = find_slot(modes, cache, ks)
+    # a stiff model (a table with levels, meta[2] > 0) keeps the full build: its energies weigh
+    # the state's share in the highest modes by their stiffness (the 40-element FE beam's by
+    # 1e14 times the first mode's), where the update's rounding, relative to the rank-one terms
+    # (a 5e7 N/m contact) rather than to Phi's entries, left the period's energy balance 5e-8
+    # off, an energy_mismatch (1.4e-9 built whole)
     if cache[6][2] == 0:
         ensure_phi(slot, modes, cache, ks, omega, h)
     return slot
@@ -341,7 +346,7 @@ def ensure_phi(slot, modes, cache, ks, omega, h):
     )
     if built[slot] == codes[slot]:
         return
-    n, k, nd, D = sizes(ks)
+    n, k = sizes(ks)[:2]
     parent, terms = nearest(codes, stamps, built, modes, ks.cp)
     if parent >= 0 and not update_pays(terms, n, k):
         parent = -1
@@ -867,8 +872,8 @@ def widen_all(acc, qmax, qmin, z, n):
 @njit(cache=True, _nrt=False)
 def split_step(Z, modes, ks, resp, omega, h, slot, cache, ws, acc, tg):
     """Integrate one step of length h from Z through every transition inside it, in place;
-    returns the slot of the final combination. If tg[0] is not empty, the tangent J = tg[0]
-    follows the step (tangent.py)."""
+    returns the slot of the final combination (its Phi not necessarily made: ensure_phi). If
+    tg[0] is not empty, the tangent J = tg[0] follows the step (tangent.py)."""
     n, k, nd, D = sizes(ks)
     Av, LC = cache[3], cache[5]
     coef, vecs, bufs, ints = ws[0], ws[1], ws[2], ws[4]
